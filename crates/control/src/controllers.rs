@@ -65,15 +65,15 @@ pub fn exact_rate_weight(rate: f64, step_s: f64) -> f64 {
 /// anti-windup ([`InputLimit`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Rtdc {
-    alpha: f64,
-    beta: f64,
-    gamma: f64,
-    k: f64,
-    setpoint_m: f64,
-    limit: InputLimit,
-    use_window: bool,
+    pub(crate) alpha: f64,
+    pub(crate) beta: f64,
+    pub(crate) gamma: f64,
+    pub(crate) k: f64,
+    pub(crate) setpoint_m: f64,
+    pub(crate) limit: InputLimit,
+    pub(crate) use_window: bool,
     /// `exact_rate_weight(gamma + K, h)`, computed once.
-    rate_weight: f64,
+    pub(crate) rate_weight: f64,
 }
 
 impl Rtdc {
@@ -206,18 +206,18 @@ impl SampledController<2, 2> for Rtdc {
 /// input is the driver's `u_cmd`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Rc {
-    kp: f64,
-    ki: f64,
-    kd: f64,
-    k1: f64,
-    k2: f64,
-    algebraic: bool,
-    setpoint_m: f64,
-    limit: InputLimit,
+    pub(crate) kp: f64,
+    pub(crate) ki: f64,
+    pub(crate) kd: f64,
+    pub(crate) k1: f64,
+    pub(crate) k2: f64,
+    pub(crate) algebraic: bool,
+    pub(crate) setpoint_m: f64,
+    pub(crate) limit: InputLimit,
     /// `1/K2` (0 when algebraic).
-    inv_k2: f64,
+    pub(crate) inv_k2: f64,
     /// `exact_rate_weight(1/K2, h)`, computed once.
-    rate_weight: f64,
+    pub(crate) rate_weight: f64,
 }
 
 impl Rc {

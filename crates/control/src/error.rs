@@ -54,4 +54,24 @@ pub enum ControlError {
         /// The rejected value.
         value: f64,
     },
+    /// A lane width name that is not one of `auto`, `scalar`, `avx2`, `avx512`.
+    #[error("unknown lane width {name:?} (expected one of: auto, scalar, avx2, avx512)")]
+    UnknownLaneWidth {
+        /// The rejected name.
+        name: String,
+    },
+    /// A lane width this CPU cannot run.
+    #[error("lane width {width} is not available on this CPU (use auto or scalar)")]
+    LaneWidthUnavailable {
+        /// The requested width.
+        width: &'static str,
+    },
+    /// `specs` and `out` of a batch differ in length.
+    #[error("batch of {specs} specs but {out} output slots")]
+    BatchLength {
+        /// Number of specs.
+        specs: usize,
+        /// Number of output slots.
+        out: usize,
+    },
 }

@@ -13,6 +13,7 @@
 //!   [`ControllerKind`], [`ControllerSpec`].
 //! * [`metrics`]: [`FitnessOnly`] and [`MetricsObserver`] observers, [`Metrics`].
 //! * [`eval`]: [`Evaluator`], the reusable, `Sync`, allocation-free evaluator the tuner calls.
+//! * [`lanes`]: [`Evaluator::fitness_batch`], the same fitness for many candidates in SIMD lanes.
 //! * [`figures`]: Figures 7-9 (SVG) and the trajectory CSV.
 //!
 //! # Sign conventions
@@ -37,6 +38,7 @@ pub mod controllers;
 pub mod error;
 pub mod eval;
 pub mod figures;
+pub mod lanes;
 pub mod metrics;
 pub mod params;
 pub mod plant;
@@ -44,6 +46,7 @@ pub mod plant;
 pub use controllers::{LoopController, Rc, Rtdc, decay_step, exact_rate_weight};
 pub use error::ControlError;
 pub use eval::{EvalOptions, Evaluator, TracePoint, TraceRecorder, Trajectory};
+pub use lanes::{BatchStats, LaneWidth};
 pub use metrics::{FitnessConstants, FitnessOnly, Metrics, MetricsObserver, MetricsSetup, RunEnd};
 pub use params::{
     ControllerKind, ControllerSpec, K2_ALGEBRAIC_S, MAX_PARAM, RcParams, RtdcParams, ValidRc,

@@ -62,7 +62,7 @@ pub use delay::{
 pub use error::DynamicsError;
 pub use etd::EtdCoefficients;
 pub use grid::{Delays, GRID_SNAP, TimeGrid, on_grid};
-pub use sim::{MAX_PIECES_PER_STEP, Outcome, RunSummary, Scheme, SimSpec, Simulation};
+pub use sim::{LanePlan, MAX_PIECES_PER_STEP, Outcome, RunSummary, Scheme, SimSpec, Simulation};
 pub use system::{
     Both, Controller, Flow, NoObserver, Observer, Plant, Recorder, Sample, SampledController,
     Stage, StageNode, StepView,

@@ -296,6 +296,30 @@ impl ReadPlan {
     }
 }
 
+/// The fixed shape of every step of a simulation whose steps are never split: what a
+/// specialised (for example lane-batched) integrator of the same scheme needs to reproduce
+/// [`Simulation::run`] operation for operation. Returned by [`Simulation::lane_plan`] only when it
+/// applies (RK4, continuous controller model, no off-grid breakpoint, both delays at least one step
+/// and on the grid, so the delayed reads at the start and end of a step fall on nodes).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LanePlan {
+    /// Step h (s).
+    pub h_s: f64,
+    /// Steps in the horizon.
+    pub n_steps: usize,
+    /// `tau / h` (whole steps).
+    pub tau_steps: usize,
+    /// `tau_max / h` (whole steps).
+    pub tau_max_steps: usize,
+    /// Weights of the delayed read at a step's midpoint on `(u_j, u_{j+1}, du_j, du_{j+1})`, node
+    /// `j = n - delay_steps` (the derivative weights include h; the same for both delays).
+    pub mid_weights: [f64; 4],
+    /// Delay-line capacity in nodes (a power of two, at least `tau_max_steps + 3`).
+    pub capacity: usize,
+    /// The divergence bound the driver applies (finite).
+    pub divergence_bound: f64,
+}
+
 /// A validated simulation with its delay line allocated; [`Simulation::run`] may be called many
 /// times (the tuner reuses one per worker) with no further allocation.
 #[derive(Debug, Clone)]
@@ -389,6 +413,36 @@ impl Simulation {
     /// The delay line after a run (for cross-checks such as [`DelayLine::window_integral`]).
     pub fn delay_line(&self) -> &DelayLine {
         &self.buffer
+    }
+
+    /// The step shape for a specialised integrator, when every step of [`Simulation::run`] takes
+    /// the regular path (see [`LanePlan`]); `None` otherwise. Reads before `t = 0` (steps
+    /// `n < delay_steps` for a delay) take the history value there.
+    pub fn lane_plan(&self) -> Option<LanePlan> {
+        let h = self.grid.h();
+        let whole = |d: f64| on_grid(d, h).filter(|k| *k >= 1).map(|k| k as usize);
+        let tau_steps = whole(self.delays.tau())?;
+        let tau_max_steps = whole(self.delays.tau_max())?;
+        if self.scheme != Scheme::Rk4
+            || self.period_steps.is_some()
+            || !self.breakpoints.is_empty()
+            || self.buffer.interpolation() != Interpolation::Hermite
+        {
+            return None;
+        }
+        let p = self.plan_tau;
+        if !(p.on_node[0] && !p.on_node[1] && p.on_node[2]) || p.n_hist != tau_steps {
+            return None;
+        }
+        Some(LanePlan {
+            h_s: h,
+            n_steps: self.grid.n_steps(),
+            tau_steps,
+            tau_max_steps,
+            mid_weights: p.weights[1],
+            capacity: self.buffer.capacity(),
+            divergence_bound: self.bound.min(f64::MAX),
+        })
     }
 
     /// The sampled-data period in steps, if this is a sampled-data simulation.

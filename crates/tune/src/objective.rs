@@ -4,7 +4,7 @@
 
 use rayon::prelude::*;
 use serde::Serialize;
-use tautline_control::{ControllerKind, Evaluator};
+use tautline_control::{ControllerKind, ControllerSpec, Evaluator, LaneWidth};
 use tautline_dynamics::Simulation;
 use tautline_hho::{Bounds, Objective, Parallelism};
 use tautline_model::scenario::Scenario;
@@ -106,6 +106,7 @@ pub struct TuningObjective<'a> {
     /// Fitness at or above which a run failed (`J_max - K_error * T_end`).
     failed_from: f64,
     j_max: f64,
+    lanes: LaneWidth,
 }
 
 impl<'a> TuningObjective<'a> {
@@ -157,7 +158,21 @@ impl<'a> TuningObjective<'a> {
             stability,
             failed_from: f.j_max - f.k_error * sc.time.horizon_s,
             j_max: f.j_max,
+            lanes: LaneWidth::Auto,
         })
+    }
+
+    /// The SIMD width of the bulk evaluation (default [`LaneWidth::Auto`]); checked here, so an
+    /// unavailable width is an error, not a silent fallback. Costs do not depend on it.
+    pub fn with_lanes(mut self, lanes: LaneWidth) -> Result<Self, TuneError> {
+        lanes.lanes()?;
+        self.lanes = lanes;
+        Ok(self)
+    }
+
+    /// The SIMD width of the bulk evaluation.
+    pub fn lanes(&self) -> LaneWidth {
+        self.lanes
     }
 
     /// The controller being tuned.
@@ -172,20 +187,29 @@ impl<'a> TuningObjective<'a> {
 
     /// Every part of the cost of candidate `x`, using workspace `ws`.
     pub fn parts(&self, ws: &mut Simulation, x: &[f64]) -> CostParts {
-        let spec = match self.kind.spec(x) {
-            Ok(s) => s,
-            Err(_) => {
-                return CostParts {
-                    fitness: f64::INFINITY,
-                    guub_penalty: 0.0,
-                    guub_weight: self.guub_weight,
-                    spectral_abscissa: None,
-                    constraint_violated: false,
-                    cost: f64::INFINITY,
-                };
+        match self.kind.spec(x) {
+            Ok(spec) => {
+                let fitness = self.evaluator.fitness_of(ws, &spec);
+                self.parts_from_fitness(x, fitness)
             }
-        };
-        let fitness = self.evaluator.fitness_of(ws, &spec);
+            Err(_) => self.invalid(),
+        }
+    }
+
+    /// The cost of a candidate the controller rejects (outside its parameter domain).
+    fn invalid(&self) -> CostParts {
+        CostParts {
+            fitness: f64::INFINITY,
+            guub_penalty: 0.0,
+            guub_weight: self.guub_weight,
+            spectral_abscissa: None,
+            constraint_violated: false,
+            cost: f64::INFINITY,
+        }
+    }
+
+    /// Every part of the cost of a valid candidate `x` whose simulated fitness is `fitness`.
+    pub fn parts_from_fitness(&self, x: &[f64], fitness: f64) -> CostParts {
         let guub_penalty = match linear_controller(self.kind, x) {
             Controller::Rtdc(g) => guub::evaluate(&g, &self.guub).map_or(f64::MAX, |r| r.penalty),
             Controller::Rc(_) => 0.0,
@@ -232,6 +256,12 @@ impl<'a> TuningObjective<'a> {
     }
 }
 
+/// One candidate's inputs and output slot in the second pass of `cost_bulk`.
+type FinishItem<'a> = (
+    &'a [f64],
+    (&'a Option<ControllerSpec>, (&'a f64, &'a mut f64)),
+);
+
 impl Objective for TuningObjective<'_> {
     fn bounds(&self) -> &Bounds {
         &self.bounds
@@ -242,22 +272,64 @@ impl Objective for TuningObjective<'_> {
         self.parts(&mut ws, x).cost
     }
 
+    /// Simulates the candidates in SIMD lanes ([`Evaluator::fitness_batch`], chunks spread over
+    /// the rayon pool when `par` is `Rayon`), then adds the GUUB penalty and the stability
+    /// constraint per candidate. Equal to `cost` candidate for candidate.
     fn cost_bulk(&self, xs: &[f64], out: &mut [f64], par: Parallelism) {
         let d = self.dim();
-        match par {
-            Parallelism::Sequential => {
-                let mut ws = self.evaluator.workspace();
-                for (x, o) in xs.chunks_exact(d).zip(out.iter_mut()) {
-                    *o = self.parts(&mut ws, x).cost;
+        let specs: Vec<Option<ControllerSpec>> =
+            xs.chunks_exact(d).map(|x| self.kind.spec(x).ok()).collect();
+        let fitness = |chunk: &[Option<ControllerSpec>], fit: &mut [f64]| {
+            let valid: Vec<ControllerSpec> = chunk.iter().flatten().copied().collect();
+            let mut f = vec![f64::INFINITY; valid.len()];
+            let mut ws = self.evaluator.workspace();
+            // The width was checked by `with_lanes`; should it fail anyway, the scalar driver
+            // gives the same values.
+            if self
+                .evaluator
+                .fitness_batch(&mut ws, &valid, &mut f, self.lanes)
+                .is_err()
+            {
+                for (s, o) in valid.iter().zip(f.iter_mut()) {
+                    *o = self.evaluator.fitness_of(&mut ws, s);
                 }
             }
+            let mut it = f.into_iter();
+            for (s, o) in chunk.iter().zip(fit.iter_mut()) {
+                *o = match s {
+                    Some(_) => it.next().unwrap_or(f64::INFINITY),
+                    None => f64::INFINITY,
+                };
+            }
+        };
+        let mut fit = vec![f64::INFINITY; specs.len()];
+        let finish = |(x, (s, (f, o))): FinishItem<'_>| {
+            *o = match s {
+                Some(_) => self.parts_from_fitness(x, *f).cost,
+                None => self.invalid().cost,
+            };
+        };
+        match par {
+            Parallelism::Sequential => {
+                fitness(&specs, &mut fit);
+                xs.chunks_exact(d)
+                    .zip(specs.iter().zip(fit.iter().zip(out.iter_mut())))
+                    .for_each(finish);
+            }
             Parallelism::Rayon => {
+                // Enough chunks for work stealing to even out early stops, each long enough to
+                // keep the lanes busy.
+                let chunk = specs
+                    .len()
+                    .div_ceil(8 * rayon::current_num_threads())
+                    .max(32);
+                specs
+                    .par_chunks(chunk)
+                    .zip(fit.par_chunks_mut(chunk))
+                    .for_each(|(c, f)| fitness(c, f));
                 xs.par_chunks_exact(d)
-                    .zip(out.par_iter_mut())
-                    .for_each_init(
-                        || self.evaluator.workspace(),
-                        |ws, (x, o)| *o = self.parts(ws, x).cost,
-                    );
+                    .zip(specs.par_iter().zip(fit.par_iter().zip(out.par_iter_mut())))
+                    .for_each(finish);
             }
         }
     }

@@ -1,0 +1,46 @@
+//! Finds candidates whose lane-batched fitness differs from the scalar driver's (a debugging aid):
+//! `cargo run -p tautline-control --release --example lanes_diff [scenario] [kind] [n]`.
+
+use tautline_control::{ControllerKind, EvalOptions, Evaluator, LaneWidth};
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let scenario = args.get(1).map_or("table2", String::as_str);
+    let kind = ControllerKind::parse(args.get(2).map_or("rc", String::as_str)).expect("kind");
+    let n: usize = args.get(3).and_then(|a| a.parse().ok()).unwrap_or(2000);
+    let sc = tautline_model::fixtures::load_scenario(scenario).expect("scenario");
+    let ev = Evaluator::new(&sc, EvalOptions::default()).expect("evaluator");
+    let mut ws = ev.workspace();
+    let hi: &[f64] = match kind {
+        ControllerKind::Rtdc => &[100.0, 100.0, 100.0, 1000.0],
+        ControllerKind::Rc => &[100.0, 100.0, 100.0, 100.0, 1.0],
+    };
+    let mut state = 12345u64;
+    let mut next = || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let specs: Vec<_> = (0..n)
+        .map(|_| {
+            kind.spec(&hi.iter().map(|b| b * next()).collect::<Vec<_>>())
+                .expect("spec")
+        })
+        .collect();
+    let want: Vec<f64> = specs.iter().map(|s| ev.fitness_of(&mut ws, s)).collect();
+    let mut got = vec![0.0; n];
+    let width = LaneWidth::parse(args.get(4).map_or("auto", String::as_str)).expect("width");
+    ev.fitness_batch(&mut ws, &specs, &mut got, width)
+        .expect("batch");
+    let mut bad = 0;
+    for j in 0..n {
+        if got[j] != want[j] {
+            bad += 1;
+            if bad <= 10 {
+                println!("{j}: {:?} batch {} scalar {}", specs[j], got[j], want[j]);
+            }
+        }
+    }
+    println!("{bad} of {n} differ");
+}

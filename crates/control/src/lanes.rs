@@ -1,0 +1,874 @@
+//! Lane-batched fitness: many candidates of one controller simulated in lockstep SIMD lanes.
+//!
+//! [`Evaluator::fitness_batch`] computes, for a slice of controller specs, exactly the fitness
+//! [`Evaluator::fitness_of`] returns for each: the same closed loop (plant (4), RTDC (8)/(12) or
+//! RC, cable limit as anti-windup, the fitness observer with its early stop) integrated with the
+//! same ETDRK4/RK4 step, operation for operation, so every lane gives the scalar driver's value
+//! (tested to be equal as numbers, see `tests/lanes.rs`). The SIMD width is chosen at run time
+//! ([`LaneWidth::Auto`]: 8 f64 lanes with AVX-512, 4 with AVX2, 1 otherwise) through `pulp`.
+//!
+//! Lanes do not wait for each other: a lane whose run fails (error bound, divergence) or
+//! completes hands in its result and takes the next candidate at once, so early stopping saves
+//! time in a batch too. Each lane keeps its own step index: the signal table is gathered per lane;
+//! the delay line is one ring buffer of lane vectors indexed by the batch's global step, so every
+//! lane's delayed reads sit in the same slot and need no gather. A lane reads only nodes it wrote
+//! itself (reads before its own `t = 0` take the zero history), so a refilled lane needs no
+//! clearing.
+//!
+//! The kernel applies when the simulation has the regular step shape
+//! ([`tautline_dynamics::Simulation::lane_plan`]: RK4, continuous controller model, delays on the
+//! grid), the drag is the signed form, and the controller is the RTDC or a non-algebraic RC
+//! (`K2 >= K2_ALGEBRAIC_S`); every other candidate goes through the scalar driver, so
+//! `fitness_batch` always returns the scalar values.
+
+use pulp::{Simd, WithSimd, bytemuck};
+use serde::{Deserialize, Serialize};
+use tautline_dynamics::{EtdCoefficients, LanePlan, Simulation};
+use tautline_model::drag::DragForm;
+
+use crate::controllers::{Rc, Rtdc};
+use crate::error::ControlError;
+use crate::eval::Evaluator;
+use crate::metrics::FitnessConstants;
+use crate::params::ControllerSpec;
+
+/// The SIMD width of the lane-batched evaluation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum LaneWidth {
+    /// The widest this CPU supports (AVX-512: 8 lanes, AVX2: 4, else 1).
+    #[default]
+    Auto,
+    /// One lane (the same kernel without SIMD).
+    Scalar,
+    /// 4 f64 lanes (x86-64-v3: AVX2 + FMA; FMA is never used, so results match the scalar path).
+    Avx2,
+    /// 8 f64 lanes (x86-64-v4: AVX-512).
+    Avx512,
+}
+
+impl LaneWidth {
+    /// Parses `auto`, `scalar`, `avx2`, `avx512`.
+    pub fn parse(text: &str) -> Result<Self, ControlError> {
+        match text {
+            "auto" => Ok(Self::Auto),
+            "scalar" => Ok(Self::Scalar),
+            "avx2" => Ok(Self::Avx2),
+            "avx512" => Ok(Self::Avx512),
+            _ => Err(ControlError::UnknownLaneWidth {
+                name: text.to_string(),
+            }),
+        }
+    }
+
+    /// The name `parse` accepts.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Auto => "auto",
+            Self::Scalar => "scalar",
+            Self::Avx2 => "avx2",
+            Self::Avx512 => "avx512",
+        }
+    }
+
+    /// Lanes this width runs on this CPU (`Auto` resolved), or an error naming the width when the
+    /// CPU lacks the instructions.
+    pub fn lanes(self) -> Result<usize, ControlError> {
+        Ok(match self.resolve()? {
+            Resolved::Scalar => 1,
+            #[cfg(target_arch = "x86_64")]
+            Resolved::V3(_) => 4,
+            #[cfg(target_arch = "x86_64")]
+            Resolved::V4(_) => 8,
+        })
+    }
+
+    fn resolve(self) -> Result<Resolved, ControlError> {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use pulp::x86::{V3, V4};
+            let unavailable = |w: LaneWidth| ControlError::LaneWidthUnavailable { width: w.name() };
+            match self {
+                Self::Auto => Ok(match (V4::try_new(), V3::try_new()) {
+                    (Some(v4), _) => Resolved::V4(v4),
+                    (None, Some(v3)) => Resolved::V3(v3),
+                    _ => Resolved::Scalar,
+                }),
+                Self::Scalar => Ok(Resolved::Scalar),
+                Self::Avx2 => V3::try_new()
+                    .map(Resolved::V3)
+                    .ok_or_else(|| unavailable(self)),
+                Self::Avx512 => V4::try_new()
+                    .map(Resolved::V4)
+                    .ok_or_else(|| unavailable(self)),
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        match self {
+            Self::Auto | Self::Scalar => Ok(Resolved::Scalar),
+            _ => Err(ControlError::LaneWidthUnavailable { width: self.name() }),
+        }
+    }
+}
+
+#[derive(Clone, Copy)]
+enum Resolved {
+    Scalar,
+    #[cfg(target_arch = "x86_64")]
+    V3(pulp::x86::V3),
+    #[cfg(target_arch = "x86_64")]
+    V4(pulp::x86::V4),
+}
+
+impl Resolved {
+    fn run<Op: WithSimd>(self, op: Op) -> Op::Output {
+        match self {
+            Resolved::Scalar => Simd::vectorize(pulp::Scalar::new(), op),
+            #[cfg(target_arch = "x86_64")]
+            Resolved::V3(s) => Simd::vectorize(s, op),
+            #[cfg(target_arch = "x86_64")]
+            Resolved::V4(s) => Simd::vectorize(s, op),
+        }
+    }
+}
+
+/// What a batch did, for benchmarks and reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct BatchStats {
+    /// SIMD lanes used (0 when no candidate took the lane path).
+    pub lanes: usize,
+    /// Candidates simulated in lanes.
+    pub lane_candidates: usize,
+    /// Candidates that went through the scalar driver instead.
+    pub scalar_candidates: usize,
+    /// Lane steps taken (`lanes x` batch steps): the work including idle lanes at the tail.
+    pub lane_steps: u64,
+    /// Candidate steps simulated (useful work).
+    pub candidate_steps: u64,
+}
+
+/// The most lanes of any width (AVX-512).
+const MAX_LANES: usize = 8;
+
+/// Scenario data shared by every lane.
+#[derive(Clone, Copy)]
+struct Shared<'a> {
+    plan: LanePlan,
+    /// `[g, d]` at stage-grid point `2 n + k`.
+    gd: &'a [[f64; 2]],
+    neg_c: f64,
+    lo: f64,
+    hi: f64,
+    setpoint_m: f64,
+    y0: [f64; 2],
+    fit: FitnessConstants,
+}
+
+/// One candidate's controller, as the lane kernel consumes it: the precomputed constants of
+/// [`Rtdc`] or [`Rc`] (identical values, so identical arithmetic).
+trait LaneLaw: Copy + Send + Sync {
+    /// Per-lane constants, in the order `set_lane` writes them.
+    const N: usize;
+    /// The constants of this candidate.
+    fn constants(&self) -> [f64; 8];
+    /// The filter's decay rate `a` (1/s).
+    fn rate(&self) -> f64;
+    /// The filter's rate blend weight.
+    fn rate_weight(&self) -> f64;
+
+    /// `(e, du)`: the controller right-hand side (`I' = e`, `u'` frozen at a bound).
+    #[allow(clippy::too_many_arguments)]
+    fn rhs<S: Simd>(
+        s: S,
+        k: &[S::f64s; 8],
+        c: &Consts<S>,
+        x: S::f64s,
+        v: S::f64s,
+        i: S::f64s,
+        u: S::f64s,
+        w: S::f64s,
+    ) -> (S::f64s, S::f64s);
+
+    /// The slow-manifold rate of the filter output (see [`crate::exact_rate_weight`]).
+    #[allow(clippy::too_many_arguments)]
+    fn slow_rate<S: Simd>(
+        s: S,
+        k: &[S::f64s; 8],
+        c: &Consts<S>,
+        x: S::f64s,
+        v: S::f64s,
+        dv: S::f64s,
+        dw: S::f64s,
+    ) -> S::f64s;
+}
+
+/// Splatted scalars of the kernel.
+#[derive(Clone, Copy)]
+struct Consts<S: Simd> {
+    zero: S::f64s,
+    one: S::f64s,
+    two: S::f64s,
+    lo: S::f64s,
+    hi: S::f64s,
+    sp: S::f64s,
+}
+
+#[inline(always)]
+fn clamp<S: Simd>(s: S, c: &Consts<S>, u: S::f64s) -> S::f64s {
+    // f64::clamp: below lo -> lo, then above hi -> hi.
+    let x = s.select_f64s(s.less_than_f64s(u, c.lo), c.lo, u);
+    s.select_f64s(s.greater_than_f64s(x, c.hi), c.hi, x)
+}
+
+/// [`crate::InputLimit::freeze`].
+#[inline(always)]
+fn freeze<S: Simd>(s: S, c: &Consts<S>, u: S::f64s, du: S::f64s) -> S::f64s {
+    let up = s.and_m64s(
+        s.greater_than_or_equal_f64s(u, c.hi),
+        s.greater_than_f64s(du, c.zero),
+    );
+    let down = s.and_m64s(
+        s.less_than_or_equal_f64s(u, c.lo),
+        s.less_than_f64s(du, c.zero),
+    );
+    s.select_f64s(s.or_m64s(up, down), c.zero, du)
+}
+
+/// RTDC constants: alpha, beta, gamma, -gamma, K, K/(gamma + K).
+impl LaneLaw for Rtdc {
+    const N: usize = 6;
+    fn constants(&self) -> [f64; 8] {
+        let a = self.gamma + self.k;
+        [
+            self.alpha,
+            self.beta,
+            self.gamma,
+            -self.gamma,
+            self.k,
+            self.k / a,
+            0.0,
+            0.0,
+        ]
+    }
+    fn rate(&self) -> f64 {
+        self.gamma + self.k
+    }
+    fn rate_weight(&self) -> f64 {
+        self.rate_weight
+    }
+    #[inline(always)]
+    fn rhs<S: Simd>(
+        s: S,
+        k: &[S::f64s; 8],
+        c: &Consts<S>,
+        x: S::f64s,
+        v: S::f64s,
+        i: S::f64s,
+        u: S::f64s,
+        w: S::f64s,
+    ) -> (S::f64s, S::f64s) {
+        // Rtdc::rhs: e = x_d - x; lambda = ((-v + alpha e) + beta I) - gamma W - u (eq. (8));
+        // u' = (-gamma) u + K lambda (eq. (12)).
+        let e = s.sub_f64s(c.sp, x);
+        let drive = s.sub_f64s(
+            s.add_f64s(
+                s.add_f64s(s.neg_f64s(v), s.mul_f64s(k[0], e)),
+                s.mul_f64s(k[1], i),
+            ),
+            s.mul_f64s(k[2], w),
+        );
+        let lambda = s.sub_f64s(drive, u);
+        let du = s.add_f64s(s.mul_f64s(k[3], u), s.mul_f64s(k[4], lambda));
+        (e, freeze(s, c, u, du))
+    }
+    #[inline(always)]
+    fn slow_rate<S: Simd>(
+        s: S,
+        k: &[S::f64s; 8],
+        c: &Consts<S>,
+        x: S::f64s,
+        v: S::f64s,
+        dv: S::f64s,
+        dw: S::f64s,
+    ) -> S::f64s {
+        // (((-v') - alpha v) + beta e) - gamma W', times K/(gamma + K).
+        let e = s.sub_f64s(c.sp, x);
+        let dm = s.sub_f64s(
+            s.add_f64s(
+                s.sub_f64s(s.neg_f64s(dv), s.mul_f64s(k[0], v)),
+                s.mul_f64s(k[1], e),
+            ),
+            s.mul_f64s(k[2], dw),
+        );
+        s.mul_f64s(k[5], dm)
+    }
+}
+
+/// RC constants: -Kd, Kp, Ki, K1, 1/K2.
+impl LaneLaw for Rc {
+    const N: usize = 5;
+    fn constants(&self) -> [f64; 8] {
+        [
+            -self.kd,
+            self.kp,
+            self.ki,
+            self.k1,
+            self.inv_k2,
+            0.0,
+            0.0,
+            0.0,
+        ]
+    }
+    fn rate(&self) -> f64 {
+        self.inv_k2
+    }
+    fn rate_weight(&self) -> f64 {
+        self.rate_weight
+    }
+    #[inline(always)]
+    fn rhs<S: Simd>(
+        s: S,
+        k: &[S::f64s; 8],
+        c: &Consts<S>,
+        x: S::f64s,
+        v: S::f64s,
+        i: S::f64s,
+        u: S::f64s,
+        _w: S::f64s,
+    ) -> (S::f64s, S::f64s) {
+        // Rc::rhs: u' = (K1 (((-Kd) v + Kp e) + Ki I) - u) / K2.
+        let e = s.sub_f64s(c.sp, x);
+        let drive = s.mul_f64s(
+            k[3],
+            s.add_f64s(
+                s.add_f64s(s.mul_f64s(k[0], v), s.mul_f64s(k[1], e)),
+                s.mul_f64s(k[2], i),
+            ),
+        );
+        let du = s.mul_f64s(s.sub_f64s(drive, u), k[4]);
+        (e, freeze(s, c, u, du))
+    }
+    #[inline(always)]
+    fn slow_rate<S: Simd>(
+        s: S,
+        k: &[S::f64s; 8],
+        c: &Consts<S>,
+        x: S::f64s,
+        v: S::f64s,
+        dv: S::f64s,
+        _dw: S::f64s,
+    ) -> S::f64s {
+        // K1 ((((-Kd) v') - Kp v) + Ki e).
+        let e = s.sub_f64s(c.sp, x);
+        s.mul_f64s(
+            k[3],
+            s.add_f64s(
+                s.sub_f64s(s.mul_f64s(k[0], dv), s.mul_f64s(k[1], v)),
+                s.mul_f64s(k[2], e),
+            ),
+        )
+    }
+}
+
+/// One lane-batched run over `laws` (results into `out`, same order).
+struct Kernel<'a, L: LaneLaw> {
+    shared: Shared<'a>,
+    laws: &'a [L],
+    out: &'a mut [f64],
+}
+
+#[inline(always)]
+fn set<S: Simd>(v: &mut S::f64s, lane: usize, x: f64) {
+    bytemuck::cast_slice_mut::<S::f64s, f64>(core::slice::from_mut(v))[lane] = x;
+}
+
+#[inline(always)]
+fn get<S: Simd>(v: &S::f64s, lane: usize) -> f64 {
+    bytemuck::cast_slice::<S::f64s, f64>(core::slice::from_ref(v))[lane]
+}
+
+/// The Hermite read at a step's midpoint: `(w0 u_a + w1 u_b) + (w2 du_a + w3 du_b)`, `b = a + 1`.
+#[inline(always)]
+fn hermite_mid<S: Simd>(
+    s: S,
+    mw: &[S::f64s; 4],
+    ub: &[S::f64s],
+    dub: &[S::f64s],
+    a: usize,
+    mask: usize,
+) -> S::f64s {
+    let b = (a + 1) & mask;
+    s.add_f64s(
+        s.add_f64s(s.mul_f64s(mw[0], ub[a]), s.mul_f64s(mw[1], ub[b])),
+        s.add_f64s(s.mul_f64s(mw[2], dub[a]), s.mul_f64s(mw[3], dub[b])),
+    )
+}
+
+/// RK4's stage sum `(k1 + 2 (k2 + k3)) + k4`.
+#[inline(always)]
+fn comb<S: Simd>(s: S, two: S::f64s, a: S::f64s, b: S::f64s, c: S::f64s, d: S::f64s) -> S::f64s {
+    s.add_f64s(s.add_f64s(a, s.mul_f64s(two, s.add_f64s(b, c))), d)
+}
+
+/// Per-lane ETD coefficients of the filter state `u` (state `I` has rate 0: classic RK4 weights).
+#[derive(Clone, Copy)]
+struct EtdV<S: Simd> {
+    e: S::f64s,
+    e2: S::f64s,
+    q: S::f64s,
+    f1: S::f64s,
+    f2x2: S::f64s,
+    f3: S::f64s,
+    rate: S::f64s,
+    wt: S::f64s,
+    one_minus_wt: S::f64s,
+}
+
+impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
+    type Output = BatchStats;
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, s: S) -> BatchStats {
+        let Kernel { shared, laws, out } = self;
+        let lanes = S::F64_LANES;
+        let p = shared.plan;
+        let h = p.h_s;
+        let cap = p.capacity;
+        let mask = cap - 1;
+        let (rt, rm) = (p.tau_steps, p.tau_max_steps);
+        let last = p.n_steps - 1;
+        let z = s.splat_f64s(0.0);
+        let c = Consts::<S> {
+            zero: z,
+            one: s.splat_f64s(1.0),
+            two: s.splat_f64s(2.0),
+            lo: s.splat_f64s(shared.lo),
+            hi: s.splat_f64s(shared.hi),
+            sp: s.splat_f64s(shared.setpoint_m),
+        };
+        let plain = EtdCoefficients::plain(h);
+        let (q0, f1_0, f2x2_0, f3_0) = (
+            s.splat_f64s(plain.q),
+            s.splat_f64s(plain.f1),
+            s.splat_f64s(plain.f2x2),
+            s.splat_f64s(plain.f3),
+        );
+        let hh = 0.5 * h;
+        let (hv, hhv, s6) = (s.splat_f64s(h), s.splat_f64s(hh), s.splat_f64s(h / 6.0));
+        let neg_c = s.splat_f64s(shared.neg_c);
+        let mw = p.mid_weights.map(|x| s.splat_f64s(x));
+        let (nh_t, nh_m) = (s.splat_f64s(rt as f64), s.splat_f64s(rm as f64));
+        let n_end = s.splat_f64s(p.n_steps as f64);
+        let qb = s.splat_f64s(p.divergence_bound);
+        let eb = s.splat_f64s(shared.fit.e_bound_m);
+        let ke = s.splat_f64s(shared.fit.k_e);
+
+        let mut ub = vec![z; cap];
+        let mut dub = vec![z; cap];
+        let mut k = [z; 8];
+        let mut etd = EtdV::<S> {
+            e: z,
+            e2: z,
+            q: z,
+            f1: z,
+            f2x2: z,
+            f3: z,
+            rate: z,
+            wt: z,
+            one_minus_wt: z,
+        };
+        let (mut x, mut v, mut i, mut u, mut w) = (z, z, z, z, z);
+        let (mut ud0, mut um0, mut sum, mut nf, mut active) = (z, z, z, z, z);
+        let (mut g0, mut d0) = (z, z);
+        let gd0 = shared.gd[0];
+        let mut start = [0usize; MAX_LANES];
+        let mut cand = [usize::MAX; MAX_LANES];
+        let mut next = 0usize;
+        let mut stats = BatchStats {
+            lanes,
+            ..BatchStats::default()
+        };
+        let fit = shared.fit;
+        let y0 = shared.y0;
+        // u(0) = clamp(0) (f64::clamp's rule): the commanded input of a zero filter state.
+        let u0 = if 0.0 < shared.lo {
+            shared.lo
+        } else if 0.0 > shared.hi {
+            shared.hi
+        } else {
+            0.0
+        };
+        let init_ok = y0
+            .iter()
+            .chain([0.0, 0.0, u0].iter())
+            .all(|v| v.is_finite() && v.abs() <= p.divergence_bound);
+        let e0 = shared.setpoint_m - y0[0];
+        let fails0 = e0.is_nan() || e0.abs() > fit.e_bound_m;
+
+        // Puts the next candidate that needs a simulation into `lane` at global step `g`; marks the
+        // lane idle when none is left. Candidates failing at t = 0 are scored on the spot.
+        macro_rules! refill {
+            ($lane:expr, $g:expr) => {{
+                let l = $lane;
+                let g = $g;
+                let mut placed = false;
+                while next < laws.len() {
+                    let j = next;
+                    next += 1;
+                    if !init_ok || fails0 {
+                        out[j] = fit.failed(0.0);
+                        continue;
+                    }
+                    let law = laws[j];
+                    let kc = law.constants();
+                    for (m, kv) in k.iter_mut().enumerate().take(L::N) {
+                        set::<S>(kv, l, kc[m]);
+                    }
+                    let a = law.rate();
+                    let ec = if a != 0.0 {
+                        EtdCoefficients::new(a, h)
+                    } else {
+                        plain
+                    };
+                    set::<S>(&mut etd.e, l, ec.e);
+                    set::<S>(&mut etd.e2, l, ec.e2);
+                    set::<S>(&mut etd.q, l, ec.q);
+                    set::<S>(&mut etd.f1, l, ec.f1);
+                    set::<S>(&mut etd.f2x2, l, ec.f2x2);
+                    set::<S>(&mut etd.f3, l, ec.f3);
+                    set::<S>(&mut etd.rate, l, a);
+                    let wt = law.rate_weight();
+                    set::<S>(&mut etd.wt, l, wt);
+                    set::<S>(&mut etd.one_minus_wt, l, 1.0 - wt);
+                    set::<S>(&mut x, l, y0[0]);
+                    set::<S>(&mut v, l, y0[1]);
+                    set::<S>(&mut i, l, 0.0);
+                    set::<S>(&mut u, l, 0.0);
+                    set::<S>(&mut w, l, 0.0);
+                    set::<S>(&mut ud0, l, 0.0);
+                    set::<S>(&mut um0, l, 0.0);
+                    set::<S>(&mut sum, l, 0.0);
+                    set::<S>(&mut nf, l, 0.0);
+                    set::<S>(&mut g0, l, gd0[0]);
+                    set::<S>(&mut d0, l, gd0[1]);
+                    set::<S>(&mut active, l, 1.0);
+                    set::<S>(&mut ub[g & mask], l, u0);
+                    set::<S>(&mut dub[g & mask], l, 0.0);
+                    start[l] = g;
+                    cand[l] = j;
+                    stats.lane_candidates += 1;
+                    placed = true;
+                    break;
+                }
+                if !placed {
+                    set::<S>(&mut active, l, 0.0);
+                    cand[l] = usize::MAX;
+                }
+            }};
+        }
+
+        for l in 0..lanes {
+            refill!(l, 0usize);
+        }
+        let mut g = 0usize;
+        let mut n_active = cand[..lanes].iter().filter(|c| **c != usize::MAX).count();
+        let mut stage = [[0.0f64; MAX_LANES]; 4];
+        while n_active > 0 {
+            // Signals at the middle and end of each lane's own step (the start is the previous
+            // end), gathered per lane.
+            for l in 0..lanes {
+                let n = g.wrapping_sub(start[l]).min(last);
+                let row = &shared.gd[2 * n + 1..2 * n + 3];
+                stage[0][l] = row[0][0];
+                stage[1][l] = row[0][1];
+                stage[2][l] = row[1][0];
+                stage[3][l] = row[1][1];
+            }
+            let [gm, dm, g1, d1] = stage.map(|a| S::as_simd_f64s(&a[..lanes]).0[0]);
+
+            // Stage 1 (t_n): Plant::rhs, Controller::rhs, output, N = u' + a u, W' = u - u(t - tau_max).
+            let dv1 = s.add_f64s(
+                s.add_f64s(
+                    s.mul_f64s(s.mul_f64s(neg_c, v), s.abs_f64s(v)),
+                    s.mul_f64s(g0, ud0),
+                ),
+                d0,
+            );
+            let (e1, du1) = L::rhs(s, &k, &c, x, v, i, u, w);
+            let uo1 = clamp(s, &c, u);
+            let n1 = s.add_f64s(du1, s.mul_f64s(etd.rate, u));
+            let dw1 = s.sub_f64s(uo1, um0);
+            // Controller::output_rate: the Hermite derivative stored at node n.
+            let blend = freeze(
+                s,
+                &c,
+                u,
+                s.add_f64s(
+                    s.mul_f64s(etd.wt, du1),
+                    s.mul_f64s(etd.one_minus_wt, L::slow_rate(s, &k, &c, x, v, dv1, dw1)),
+                ),
+            );
+            let rate1 = s.select_f64s(s.equal_f64s(etd.wt, c.one), du1, blend);
+            let outside = s.or_m64s(s.greater_than_f64s(u, c.hi), s.less_than_f64s(u, c.lo));
+            dub[g & mask] = s.select_f64s(outside, z, rate1);
+
+            // Delayed reads at the middle (Hermite) and the end (node) of the step; zero before
+            // the lane's own t = 0.
+            let hist_t = s.less_than_f64s(nf, nh_t);
+            let hist_m = s.less_than_f64s(nf, nh_m);
+            let udm = s.select_f64s(
+                hist_t,
+                z,
+                hermite_mid(s, &mw, &ub, &dub, g.wrapping_sub(rt) & mask, mask),
+            );
+            let umm = s.select_f64s(
+                hist_m,
+                z,
+                hermite_mid(s, &mw, &ub, &dub, g.wrapping_sub(rm) & mask, mask),
+            );
+            let node_t = ub[(g + 1).wrapping_sub(rt) & mask];
+            let node_m = ub[(g + 1).wrapping_sub(rm) & mask];
+            let ude = s.select_f64s(hist_t, z, node_t);
+            let ume = s.select_f64s(hist_m, z, node_m);
+
+            // Stage 2 (t_n + h/2).
+            let xa = s.add_f64s(x, s.mul_f64s(hhv, v));
+            let va = s.add_f64s(v, s.mul_f64s(hhv, dv1));
+            let ia = s.add_f64s(i, s.mul_f64s(q0, e1));
+            let ua = s.add_f64s(s.mul_f64s(etd.e2, u), s.mul_f64s(etd.q, n1));
+            let wa = s.add_f64s(w, s.mul_f64s(hhv, dw1));
+            let dv2 = s.add_f64s(
+                s.add_f64s(
+                    s.mul_f64s(s.mul_f64s(neg_c, va), s.abs_f64s(va)),
+                    s.mul_f64s(gm, udm),
+                ),
+                dm,
+            );
+            let (e2, du2) = L::rhs(s, &k, &c, xa, va, ia, ua, wa);
+            let n2 = s.add_f64s(du2, s.mul_f64s(etd.rate, ua));
+            let dw2 = s.sub_f64s(clamp(s, &c, ua), umm);
+
+            // Stage 3 (t_n + h/2).
+            let xb = s.add_f64s(x, s.mul_f64s(hhv, va));
+            let vb = s.add_f64s(v, s.mul_f64s(hhv, dv2));
+            let ib = s.add_f64s(i, s.mul_f64s(q0, e2));
+            let ubb = s.add_f64s(s.mul_f64s(etd.e2, u), s.mul_f64s(etd.q, n2));
+            let wb = s.add_f64s(w, s.mul_f64s(hhv, dw2));
+            let dv3 = s.add_f64s(
+                s.add_f64s(
+                    s.mul_f64s(s.mul_f64s(neg_c, vb), s.abs_f64s(vb)),
+                    s.mul_f64s(gm, udm),
+                ),
+                dm,
+            );
+            let (e3, du3) = L::rhs(s, &k, &c, xb, vb, ib, ubb, wb);
+            let n3 = s.add_f64s(du3, s.mul_f64s(etd.rate, ubb));
+            let dw3 = s.sub_f64s(clamp(s, &c, ubb), umm);
+
+            // Stage 4 (t_n + h).
+            let xc = s.add_f64s(x, s.mul_f64s(hv, vb));
+            let vc = s.add_f64s(v, s.mul_f64s(hv, dv3));
+            let ic = s.add_f64s(ia, s.mul_f64s(q0, s.sub_f64s(s.mul_f64s(c.two, e3), e1)));
+            let uc = s.add_f64s(
+                s.mul_f64s(etd.e2, ua),
+                s.mul_f64s(etd.q, s.sub_f64s(s.mul_f64s(c.two, n3), n1)),
+            );
+            let wc = s.add_f64s(w, s.mul_f64s(hv, dw3));
+            let dv4 = s.add_f64s(
+                s.add_f64s(
+                    s.mul_f64s(s.mul_f64s(neg_c, vc), s.abs_f64s(vc)),
+                    s.mul_f64s(g1, ude),
+                ),
+                d1,
+            );
+            let (e4, du4) = L::rhs(s, &k, &c, xc, vc, ic, uc, wc);
+            let n4 = s.add_f64s(du4, s.mul_f64s(etd.rate, uc));
+            let dw4 = s.sub_f64s(clamp(s, &c, uc), ume);
+
+            // Combination: RK4 for x, v, W; ETDRK4 for I (rate 0) and u.
+            x = s.add_f64s(x, s.mul_f64s(s6, comb(s, c.two, v, va, vb, vc)));
+            v = s.add_f64s(v, s.mul_f64s(s6, comb(s, c.two, dv1, dv2, dv3, dv4)));
+            w = s.add_f64s(w, s.mul_f64s(s6, comb(s, c.two, dw1, dw2, dw3, dw4)));
+            i = s.add_f64s(
+                s.add_f64s(
+                    s.add_f64s(i, s.mul_f64s(f1_0, e1)),
+                    s.mul_f64s(f2x2_0, s.add_f64s(e2, e3)),
+                ),
+                s.mul_f64s(f3_0, e4),
+            );
+            let un = s.add_f64s(
+                s.add_f64s(
+                    s.add_f64s(s.mul_f64s(etd.e, u), s.mul_f64s(etd.f1, n1)),
+                    s.mul_f64s(etd.f2x2, s.add_f64s(n2, n3)),
+                ),
+                s.mul_f64s(etd.f3, n4),
+            );
+            // Controller::project (anti-windup clamp); the commanded input is the clamped state.
+            u = clamp(s, &c, un);
+
+            // The driver's divergence test, the push, the next step's start reads, the observer.
+            let quick = s.add_f64s(
+                s.add_f64s(
+                    s.add_f64s(s.abs_f64s(x), s.abs_f64s(v)),
+                    s.add_f64s(s.abs_f64s(i), s.abs_f64s(u)),
+                ),
+                s.add_f64s(s.abs_f64s(w), s.abs_f64s(u)),
+            );
+            let quick_bad = s.not_m64s(s.less_than_or_equal_f64s(quick, qb));
+            ub[(g + 1) & mask] = u;
+            dub[(g + 1) & mask] = z;
+            let nf1 = s.add_f64s(nf, c.one);
+            ud0 = s.select_f64s(s.less_than_f64s(nf1, nh_t), z, node_t);
+            um0 = s.select_f64s(s.less_than_f64s(nf1, nh_m), z, node_m);
+            let e = s.sub_f64s(c.sp, x);
+            let ae = s.abs_f64s(e);
+            let e_bad = s.or_m64s(s.not_m64s(s.equal_f64s(e, e)), s.greater_than_f64s(ae, eb));
+            let t1 = s.mul_f64s(nf1, hv);
+            sum = s.add_f64s(sum, s.mul_f64s(s.mul_f64s(s.mul_f64s(ke, t1), e), e));
+            nf = nf1;
+            (g0, d0) = (g1, d1);
+            let done = s.equal_f64s(nf1, n_end);
+            let attention = s.and_m64s(
+                s.greater_than_f64s(active, z),
+                s.or_m64s(s.or_m64s(quick_bad, e_bad), done),
+            );
+            g += 1;
+            stats.lane_steps += lanes as u64;
+            if s.first_true_m64s(attention) < lanes {
+                for l in 0..lanes {
+                    if cand[l] == usize::MAX {
+                        continue;
+                    }
+                    let t1l = get::<S>(&t1, l);
+                    let vals = [
+                        get::<S>(&x, l),
+                        get::<S>(&v, l),
+                        get::<S>(&i, l),
+                        get::<S>(&u, l),
+                        get::<S>(&w, l),
+                    ];
+                    let diverged = vals
+                        .iter()
+                        .any(|a| !a.is_finite() || a.abs() > p.divergence_bound);
+                    let el = shared.setpoint_m - vals[0];
+                    let failed = diverged || el.is_nan() || el.abs() > fit.e_bound_m;
+                    let completed = get::<S>(&nf1, l) == p.n_steps as f64;
+                    if !(failed || completed) {
+                        continue;
+                    }
+                    out[cand[l]] = if failed {
+                        fit.failed(t1l)
+                    } else {
+                        get::<S>(&sum, l)
+                    };
+                    stats.candidate_steps += (g - start[l]) as u64;
+                    refill!(l, g);
+                    if cand[l] == usize::MAX {
+                        n_active -= 1;
+                    }
+                }
+            }
+        }
+        stats
+    }
+}
+
+impl Evaluator {
+    /// The fitness of every spec in `specs` into `out` (same order), lane-batched where the kernel
+    /// applies (see the [module docs](crate::lanes)) and through [`Evaluator::fitness_of`] on `ws`
+    /// otherwise. Equal, candidate for candidate, to [`Evaluator::fitness_of`]; allocates one
+    /// delay line of lane vectors per call.
+    pub fn fitness_batch(
+        &self,
+        ws: &mut Simulation,
+        specs: &[ControllerSpec],
+        out: &mut [f64],
+        width: LaneWidth,
+    ) -> Result<BatchStats, ControlError> {
+        if specs.len() != out.len() {
+            return Err(ControlError::BatchLength {
+                specs: specs.len(),
+                out: out.len(),
+            });
+        }
+        let resolved = width.resolve()?;
+        let (c_per_m, drag) = self.plant().drag_parts();
+        let plan = match (self.is_sampled(), drag, ws.lane_plan()) {
+            (false, DragForm::Signed, Some(p)) => Some(p),
+            _ => None,
+        };
+        let mut stats = BatchStats::default();
+        let Some(plan) = plan else {
+            for (s, o) in specs.iter().zip(out.iter_mut()) {
+                *o = self.fitness_of(ws, s);
+            }
+            stats.scalar_candidates = specs.len();
+            return Ok(stats);
+        };
+        let limit = self.limit();
+        let shared = Shared {
+            plan,
+            gd: self.plant().stage_table(),
+            neg_c: -c_per_m,
+            lo: limit.lo(),
+            hi: limit.hi(),
+            setpoint_m: self.metrics_setup().setpoint_m,
+            y0: self.initial_state(),
+            fit: self.metrics_setup().fitness,
+        };
+        let h = plan.h_s;
+        let sp = shared.setpoint_m;
+        let mut rtdc = Vec::new();
+        let mut rtdc_at = Vec::new();
+        let mut rc = Vec::new();
+        let mut rc_at = Vec::new();
+        for (j, spec) in specs.iter().enumerate() {
+            match spec {
+                ControllerSpec::Rtdc(p) => {
+                    rtdc.push(Rtdc::new(*p, sp, limit, h));
+                    rtdc_at.push(j);
+                }
+                ControllerSpec::Rc(p) if !p.is_algebraic() => {
+                    rc.push(Rc::new(*p, sp, limit, h));
+                    rc_at.push(j);
+                }
+                ControllerSpec::Rc(_) => {
+                    out[j] = self.fitness_of(ws, spec);
+                    stats.scalar_candidates += 1;
+                }
+            }
+        }
+        let mut buf = vec![0.0; rtdc.len().max(rc.len())];
+        let merge = |st: BatchStats, stats: &mut BatchStats| {
+            stats.lanes = stats.lanes.max(st.lanes);
+            stats.lane_candidates += st.lane_candidates;
+            stats.lane_steps += st.lane_steps;
+            stats.candidate_steps += st.candidate_steps;
+        };
+        if !rtdc.is_empty() {
+            let o = &mut buf[..rtdc.len()];
+            let st = resolved.run(Kernel {
+                shared,
+                laws: &rtdc,
+                out: o,
+            });
+            merge(st, &mut stats);
+            for (&j, &f) in rtdc_at.iter().zip(o.iter()) {
+                out[j] = f;
+            }
+        }
+        if !rc.is_empty() {
+            let o = &mut buf[..rc.len()];
+            let st = resolved.run(Kernel {
+                shared,
+                laws: &rc,
+                out: o,
+            });
+            merge(st, &mut stats);
+            for (&j, &f) in rc_at.iter().zip(o.iter()) {
+                out[j] = f;
+            }
+        }
+        Ok(stats)
+    }
+}

@@ -1,0 +1,157 @@
+//! The lane-batched fitness equals the scalar driver's, candidate for candidate, at every lane
+//! width this CPU has: same arithmetic in the same order, so the values are equal as numbers
+//! (the issue asks for 1e-12 relative; we hold the kernel to equality).
+
+use tautline_control::{ControllerKind, ControllerSpec, EvalOptions, Evaluator, LaneWidth};
+use tautline_model::fixtures::load_scenario;
+
+/// A deterministic spread of candidates over the tuner's boxes: uniform, log-uniform (small gains
+/// matter), the box corners and a few known gain sets.
+fn candidates(kind: ControllerKind, n: usize) -> Vec<ControllerSpec> {
+    let hi: &[f64] = match kind {
+        ControllerKind::Rtdc => &[100.0, 100.0, 100.0, 1000.0],
+        ControllerKind::Rc => &[100.0, 100.0, 100.0, 100.0, 1.0],
+    };
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut out = Vec::new();
+    let known: &[&[f64]] = match kind {
+        ControllerKind::Rtdc => &[
+            &[5.0, 1.0, 1.0, 200.0],
+            &[0.0; 4],
+            &[100.0, 100.0, 100.0, 1000.0],
+        ],
+        ControllerKind::Rc => &[
+            &[1.0, 0.3, 1.0, 2.0, 0.01],
+            &[0.0, 0.0, 0.0, 0.0, 1.0],
+            &[100.0, 100.0, 100.0, 100.0, 1.0],
+        ],
+    };
+    for k in known {
+        out.push(kind.spec(k).unwrap());
+    }
+    while out.len() < n {
+        let v: Vec<f64> = if out.len() % 2 == 0 {
+            hi.iter()
+                .map(|&b| {
+                    let r = next();
+                    if next() < 0.5 {
+                        r * b
+                    } else {
+                        b * 10f64.powf(-6.0 * r)
+                    }
+                })
+                .collect()
+        } else {
+            // Around the first known (completing) gain set, within a factor 10 either way.
+            known[0]
+                .iter()
+                .zip(hi)
+                .map(|(&g, &b)| (g * 10f64.powf(2.0 * next() - 1.0)).min(b))
+                .collect()
+        };
+        out.push(kind.spec(&v).unwrap());
+    }
+    out
+}
+
+fn widths() -> Vec<LaneWidth> {
+    [
+        LaneWidth::Scalar,
+        LaneWidth::Avx2,
+        LaneWidth::Avx512,
+        LaneWidth::Auto,
+    ]
+    .into_iter()
+    .filter(|w| w.lanes().is_ok())
+    .collect()
+}
+
+#[test]
+fn batch_equals_scalar_driver_in_both_scenarios() {
+    for name in ["table2", "cable-20m"] {
+        let sc = load_scenario(name).unwrap();
+        let ev = Evaluator::new(&sc, EvalOptions::default()).unwrap();
+        let mut ws = ev.workspace();
+        assert!(ws.lane_plan().is_some(), "{name}: the kernel should apply");
+        for kind in [ControllerKind::Rtdc, ControllerKind::Rc] {
+            let specs = candidates(kind, 101);
+            let want: Vec<f64> = specs.iter().map(|s| ev.fitness_of(&mut ws, s)).collect();
+            let (mut failed, mut completed) = (0, 0);
+            for f in &want {
+                if *f >= 1000.0 {
+                    failed += 1
+                } else {
+                    completed += 1
+                }
+            }
+            assert!(
+                failed > 3 && completed > 3,
+                "{name} {kind:?}: a poor spread ({failed} failed, {completed} completed)"
+            );
+            for width in widths() {
+                let mut got = vec![f64::NAN; specs.len()];
+                let stats = ev.fitness_batch(&mut ws, &specs, &mut got, width).unwrap();
+                assert_eq!(stats.lane_candidates + stats.scalar_candidates, specs.len());
+                assert!(stats.lane_candidates > 0);
+                for (j, (g, w)) in got.iter().zip(&want).enumerate() {
+                    assert!(
+                        g == w,
+                        "{name} {kind:?} {width:?} candidate {j} {:?}: batch {g} vs scalar {w}",
+                        specs[j]
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn algebraic_rc_and_sampled_model_fall_back_to_the_scalar_driver() {
+    let sc = load_scenario("table2").unwrap();
+    let ev = Evaluator::new(&sc, EvalOptions::default()).unwrap();
+    let mut ws = ev.workspace();
+    let specs = vec![
+        ControllerKind::Rc.spec(&[1.0, 0.3, 1.0, 2.0, 0.0]).unwrap(),
+        ControllerKind::Rc
+            .spec(&[1.0, 0.3, 1.0, 2.0, 0.01])
+            .unwrap(),
+    ];
+    let mut got = vec![0.0; 2];
+    let st = ev
+        .fitness_batch(&mut ws, &specs, &mut got, LaneWidth::Auto)
+        .unwrap();
+    assert_eq!((st.scalar_candidates, st.lane_candidates), (1, 1));
+    for (g, s) in got.iter().zip(&specs) {
+        assert_eq!(*g, ev.fitness_of(&mut ws, s));
+    }
+    let ev = Evaluator::new(
+        &sc,
+        EvalOptions {
+            sampling_period_s: Some(0.01),
+            x0_m: None,
+        },
+    )
+    .unwrap();
+    let mut ws = ev.workspace();
+    let st = ev
+        .fitness_batch(&mut ws, &specs, &mut got, LaneWidth::Auto)
+        .unwrap();
+    assert_eq!((st.scalar_candidates, st.lane_candidates), (2, 0));
+    let mut short = vec![0.0; 1];
+    let err = ev
+        .fitness_batch(&mut ws, &specs, &mut short, LaneWidth::Auto)
+        .unwrap_err();
+    assert!(err.to_string().contains("2 specs but 1"), "{err}");
+    assert!(
+        LaneWidth::parse("avx3")
+            .unwrap_err()
+            .to_string()
+            .contains("avx3")
+    );
+}
