@@ -125,6 +125,9 @@ impl Controller<2, 2> for Rtdc {
         [0.0, self.gamma + self.k]
     }
 
+    /// `I` has no decay; `u` decays at `gamma + K`.
+    const DECAYING: [bool; 2] = [false, true];
+
     #[inline(always)]
     fn rhs(&self, _stage: Stage, y: &[f64; 2], xc: &[f64; 2], w: f64) -> [f64; 2] {
         let e = self.setpoint_m - y[0];
@@ -256,6 +259,9 @@ impl Controller<2, 2> for Rc {
     fn initial_state(&self, _y0: &[f64; 2]) -> [f64; 2] {
         [0.0, 0.0]
     }
+
+    /// `I` has no decay; `u` decays at `1/K2`.
+    const DECAYING: [bool; 2] = [false, true];
 
     fn decay_rates(&self) -> [f64; 2] {
         if self.algebraic {

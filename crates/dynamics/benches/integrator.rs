@@ -56,6 +56,7 @@ impl Controller<2, 2> for Rtdc {
     fn decay_rates(&self) -> [f64; 2] {
         [0.0, self.gamma + self.k]
     }
+    const DECAYING: [bool; 2] = [false, true];
     #[inline(always)]
     fn rhs(&self, _s: Stage, y: &[f64; 2], xc: &[f64; 2], w: f64) -> [f64; 2] {
         let e = -y[0];

@@ -179,6 +179,7 @@ impl SimSpec {
             plan_tau,
             plan_tau_max,
             n_hist_end: plan_tau.n_hist.max(plan_tau_max.n_hist),
+            end_is_next_start: plan_tau.end_is_next_start() && plan_tau_max.end_is_next_start(),
             buffer,
             breakpoints,
             bound: self.divergence_bound,
@@ -255,6 +256,14 @@ struct ReadPlan {
 }
 
 impl ReadPlan {
+    /// The read at the end of step n is the read at the start of step n + 1.
+    fn end_is_next_start(&self) -> bool {
+        self.fast
+            && self.offset[2] == self.offset[0] + 1
+            && self.weights[2] == self.weights[0]
+            && self.on_node[2] == self.on_node[0]
+    }
+
     fn new(delay: f64, h: f64, interp: Interpolation) -> Self {
         let r = delay / h;
         let r = match on_grid(delay, h) {
@@ -331,6 +340,9 @@ pub struct Simulation {
     plan_tau_max: ReadPlan,
     /// `max(plan_tau.n_hist, plan_tau_max.n_hist)`: from this step on no fast read needs history.
     n_hist_end: usize,
+    /// A regular step's end reads are, bit for bit, the next step's start reads (same node, same
+    /// weights), so they are reused.
+    end_is_next_start: bool,
     buffer: DelayLine,
     breakpoints: Vec<f64>,
     bound: f64,
@@ -375,15 +387,29 @@ struct Etd<const NC: usize> {
 }
 
 impl<const NC: usize> Etd<NC> {
-    fn new(rate: [f64; NC], h: f64) -> Self {
+    /// Coefficients for rates `rate`; states not in `decaying` get the classic ones (rate 0).
+    fn new(mut rate: [f64; NC], decaying: [bool; NC], h: f64) -> Self {
         let mut c = [EtdCoefficients::plain(h); NC];
         for i in 0..NC {
-            if rate[i] != 0.0 {
+            if !decaying[i] {
+                rate[i] = 0.0;
+            } else if rate[i] != 0.0 {
                 c[i] = EtdCoefficients::new(rate[i], h);
             }
         }
         Self { rate, c }
     }
+}
+
+/// `factor * x` for a decaying controller state, `x` for one the controller declares rate-free
+/// (its factor is exactly 1).
+#[inline(always)]
+fn decay<C: Controller<NP, NC>, const NP: usize, const NC: usize>(
+    i: usize,
+    factor: f64,
+    x: f64,
+) -> f64 {
+    if C::DECAYING[i] { factor * x } else { x }
 }
 
 /// Derivatives at one stage.
@@ -556,7 +582,9 @@ impl Simulation {
         let u = ctrl.output(stage.t, y, xc, w);
         let mut nc = dxc;
         for i in 0..NC {
-            nc[i] += rate[i] * xc[i];
+            if C::DECAYING[i] {
+                nc[i] += rate[i] * xc[i];
+            }
         }
         (StageEval { dy, nc, dw: u - wt }, dxc, u)
     }
@@ -609,7 +637,7 @@ impl Simulation {
         if S == 0 {
             let mut xn = [0.0; NC];
             for i in 0..NC {
-                xn[i] = etd.c[i].e * xc[i] + etd.c[i].p1 * e1.nc[i];
+                xn[i] = decay::<C, NP, NC>(i, etd.c[i].e, xc[i]) + etd.c[i].p1 * e1.nc[i];
             }
             return (axpy(y, dt, &e1.dy), xn, w + dt * e1.dw);
         }
@@ -617,7 +645,7 @@ impl Simulation {
             let yp = axpy(y, dt, &e1.dy);
             let mut xp = [0.0; NC];
             for i in 0..NC {
-                xp[i] = etd.c[i].e * xc[i] + etd.c[i].p1 * e1.nc[i];
+                xp[i] = decay::<C, NP, NC>(i, etd.c[i].e, xc[i]) + etd.c[i].p1 * e1.nc[i];
             }
             let wp = w + dt * e1.dw;
             let (e2, _, _) = Self::eval(
@@ -646,7 +674,7 @@ impl Simulation {
         let ya = axpy(y, hh, &e1.dy);
         let mut xa = [0.0; NC];
         for i in 0..NC {
-            xa[i] = etd.c[i].e2 * xc[i] + etd.c[i].q * e1.nc[i];
+            xa[i] = decay::<C, NP, NC>(i, etd.c[i].e2, xc[i]) + etd.c[i].q * e1.nc[i];
         }
         let wa = w + hh * e1.dw;
         let (e2, _, _) = Self::eval(
@@ -663,7 +691,7 @@ impl Simulation {
         let yb = axpy(y, hh, &e2.dy);
         let mut xb = [0.0; NC];
         for i in 0..NC {
-            xb[i] = etd.c[i].e2 * xc[i] + etd.c[i].q * e2.nc[i];
+            xb[i] = decay::<C, NP, NC>(i, etd.c[i].e2, xc[i]) + etd.c[i].q * e2.nc[i];
         }
         let wb = w + hh * e2.dw;
         let (e3, _, _) = Self::eval(
@@ -680,7 +708,8 @@ impl Simulation {
         let ycc = axpy(y, dt, &e3.dy);
         let mut xcc = [0.0; NC];
         for i in 0..NC {
-            xcc[i] = etd.c[i].e2 * xa[i] + etd.c[i].q * (2.0 * e3.nc[i] - e1.nc[i]);
+            xcc[i] = decay::<C, NP, NC>(i, etd.c[i].e2, xa[i])
+                + etd.c[i].q * (2.0 * e3.nc[i] - e1.nc[i]);
         }
         let wc = w + dt * e3.dw;
         let (e4, _, _) = Self::eval(
@@ -702,8 +731,10 @@ impl Simulation {
         let mut xn = [0.0; NC];
         for i in 0..NC {
             let c = &etd.c[i];
-            xn[i] =
-                c.e * xc[i] + c.f1 * e1.nc[i] + c.f2x2 * (e2.nc[i] + e3.nc[i]) + c.f3 * e4.nc[i];
+            xn[i] = decay::<C, NP, NC>(i, c.e, xc[i])
+                + c.f1 * e1.nc[i]
+                + c.f2x2 * (e2.nc[i] + e3.nc[i])
+                + c.f3 * e4.nc[i];
         }
         let wn = w + s6 * (e1.dw + 2.0 * (e2.dw + e3.dw) + e4.dw);
         (yn, xn, wn)
@@ -727,7 +758,7 @@ impl Simulation {
         let h = self.grid.h();
         let n_steps = self.grid.n_steps();
         let rates = ctrl.decay_rates();
-        let etd = Etd::new(rates, h);
+        let etd = Etd::new(rates, C::DECAYING, h);
         self.buffer.reset();
         let mut y = y0;
         let mut xc = ctrl.initial_state(&y0);
@@ -788,6 +819,7 @@ impl Simulation {
                 }
                 bp_i += 1;
             }
+            let mut next_start = None;
             if n_pieces == 0 {
                 let stage = Stage {
                     t: t0,
@@ -798,6 +830,9 @@ impl Simulation {
                 self.buffer.set_newest_derivative(du1);
                 let mid = self.reads_at(fast, history, n, 1);
                 let end = self.reads_at(fast, history, n, 2);
+                if fast && self.end_is_next_start && n >= self.n_hist_end {
+                    next_start = Some(end);
+                }
                 (y, xc, w) = Self::finish_step::<S, NP, NC, P, C>(
                     plant,
                     ctrl,
@@ -821,7 +856,7 @@ impl Simulation {
                     if dt <= GRID_SNAP * h {
                         continue;
                     }
-                    let etd_p = Etd::new(rates, dt);
+                    let etd_p = Etd::new(rates, C::DECAYING, dt);
                     let tm = a + 0.5 * dt;
                     let r0 = (
                         self.read_general(tau, a, tm, history),
@@ -865,7 +900,10 @@ impl Simulation {
                 };
             }
             self.buffer.push(u);
-            reads0 = self.reads_at(fast, history, n + 1, 0);
+            reads0 = match next_start {
+                Some(r) => r,
+                None => self.reads_at(fast, history, n + 1, 0),
+            };
             let view = StepView {
                 n: n + 1,
                 t: t1,
@@ -932,7 +970,7 @@ impl Simulation {
         let mut u_applied = history.value(-tau);
         let mut bp_i = 0usize;
         let mut pieces = [0.0f64; MAX_PIECES_PER_STEP];
-        let etd = Etd::<0>::new([], h);
+        let etd = Etd::<0>::new([], [], h);
         // Plant and window only: a controller-free stage evaluation.
         struct Held(f64);
         impl<const NP: usize> Controller<NP, 0> for Held {
@@ -1034,7 +1072,7 @@ impl Simulation {
                 let etd_p = if n_pieces == 0 {
                     etd
                 } else {
-                    Etd::<0>::new([], dt)
+                    Etd::<0>::new([], [], dt)
                 };
                 let (yn, _, wn) = Self::finish_step::<S_RK4, NP, 0, _, _>(
                     plant,

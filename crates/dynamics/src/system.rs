@@ -49,6 +49,12 @@ pub trait Controller<const NP: usize, const NC: usize> {
         [0.0; NC]
     }
 
+    /// Which states may have a nonzero decay rate, as a fact of the controller type (default: all).
+    /// The driver integrates a state marked `false` with the rate-free form of the scheme (the
+    /// same numbers as the exponential form at rate 0, fewer operations); its entry of
+    /// [`Controller::decay_rates`] is ignored and must be 0.
+    const DECAYING: [bool; NC] = [true; NC];
+
     /// The full right-hand side `xc'` (including any linear decay part).
     fn rhs(&self, stage: Stage, y: &[f64; NP], xc: &[f64; NC], w: f64) -> [f64; NC];
 

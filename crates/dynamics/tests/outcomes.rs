@@ -3,8 +3,8 @@
 mod common;
 
 use tautline_dynamics::{
-    Controller, DynamicsError, Flow, NoObserver, Observer, Outcome, Plant, SimSpec, Stage,
-    StepView, ZeroHistory,
+    Controller, DynamicsError, Flow, NoObserver, Observer, Outcome, Plant, Recorder, Scheme,
+    SimSpec, Stage, StepView, ZeroHistory,
 };
 
 struct Unstable;
@@ -221,4 +221,68 @@ fn too_many_breakpoints_in_one_step_is_an_error_not_a_silent_skip() {
     ));
     s.switching_times_s.truncate(10);
     assert!(s.check().is_ok());
+}
+
+/// The paper-shaped controller declaring its integral state rate-free (`DECAYING = [false, true]`).
+struct RtdcRateFree(common::Rtdc);
+
+impl Controller<2, 2> for RtdcRateFree {
+    const DECAYING: [bool; 2] = [false, true];
+    fn initial_state(&self, y0: &[f64; 2]) -> [f64; 2] {
+        self.0.initial_state(y0)
+    }
+    fn decay_rates(&self) -> [f64; 2] {
+        self.0.decay_rates()
+    }
+    fn rhs(&self, s: Stage, y: &[f64; 2], xc: &[f64; 2], w: f64) -> [f64; 2] {
+        self.0.rhs(s, y, xc, w)
+    }
+    fn output(&self, t: f64, y: &[f64; 2], xc: &[f64; 2], w: f64) -> f64 {
+        self.0.output(t, y, xc, w)
+    }
+    fn output_rate(
+        &self,
+        t: f64,
+        y: &[f64; 2],
+        dy: &[f64; 2],
+        xc: &[f64; 2],
+        dxc: &[f64; 2],
+        w: f64,
+        dw: f64,
+    ) -> f64 {
+        self.0.output_rate(t, y, dy, xc, dxc, w, dw)
+    }
+}
+
+#[test]
+fn rate_free_states_give_the_same_numbers_as_rate_zero_decay() {
+    // Every scheme, with and without split steps (tau = 0.3337 s is off the grid).
+    for scheme in [Scheme::Euler, Scheme::Heun, Scheme::Rk4] {
+        for tau in [0.5, 0.3337] {
+            let mut spec = SimSpec::new(1e-3, 3.0, tau, 1.0);
+            spec.scheme = scheme;
+            let mut sim = spec.check().unwrap();
+            let ctrl = common::Rtdc {
+                a: 2.0,
+                b: 0.5,
+                gamma: 0.3,
+                k: 8.0,
+            };
+            let plant = common::PaperPlant { c: 0.174929 };
+            let mut rec_a = Recorder::with_capacity(3001);
+            let a = sim.run(&plant, &ctrl, [1.0, 0.0], &ZeroHistory, &mut rec_a);
+            let free = RtdcRateFree(ctrl);
+            let mut rec_b = Recorder::with_capacity(3001);
+            let b = sim.run(&plant, &free, [1.0, 0.0], &ZeroHistory, &mut rec_b);
+            assert_eq!(a.outcome, Outcome::Completed);
+            assert_eq!(a.steps, b.steps);
+            // Equal as numbers (only the sign of a zero may differ).
+            for (p, q) in rec_a.samples.iter().zip(&rec_b.samples) {
+                assert!(
+                    p.y == q.y && p.xc == q.xc && p.w == q.w,
+                    "{scheme:?} tau {tau}: {p:?} vs {q:?}"
+                );
+            }
+        }
+    }
 }
