@@ -17,9 +17,10 @@
 //!
 //! The kernel applies when the simulation has the regular step shape
 //! ([`tautline_dynamics::Simulation::lane_plan`]: RK4, continuous controller model, delays on the
-//! grid), the drag is the signed form, and the controller is the RTDC or a non-algebraic RC
-//! (`K2 >= K2_ALGEBRAIC_S`); every other candidate goes through the scalar driver, so
-//! `fitness_batch` always returns the scalar values.
+//! grid) and the drag is the signed form; otherwise every candidate goes through the scalar
+//! driver, so `fitness_batch` always returns the scalar values. RTDC, RC and the algebraic RC
+//! (`K2 < K2_ALGEBRAIC_S`, where the law is `u = clamp(K1 (Kd e' + Kp e + Ki I))`) each get their
+//! own instance of the kernel.
 
 use pulp::{Simd, WithSimd, bytemuck};
 use serde::{Deserialize, Serialize};
@@ -189,6 +190,30 @@ trait LaneLaw: Copy + Send + Sync {
         w: S::f64s,
     ) -> (S::f64s, S::f64s);
 
+    /// True when the commanded input is the (clamped) filter state `u`; false for the algebraic
+    /// RC, whose input is `clamp(drive)` and whose `u` state stays 0.
+    const FILTER: bool = true;
+
+    /// The commanded input at `t = 0` (zero controller state).
+    fn output0(&self, sh: &Shared<'_>) -> f64 {
+        let _ = self;
+        clamp_scalar(0.0, sh.lo, sh.hi)
+    }
+
+    /// The algebraic law's drive `K1 (Kd e' + Kp e + Ki I)` (used only when `FILTER` is false).
+    #[inline(always)]
+    fn drive<S: Simd>(
+        s: S,
+        k: &[S::f64s; 8],
+        c: &Consts<S>,
+        x: S::f64s,
+        v: S::f64s,
+        i: S::f64s,
+    ) -> S::f64s {
+        let _ = (s, k, x, v, i);
+        c.zero
+    }
+
     /// The slow-manifold rate of the filter output (see [`crate::exact_rate_weight`]).
     #[allow(clippy::too_many_arguments)]
     fn slow_rate<S: Simd>(
@@ -200,6 +225,17 @@ trait LaneLaw: Copy + Send + Sync {
         dv: S::f64s,
         dw: S::f64s,
     ) -> S::f64s;
+}
+
+/// `f64::clamp` without its panic (the bounds are ordered by construction).
+fn clamp_scalar(u: f64, lo: f64, hi: f64) -> f64 {
+    if u < lo {
+        lo
+    } else if u > hi {
+        hi
+    } else {
+        u
+    }
 }
 
 /// Splatted scalars of the kernel.
@@ -370,6 +406,94 @@ impl LaneLaw for Rc {
     }
 }
 
+/// The RC with `K2 < K2_ALGEBRAIC_S`: `u = clamp(K1 (Kd e' + Kp e + Ki I))`, no filter state.
+#[derive(Clone, Copy)]
+struct RcAlgebraic(Rc);
+
+impl LaneLaw for RcAlgebraic {
+    const N: usize = 4;
+    const FILTER: bool = false;
+    fn constants(&self) -> [f64; 8] {
+        let r = &self.0;
+        [-r.kd, r.kp, r.ki, r.k1, 0.0, 0.0, 0.0, 0.0]
+    }
+    fn rate(&self) -> f64 {
+        0.0
+    }
+    fn rate_weight(&self) -> f64 {
+        1.0
+    }
+    fn output0(&self, sh: &Shared<'_>) -> f64 {
+        let r = &self.0;
+        let e = sh.setpoint_m - sh.y0[0];
+        let drive = r.k1 * (-r.kd * sh.y0[1] + r.kp * e + r.ki * 0.0);
+        clamp_scalar(drive, sh.lo, sh.hi)
+    }
+    #[inline(always)]
+    fn drive<S: Simd>(
+        s: S,
+        k: &[S::f64s; 8],
+        c: &Consts<S>,
+        x: S::f64s,
+        v: S::f64s,
+        i: S::f64s,
+    ) -> S::f64s {
+        // Rc::drive: K1 (((-Kd) v + Kp e) + Ki I).
+        let e = s.sub_f64s(c.sp, x);
+        s.mul_f64s(
+            k[3],
+            s.add_f64s(
+                s.add_f64s(s.mul_f64s(k[0], v), s.mul_f64s(k[1], e)),
+                s.mul_f64s(k[2], i),
+            ),
+        )
+    }
+    #[inline(always)]
+    fn rhs<S: Simd>(
+        s: S,
+        _k: &[S::f64s; 8],
+        c: &Consts<S>,
+        x: S::f64s,
+        _v: S::f64s,
+        _i: S::f64s,
+        _u: S::f64s,
+        _w: S::f64s,
+    ) -> (S::f64s, S::f64s) {
+        (s.sub_f64s(c.sp, x), c.zero)
+    }
+    #[inline(always)]
+    fn slow_rate<S: Simd>(
+        s: S,
+        k: &[S::f64s; 8],
+        c: &Consts<S>,
+        x: S::f64s,
+        v: S::f64s,
+        dv: S::f64s,
+        dw: S::f64s,
+    ) -> S::f64s {
+        <Rc as LaneLaw>::slow_rate(s, k, c, x, v, dv, dw)
+    }
+}
+
+/// The commanded input of a law at a stage.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn output<S: Simd, L: LaneLaw>(
+    s: S,
+    k: &[S::f64s; 8],
+    c: &Consts<S>,
+    x: S::f64s,
+    v: S::f64s,
+    i: S::f64s,
+    u: S::f64s,
+) -> S::f64s {
+    if L::FILTER {
+        clamp(s, c, u)
+    } else {
+        clamp(s, c, L::drive(s, k, c, x, v, i))
+    }
+}
+
 /// One lane-batched run over `laws` (results into `out`, same order).
 struct Kernel<'a, L: LaneLaw> {
     shared: Shared<'a>,
@@ -490,17 +614,8 @@ impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
         };
         let fit = shared.fit;
         let y0 = shared.y0;
-        // u(0) = clamp(0) (f64::clamp's rule): the commanded input of a zero filter state.
-        let u0 = if 0.0 < shared.lo {
-            shared.lo
-        } else if 0.0 > shared.hi {
-            shared.hi
-        } else {
-            0.0
-        };
-        let init_ok = y0
+        let y0_ok = y0
             .iter()
-            .chain([0.0, 0.0, u0].iter())
             .all(|v| v.is_finite() && v.abs() <= p.divergence_bound);
         let e0 = shared.setpoint_m - y0[0];
         let fails0 = e0.is_nan() || e0.abs() > fit.e_bound_m;
@@ -515,11 +630,13 @@ impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
                 while next < laws.len() {
                     let j = next;
                     next += 1;
+                    let law = laws[j];
+                    let u0 = law.output0(&shared);
+                    let init_ok = y0_ok && u0.is_finite() && u0.abs() <= p.divergence_bound;
                     if !init_ok || fails0 {
                         out[j] = fit.failed(0.0);
                         continue;
                     }
-                    let law = laws[j];
                     let kc = law.constants();
                     for (m, kv) in k.iter_mut().enumerate().take(L::N) {
                         set::<S>(kv, l, kc[m]);
@@ -595,22 +712,28 @@ impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
                 d0,
             );
             let (e1, du1) = L::rhs(s, &k, &c, x, v, i, u, w);
-            let uo1 = clamp(s, &c, u);
+            let uo1 = output::<S, L>(s, &k, &c, x, v, i, u);
             let n1 = s.add_f64s(du1, s.mul_f64s(etd.rate, u));
             let dw1 = s.sub_f64s(uo1, um0);
             // Controller::output_rate: the Hermite derivative stored at node n.
-            let blend = freeze(
-                s,
-                &c,
-                u,
-                s.add_f64s(
-                    s.mul_f64s(etd.wt, du1),
-                    s.mul_f64s(etd.one_minus_wt, L::slow_rate(s, &k, &c, x, v, dv1, dw1)),
-                ),
-            );
-            let rate1 = s.select_f64s(s.equal_f64s(etd.wt, c.one), du1, blend);
-            let outside = s.or_m64s(s.greater_than_f64s(u, c.hi), s.less_than_f64s(u, c.lo));
-            dub[g & mask] = s.select_f64s(outside, z, rate1);
+            dub[g & mask] = if L::FILTER {
+                let blend = freeze(
+                    s,
+                    &c,
+                    u,
+                    s.add_f64s(
+                        s.mul_f64s(etd.wt, du1),
+                        s.mul_f64s(etd.one_minus_wt, L::slow_rate(s, &k, &c, x, v, dv1, dw1)),
+                    ),
+                );
+                let rate1 = s.select_f64s(s.equal_f64s(etd.wt, c.one), du1, blend);
+                let outside = s.or_m64s(s.greater_than_f64s(u, c.hi), s.less_than_f64s(u, c.lo));
+                s.select_f64s(outside, z, rate1)
+            } else {
+                let ud = L::drive(s, &k, &c, x, v, i);
+                let outside = s.or_m64s(s.greater_than_f64s(ud, c.hi), s.less_than_f64s(ud, c.lo));
+                s.select_f64s(outside, z, L::slow_rate(s, &k, &c, x, v, dv1, dw1))
+            };
 
             // Delayed reads at the middle (Hermite) and the end (node) of the step; zero before
             // the lane's own t = 0.
@@ -646,7 +769,7 @@ impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
             );
             let (e2, du2) = L::rhs(s, &k, &c, xa, va, ia, ua, wa);
             let n2 = s.add_f64s(du2, s.mul_f64s(etd.rate, ua));
-            let dw2 = s.sub_f64s(clamp(s, &c, ua), umm);
+            let dw2 = s.sub_f64s(output::<S, L>(s, &k, &c, xa, va, ia, ua), umm);
 
             // Stage 3 (t_n + h/2).
             let xb = s.add_f64s(x, s.mul_f64s(hhv, va));
@@ -663,7 +786,7 @@ impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
             );
             let (e3, du3) = L::rhs(s, &k, &c, xb, vb, ib, ubb, wb);
             let n3 = s.add_f64s(du3, s.mul_f64s(etd.rate, ubb));
-            let dw3 = s.sub_f64s(clamp(s, &c, ubb), umm);
+            let dw3 = s.sub_f64s(output::<S, L>(s, &k, &c, xb, vb, ib, ubb), umm);
 
             // Stage 4 (t_n + h).
             let xc = s.add_f64s(x, s.mul_f64s(hv, vb));
@@ -683,7 +806,7 @@ impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
             );
             let (e4, du4) = L::rhs(s, &k, &c, xc, vc, ic, uc, wc);
             let n4 = s.add_f64s(du4, s.mul_f64s(etd.rate, uc));
-            let dw4 = s.sub_f64s(clamp(s, &c, uc), ume);
+            let dw4 = s.sub_f64s(output::<S, L>(s, &k, &c, xc, vc, ic, uc), ume);
 
             // Combination: RK4 for x, v, W; ETDRK4 for I (rate 0) and u.
             x = s.add_f64s(x, s.mul_f64s(s6, comb(s, c.two, v, va, vb, vc)));
@@ -704,7 +827,12 @@ impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
                 s.mul_f64s(etd.f3, n4),
             );
             // Controller::project (anti-windup clamp); the commanded input is the clamped state.
-            u = clamp(s, &c, un);
+            u = if L::FILTER { clamp(s, &c, un) } else { un };
+            let u_out = if L::FILTER {
+                u
+            } else {
+                output::<S, L>(s, &k, &c, x, v, i, u)
+            };
 
             // The driver's divergence test, the push, the next step's start reads, the observer.
             let quick = s.add_f64s(
@@ -712,10 +840,10 @@ impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
                     s.add_f64s(s.abs_f64s(x), s.abs_f64s(v)),
                     s.add_f64s(s.abs_f64s(i), s.abs_f64s(u)),
                 ),
-                s.add_f64s(s.abs_f64s(w), s.abs_f64s(u)),
+                s.add_f64s(s.abs_f64s(w), s.abs_f64s(u_out)),
             );
             let quick_bad = s.not_m64s(s.less_than_or_equal_f64s(quick, qb));
-            ub[(g + 1) & mask] = u;
+            ub[(g + 1) & mask] = u_out;
             dub[(g + 1) & mask] = z;
             let nf1 = s.add_f64s(nf, c.one);
             ud0 = s.select_f64s(s.less_than_f64s(nf1, nh_t), z, node_t);
@@ -746,6 +874,7 @@ impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
                         get::<S>(&i, l),
                         get::<S>(&u, l),
                         get::<S>(&w, l),
+                        get::<S>(&u_out, l),
                     ];
                     let diverged = vals
                         .iter()
@@ -822,6 +951,8 @@ impl Evaluator {
         let mut rtdc_at = Vec::new();
         let mut rc = Vec::new();
         let mut rc_at = Vec::new();
+        let mut alg = Vec::new();
+        let mut alg_at = Vec::new();
         for (j, spec) in specs.iter().enumerate() {
             match spec {
                 ControllerSpec::Rtdc(p) => {
@@ -832,13 +963,13 @@ impl Evaluator {
                     rc.push(Rc::new(*p, sp, limit, h));
                     rc_at.push(j);
                 }
-                ControllerSpec::Rc(_) => {
-                    out[j] = self.fitness_of(ws, spec);
-                    stats.scalar_candidates += 1;
+                ControllerSpec::Rc(p) => {
+                    alg.push(RcAlgebraic(Rc::new(*p, sp, limit, h)));
+                    alg_at.push(j);
                 }
             }
         }
-        let mut buf = vec![0.0; rtdc.len().max(rc.len())];
+        let mut buf = vec![0.0; rtdc.len().max(rc.len()).max(alg.len())];
         let merge = |st: BatchStats, stats: &mut BatchStats| {
             stats.lanes = stats.lanes.max(st.lanes);
             stats.lane_candidates += st.lane_candidates;
@@ -866,6 +997,18 @@ impl Evaluator {
             });
             merge(st, &mut stats);
             for (&j, &f) in rc_at.iter().zip(o.iter()) {
+                out[j] = f;
+            }
+        }
+        if !alg.is_empty() {
+            let o = &mut buf[..alg.len()];
+            let st = resolved.run(Kernel {
+                shared,
+                laws: &alg,
+                out: o,
+            });
+            merge(st, &mut stats);
+            for (&j, &f) in alg_at.iter().zip(o.iter()) {
                 out[j] = f;
             }
         }

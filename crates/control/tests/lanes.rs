@@ -55,6 +55,11 @@ fn candidates(kind: ControllerKind, n: usize) -> Vec<ControllerSpec> {
                 .map(|(&g, &b)| (g * 10f64.powf(2.0 * next() - 1.0)).min(b))
                 .collect()
         };
+        let mut v = v;
+        // The tuner clamps to the box: K2 = 0 (the algebraic RC) is common.
+        if kind == ControllerKind::Rc && out.len() % 5 == 0 {
+            v[4] = 0.0;
+        }
         out.push(kind.spec(&v).unwrap());
     }
     out
@@ -112,7 +117,7 @@ fn batch_equals_scalar_driver_in_both_scenarios() {
 }
 
 #[test]
-fn algebraic_rc_and_sampled_model_fall_back_to_the_scalar_driver() {
+fn the_sampled_model_falls_back_to_the_scalar_driver() {
     let sc = load_scenario("table2").unwrap();
     let ev = Evaluator::new(&sc, EvalOptions::default()).unwrap();
     let mut ws = ev.workspace();
@@ -126,7 +131,7 @@ fn algebraic_rc_and_sampled_model_fall_back_to_the_scalar_driver() {
     let st = ev
         .fitness_batch(&mut ws, &specs, &mut got, LaneWidth::Auto)
         .unwrap();
-    assert_eq!((st.scalar_candidates, st.lane_candidates), (1, 1));
+    assert_eq!((st.scalar_candidates, st.lane_candidates), (0, 2));
     for (g, s) in got.iter().zip(&specs) {
         assert_eq!(*g, ev.fitness_of(&mut ws, s));
     }

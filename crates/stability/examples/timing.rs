@@ -18,8 +18,23 @@ fn main() {
         1.0,
     )
     .unwrap();
+    let t = std::time::Instant::now();
+    for _ in 0..200 {
+        let _ = std::hint::black_box(lp.dde().unwrap());
+    }
+    println!("dde construction {:?}", t.elapsed() / 200);
+    let t = std::time::Instant::now();
+    let one = RootOptions {
+        nodes: 8,
+        max_roots: 1,
+        ..RootOptions::default()
+    };
+    for _ in 0..200 {
+        let _ = std::hint::black_box(spectral_abscissa(&lp, &one).unwrap());
+    }
+    println!("tuner constraint (N = 8, one root) {:?}", t.elapsed() / 200);
     let dde = lp.dde().unwrap();
-    for nodes in [16, 24, 32] {
+    for nodes in [8, 16, 24, 32] {
         let t = std::time::Instant::now();
         for _ in 0..20 {
             let _ = dde.collocation_eigenvalues(nodes).unwrap();
