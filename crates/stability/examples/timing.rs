@@ -33,6 +33,24 @@ fn main() {
         let _ = std::hint::black_box(spectral_abscissa(&lp, &one).unwrap());
     }
     println!("tuner constraint (N = 8, one root) {:?}", t.elapsed() / 200);
+    let t = std::time::Instant::now();
+    for _ in 0..2000 {
+        let _ = std::hint::black_box(roots_right_of(&lp, -0.1));
+    }
+    println!(
+        "argument-principle count right of -0.1: {:?} ({:?})",
+        t.elapsed() / 2000,
+        roots_right_of(&lp, -0.1)
+    );
+    let t = std::time::Instant::now();
+    for _ in 0..200 {
+        let _ = std::hint::black_box(abscissa_by_count(&lp, -0.1, 1e-6));
+    }
+    println!(
+        "abscissa by bisection on the count (tol 1e-6): {:?} ({:?})",
+        t.elapsed() / 200,
+        abscissa_by_count(&lp, -0.1, 1e-6)
+    );
     let dde = lp.dde().unwrap();
     for nodes in [8, 16, 24, 32] {
         let t = std::time::Instant::now();

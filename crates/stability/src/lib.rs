@@ -12,6 +12,7 @@
 
 pub mod cheb;
 pub mod complex;
+pub mod count;
 pub mod dde;
 pub mod error;
 pub mod guub;
@@ -20,6 +21,7 @@ pub mod plot;
 pub mod report;
 
 pub use complex::C64;
+pub use count::{abscissa_by_count, roots_right_of};
 pub use dde::{Crossing, LinearDde, Root, RootOptions, Spectrum};
 pub use error::StabilityError;
 pub use guub::{

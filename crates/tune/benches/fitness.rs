@@ -7,13 +7,17 @@
 //!   [`Parallelism::Rayon`], the way the tuner calls it; drawn uniformly in a small box around a
 //!   completing gain set (most complete; the element count is the steps actually simulated).
 //!
+//! * `fitness/lanes_{scalar,avx2,avx512}`: the same 1000 candidates through
+//!   [`Evaluator::fitness_batch`] on one thread at each SIMD width this CPU has (the lane kernel
+//!   alone: no rayon, no GUUB penalty).
+//!
 //! `cargo bench -p tautline-tune --bench fitness` (criterion prints time per element = ns per
 //! step per candidate).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::time::Duration;
-use tautline_control::{ControllerKind, EvalOptions, Evaluator, RunEnd};
+use tautline_control::{ControllerKind, EvalOptions, Evaluator, LaneWidth, RunEnd};
 use tautline_hho::{Objective, Parallelism};
 use tautline_tune::TuningObjective;
 
@@ -93,6 +97,27 @@ fn bench(c: &mut Criterion) {
             black_box(out[0])
         })
     });
+    let specs: Vec<_> = xs
+        .chunks_exact(CENTRE.len())
+        .map(|x| ControllerKind::Rtdc.spec(x).expect("candidate gains"))
+        .collect();
+    for (name, width) in [
+        ("lanes_scalar", LaneWidth::Scalar),
+        ("lanes_avx2", LaneWidth::Avx2),
+        ("lanes_avx512", LaneWidth::Avx512),
+    ] {
+        if width.lanes().is_err() {
+            eprintln!("fitness/{name}: not available on this CPU");
+            continue;
+        }
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                ev.fitness_batch(&mut ws, black_box(&specs), &mut out, width)
+                    .expect("batch");
+                black_box(out[0])
+            })
+        });
+    }
     g.finish();
 }
 

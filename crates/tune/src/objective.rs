@@ -10,8 +10,11 @@ use tautline_hho::{Bounds, Objective, Parallelism};
 use tautline_model::scenario::Scenario;
 use tautline_stability::{
     Controller, GuubSettings, LinearLoop, LoopDelays, RcGains, RootOptions, RtdcGains,
-    ValidGuubSettings, guub, spectral_abscissa,
+    ValidGuubSettings, abscissa_by_count, guub, roots_right_of, spectral_abscissa,
 };
+
+/// Resolution (1/s) of the constraint violation `abscissa + min_decay_rate` measured by bisection.
+pub const CONSTRAINT_TOL: f64 = 1e-6;
 
 use crate::TuneError;
 
@@ -190,7 +193,7 @@ impl<'a> TuningObjective<'a> {
         match self.kind.spec(x) {
             Ok(spec) => {
                 let fitness = self.evaluator.fitness_of(ws, &spec);
-                self.parts_from_fitness(x, fitness)
+                self.parts_from_fitness(x, fitness, true)
             }
             Err(_) => self.invalid(),
         }
@@ -209,7 +212,9 @@ impl<'a> TuningObjective<'a> {
     }
 
     /// Every part of the cost of a valid candidate `x` whose simulated fitness is `fitness`.
-    pub fn parts_from_fitness(&self, x: &[f64], fitness: f64) -> CostParts {
+    /// With `with_abscissa`, the spectral abscissa is reported even where the cheap count already
+    /// certified the constraint (the cost is the same either way).
+    pub fn parts_from_fitness(&self, x: &[f64], fitness: f64, with_abscissa: bool) -> CostParts {
         let guub_penalty = match linear_controller(self.kind, x) {
             Controller::Rtdc(g) => guub::evaluate(&g, &self.guub).map_or(f64::MAX, |r| r.penalty),
             Controller::Rc(_) => 0.0,
@@ -222,26 +227,40 @@ impl<'a> TuningObjective<'a> {
         let mut violated = false;
         // A failed run is already ranked below every bounded one: no need to analyse it.
         if let (Some(c), true) = (self.stability, fitness < self.failed_from) {
-            let sa = linear_loop(self.evaluator.scenario(), self.kind, x)
-                .ok()
-                .and_then(|lp| {
-                    // Only the rightmost root matters here: refine one candidate set, not twelve roots.
-                    let opts = RootOptions {
-                        nodes: c.nodes,
-                        max_roots: 1,
-                        ..RootOptions::default()
-                    };
-                    spectral_abscissa(&lp, &opts).ok()
-                });
-            spectral = sa;
-            let excess = match sa {
-                Some(a) => a + c.min_decay_rate_1_s,
-                None => f64::INFINITY,
+            let lp = linear_loop(self.evaluator.scenario(), self.kind, x).ok();
+            // Only the rightmost root matters here: refine one candidate set, not twelve roots.
+            let opts = RootOptions {
+                nodes: c.nodes,
+                max_roots: 1,
+                ..RootOptions::default()
             };
-            if excess >= 0.0 {
+            let abscissa = || lp.as_ref().and_then(|lp| spectral_abscissa(lp, &opts).ok());
+            // The argument-principle count decides the constraint in microseconds, and bisection
+            // on it measures the violation (to CONSTRAINT_TOL); the collocation roots are the
+            // fallback where a count is inconclusive.
+            let sigma = -c.min_decay_rate_1_s;
+            let count = lp.as_ref().and_then(|lp| roots_right_of(lp, sigma));
+            let excess = match (count, lp.as_ref()) {
+                (Some(0), _) => None,
+                (Some(_), Some(lp)) => Some(
+                    abscissa_by_count(lp, sigma, CONSTRAINT_TOL)
+                        .or_else(|| abscissa())
+                        .map_or(f64::INFINITY, |a| a - sigma),
+                ),
+                _ => Some(abscissa().map_or(f64::INFINITY, |a| a - sigma)),
+            };
+            if with_abscissa {
+                spectral = abscissa();
+            }
+            if let Some(excess) = excess
+                && excess >= 0.0
+            {
                 violated = true;
-                // Ranked after every feasible candidate, and after every failed run; less violation
-                // is better so the search can climb back into the feasible set.
+                if !with_abscissa {
+                    spectral = Some(excess + sigma);
+                }
+                // Ranked after every feasible candidate, and after every failed run; less
+                // violation is better so the search can climb back into the feasible set.
                 cost = self.j_max + 1.0 + excess.min(1e6);
             }
         }
@@ -305,7 +324,7 @@ impl Objective for TuningObjective<'_> {
         let mut fit = vec![f64::INFINITY; specs.len()];
         let finish = |(x, (s, (f, o))): FinishItem<'_>| {
             *o = match s {
-                Some(_) => self.parts_from_fitness(x, *f).cost,
+                Some(_) => self.parts_from_fitness(x, *f, false).cost,
                 None => self.invalid().cost,
             };
         };

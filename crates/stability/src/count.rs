@@ -1,0 +1,246 @@
+//! Counting the characteristic roots right of a vertical line `Re s = sigma` by the argument
+//! principle: the cheap test behind the tuner's stability constraint.
+//!
+//! Split the characteristic function of [`crate::loops`] as `chi(s) = P(s) + q(s)` with `P` the
+//! delay-free part (RTDC `s^2 (s + gamma)(s + K)`, RC `s^3 (K2 s + 1)`: real roots known in closed
+//! form) and `q` the delayed terms. With `f = chi / P = 1 + q / P`, the number of roots of `chi` in
+//! `Re s > sigma` is `Z(P) + W`, where `Z(P)` counts the roots of `P` there and
+//! `W = -(1/pi) Delta_{omega: 0 -> inf} arg f(sigma + i omega)` (conjugate symmetry halves the line;
+//! `f(sigma)` is real, so `W` is an integer).
+//!
+//! The sum is exact once the sampling resolves `arg f`: steps are halved until each changes the
+//! argument by at most `pi/4`, and never exceed `pi / (4 tau_max)` (the delay terms turn by at most
+//! `pi/4` per step). Beyond `omega_T`, where the bound `|q| / |P| <= 1/2` holds for every larger
+//! `omega` (from `|s - p| >= omega` for the real roots `p` of `P`, `|e^{-s tau}| = e^{-sigma tau}`),
+//! `f` stays in the disk `|f - 1| <= 1/2`, so the tail changes the argument by exactly
+//! `-Arg f(sigma + i omega_T)`. What sampling cannot see is a pair of roots within a step of the
+//! line, so a count of 0 means "no root right of `sigma` except possibly a pair hugging the line".
+//! Anything inconclusive (a root of `P` on the line, a non-integer winding, a step below its
+//! floor) returns `None`, and the caller uses the collocation method.
+
+use crate::complex::C64;
+use crate::loops::{Controller, LinearLoop, RcGains, RtdcGains};
+
+/// The largest number of samples of one count.
+const MAX_SAMPLES: usize = 200_000;
+
+/// The split `chi = P + q` of one loop.
+struct Split {
+    lp: LinearLoop,
+    /// Real roots of `P` (with multiplicity).
+    p_roots: Vec<f64>,
+}
+
+impl Split {
+    fn new(lp: &LinearLoop) -> Self {
+        let p_roots = match lp.controller {
+            Controller::Rtdc(RtdcGains { gamma, k, .. }) => vec![0.0, 0.0, -gamma, -k],
+            Controller::Rc(RcGains { k2, .. }) => {
+                if k2 > 0.0 {
+                    vec![0.0, 0.0, 0.0, -1.0 / k2]
+                } else {
+                    vec![0.0, 0.0, 0.0]
+                }
+            }
+        };
+        Self { lp: *lp, p_roots }
+    }
+
+    /// `f(s) = chi(s) / P(s)` and the logarithmic derivative `f'(s) / f(s)`.
+    fn f(&self, s: C64) -> (C64, C64) {
+        let g0 = self.lp.g0;
+        let tau = self.lp.delays.tau_s;
+        let e_tau = (-s * tau).exp();
+        let s2 = s * s;
+        // q, q' and P'/P; f = 1 + q/P, f' = (q' - q P'/P) / P.
+        let (q, dq, p, dlog_p) = match self.lp.controller {
+            Controller::Rtdc(RtdcGains {
+                alpha,
+                beta,
+                gamma,
+                k,
+            }) => {
+                let tm = self.lp.delays.tau_max_s;
+                let e_max = (-s * tm).exp();
+                let poly = s2 + s * alpha + C64::real(beta);
+                let dpoly = s * 2.0 + C64::real(alpha);
+                let q = -(s2 * e_max) * (k * gamma) + e_tau * poly * (g0 * k);
+                let dq = -(e_max * (s * 2.0 - s2 * tm)) * (k * gamma)
+                    + e_tau * (dpoly - poly * tau) * (g0 * k);
+                let (sg, sk) = (s + C64::real(gamma), s + C64::real(k));
+                let p = s2 * sg * sk;
+                let dlog_p = C64::real(2.0) / s + sg.recip() + sk.recip();
+                (q, dq, p, dlog_p)
+            }
+            Controller::Rc(RcGains { kp, ki, kd, k1, k2 }) => {
+                let poly = s2 * kd + s * kp + C64::real(ki);
+                let dpoly = s * (2.0 * kd) + C64::real(kp);
+                let q = e_tau * poly * (g0 * k1);
+                let dq = e_tau * (dpoly - poly * tau) * (g0 * k1);
+                let lin = s * k2 + C64::ONE;
+                let p = s2 * s * lin;
+                let dlog_p = C64::real(3.0) / s + C64::real(k2) / lin;
+                (q, dq, p, dlog_p)
+            }
+        };
+        let f = C64::ONE + q / p;
+        let df = (dq - q * dlog_p) / p;
+        (f, df / f)
+    }
+
+    /// An upper bound of `|q / P|` at `sigma + i omega`, non-increasing in `omega > 0`.
+    fn tail_bound(&self, sigma: f64, omega: f64) -> f64 {
+        let g0 = self.lp.g0;
+        let r = sigma.abs() + omega;
+        let d_tau = (-sigma * self.lp.delays.tau_s).exp();
+        match self.lp.controller {
+            Controller::Rtdc(RtdcGains {
+                alpha,
+                beta,
+                gamma,
+                k,
+            }) => {
+                let d_max = (-sigma * self.lp.delays.tau_max_s).exp();
+                let q = k * gamma * r * r * d_max + g0 * k * d_tau * (r * r + alpha * r + beta);
+                q / omega.powi(4)
+            }
+            Controller::Rc(RcGains { kp, ki, kd, k1, k2 }) => {
+                let q = g0 * k1 * d_tau * (kd * r * r + kp * r + ki);
+                let lead = (k2 * omega).max(1.0 + k2 * sigma);
+                q / (omega.powi(3) * lead)
+            }
+        }
+    }
+}
+
+fn wrap(d: f64) -> f64 {
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let mut d = d;
+    while d > std::f64::consts::PI {
+        d -= two_pi;
+    }
+    while d <= -std::f64::consts::PI {
+        d += two_pi;
+    }
+    d
+}
+
+/// The number of characteristic roots of `lp` with `Re s > sigma` (see the module docs), or `None`
+/// when the count is inconclusive (`sigma` not finite, a root of the delay-free part within `1e-9`
+/// of the line, an unresolved argument).
+#[must_use]
+pub fn roots_right_of(lp: &LinearLoop, sigma: f64) -> Option<usize> {
+    use std::f64::consts::PI;
+    if !sigma.is_finite() {
+        return None;
+    }
+    let sp = Split::new(lp);
+    let mut z_p = 0usize;
+    for &p in &sp.p_roots {
+        if (p - sigma).abs() <= 1e-9 * (1.0 + p.abs()) {
+            return None;
+        }
+        if p > sigma {
+            z_p += 1;
+        }
+    }
+    // omega_T: the bound holds from here on.
+    let mut omega_t = 1.0;
+    while sp.tail_bound(sigma, omega_t) > 0.5 {
+        omega_t *= 2.0;
+        if omega_t > 1e9 {
+            return None;
+        }
+    }
+    let tau_max = lp.delays.tau_s.max(lp.delays.tau_max_s);
+    let h_max = if tau_max > 0.0 {
+        (PI / (4.0 * tau_max)).min(omega_t / 8.0)
+    } else {
+        omega_t / 8.0
+    };
+    let at = |w: f64| sp.f(C64::new(sigma, w));
+    let (f0, l0) = at(0.0);
+    if !f0.is_finite() || f0.abs() < 1e-300 {
+        return None;
+    }
+    // d arg f / d omega = Re(f'/f) on the line; steps keep the argument's change near pi/8.
+    let step = |rate: f64| (PI / 8.0 / rate.abs().max(1e-12)).min(h_max);
+    let mut arg_prev = f0.arg();
+    let mut rate = l0.re;
+    let mut total = 0.0;
+    let mut w = 0.0;
+    let mut h = step(rate);
+    let mut samples = 0usize;
+    while w < omega_t {
+        let w1 = (w + h).min(omega_t);
+        let (f1, l1) = at(w1);
+        if !f1.is_finite() || !l1.is_finite() {
+            return None;
+        }
+        let a1 = f1.arg();
+        let d = wrap(a1 - arg_prev);
+        samples += 1;
+        if samples > MAX_SAMPLES {
+            return None;
+        }
+        let hh = w1 - w;
+        if d.abs() > PI / 4.0 || l1.re.abs() * hh > PI / 2.0 {
+            if h <= 1e-9 * (1.0 + w) {
+                return None;
+            }
+            h *= 0.5;
+            continue;
+        }
+        total += d;
+        arg_prev = a1;
+        rate = l1.re;
+        w = w1;
+        h = step(rate).min(2.0 * hh.max(1e-9));
+    }
+    // Tail: f stays within 1/2 of 1, its argument returns to 0.
+    let delta = total - arg_prev;
+    let winding = -delta / PI;
+    let rounded = winding.round();
+    if (winding - rounded).abs() > 0.05 {
+        return None;
+    }
+    let z = z_p as i64 + rounded as i64;
+    usize::try_from(z).ok()
+}
+
+/// The spectral abscissa located by bisection on [`roots_right_of`]: given a line `sigma_lo` with
+/// at least one root right of it, returns `a` with no root right of `a` and at least one right of
+/// `a - tol` (so the abscissa lies in `(a - tol, a]`). `None` when a count is inconclusive (the
+/// caller then uses the collocation roots) or `tol` is not positive.
+#[must_use]
+pub fn abscissa_by_count(lp: &LinearLoop, sigma_lo: f64, tol: f64) -> Option<f64> {
+    if !(tol > 0.0 && tol.is_finite()) {
+        return None;
+    }
+    // A line through a root of the delay-free part is moved by a hair.
+    let count =
+        |s: f64| roots_right_of(lp, s).or_else(|| roots_right_of(lp, s + 1e-9 * (1.0 + s.abs())));
+    let mut lo = sigma_lo;
+    if count(lo)? == 0 {
+        return None;
+    }
+    let mut step = 1.0;
+    let mut hi = lo + step;
+    while count(hi)? > 0 {
+        lo = hi;
+        step *= 2.0;
+        if step > 1e7 {
+            return None;
+        }
+        hi = lo + step;
+    }
+    while hi - lo > tol {
+        let mid = 0.5 * (lo + hi);
+        if count(mid)? > 0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(hi)
+}
