@@ -130,11 +130,16 @@ fn wrap(d: f64) -> f64 {
 /// of the line, an unresolved argument).
 #[must_use]
 pub fn roots_right_of(lp: &LinearLoop, sigma: f64) -> Option<usize> {
+    sweep(&Split::new(lp), sigma).map(|(n, _)| n)
+}
+
+/// The count of [`roots_right_of`] and the frequency at which the argument turned fastest (where a
+/// root sits closest to the line).
+fn sweep(sp: &Split, sigma: f64) -> Option<(usize, f64)> {
     use std::f64::consts::PI;
     if !sigma.is_finite() {
         return None;
     }
-    let sp = Split::new(lp);
     let mut z_p = 0usize;
     for &p in &sp.p_roots {
         if (p - sigma).abs() <= 1e-9 * (1.0 + p.abs()) {
@@ -152,7 +157,7 @@ pub fn roots_right_of(lp: &LinearLoop, sigma: f64) -> Option<usize> {
             return None;
         }
     }
-    let tau_max = lp.delays.tau_s.max(lp.delays.tau_max_s);
+    let tau_max = sp.lp.delays.tau_s.max(sp.lp.delays.tau_max_s);
     let h_max = if tau_max > 0.0 {
         (PI / (4.0 * tau_max)).min(omega_t / 8.0)
     } else {
@@ -171,6 +176,7 @@ pub fn roots_right_of(lp: &LinearLoop, sigma: f64) -> Option<usize> {
     let mut w = 0.0;
     let mut h = step(rate);
     let mut samples = 0usize;
+    let mut peak = (rate.abs(), 0.0);
     while w < omega_t {
         let w1 = (w + h).min(omega_t);
         let (f1, l1) = at(w1);
@@ -195,6 +201,9 @@ pub fn roots_right_of(lp: &LinearLoop, sigma: f64) -> Option<usize> {
         arg_prev = a1;
         rate = l1.re;
         w = w1;
+        if rate.abs() > peak.0 {
+            peak = (rate.abs(), w);
+        }
         h = step(rate).min(2.0 * hh.max(1e-9));
     }
     // Tail: f stays within 1/2 of 1, its argument returns to 0.
@@ -205,42 +214,86 @@ pub fn roots_right_of(lp: &LinearLoop, sigma: f64) -> Option<usize> {
         return None;
     }
     let z = z_p as i64 + rounded as i64;
-    usize::try_from(z).ok()
+    usize::try_from(z).ok().map(|n| (n, peak.1))
 }
 
-/// The spectral abscissa located by bisection on [`roots_right_of`]: given a line `sigma_lo` with
-/// at least one root right of it, returns `a` with no root right of `a` and at least one right of
-/// `a - tol` (so the abscissa lies in `(a - tol, a]`). `None` when a count is inconclusive (the
+/// The spectral abscissa located with [`roots_right_of`]: given a line `sigma_lo` with at least one
+/// root right of it, brackets the abscissa between a line with roots right of it and one without,
+/// and narrows the bracket by bisection. Once it is narrower than 0.05, Newton on `f` starts from the
+/// bracket's middle at the frequency where the last sweep's argument turned fastest; a root it finds
+/// inside the bracket with no root right of it is the rightmost, and its real part is returned (to
+/// Newton's precision). Otherwise bisection ends at width `tol` and returns its right end `a` (no
+/// root right of `a`, at least one right of `a - tol`). `None` when a count is inconclusive (the
 /// caller then uses the collocation roots) or `tol` is not positive.
 #[must_use]
 pub fn abscissa_by_count(lp: &LinearLoop, sigma_lo: f64, tol: f64) -> Option<f64> {
     if !(tol > 0.0 && tol.is_finite()) {
         return None;
     }
+    let sp = Split::new(lp);
     // A line through a root of the delay-free part is moved by a hair.
-    let count =
-        |s: f64| roots_right_of(lp, s).or_else(|| roots_right_of(lp, s + 1e-9 * (1.0 + s.abs())));
+    let count = |s: f64| sweep(&sp, s).or_else(|| sweep(&sp, s + 1e-9 * (1.0 + s.abs())));
     let mut lo = sigma_lo;
-    if count(lo)? == 0 {
+    let (n_lo, mut peak) = count(lo)?;
+    if n_lo == 0 {
         return None;
     }
     let mut step = 1.0;
     let mut hi = lo + step;
-    while count(hi)? > 0 {
-        lo = hi;
+    loop {
+        let (n, w) = count(hi)?;
+        if n == 0 {
+            break;
+        }
+        (lo, peak) = (hi, w);
         step *= 2.0;
         if step > 1e7 {
             return None;
         }
         hi = lo + step;
     }
+    let mut newton_tries = 0;
     while hi - lo > tol {
+        if hi - lo < 0.05 && newton_tries < 3 {
+            newton_tries += 1;
+            if let Some(z) = newton(&sp, C64::new(0.5 * (lo + hi), peak))
+                && z.re > lo - 1e-12 * (1.0 + lo.abs())
+                && z.re <= hi
+                && count(z.re + 1e-9 * (1.0 + z.abs())).is_some_and(|(n, _)| n == 0)
+            {
+                return Some(z.re);
+            }
+        }
         let mid = 0.5 * (lo + hi);
-        if count(mid)? > 0 {
-            lo = mid;
+        let (n, w) = count(mid)?;
+        if n > 0 {
+            (lo, peak) = (mid, w);
         } else {
             hi = mid;
         }
     }
     Some(hi)
+}
+
+/// Newton on `f = chi / P` from `s0`: `s <- s - f / f'`; `None` unless it converges.
+fn newton(sp: &Split, s0: C64) -> Option<C64> {
+    let mut s = s0;
+    for _ in 0..40 {
+        let (f, l) = sp.f(s);
+        if !f.is_finite() || !l.is_finite() || l.abs() == 0.0 {
+            return None;
+        }
+        let step = l.recip();
+        // A trust region: never jump further than the point's own scale.
+        let step = if step.abs() > 1.0 + s.abs() {
+            step.scale((1.0 + s.abs()) / step.abs())
+        } else {
+            step
+        };
+        s = s - step;
+        if step.abs() <= 1e-14 * (1.0 + s.abs()) {
+            return Some(s);
+        }
+    }
+    None
 }
