@@ -290,7 +290,7 @@ fn newton(sp: &Split, s0: C64) -> Option<C64> {
         } else {
             step
         };
-        s = s - step;
+        s -= step;
         if step.abs() <= 1e-14 * (1.0 + s.abs()) {
             return Some(s);
         }
