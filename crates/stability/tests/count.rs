@@ -75,16 +75,15 @@ fn count_matches_the_refined_roots() {
                 } else {
                     f64::NEG_INFINITY
                 };
-                // The bisected abscissa brackets the refined one (for loops violating -0.1).
-                if let (Some(&a), Some(b)) = (roots.first(), abscissa_by_count(&lp, -0.1, 1e-7)) {
-                    if a > -0.1 + 1e-6 {
-                        assert!(
-                            b >= a - 1e-8 * (1.0 + a.abs())
-                                && b - a <= 1e-7 + 1e-8 * (1.0 + a.abs()),
-                            "{c:?}: bisected {b}, refined {a}"
-                        );
-                        bisected += 1;
-                    }
+                // The located abscissa matches the refined one (for loops violating -0.1).
+                if let (Some(&a), Some(b)) = (roots.first(), abscissa_by_count(&lp, -0.1, 1e-7))
+                    && a > -0.1 + 1e-6
+                {
+                    assert!(
+                        b >= a - 1e-8 * (1.0 + a.abs()) && b - a <= 1e-7 + 1e-8 * (1.0 + a.abs()),
+                        "{c:?}: located {b}, refined {a}"
+                    );
+                    bisected += 1;
                 }
                 for sigma in [-0.1, 0.05, 0.5, -1.0, -5.0] {
                     if sigma <= floor || roots.iter().any(|r| (r - sigma).abs() < 1e-6) {
