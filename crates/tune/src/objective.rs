@@ -244,7 +244,7 @@ impl<'a> TuningObjective<'a> {
                 (Some(0), _) => None,
                 (Some(_), Some(lp)) => Some(
                     abscissa_by_count(lp, sigma, CONSTRAINT_TOL)
-                        .or_else(|| abscissa())
+                        .or_else(&abscissa)
                         .map_or(f64::INFINITY, |a| a - sigma),
                 ),
                 _ => Some(abscissa().map_or(f64::INFINITY, |a| a - sigma)),
