@@ -41,7 +41,7 @@ fn main() {
         }
         let mut best = f64::MAX;
         let mut steps = 0;
-        for _ in 0..3 {
+        for _ in 0..7 {
             let t = Instant::now();
             let st = ev
                 .fitness_batch(&mut ws, &specs, &mut out, w)

@@ -251,23 +251,27 @@ struct Consts<S: Simd> {
 
 #[inline(always)]
 fn clamp<S: Simd>(s: S, c: &Consts<S>, u: S::f64s) -> S::f64s {
-    // f64::clamp: below lo -> lo, then above hi -> hi.
-    let x = s.select_f64s(s.less_than_f64s(u, c.lo), c.lo, u);
-    s.select_f64s(s.greater_than_f64s(x, c.hi), c.hi, x)
+    // f64::clamp as min(max(u, lo), hi): the same number for every finite u when lo < hi (only
+    // the sign of a zero result can differ). Stage values are finite while the run is (a state
+    // past the divergence bound ends the run first, and no operation here turns finite into NaN).
+    s.min_f64s(s.max_f64s(u, c.lo), c.hi)
 }
 
-/// [`crate::InputLimit::freeze`].
+/// [`crate::InputLimit::freeze`]: `du` with its outward part removed at a bound, as
+/// `min(du, 0)` where `u >= hi` and `max(du, 0)` where `u <= lo` (the same numbers for finite `du`
+/// and `lo < hi`; the masks depend on `u` only, so they stay off the `du` chain).
 #[inline(always)]
 fn freeze<S: Simd>(s: S, c: &Consts<S>, u: S::f64s, du: S::f64s) -> S::f64s {
-    let up = s.and_m64s(
+    let t = s.select_f64s(
         s.greater_than_or_equal_f64s(u, c.hi),
-        s.greater_than_f64s(du, c.zero),
+        s.min_f64s(du, c.zero),
+        du,
     );
-    let down = s.and_m64s(
+    s.select_f64s(
         s.less_than_or_equal_f64s(u, c.lo),
-        s.less_than_f64s(du, c.zero),
-    );
-    s.select_f64s(s.or_m64s(up, down), c.zero, du)
+        s.max_f64s(t, c.zero),
+        t,
+    )
 }
 
 /// RTDC constants: alpha, beta, gamma, -gamma, K, K/(gamma + K).
@@ -308,7 +312,7 @@ impl LaneLaw for Rtdc {
         let e = s.sub_f64s(c.sp, x);
         let drive = s.sub_f64s(
             s.add_f64s(
-                s.add_f64s(s.neg_f64s(v), s.mul_f64s(k[0], e)),
+                s.sub_f64s(s.mul_f64s(k[0], e), v),
                 s.mul_f64s(k[1], i),
             ),
             s.mul_f64s(k[2], w),
@@ -329,11 +333,9 @@ impl LaneLaw for Rtdc {
     ) -> S::f64s {
         // (((-v') - alpha v) + beta e) - gamma W', times K/(gamma + K).
         let e = s.sub_f64s(c.sp, x);
+        // ((-v') - alpha v) + beta e is beta e - (v' + alpha v), bit for bit.
         let dm = s.sub_f64s(
-            s.add_f64s(
-                s.sub_f64s(s.neg_f64s(dv), s.mul_f64s(k[0], v)),
-                s.mul_f64s(k[1], e),
-            ),
+            s.sub_f64s(s.mul_f64s(k[1], e), s.add_f64s(dv, s.mul_f64s(k[0], v))),
             s.mul_f64s(k[2], dw),
         );
         s.mul_f64s(k[5], dm)
@@ -712,7 +714,13 @@ impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
                 d0,
             );
             let (e1, du1) = L::rhs(s, &k, &c, x, v, i, u, w);
-            let uo1 = output::<S, L>(s, &k, &c, x, v, i, u);
+            // A filter state is clamped after every step (and starts at 0, inside the bounds), so
+            // its output at the start of a step is the state itself.
+            let uo1 = if L::FILTER {
+                u
+            } else {
+                output::<S, L>(s, &k, &c, x, v, i, u)
+            };
             let n1 = s.add_f64s(du1, s.mul_f64s(etd.rate, u));
             let dw1 = s.sub_f64s(uo1, um0);
             // Controller::output_rate: the Hermite derivative stored at node n.
@@ -726,9 +734,8 @@ impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
                         s.mul_f64s(etd.one_minus_wt, L::slow_rate(s, &k, &c, x, v, dv1, dw1)),
                     ),
                 );
-                let rate1 = s.select_f64s(s.equal_f64s(etd.wt, c.one), du1, blend);
-                let outside = s.or_m64s(s.greater_than_f64s(u, c.hi), s.less_than_f64s(u, c.lo));
-                s.select_f64s(outside, z, rate1)
+                // Controller::output_rate's "outside the bounds" case cannot occur (see uo1).
+                s.select_f64s(s.equal_f64s(etd.wt, c.one), du1, blend)
             } else {
                 let ud = L::drive(s, &k, &c, x, v, i);
                 let outside = s.or_m64s(s.greater_than_f64s(ud, c.hi), s.less_than_f64s(ud, c.lo));
@@ -850,7 +857,8 @@ impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
             um0 = s.select_f64s(s.less_than_f64s(nf1, nh_m), z, node_m);
             let e = s.sub_f64s(c.sp, x);
             let ae = s.abs_f64s(e);
-            let e_bad = s.or_m64s(s.not_m64s(s.equal_f64s(e, e)), s.greater_than_f64s(ae, eb));
+            // NaN or |e| > e_bound.
+            let e_bad = s.not_m64s(s.less_than_or_equal_f64s(ae, eb));
             let t1 = s.mul_f64s(nf1, hv);
             sum = s.add_f64s(sum, s.mul_f64s(s.mul_f64s(s.mul_f64s(ke, t1), e), e));
             nf = nf1;
@@ -922,8 +930,11 @@ impl Evaluator {
         }
         let resolved = width.resolve()?;
         let (c_per_m, drag) = self.plant().drag_parts();
-        let plan = match (self.is_sampled(), drag, ws.lane_plan()) {
-            (false, DragForm::Signed, Some(p)) => Some(p),
+        let limit = self.limit();
+        // The kernel's clamp and freeze assume ordered bounds around the zero initial state.
+        let bounds_ok = limit.lo() < limit.hi() && limit.lo() <= 0.0 && 0.0 <= limit.hi();
+        let plan = match (self.is_sampled(), drag, ws.lane_plan(), bounds_ok) {
+            (false, DragForm::Signed, Some(p), true) => Some(p),
             _ => None,
         };
         let mut stats = BatchStats::default();
@@ -934,7 +945,6 @@ impl Evaluator {
             stats.scalar_candidates = specs.len();
             return Ok(stats);
         };
-        let limit = self.limit();
         let shared = Shared {
             plan,
             gd: self.plant().stage_table(),
