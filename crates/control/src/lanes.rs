@@ -267,11 +267,7 @@ fn freeze<S: Simd>(s: S, c: &Consts<S>, u: S::f64s, du: S::f64s) -> S::f64s {
         s.min_f64s(du, c.zero),
         du,
     );
-    s.select_f64s(
-        s.less_than_or_equal_f64s(u, c.lo),
-        s.max_f64s(t, c.zero),
-        t,
-    )
+    s.select_f64s(s.less_than_or_equal_f64s(u, c.lo), s.max_f64s(t, c.zero), t)
 }
 
 /// RTDC constants: alpha, beta, gamma, -gamma, K, K/(gamma + K).
@@ -311,10 +307,7 @@ impl LaneLaw for Rtdc {
         // u' = (-gamma) u + K lambda (eq. (12)).
         let e = s.sub_f64s(c.sp, x);
         let drive = s.sub_f64s(
-            s.add_f64s(
-                s.sub_f64s(s.mul_f64s(k[0], e), v),
-                s.mul_f64s(k[1], i),
-            ),
+            s.add_f64s(s.sub_f64s(s.mul_f64s(k[0], e), v), s.mul_f64s(k[1], i)),
             s.mul_f64s(k[2], w),
         );
         let lambda = s.sub_f64s(drive, u);

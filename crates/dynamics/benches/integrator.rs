@@ -1,6 +1,12 @@
-//! One 10,000-step RK4 simulation of a scalar closed loop of the paper's shape: a second-order plant
+//! One 10,000-step simulation of a scalar closed loop of the paper's shape: a second-order plant
 //! with drag and a delayed input, a filtered-error controller that reads the sliding window.
 //! Reported in ns per step: `cargo bench -p tautline-dynamics --bench integrator`.
+//!
+//! * `dynamics/rk4_delayed_loop_10k`: classic RK4 on every state (the controller declares no
+//!   decaying state), Hermite delayed reads, the window as a state: the computation of the plain C
+//!   loop in `benches/c_reference/loop.c`, operation for operation.
+//! * `dynamics/etdrk4_delayed_loop_10k`: the same loop with the filter state's decay
+//!   `gamma + K` integrated exactly (ETDRK4), as the paper's controllers run.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -42,21 +48,30 @@ impl Plant<2> for Loop {
 }
 
 /// lambda = e' + a e + b I - gamma W - u,  u' = -gamma u + K lambda,  I' = e,  e = -x.
-struct Rtdc {
+/// `EXACT_DECAY`: the filter's decay `gamma + K` is integrated exactly (ETDRK4); otherwise every
+/// state takes classic RK4.
+struct Rtdc<const EXACT_DECAY: bool> {
     a: f64,
     b: f64,
     gamma: f64,
     k: f64,
 }
 
-impl Controller<2, 2> for Rtdc {
+impl<const EXACT_DECAY: bool> Controller<2, 2> for Rtdc<EXACT_DECAY> {
+    const DECAYING: [bool; 2] = [false, EXACT_DECAY];
     fn initial_state(&self, _y0: &[f64; 2]) -> [f64; 2] {
         [0.0, 0.0]
     }
     fn decay_rates(&self) -> [f64; 2] {
-        [0.0, self.gamma + self.k]
+        [
+            0.0,
+            if EXACT_DECAY {
+                self.gamma + self.k
+            } else {
+                0.0
+            },
+        ]
     }
-    const DECAYING: [bool; 2] = [false, true];
     #[inline(always)]
     fn rhs(&self, _s: Stage, y: &[f64; 2], xc: &[f64; 2], w: f64) -> [f64; 2] {
         let e = -y[0];
@@ -82,25 +97,22 @@ impl Controller<2, 2> for Rtdc {
     }
 }
 
-fn bench(c: &mut Criterion) {
-    let h = 1e-3;
-    let n = 10_000;
-    let plant = Loop::new(h, n);
-    let ctrl = Rtdc {
+fn run<const EXACT_DECAY: bool>(
+    group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    name: &str,
+    plant: &Loop,
+    sim: &mut tautline_dynamics::Simulation,
+) {
+    let ctrl = Rtdc::<EXACT_DECAY> {
         a: 2.0,
         b: 0.5,
         gamma: 0.3,
         k: 8.0,
     };
-    let mut sim = SimSpec::new(h, n as f64 * h, 0.5, 1.0)
-        .check()
-        .expect("valid spec");
-    let mut group = c.benchmark_group("dynamics");
-    group.throughput(Throughput::Elements(n as u64));
-    group.bench_function("rk4_delayed_loop_10k", |b| {
+    group.bench_function(name, |b| {
         b.iter(|| {
             let r = sim.run(
-                &plant,
+                plant,
                 &ctrl,
                 black_box([1.0, 0.0]),
                 &ZeroHistory,
@@ -109,6 +121,19 @@ fn bench(c: &mut Criterion) {
             black_box(r.y)
         })
     });
+}
+
+fn bench(c: &mut Criterion) {
+    let h = 1e-3;
+    let n = 10_000;
+    let plant = Loop::new(h, n);
+    let mut sim = SimSpec::new(h, n as f64 * h, 0.5, 1.0)
+        .check()
+        .expect("valid spec");
+    let mut group = c.benchmark_group("dynamics");
+    group.throughput(Throughput::Elements(n as u64));
+    run::<false>(&mut group, "rk4_delayed_loop_10k", &plant, &mut sim);
+    run::<true>(&mut group, "etdrk4_delayed_loop_10k", &plant, &mut sim);
     group.finish();
 }
 

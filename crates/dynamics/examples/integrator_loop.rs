@@ -1,6 +1,6 @@
-//! The benchmark loop of `benches/integrator.rs` as a plain binary, for instruction-level profiling
-//! (`valgrind --tool=callgrind target/release/examples/integrator_loop 20`): runs the 10,000-step
-//! loop N times (default 100) and prints ns per step.
+//! The loops of `benches/integrator.rs` as a plain binary, for instruction-level profiling
+//! (`valgrind --tool=callgrind target/release/examples/integrator_loop 10`) and quick timing: runs
+//! each 10,000-step loop N times (default 100) and prints the best ns per step.
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -42,21 +42,30 @@ impl Plant<2> for Loop {
 }
 
 /// lambda = e' + a e + b I - gamma W - u,  u' = -gamma u + K lambda,  I' = e,  e = -x.
-struct Rtdc {
+/// `EXACT_DECAY`: the filter's decay `gamma + K` is integrated exactly (ETDRK4); otherwise every
+/// state takes classic RK4.
+struct Rtdc<const EXACT_DECAY: bool> {
     a: f64,
     b: f64,
     gamma: f64,
     k: f64,
 }
 
-impl Controller<2, 2> for Rtdc {
+impl<const EXACT_DECAY: bool> Controller<2, 2> for Rtdc<EXACT_DECAY> {
+    const DECAYING: [bool; 2] = [false, EXACT_DECAY];
     fn initial_state(&self, _y0: &[f64; 2]) -> [f64; 2] {
         [0.0, 0.0]
     }
     fn decay_rates(&self) -> [f64; 2] {
-        [0.0, self.gamma + self.k]
+        [
+            0.0,
+            if EXACT_DECAY {
+                self.gamma + self.k
+            } else {
+                0.0
+            },
+        ]
     }
-    const DECAYING: [bool; 2] = [false, true];
     #[inline(always)]
     fn rhs(&self, _s: Stage, y: &[f64; 2], xc: &[f64; 2], w: f64) -> [f64; 2] {
         let e = -y[0];
@@ -81,35 +90,54 @@ impl Controller<2, 2> for Rtdc {
         dxc[1]
     }
 }
+/// (best, median) ns per step over `reps` runs.
+fn time<const EXACT_DECAY: bool>(
+    reps: usize,
+    plant: &Loop,
+    sim: &mut tautline_dynamics::Simulation,
+) -> (f64, f64) {
+    let ctrl = Rtdc::<EXACT_DECAY> {
+        a: 2.0,
+        b: 0.5,
+        gamma: 0.3,
+        k: 8.0,
+    };
+    let mut times: Vec<f64> = (0..reps.max(1))
+        .map(|_| {
+            let t = Instant::now();
+            let r = sim.run(
+                plant,
+                &ctrl,
+                black_box([1.0, 0.0]),
+                &ZeroHistory,
+                &mut NoObserver,
+            );
+            black_box(r.y);
+            t.elapsed().as_secs_f64() * 1e9 / 10_000.0
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    (times[0], times[times.len() / 2])
+}
+
 fn main() {
     let reps: usize = std::env::args()
         .nth(1)
         .and_then(|a| a.parse().ok())
         .unwrap_or(100);
     let h = 1e-3;
-    let n = 10_000;
-    let plant = Loop::new(h, n);
-    let ctrl = Rtdc {
+    let plant = Loop::new(h, 10_000);
+    let mut sim = SimSpec::new(h, 10.0, 0.5, 1.0).check().expect("valid spec");
+    let ctrl = Rtdc::<false> {
         a: 2.0,
         b: 0.5,
         gamma: 0.3,
         k: 8.0,
     };
-    let mut sim = SimSpec::new(h, n as f64 * h, 0.5, 1.0)
-        .check()
-        .expect("valid spec");
-    let mut best = f64::MAX;
-    for _ in 0..reps {
-        let t = Instant::now();
-        let r = sim.run(
-            &plant,
-            &ctrl,
-            black_box([1.0, 0.0]),
-            &ZeroHistory,
-            &mut NoObserver,
-        );
-        black_box(r.y);
-        best = best.min(t.elapsed().as_secs_f64());
-    }
-    println!("best {:.2} ns per step", best * 1e9 / n as f64);
+    let r = sim.run(&plant, &ctrl, [1.0, 0.0], &ZeroHistory, &mut NoObserver);
+    println!("x(10 s) = {:.15} m (RK4)", r.y[0]);
+    let (b, m) = time::<false>(reps, &plant, &mut sim);
+    println!("rk4_delayed_loop_10k:    best {b:.2}, median {m:.2} ns per step");
+    let (b, m) = time::<true>(reps, &plant, &mut sim);
+    println!("etdrk4_delayed_loop_10k: best {b:.2}, median {m:.2} ns per step");
 }

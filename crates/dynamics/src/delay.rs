@@ -144,8 +144,8 @@ pub fn min_capacity(tau_max: f64, h: f64) -> usize {
 pub struct DelayLine {
     h: f64,
     mask: usize,
-    u: Vec<f64>,
-    du: Vec<f64>,
+    /// `[u_j, du_j]` at slot `j & mask`: a node's value and derivative side by side.
+    nodes: Vec<[f64; 2]>,
     /// Number of nodes pushed (the newest is `len - 1`).
     len: usize,
     /// Whether the newest node's derivative has been set.
@@ -184,8 +184,7 @@ impl DelayLine {
         Ok(Self {
             h,
             mask: cap - 1,
-            u: vec![0.0; cap],
-            du: vec![0.0; cap],
+            nodes: vec![[0.0; 2]; cap],
             len: 0,
             newest_deriv_known: false,
             interp,
@@ -194,8 +193,7 @@ impl DelayLine {
 
     /// Forgets every node (no reallocation).
     pub fn reset(&mut self) {
-        self.u.iter_mut().for_each(|x| *x = 0.0);
-        self.du.iter_mut().for_each(|x| *x = 0.0);
+        self.nodes.iter_mut().for_each(|x| *x = [0.0; 2]);
         self.len = 0;
         self.newest_deriv_known = false;
     }
@@ -225,8 +223,7 @@ impl DelayLine {
     #[inline(always)]
     pub fn push(&mut self, u: f64) {
         let i = self.len & self.mask;
-        self.u[i] = u;
-        self.du[i] = 0.0;
+        self.nodes[i] = [u, 0.0];
         self.len += 1;
         self.newest_deriv_known = false;
     }
@@ -235,7 +232,7 @@ impl DelayLine {
     #[inline(always)]
     pub fn set_newest_derivative(&mut self, du: f64) {
         if self.len > 0 {
-            self.du[(self.len - 1) & self.mask] = du;
+            self.nodes[(self.len - 1) & self.mask][1] = du;
             self.newest_deriv_known = true;
         }
     }
@@ -243,13 +240,13 @@ impl DelayLine {
     /// The value at node `j` (must be one of the last `capacity` nodes).
     #[inline(always)]
     pub fn node(&self, j: usize) -> f64 {
-        self.u[j & self.mask]
+        self.nodes[j & self.mask][0]
     }
 
     /// The derivative at node `j`.
     #[inline(always)]
     pub fn node_derivative(&self, j: usize) -> f64 {
-        self.du[j & self.mask]
+        self.nodes[j & self.mask][1]
     }
 
     /// Weighted read `w0 u_j + w1 u_{j+1} + w2 du_j + w3 du_{j+1}` (the fast path of the driver,
@@ -258,11 +255,11 @@ impl DelayLine {
     pub(crate) fn weighted(&self, j: usize, w: &[f64; 4]) -> f64 {
         let mask = self.mask;
         // Slices of exactly mask + 1 elements: `i & mask` is provably in bounds, no checks per read.
-        let u = &self.u[..=mask];
-        let du = &self.du[..=mask];
-        let a = j & mask;
-        let b = (j + 1) & mask;
-        (w[0] * u[a] + w[1] * u[b]) + (w[2] * du[a] + w[3] * du[b])
+        // A slice of exactly mask + 1 nodes: `i & mask` is provably in bounds, no checks per read.
+        let nodes = &self.nodes[..=mask];
+        let [ua, dua] = nodes[j & mask];
+        let [ub, dub] = nodes[(j + 1) & mask];
+        (w[0] * ua + w[1] * ub) + (w[2] * dua + w[3] * dub)
     }
 
     /// The value at node `j` with the same bounds-check-free indexing as [`DelayLine::weighted`]
@@ -270,8 +267,8 @@ impl DelayLine {
     #[inline(always)]
     pub(crate) fn node_fast(&self, j: usize) -> f64 {
         let mask = self.mask;
-        let u = &self.u[..=mask];
-        u[j & mask]
+        let nodes = &self.nodes[..=mask];
+        nodes[j & mask][0]
     }
 
     /// The input at past time `s`, with `side` a time in the same smooth piece as `s` (the

@@ -305,6 +305,75 @@ impl ReadPlan {
     }
 }
 
+/// The delayed reads of one run, as a `Copy` value the loop keeps in registers.
+#[derive(Debug, Clone, Copy)]
+struct Reads {
+    pt: ReadPlan,
+    pm: ReadPlan,
+    n_hist_end: usize,
+    tau: f64,
+    tau_max: f64,
+    h: f64,
+}
+
+impl Reads {
+    /// `(u(t - tau), u(t - tau_max))` at stage node `k` of grid step `n` .
+    #[inline(always)]
+    fn at<const FAST: bool, H: History>(
+        &self,
+        buf: &DelayLine,
+        history: &H,
+        n: usize,
+        k: usize,
+    ) -> (f64, f64) {
+        if FAST {
+            if n >= self.n_hist_end {
+                return (self.pt.node(buf, n, k), self.pm.node(buf, n, k));
+            }
+            return (
+                self.pt.fast_read(buf, n, k, self.h, history),
+                self.pm.fast_read(buf, n, k, self.h, history),
+            );
+        }
+        let t0 = n as f64 * self.h;
+        let t = t0 + 0.5 * self.h * k as f64;
+        let tm = t0 + 0.5 * self.h;
+        (
+            buf.read(t - self.tau, tm - self.tau, history),
+            buf.read(t - self.tau_max, tm - self.tau_max, history),
+        )
+    }
+}
+
+impl ReadPlan {
+    /// The fast read of a step past the plan's history part (`n >= n_hist`).
+    #[inline(always)]
+    fn node(&self, buf: &DelayLine, n: usize, k: usize) -> f64 {
+        let j = (n as i64 + self.offset[k]).max(0) as usize;
+        if self.on_node[k] {
+            return buf.node_fast(j);
+        }
+        buf.weighted(j, &self.weights[k])
+    }
+
+    /// The fast read, with the history before the delayed midpoint reaches 0.
+    #[inline(always)]
+    fn fast_read<H: History>(
+        &self,
+        buf: &DelayLine,
+        n: usize,
+        k: usize,
+        h: f64,
+        history: &H,
+    ) -> f64 {
+        if n < self.n_hist {
+            let s = (n as f64 + 0.5 * k as f64) * h - self.delay;
+            return history.value(s.min(0.0));
+        }
+        self.node(buf, n, k)
+    }
+}
+
 /// The fixed shape of every step of a simulation whose steps are never split: what a
 /// specialised (for example lane-batched) integrator of the same scheme needs to reproduce
 /// [`Simulation::run`] operation for operation. Returned by [`Simulation::lane_plan`] only when it
@@ -477,61 +546,8 @@ impl Simulation {
     }
 
     #[inline(always)]
-    fn read_fast<H: History>(
-        &self,
-        plan: &ReadPlan,
-        n: usize,
-        k: usize,
-        h: f64,
-        history: &H,
-    ) -> f64 {
-        if n < plan.n_hist {
-            let s = (n as f64 + 0.5 * k as f64) * h - plan.delay;
-            return history.value(s.min(0.0));
-        }
-        self.read_node(plan, n, k)
-    }
-
-    /// The fast read of a step past the plan's history part (`n >= plan.n_hist`).
-    #[inline(always)]
-    fn read_node(&self, plan: &ReadPlan, n: usize, k: usize) -> f64 {
-        let j = (n as i64 + plan.offset[k]).max(0) as usize;
-        if plan.on_node[k] {
-            return self.buffer.node_fast(j);
-        }
-        self.buffer.weighted(j, &plan.weights[k])
-    }
-
-    #[inline(always)]
     fn read_general<H: History>(&self, delay: f64, t: f64, t_mid: f64, history: &H) -> f64 {
         self.buffer.read(t - delay, t_mid - delay, history)
-    }
-
-    /// The delayed reads `(u(t - tau), u(t - tau_max))` at stage node `k` of grid step `n`.
-    #[inline(always)]
-    fn reads_at<H: History>(&self, fast: bool, history: &H, n: usize, k: usize) -> (f64, f64) {
-        let h = self.grid.h();
-        if fast {
-            if n >= self.n_hist_end {
-                // Past both delays' history: node reads only.
-                return (
-                    self.read_node(&self.plan_tau, n, k),
-                    self.read_node(&self.plan_tau_max, n, k),
-                );
-            }
-            (
-                self.read_fast(&self.plan_tau, n, k, h, history),
-                self.read_fast(&self.plan_tau_max, n, k, h, history),
-            )
-        } else {
-            let t0 = n as f64 * h;
-            let t = t0 + 0.5 * h * k as f64;
-            let tm = t0 + 0.5 * h;
-            (
-                self.read_general(self.delays.tau(), t, tm, history),
-                self.read_general(self.delays.tau_max(), t, tm, history),
-            )
-        }
     }
 
     /// Runs the continuous-time closed loop from `y0` over the grid. The observer sees `t = 0` and
@@ -553,13 +569,37 @@ impl Simulation {
     {
         match self.scheme {
             Scheme::Euler => {
-                self.run_continuous::<0, NP, NC, P, C, H, O>(plant, ctrl, y0, history, observer)
+                if self.plan_tau.fast && self.plan_tau_max.fast {
+                    self.run_continuous::<0, true, NP, NC, P, C, H, O>(
+                        plant, ctrl, y0, history, observer,
+                    )
+                } else {
+                    self.run_continuous::<0, false, NP, NC, P, C, H, O>(
+                        plant, ctrl, y0, history, observer,
+                    )
+                }
             }
             Scheme::Heun => {
-                self.run_continuous::<1, NP, NC, P, C, H, O>(plant, ctrl, y0, history, observer)
+                if self.plan_tau.fast && self.plan_tau_max.fast {
+                    self.run_continuous::<1, true, NP, NC, P, C, H, O>(
+                        plant, ctrl, y0, history, observer,
+                    )
+                } else {
+                    self.run_continuous::<1, false, NP, NC, P, C, H, O>(
+                        plant, ctrl, y0, history, observer,
+                    )
+                }
             }
             Scheme::Rk4 => {
-                self.run_continuous::<2, NP, NC, P, C, H, O>(plant, ctrl, y0, history, observer)
+                if self.plan_tau.fast && self.plan_tau_max.fast {
+                    self.run_continuous::<2, true, NP, NC, P, C, H, O>(
+                        plant, ctrl, y0, history, observer,
+                    )
+                } else {
+                    self.run_continuous::<2, false, NP, NC, P, C, H, O>(
+                        plant, ctrl, y0, history, observer,
+                    )
+                }
             }
         }
     }
@@ -741,7 +781,7 @@ impl Simulation {
     }
 
     #[allow(clippy::too_many_arguments)]
-    fn run_continuous<const S: u8, const NP: usize, const NC: usize, P, C, H, O>(
+    fn run_continuous<const S: u8, const FAST: bool, const NP: usize, const NC: usize, P, C, H, O>(
         &mut self,
         plant: &P,
         ctrl: &C,
@@ -759,14 +799,28 @@ impl Simulation {
         let n_steps = self.grid.n_steps();
         let rates = ctrl.decay_rates();
         let etd = Etd::new(rates, C::DECAYING, h);
-        self.buffer.reset();
+        // Everything the loop reads, copied into locals or borrowed field by field, so the delay
+        // line's stores cannot make the compiler reload it every step.
+        let rd = Reads {
+            pt: self.plan_tau,
+            pm: self.plan_tau_max,
+            n_hist_end: self.n_hist_end,
+            tau: self.delays.tau(),
+            tau_max: self.delays.tau_max(),
+            h,
+        };
+        let reuse_end = self.end_is_next_start;
+        let bound = self.bound;
+        let bps: &[f64] = &self.breakpoints;
+        let buffer = &mut self.buffer;
+        buffer.reset();
         let mut y = y0;
         let mut xc = ctrl.initial_state(&y0);
         let mut w = 0.0;
         let mut u = ctrl.output(0.0, &y, &xc, w);
-        if let Some(nf) = all_ok(&y, self.bound)
-            .or(all_ok(&xc, self.bound))
-            .or(all_ok(&[u], self.bound))
+        if let Some(nf) = all_ok(&y, bound)
+            .or(all_ok(&xc, bound))
+            .or(all_ok(&[u], bound))
         {
             let outcome = Outcome::Diverged {
                 t_s: 0.0,
@@ -780,11 +834,10 @@ impl Simulation {
                 w,
             };
         }
-        self.buffer.push(u);
-        let (tau, tau_max) = (self.delays.tau(), self.delays.tau_max());
-        let (pt, pm) = (self.plan_tau, self.plan_tau_max);
-        let fast = pt.fast && pm.fast;
-        let mut reads0 = self.reads_at(fast, history, 0, 0);
+        buffer.push(u);
+        let (tau, tau_max) = (rd.tau, rd.tau_max);
+        let fast = FAST;
+        let mut reads0 = rd.at::<FAST, H>(buffer, history, 0, 0);
         let view = StepView {
             n: 0,
             t: 0.0,
@@ -805,16 +858,16 @@ impl Simulation {
             };
         }
         // The divergence test's quick bound: finite, so an infinite value never passes it.
-        let quick_bound = self.bound.min(f64::MAX);
+        let quick_bound = bound.min(f64::MAX);
         let mut bp_i = 0usize;
         let mut pieces = [0.0f64; MAX_PIECES_PER_STEP];
         for n in 0..n_steps {
             let t0 = n as f64 * h;
             let t1 = (n + 1) as f64 * h;
             let mut n_pieces = 0usize;
-            while bp_i < self.breakpoints.len() && self.breakpoints[bp_i] < t1 {
+            while bp_i < bps.len() && bps[bp_i] < t1 {
                 if n_pieces < pieces.len() {
-                    pieces[n_pieces] = self.breakpoints[bp_i];
+                    pieces[n_pieces] = bps[bp_i];
                     n_pieces += 1;
                 }
                 bp_i += 1;
@@ -827,10 +880,10 @@ impl Simulation {
                 };
                 let (e1, du1) =
                     Self::first_stage(plant, ctrl, &etd.rate, stage, &y, &xc, w, reads0);
-                self.buffer.set_newest_derivative(du1);
-                let mid = self.reads_at(fast, history, n, 1);
-                let end = self.reads_at(fast, history, n, 2);
-                if fast && self.end_is_next_start && n >= self.n_hist_end {
+                buffer.set_newest_derivative(du1);
+                let mid = rd.at::<FAST, H>(buffer, history, n, 1);
+                let end = rd.at::<FAST, H>(buffer, history, n, 2);
+                if fast && reuse_end && n >= rd.n_hist_end {
                     next_start = Some(end);
                 }
                 (y, xc, w) = Self::finish_step::<S, NP, NC, P, C>(
@@ -859,21 +912,21 @@ impl Simulation {
                     let etd_p = Etd::new(rates, C::DECAYING, dt);
                     let tm = a + 0.5 * dt;
                     let r0 = (
-                        self.read_general(tau, a, tm, history),
-                        self.read_general(tau_max, a, tm, history),
+                        buffer.read(a - tau, tm - tau, history),
+                        buffer.read(a - tau_max, tm - tau_max, history),
                     );
                     let (e1, du1) =
                         Self::first_stage(plant, ctrl, &etd.rate, Stage::at(a), &y, &xc, w, r0);
                     if p == 0 {
-                        self.buffer.set_newest_derivative(du1);
+                        buffer.set_newest_derivative(du1);
                     }
                     let mid = (
-                        self.read_general(tau, tm, tm, history),
-                        self.read_general(tau_max, tm, tm, history),
+                        buffer.read(tm - tau, tm - tau, history),
+                        buffer.read(tm - tau_max, tm - tau_max, history),
                     );
                     let end = (
-                        self.read_general(tau, b, tm, history),
-                        self.read_general(tau_max, b, tm, history),
+                        buffer.read(b - tau, tm - tau, history),
+                        buffer.read(b - tau_max, tm - tau_max, history),
                     );
                     (y, xc, w) = Self::finish_step::<S, NP, NC, P, C>(
                         plant, ctrl, &etd_p, dt, a, None, &y, &xc, w, &e1, mid, end,
@@ -883,7 +936,7 @@ impl Simulation {
             }
             ctrl.project(&mut xc);
             u = ctrl.output(t1, &y, &xc, w);
-            let b = self.bound;
+            let b = bound;
             // NaN fails the comparison, so `quick_ok` is false for any non-finite value.
             let quick_ok = abs_sum(&y) + abs_sum(&xc) + (w.abs() + u.abs()) <= quick_bound;
             if !quick_ok && let Some(nf) = all_ok(&y, b).or(all_ok(&xc, b)).or(all_ok(&[w, u], b)) {
@@ -899,10 +952,10 @@ impl Simulation {
                     w,
                 };
             }
-            self.buffer.push(u);
+            buffer.push(u);
             reads0 = match next_start {
                 Some(r) => r,
-                None => self.reads_at(fast, history, n + 1, 0),
+                None => rd.at::<FAST, H>(buffer, history, n + 1, 0),
             };
             let view = StepView {
                 n: n + 1,
@@ -930,7 +983,7 @@ impl Simulation {
             grid: None,
         };
         let (_, du) = Self::first_stage(plant, ctrl, &etd.rate, stage, &y, &xc, w, reads0);
-        self.buffer.set_newest_derivative(du);
+        buffer.set_newest_derivative(du);
         RunSummary {
             outcome: Outcome::Completed,
             steps: n_steps,
