@@ -529,6 +529,65 @@ fn comb<S: Simd>(s: S, two: S::f64s, a: S::f64s, b: S::f64s, c: S::f64s, d: S::f
     s.add_f64s(s.add_f64s(a, s.mul_f64s(two, s.add_f64s(b, c))), d)
 }
 
+/// Eq. (4)'s acceleration `((-c) v) |v| + g u(t - tau)) + d`, in `TuavPlant::rhs`'s order.
+#[inline(always)]
+fn accel<S: Simd>(
+    s: S,
+    neg_c: S::f64s,
+    v: S::f64s,
+    g: S::f64s,
+    ud: S::f64s,
+    d: S::f64s,
+) -> S::f64s {
+    s.add_f64s(
+        s.add_f64s(
+            s.mul_f64s(s.mul_f64s(neg_c, v), s.abs_f64s(v)),
+            s.mul_f64s(g, ud),
+        ),
+        d,
+    )
+}
+
+/// The half-step stage state `y + (h/2) y'` (ETD form `e2 u + q N` for the filter state).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn half_step<S: Simd>(
+    s: S,
+    hh: S::f64s,
+    q0: S::f64s,
+    etd: &EtdV<S>,
+    y: [S::f64s; 5],
+    d: [S::f64s; 5],
+) -> [S::f64s; 5] {
+    let [x, v, i, u, w] = y;
+    let [dx, dv, de, n, dw] = d;
+    [
+        s.add_f64s(x, s.mul_f64s(hh, dx)),
+        s.add_f64s(v, s.mul_f64s(hh, dv)),
+        s.add_f64s(i, s.mul_f64s(q0, de)),
+        s.add_f64s(s.mul_f64s(etd.e2, u), s.mul_f64s(etd.q, n)),
+        s.add_f64s(w, s.mul_f64s(hh, dw)),
+    ]
+}
+
+/// A later stage's controller derivatives `(e, N, W')` at stage state `y` (`N = u' + a u`).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn later_stage<S: Simd, L: LaneLaw>(
+    s: S,
+    k: &[S::f64s; 8],
+    c: &Consts<S>,
+    rate: S::f64s,
+    y: [S::f64s; 5],
+    um: S::f64s,
+) -> (S::f64s, S::f64s, S::f64s) {
+    let [x, v, i, u, w] = y;
+    let (e, du) = L::rhs(s, k, c, x, v, i, u, w);
+    let n = s.add_f64s(du, s.mul_f64s(rate, u));
+    let dw = s.sub_f64s(output::<S, L>(s, k, c, x, v, i, u), um);
+    (e, n, dw)
+}
+
 /// Per-lane ETD coefficients of the filter state `u` (state `I` has rate 0: classic RK4 weights).
 #[derive(Clone, Copy)]
 struct EtdV<S: Simd> {
@@ -699,13 +758,7 @@ impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
             let [gm, dm, g1, d1] = stage.map(|a| S::as_simd_f64s(&a[..lanes]).0[0]);
 
             // Stage 1 (t_n): Plant::rhs, Controller::rhs, output, N = u' + a u, W' = u - u(t - tau_max).
-            let dv1 = s.add_f64s(
-                s.add_f64s(
-                    s.mul_f64s(s.mul_f64s(neg_c, v), s.abs_f64s(v)),
-                    s.mul_f64s(g0, ud0),
-                ),
-                d0,
-            );
+            let dv1 = accel(s, neg_c, v, g0, ud0, d0);
             let (e1, du1) = L::rhs(s, &k, &c, x, v, i, u, w);
             // A filter state is clamped after every step (and starts at 0, inside the bounds), so
             // its output at the start of a step is the state itself.
@@ -754,39 +807,15 @@ impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
             let ude = s.select_f64s(hist_t, z, node_t);
             let ume = s.select_f64s(hist_m, z, node_m);
 
-            // Stage 2 (t_n + h/2).
-            let xa = s.add_f64s(x, s.mul_f64s(hhv, v));
-            let va = s.add_f64s(v, s.mul_f64s(hhv, dv1));
-            let ia = s.add_f64s(i, s.mul_f64s(q0, e1));
-            let ua = s.add_f64s(s.mul_f64s(etd.e2, u), s.mul_f64s(etd.q, n1));
-            let wa = s.add_f64s(w, s.mul_f64s(hhv, dw1));
-            let dv2 = s.add_f64s(
-                s.add_f64s(
-                    s.mul_f64s(s.mul_f64s(neg_c, va), s.abs_f64s(va)),
-                    s.mul_f64s(gm, udm),
-                ),
-                dm,
-            );
-            let (e2, du2) = L::rhs(s, &k, &c, xa, va, ia, ua, wa);
-            let n2 = s.add_f64s(du2, s.mul_f64s(etd.rate, ua));
-            let dw2 = s.sub_f64s(output::<S, L>(s, &k, &c, xa, va, ia, ua), umm);
-
-            // Stage 3 (t_n + h/2).
-            let xb = s.add_f64s(x, s.mul_f64s(hhv, va));
-            let vb = s.add_f64s(v, s.mul_f64s(hhv, dv2));
-            let ib = s.add_f64s(i, s.mul_f64s(q0, e2));
-            let ubb = s.add_f64s(s.mul_f64s(etd.e2, u), s.mul_f64s(etd.q, n2));
-            let wb = s.add_f64s(w, s.mul_f64s(hhv, dw2));
-            let dv3 = s.add_f64s(
-                s.add_f64s(
-                    s.mul_f64s(s.mul_f64s(neg_c, vb), s.abs_f64s(vb)),
-                    s.mul_f64s(gm, udm),
-                ),
-                dm,
-            );
-            let (e3, du3) = L::rhs(s, &k, &c, xb, vb, ib, ubb, wb);
-            let n3 = s.add_f64s(du3, s.mul_f64s(etd.rate, ubb));
-            let dw3 = s.sub_f64s(output::<S, L>(s, &k, &c, xb, vb, ib, ubb), umm);
+            // Stages 2 and 3 (t_n + h/2).
+            let sa = half_step(s, hhv, q0, &etd, [x, v, i, u, w], [v, dv1, e1, n1, dw1]);
+            let [_, va, ia, ua, _] = sa;
+            let dv2 = accel(s, neg_c, va, gm, udm, dm);
+            let (e2, n2, dw2) = later_stage::<S, L>(s, &k, &c, etd.rate, sa, umm);
+            let sb = half_step(s, hhv, q0, &etd, [x, v, i, u, w], [va, dv2, e2, n2, dw2]);
+            let [_, vb, _, _, _] = sb;
+            let dv3 = accel(s, neg_c, vb, gm, udm, dm);
+            let (e3, n3, dw3) = later_stage::<S, L>(s, &k, &c, etd.rate, sb, umm);
 
             // Stage 4 (t_n + h).
             let xc = s.add_f64s(x, s.mul_f64s(hv, vb));
@@ -797,16 +826,8 @@ impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
                 s.mul_f64s(etd.q, s.sub_f64s(s.mul_f64s(c.two, n3), n1)),
             );
             let wc = s.add_f64s(w, s.mul_f64s(hv, dw3));
-            let dv4 = s.add_f64s(
-                s.add_f64s(
-                    s.mul_f64s(s.mul_f64s(neg_c, vc), s.abs_f64s(vc)),
-                    s.mul_f64s(g1, ude),
-                ),
-                d1,
-            );
-            let (e4, du4) = L::rhs(s, &k, &c, xc, vc, ic, uc, wc);
-            let n4 = s.add_f64s(du4, s.mul_f64s(etd.rate, uc));
-            let dw4 = s.sub_f64s(output::<S, L>(s, &k, &c, xc, vc, ic, uc), ume);
+            let dv4 = accel(s, neg_c, vc, g1, ude, d1);
+            let (e4, n4, dw4) = later_stage::<S, L>(s, &k, &c, etd.rate, [xc, vc, ic, uc, wc], ume);
 
             // Combination: RK4 for x, v, W; ETDRK4 for I (rate 0) and u.
             x = s.add_f64s(x, s.mul_f64s(s6, comb(s, c.two, v, va, vb, vc)));
@@ -903,6 +924,35 @@ impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
     }
 }
 
+/// Runs one controller's candidates `laws` (at positions `at` of the batch) through the kernel,
+/// writing their fitness into `out` and adding to `stats`.
+fn run_group<L: LaneLaw>(
+    resolved: Resolved,
+    shared: Shared<'_>,
+    laws: &[L],
+    at: &[usize],
+    buf: &mut [f64],
+    out: &mut [f64],
+    stats: &mut BatchStats,
+) {
+    if laws.is_empty() {
+        return;
+    }
+    let o = &mut buf[..laws.len()];
+    let st = resolved.run(Kernel {
+        shared,
+        laws,
+        out: o,
+    });
+    stats.lanes = stats.lanes.max(st.lanes);
+    stats.lane_candidates += st.lane_candidates;
+    stats.lane_steps += st.lane_steps;
+    stats.candidate_steps += st.candidate_steps;
+    for (&j, &f) in at.iter().zip(o.iter()) {
+        out[j] = f;
+    }
+}
+
 impl Evaluator {
     /// The fitness of every spec in `specs` into `out` (same order), lane-batched where the kernel
     /// applies (see the [module docs](crate::lanes)) and through [`Evaluator::fitness_of`] on `ws`
@@ -973,48 +1023,9 @@ impl Evaluator {
             }
         }
         let mut buf = vec![0.0; rtdc.len().max(rc.len()).max(alg.len())];
-        let merge = |st: BatchStats, stats: &mut BatchStats| {
-            stats.lanes = stats.lanes.max(st.lanes);
-            stats.lane_candidates += st.lane_candidates;
-            stats.lane_steps += st.lane_steps;
-            stats.candidate_steps += st.candidate_steps;
-        };
-        if !rtdc.is_empty() {
-            let o = &mut buf[..rtdc.len()];
-            let st = resolved.run(Kernel {
-                shared,
-                laws: &rtdc,
-                out: o,
-            });
-            merge(st, &mut stats);
-            for (&j, &f) in rtdc_at.iter().zip(o.iter()) {
-                out[j] = f;
-            }
-        }
-        if !rc.is_empty() {
-            let o = &mut buf[..rc.len()];
-            let st = resolved.run(Kernel {
-                shared,
-                laws: &rc,
-                out: o,
-            });
-            merge(st, &mut stats);
-            for (&j, &f) in rc_at.iter().zip(o.iter()) {
-                out[j] = f;
-            }
-        }
-        if !alg.is_empty() {
-            let o = &mut buf[..alg.len()];
-            let st = resolved.run(Kernel {
-                shared,
-                laws: &alg,
-                out: o,
-            });
-            merge(st, &mut stats);
-            for (&j, &f) in alg_at.iter().zip(o.iter()) {
-                out[j] = f;
-            }
-        }
+        run_group(resolved, shared, &rtdc, &rtdc_at, &mut buf, out, &mut stats);
+        run_group(resolved, shared, &rc, &rc_at, &mut buf, out, &mut stats);
+        run_group(resolved, shared, &alg, &alg_at, &mut buf, out, &mut stats);
         Ok(stats)
     }
 }
