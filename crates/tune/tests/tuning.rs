@@ -187,3 +187,79 @@ fn cheap_constraint_check_agrees_with_the_full_analysis() {
         );
     }
 }
+
+/// `cost_bulk` (lane kernel, count-based constraint) equals `cost` (scalar driver, same constraint
+/// logic) candidate for candidate, at every lane width, with the constraint on and off.
+#[test]
+fn bulk_costs_equal_single_costs_at_every_lane_width() {
+    use tautline_control::LaneWidth;
+    use tautline_hho::Objective;
+    let mut state = 99u64;
+    let mut next = || {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for (name, constrained) in [("cable-20m", true), ("table2", false)] {
+        let ev = evaluator(name);
+        let c = constrained.then_some(StabilityConstraint {
+            min_decay_rate_1_s: 0.1,
+            nodes: 8,
+        });
+        for (kind, centre) in [
+            (ControllerKind::Rtdc, vec![6.0, 1.1, 0.5, 413.0]),
+            (ControllerKind::Rc, vec![18.5, 13.9, 10.4, 1.35, 0.0]),
+        ] {
+            // Around a good gain set (most runs bounded, so the constraint is exercised), with
+            // some failing and some at the box edge (K2 = 0: the algebraic RC).
+            let d = centre.len();
+            let mut xs = Vec::new();
+            for j in 0..48 {
+                for (p, &g) in centre.iter().enumerate() {
+                    let f = 10f64.powf(1.2 * next() - 0.6);
+                    xs.push(if j % 7 == 0 && p == d - 1 { 0.0 } else { g * f });
+                }
+            }
+            let single: Vec<f64> = {
+                let obj = tautline_tune::TuningObjective::new(&ev, kind, 0.0, c).unwrap();
+                xs.chunks_exact(d).map(|x| obj.cost(x)).collect()
+            };
+            let (mut violated, mut bounded) = (0, 0);
+            for s in &single {
+                if *s > 1200.0 {
+                    violated += 1;
+                } else if *s < 1100.0 {
+                    bounded += 1;
+                }
+            }
+            assert!(bounded > 5, "{name} {kind:?}: only {bounded} bounded");
+            if constrained {
+                assert!(violated > 0, "{name} {kind:?}: no violating candidate");
+            }
+            for width in [
+                LaneWidth::Scalar,
+                LaneWidth::Avx2,
+                LaneWidth::Avx512,
+                LaneWidth::Auto,
+            ] {
+                let Ok(obj) = tautline_tune::TuningObjective::new(&ev, kind, 0.0, c)
+                    .unwrap()
+                    .with_lanes(width)
+                else {
+                    continue;
+                };
+                for par in [Parallelism::Sequential, Parallelism::Rayon] {
+                    let mut bulk = vec![0.0; single.len()];
+                    obj.cost_bulk(&xs, &mut bulk, par);
+                    for (j, (b, s)) in bulk.iter().zip(&single).enumerate() {
+                        assert!(
+                            b == s,
+                            "{name} {kind:?} {width:?} {par:?} candidate {j}: bulk {b} vs single {s}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
