@@ -17,7 +17,8 @@
 //!
 //! The kernel applies when the simulation has the regular step shape
 //! ([`tautline_dynamics::Simulation::lane_plan`]: RK4, continuous controller model, delays on the
-//! grid) and the drag is the signed form; otherwise every candidate goes through the scalar
+//! grid), the drag is the signed form and the cable bounds satisfy `lo < hi`, `lo <= 0 <= hi` (a
+//! scenario with a minimum tension above 0 does not); otherwise every candidate goes through the scalar
 //! driver, so `fitness_batch` always returns the scalar values. RTDC, RC and the algebraic RC
 //! (`K2 < K2_ALGEBRAIC_S`, where the law is `u = clamp(K1 (Kd e' + Kp e + Ki I))`) each get their
 //! own instance of the kernel.
@@ -136,12 +137,15 @@ impl Resolved {
 /// What a batch did, for benchmarks and reports.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
 pub struct BatchStats {
-    /// SIMD lanes used (0 when no candidate took the lane path).
+    /// SIMD lanes of the width used (0 when no candidate took the lane path).
     pub lanes: usize,
     /// Candidates simulated in lanes.
     pub lane_candidates: usize,
     /// Candidates that went through the scalar driver instead.
     pub scalar_candidates: usize,
+    /// Candidates that failed at `t = 0` (error bound or divergence before the first step), scored
+    /// without a simulation.
+    pub failed_at_start: usize,
     /// Lane steps taken (`lanes x` batch steps): the work including idle lanes at the tail.
     pub lane_steps: u64,
     /// Candidate steps simulated (useful work).
@@ -689,6 +693,7 @@ impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
                     let init_ok = y0_ok && u0.is_finite() && u0.abs() <= p.divergence_bound;
                     if !init_ok || fails0 {
                         out[j] = fit.failed(0.0);
+                        stats.failed_at_start += 1;
                         continue;
                     }
                     let kc = law.constants();
@@ -863,6 +868,9 @@ impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
                 ),
                 s.add_f64s(s.abs_f64s(w), s.abs_f64s(u_out)),
             );
+            // A non-finite filter update must end the run as in the scalar path, where the clamp
+            // keeps a NaN (the kernel's min/max clamp would not): `un - un` is NaN exactly then.
+            let quick = s.add_f64s(quick, s.sub_f64s(un, un));
             let quick_bad = s.not_m64s(s.less_than_or_equal_f64s(quick, qb));
             ub[(g + 1) & mask] = u_out;
             dub[(g + 1) & mask] = z;
@@ -898,9 +906,10 @@ impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
                         get::<S>(&w, l),
                         get::<S>(&u_out, l),
                     ];
-                    let diverged = vals
-                        .iter()
-                        .any(|a| !a.is_finite() || a.abs() > p.divergence_bound);
+                    let diverged = !get::<S>(&un, l).is_finite()
+                        || vals
+                            .iter()
+                            .any(|a| !a.is_finite() || a.abs() > p.divergence_bound);
                     let el = shared.setpoint_m - vals[0];
                     let failed = diverged || el.is_nan() || el.abs() > fit.e_bound_m;
                     let completed = get::<S>(&nf1, l) == p.n_steps as f64;
@@ -946,6 +955,7 @@ fn run_group<L: LaneLaw>(
     });
     stats.lanes = stats.lanes.max(st.lanes);
     stats.lane_candidates += st.lane_candidates;
+    stats.failed_at_start += st.failed_at_start;
     stats.lane_steps += st.lane_steps;
     stats.candidate_steps += st.candidate_steps;
     for (&j, &f) in at.iter().zip(o.iter()) {

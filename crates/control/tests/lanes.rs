@@ -102,7 +102,10 @@ fn batch_equals_scalar_driver_in_both_scenarios() {
             for width in widths() {
                 let mut got = vec![f64::NAN; specs.len()];
                 let stats = ev.fitness_batch(&mut ws, &specs, &mut got, width).unwrap();
-                assert_eq!(stats.lane_candidates + stats.scalar_candidates, specs.len());
+                assert_eq!(
+                    stats.lane_candidates + stats.scalar_candidates + stats.failed_at_start,
+                    specs.len()
+                );
                 assert!(stats.lane_candidates > 0);
                 for (j, (g, w)) in got.iter().zip(&want).enumerate() {
                     assert!(
@@ -159,4 +162,56 @@ fn the_sampled_model_falls_back_to_the_scalar_driver() {
             .to_string()
             .contains("avx3")
     );
+}
+
+/// Edge shapes: a one-step delay under a long window, an unlimited cable, and runs that fail at
+/// t = 0; the batch still equals the scalar driver.
+#[test]
+fn batch_equals_scalar_driver_at_the_edges() {
+    use tautline_model::scenario::TensionLimit;
+    let base = load_scenario("table2").unwrap();
+    let mut one_step = base.params().clone();
+    one_step.plant.delay_s = 0.001;
+    one_step.controller_knowledge.tau_max_s = 0.5;
+    let mut unlimited = base.params().clone();
+    unlimited.cable.limit = TensionLimit::Unlimited;
+    let cases = [
+        ("tau = h", one_step.check().unwrap(), None),
+        ("unlimited", unlimited.check().unwrap(), None),
+        ("x0 = 6 m", base.clone(), Some(6.0)),
+    ];
+    for (label, sc, x0) in cases {
+        let ev = Evaluator::new(
+            &sc,
+            EvalOptions {
+                sampling_period_s: None,
+                x0_m: x0,
+            },
+        )
+        .unwrap();
+        let mut ws = ev.workspace();
+        assert!(ws.lane_plan().is_some(), "{label}: the kernel should apply");
+        for kind in [ControllerKind::Rtdc, ControllerKind::Rc] {
+            let specs = candidates(kind, 41);
+            let want: Vec<f64> = specs.iter().map(|s| ev.fitness_of(&mut ws, s)).collect();
+            for width in widths() {
+                let mut got = vec![f64::NAN; specs.len()];
+                let st = ev.fitness_batch(&mut ws, &specs, &mut got, width).unwrap();
+                assert_eq!(
+                    st.lane_candidates + st.failed_at_start,
+                    specs.len(),
+                    "{label}"
+                );
+                if x0.is_some() {
+                    assert_eq!(st.failed_at_start, specs.len(), "{label}");
+                }
+                for (j, (g, w)) in got.iter().zip(&want).enumerate() {
+                    assert!(
+                        g == w,
+                        "{label} {kind:?} {width:?} candidate {j}: batch {g} vs scalar {w}"
+                    );
+                }
+            }
+        }
+    }
 }

@@ -519,6 +519,7 @@ impl Simulation {
         let tau_steps = whole(self.delays.tau())?;
         let tau_max_steps = whole(self.delays.tau_max())?;
         if self.scheme != Scheme::Rk4
+            || self.grid.n_steps() == 0
             || self.period_steps.is_some()
             || !self.breakpoints.is_empty()
             || self.buffer.interpolation() != Interpolation::Hermite

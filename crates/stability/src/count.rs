@@ -13,10 +13,12 @@
 //! `pi/4` per step). Beyond `omega_T`, where the bound `|q| / |P| <= 1/2` holds for every larger
 //! `omega` (from `|s - p| >= omega` for the real roots `p` of `P`, `|e^{-s tau}| = e^{-sigma tau}`),
 //! `f` stays in the disk `|f - 1| <= 1/2`, so the tail changes the argument by exactly
-//! `-Arg f(sigma + i omega_T)`. What sampling cannot see is a pair of roots within a step of the
-//! line, so a count of 0 means "no root right of `sigma` except possibly a pair hugging the line".
-//! Anything inconclusive (a root of `P` on the line, a non-integer winding, a step below its
-//! floor) returns `None`, and the caller uses the collocation method.
+//! `-Arg f(sigma + i omega_T)`. Below `omega_T` the count rests on sampling, so it is a careful
+//! heuristic, not a certificate: a change of the argument by a whole turn between two samples
+//! (roots crowding the line within one step) is invisible. Anything inconclusive (a root of `P` on
+//! the line, a non-integer winding, a step below its floor) returns `None`, and the caller uses the
+//! collocation method. Against the refined collocation roots it has agreed in every case tested
+//! (`tests/count.rs`).
 
 use crate::complex::C64;
 use crate::loops::{Controller, LinearLoop, RcGains, RtdcGains};
@@ -221,8 +223,8 @@ fn sweep(sp: &Split, sigma: f64) -> Option<(usize, f64)> {
 /// root right of it, brackets the abscissa between a line with roots right of it and one without,
 /// and narrows the bracket by bisection. Once it is narrower than 0.05, Newton on `f` starts from the
 /// bracket's middle at the frequency where the last sweep's argument turned fastest; a root it finds
-/// inside the bracket with no root right of it is the rightmost, and its real part is returned (to
-/// Newton's precision). Otherwise bisection ends at width `tol` and returns its right end `a` (no
+/// inside the bracket with no root right of `Re z + tol/2` is the rightmost, and its real part is
+/// returned (to Newton's precision). Otherwise bisection ends at width `tol` and returns its right end `a` (no
 /// root right of `a`, at least one right of `a - tol`). `None` when a count is inconclusive (the
 /// caller then uses the collocation roots) or `tol` is not positive.
 #[must_use]
@@ -259,7 +261,7 @@ pub fn abscissa_by_count(lp: &LinearLoop, sigma_lo: f64, tol: f64) -> Option<f64
             if let Some(z) = newton(&sp, C64::new(0.5 * (lo + hi), peak))
                 && z.re > lo - 1e-12 * (1.0 + lo.abs())
                 && z.re <= hi
-                && count(z.re + 1e-9 * (1.0 + z.abs())).is_some_and(|(n, _)| n == 0)
+                && count(z.re + 0.5 * tol).is_some_and(|(n, _)| n == 0)
             {
                 return Some(z.re);
             }

@@ -239,13 +239,20 @@ impl<'a> TuningObjective<'a> {
             // on it measures the violation (to CONSTRAINT_TOL); the collocation roots are the
             // fallback where a count is inconclusive.
             let sigma = -c.min_decay_rate_1_s;
-            let count = lp.as_ref().and_then(|lp| roots_right_of(lp, sigma));
+            // A line through a root of the delay-free part (sigma = 0: the double root at s = 0)
+            // is inconclusive; no root right of a line a hair to its left certifies it too.
+            let count = lp.as_ref().and_then(|lp| {
+                roots_right_of(lp, sigma)
+                    .or_else(|| roots_right_of(lp, sigma - 1e-9 * (1.0 + sigma.abs())))
+            });
             let excess = match (count, lp.as_ref()) {
                 (Some(0), _) => None,
+                // The count saw a root right of the line: violated, by the measured amount.
                 (Some(_), Some(lp)) => Some(
                     abscissa_by_count(lp, sigma, CONSTRAINT_TOL)
-                        .or_else(&abscissa)
-                        .map_or(f64::INFINITY, |a| a - sigma),
+                        .map(|a| (a - sigma).max(0.0))
+                        .or_else(|| abscissa().map(|a| a - sigma))
+                        .unwrap_or(f64::INFINITY),
                 ),
                 _ => Some(abscissa().map_or(f64::INFINITY, |a| a - sigma)),
             };
