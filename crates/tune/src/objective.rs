@@ -293,9 +293,17 @@ impl Objective for TuningObjective<'_> {
         &self.bounds
     }
 
+    /// One candidate through the scalar driver; the same cost as `parts` (which also reports the
+    /// collocation abscissa) and as `cost_bulk`.
     fn cost(&self, x: &[f64]) -> f64 {
-        let mut ws = self.evaluator.workspace();
-        self.parts(&mut ws, x).cost
+        match self.kind.spec(x) {
+            Ok(spec) => {
+                let mut ws = self.evaluator.workspace();
+                let fitness = self.evaluator.fitness_of(&mut ws, &spec);
+                self.parts_from_fitness(x, fitness, false).cost
+            }
+            Err(_) => self.invalid().cost,
+        }
     }
 
     /// Simulates the candidates in SIMD lanes ([`Evaluator::fitness_batch`], chunks spread over
