@@ -372,16 +372,9 @@ impl LaneLaw for Rc {
         _w: S::f64s,
     ) -> (S::f64s, S::f64s) {
         // Rc::rhs: u' = (K1 (((-Kd) v + Kp e) + Ki I) - u) / K2.
-        let e = s.sub_f64s(c.sp, x);
-        let drive = s.mul_f64s(
-            k[3],
-            s.add_f64s(
-                s.add_f64s(s.mul_f64s(k[0], v), s.mul_f64s(k[1], e)),
-                s.mul_f64s(k[2], i),
-            ),
-        );
+        let drive = rc_drive(s, k, c, x, v, i);
         let du = s.mul_f64s(s.sub_f64s(drive, u), k[4]);
-        (e, freeze(s, c, u, du))
+        (s.sub_f64s(c.sp, x), freeze(s, c, u, du))
     }
     #[inline(always)]
     fn slow_rate<S: Simd>(
@@ -403,6 +396,26 @@ impl LaneLaw for Rc {
             ),
         )
     }
+}
+
+/// `Rc::drive`: `K1 (((-Kd) v + Kp e) + Ki I)` with the RC constants `[-Kd, Kp, Ki, K1, ..]`.
+#[inline(always)]
+fn rc_drive<S: Simd>(
+    s: S,
+    k: &[S::f64s; 8],
+    c: &Consts<S>,
+    x: S::f64s,
+    v: S::f64s,
+    i: S::f64s,
+) -> S::f64s {
+    let e = s.sub_f64s(c.sp, x);
+    s.mul_f64s(
+        k[3],
+        s.add_f64s(
+            s.add_f64s(s.mul_f64s(k[0], v), s.mul_f64s(k[1], e)),
+            s.mul_f64s(k[2], i),
+        ),
+    )
 }
 
 /// The RC with `K2 < K2_ALGEBRAIC_S`: `u = clamp(K1 (Kd e' + Kp e + Ki I))`, no filter state.
@@ -437,15 +450,7 @@ impl LaneLaw for RcAlgebraic {
         v: S::f64s,
         i: S::f64s,
     ) -> S::f64s {
-        // Rc::drive: K1 (((-Kd) v + Kp e) + Ki I).
-        let e = s.sub_f64s(c.sp, x);
-        s.mul_f64s(
-            k[3],
-            s.add_f64s(
-                s.add_f64s(s.mul_f64s(k[0], v), s.mul_f64s(k[1], e)),
-                s.mul_f64s(k[2], i),
-            ),
-        )
+        rc_drive(s, k, c, x, v, i)
     }
     #[inline(always)]
     fn rhs<S: Simd>(
