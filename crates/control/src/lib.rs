@@ -32,7 +32,8 @@
 //! # Invariants
 //! The crate knows the paper's loop but not the integrator's internals (it only implements the
 //! driver's traits) nor any optimiser; it never panics on user input, never returns NaN as a
-//! fitness, and allocates nothing per fitness evaluation.
+//! fitness, and allocates nothing per `fitness_of` (`fitness_batch` allocates its lane delay line
+//! once per call, never per step).
 
 pub mod controllers;
 pub mod error;

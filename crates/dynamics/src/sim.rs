@@ -317,7 +317,7 @@ struct Reads {
 }
 
 impl Reads {
-    /// `(u(t - tau), u(t - tau_max))` at stage node `k` of grid step `n` .
+    /// `(u(t - tau), u(t - tau_max))` at stage node `k` of grid step `n`.
     #[inline(always)]
     fn at<const FAST: bool, H: History>(
         &self,
@@ -479,6 +479,20 @@ fn decay<C: Controller<NP, NC>, const NP: usize, const NC: usize>(
     x: f64,
 ) -> f64 {
     if C::DECAYING[i] { factor * x } else { x }
+}
+
+/// The controller state at a half step, `e2 xc + q N` (ETDRK4's `a_n`, `b_n`).
+#[inline(always)]
+fn half_step_xc<C: Controller<NP, NC>, const NP: usize, const NC: usize>(
+    etd: &Etd<NC>,
+    xc: &[f64; NC],
+    nc: &[f64; NC],
+) -> [f64; NC] {
+    let mut out = [0.0; NC];
+    for i in 0..NC {
+        out[i] = decay::<C, NP, NC>(i, etd.c[i].e2, xc[i]) + etd.c[i].q * nc[i];
+    }
+    out
 }
 
 /// Derivatives at one stage.
@@ -713,10 +727,7 @@ impl Simulation {
         let hh = 0.5 * dt;
         let tm = t0 + hh;
         let ya = axpy(y, hh, &e1.dy);
-        let mut xa = [0.0; NC];
-        for i in 0..NC {
-            xa[i] = decay::<C, NP, NC>(i, etd.c[i].e2, xc[i]) + etd.c[i].q * e1.nc[i];
-        }
+        let xa = half_step_xc::<C, NP, NC>(etd, xc, &e1.nc);
         let wa = w + hh * e1.dw;
         let (e2, _, _) = Self::eval(
             plant,
@@ -730,10 +741,7 @@ impl Simulation {
             &etd.rate,
         );
         let yb = axpy(y, hh, &e2.dy);
-        let mut xb = [0.0; NC];
-        for i in 0..NC {
-            xb[i] = decay::<C, NP, NC>(i, etd.c[i].e2, xc[i]) + etd.c[i].q * e2.nc[i];
-        }
+        let xb = half_step_xc::<C, NP, NC>(etd, xc, &e2.nc);
         let wb = w + hh * e2.dw;
         let (e3, _, _) = Self::eval(
             plant,
