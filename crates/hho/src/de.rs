@@ -204,7 +204,8 @@ impl Solver for De {
         }
         self.trial_cost.clear();
         self.trial_cost.resize(n, f64::NAN);
-        obj.cost_bulk(&self.trials, &mut self.trial_cost, par);
+        // A trial only needs to know whether it is at least as good as its target.
+        obj.cost_bulk_below(&self.trials, &pop.cost, &mut self.trial_cost, par);
         pop.evals += n as u64;
         for i in 0..n {
             if better_or_equal(self.trial_cost[i], pop.cost[i]) {

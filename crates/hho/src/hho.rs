@@ -419,6 +419,17 @@ impl HawkCase {
     }
 }
 
+/// The random draws of one hawk's move (see `Hho::draw_hawk`).
+#[derive(Debug, Clone, Copy)]
+enum Draw {
+    RandomHawk { k: usize, r1: f64, r2: f64 },
+    Mean { r3: f64, r4: f64 },
+    HardBesiege,
+    SoftBesiege { jump: f64 },
+    SoftDive { jump: f64 },
+    HardDive { jump: f64 },
+}
+
 /// The Harris Hawks optimiser as a [`Solver`].
 #[derive(Debug, Clone)]
 pub struct Hho {
@@ -439,6 +450,7 @@ pub struct Hho {
     known: Vec<Option<f64>>,
     gather: Vec<f64>,
     gather_cost: Vec<f64>,
+    limits: Vec<f64>,
     cases: Vec<HawkCase>,
     energies: Vec<f64>,
 }
@@ -464,6 +476,7 @@ impl Hho {
             known: Vec::new(),
             gather: Vec::new(),
             gather_cost: Vec::new(),
+            limits: Vec::new(),
             cases: Vec::new(),
             energies: Vec::new(),
         }
@@ -489,6 +502,42 @@ impl Hho {
         &self.energies
     }
 
+    /// Draws the energy `E` and the case of one hawk (the random numbers of `plan_hawk`, in its
+    /// order; positions and costs play no part, so the draws can be replayed ahead of time).
+    fn draw_hawk(rng: &mut ChaCha8Rng, opts: &HhoOptions, e1: f64, n: usize) -> (Draw, f64) {
+        let e0 = 2.0 * rng.random::<f64>() - 1.0;
+        let e = e1 * e0; // Eq. (3)
+        if e.abs() >= 1.0 {
+            let q: f64 = rng.random();
+            let random_hawk = match opts.exploration_branch {
+                ExplorationBranch::Paper => q >= 0.5,
+                ExplorationBranch::AuthorsCode => q < 0.5,
+            };
+            if random_hawk {
+                let k = rng.random_range(0..n);
+                let r1: f64 = rng.random();
+                let r2: f64 = rng.random();
+                return (Draw::RandomHawk { k, r1, r2 }, e);
+            }
+            let r3: f64 = rng.random();
+            let r4: f64 = rng.random();
+            return (Draw::Mean { r3, r4 }, e);
+        }
+        let r: f64 = rng.random();
+        if r >= 0.5 && e.abs() < 0.5 {
+            return (Draw::HardBesiege, e);
+        }
+        let jump = 2.0 * (1.0 - rng.random::<f64>());
+        let draw = if r >= 0.5 {
+            Draw::SoftBesiege { jump }
+        } else if e.abs() >= 0.5 {
+            Draw::SoftDive { jump }
+        } else {
+            Draw::HardDive { jump }
+        };
+        (draw, e)
+    }
+
     /// Draws the energy and the case of one hawk and writes its new position (or its `Y`) to
     /// `out`. `x_i` is the hawk, `rabbit` the best, `mean` the current `X_m`, `rand_row` gives
     /// the row of hawk `k` for the random-hawk rule.
@@ -507,48 +556,74 @@ impl Hho {
         rand_row: impl Fn(usize) -> &'p [f64],
         out: &mut [f64],
     ) -> (HawkCase, f64) {
-        let e0 = 2.0 * rng.random::<f64>() - 1.0;
-        let e = e1 * e0; // Eq. (3)
-        if e.abs() >= 1.0 {
-            let q: f64 = rng.random();
-            let random_hawk = match opts.exploration_branch {
-                ExplorationBranch::Paper => q >= 0.5,
-                ExplorationBranch::AuthorsCode => q < 0.5,
-            };
-            if random_hawk {
-                let k = rng.random_range(0..n);
-                let r1: f64 = rng.random();
-                let r2: f64 = rng.random();
+        let (draw, e) = Self::draw_hawk(rng, opts, e1, n);
+        let case = match draw {
+            Draw::RandomHawk { k, r1, r2 } => {
                 rules::explore_random_hawk(x_i, rand_row(k), r1, r2, out);
                 stats.explore_random_hawk += 1;
-                return (HawkCase::ExploreRandomHawk, e);
-            } else {
-                let r3: f64 = rng.random();
-                let r4: f64 = rng.random();
+                HawkCase::ExploreRandomHawk
+            }
+            Draw::Mean { r3, r4 } => {
                 rules::explore_mean(rabbit, mean, lower, upper, r3, r4, out);
                 stats.explore_mean += 1;
-                return (HawkCase::ExploreMean, e);
+                HawkCase::ExploreMean
             }
-        }
-        let r: f64 = rng.random();
-        if r >= 0.5 && e.abs() < 0.5 {
-            rules::hard_besiege(x_i, rabbit, e, out);
-            stats.hard_besiege += 1;
-            return (HawkCase::HardBesiege, e);
-        }
-        let jump = 2.0 * (1.0 - rng.random::<f64>());
-        if r >= 0.5 {
-            rules::soft_besiege(x_i, rabbit, e, jump, out);
-            stats.soft_besiege += 1;
-            (HawkCase::SoftBesiege, e)
-        } else if e.abs() >= 0.5 {
-            rules::dive_y(x_i, rabbit, e, jump, out); // Eq. (7)
-            stats.soft_dive += 1;
-            (HawkCase::SoftDive(DiveOutcome::Kept), e)
+            Draw::HardBesiege => {
+                rules::hard_besiege(x_i, rabbit, e, out);
+                stats.hard_besiege += 1;
+                HawkCase::HardBesiege
+            }
+            Draw::SoftBesiege { jump } => {
+                rules::soft_besiege(x_i, rabbit, e, jump, out);
+                stats.soft_besiege += 1;
+                HawkCase::SoftBesiege
+            }
+            Draw::SoftDive { jump } => {
+                rules::dive_y(x_i, rabbit, e, jump, out); // Eq. (7)
+                stats.soft_dive += 1;
+                HawkCase::SoftDive(DiveOutcome::Kept)
+            }
+            Draw::HardDive { jump } => {
+                rules::dive_y(mean, rabbit, e, jump, out); // Eq. (12)
+                stats.hard_dive += 1;
+                HawkCase::HardDive(DiveOutcome::Kept)
+            }
+        };
+        (case, e)
+    }
+
+    /// The cost limits of the end-of-iteration evaluation (see [`Objective::cost_bulk_below`]):
+    /// a hawk needs its exact cost when it could become the rabbit (limit: the rabbit's cost) or
+    /// when it dives in the next iteration, where its cost is the bar of the greedy choice
+    /// (limit: infinity). Which hawks dive next is found by replaying the next iteration's
+    /// draws on a copy of the stream, which is at the start of that iteration now. In
+    /// [`UpdateMode::InPlace`] the `Z` draws of a dive follow its `Y` evaluation, so the hawks
+    /// after the first dive hawk cannot be known and get an infinite limit.
+    fn end_limits(&self, out: &mut Vec<f64>) {
+        out.clear();
+        let Some(pop) = self.pop.as_ref() else { return };
+        let n = pop.n;
+        let best = if pop.has_best {
+            pop.best_cost
         } else {
-            rules::dive_y(mean, rabbit, e, jump, out); // Eq. (12)
-            stats.hard_dive += 1;
-            (HawkCase::HardDive(DiveOutcome::Kept), e)
+            f64::INFINITY
+        };
+        let t_next = pop.iter + 1;
+        let e1 = 2.0 * (1.0 - t_next as f64 / self.params.iterations as f64);
+        let mut rng = self.rng.clone();
+        let opts = &self.params.options;
+        let mut unknown = false;
+        for _ in 0..n {
+            if unknown {
+                out.push(f64::INFINITY);
+                continue;
+            }
+            let (draw, _) = Self::draw_hawk(&mut rng, opts, e1, n);
+            let dives = matches!(draw, Draw::SoftDive { .. } | Draw::HardDive { .. });
+            out.push(if dives { f64::INFINITY } else { best });
+            if dives && opts.update == UpdateMode::InPlace {
+                unknown = true;
+            }
         }
     }
 
@@ -600,7 +675,11 @@ impl Hho {
         self.dive_fy.resize(m, f64::NAN);
         let mut evals = 0u64;
         if m > 0 {
-            obj.cost_bulk(&self.dive_y, &mut self.dive_fy, par);
+            // A dive only needs to know whether it beats its hawk.
+            self.limits.clear();
+            self.limits
+                .extend(self.dive_hawks.iter().map(|&i| pop_cost(&self.pop, i)));
+            obj.cost_bulk_below(&self.dive_y, &self.limits, &mut self.dive_fy, par);
             evals += m as u64;
             self.stats.evals_y += m as u64;
         }
@@ -645,7 +724,10 @@ impl Hho {
         self.dive_fz.clear();
         self.dive_fz.resize(mz, f64::NAN);
         if mz > 0 {
-            obj.cost_bulk(&self.dive_z, &mut self.dive_fz, par);
+            self.limits.clear();
+            self.limits
+                .extend(self.z_hawks.iter().map(|&i| pop_cost(&self.pop, i)));
+            obj.cost_bulk_below(&self.dive_z, &self.limits, &mut self.dive_fz, par);
             evals += mz as u64;
             self.stats.evals_z += mz as u64;
         }
@@ -720,7 +802,7 @@ impl Hho {
                     if opts.clip_dives {
                         b.clip(&mut row);
                     }
-                    obj.cost_bulk(&row, &mut fy, par);
+                    obj.cost_bulk_below(&row, &[fx], &mut fy, par);
                     pop.evals += 1;
                     self.stats.evals_y += 1;
                     if better(fy[0], fx) {
@@ -745,7 +827,7 @@ impl Hho {
                         if opts.clip_dives {
                             b.clip(&mut zrow);
                         }
-                        obj.cost_bulk(&zrow, &mut fy, par);
+                        obj.cost_bulk_below(&zrow, &[fx], &mut fy, par);
                         pop.evals += 1;
                         self.stats.evals_z += 1;
                         if better(fy[0], fx) {
@@ -778,6 +860,8 @@ impl Hho {
     /// Clips every hawk and evaluates those without a known cost in one bulk call.
     fn evaluate_moved<O: Objective + ?Sized>(&mut self, obj: &O, par: Parallelism) {
         let reuse = self.params.options.reuse_dive_costs;
+        let mut limits = std::mem::take(&mut self.limits);
+        self.end_limits(&mut limits);
         let Some(pop) = self.pop.as_mut() else { return };
         let (n, d) = (pop.n, pop.dim);
         let b = obj.bounds();
@@ -785,11 +869,13 @@ impl Hho {
             b.clip(r);
         }
         if !reuse || self.known.iter().all(Option::is_none) {
-            pop.evaluate_all(obj, par);
+            pop.evaluate_all_below(obj, &limits, par);
+            self.limits = limits;
             return;
         }
         self.gather.clear();
         let mut todo = Vec::with_capacity(n);
+        let mut todo_limits = Vec::with_capacity(n);
         for i in 0..n {
             match self.known[i] {
                 Some(c) => {
@@ -798,6 +884,7 @@ impl Hho {
                 }
                 None => {
                     todo.push(i);
+                    todo_limits.push(limits[i]);
                     self.gather.extend_from_slice(&pop.x[i * d..(i + 1) * d]);
                 }
             }
@@ -805,8 +892,9 @@ impl Hho {
         self.gather_cost.clear();
         self.gather_cost.resize(todo.len(), f64::NAN);
         if !todo.is_empty() {
-            obj.cost_bulk(&self.gather, &mut self.gather_cost, par);
+            obj.cost_bulk_below(&self.gather, &todo_limits, &mut self.gather_cost, par);
         }
+        self.limits = limits;
         for (k, &i) in todo.iter().enumerate() {
             pop.cost[i] = self.gather_cost[k];
         }

@@ -44,5 +44,7 @@ pub use executor::{
     Executor, History, IterRecord, Observer, Outcome, RunReport, TerminationReason,
 };
 pub(crate) use objective::check_objective;
-pub use objective::{Bounds, FnObjective, Objective, Parallelism, argmin, better, better_or_equal};
+pub use objective::{
+    Bounds, ExactCosts, FnObjective, Objective, Parallelism, argmin, better, better_or_equal,
+};
 pub use solver::{IterState, Solver};

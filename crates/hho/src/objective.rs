@@ -170,6 +170,53 @@ pub trait Objective: Sync {
             }
         }
     }
+
+    /// Costs of the rows of `xs`, where the caller only needs the exact cost of a row that is
+    /// at least as good as its `limits[k]` (`better_or_equal(cost, limits[k])`).
+    ///
+    /// The contract, for every `k`: if `better_or_equal(cost(x_k), limits[k])`, then
+    /// `out[k] == cost(x_k)`; otherwise `out[k]` is some value that is also worse than the limit
+    /// (`better(limits[k], out[k])`), for example a lower bound of the cost reached before the
+    /// evaluation was cut short. Comparing `out[k]` with `limits[k]`, or with any cost at least
+    /// as good as it, therefore gives the same answer as comparing the exact cost; this is how
+    /// the solvers of this crate use it (a DE trial against its target, a particle against its
+    /// personal best, an HHO dive against its hawk), so their runs are bit-identical to runs with
+    /// exact costs. A non-finite limit asks for the exact cost.
+    ///
+    /// The provided version ignores the limits and calls [`Objective::cost_bulk`]. Override it
+    /// when an evaluation can stop once its cost is known to be worse than the limit (the tuner
+    /// stops a simulation once its fitness sum passes the limit). Wrap an objective in
+    /// [`ExactCosts`] to get exact costs everywhere (then [`crate::IterState::costs`] are exact
+    /// for every point, not only for those the solver needs).
+    fn cost_bulk_below(&self, xs: &[f64], limits: &[f64], out: &mut [f64], par: Parallelism) {
+        debug_assert_eq!(limits.len(), out.len(), "cost_bulk_below: limits.len()");
+        let _ = limits;
+        self.cost_bulk(xs, out, par)
+    }
+}
+
+/// An objective whose [`Objective::cost_bulk_below`] ignores the limits: every cost a solver
+/// sees is exact. Solver results are the same as with the inner objective (see the contract of
+/// `cost_bulk_below`); only the costs of points worse than their limits differ.
+#[derive(Debug, Clone, Copy)]
+pub struct ExactCosts<O>(pub O);
+
+impl<O: Objective> Objective for ExactCosts<O> {
+    fn bounds(&self) -> &Bounds {
+        self.0.bounds()
+    }
+    fn dim(&self) -> usize {
+        self.0.dim()
+    }
+    fn cost(&self, x: &[f64]) -> f64 {
+        self.0.cost(x)
+    }
+    fn cost_bulk(&self, xs: &[f64], out: &mut [f64], par: Parallelism) {
+        self.0.cost_bulk(xs, out, par)
+    }
+    fn cost_bulk_below(&self, xs: &[f64], _limits: &[f64], out: &mut [f64], par: Parallelism) {
+        self.0.cost_bulk(xs, out, par)
+    }
 }
 
 impl<O: Objective + ?Sized> Objective for &O {
@@ -184,6 +231,9 @@ impl<O: Objective + ?Sized> Objective for &O {
     }
     fn cost_bulk(&self, xs: &[f64], out: &mut [f64], par: Parallelism) {
         (**self).cost_bulk(xs, out, par)
+    }
+    fn cost_bulk_below(&self, xs: &[f64], limits: &[f64], out: &mut [f64], par: Parallelism) {
+        (**self).cost_bulk_below(xs, limits, out, par)
     }
 }
 

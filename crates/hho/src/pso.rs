@@ -169,7 +169,9 @@ impl Solver for Pso {
                 }
             }
         }
-        pop.evaluate_all(obj, par);
+        // A particle's cost only matters when it beats its personal best (which is at least as
+        // bad as the global best).
+        pop.evaluate_all_below(obj, &self.pbest_cost, par);
         for i in 0..n {
             if better(pop.cost[i], self.pbest_cost[i]) {
                 self.pbest_cost[i] = pop.cost[i];

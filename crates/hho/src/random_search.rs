@@ -92,7 +92,14 @@ impl Solver for RandomSearch {
         for row in pop.x.chunks_exact_mut(d) {
             sample_uniform(obj.bounds(), &mut self.rng, row);
         }
-        pop.evaluate_all(obj, par);
+        // Only a point that could become the best needs its exact cost.
+        let limit = if pop.has_best {
+            pop.best_cost
+        } else {
+            f64::INFINITY
+        };
+        let limits = vec![limit; pop.n];
+        pop.evaluate_all_below(obj, &limits, par);
         pop.iter += 1;
         Ok(())
     }

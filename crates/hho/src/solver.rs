@@ -101,6 +101,18 @@ impl Population {
         self.update_best();
     }
 
+    /// [`Population::evaluate_all`] with cost limits (see [`Objective::cost_bulk_below`]).
+    pub fn evaluate_all_below<O: Objective + ?Sized>(
+        &mut self,
+        obj: &O,
+        limits: &[f64],
+        par: Parallelism,
+    ) {
+        obj.cost_bulk_below(&self.x, limits, &mut self.cost, par);
+        self.evals += self.n as u64;
+        self.update_best();
+    }
+
     /// Updates the best from `cost` (lowest index wins ties; a new best must be strictly better).
     pub fn update_best(&mut self) {
         if let Some(i) = argmin(&self.cost)
