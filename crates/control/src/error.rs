@@ -74,4 +74,12 @@ pub enum ControlError {
         /// Number of output slots.
         out: usize,
     },
+    /// `specs` and `caps` of a capped batch differ in length.
+    #[error("batch of {specs} specs but {caps} fitness caps")]
+    CapsLength {
+        /// Number of specs.
+        specs: usize,
+        /// Number of caps.
+        caps: usize,
+    },
 }

@@ -206,6 +206,18 @@ impl Evaluator {
         obs.fitness(outcome)
     }
 
+    /// The fitness of a validated controller where only a fitness up to `cap` is needed
+    /// exactly: the run stops at the first node where the fitness sum passes `cap`
+    /// ([`FitnessOnly::with_cap`]). Returns the fitness when it is `<= cap` or the run fails
+    /// before its sum passes `cap`; otherwise the partial sum `P > cap`, and the fitness is
+    /// `>= min(P, J_max - K_error T_end)`. Equal to [`Evaluator::fitness_of`] for a non-finite
+    /// `cap`. Allocation-free.
+    pub fn fitness_capped_of(&self, ws: &mut Simulation, spec: &ControllerSpec, cap: f64) -> f64 {
+        let mut obs = FitnessOnly::new(self.metrics.fitness, self.setpoint_m).with_cap(cap);
+        let outcome = with_controller!(self, spec, c => self.run_with(ws, &c, &mut obs).outcome);
+        obs.fitness(outcome)
+    }
+
     /// The fitness of `kind` with raw gains `params` (validated here; errors name the value).
     pub fn fitness(
         &self,

@@ -502,6 +502,8 @@ fn output<S: Simd, L: LaneLaw>(
 struct Kernel<'a, L: LaneLaw> {
     shared: Shared<'a>,
     laws: &'a [L],
+    /// Fitness caps (see [`Evaluator::fitness_capped_of`]), one per law; `+inf` for none.
+    caps: &'a [f64],
     out: &'a mut [f64],
 }
 
@@ -616,7 +618,12 @@ impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
 
     #[inline(always)]
     fn with_simd<S: Simd>(self, s: S) -> BatchStats {
-        let Kernel { shared, laws, out } = self;
+        let Kernel {
+            shared,
+            laws,
+            caps,
+            out,
+        } = self;
         let lanes = S::F64_LANES;
         let p = shared.plan;
         let h = p.h_s;
@@ -667,6 +674,7 @@ impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
         let (mut x, mut v, mut i, mut u, mut w) = (z, z, z, z, z);
         let (mut ud0, mut um0, mut sum, mut nf, mut active) = (z, z, z, z, z);
         let (mut g0, mut d0) = (z, z);
+        let mut capv = z;
         let gd0 = shared.gd[0];
         let mut start = [0usize; MAX_LANES];
         let mut cand = [usize::MAX; MAX_LANES];
@@ -733,6 +741,8 @@ impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
                     set::<S>(&mut g0, l, gd0[0]);
                     set::<S>(&mut d0, l, gd0[1]);
                     set::<S>(&mut active, l, 1.0);
+                    let cap = caps[j];
+                    set::<S>(&mut capv, l, if cap.is_nan() { f64::INFINITY } else { cap });
                     set::<S>(&mut ub[g & mask], l, u0);
                     set::<S>(&mut dub[g & mask], l, 0.0);
                     start[l] = g;
@@ -891,9 +901,11 @@ impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
             nf = nf1;
             (g0, d0) = (g1, d1);
             let done = s.equal_f64s(nf1, n_end);
+            // The fitness cap: the sum passed it (FitnessOnly::with_cap).
+            let over = s.greater_than_f64s(sum, capv);
             let attention = s.and_m64s(
                 s.greater_than_f64s(active, z),
-                s.or_m64s(s.or_m64s(quick_bad, e_bad), done),
+                s.or_m64s(s.or_m64s(quick_bad, e_bad), s.or_m64s(done, over)),
             );
             g += 1;
             stats.lane_steps += lanes as u64;
@@ -918,7 +930,8 @@ impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
                     let el = shared.setpoint_m - vals[0];
                     let failed = diverged || el.is_nan() || el.abs() > fit.e_bound_m;
                     let completed = get::<S>(&nf1, l) == p.n_steps as f64;
-                    if !(failed || completed) {
+                    let capped = get::<S>(&sum, l) > get::<S>(&capv, l);
+                    if !(failed || completed || capped) {
                         continue;
                     }
                     out[cand[l]] = if failed {
@@ -940,10 +953,12 @@ impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
 
 /// Runs one controller's candidates `laws` (at positions `at` of the batch) through the kernel,
 /// writing their fitness into `out` and adding to `stats`.
+#[allow(clippy::too_many_arguments)]
 fn run_group<L: LaneLaw>(
     resolved: Resolved,
     shared: Shared<'_>,
     laws: &[L],
+    caps: &[f64],
     at: &[usize],
     buf: &mut [f64],
     out: &mut [f64],
@@ -956,6 +971,7 @@ fn run_group<L: LaneLaw>(
     let st = resolved.run(Kernel {
         shared,
         laws,
+        caps,
         out: o,
     });
     stats.lanes = stats.lanes.max(st.lanes);
@@ -980,10 +996,31 @@ impl Evaluator {
         out: &mut [f64],
         width: LaneWidth,
     ) -> Result<BatchStats, ControlError> {
+        let caps = vec![f64::INFINITY; specs.len()];
+        self.fitness_batch_capped(ws, specs, &caps, out, width)
+    }
+
+    /// [`Evaluator::fitness_batch`] with a fitness cap per spec: `out[k]` is
+    /// [`Evaluator::fitness_capped_of`]`(ws, &specs[k], caps[k])`, equal as numbers. A lane whose
+    /// sum passes its cap hands in that partial sum and takes the next candidate.
+    pub fn fitness_batch_capped(
+        &self,
+        ws: &mut Simulation,
+        specs: &[ControllerSpec],
+        caps: &[f64],
+        out: &mut [f64],
+        width: LaneWidth,
+    ) -> Result<BatchStats, ControlError> {
         if specs.len() != out.len() {
             return Err(ControlError::BatchLength {
                 specs: specs.len(),
                 out: out.len(),
+            });
+        }
+        if specs.len() != caps.len() {
+            return Err(ControlError::CapsLength {
+                specs: specs.len(),
+                caps: caps.len(),
             });
         }
         let resolved = width.resolve()?;
@@ -997,8 +1034,8 @@ impl Evaluator {
         };
         let mut stats = BatchStats::default();
         let Some(plan) = plan else {
-            for (s, o) in specs.iter().zip(out.iter_mut()) {
-                *o = self.fitness_of(ws, s);
+            for ((s, o), &cap) in specs.iter().zip(out.iter_mut()).zip(caps) {
+                *o = self.fitness_capped_of(ws, s, cap);
             }
             stats.scalar_candidates = specs.len();
             return Ok(stats);
@@ -1015,32 +1052,37 @@ impl Evaluator {
         };
         let h = plan.h_s;
         let sp = shared.setpoint_m;
-        let mut rtdc = Vec::new();
-        let mut rtdc_at = Vec::new();
-        let mut rc = Vec::new();
-        let mut rc_at = Vec::new();
-        let mut alg = Vec::new();
-        let mut alg_at = Vec::new();
-        for (j, spec) in specs.iter().enumerate() {
+        let (mut rtdc, mut rtdc_at, mut rtdc_caps) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut rc, mut rc_at, mut rc_caps) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut alg, mut alg_at, mut alg_caps) = (Vec::new(), Vec::new(), Vec::new());
+        for (j, (spec, &cap)) in specs.iter().zip(caps).enumerate() {
             match spec {
                 ControllerSpec::Rtdc(p) => {
                     rtdc.push(Rtdc::new(*p, sp, limit, h));
                     rtdc_at.push(j);
+                    rtdc_caps.push(cap);
                 }
                 ControllerSpec::Rc(p) if !p.is_algebraic() => {
                     rc.push(Rc::new(*p, sp, limit, h));
                     rc_at.push(j);
+                    rc_caps.push(cap);
                 }
                 ControllerSpec::Rc(p) => {
                     alg.push(RcAlgebraic(Rc::new(*p, sp, limit, h)));
                     alg_at.push(j);
+                    alg_caps.push(cap);
                 }
             }
         }
         let mut buf = vec![0.0; rtdc.len().max(rc.len()).max(alg.len())];
-        run_group(resolved, shared, &rtdc, &rtdc_at, &mut buf, out, &mut stats);
-        run_group(resolved, shared, &rc, &rc_at, &mut buf, out, &mut stats);
-        run_group(resolved, shared, &alg, &alg_at, &mut buf, out, &mut stats);
+        let st = &mut stats;
+        run_group(
+            resolved, shared, &rtdc, &rtdc_caps, &rtdc_at, &mut buf, out, st,
+        );
+        run_group(resolved, shared, &rc, &rc_caps, &rc_at, &mut buf, out, st);
+        run_group(
+            resolved, shared, &alg, &alg_caps, &alg_at, &mut buf, out, st,
+        );
         Ok(stats)
     }
 }

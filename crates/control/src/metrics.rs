@@ -44,6 +44,8 @@ pub struct FitnessOnly {
     setpoint_m: f64,
     sum: f64,
     failed_at_s: Option<f64>,
+    cap: f64,
+    capped: bool,
 }
 
 impl FitnessOnly {
@@ -54,11 +56,32 @@ impl FitnessOnly {
             setpoint_m,
             sum: 0.0,
             failed_at_s: None,
+            cap: f64::INFINITY,
+            capped: false,
         }
     }
 
-    /// The fitness of the finished run with driver outcome `outcome`. Never NaN.
+    /// Stops the run at the first node where the fitness sum exceeds `cap`, and makes that
+    /// partial sum `P > cap` the result of [`FitnessOnly::fitness`]. The sum only grows (its
+    /// terms `K_e t e^2` are `>= 0`), so had the run gone on its fitness would have been at least
+    /// `min(P, J_max - K_error T_end)`: the sum of a completed run, or the score of a later
+    /// failure. A NaN or infinite `cap` never stops the run.
+    pub fn with_cap(mut self, cap: f64) -> Self {
+        self.cap = if cap.is_nan() { f64::INFINITY } else { cap };
+        self
+    }
+
+    /// True when the run was stopped by the cap.
+    pub fn capped(&self) -> bool {
+        self.capped
+    }
+
+    /// The fitness of the finished run with driver outcome `outcome` (the partial sum when the
+    /// cap stopped it). Never NaN.
     pub fn fitness(&self, outcome: Outcome) -> f64 {
+        if self.capped {
+            return self.sum;
+        }
         match (self.failed_at_s, outcome) {
             (Some(t), _) => self.c.failed(t),
             (None, Outcome::Diverged { t_s, .. }) | (None, Outcome::Stopped { t_s }) => {
@@ -79,6 +102,10 @@ impl<const NP: usize, const NC: usize> Observer<NP, NC> for FitnessOnly {
         }
         if v.n > 0 {
             self.sum += self.c.k_e * v.t * e * e;
+            if self.sum > self.cap {
+                self.capped = true;
+                return Flow::Stop;
+            }
         }
         Flow::Continue
     }

@@ -215,3 +215,70 @@ fn batch_equals_scalar_driver_at_the_edges() {
         }
     }
 }
+
+/// Fitness caps: the capped batch equals the capped scalar driver as numbers, and both keep the
+/// contract of `fitness_capped_of` (exact up to the cap; above it a value over the cap that
+/// bounds the fitness from below).
+#[test]
+fn capped_batch_equals_capped_scalar_driver() {
+    for name in ["table2", "cable-20m"] {
+        let sc = load_scenario(name).unwrap();
+        let ev = Evaluator::new(&sc, EvalOptions::default()).unwrap();
+        let f = &sc.fitness;
+        let failed_from = f.j_max - f.k_error * sc.time.horizon_s;
+        let mut ws = ev.workspace();
+        for kind in [ControllerKind::Rtdc, ControllerKind::Rc] {
+            let specs = candidates(kind, 60);
+            let exact: Vec<f64> = specs.iter().map(|s| ev.fitness_of(&mut ws, s)).collect();
+            // Caps around each run's own fitness and around a typical good fitness.
+            let mut all_specs = Vec::new();
+            let mut caps = Vec::new();
+            for (s, &e) in specs.iter().zip(&exact) {
+                for c in [
+                    0.0,
+                    0.3 * e,
+                    0.99 * e,
+                    e,
+                    1.01 * e,
+                    0.01,
+                    f64::INFINITY,
+                    f64::NAN,
+                ] {
+                    all_specs.push(*s);
+                    caps.push(c);
+                }
+            }
+            let want: Vec<f64> = all_specs
+                .iter()
+                .zip(&caps)
+                .map(|(s, &c)| ev.fitness_capped_of(&mut ws, s, c))
+                .collect();
+            let mut cut = 0;
+            for (k, (&w, &c)) in want.iter().zip(&caps).enumerate() {
+                let e = exact[k / 8];
+                if e <= c || c.is_nan() {
+                    assert_eq!(w, e, "{name} {kind:?} #{k}: exact below the cap");
+                } else if w != e {
+                    cut += 1;
+                    assert!(w > c, "{name} {kind:?} #{k}: {w} not above cap {c}");
+                    assert!(
+                        e >= w.min(failed_from),
+                        "{name} {kind:?} #{k}: {w} does not bound {e}"
+                    );
+                }
+            }
+            assert!(cut > all_specs.len() / 8, "{name} {kind:?}: only {cut} cut");
+            for width in widths() {
+                let mut got = vec![f64::NAN; all_specs.len()];
+                ev.fitness_batch_capped(&mut ws, &all_specs, &caps, &mut got, width)
+                    .unwrap();
+                for (k, (g, w)) in got.iter().zip(&want).enumerate() {
+                    assert!(
+                        g == w,
+                        "{name} {kind:?} {width:?} #{k}: batch {g} vs scalar {w}"
+                    );
+                }
+            }
+        }
+    }
+}

@@ -876,7 +876,7 @@ impl Hho {
         self.gather.clear();
         let mut todo = Vec::with_capacity(n);
         let mut todo_limits = Vec::with_capacity(n);
-        for i in 0..n {
+        for (i, &limit) in limits.iter().enumerate().take(n) {
             match self.known[i] {
                 Some(c) => {
                     pop.cost[i] = c;
@@ -884,7 +884,7 @@ impl Hho {
                 }
                 None => {
                     todo.push(i);
-                    todo_limits.push(limits[i]);
+                    todo_limits.push(limit);
                     self.gather.extend_from_slice(&pop.x[i * d..(i + 1) * d]);
                 }
             }

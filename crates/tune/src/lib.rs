@@ -19,5 +19,5 @@ pub mod reproduce;
 pub mod run;
 
 pub use error::TuneError;
-pub use objective::{CostParts, StabilityConstraint, TuningObjective};
+pub use objective::{CostParts, StabilityConstraint, TuningObjective, sum_cap};
 pub use run::{IterationRow, Optimizer, TuningConfig, TuningResult, tune};

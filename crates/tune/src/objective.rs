@@ -6,7 +6,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use tautline_control::{ControllerKind, ControllerSpec, Evaluator, LaneWidth};
 use tautline_dynamics::Simulation;
-use tautline_hho::{Bounds, Objective, Parallelism};
+use tautline_hho::{Bounds, Objective, Parallelism, better};
 use tautline_model::scenario::Scenario;
 use tautline_stability::{
     Controller, GuubSettings, LinearLoop, LoopDelays, RcGains, RootOptions, RtdcGains,
@@ -215,60 +215,90 @@ impl<'a> TuningObjective<'a> {
     /// With `with_abscissa`, the spectral abscissa is reported even where the cheap count already
     /// certified the constraint (the cost is the same either way).
     pub fn parts_from_fitness(&self, x: &[f64], fitness: f64, with_abscissa: bool) -> CostParts {
+        self.parts_with(x, fitness, with_abscissa, None)
+    }
+
+    /// The GUUB penalty of `x` and the term it adds to the cost (`None` when its weight is 0).
+    fn guub_part(&self, x: &[f64]) -> (f64, Option<f64>) {
         let guub_penalty = match linear_controller(self.kind, x) {
             Controller::Rtdc(g) => guub::evaluate(&g, &self.guub).map_or(f64::MAX, |r| r.penalty),
             Controller::Rc(_) => 0.0,
         };
+        let added = (self.guub_weight > 0.0).then_some(self.guub_weight * guub_penalty);
+        (guub_penalty, added)
+    }
+
+    /// The constraint's excess `abscissa + min_decay_rate` of `x`: `None` when the count
+    /// certified it (no root right of the line), else the measured excess (violated when
+    /// `>= 0`; infinite when nothing could be measured).
+    fn constraint_excess(&self, c: &StabilityConstraint, x: &[f64]) -> Option<f64> {
+        let lp = linear_loop(self.evaluator.scenario(), self.kind, x).ok();
+        let abscissa = || {
+            lp.as_ref()
+                .and_then(|lp| spectral_abscissa(lp, &root_options(c)).ok())
+        };
+        // The argument-principle count decides the constraint in microseconds, and bisection
+        // on it measures the violation (to CONSTRAINT_TOL); the collocation roots are the
+        // fallback where a count is inconclusive.
+        let sigma = -c.min_decay_rate_1_s;
+        // A line through a root of the delay-free part (sigma = 0: the double root at s = 0)
+        // is inconclusive; no root right of a line a hair to its left certifies it too.
+        let count = lp.as_ref().and_then(|lp| {
+            roots_right_of(lp, sigma)
+                .or_else(|| roots_right_of(lp, sigma - 1e-9 * (1.0 + sigma.abs())))
+        });
+        match (count, lp.as_ref()) {
+            (Some(0), _) => None,
+            // The count saw a root right of the line: violated, by the measured amount.
+            (Some(_), Some(lp)) => Some(
+                abscissa_by_count(lp, sigma, CONSTRAINT_TOL)
+                    .map(|a| (a - sigma).max(0.0))
+                    .or_else(|| abscissa().map(|a| a - sigma))
+                    .unwrap_or(f64::INFINITY),
+            ),
+            _ => Some(abscissa().map_or(f64::INFINITY, |a| a - sigma)),
+        }
+    }
+
+    /// The cost of a violated constraint with excess `excess >= 0`: after every feasible
+    /// candidate and every failed run; less violation is better, so the search can climb back
+    /// into the feasible set.
+    fn violation_cost(&self, excess: f64) -> f64 {
+        self.j_max + 1.0 + excess.min(1e6)
+    }
+
+    /// `parts_from_fitness` with the constraint's excess already known (`known`, the value of
+    /// `constraint_excess`), so that it is not measured twice.
+    fn parts_with(
+        &self,
+        x: &[f64],
+        fitness: f64,
+        with_abscissa: bool,
+        known: Option<Option<f64>>,
+    ) -> CostParts {
+        let (guub_penalty, added) = self.guub_part(x);
         let mut cost = fitness;
-        if self.guub_weight > 0.0 {
-            cost += self.guub_weight * guub_penalty;
+        if let Some(a) = added {
+            cost += a;
         }
         let mut spectral = None;
         let mut violated = false;
         // A failed run is already ranked below every bounded one: no need to analyse it.
         if let (Some(c), true) = (self.stability, fitness < self.failed_from) {
-            let lp = linear_loop(self.evaluator.scenario(), self.kind, x).ok();
-            // Only the rightmost root matters here: refine one candidate set, not twelve roots.
-            let opts = RootOptions {
-                nodes: c.nodes,
-                max_roots: 1,
-                ..RootOptions::default()
-            };
-            let abscissa = || lp.as_ref().and_then(|lp| spectral_abscissa(lp, &opts).ok());
-            // The argument-principle count decides the constraint in microseconds, and bisection
-            // on it measures the violation (to CONSTRAINT_TOL); the collocation roots are the
-            // fallback where a count is inconclusive.
-            let sigma = -c.min_decay_rate_1_s;
-            // A line through a root of the delay-free part (sigma = 0: the double root at s = 0)
-            // is inconclusive; no root right of a line a hair to its left certifies it too.
-            let count = lp.as_ref().and_then(|lp| {
-                roots_right_of(lp, sigma)
-                    .or_else(|| roots_right_of(lp, sigma - 1e-9 * (1.0 + sigma.abs())))
-            });
-            let excess = match (count, lp.as_ref()) {
-                (Some(0), _) => None,
-                // The count saw a root right of the line: violated, by the measured amount.
-                (Some(_), Some(lp)) => Some(
-                    abscissa_by_count(lp, sigma, CONSTRAINT_TOL)
-                        .map(|a| (a - sigma).max(0.0))
-                        .or_else(|| abscissa().map(|a| a - sigma))
-                        .unwrap_or(f64::INFINITY),
-                ),
-                _ => Some(abscissa().map_or(f64::INFINITY, |a| a - sigma)),
-            };
+            let excess = known.unwrap_or_else(|| self.constraint_excess(&c, x));
             if with_abscissa {
-                spectral = abscissa();
+                spectral = linear_loop(self.evaluator.scenario(), self.kind, x)
+                    .ok()
+                    .and_then(|lp| spectral_abscissa(&lp, &root_options(&c)).ok());
             }
             if let Some(excess) = excess
                 && excess >= 0.0
             {
                 violated = true;
                 if !with_abscissa {
-                    spectral = Some(excess + sigma);
+                    spectral = Some(excess - c.min_decay_rate_1_s);
                 }
-                // Ranked after every feasible candidate, and after every failed run; less
-                // violation is better so the search can climb back into the feasible set.
-                cost = self.j_max + 1.0 + excess.min(1e6);
+                cost = self.violation_cost(excess);
             }
         }
         CostParts {
@@ -280,13 +310,188 @@ impl<'a> TuningObjective<'a> {
             cost,
         }
     }
+
+    /// How candidate `x` (valid) is evaluated under the cost limit `limit` (see
+    /// [`Objective::cost_bulk_below`]). The cost of a run is `F (+ w P_guub)` with `F` its
+    /// fitness, or the violation cost when the run completes and breaks the constraint; the
+    /// fitness of a failed run is at least `failed_from`. So:
+    /// - when `failed_from (+ w P_guub)` is within the limit, a failed run could be too: the run
+    ///   goes to its end (or failure) and the constraint is analysed afterwards, only for a
+    ///   bounded run, exactly as in [`TuningObjective::parts_from_fitness`];
+    /// - otherwise the constraint is analysed first (microseconds, against a simulation's tens
+    ///   of microseconds): a candidate that breaks it costs at least
+    ///   `min(violation cost, failed_from (+ w P_guub))` whatever its run does, which is then
+    ///   worse than the limit, so it is not simulated at all;
+    /// - a candidate that keeps it costs `F (+ w P_guub)`, increasing in `F`, and its run stops
+    ///   once the fitness sum passes the largest `cap` with `cap (+ w P_guub) <= limit`
+    ///   ([`sum_cap`]).
+    fn plan(&self, x: &[f64], limit: f64) -> Plan {
+        if !limit.is_finite() {
+            return Plan::Simulate {
+                cap: f64::INFINITY,
+                known: None,
+            };
+        }
+        let (_, added) = self.guub_part(x);
+        let with_guub = |f: f64| added.map_or(f, |a| f + a);
+        if !better(limit, with_guub(self.failed_from)) {
+            // A failed run can be within the limit: the run has to be simulated to the end or
+            // to its failure, and the constraint is only analysed for a bounded run, as in
+            // `parts_from_fitness`.
+            return Plan::Simulate {
+                cap: f64::INFINITY,
+                known: None,
+            };
+        }
+        let known = self.stability.map(|c| self.constraint_excess(&c, x));
+        if let Some(Some(excess)) = known
+            && excess >= 0.0
+        {
+            let floor = self.violation_cost(excess).min(with_guub(self.failed_from));
+            if better(limit, floor) {
+                return Plan::Known(floor);
+            }
+            return Plan::Simulate {
+                cap: f64::INFINITY,
+                known,
+            };
+        }
+        let cap = match added {
+            None => limit,
+            Some(a) => sum_cap(limit, a),
+        };
+        Plan::Simulate { cap, known }
+    }
+
+    /// The bulk evaluation behind `cost_bulk` (no limits) and `cost_bulk_below`.
+    fn bulk(&self, xs: &[f64], limits: Option<&[f64]>, out: &mut [f64], par: Parallelism) {
+        let d = self.dim();
+        let specs: Vec<Option<ControllerSpec>> =
+            xs.chunks_exact(d).map(|x| self.kind.spec(x).ok()).collect();
+        let plan_of = |(k, (x, s)): (usize, (&[f64], &Option<ControllerSpec>))| match s {
+            None => Plan::Known(self.invalid().cost),
+            Some(_) => self.plan(x, limits.map_or(f64::INFINITY, |l| l[k])),
+        };
+        let plans: Vec<Plan> = match (par, limits.is_some() && self.stability.is_some()) {
+            // Planning measures the constraint: spread it over the pool.
+            (Parallelism::Rayon, true) => xs
+                .par_chunks_exact(d)
+                .zip(specs.par_iter())
+                .enumerate()
+                .map(plan_of)
+                .collect(),
+            _ => xs
+                .chunks_exact(d)
+                .zip(specs.iter())
+                .enumerate()
+                .map(plan_of)
+                .collect(),
+        };
+        // The candidates to simulate, with their caps.
+        let mut sim: Vec<(ControllerSpec, f64)> = Vec::with_capacity(specs.len());
+        for (s, p) in specs.iter().zip(&plans) {
+            if let (Some(spec), Plan::Simulate { cap, .. }) = (s, p) {
+                sim.push((*spec, *cap));
+            }
+        }
+        let fitness = |chunk: &[(ControllerSpec, f64)], fit: &mut [f64]| {
+            let (valid, caps): (Vec<ControllerSpec>, Vec<f64>) = chunk.iter().copied().unzip();
+            let mut ws = self.evaluator.workspace();
+            // The width was checked by `with_lanes`; should it fail anyway, the scalar driver
+            // gives the same values.
+            if self
+                .evaluator
+                .fitness_batch_capped(&mut ws, &valid, &caps, fit, self.lanes)
+                .is_err()
+            {
+                for ((s, &cap), o) in valid.iter().zip(&caps).zip(fit.iter_mut()) {
+                    *o = self.evaluator.fitness_capped_of(&mut ws, s, cap);
+                }
+            }
+        };
+        let mut fit = vec![f64::INFINITY; sim.len()];
+        match par {
+            Parallelism::Sequential => fitness(&sim, &mut fit),
+            Parallelism::Rayon => {
+                // Enough chunks for work stealing to even out early stops, each long enough to
+                // keep the lanes busy.
+                let chunk = sim.len().div_ceil(8 * rayon::current_num_threads()).max(32);
+                sim.par_chunks(chunk)
+                    .zip(fit.par_chunks_mut(chunk))
+                    .for_each(|(c, f)| fitness(c, f));
+            }
+        }
+        // Where each simulated fitness goes.
+        let mut slot = vec![usize::MAX; specs.len()];
+        let mut next = 0;
+        for (k, p) in plans.iter().enumerate() {
+            if matches!(p, Plan::Simulate { .. }) {
+                slot[k] = next;
+                next += 1;
+            }
+        }
+        let finish = |(k, (x, o)): (usize, (&[f64], &mut f64))| {
+            *o = match plans[k] {
+                Plan::Known(c) => c,
+                Plan::Simulate { known, .. } => self.parts_with(x, fit[slot[k]], false, known).cost,
+            };
+        };
+        match par {
+            Parallelism::Sequential => xs
+                .chunks_exact(d)
+                .zip(out.iter_mut())
+                .enumerate()
+                .for_each(finish),
+            Parallelism::Rayon => xs
+                .par_chunks_exact(d)
+                .zip(out.par_iter_mut())
+                .enumerate()
+                .for_each(finish),
+        }
+    }
 }
 
-/// One candidate's inputs and output slot in the second pass of `cost_bulk`.
-type FinishItem<'a> = (
-    &'a [f64],
-    (&'a Option<ControllerSpec>, (&'a f64, &'a mut f64)),
-);
+/// How one candidate of a bulk call is evaluated.
+#[derive(Debug, Clone, Copy)]
+enum Plan {
+    /// Its cost (or, under a limit, a value worse than the limit) is known without simulating.
+    Known(f64),
+    /// Simulate with this fitness cap; `known` is the constraint's excess when already measured.
+    Simulate {
+        cap: f64,
+        known: Option<Option<f64>>,
+    },
+}
+
+/// The collocation settings of the constraint's fallback: only the rightmost root matters, so
+/// one candidate set is refined, not twelve roots.
+fn root_options(c: &StabilityConstraint) -> RootOptions {
+    RootOptions {
+        nodes: c.nodes,
+        max_roots: 1,
+        ..RootOptions::default()
+    }
+}
+
+/// The largest fitness `c` with `c + added <= limit` in floating point (`limit`, `added`
+/// finite): a sum `P > c` then gives a cost `P + added > limit`, because rounding is monotone.
+/// Infinite (no cap) when the search does not settle.
+pub fn sum_cap(limit: f64, added: f64) -> f64 {
+    let mut c = limit - added;
+    if !c.is_finite() || !added.is_finite() {
+        return f64::INFINITY;
+    }
+    for _ in 0..64 {
+        if c + added > limit {
+            c = c.next_down();
+        } else if c.next_up() + added <= limit {
+            c = c.next_up();
+        } else {
+            return c;
+        }
+    }
+    f64::INFINITY
+}
 
 impl Objective for TuningObjective<'_> {
     fn bounds(&self) -> &Bounds {
@@ -310,61 +515,15 @@ impl Objective for TuningObjective<'_> {
     /// the rayon pool when `par` is `Rayon`), then adds the GUUB penalty and the stability
     /// constraint per candidate. Equal to `cost` candidate for candidate.
     fn cost_bulk(&self, xs: &[f64], out: &mut [f64], par: Parallelism) {
-        let d = self.dim();
-        let specs: Vec<Option<ControllerSpec>> =
-            xs.chunks_exact(d).map(|x| self.kind.spec(x).ok()).collect();
-        let fitness = |chunk: &[Option<ControllerSpec>], fit: &mut [f64]| {
-            let valid: Vec<ControllerSpec> = chunk.iter().flatten().copied().collect();
-            let mut f = vec![f64::INFINITY; valid.len()];
-            let mut ws = self.evaluator.workspace();
-            // The width was checked by `with_lanes`; should it fail anyway, the scalar driver
-            // gives the same values.
-            if self
-                .evaluator
-                .fitness_batch(&mut ws, &valid, &mut f, self.lanes)
-                .is_err()
-            {
-                for (s, o) in valid.iter().zip(f.iter_mut()) {
-                    *o = self.evaluator.fitness_of(&mut ws, s);
-                }
-            }
-            let mut it = f.into_iter();
-            for (s, o) in chunk.iter().zip(fit.iter_mut()) {
-                *o = match s {
-                    Some(_) => it.next().unwrap_or(f64::INFINITY),
-                    None => f64::INFINITY,
-                };
-            }
-        };
-        let mut fit = vec![f64::INFINITY; specs.len()];
-        let finish = |(x, (s, (f, o))): FinishItem<'_>| {
-            *o = match s {
-                Some(_) => self.parts_from_fitness(x, *f, false).cost,
-                None => self.invalid().cost,
-            };
-        };
-        match par {
-            Parallelism::Sequential => {
-                fitness(&specs, &mut fit);
-                xs.chunks_exact(d)
-                    .zip(specs.iter().zip(fit.iter().zip(out.iter_mut())))
-                    .for_each(finish);
-            }
-            Parallelism::Rayon => {
-                // Enough chunks for work stealing to even out early stops, each long enough to
-                // keep the lanes busy.
-                let chunk = specs
-                    .len()
-                    .div_ceil(8 * rayon::current_num_threads())
-                    .max(32);
-                specs
-                    .par_chunks(chunk)
-                    .zip(fit.par_chunks_mut(chunk))
-                    .for_each(|(c, f)| fitness(c, f));
-                xs.par_chunks_exact(d)
-                    .zip(specs.par_iter().zip(fit.par_iter().zip(out.par_iter_mut())))
-                    .for_each(finish);
-            }
-        }
+        self.bulk(xs, None, out, par);
+    }
+
+    /// `cost_bulk` where only costs up to `limits` are needed exactly: a simulation stops once
+    /// its fitness sum shows the cost is worse than the limit, and a candidate that breaks the
+    /// stability constraint is not simulated when its cost is worse than the limit whatever the
+    /// run does (see `plan`). Costs within the limits equal `cost`; the others are values worse
+    /// than the limits, as the contract asks.
+    fn cost_bulk_below(&self, xs: &[f64], limits: &[f64], out: &mut [f64], par: Parallelism) {
+        self.bulk(xs, Some(limits), out, par);
     }
 }
