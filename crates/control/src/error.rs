@@ -74,6 +74,14 @@ pub enum ControlError {
         /// Number of output slots.
         out: usize,
     },
+    /// A shared batch's queue was built over a different number of specs.
+    #[error("batch of {specs} specs but a queue of {queue}")]
+    QueueLength {
+        /// Number of specs.
+        specs: usize,
+        /// Candidates in the queue.
+        queue: usize,
+    },
     /// `specs` and `caps` of a capped batch differ in length.
     #[error("batch of {specs} specs but {caps} fitness caps")]
     CapsLength {

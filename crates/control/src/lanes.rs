@@ -23,6 +23,8 @@
 //! (`K2 < K2_ALGEBRAIC_S`, where the law is `u = clamp(K1 (Kd e' + Kp e + Ki I))`) each get their
 //! own instance of the kernel.
 
+use core::sync::atomic::{AtomicUsize, Ordering};
+
 use pulp::{Simd, WithSimd, bytemuck};
 use serde::{Deserialize, Serialize};
 use tautline_dynamics::{EtdCoefficients, LanePlan, Simulation};
@@ -33,6 +35,7 @@ use crate::error::ControlError;
 use crate::eval::Evaluator;
 use crate::metrics::FitnessConstants;
 use crate::params::ControllerSpec;
+use crate::plant::InputLimit;
 
 /// The SIMD width of the lane-batched evaluation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -174,6 +177,13 @@ struct Shared<'a> {
 trait LaneLaw: Copy + Send + Sync {
     /// Per-lane constants, in the order `set_lane` writes them.
     const N: usize;
+    /// This law for `spec`, or `None` when `spec` takes another kernel.
+    fn from_spec(
+        spec: &ControllerSpec,
+        setpoint_m: f64,
+        limit: InputLimit,
+        h_s: f64,
+    ) -> Option<Self>;
     /// The constants of this candidate.
     fn constants(&self) -> [f64; 8];
     /// The filter's decay rate `a` (1/s).
@@ -277,6 +287,12 @@ fn freeze<S: Simd>(s: S, c: &Consts<S>, u: S::f64s, du: S::f64s) -> S::f64s {
 /// RTDC constants: alpha, beta, gamma, -gamma, K, K/(gamma + K).
 impl LaneLaw for Rtdc {
     const N: usize = 6;
+    fn from_spec(spec: &ControllerSpec, sp: f64, limit: InputLimit, h: f64) -> Option<Self> {
+        match spec {
+            ControllerSpec::Rtdc(p) => Some(Rtdc::new(*p, sp, limit, h)),
+            ControllerSpec::Rc(_) => None,
+        }
+    }
     fn constants(&self) -> [f64; 8] {
         let a = self.gamma + self.k;
         [
@@ -342,6 +358,12 @@ impl LaneLaw for Rtdc {
 /// RC constants: -Kd, Kp, Ki, K1, 1/K2.
 impl LaneLaw for Rc {
     const N: usize = 5;
+    fn from_spec(spec: &ControllerSpec, sp: f64, limit: InputLimit, h: f64) -> Option<Self> {
+        match spec {
+            ControllerSpec::Rc(p) if !p.is_algebraic() => Some(Rc::new(*p, sp, limit, h)),
+            _ => None,
+        }
+    }
     fn constants(&self) -> [f64; 8] {
         [
             -self.kd,
@@ -424,6 +446,14 @@ struct RcAlgebraic(Rc);
 
 impl LaneLaw for RcAlgebraic {
     const N: usize = 4;
+    fn from_spec(spec: &ControllerSpec, sp: f64, limit: InputLimit, h: f64) -> Option<Self> {
+        match spec {
+            ControllerSpec::Rc(p) if p.is_algebraic() => {
+                Some(RcAlgebraic(Rc::new(*p, sp, limit, h)))
+            }
+            _ => None,
+        }
+    }
     const FILTER: bool = false;
     fn constants(&self) -> [f64; 8] {
         let r = &self.0;
@@ -498,13 +528,49 @@ fn output<S: Simd, L: LaneLaw>(
     }
 }
 
-/// One lane-batched run over `laws` (results into `out`, same order).
-struct Kernel<'a, L: LaneLaw> {
-    shared: Shared<'a>,
-    laws: &'a [L],
-    /// Fitness caps (see [`Evaluator::fitness_capped_of`]), one per law; `+inf` for none.
+/// Where a kernel run takes its candidates and hands in their fitness.
+trait Feed<L> {
+    /// The next candidate of this kernel: its index, its law and its fitness cap (see
+    /// [`Evaluator::fitness_capped_of`]); `None` ends the run once the lanes drain.
+    fn next(&mut self) -> Option<(usize, L, f64)>;
+    /// The fitness of candidate `j`.
+    fn put(&mut self, j: usize, fitness: f64);
+}
+
+/// Candidates claimed from a [`BatchQueue`] while they take law `L`; the first one that takes
+/// another law is left in `pending` for the next kernel run.
+struct ClaimFeed<'a, P: FnMut(usize, f64)> {
+    specs: &'a [ControllerSpec],
     caps: &'a [f64],
-    out: &'a mut [f64],
+    queue: &'a BatchQueue,
+    pending: &'a mut Option<usize>,
+    setpoint_m: f64,
+    limit: InputLimit,
+    h_s: f64,
+    put: P,
+}
+
+impl<L: LaneLaw, P: FnMut(usize, f64)> Feed<L> for ClaimFeed<'_, P> {
+    fn next(&mut self) -> Option<(usize, L, f64)> {
+        let j = self.pending.take().or_else(|| self.queue.claim())?;
+        match L::from_spec(&self.specs[j], self.setpoint_m, self.limit, self.h_s) {
+            Some(law) => Some((j, law, self.caps[j])),
+            None => {
+                *self.pending = Some(j);
+                None
+            }
+        }
+    }
+    fn put(&mut self, j: usize, fitness: f64) {
+        (self.put)(j, fitness)
+    }
+}
+
+/// One lane-batched run over the candidates of `feed`.
+struct Kernel<'a, L: LaneLaw, F: Feed<L>> {
+    shared: Shared<'a>,
+    feed: &'a mut F,
+    _law: core::marker::PhantomData<L>,
 }
 
 #[inline(always)]
@@ -613,17 +679,12 @@ struct EtdV<S: Simd> {
     one_minus_wt: S::f64s,
 }
 
-impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
+impl<L: LaneLaw, F: Feed<L>> WithSimd for Kernel<'_, L, F> {
     type Output = BatchStats;
 
     #[inline(always)]
     fn with_simd<S: Simd>(self, s: S) -> BatchStats {
-        let Kernel {
-            shared,
-            laws,
-            caps,
-            out,
-        } = self;
+        let Kernel { shared, feed, .. } = self;
         let lanes = S::F64_LANES;
         let p = shared.plan;
         let h = p.h_s;
@@ -678,7 +739,6 @@ impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
         let gd0 = shared.gd[0];
         let mut start = [0usize; MAX_LANES];
         let mut cand = [usize::MAX; MAX_LANES];
-        let mut next = 0usize;
         let mut stats = BatchStats {
             lanes,
             ..BatchStats::default()
@@ -698,14 +758,11 @@ impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
                 let l = $lane;
                 let g = $g;
                 let mut placed = false;
-                while next < laws.len() {
-                    let j = next;
-                    next += 1;
-                    let law = laws[j];
+                while let Some((j, law, cap)) = feed.next() {
                     let u0 = law.output0(&shared);
                     let init_ok = y0_ok && u0.is_finite() && u0.abs() <= p.divergence_bound;
                     if !init_ok || fails0 {
-                        out[j] = fit.failed(0.0);
+                        feed.put(j, fit.failed(0.0));
                         stats.failed_at_start += 1;
                         continue;
                     }
@@ -741,7 +798,6 @@ impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
                     set::<S>(&mut g0, l, gd0[0]);
                     set::<S>(&mut d0, l, gd0[1]);
                     set::<S>(&mut active, l, 1.0);
-                    let cap = caps[j];
                     set::<S>(&mut capv, l, if cap.is_nan() { f64::INFINITY } else { cap });
                     set::<S>(&mut ub[g & mask], l, u0);
                     set::<S>(&mut dub[g & mask], l, 0.0);
@@ -934,11 +990,14 @@ impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
                     if !(failed || completed || capped) {
                         continue;
                     }
-                    out[cand[l]] = if failed {
-                        fit.failed(t1l)
-                    } else {
-                        get::<S>(&sum, l)
-                    };
+                    feed.put(
+                        cand[l],
+                        if failed {
+                            fit.failed(t1l)
+                        } else {
+                            get::<S>(&sum, l)
+                        },
+                    );
                     stats.candidate_steps += (g - start[l]) as u64;
                     refill!(l, g);
                     if cand[l] == usize::MAX {
@@ -951,36 +1010,47 @@ impl<L: LaneLaw> WithSimd for Kernel<'_, L> {
     }
 }
 
-/// Runs one controller's candidates `laws` (at positions `at` of the batch) through the kernel,
-/// writing their fitness into `out` and adding to `stats`.
-#[allow(clippy::too_many_arguments)]
-fn run_group<L: LaneLaw>(
-    resolved: Resolved,
-    shared: Shared<'_>,
-    laws: &[L],
-    caps: &[f64],
-    at: &[usize],
-    buf: &mut [f64],
-    out: &mut [f64],
-    stats: &mut BatchStats,
-) {
-    if laws.is_empty() {
-        return;
+/// The candidates of one batch in kernel order (RTDC, RC, algebraic RC), handed out one at a
+/// time to any number of threads ([`Evaluator::fitness_batch_shared`]). Which thread or lane
+/// simulates a candidate does not change its fitness, so results do not depend on the thread
+/// count.
+#[derive(Debug)]
+pub struct BatchQueue {
+    order: Vec<usize>,
+    next: AtomicUsize,
+}
+
+impl BatchQueue {
+    /// A queue over `specs` (indices into it).
+    pub fn new(specs: &[ControllerSpec]) -> Self {
+        let kernel = |s: &ControllerSpec| match s {
+            ControllerSpec::Rtdc(_) => 0u8,
+            ControllerSpec::Rc(p) if !p.is_algebraic() => 1,
+            ControllerSpec::Rc(_) => 2,
+        };
+        let mut order: Vec<usize> = (0..specs.len()).collect();
+        // Stable: within a kernel, candidates keep their order.
+        order.sort_by_key(|&j| kernel(&specs[j]));
+        Self {
+            order,
+            next: AtomicUsize::new(0),
+        }
     }
-    let o = &mut buf[..laws.len()];
-    let st = resolved.run(Kernel {
-        shared,
-        laws,
-        caps,
-        out: o,
-    });
-    stats.lanes = stats.lanes.max(st.lanes);
-    stats.lane_candidates += st.lane_candidates;
-    stats.failed_at_start += st.failed_at_start;
-    stats.lane_steps += st.lane_steps;
-    stats.candidate_steps += st.candidate_steps;
-    for (&j, &f) in at.iter().zip(o.iter()) {
-        out[j] = f;
+
+    /// Candidates in the queue.
+    pub fn len(&self) -> usize {
+        self.order.len()
+    }
+
+    /// True for a queue over no candidates.
+    pub fn is_empty(&self) -> bool {
+        self.order.is_empty()
+    }
+
+    /// The next unclaimed candidate (one relaxed atomic add; never blocks).
+    fn claim(&self) -> Option<usize> {
+        let k = self.next.fetch_add(1, Ordering::Relaxed);
+        self.order.get(k).copied()
     }
 }
 
@@ -1017,6 +1087,45 @@ impl Evaluator {
                 out: out.len(),
             });
         }
+        let queue = BatchQueue::new(specs);
+        self.drain(ws, specs, caps, &queue, width, |j, f| out[j] = f)
+    }
+
+    /// One thread's share of a batch that several threads work on together: claims candidates
+    /// of `queue` (built over `specs`) until none is left, and pushes `(index, fitness)` onto
+    /// `results` (in the order they finish), the fitness being
+    /// [`Evaluator::fitness_capped_of`]`(ws, &specs[index], caps[index])`. Call it once on each
+    /// thread (for example with `rayon::broadcast`): a thread whose lanes run short of work takes
+    /// the next candidate at once, so the batch ends within about one run of its last
+    /// candidate, and the split between threads does not change any result.
+    pub fn fitness_batch_shared(
+        &self,
+        ws: &mut Simulation,
+        specs: &[ControllerSpec],
+        caps: &[f64],
+        queue: &BatchQueue,
+        width: LaneWidth,
+        results: &mut Vec<(usize, f64)>,
+    ) -> Result<BatchStats, ControlError> {
+        if queue.len() != specs.len() {
+            return Err(ControlError::QueueLength {
+                specs: specs.len(),
+                queue: queue.len(),
+            });
+        }
+        self.drain(ws, specs, caps, queue, width, |j, f| results.push((j, f)))
+    }
+
+    /// Runs the candidates claimed from `queue` through the kernels (or the scalar driver).
+    fn drain(
+        &self,
+        ws: &mut Simulation,
+        specs: &[ControllerSpec],
+        caps: &[f64],
+        queue: &BatchQueue,
+        width: LaneWidth,
+        mut put: impl FnMut(usize, f64),
+    ) -> Result<BatchStats, ControlError> {
         if specs.len() != caps.len() {
             return Err(ControlError::CapsLength {
                 specs: specs.len(),
@@ -1034,10 +1143,10 @@ impl Evaluator {
         };
         let mut stats = BatchStats::default();
         let Some(plan) = plan else {
-            for ((s, o), &cap) in specs.iter().zip(out.iter_mut()).zip(caps) {
-                *o = self.fitness_capped_of(ws, s, cap);
+            while let Some(j) = queue.claim() {
+                put(j, self.fitness_capped_of(ws, &specs[j], caps[j]));
+                stats.scalar_candidates += 1;
             }
-            stats.scalar_candidates = specs.len();
             return Ok(stats);
         };
         let shared = Shared {
@@ -1050,39 +1159,45 @@ impl Evaluator {
             y0: self.initial_state(),
             fit: self.metrics_setup().fitness,
         };
-        let h = plan.h_s;
-        let sp = shared.setpoint_m;
-        let (mut rtdc, mut rtdc_at, mut rtdc_caps) = (Vec::new(), Vec::new(), Vec::new());
-        let (mut rc, mut rc_at, mut rc_caps) = (Vec::new(), Vec::new(), Vec::new());
-        let (mut alg, mut alg_at, mut alg_caps) = (Vec::new(), Vec::new(), Vec::new());
-        for (j, (spec, &cap)) in specs.iter().zip(caps).enumerate() {
-            match spec {
-                ControllerSpec::Rtdc(p) => {
-                    rtdc.push(Rtdc::new(*p, sp, limit, h));
-                    rtdc_at.push(j);
-                    rtdc_caps.push(cap);
-                }
+        let mut pending = queue.claim();
+        while let Some(j) = pending {
+            let mut feed = ClaimFeed {
+                specs,
+                caps,
+                queue,
+                pending: &mut pending,
+                setpoint_m: shared.setpoint_m,
+                limit,
+                h_s: plan.h_s,
+                put: &mut put,
+            };
+            *feed.pending = Some(j);
+            let st = match &specs[j] {
+                ControllerSpec::Rtdc(_) => run_kernel::<Rtdc, _>(resolved, shared, &mut feed),
                 ControllerSpec::Rc(p) if !p.is_algebraic() => {
-                    rc.push(Rc::new(*p, sp, limit, h));
-                    rc_at.push(j);
-                    rc_caps.push(cap);
+                    run_kernel::<Rc, _>(resolved, shared, &mut feed)
                 }
-                ControllerSpec::Rc(p) => {
-                    alg.push(RcAlgebraic(Rc::new(*p, sp, limit, h)));
-                    alg_at.push(j);
-                    alg_caps.push(cap);
-                }
-            }
+                ControllerSpec::Rc(_) => run_kernel::<RcAlgebraic, _>(resolved, shared, &mut feed),
+            };
+            stats.lanes = stats.lanes.max(st.lanes);
+            stats.lane_candidates += st.lane_candidates;
+            stats.failed_at_start += st.failed_at_start;
+            stats.lane_steps += st.lane_steps;
+            stats.candidate_steps += st.candidate_steps;
         }
-        let mut buf = vec![0.0; rtdc.len().max(rc.len()).max(alg.len())];
-        let st = &mut stats;
-        run_group(
-            resolved, shared, &rtdc, &rtdc_caps, &rtdc_at, &mut buf, out, st,
-        );
-        run_group(resolved, shared, &rc, &rc_caps, &rc_at, &mut buf, out, st);
-        run_group(
-            resolved, shared, &alg, &alg_caps, &alg_at, &mut buf, out, st,
-        );
         Ok(stats)
     }
+}
+
+/// One kernel run of law `L` over `feed`.
+fn run_kernel<L: LaneLaw, F: Feed<L>>(
+    resolved: Resolved,
+    shared: Shared<'_>,
+    feed: &mut F,
+) -> BatchStats {
+    resolved.run(Kernel::<L, F> {
+        shared,
+        feed,
+        _law: core::marker::PhantomData,
+    })
 }

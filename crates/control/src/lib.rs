@@ -47,7 +47,7 @@ pub mod plant;
 pub use controllers::{LoopController, Rc, Rtdc, decay_step, exact_rate_weight};
 pub use error::ControlError;
 pub use eval::{EvalOptions, Evaluator, TracePoint, TraceRecorder, Trajectory};
-pub use lanes::{BatchStats, LaneWidth};
+pub use lanes::{BatchQueue, BatchStats, LaneWidth};
 pub use metrics::{FitnessConstants, FitnessOnly, Metrics, MetricsObserver, MetricsSetup, RunEnd};
 pub use params::{
     ControllerKind, ControllerSpec, K2_ALGEBRAIC_S, MAX_PARAM, RcParams, RtdcParams, ValidRc,

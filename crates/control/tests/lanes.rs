@@ -282,3 +282,67 @@ fn capped_batch_equals_capped_scalar_driver() {
         }
     }
 }
+
+/// Several threads draining one `BatchQueue` give every candidate exactly once, with the
+/// fitness of the single-threaded capped batch, whatever the split (mixed controller kinds, so
+/// the kernel changes mid-queue).
+#[test]
+fn a_shared_queue_gives_each_candidate_once_with_the_same_fitness() {
+    use std::sync::Mutex;
+    use tautline_control::BatchQueue;
+    let sc = load_scenario("table2").unwrap();
+    let ev = Evaluator::new(&sc, EvalOptions::default()).unwrap();
+    let mut specs = candidates(ControllerKind::Rc, 50);
+    specs.extend(candidates(ControllerKind::Rtdc, 50));
+    specs.rotate_left(17);
+    let caps: Vec<f64> = (0..specs.len())
+        .map(|k| [f64::INFINITY, 0.01, 0.05, 1e-4][k % 4])
+        .collect();
+    let mut ws = ev.workspace();
+    let mut want = vec![f64::NAN; specs.len()];
+    ev.fitness_batch_capped(&mut ws, &specs, &caps, &mut want, LaneWidth::Auto)
+        .unwrap();
+    for threads in [1, 3] {
+        let queue = BatchQueue::new(&specs);
+        let all = Mutex::new(Vec::new());
+        std::thread::scope(|s| {
+            for _ in 0..threads {
+                s.spawn(|| {
+                    let mut ws = ev.workspace();
+                    let mut mine = Vec::new();
+                    ev.fitness_batch_shared(
+                        &mut ws,
+                        &specs,
+                        &caps,
+                        &queue,
+                        LaneWidth::Auto,
+                        &mut mine,
+                    )
+                    .unwrap();
+                    all.lock().unwrap().extend(mine);
+                });
+            }
+        });
+        let mut all = all.into_inner().unwrap();
+        all.sort_by_key(|r| r.0);
+        assert_eq!(all.len(), specs.len(), "{threads} threads");
+        for (k, (j, f)) in all.iter().enumerate() {
+            assert_eq!(*j, k, "{threads} threads: candidate {k} missing or twice");
+            assert!(*f == want[k], "{threads} threads #{k}: {f} vs {}", want[k]);
+        }
+    }
+    let err = ev
+        .fitness_batch_shared(
+            &mut ws,
+            &specs[1..],
+            &caps[1..],
+            &BatchQueue::new(&specs),
+            LaneWidth::Auto,
+            &mut Vec::new(),
+        )
+        .unwrap_err();
+    assert!(
+        err.to_string().contains("99 specs but a queue of 100"),
+        "{err}"
+    );
+}

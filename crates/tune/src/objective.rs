@@ -4,7 +4,7 @@
 
 use rayon::prelude::*;
 use serde::Serialize;
-use tautline_control::{ControllerKind, ControllerSpec, Evaluator, LaneWidth};
+use tautline_control::{BatchQueue, ControllerKind, ControllerSpec, Evaluator, LaneWidth};
 use tautline_dynamics::Simulation;
 use tautline_hho::{Bounds, Objective, Parallelism, better};
 use tautline_model::scenario::Scenario;
@@ -394,31 +394,50 @@ impl<'a> TuningObjective<'a> {
                 sim.push((*spec, *cap));
             }
         }
-        let fitness = |chunk: &[(ControllerSpec, f64)], fit: &mut [f64]| {
-            let (valid, caps): (Vec<ControllerSpec>, Vec<f64>) = chunk.iter().copied().unzip();
-            let mut ws = self.evaluator.workspace();
-            // The width was checked by `with_lanes`; should it fail anyway, the scalar driver
-            // gives the same values.
-            if self
-                .evaluator
-                .fitness_batch_capped(&mut ws, &valid, &caps, fit, self.lanes)
-                .is_err()
-            {
-                for ((s, &cap), o) in valid.iter().zip(&caps).zip(fit.iter_mut()) {
-                    *o = self.evaluator.fitness_capped_of(&mut ws, s, cap);
+        let (valid, caps): (Vec<ControllerSpec>, Vec<f64>) = sim.into_iter().unzip();
+        let mut fit = vec![f64::NAN; valid.len()];
+        let mut done = vec![false; valid.len()];
+        match par {
+            Parallelism::Sequential => {
+                let mut ws = self.evaluator.workspace();
+                if self
+                    .evaluator
+                    .fitness_batch_capped(&mut ws, &valid, &caps, &mut fit, self.lanes)
+                    .is_ok()
+                {
+                    done.fill(true);
                 }
             }
-        };
-        let mut fit = vec![f64::INFINITY; sim.len()];
-        match par {
-            Parallelism::Sequential => fitness(&sim, &mut fit),
             Parallelism::Rayon => {
-                // Enough chunks for work stealing to even out early stops, each long enough to
-                // keep the lanes busy.
-                let chunk = sim.len().div_ceil(8 * rayon::current_num_threads()).max(32);
-                sim.par_chunks(chunk)
-                    .zip(fit.par_chunks_mut(chunk))
-                    .for_each(|(c, f)| fitness(c, f));
+                // One queue for the whole batch, drained by every thread of the pool: a
+                // thread whose lanes run short takes the next candidate, so the batch ends
+                // within about one simulation of its last candidate.
+                let queue = BatchQueue::new(&valid);
+                let parts = rayon::broadcast(|_| {
+                    let mut ws = self.evaluator.workspace();
+                    let mut mine = Vec::new();
+                    // An error comes before any claim (an unavailable width, checked by
+                    // `with_lanes` already): the candidates are then left to the fallback.
+                    let _ = self.evaluator.fitness_batch_shared(
+                        &mut ws, &valid, &caps, &queue, self.lanes, &mut mine,
+                    );
+                    mine
+                });
+                for (j, f) in parts.into_iter().flatten() {
+                    fit[j] = f;
+                    done[j] = true;
+                }
+            }
+        }
+        // The scalar driver gives the same values, should a batch have failed.
+        if done.iter().any(|d| !d) {
+            let mut ws = self.evaluator.workspace();
+            for (k, d) in done.iter().enumerate() {
+                if !d {
+                    fit[k] = self
+                        .evaluator
+                        .fitness_capped_of(&mut ws, &valid[k], caps[k]);
+                }
             }
         }
         // Where each simulated fitness goes.
