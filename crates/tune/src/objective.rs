@@ -215,7 +215,7 @@ impl<'a> TuningObjective<'a> {
     /// With `with_abscissa`, the spectral abscissa is reported even where the cheap count already
     /// certified the constraint (the cost is the same either way).
     pub fn parts_from_fitness(&self, x: &[f64], fitness: f64, with_abscissa: bool) -> CostParts {
-        self.parts_with(x, fitness, with_abscissa, None)
+        self.parts_with(x, fitness, with_abscissa, None, f64::INFINITY)
     }
 
     /// The GUUB penalty of `x` and the term it adds to the cost (`None` when its weight is 0).
@@ -230,8 +230,10 @@ impl<'a> TuningObjective<'a> {
 
     /// The constraint's excess `abscissa + min_decay_rate` of `x`: `None` when the count
     /// certified it (no root right of the line), else the measured excess (violated when
-    /// `>= 0`; infinite when nothing could be measured).
-    fn constraint_excess(&self, c: &StabilityConstraint, x: &[f64]) -> Option<f64> {
+    /// `>= 0`; infinite when nothing could be measured). Without `measure`, a violation the
+    /// count sees is reported as excess 0 (a lower bound) instead of being measured by
+    /// bisection: enough when the violation cost is worse than the limit whatever the excess.
+    fn constraint_excess(&self, c: &StabilityConstraint, x: &[f64], measure: bool) -> Option<f64> {
         let lp = linear_loop(self.evaluator.scenario(), self.kind, x).ok();
         let abscissa = || {
             lp.as_ref()
@@ -249,6 +251,7 @@ impl<'a> TuningObjective<'a> {
         });
         match (count, lp.as_ref()) {
             (Some(0), _) => None,
+            (Some(_), Some(_)) if !measure => Some(0.0),
             // The count saw a root right of the line: violated, by the measured amount.
             (Some(_), Some(lp)) => Some(
                 abscissa_by_count(lp, sigma, CONSTRAINT_TOL)
@@ -268,13 +271,17 @@ impl<'a> TuningObjective<'a> {
     }
 
     /// `parts_from_fitness` with the constraint's excess already known (`known`, the value of
-    /// `constraint_excess`), so that it is not measured twice.
+    /// `constraint_excess`), so that it is not measured twice. Under a finite `limit` the cost
+    /// only has to be exact when it is within the limit: a violation whose cost is worse than
+    /// the limit for any excess is not measured (the cost is then `violation_cost(0)`, and the
+    /// other parts are not meaningful).
     fn parts_with(
         &self,
         x: &[f64],
         fitness: f64,
         with_abscissa: bool,
         known: Option<Option<f64>>,
+        limit: f64,
     ) -> CostParts {
         let (guub_penalty, added) = self.guub_part(x);
         let mut cost = fitness;
@@ -285,7 +292,8 @@ impl<'a> TuningObjective<'a> {
         let mut violated = false;
         // A failed run is already ranked below every bounded one: no need to analyse it.
         if let (Some(c), true) = (self.stability, fitness < self.failed_from) {
-            let excess = known.unwrap_or_else(|| self.constraint_excess(&c, x));
+            let measure = !better(limit, self.violation_cost(0.0));
+            let excess = known.unwrap_or_else(|| self.constraint_excess(&c, x, measure));
             if with_abscissa {
                 spectral = linear_loop(self.evaluator.scenario(), self.kind, x)
                     .ok()
@@ -343,7 +351,11 @@ impl<'a> TuningObjective<'a> {
                 known: None,
             };
         }
-        let known = self.stability.map(|c| self.constraint_excess(&c, x));
+        // Here the limit is below a failed run's cost, so below every violation cost.
+        let measure = !better(limit, self.violation_cost(0.0));
+        let known = self
+            .stability
+            .map(|c| self.constraint_excess(&c, x, measure));
         if let Some(Some(excess)) = known
             && excess >= 0.0
         {
@@ -452,7 +464,10 @@ impl<'a> TuningObjective<'a> {
         let finish = |(k, (x, o)): (usize, (&[f64], &mut f64))| {
             *o = match plans[k] {
                 Plan::Known(c) => c,
-                Plan::Simulate { known, .. } => self.parts_with(x, fit[slot[k]], false, known).cost,
+                Plan::Simulate { known, .. } => {
+                    let limit = limits.map_or(f64::INFINITY, |l| l[k]);
+                    self.parts_with(x, fit[slot[k]], false, known, limit).cost
+                }
             };
         };
         match par {
