@@ -131,10 +131,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .with_context(|| format!("removing {}", backup.display()))?;
     }
     println!(
-        "reproduce: wrote {} (report.md, summary.json, figures/, data/, inputs/) in {:.1} s on {} threads",
+        "reproduce: wrote {} (report.md, summary.json, figures/, data/, inputs/) in {:.1} s on {} thread{}",
         out.display(),
         summary.timing.total_wall_s,
-        threads
+        threads,
+        if threads == 1 { "" } else { "s" }
     );
     for r in &summary.timing.runs {
         println!(

@@ -9,6 +9,9 @@
 //! The problem is an [`Objective`] (bounds + cost, with a bulk evaluation that runs in parallel
 //! under [`Parallelism::Rayon`]); a [`Solver`] is a state machine (`init`, `next_iter`) driven
 //! by an [`Executor`] that owns termination and calls [`Observer`]s such as [`History`].
+//! Solvers ask for costs through [`Objective::cost_bulk_below`], with the bar each point is compared
+//! against, so an objective may stop an evaluation once its cost is known to lose; the run is the
+//! same as with exact costs ([`ExactCosts`]).
 //!
 //! Determinism: every solver draws all its random numbers serially from one `ChaCha8Rng` seeded
 //! from the validated parameters, in a fixed order, and evaluates points independently; results
