@@ -210,7 +210,7 @@ impl Evaluator {
     /// exactly: the run stops at the first node where the fitness sum passes `cap`
     /// ([`FitnessOnly::with_cap`]). Returns the fitness when it is `<= cap` or the run fails
     /// before its sum passes `cap`; otherwise the partial sum `P > cap`, and the fitness is
-    /// `>= min(P, J_max - K_error T_end)`. Equal to [`Evaluator::fitness_of`] for a non-finite
+    /// `>= min(P, J_max - K_error T_end)`. Equal to [`Evaluator::fitness_of`] for a NaN or `+inf`
     /// `cap`. Allocation-free.
     pub fn fitness_capped_of(&self, ws: &mut Simulation, spec: &ControllerSpec, cap: f64) -> f64 {
         let mut obs = FitnessOnly::new(self.metrics.fitness, self.setpoint_m).with_cap(cap);

@@ -65,7 +65,7 @@ impl FitnessOnly {
     /// partial sum `P > cap` the result of [`FitnessOnly::fitness`]. The sum only grows (its
     /// terms `K_e t e^2` are `>= 0`), so had the run gone on its fitness would have been at least
     /// `min(P, J_max - K_error T_end)`: the sum of a completed run, or the score of a later
-    /// failure. A NaN or infinite `cap` never stops the run.
+    /// failure. A NaN or `+inf` cap never stops the run (`-inf` stops it at the first node).
     pub fn with_cap(mut self, cap: f64) -> Self {
         self.cap = if cap.is_nan() { f64::INFINITY } else { cap };
         self

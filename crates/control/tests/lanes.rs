@@ -243,6 +243,7 @@ fn capped_batch_equals_capped_scalar_driver() {
                     0.01,
                     f64::INFINITY,
                     f64::NAN,
+                    f64::NEG_INFINITY,
                 ] {
                     all_specs.push(*s);
                     caps.push(c);
@@ -255,7 +256,7 @@ fn capped_batch_equals_capped_scalar_driver() {
                 .collect();
             let mut cut = 0;
             for (k, (&w, &c)) in want.iter().zip(&caps).enumerate() {
-                let e = exact[k / 8];
+                let e = exact[k / 9];
                 if e <= c || c.is_nan() {
                     assert_eq!(w, e, "{name} {kind:?} #{k}: exact below the cap");
                 } else if w != e {

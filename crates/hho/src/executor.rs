@@ -212,7 +212,8 @@ pub struct IterRecord {
     pub best_cost: f64,
     /// Best position so far.
     pub best_position: Vec<f64>,
-    /// Mean of the finite costs of the current population (`None` if none is finite).
+    /// Mean of the finite costs of the current population (`None` if none is finite), as in
+    /// [`IterState::costs`] (exact only with [`crate::ExactCosts`]).
     pub cost_mean: Option<f64>,
     /// Population standard deviation of the finite costs (`None` if none is finite).
     pub cost_std: Option<f64>,

@@ -18,7 +18,10 @@ pub struct IterState<'a> {
     pub best_position: &'a [f64],
     /// The current population, row-major `n x dim`.
     pub positions: &'a [f64],
-    /// Costs of `positions`, same order.
+    /// Costs of `positions`, same order, as the solver asked for them: where it passed a limit
+    /// ([`crate::Objective::cost_bulk_below`]), a point worse than its limit may carry any value
+    /// worse than the limit instead of its cost (wrap the objective in [`crate::ExactCosts`] for
+    /// exact costs everywhere).
     pub costs: &'a [f64],
     /// Number of decision variables.
     pub dim: usize,

@@ -99,6 +99,7 @@ fn hho_variants_are_unchanged_by_cut_evaluations() {
         (UpdateMode::Snapshot, true),
         (UpdateMode::Snapshot, false),
         (UpdateMode::InPlace, true),
+        (UpdateMode::InPlace, false),
     ] {
         for scale in [LevyScale::Paper, LevyScale::AuthorsCode] {
             let make = || {

@@ -256,7 +256,9 @@ impl<'a> TuningObjective<'a> {
             (Some(_), Some(lp)) => Some(
                 abscissa_by_count(lp, sigma, CONSTRAINT_TOL)
                     .map(|a| (a - sigma).max(0.0))
-                    .or_else(|| abscissa().map(|a| a - sigma))
+                    // A counted root violates whatever the collocation says (as with
+                    // `measure = false`).
+                    .or_else(|| abscissa().map(|a| (a - sigma).max(0.0)))
                     .unwrap_or(f64::INFINITY),
             ),
             _ => Some(abscissa().map_or(f64::INFINITY, |a| a - sigma)),
@@ -351,7 +353,8 @@ impl<'a> TuningObjective<'a> {
                 known: None,
             };
         }
-        // Here the limit is below a failed run's cost, so below every violation cost.
+        // Measure a violation only if its cost could be within the limit (only possible when a
+        // large GUUB term puts a failed run's cost above `J_max + 1`).
         let measure = !better(limit, self.violation_cost(0.0));
         let known = self
             .stability
@@ -409,8 +412,11 @@ impl<'a> TuningObjective<'a> {
         let (valid, caps): (Vec<ControllerSpec>, Vec<f64>) = sim.into_iter().unzip();
         let mut fit = vec![f64::NAN; valid.len()];
         let mut done = vec![false; valid.len()];
-        match par {
-            Parallelism::Sequential => {
+        // A batch too small to share (an in-place HHO dive is one candidate) stays on this thread.
+        let shared = par == Parallelism::Rayon && valid.len() > 8;
+        match shared {
+            _ if valid.is_empty() => {}
+            false => {
                 let mut ws = self.evaluator.workspace();
                 if self
                     .evaluator
@@ -420,7 +426,7 @@ impl<'a> TuningObjective<'a> {
                     done.fill(true);
                 }
             }
-            Parallelism::Rayon => {
+            true => {
                 // One queue for the whole batch, drained by every thread of the pool: a
                 // thread whose lanes run short takes the next candidate, so the batch ends
                 // within about one simulation of its last candidate.
@@ -509,22 +515,49 @@ fn root_options(c: &StabilityConstraint) -> RootOptions {
 
 /// The largest fitness `c` with `c + added <= limit` in floating point (`limit`, `added`
 /// finite): a sum `P > c` then gives a cost `P + added > limit`, because rounding is monotone.
-/// Infinite (no cap) when the search does not settle.
+/// Found by bisection over the ordered bit patterns of a bracket around `limit - added`; infinite
+/// (no cap: always safe) when the bracket does not hold.
 pub fn sum_cap(limit: f64, added: f64) -> f64 {
-    let mut c = limit - added;
-    if !c.is_finite() || !added.is_finite() {
+    let c0 = limit - added;
+    if !c0.is_finite() || !added.is_finite() || !limit.is_finite() {
         return f64::INFINITY;
     }
-    for _ in 0..64 {
-        if c + added > limit {
-            c = c.next_down();
-        } else if c.next_up() + added <= limit {
-            c = c.next_up();
+    let within = |c: f64| c + added <= limit;
+    // `c + added` differs from `limit` by a few ulps of the larger magnitude around `c0`.
+    let span = 8.0
+        * f64::EPSILON
+        * limit
+            .abs()
+            .max(added.abs())
+            .max(c0.abs())
+            .max(f64::MIN_POSITIVE);
+    let (lo, hi) = (c0 - span, c0 + span);
+    if !within(lo) || within(hi) {
+        return f64::INFINITY;
+    }
+    // A total order on the finite floats as integers.
+    let key = |x: f64| {
+        let b = x.to_bits() as i64;
+        if b < 0 { i64::MIN - b } else { b }
+    };
+    let unkey = |k: i64| {
+        f64::from_bits(if k < 0 {
+            (i64::MIN - k) as u64
         } else {
-            return c;
+            k as u64
+        })
+    };
+    let (mut a, mut b) = (key(lo), key(hi));
+    // Invariant: within(unkey(a)), !within(unkey(b)).
+    while b - a > 1 {
+        let m = a + (b - a) / 2;
+        if within(unkey(m)) {
+            a = m;
+        } else {
+            b = m;
         }
     }
-    f64::INFINITY
+    unkey(a)
 }
 
 impl Objective for TuningObjective<'_> {
@@ -545,9 +578,10 @@ impl Objective for TuningObjective<'_> {
         }
     }
 
-    /// Simulates the candidates in SIMD lanes ([`Evaluator::fitness_batch`], chunks spread over
-    /// the rayon pool when `par` is `Rayon`), then adds the GUUB penalty and the stability
-    /// constraint per candidate. Equal to `cost` candidate for candidate.
+    /// Simulates the candidates in SIMD lanes (one [`BatchQueue`] drained by every thread of the
+    /// rayon pool when `par` is `Rayon`, [`Evaluator::fitness_batch_capped`] on this thread
+    /// otherwise), then adds the GUUB penalty and the stability constraint per candidate. Equal to
+    /// `cost` candidate for candidate.
     fn cost_bulk(&self, xs: &[f64], out: &mut [f64], par: Parallelism) {
         self.bulk(xs, None, out, par);
     }

@@ -132,6 +132,8 @@ fn tunings_with_cut_evaluations_equal_tunings_with_exact_costs() {
         let (n, t) = (24, 6);
         let hho = || Hho::new(HhoParams::new(n, t).seed(11).check().unwrap());
         assert_eq!(trace(&obj, hho()), trace(&exact, hho()), "{kind:?} hho");
+        let stats = |o: &dyn Objective| *Executor::new(o, hho()).run().unwrap().solver.stats();
+        assert_eq!(stats(&obj), stats(&exact), "{kind:?} hho case counts");
         let de = || De::new(DeParams::new(n, t).seed(12).check().unwrap());
         assert_eq!(trace(&obj, de()), trace(&exact, de()), "{kind:?} de");
         let pso = || Pso::new(PsoParams::new(n, t).seed(13).check().unwrap());
@@ -160,4 +162,35 @@ proptest! {
         }
         prop_assert_eq!(p > cap, p + added > limit, "p {} cap {}", p, cap);
     }
+}
+
+proptest! {
+    /// The split is found even when the penalty dominates the cost (the ulps of `limit` and of
+    /// `limit - added` far apart).
+    #[test]
+    fn sum_cap_is_found_when_the_penalty_dominates(
+        added in 1.0f64..1e4,
+        delta in 1e-9f64..10.0,
+        frac in 0.0f64..1.0,
+    ) {
+        let limit = added + delta;
+        let cap = sum_cap(limit, added);
+        prop_assert!(cap.is_finite(), "no cap for limit {} added {}", limit, added);
+        prop_assert!(cap + added <= limit);
+        prop_assert!(cap.next_up() + added > limit);
+        let p = cap * frac;
+        prop_assert_eq!(p > cap, p + added > limit);
+    }
+}
+
+#[test]
+fn sum_cap_examples() {
+    assert!(sum_cap(10.05, 10.0).is_finite());
+    assert!(sum_cap(100.01, 100.0).is_finite());
+    assert_eq!(sum_cap(1.0, 0.0), 1.0);
+    assert!(sum_cap(f64::INFINITY, 1.0).is_infinite());
+    assert!(sum_cap(1.0, f64::NAN).is_infinite());
+    // A penalty above the limit: every fitness (>= 0) loses.
+    let c = sum_cap(1.0, 5.0);
+    assert!(c < 0.0 && c + 5.0 <= 1.0 && c.next_up() + 5.0 > 1.0);
 }
