@@ -88,13 +88,14 @@ impl TuavPlant {
     }
 
     /// `[g, d]` at every stage-grid point `2 n + k` (k = 0, 1, 2 for the start, middle and end of
-    /// step n), as the lane-batched evaluator reads them.
-    pub(crate) fn stage_table(&self) -> &[[f64; 2]] {
+    /// step n), as the lane-batched evaluator reads them (and the C reference loop of
+    /// `benches/c_reference/rtdc_loop.c`, through the `rtdc_reference` example).
+    pub fn stage_table(&self) -> &[[f64; 2]] {
         &self.gd_table
     }
 
     /// The drag constant `c` (1/m) and the drag form.
-    pub(crate) fn drag_parts(&self) -> (f64, DragForm) {
+    pub fn drag_parts(&self) -> (f64, DragForm) {
         (self.c_per_m, self.drag)
     }
 
