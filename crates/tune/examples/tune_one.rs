@@ -1,6 +1,8 @@
-//! Times one paper-scale tuning the way `cargo xtask reproduce` runs it, with the costs cut at
-//! the solver's limits (the default) or exact everywhere (`--exact`), and prints the wall time,
-//! the evaluations and the best cost (equal either way, bit for bit).
+//! Times one paper-scale tuning (the scenario's population, iterations and seed, as
+//! `cargo xtask reproduce` runs HHO; DE and PSO get 130,000 evaluations unless `--evals N`, where
+//! reproduce gives them the HHO run's count), with the costs cut at the solver's limits (the
+//! default) or exact everywhere (`--exact`), and prints the wall time, the evaluations and the best
+//! cost (equal either way, bit for bit).
 //!
 //! ```text
 //! cargo run --release -p tautline-tune --example tune_one -- cable-20m rtdc de [--exact] [--evals N]

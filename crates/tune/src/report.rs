@@ -172,13 +172,21 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
             } else {
                 "RC"
             };
+            // Only `table2` is the paper's setting; `cable-20m` has no counterpart in the paper.
+            let paper = if sc == "table2" {
+                format!(
+                    "the paper's Table 2 gives {:.1}",
+                    p.table2.rc[2] / p.table2.rtdc[2]
+                )
+            } else {
+                "no run of the paper to compare with".to_string()
+            };
             let _ = writeln!(
                 o,
-                "- `{sc}`: final fitness RTDC {:.4} vs RC {:.4}: {better} is better (ratio RC/RTDC {:.2}; the paper's Table 2 gives {:.1}).",
+                "- `{sc}`: final fitness RTDC {:.4} vs RC {:.4}: {better} is better (ratio RC/RTDC {:.2}; {paper}).",
                 r.best_cost,
                 c.best_cost,
                 c.best_cost / r.best_cost,
-                p.table2.rc[2] / p.table2.rtdc[2]
             );
         }
     }
