@@ -146,7 +146,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(c) = check {
         let mismatches = c?;
         if mismatches.is_empty() {
-            println!("reproduce --check: matches {}", golden_path.display());
+            // `crates/model/../../fixtures/...` reads better resolved.
+            let shown = golden_path
+                .canonicalize()
+                .unwrap_or_else(|_| golden_path.clone());
+            println!("reproduce --check: matches {}", shown.display());
         } else {
             for m in &mismatches {
                 eprintln!("mismatch: {m}");
