@@ -48,14 +48,7 @@ fn main() {
         "rc" => ControllerKind::Rc,
         _ => panic!("{usage}"),
     };
-    let constraint = sc
-        .tuning
-        .stability_constraint
-        .enabled
-        .then_some(StabilityConstraint {
-            min_decay_rate_1_s: sc.tuning.stability_constraint.min_decay_rate_1_s,
-            nodes: 8,
-        });
+    let constraint = StabilityConstraint::of_scenario(&sc, 8);
     let obj = TuningObjective::new(&ev, kind, sc.tuning.guub_penalty_weight, constraint)
         .expect("objective");
     let wrapped = ExactCosts(&obj);

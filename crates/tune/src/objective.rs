@@ -28,6 +28,18 @@ pub struct StabilityConstraint {
     pub nodes: usize,
 }
 
+impl StabilityConstraint {
+    /// The scenario's constraint (`tuning.stability_constraint`), checked with `nodes`
+    /// collocation nodes where the root count is inconclusive; `None` when it is off.
+    pub fn of_scenario(scenario: &Scenario, nodes: usize) -> Option<Self> {
+        let c = &scenario.tuning.stability_constraint;
+        c.enabled.then_some(Self {
+            min_decay_rate_1_s: c.min_decay_rate_1_s,
+            nodes,
+        })
+    }
+}
+
 /// The parts of one candidate's cost.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct CostParts {

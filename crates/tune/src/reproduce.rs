@@ -240,14 +240,7 @@ pub fn reproduce(
                 ..EvalOptions::default()
             },
         )?;
-        let constraint = sc
-            .tuning
-            .stability_constraint
-            .enabled
-            .then_some(StabilityConstraint {
-                min_decay_rate_1_s: sc.tuning.stability_constraint.min_decay_rate_1_s,
-                nodes: cfg.constraint_nodes,
-            });
+        let constraint = StabilityConstraint::of_scenario(&sc, cfg.constraint_nodes);
         let guub_s = guub_settings(&sc)?;
         on_event(Event::Stage("guub feasibility"));
         let b = &sc.search.rtdc;
