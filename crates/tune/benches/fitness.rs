@@ -7,6 +7,11 @@
 //!   [`Parallelism::Rayon`], the way the tuner calls it; drawn uniformly in a small box around a
 //!   completing gain set (most complete; the element count is the steps actually simulated).
 //!
+//! * `fitness/batch_below`: the same 1000 candidates through [`Objective::cost_bulk_below`], each
+//!   against the exact cost of the candidate 500 places on as its limit (a DE-like pairing of
+//!   trial and target), so runs stop once their fitness sum passes the limit. The element count is
+//!   `batch`'s (the steps of the uncut runs), so the two per-step figures compare directly.
+//!
 //! * `fitness/lanes_{scalar,avx2,avx512}`: the same 1000 candidates through
 //!   [`Evaluator::fitness_batch`] on one thread at each SIMD width this CPU has (the lane kernel
 //!   alone: no rayon, no GUUB penalty).
@@ -94,6 +99,15 @@ fn bench(c: &mut Criterion) {
     g.bench_function("batch", |b| {
         b.iter(|| {
             objective.cost_bulk(black_box(&xs), &mut out, Parallelism::Rayon);
+            black_box(out[0])
+        })
+    });
+    let mut exact = vec![0.0; BATCH];
+    objective.cost_bulk(&xs, &mut exact, Parallelism::Rayon);
+    let limits: Vec<f64> = (0..BATCH).map(|j| exact[(j + BATCH / 2) % BATCH]).collect();
+    g.bench_function("batch_below", |b| {
+        b.iter(|| {
+            objective.cost_bulk_below(black_box(&xs), &limits, &mut out, Parallelism::Rayon);
             black_box(out[0])
         })
     });
