@@ -15,6 +15,12 @@
 //! itself (reads before its own `t = 0` take the zero history), so a refilled lane needs no
 //! clearing.
 //!
+//! A candidate may carry a fitness cap ([`Evaluator::fitness_batch_capped`], the lane form of
+//! [`Evaluator::fitness_capped_of`]): its lane hands in the partial sum once the sum passes the
+//! cap. Candidates are claimed from a [`BatchQueue`], one relaxed atomic add each; several threads
+//! can drain one queue together ([`Evaluator::fitness_batch_shared`]), and which thread or lane
+//! runs a candidate does not change its value.
+//!
 //! The kernel applies when the simulation has the regular step shape
 //! ([`tautline_dynamics::Simulation::lane_plan`]: RK4, continuous controller model, delays on the
 //! grid), the drag is the signed form and the cable bounds satisfy `lo < hi`, `lo <= 0 <= hi` (a

@@ -227,7 +227,7 @@ impl<'a> TuningObjective<'a> {
     /// With `with_abscissa`, the spectral abscissa is reported even where the cheap count already
     /// certified the constraint (the cost is the same either way).
     pub fn parts_from_fitness(&self, x: &[f64], fitness: f64, with_abscissa: bool) -> CostParts {
-        self.parts_with(x, fitness, with_abscissa, None, f64::INFINITY)
+        self.parts_with(x, fitness, with_abscissa, None, None, f64::INFINITY)
     }
 
     /// The GUUB penalty of `x` and the term it adds to the cost (`None` when its weight is 0).
@@ -284,8 +284,9 @@ impl<'a> TuningObjective<'a> {
         self.j_max + 1.0 + excess.min(1e6)
     }
 
-    /// `parts_from_fitness` with the constraint's excess already known (`known`, the value of
-    /// `constraint_excess`), so that it is not measured twice. Under a finite `limit` the cost
+    /// `parts_from_fitness` with the GUUB part (`guub`, the value of `guub_part`) and the
+    /// constraint's excess (`known`, the value of `constraint_excess`) already known, so that
+    /// neither is computed twice. Under a finite `limit` the cost
     /// only has to be exact when it is within the limit: a violation whose cost is worse than
     /// the limit for any excess is not measured (the cost is then `violation_cost(0)`, and the
     /// other parts are not meaningful).
@@ -294,10 +295,11 @@ impl<'a> TuningObjective<'a> {
         x: &[f64],
         fitness: f64,
         with_abscissa: bool,
+        guub: Option<(f64, Option<f64>)>,
         known: Option<Option<f64>>,
         limit: f64,
     ) -> CostParts {
-        let (guub_penalty, added) = self.guub_part(x);
+        let (guub_penalty, added) = guub.unwrap_or_else(|| self.guub_part(x));
         let mut cost = fitness;
         if let Some(a) = added {
             cost += a;
@@ -351,10 +353,12 @@ impl<'a> TuningObjective<'a> {
         if !limit.is_finite() {
             return Plan::Simulate {
                 cap: f64::INFINITY,
+                guub: None,
                 known: None,
             };
         }
-        let (_, added) = self.guub_part(x);
+        let guub = self.guub_part(x);
+        let added = guub.1;
         let with_guub = |f: f64| added.map_or(f, |a| f + a);
         if !better(limit, with_guub(self.failed_from)) {
             // A failed run can be within the limit: the run has to be simulated to the end or
@@ -362,6 +366,7 @@ impl<'a> TuningObjective<'a> {
             // `parts_from_fitness`.
             return Plan::Simulate {
                 cap: f64::INFINITY,
+                guub: Some(guub),
                 known: None,
             };
         }
@@ -380,6 +385,7 @@ impl<'a> TuningObjective<'a> {
             }
             return Plan::Simulate {
                 cap: f64::INFINITY,
+                guub: Some(guub),
                 known,
             };
         }
@@ -387,7 +393,11 @@ impl<'a> TuningObjective<'a> {
             None => limit,
             Some(a) => sum_cap(limit, a),
         };
-        Plan::Simulate { cap, known }
+        Plan::Simulate {
+            cap,
+            guub: Some(guub),
+            known,
+        }
     }
 
     /// The bulk evaluation behind `cost_bulk` (no limits) and `cost_bulk_below`.
@@ -482,9 +492,10 @@ impl<'a> TuningObjective<'a> {
         let finish = |(k, (x, o)): (usize, (&[f64], &mut f64))| {
             *o = match plans[k] {
                 Plan::Known(c) => c,
-                Plan::Simulate { known, .. } => {
+                Plan::Simulate { guub, known, .. } => {
                     let limit = limits.map_or(f64::INFINITY, |l| l[k]);
-                    self.parts_with(x, fit[slot[k]], false, known, limit).cost
+                    self.parts_with(x, fit[slot[k]], false, guub, known, limit)
+                        .cost
                 }
             };
         };
@@ -508,9 +519,11 @@ impl<'a> TuningObjective<'a> {
 enum Plan {
     /// Its cost (or, under a limit, a value worse than the limit) is known without simulating.
     Known(f64),
-    /// Simulate with this fitness cap; `known` is the constraint's excess when already measured.
+    /// Simulate with this fitness cap; `guub` is the GUUB part and `known` the constraint's
+    /// excess, when planning already computed them.
     Simulate {
         cap: f64,
+        guub: Option<(f64, Option<f64>)>,
         known: Option<Option<f64>>,
     },
 }
