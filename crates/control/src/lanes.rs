@@ -7,6 +7,14 @@
 //! (tested to be equal as numbers, see `tests/lanes.rs`). The SIMD width is chosen at run time
 //! ([`LaneWidth::Auto`]: 8 f64 lanes with AVX-512, 4 with AVX2, 1 otherwise) through `pulp`.
 //!
+//! A step is one long dependency chain (four RK stages, each waiting for the last), so one vector
+//! of candidates can leave the core waiting on latencies. Where that was measured to cost time,
+//! the kernel runs two or four independent vectors side by side, operation by operation
+//! (`group::Two`): two 4-lane vectors with AVX2 (8 candidates in flight), four scalar candidates
+//! without SIMD, one 8-lane vector with AVX-512 (where a second one measured slower). Each lane
+//! still does its candidate's operations in the scalar driver's order, so its numbers do not
+//! change. See `docs/math.md` section 8.2 for the measurements.
+//!
 //! Lanes do not wait for each other: a lane whose run fails (error bound, divergence) or
 //! completes hands in its result and takes the next candidate at once, so early stopping saves
 //! time in a batch too. Each lane keeps its own step index: the signal table is gathered per lane;
@@ -31,7 +39,10 @@
 
 use core::sync::atomic::{AtomicUsize, Ordering};
 
-use pulp::{Simd, WithSimd, bytemuck};
+use pulp::{Simd, WithSimd};
+
+mod group;
+use group::{Group, One, Two};
 use serde::{Deserialize, Serialize};
 use tautline_dynamics::{EtdCoefficients, LanePlan, Simulation};
 use tautline_model::drag::DragForm;
@@ -82,8 +93,9 @@ impl LaneWidth {
         }
     }
 
-    /// Lanes this width runs on this CPU (`Auto` resolved), or an error naming the width when the
-    /// CPU lacks the instructions.
+    /// f64 lanes of one SIMD vector of this width on this CPU (`Auto` resolved), or an error
+    /// naming the width when the CPU lacks the instructions. (The kernel may run several vectors
+    /// at once: [`BatchStats::lanes`] counts the candidates in flight.)
     pub fn lanes(self) -> Result<usize, ControlError> {
         Ok(match self.resolve()? {
             Resolved::Scalar => 1,
@@ -146,7 +158,8 @@ impl Resolved {
 /// What a batch did, for benchmarks and reports.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
 pub struct BatchStats {
-    /// SIMD lanes of the width used (0 when no candidate took the lane path).
+    /// Candidates in flight: the width's SIMD lanes times the vectors interleaved (8 with
+    /// AVX-512 or AVX2, 4 without SIMD; 0 when no candidate took the lane path).
     pub lanes: usize,
     /// Candidates simulated in lanes.
     pub lane_candidates: usize,
@@ -161,8 +174,9 @@ pub struct BatchStats {
     pub candidate_steps: u64,
 }
 
-/// The most lanes of any width (AVX-512).
-const MAX_LANES: usize = 8;
+/// The most candidates in flight of any kernel instance (checked at compile time in `body`;
+/// the largest taken is 8, but every grouping is instantiated for every width).
+const MAX_LANES: usize = 32;
 
 /// Scenario data shared by every lane.
 #[derive(Clone, Copy)]
@@ -199,16 +213,16 @@ trait LaneLaw: Copy + Send + Sync {
 
     /// `(e, du)`: the controller right-hand side (`I' = e`, `u'` frozen at a bound).
     #[allow(clippy::too_many_arguments)]
-    fn rhs<S: Simd>(
+    fn rhs<S: Group>(
         s: S,
-        k: &[S::f64s; 8],
+        k: &[S::V; 8],
         c: &Consts<S>,
-        x: S::f64s,
-        v: S::f64s,
-        i: S::f64s,
-        u: S::f64s,
-        w: S::f64s,
-    ) -> (S::f64s, S::f64s);
+        x: S::V,
+        v: S::V,
+        i: S::V,
+        u: S::V,
+        w: S::V,
+    ) -> (S::V, S::V);
 
     /// True when the commanded input is the (clamped) filter state `u`; false for the algebraic
     /// RC, whose input is `clamp(drive)` and whose `u` state stays 0.
@@ -222,29 +236,22 @@ trait LaneLaw: Copy + Send + Sync {
 
     /// The algebraic law's drive `K1 (Kd e' + Kp e + Ki I)` (used only when `FILTER` is false).
     #[inline(always)]
-    fn drive<S: Simd>(
-        s: S,
-        k: &[S::f64s; 8],
-        c: &Consts<S>,
-        x: S::f64s,
-        v: S::f64s,
-        i: S::f64s,
-    ) -> S::f64s {
+    fn drive<S: Group>(s: S, k: &[S::V; 8], c: &Consts<S>, x: S::V, v: S::V, i: S::V) -> S::V {
         let _ = (s, k, x, v, i);
         c.zero
     }
 
     /// The slow-manifold rate of the filter output (see [`crate::exact_rate_weight`]).
     #[allow(clippy::too_many_arguments)]
-    fn slow_rate<S: Simd>(
+    fn slow_rate<S: Group>(
         s: S,
-        k: &[S::f64s; 8],
+        k: &[S::V; 8],
         c: &Consts<S>,
-        x: S::f64s,
-        v: S::f64s,
-        dv: S::f64s,
-        dw: S::f64s,
-    ) -> S::f64s;
+        x: S::V,
+        v: S::V,
+        dv: S::V,
+        dw: S::V,
+    ) -> S::V;
 }
 
 /// `f64::clamp` without its panic (the bounds are ordered by construction).
@@ -260,17 +267,19 @@ fn clamp_scalar(u: f64, lo: f64, hi: f64) -> f64 {
 
 /// Splatted scalars of the kernel.
 #[derive(Clone, Copy)]
-struct Consts<S: Simd> {
-    zero: S::f64s,
-    one: S::f64s,
-    two: S::f64s,
-    lo: S::f64s,
-    hi: S::f64s,
-    sp: S::f64s,
+struct Consts<S: Group> {
+    zero: S::V,
+    one: S::V,
+    two: S::V,
+    lo: S::V,
+    hi: S::V,
+    sp: S::V,
+    inf: S::V,
+    neg_inf: S::V,
 }
 
 #[inline(always)]
-fn clamp<S: Simd>(s: S, c: &Consts<S>, u: S::f64s) -> S::f64s {
+fn clamp<S: Group>(s: S, c: &Consts<S>, u: S::V) -> S::V {
     // f64::clamp as min(max(u, lo), hi): the same number for every finite u when lo < hi (only
     // the sign of a zero result can differ). Stage values are finite while the run is (a state
     // past the divergence bound ends the run first, and no operation here turns finite into NaN).
@@ -279,15 +288,26 @@ fn clamp<S: Simd>(s: S, c: &Consts<S>, u: S::f64s) -> S::f64s {
 
 /// [`crate::InputLimit::freeze`]: `du` with its outward part removed at a bound, as
 /// `min(du, 0)` where `u >= hi` and `max(du, 0)` where `u <= lo` (the same numbers for finite `du`
-/// and `lo < hi`; the masks depend on `u` only, so they stay off the `du` chain).
+/// and `lo < hi`). Written as `max(min(du, top), bottom)` with `top = 0` where `u >= hi` (else
+/// `+inf`) and `bottom = 0` where `u <= lo` (else `-inf`) where a blend is slow
+/// ([`Group::BLEND_IS_SLOW`]): the same instructions on `du` with the same operand order wherever
+/// a bound holds, and `du` itself elsewhere, so the same bits for every non-NaN `du`; the bounds
+/// are masks of `u` only, two single-uop `and-not`s off the `du` chain instead of two blends on
+/// it. Elsewhere, two selects of `min(du, 0)` and `max(., 0)`, which measure faster there.
 #[inline(always)]
-fn freeze<S: Simd>(s: S, c: &Consts<S>, u: S::f64s, du: S::f64s) -> S::f64s {
-    let t = s.select_f64s(
-        s.greater_than_or_equal_f64s(u, c.hi),
-        s.min_f64s(du, c.zero),
-        du,
-    );
-    s.select_f64s(s.less_than_or_equal_f64s(u, c.lo), s.max_f64s(t, c.zero), t)
+fn freeze<S: Group>(s: S, c: &Consts<S>, u: S::V, du: S::V) -> S::V {
+    if S::BLEND_IS_SLOW {
+        let top = s.select_f64s(s.greater_than_or_equal_f64s(u, c.hi), c.zero, c.inf);
+        let bottom = s.select_f64s(s.less_than_or_equal_f64s(u, c.lo), c.zero, c.neg_inf);
+        s.max_f64s(s.min_f64s(du, top), bottom)
+    } else {
+        let t = s.select_f64s(
+            s.greater_than_or_equal_f64s(u, c.hi),
+            s.min_f64s(du, c.zero),
+            du,
+        );
+        s.select_f64s(s.less_than_or_equal_f64s(u, c.lo), s.max_f64s(t, c.zero), t)
+    }
 }
 
 /// RTDC constants: alpha, beta, gamma, -gamma, K, K/(gamma + K).
@@ -319,16 +339,16 @@ impl LaneLaw for Rtdc {
         self.rate_weight
     }
     #[inline(always)]
-    fn rhs<S: Simd>(
+    fn rhs<S: Group>(
         s: S,
-        k: &[S::f64s; 8],
+        k: &[S::V; 8],
         c: &Consts<S>,
-        x: S::f64s,
-        v: S::f64s,
-        i: S::f64s,
-        u: S::f64s,
-        w: S::f64s,
-    ) -> (S::f64s, S::f64s) {
+        x: S::V,
+        v: S::V,
+        i: S::V,
+        u: S::V,
+        w: S::V,
+    ) -> (S::V, S::V) {
         // Rtdc::rhs: e = x_d - x; lambda = ((-v + alpha e) + beta I) - gamma W - u (eq. (8));
         // u' = (-gamma) u + K lambda (eq. (12)).
         let e = s.sub_f64s(c.sp, x);
@@ -341,15 +361,15 @@ impl LaneLaw for Rtdc {
         (e, freeze(s, c, u, du))
     }
     #[inline(always)]
-    fn slow_rate<S: Simd>(
+    fn slow_rate<S: Group>(
         s: S,
-        k: &[S::f64s; 8],
+        k: &[S::V; 8],
         c: &Consts<S>,
-        x: S::f64s,
-        v: S::f64s,
-        dv: S::f64s,
-        dw: S::f64s,
-    ) -> S::f64s {
+        x: S::V,
+        v: S::V,
+        dv: S::V,
+        dw: S::V,
+    ) -> S::V {
         // (((-v') - alpha v) + beta e) - gamma W', times K/(gamma + K).
         let e = s.sub_f64s(c.sp, x);
         // ((-v') - alpha v) + beta e is beta e - (v' + alpha v), bit for bit.
@@ -389,31 +409,31 @@ impl LaneLaw for Rc {
         self.rate_weight
     }
     #[inline(always)]
-    fn rhs<S: Simd>(
+    fn rhs<S: Group>(
         s: S,
-        k: &[S::f64s; 8],
+        k: &[S::V; 8],
         c: &Consts<S>,
-        x: S::f64s,
-        v: S::f64s,
-        i: S::f64s,
-        u: S::f64s,
-        _w: S::f64s,
-    ) -> (S::f64s, S::f64s) {
+        x: S::V,
+        v: S::V,
+        i: S::V,
+        u: S::V,
+        _w: S::V,
+    ) -> (S::V, S::V) {
         // Rc::rhs: u' = (K1 (((-Kd) v + Kp e) + Ki I) - u) / K2.
         let drive = rc_drive(s, k, c, x, v, i);
         let du = s.mul_f64s(s.sub_f64s(drive, u), k[4]);
         (s.sub_f64s(c.sp, x), freeze(s, c, u, du))
     }
     #[inline(always)]
-    fn slow_rate<S: Simd>(
+    fn slow_rate<S: Group>(
         s: S,
-        k: &[S::f64s; 8],
+        k: &[S::V; 8],
         c: &Consts<S>,
-        x: S::f64s,
-        v: S::f64s,
-        dv: S::f64s,
-        _dw: S::f64s,
-    ) -> S::f64s {
+        x: S::V,
+        v: S::V,
+        dv: S::V,
+        _dw: S::V,
+    ) -> S::V {
         // K1 ((((-Kd) v') - Kp v) + Ki e).
         let e = s.sub_f64s(c.sp, x);
         s.mul_f64s(
@@ -428,14 +448,7 @@ impl LaneLaw for Rc {
 
 /// `Rc::drive`: `K1 (((-Kd) v + Kp e) + Ki I)` with the RC constants `[-Kd, Kp, Ki, K1, ..]`.
 #[inline(always)]
-fn rc_drive<S: Simd>(
-    s: S,
-    k: &[S::f64s; 8],
-    c: &Consts<S>,
-    x: S::f64s,
-    v: S::f64s,
-    i: S::f64s,
-) -> S::f64s {
+fn rc_drive<S: Group>(s: S, k: &[S::V; 8], c: &Consts<S>, x: S::V, v: S::V, i: S::V) -> S::V {
     let e = s.sub_f64s(c.sp, x);
     s.mul_f64s(
         k[3],
@@ -478,39 +491,32 @@ impl LaneLaw for RcAlgebraic {
         clamp_scalar(drive, sh.lo, sh.hi)
     }
     #[inline(always)]
-    fn drive<S: Simd>(
-        s: S,
-        k: &[S::f64s; 8],
-        c: &Consts<S>,
-        x: S::f64s,
-        v: S::f64s,
-        i: S::f64s,
-    ) -> S::f64s {
+    fn drive<S: Group>(s: S, k: &[S::V; 8], c: &Consts<S>, x: S::V, v: S::V, i: S::V) -> S::V {
         rc_drive(s, k, c, x, v, i)
     }
     #[inline(always)]
-    fn rhs<S: Simd>(
+    fn rhs<S: Group>(
         s: S,
-        _k: &[S::f64s; 8],
+        _k: &[S::V; 8],
         c: &Consts<S>,
-        x: S::f64s,
-        _v: S::f64s,
-        _i: S::f64s,
-        _u: S::f64s,
-        _w: S::f64s,
-    ) -> (S::f64s, S::f64s) {
+        x: S::V,
+        _v: S::V,
+        _i: S::V,
+        _u: S::V,
+        _w: S::V,
+    ) -> (S::V, S::V) {
         (s.sub_f64s(c.sp, x), c.zero)
     }
     #[inline(always)]
-    fn slow_rate<S: Simd>(
+    fn slow_rate<S: Group>(
         s: S,
-        k: &[S::f64s; 8],
+        k: &[S::V; 8],
         c: &Consts<S>,
-        x: S::f64s,
-        v: S::f64s,
-        dv: S::f64s,
-        dw: S::f64s,
-    ) -> S::f64s {
+        x: S::V,
+        v: S::V,
+        dv: S::V,
+        dw: S::V,
+    ) -> S::V {
         <Rc as LaneLaw>::slow_rate(s, k, c, x, v, dv, dw)
     }
 }
@@ -518,15 +524,15 @@ impl LaneLaw for RcAlgebraic {
 /// The commanded input of a law at a stage.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn output<S: Simd, L: LaneLaw>(
+fn output<S: Group, L: LaneLaw>(
     s: S,
-    k: &[S::f64s; 8],
+    k: &[S::V; 8],
     c: &Consts<S>,
-    x: S::f64s,
-    v: S::f64s,
-    i: S::f64s,
-    u: S::f64s,
-) -> S::f64s {
+    x: S::V,
+    v: S::V,
+    i: S::V,
+    u: S::V,
+) -> S::V {
     if L::FILTER {
         clamp(s, c, u)
     } else {
@@ -579,26 +585,16 @@ struct Kernel<'a, L: LaneLaw, F: Feed<L>> {
     _law: core::marker::PhantomData<L>,
 }
 
-#[inline(always)]
-fn set<S: Simd>(v: &mut S::f64s, lane: usize, x: f64) {
-    bytemuck::cast_slice_mut::<S::f64s, f64>(core::slice::from_mut(v))[lane] = x;
-}
-
-#[inline(always)]
-fn get<S: Simd>(v: &S::f64s, lane: usize) -> f64 {
-    bytemuck::cast_slice::<S::f64s, f64>(core::slice::from_ref(v))[lane]
-}
-
 /// The Hermite read at a step's midpoint: `(w0 u_a + w1 u_b) + (w2 du_a + w3 du_b)`, `b = a + 1`.
 #[inline(always)]
-fn hermite_mid<S: Simd>(
+fn hermite_mid<S: Group>(
     s: S,
-    mw: &[S::f64s; 4],
-    ub: &[S::f64s],
-    dub: &[S::f64s],
+    mw: &[S::V; 4],
+    ub: &[S::V],
+    dub: &[S::V],
     a: usize,
     mask: usize,
-) -> S::f64s {
+) -> S::V {
     let b = (a + 1) & mask;
     s.add_f64s(
         s.add_f64s(s.mul_f64s(mw[0], ub[a]), s.mul_f64s(mw[1], ub[b])),
@@ -608,20 +604,13 @@ fn hermite_mid<S: Simd>(
 
 /// RK4's stage sum `(k1 + 2 (k2 + k3)) + k4`.
 #[inline(always)]
-fn comb<S: Simd>(s: S, two: S::f64s, a: S::f64s, b: S::f64s, c: S::f64s, d: S::f64s) -> S::f64s {
+fn comb<S: Group>(s: S, two: S::V, a: S::V, b: S::V, c: S::V, d: S::V) -> S::V {
     s.add_f64s(s.add_f64s(a, s.mul_f64s(two, s.add_f64s(b, c))), d)
 }
 
 /// Eq. (4)'s acceleration `((-c) v) |v| + g u(t - tau)) + d`, in `TuavPlant::rhs`'s order.
 #[inline(always)]
-fn accel<S: Simd>(
-    s: S,
-    neg_c: S::f64s,
-    v: S::f64s,
-    g: S::f64s,
-    ud: S::f64s,
-    d: S::f64s,
-) -> S::f64s {
+fn accel<S: Group>(s: S, neg_c: S::V, v: S::V, g: S::V, ud: S::V, d: S::V) -> S::V {
     s.add_f64s(
         s.add_f64s(
             s.mul_f64s(s.mul_f64s(neg_c, v), s.abs_f64s(v)),
@@ -634,14 +623,14 @@ fn accel<S: Simd>(
 /// The half-step stage state `y + (h/2) y'` (ETD form `e2 u + q N` for the filter state).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn half_step<S: Simd>(
+fn half_step<S: Group>(
     s: S,
-    hh: S::f64s,
-    q0: S::f64s,
+    hh: S::V,
+    q0: S::V,
     etd: &EtdV<S>,
-    y: [S::f64s; 5],
-    d: [S::f64s; 5],
-) -> [S::f64s; 5] {
+    y: [S::V; 5],
+    d: [S::V; 5],
+) -> [S::V; 5] {
     let [x, v, i, u, w] = y;
     let [dx, dv, de, n, dw] = d;
     [
@@ -656,14 +645,14 @@ fn half_step<S: Simd>(
 /// A later stage's controller derivatives `(e, N, W')` at stage state `y` (`N = u' + a u`).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn later_stage<S: Simd, L: LaneLaw>(
+fn later_stage<S: Group, L: LaneLaw>(
     s: S,
-    k: &[S::f64s; 8],
+    k: &[S::V; 8],
     c: &Consts<S>,
-    rate: S::f64s,
-    y: [S::f64s; 5],
-    um: S::f64s,
-) -> (S::f64s, S::f64s, S::f64s) {
+    rate: S::V,
+    y: [S::V; 5],
+    um: S::V,
+) -> (S::V, S::V, S::V) {
     let [x, v, i, u, w] = y;
     let (e, du) = L::rhs(s, k, c, x, v, i, u, w);
     let n = s.add_f64s(du, s.mul_f64s(rate, u));
@@ -673,16 +662,16 @@ fn later_stage<S: Simd, L: LaneLaw>(
 
 /// Per-lane ETD coefficients of the filter state `u` (state `I` has rate 0: classic RK4 weights).
 #[derive(Clone, Copy)]
-struct EtdV<S: Simd> {
-    e: S::f64s,
-    e2: S::f64s,
-    q: S::f64s,
-    f1: S::f64s,
-    f2x2: S::f64s,
-    f3: S::f64s,
-    rate: S::f64s,
-    wt: S::f64s,
-    one_minus_wt: S::f64s,
+struct EtdV<S: Group> {
+    e: S::V,
+    e2: S::V,
+    q: S::V,
+    f1: S::V,
+    f2x2: S::V,
+    f3: S::V,
+    rate: S::V,
+    wt: S::V,
+    one_minus_wt: S::V,
 }
 
 impl<L: LaneLaw, F: Feed<L>> WithSimd for Kernel<'_, L, F> {
@@ -690,8 +679,20 @@ impl<L: LaneLaw, F: Feed<L>> WithSimd for Kernel<'_, L, F> {
 
     #[inline(always)]
     fn with_simd<S: Simd>(self, s: S) -> BatchStats {
+        match S::F64_LANES {
+            1 => self.body(Two(Two(One(s)))),
+            4 => self.body(Two(One(s))),
+            _ => self.body(One(s)),
+        }
+    }
+}
+
+impl<L: LaneLaw, F: Feed<L>> Kernel<'_, L, F> {
+    #[inline(always)]
+    fn body<S: Group>(self, s: S) -> BatchStats {
+        const { assert!(S::LANES <= MAX_LANES) };
         let Kernel { shared, feed, .. } = self;
-        let lanes = S::F64_LANES;
+        let lanes = S::LANES;
         let p = shared.plan;
         let h = p.h_s;
         let cap = p.capacity;
@@ -706,6 +707,8 @@ impl<L: LaneLaw, F: Feed<L>> WithSimd for Kernel<'_, L, F> {
             lo: s.splat_f64s(shared.lo),
             hi: s.splat_f64s(shared.hi),
             sp: s.splat_f64s(shared.setpoint_m),
+            inf: s.splat_f64s(f64::INFINITY),
+            neg_inf: s.splat_f64s(f64::NEG_INFINITY),
         };
         let plain = EtdCoefficients::plain(h);
         let (q0, f1_0, f2x2_0, f3_0) = (
@@ -774,7 +777,7 @@ impl<L: LaneLaw, F: Feed<L>> WithSimd for Kernel<'_, L, F> {
                     }
                     let kc = law.constants();
                     for (m, kv) in k.iter_mut().enumerate().take(L::N) {
-                        set::<S>(kv, l, kc[m]);
+                        S::set(kv, l, kc[m]);
                     }
                     let a = law.rate();
                     let ec = if a != 0.0 {
@@ -782,31 +785,31 @@ impl<L: LaneLaw, F: Feed<L>> WithSimd for Kernel<'_, L, F> {
                     } else {
                         plain
                     };
-                    set::<S>(&mut etd.e, l, ec.e);
-                    set::<S>(&mut etd.e2, l, ec.e2);
-                    set::<S>(&mut etd.q, l, ec.q);
-                    set::<S>(&mut etd.f1, l, ec.f1);
-                    set::<S>(&mut etd.f2x2, l, ec.f2x2);
-                    set::<S>(&mut etd.f3, l, ec.f3);
-                    set::<S>(&mut etd.rate, l, a);
+                    S::set(&mut etd.e, l, ec.e);
+                    S::set(&mut etd.e2, l, ec.e2);
+                    S::set(&mut etd.q, l, ec.q);
+                    S::set(&mut etd.f1, l, ec.f1);
+                    S::set(&mut etd.f2x2, l, ec.f2x2);
+                    S::set(&mut etd.f3, l, ec.f3);
+                    S::set(&mut etd.rate, l, a);
                     let wt = law.rate_weight();
-                    set::<S>(&mut etd.wt, l, wt);
-                    set::<S>(&mut etd.one_minus_wt, l, 1.0 - wt);
-                    set::<S>(&mut x, l, y0[0]);
-                    set::<S>(&mut v, l, y0[1]);
-                    set::<S>(&mut i, l, 0.0);
-                    set::<S>(&mut u, l, 0.0);
-                    set::<S>(&mut w, l, 0.0);
-                    set::<S>(&mut ud0, l, 0.0);
-                    set::<S>(&mut um0, l, 0.0);
-                    set::<S>(&mut sum, l, 0.0);
-                    set::<S>(&mut nf, l, 0.0);
-                    set::<S>(&mut g0, l, gd0[0]);
-                    set::<S>(&mut d0, l, gd0[1]);
-                    set::<S>(&mut active, l, 1.0);
-                    set::<S>(&mut capv, l, if cap.is_nan() { f64::INFINITY } else { cap });
-                    set::<S>(&mut ub[g & mask], l, u0);
-                    set::<S>(&mut dub[g & mask], l, 0.0);
+                    S::set(&mut etd.wt, l, wt);
+                    S::set(&mut etd.one_minus_wt, l, 1.0 - wt);
+                    S::set(&mut x, l, y0[0]);
+                    S::set(&mut v, l, y0[1]);
+                    S::set(&mut i, l, 0.0);
+                    S::set(&mut u, l, 0.0);
+                    S::set(&mut w, l, 0.0);
+                    S::set(&mut ud0, l, 0.0);
+                    S::set(&mut um0, l, 0.0);
+                    S::set(&mut sum, l, 0.0);
+                    S::set(&mut nf, l, 0.0);
+                    S::set(&mut g0, l, gd0[0]);
+                    S::set(&mut d0, l, gd0[1]);
+                    S::set(&mut active, l, 1.0);
+                    S::set(&mut capv, l, if cap.is_nan() { f64::INFINITY } else { cap });
+                    S::set(&mut ub[g & mask], l, u0);
+                    S::set(&mut dub[g & mask], l, 0.0);
                     start[l] = g;
                     cand[l] = j;
                     stats.lane_candidates += 1;
@@ -814,7 +817,7 @@ impl<L: LaneLaw, F: Feed<L>> WithSimd for Kernel<'_, L, F> {
                     break;
                 }
                 if !placed {
-                    set::<S>(&mut active, l, 0.0);
+                    S::set(&mut active, l, 0.0);
                     cand[l] = usize::MAX;
                 }
             }};
@@ -837,7 +840,7 @@ impl<L: LaneLaw, F: Feed<L>> WithSimd for Kernel<'_, L, F> {
                 stage[2][l] = row[1][0];
                 stage[3][l] = row[1][1];
             }
-            let [gm, dm, g1, d1] = stage.map(|a| S::as_simd_f64s(&a[..lanes]).0[0]);
+            let [gm, dm, g1, d1] = stage.map(|a| S::load(&a[..lanes]));
 
             // Stage 1 (t_n): Plant::rhs, Controller::rhs, output, N = u' + a u, W' = u - u(t - tau_max).
             let dv1 = accel(s, neg_c, v, g0, ud0, d0);
@@ -971,28 +974,28 @@ impl<L: LaneLaw, F: Feed<L>> WithSimd for Kernel<'_, L, F> {
             );
             g += 1;
             stats.lane_steps += lanes as u64;
-            if s.first_true_m64s(attention) < lanes {
+            if s.any(attention) {
                 for l in 0..lanes {
                     if cand[l] == usize::MAX {
                         continue;
                     }
-                    let t1l = get::<S>(&t1, l);
+                    let t1l = S::get(&t1, l);
                     let vals = [
-                        get::<S>(&x, l),
-                        get::<S>(&v, l),
-                        get::<S>(&i, l),
-                        get::<S>(&u, l),
-                        get::<S>(&w, l),
-                        get::<S>(&u_out, l),
+                        S::get(&x, l),
+                        S::get(&v, l),
+                        S::get(&i, l),
+                        S::get(&u, l),
+                        S::get(&w, l),
+                        S::get(&u_out, l),
                     ];
-                    let diverged = !get::<S>(&un, l).is_finite()
+                    let diverged = !S::get(&un, l).is_finite()
                         || vals
                             .iter()
                             .any(|a| !a.is_finite() || a.abs() > p.divergence_bound);
                     let el = shared.setpoint_m - vals[0];
                     let failed = diverged || el.is_nan() || el.abs() > fit.e_bound_m;
-                    let completed = get::<S>(&nf1, l) == p.n_steps as f64;
-                    let capped = get::<S>(&sum, l) > get::<S>(&capv, l);
+                    let completed = S::get(&nf1, l) == p.n_steps as f64;
+                    let capped = S::get(&sum, l) > S::get(&capv, l);
                     if !(failed || completed || capped) {
                         continue;
                     }
@@ -1001,7 +1004,7 @@ impl<L: LaneLaw, F: Feed<L>> WithSimd for Kernel<'_, L, F> {
                         if failed {
                             fit.failed(t1l)
                         } else {
-                            get::<S>(&sum, l)
+                            S::get(&sum, l)
                         },
                     );
                     stats.candidate_steps += (g - start[l]) as u64;

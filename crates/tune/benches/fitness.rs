@@ -7,6 +7,9 @@
 //!   [`Parallelism::Rayon`], the way the tuner calls it; drawn uniformly in a small box around a
 //!   completing gain set (most complete; the element count is the steps actually simulated).
 //!
+//! * `fitness/batch_avx2`: `batch` with the lanes held to AVX2's 4 f64 per vector
+//!   ([`TuningObjective::with_lanes`]), for machines whose best width is AVX2.
+//!
 //! * `fitness/batch_below`: the same 1000 candidates through [`Objective::cost_bulk_below`], each
 //!   against the exact cost of the candidate 500 places on as its limit (a DE-like pairing of
 //!   trial and target), so runs stop once their fitness sum passes the limit. The element count is
@@ -102,6 +105,19 @@ fn bench(c: &mut Criterion) {
             black_box(out[0])
         })
     });
+    if LaneWidth::Avx2.lanes().is_ok() {
+        let avx2 = TuningObjective::new(&ev, ControllerKind::Rtdc, 0.0, None)
+            .and_then(|o| o.with_lanes(LaneWidth::Avx2))
+            .expect("tuning objective on AVX2 lanes");
+        g.bench_function("batch_avx2", |b| {
+            b.iter(|| {
+                avx2.cost_bulk(black_box(&xs), &mut out, Parallelism::Rayon);
+                black_box(out[0])
+            })
+        });
+    } else {
+        eprintln!("fitness/batch_avx2: AVX2 not available on this CPU");
+    }
     let mut exact = vec![0.0; BATCH];
     objective.cost_bulk(&xs, &mut exact, Parallelism::Rayon);
     let limits: Vec<f64> = (0..BATCH).map(|j| exact[(j + BATCH / 2) % BATCH]).collect();
