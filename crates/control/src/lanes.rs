@@ -278,6 +278,23 @@ struct Consts<S: Group> {
     neg_inf: S::V,
 }
 
+impl<S: Group> Consts<S> {
+    /// The constants for cable bounds `lo < hi` and set-point `sp_m`.
+    #[inline(always)]
+    fn new(s: S, lo: f64, hi: f64, sp_m: f64) -> Self {
+        Self {
+            zero: s.splat_f64s(0.0),
+            one: s.splat_f64s(1.0),
+            two: s.splat_f64s(2.0),
+            lo: s.splat_f64s(lo),
+            hi: s.splat_f64s(hi),
+            sp: s.splat_f64s(sp_m),
+            inf: s.splat_f64s(f64::INFINITY),
+            neg_inf: s.splat_f64s(f64::NEG_INFINITY),
+        }
+    }
+}
+
 #[inline(always)]
 fn clamp<S: Group>(s: S, c: &Consts<S>, u: S::V) -> S::V {
     // f64::clamp as min(max(u, lo), hi): the same number for every finite u when lo < hi (only
@@ -288,26 +305,45 @@ fn clamp<S: Group>(s: S, c: &Consts<S>, u: S::V) -> S::V {
 
 /// [`crate::InputLimit::freeze`]: `du` with its outward part removed at a bound, as
 /// `min(du, 0)` where `u >= hi` and `max(du, 0)` where `u <= lo` (the same numbers for finite `du`
-/// and `lo < hi`). Written as `max(min(du, top), bottom)` with `top = 0` where `u >= hi` (else
-/// `+inf`) and `bottom = 0` where `u <= lo` (else `-inf`) where a blend is slow
-/// ([`Group::BLEND_IS_SLOW`]): the same instructions on `du` with the same operand order wherever
-/// a bound holds, and `du` itself elsewhere, so the same bits for every non-NaN `du`; the bounds
-/// are masks of `u` only, two single-uop `and-not`s off the `du` chain instead of two blends on
-/// it. Elsewhere, two selects of `min(du, 0)` and `max(., 0)`, which measure faster there.
+/// and `lo < hi`). Where a blend is slow ([`Group::BLEND_IS_SLOW`]) it is [`freeze_masked`],
+/// elsewhere [`freeze_select`]; the two give the same bits for every non-NaN `du`
+/// (`tests::both_freezes_give_the_same_bits`).
+///
+/// A NaN `du` (which no run reaches: gains are at most 1e12 and states at most 1e9 at a step's
+/// start, so no stage overflows) leaves the scalar driver's freeze as NaN, but here becomes 0 at
+/// the upper bound and, in the masked form, `+inf` elsewhere (the select form: NaN when free, 0 at
+/// the lower bound). Either way the step's filter update is not finite, so the run fails at the
+/// same step as in the scalar driver, with the same fitness.
 #[inline(always)]
 fn freeze<S: Group>(s: S, c: &Consts<S>, u: S::V, du: S::V) -> S::V {
     if S::BLEND_IS_SLOW {
-        let top = s.select_f64s(s.greater_than_or_equal_f64s(u, c.hi), c.zero, c.inf);
-        let bottom = s.select_f64s(s.less_than_or_equal_f64s(u, c.lo), c.zero, c.neg_inf);
-        s.max_f64s(s.min_f64s(du, top), bottom)
+        freeze_masked(s, c, u, du)
     } else {
-        let t = s.select_f64s(
-            s.greater_than_or_equal_f64s(u, c.hi),
-            s.min_f64s(du, c.zero),
-            du,
-        );
-        s.select_f64s(s.less_than_or_equal_f64s(u, c.lo), s.max_f64s(t, c.zero), t)
+        freeze_select(s, c, u, du)
     }
+}
+
+/// [`freeze`] as `max(min(du, top), bottom)` with `top = 0` where `u >= hi` (else `+inf`) and
+/// `bottom = 0` where `u <= lo` (else `-inf`): the same `min`/`max` instructions with the same
+/// operand order as [`freeze_select`] wherever a bound holds, and `du` itself elsewhere. The
+/// bounds are masks of `u` only: two single-uop `and-not`s off the `du` chain instead of two
+/// blends on it.
+#[inline(always)]
+fn freeze_masked<S: Group>(s: S, c: &Consts<S>, u: S::V, du: S::V) -> S::V {
+    let top = s.select_f64s(s.greater_than_or_equal_f64s(u, c.hi), c.zero, c.inf);
+    let bottom = s.select_f64s(s.less_than_or_equal_f64s(u, c.lo), c.zero, c.neg_inf);
+    s.max_f64s(s.min_f64s(du, top), bottom)
+}
+
+/// [`freeze`] as two selects: `min(du, 0)` where `u >= hi`, then `max(., 0)` where `u <= lo`.
+#[inline(always)]
+fn freeze_select<S: Group>(s: S, c: &Consts<S>, u: S::V, du: S::V) -> S::V {
+    let t = s.select_f64s(
+        s.greater_than_or_equal_f64s(u, c.hi),
+        s.min_f64s(du, c.zero),
+        du,
+    );
+    s.select_f64s(s.less_than_or_equal_f64s(u, c.lo), s.max_f64s(t, c.zero), t)
 }
 
 /// RTDC constants: alpha, beta, gamma, -gamma, K, K/(gamma + K).
@@ -700,16 +736,7 @@ impl<L: LaneLaw, F: Feed<L>> Kernel<'_, L, F> {
         let (rt, rm) = (p.tau_steps, p.tau_max_steps);
         let last = p.n_steps - 1;
         let z = s.splat_f64s(0.0);
-        let c = Consts::<S> {
-            zero: z,
-            one: s.splat_f64s(1.0),
-            two: s.splat_f64s(2.0),
-            lo: s.splat_f64s(shared.lo),
-            hi: s.splat_f64s(shared.hi),
-            sp: s.splat_f64s(shared.setpoint_m),
-            inf: s.splat_f64s(f64::INFINITY),
-            neg_inf: s.splat_f64s(f64::NEG_INFINITY),
-        };
+        let c = Consts::new(s, shared.lo, shared.hi, shared.setpoint_m);
         let plain = EtdCoefficients::plain(h);
         let (q0, f1_0, f2x2_0, f3_0) = (
             s.splat_f64s(plain.q),
@@ -828,6 +855,17 @@ impl<L: LaneLaw, F: Feed<L>> Kernel<'_, L, F> {
         }
         let mut g = 0usize;
         let mut n_active = cand[..lanes].iter().filter(|c| **c != usize::MAX).count();
+        // The first global step at which some active lane would run past its horizon: every lane
+        // is handed in at its last step at the latest, so reaching it is a bug in the kernel (a
+        // lost attention flag), which must not turn into an endless loop.
+        let horizon = |cand: &[usize; MAX_LANES], start: &[usize; MAX_LANES]| {
+            (0..lanes)
+                .filter(|&l| cand[l] != usize::MAX)
+                .map(|l| start[l] + p.n_steps)
+                .min()
+                .unwrap_or(usize::MAX)
+        };
+        let mut past = horizon(&cand, &start);
         let mut stage = [[0.0f64; MAX_LANES]; 4];
         while n_active > 0 {
             // Signals at the middle and end of each lane's own step (the start is the previous
@@ -1013,7 +1051,9 @@ impl<L: LaneLaw, F: Feed<L>> Kernel<'_, L, F> {
                         n_active -= 1;
                     }
                 }
+                past = horizon(&cand, &start);
             }
+            assert!(g < past, "lane kernel: a lane ran past its last step");
         }
         stats
     }
@@ -1209,4 +1249,81 @@ fn run_kernel<L: LaneLaw, F: Feed<L>>(
         feed,
         _law: core::marker::PhantomData,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::group::{Group, One, Two};
+    use super::*;
+
+    /// Both forms of the freeze, lane by lane, against each other and against
+    /// [`InputLimit::freeze`] (as numbers), for `u` at, inside and outside bounds with
+    /// `lo < 0 < hi` and with a bound at 0. With `bitwise`, the two forms must agree bit for bit
+    /// (x86's `min`/`max` return their second operand for two zeros; `f64::min`/`max`, which
+    /// `pulp::Scalar` uses, leave the sign of a zero result unspecified).
+    fn freezes_agree<G: Group>(g: G, bitwise: bool) {
+        let dus = [
+            0.0,
+            -0.0,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+            1.0,
+            -1.0,
+            f64::MAX,
+            -f64::MAX,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        for (lo, hi) in [(-2.0, 150.0), (0.0, 150.0), (-150.0, 0.0)] {
+            let c = Consts::new(g, lo, hi, 0.0);
+            let limit = InputLimit::from_bounds(Some((lo, hi)));
+            let us = [lo - 1.0, lo, 0.5 * (lo + hi), hi, hi + 1.0];
+            for u in us {
+                for du in dus {
+                    let (uv, duv) = (g.splat_f64s(u), g.splat_f64s(du));
+                    let masked = freeze_masked(g, &c, uv, duv);
+                    let select = freeze_select(g, &c, uv, duv);
+                    for l in 0..G::LANES {
+                        let (m, s) = (G::get(&masked, l), G::get(&select, l));
+                        let what = format!("bounds ({lo}, {hi}), u {u}, du {du}: {m:e} vs {s:e}");
+                        if bitwise {
+                            assert_eq!(m.to_bits(), s.to_bits(), "{what}");
+                        } else {
+                            assert_eq!(m, s, "{what}");
+                        }
+                        assert_eq!(
+                            m,
+                            limit.freeze(u, du),
+                            "bounds ({lo}, {hi}), u {u}, du {du}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn both_freezes_give_the_same_bits() {
+        let s = pulp::Scalar::new();
+        freezes_agree(One(s), false);
+        freezes_agree(Two(One(s)), false);
+        #[cfg(target_arch = "x86_64")]
+        {
+            struct Run;
+            impl pulp::WithSimd for Run {
+                type Output = ();
+                #[inline(always)]
+                fn with_simd<S: Simd>(self, s: S) {
+                    freezes_agree(One(s), true);
+                    freezes_agree(Two(One(s)), true);
+                }
+            }
+            if let Some(v3) = pulp::x86::V3::try_new() {
+                Simd::vectorize(v3, Run);
+            }
+            if let Some(v4) = pulp::x86::V4::try_new() {
+                Simd::vectorize(v4, Run);
+            }
+        }
+    }
 }

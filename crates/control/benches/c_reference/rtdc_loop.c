@@ -13,6 +13,9 @@
  *
  *   gcc -O2 -o /tmp/rtdc_loop crates/control/benches/c_reference/rtdc_loop.c -lm
  *   /tmp/rtdc_loop /tmp/rtdc_setup.txt 2000
+ *
+ * Experiments that change the arithmetic (and so the last bits): add -DPLANT_REASSOCIATED (see
+ * accel), or -march=native -ffp-contract=fast (gcc fuses multiply-adds).
  */
 #include <inttypes.h>
 #include <math.h>
@@ -98,9 +101,15 @@ static inline double freeze(double u, double du, double lo, double hi) {
     return ((u >= hi && du > 0.0) || (u <= lo && du < 0.0)) ? 0.0 : du;
 }
 
-/* Eq. (4): ((-c v) |v| + g u(t - tau)) + d */
+/* Eq. (4): ((-c v) |v| + g u(t - tau)) + d. With -DPLANT_REASSOCIATED, (-c v) |v| + (g u + d),
+ * which takes one add off each stage's chain (an experiment: the results change in the last bits,
+ * so the bit-for-bit check reports DIFFERENT). */
 static inline double accel(double neg_c, double v, double g, double ud, double d) {
+#ifdef PLANT_REASSOCIATED
+    return (neg_c * v) * fabs(v) + (g * ud + d);
+#else
     return ((neg_c * v) * fabs(v) + g * ud) + d;
+#endif
 }
 
 /* The fitness of one run. */

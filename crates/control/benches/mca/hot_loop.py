@@ -25,7 +25,9 @@ body = [r for r in rows if lo <= r[1] <= hi]
 mix = collections.Counter(op for _, _, op, _ in body)
 loads = stores = 0
 for _, _, op, args in body:
-    if "(" in args:
+    # `lea` computes an address and `nop` has an operand of the form `0x0(%rax,%rax,1)`: neither
+    # touches memory.
+    if "(" in args and not op.startswith(("lea", "nop")):
         stores_to_mem = re.search(r"\)$", args.strip()) and not op.startswith(("cmp", "vcmp", "test", "vptest"))
         if stores_to_mem:
             stores += 1

@@ -212,17 +212,24 @@ mod tests {
         }
         G::set(&mut v, n - 1, 100.0);
         let w = g.add_f64s(v, g.splat_f64s(1.0));
-        for l in 0..n {
-            let want = if l == n - 1 { 101.0 } else { a[l] + 1.0 };
+        for (l, x) in a.iter().enumerate() {
+            let want = if l == n - 1 { 101.0 } else { x + 1.0 };
             assert_eq!(G::get(&w, l), want);
         }
         let big = g.greater_than_f64s(w, g.splat_f64s(50.0));
-        assert!(g.any(big));
         assert!(!g.any(g.greater_than_f64s(w, g.splat_f64s(500.0))));
         let picked = g.select_f64s(big, g.splat_f64s(0.0), w);
         assert_eq!(G::get(&picked, n - 1), 0.0);
         if n > 1 {
             assert_eq!(G::get(&picked, 0), a[0] + 1.0);
+        }
+        // `any` sees every lane on its own.
+        for l in 0..n {
+            let mut one = g.splat_f64s(0.0);
+            G::set(&mut one, l, 1.0);
+            let set = g.greater_than_f64s(one, g.splat_f64s(0.5));
+            assert!(g.any(set), "lane {l} of {n}");
+            assert!(!g.any(g.not_m64s(g.or_m64s(set, g.not_m64s(set)))));
         }
     }
 
