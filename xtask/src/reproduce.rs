@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use tautline_control::LaneWidth;
 use tautline_tune::reproduce::{Event, ReproduceConfig, reproduce};
 
 use crate::golden;
@@ -26,6 +27,10 @@ pub struct Args {
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
+    /// SIMD width of the tunings' bulk evaluation: auto, scalar, avx2 or avx512 (results do not
+    /// depend on it; an unavailable width is an error).
+    #[arg(long, default_value = "auto")]
+    lanes: String,
     /// Compare the results with fixtures/golden/ (tolerances in docs/math.md); fail on a mismatch.
     #[arg(long, conflicts_with = "bless")]
     check: bool,
@@ -47,6 +52,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .context("building the thread pool")?;
     let mut cfg = ReproduceConfig::new(args.quick, threads);
     cfg.seed = args.seed;
+    cfg.lanes = LaneWidth::parse(&args.lanes)
+        .and_then(|w| w.resolved().map(|_| w))
+        .map_err(|e| anyhow::anyhow!("--lanes {}: {e}", args.lanes))?;
 
     let out = args.out.clone();
     let parent = out

@@ -5,12 +5,18 @@ use std::path::Path;
 use std::process::Command;
 
 fn run_quick(out: &Path, threads: usize) -> serde_json::Value {
+    run_quick_with(out, threads, "auto")
+}
+
+fn run_quick_with(out: &Path, threads: usize, lanes: &str) -> serde_json::Value {
     let status = Command::new(env!("CARGO_BIN_EXE_xtask"))
         .args([
             "reproduce",
             "--quick",
             "--threads",
             &threads.to_string(),
+            "--lanes",
+            lanes,
             "--out",
         ])
         .arg(out)
@@ -138,9 +144,12 @@ fn quick_reproduction_writes_everything() {
 
 #[test]
 fn quick_reproduction_is_deterministic_across_thread_counts() {
+    // Across lane widths too: one thread at the widest width, two threads without SIMD.
     let dir = tempfile::tempdir().unwrap();
     let a = run_quick(&dir.path().join("a"), 1);
-    let b = run_quick(&dir.path().join("b"), 2);
+    let b = run_quick_with(&dir.path().join("b"), 2, "scalar");
+    assert_eq!(b["timing"]["lanes"], "scalar");
+    assert_eq!(b["config"]["lanes"], "scalar");
     for key in ["table2.rtdc", "table2.rc", "cable-20m.rtdc", "cable-20m.rc"] {
         assert_eq!(
             a["tuning"][key]["best_params"], b["tuning"][key]["best_params"],
@@ -189,4 +198,23 @@ fn quick_reproduction_matches_the_golden_summary() {
         String::from_utf8_lossy(&output.stderr)
     );
     assert!(String::from_utf8_lossy(&output.stdout).contains("matches"));
+}
+
+/// A bad `--lanes` is an error that names the flag and the value, before any work.
+#[test]
+fn an_unknown_lane_width_is_a_clear_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let output = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(["reproduce", "--quick", "--lanes", "avx3", "--out"])
+        .arg(dir.path().join("never"))
+        .output()
+        .expect("xtask runs");
+    assert!(!output.status.success());
+    let err = String::from_utf8_lossy(&output.stderr);
+    assert!(err.contains("--lanes avx3"), "{err}");
+    assert!(
+        err.contains("expected one of: auto, scalar, avx2, avx512"),
+        "{err}"
+    );
+    assert!(!dir.path().join("never").exists());
 }

@@ -106,6 +106,18 @@ impl LaneWidth {
         })
     }
 
+    /// The concrete width this one runs at on this CPU (`Auto` resolved to `Scalar`, `Avx2` or
+    /// `Avx512`), or an error naming the width when the CPU lacks the instructions.
+    pub fn resolved(self) -> Result<Self, ControlError> {
+        Ok(match self.resolve()? {
+            Resolved::Scalar => Self::Scalar,
+            #[cfg(target_arch = "x86_64")]
+            Resolved::V3(_) => Self::Avx2,
+            #[cfg(target_arch = "x86_64")]
+            Resolved::V4(_) => Self::Avx512,
+        })
+    }
+
     fn resolve(self) -> Result<Resolved, ControlError> {
         #[cfg(target_arch = "x86_64")]
         {

@@ -347,3 +347,23 @@ fn a_shared_queue_gives_each_candidate_once_with_the_same_fitness() {
         "{err}"
     );
 }
+
+/// `resolved` names the concrete width a width runs at: `Auto` becomes the widest this CPU has,
+/// a concrete width stays itself, and both run the same number of lanes.
+#[test]
+fn resolved_widths_are_concrete() {
+    for w in widths() {
+        let r = w.resolved().unwrap();
+        assert_ne!(r, LaneWidth::Auto);
+        assert_eq!(r.lanes().unwrap(), w.lanes().unwrap(), "{w:?}");
+        if w != LaneWidth::Auto {
+            assert_eq!(r, w);
+        }
+    }
+    let widest = widths()
+        .into_iter()
+        .filter(|w| *w != LaneWidth::Auto)
+        .max_by_key(|w| w.lanes().unwrap())
+        .unwrap();
+    assert_eq!(LaneWidth::Auto.resolved().unwrap(), widest);
+}

@@ -29,7 +29,7 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
     let _ = writeln!(o, "Paper: {}.\n", s.paper);
     let _ = writeln!(
         o,
-        "Run: {} scale, {} threads, {:.1} s wall time. Every number below is in `summary.json`; \
+        "Run: {} scale, {} threads, {} lanes, {:.1} s wall time. Every number below is in `summary.json`; \
          every figure is under `figures/` with its data under `data/`; the scenarios and seeds used \
          are under `inputs/`. Regenerate with `cargo xtask reproduce{}`.\n",
         if s.config.quick {
@@ -38,6 +38,7 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
             "paper"
         },
         s.timing.threads,
+        s.timing.lanes,
         s.timing.total_wall_s,
         if s.config.quick { " --quick" } else { "" }
     );

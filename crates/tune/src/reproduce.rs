@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use serde::Serialize;
-use tautline_control::{ControllerKind, EvalOptions, Evaluator, Metrics};
+use tautline_control::{ControllerKind, EvalOptions, Evaluator, LaneWidth, Metrics};
 use tautline_hho::{IterState, Parallelism};
 use tautline_model::fixtures;
 use tautline_model::paper::PaperValues;
@@ -43,6 +43,8 @@ pub struct ReproduceConfig {
     pub compare: Vec<Optimizer>,
     /// Collocation nodes of the tuner's stability constraint.
     pub constraint_nodes: usize,
+    /// The SIMD width of every tuning's bulk evaluation (results do not depend on it).
+    pub lanes: LaneWidth,
 }
 
 impl ReproduceConfig {
@@ -55,6 +57,7 @@ impl ReproduceConfig {
             threads,
             compare: vec![Optimizer::HhoCode, Optimizer::De, Optimizer::Pso],
             constraint_nodes: 8,
+            lanes: LaneWidth::Auto,
         }
     }
 }
@@ -139,6 +142,8 @@ pub struct Timing {
     pub total_wall_s: f64,
     /// Rayon threads.
     pub threads: usize,
+    /// The SIMD width the tunings ran at (`auto` resolved: `scalar`, `avx2` or `avx512`).
+    pub lanes: &'static str,
     /// Per run: label, wall time, evaluations per second.
     pub runs: Vec<RunTiming>,
 }
@@ -199,6 +204,8 @@ pub fn reproduce(
     on_event: &mut dyn FnMut(Event<'_>),
 ) -> Result<Summary, TuneError> {
     let t_all = Instant::now();
+    // Checked before any work: an unavailable width is an error naming it.
+    let lanes = cfg.lanes.resolved()?;
     let figs = out.join("figures");
     let data = out.join("data");
     let inputs = out.join("inputs");
@@ -266,6 +273,7 @@ pub fn reproduce(
                 guub_weight: sc.tuning.guub_penalty_weight,
                 stability: constraint,
                 parallelism: Parallelism::Rayon,
+                lanes: cfg.lanes,
             };
             let label = format!("{key}.hho");
             let hho = run_one(&ev, &base, &label, on_event)?;
@@ -398,6 +406,7 @@ pub fn reproduce(
         timing: Timing {
             total_wall_s: t_all.elapsed().as_secs_f64(),
             threads: cfg.threads,
+            lanes: lanes.name(),
             runs: timings,
         },
     };

@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use std::time::Instant;
 
 use serde::Serialize;
-use tautline_control::{ControllerKind, Evaluator};
+use tautline_control::{ControllerKind, Evaluator, LaneWidth};
 use tautline_hho::de::{De, DeParams};
 use tautline_hho::hho::{Hho, HhoParams, LevyScale};
 use tautline_hho::pso::{Pso, PsoParams};
@@ -66,6 +66,10 @@ pub struct TuningConfig {
     /// Sequential or rayon evaluation (results are identical).
     #[serde(skip)]
     pub parallelism: Parallelism,
+    /// The SIMD width of the bulk evaluation (results are identical; an unavailable width is an
+    /// error of [`tune`]).
+    #[serde(skip)]
+    pub lanes: LaneWidth,
 }
 
 /// One row of the convergence record (Figures 5-6).
@@ -143,7 +147,8 @@ pub fn tune(
     cfg: &TuningConfig,
     on_iter: &mut dyn FnMut(&IterState<'_>),
 ) -> Result<TuningResult, TuneError> {
-    let obj = TuningObjective::new(evaluator, cfg.controller, cfg.guub_weight, cfg.stability)?;
+    let obj = TuningObjective::new(evaluator, cfg.controller, cfg.guub_weight, cfg.stability)?
+        .with_lanes(cfg.lanes)?;
     let t0 = Instant::now();
     let (n, t, seed) = (cfg.population, cfg.iterations, cfg.seed);
     let (report, history) = match cfg.optimizer {

@@ -22,6 +22,7 @@ fn config(kind: ControllerKind, optimizer: Optimizer, par: Parallelism) -> Tunin
         guub_weight: 0.0,
         stability: None,
         parallelism: par,
+        lanes: tautline_control::LaneWidth::Auto,
     }
 }
 
