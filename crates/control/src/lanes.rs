@@ -37,12 +37,12 @@
 //! (`K2 < K2_ALGEBRAIC_S`, where the law is `u = clamp(K1 (Kd e' + Kp e + Ki I))`) each get their
 //! own instance of the kernel.
 
+mod group;
+
 use core::sync::atomic::{AtomicUsize, Ordering};
 
-use pulp::{Simd, WithSimd};
-
-mod group;
 use group::{Group, One, Two};
+use pulp::{Simd, WithSimd};
 use serde::{Deserialize, Serialize};
 use tautline_dynamics::{EtdCoefficients, LanePlan, Simulation};
 use tautline_model::drag::DragForm;
