@@ -155,18 +155,6 @@ enum Resolved {
     V4(pulp::x86::V4),
 }
 
-impl Resolved {
-    fn run<Op: WithSimd>(self, op: Op) -> Op::Output {
-        match self {
-            Resolved::Scalar => Simd::vectorize(pulp::Scalar::new(), op),
-            #[cfg(target_arch = "x86_64")]
-            Resolved::V3(s) => Simd::vectorize(s, op),
-            #[cfg(target_arch = "x86_64")]
-            Resolved::V4(s) => Simd::vectorize(s, op),
-        }
-    }
-}
-
 /// What a batch did, for benchmarks and reports.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
 pub struct BatchStats {
@@ -186,9 +174,8 @@ pub struct BatchStats {
     pub candidate_steps: u64,
 }
 
-/// The most candidates in flight of any kernel instance (checked at compile time in `body`;
-/// the largest taken is 8, but every grouping is instantiated for every width).
-const MAX_LANES: usize = 32;
+/// The most candidates in flight of any kernel instance (checked at compile time in `body`).
+const MAX_LANES: usize = 8;
 
 /// Scenario data shared by every lane.
 #[derive(Clone, Copy)]
@@ -722,16 +709,34 @@ struct EtdV<S: Group> {
     one_minus_wt: S::V,
 }
 
-impl<L: LaneLaw, F: Feed<L>> WithSimd for Kernel<'_, L, F> {
-    type Output = BatchStats;
+/// The kernel on one vector of the width (AVX-512: 8 candidates in flight).
+struct Single<K>(K);
+/// The kernel on two vectors side by side (AVX2: 8 candidates in flight).
+struct Pair<K>(K);
+/// The kernel on four one-lane vectors side by side (no SIMD: 4 candidates in flight).
+struct Quad<K>(K);
 
+impl<L: LaneLaw, F: Feed<L>> WithSimd for Single<Kernel<'_, L, F>> {
+    type Output = BatchStats;
     #[inline(always)]
     fn with_simd<S: Simd>(self, s: S) -> BatchStats {
-        match S::F64_LANES {
-            1 => self.body(Two(Two(One(s)))),
-            4 => self.body(Two(One(s))),
-            _ => self.body(One(s)),
-        }
+        self.0.body(One(s))
+    }
+}
+
+impl<L: LaneLaw, F: Feed<L>> WithSimd for Pair<Kernel<'_, L, F>> {
+    type Output = BatchStats;
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, s: S) -> BatchStats {
+        self.0.body(Two(One(s)))
+    }
+}
+
+impl<L: LaneLaw, F: Feed<L>> WithSimd for Quad<Kernel<'_, L, F>> {
+    type Output = BatchStats;
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, s: S) -> BatchStats {
+        self.0.body(Two(Two(One(s))))
     }
 }
 
@@ -1256,11 +1261,19 @@ fn run_kernel<L: LaneLaw, F: Feed<L>>(
     shared: Shared<'_>,
     feed: &mut F,
 ) -> BatchStats {
-    resolved.run(Kernel::<L, F> {
+    let kernel = Kernel::<L, F> {
         shared,
         feed,
         _law: core::marker::PhantomData,
-    })
+    };
+    // The grouping of each width, chosen by measurement (docs/math.md 8.2); one instance each.
+    match resolved {
+        Resolved::Scalar => Simd::vectorize(pulp::Scalar::new(), Quad(kernel)),
+        #[cfg(target_arch = "x86_64")]
+        Resolved::V3(s) => Simd::vectorize(s, Pair(kernel)),
+        #[cfg(target_arch = "x86_64")]
+        Resolved::V4(s) => Simd::vectorize(s, Single(kernel)),
+    }
 }
 
 #[cfg(test)]
