@@ -19,9 +19,11 @@
 //! completes hands in its result and takes the next candidate at once, so early stopping saves
 //! time in a batch too. Each lane keeps its own step index: the signal table is gathered per lane;
 //! the delay line is one ring buffer of lane vectors indexed by the batch's global step, so every
-//! lane's delayed reads sit in the same slot and need no gather. A lane reads only nodes it wrote
-//! itself (reads before its own `t = 0` take the zero history), so a refilled lane needs no
-//! clearing.
+//! lane's delayed reads sit in the same slot and need no gather. The Hermite value at the middle
+//! of each interval is computed once, when the derivative at its end node is known, into a
+//! third ring that both delays read. Reads before a lane's own `t = 0` take the zero history: for
+//! a filter law (whose input is `+0` at and before `t = 0`) by zeroing the lane's slots at refill,
+//! so that the hot loop needs no history masks; for the algebraic RC by masks.
 //!
 //! A candidate may carry a fitness cap ([`Evaluator::fitness_batch_capped`], the lane form of
 //! [`Evaluator::fitness_capped_of`]): its lane hands in the partial sum once the sum passes the
@@ -637,6 +639,24 @@ fn hermite_mid<S: Group>(
     )
 }
 
+/// Zeroes, in `mid`, the lanes whose candidate starts at global step `g`: the interval
+/// `[g - 1, g]` lies before their `t = 0` (the history value is 0). Out of line: it runs once per
+/// refill, and inlined it would sit in the hot loop.
+#[cold]
+#[inline(never)]
+fn history_before_start<S: Group>(
+    mid: &mut S::V,
+    cand: &[usize; MAX_LANES],
+    start: &[usize; MAX_LANES],
+    g: usize,
+) {
+    for l in 0..S::LANES {
+        if cand[l] != usize::MAX && start[l] == g {
+            S::set(mid, l, 0.0);
+        }
+    }
+}
+
 /// RK4's stage sum `(k1 + 2 (k2 + k3)) + k4`.
 #[inline(always)]
 fn comb<S: Group>(s: S, two: S::V, a: S::V, b: S::V, c: S::V, d: S::V) -> S::V {
@@ -773,6 +793,11 @@ impl<L: LaneLaw, F: Feed<L>> Kernel<'_, L, F> {
 
         let mut ub = vec![z; cap];
         let mut dub = vec![z; cap];
+        // The Hermite value at the middle of each interval `[j, j + 1]` of the delay line, computed
+        // once when node `j + 1` gets its derivative: both delays read the same intervals.
+        let mut umid = vec![z; cap];
+        // Set by a refill: the interval ending at a new lane's `t = 0` must read as history.
+        let mut fresh = false;
         let mut k = [z; 8];
         let mut etd = EtdV::<S> {
             e: z,
@@ -852,8 +877,18 @@ impl<L: LaneLaw, F: Feed<L>> Kernel<'_, L, F> {
                     S::set(&mut d0, l, gd0[1]);
                     S::set(&mut active, l, 1.0);
                     S::set(&mut capv, l, if cap.is_nan() { f64::INFINITY } else { cap });
+                    if L::FILTER {
+                        // A filter law's input is 0 before t = 0 and at it (u0 = +0), so a lane
+                        // whose delay line reads +0 everywhere needs no history masks: its reads
+                        // before its own t = 0 give the history value bit for bit. Nodes are
+                        // never read further back than tau_max_steps + 1 < capacity.
+                        for slot in ub.iter_mut().chain(umid.iter_mut()) {
+                            S::set(slot, l, 0.0);
+                        }
+                    }
                     S::set(&mut ub[g & mask], l, u0);
                     S::set(&mut dub[g & mask], l, 0.0);
+                    fresh = true;
                     start[l] = g;
                     cand[l] = j;
                     stats.lane_candidates += 1;
@@ -883,6 +918,13 @@ impl<L: LaneLaw, F: Feed<L>> Kernel<'_, L, F> {
                 .unwrap_or(usize::MAX)
         };
         let mut past = horizon(&cand, &start);
+        // Some active lane's filter is slow enough that its rate blend weight is exactly 1 (its
+        // Hermite derivative is then `du1` itself). Rare in a tuning; without such a lane the
+        // select below would always take the blend.
+        let plain_rate = |cand: &[usize; MAX_LANES], wt: &S::V| {
+            (0..lanes).any(|l| cand[l] != usize::MAX && S::get(wt, l) == 1.0)
+        };
+        let mut any_plain = plain_rate(&cand, &etd.wt);
         let mut stage = [[0.0f64; MAX_LANES]; 4];
         while n_active > 0 {
             // Signals at the middle and end of each lane's own step (the start is the previous
@@ -921,31 +963,44 @@ impl<L: LaneLaw, F: Feed<L>> Kernel<'_, L, F> {
                     ),
                 );
                 // Controller::output_rate's "outside the bounds" case cannot occur (see uo1).
-                s.select_f64s(s.equal_f64s(etd.wt, c.one), du1, blend)
+                if any_plain {
+                    s.select_f64s(s.equal_f64s(etd.wt, c.one), du1, blend)
+                } else {
+                    blend
+                }
             } else {
                 let ud = L::drive(s, &k, &c, x, v, i);
                 let outside = s.or_m64s(s.greater_than_f64s(ud, c.hi), s.less_than_f64s(ud, c.lo));
                 s.select_f64s(outside, z, L::slow_rate(s, &k, &c, x, v, dv1, dw1))
             };
 
+            // The interval ending at node g now has both derivatives: its midpoint value, read
+            // by both delays (rt, rm >= 1). For a lane that starts at g it lies before t = 0.
+            let prev = g.wrapping_sub(1) & mask;
+            umid[prev] = hermite_mid(s, &mw, &ub, &dub, prev, mask);
+            if fresh {
+                fresh = false;
+                history_before_start::<S>(&mut umid[prev], &cand, &start, g);
+            }
+
             // Delayed reads at the middle (Hermite) and the end (node) of the step; zero before
-            // the lane's own t = 0.
-            let hist_t = s.less_than_f64s(nf, nh_t);
-            let hist_m = s.less_than_f64s(nf, nh_m);
-            let udm = s.select_f64s(
-                hist_t,
-                z,
-                hermite_mid(s, &mw, &ub, &dub, g.wrapping_sub(rt) & mask, mask),
-            );
-            let umm = s.select_f64s(
-                hist_m,
-                z,
-                hermite_mid(s, &mw, &ub, &dub, g.wrapping_sub(rm) & mask, mask),
-            );
+            // the lane's own t = 0 (for a filter law the delay line holds those zeros).
+            let mid_t = umid[g.wrapping_sub(rt) & mask];
+            let mid_m = umid[g.wrapping_sub(rm) & mask];
             let node_t = ub[(g + 1).wrapping_sub(rt) & mask];
             let node_m = ub[(g + 1).wrapping_sub(rm) & mask];
-            let ude = s.select_f64s(hist_t, z, node_t);
-            let ume = s.select_f64s(hist_m, z, node_m);
+            let (udm, umm, ude, ume) = if L::FILTER {
+                (mid_t, mid_m, node_t, node_m)
+            } else {
+                let hist_t = s.less_than_f64s(nf, nh_t);
+                let hist_m = s.less_than_f64s(nf, nh_m);
+                (
+                    s.select_f64s(hist_t, z, mid_t),
+                    s.select_f64s(hist_m, z, mid_m),
+                    s.select_f64s(hist_t, z, node_t),
+                    s.select_f64s(hist_m, z, node_m),
+                )
+            };
 
             // Stages 2 and 3 (t_n + h/2).
             let sa = half_step(s, hhv, q0, &etd, [x, v, i, u, w], [v, dv1, e1, n1, dw1]);
@@ -1001,7 +1056,12 @@ impl<L: LaneLaw, F: Feed<L>> Kernel<'_, L, F> {
                     s.add_f64s(s.abs_f64s(x), s.abs_f64s(v)),
                     s.add_f64s(s.abs_f64s(i), s.abs_f64s(u)),
                 ),
-                s.add_f64s(s.abs_f64s(w), s.abs_f64s(u_out)),
+                // A filter law's u_out is u: its term would only repeat |u|.
+                if L::FILTER {
+                    s.abs_f64s(w)
+                } else {
+                    s.add_f64s(s.abs_f64s(w), s.abs_f64s(u_out))
+                },
             );
             // A non-finite filter update must end the run as in the scalar path, where the clamp
             // keeps a NaN (the kernel's min/max clamp would not): `un - un` is NaN exactly then.
@@ -1010,8 +1070,14 @@ impl<L: LaneLaw, F: Feed<L>> Kernel<'_, L, F> {
             ub[(g + 1) & mask] = u_out;
             dub[(g + 1) & mask] = z;
             let nf1 = s.add_f64s(nf, c.one);
-            ud0 = s.select_f64s(s.less_than_f64s(nf1, nh_t), z, node_t);
-            um0 = s.select_f64s(s.less_than_f64s(nf1, nh_m), z, node_m);
+            (ud0, um0) = if L::FILTER {
+                (node_t, node_m)
+            } else {
+                (
+                    s.select_f64s(s.less_than_f64s(nf1, nh_t), z, node_t),
+                    s.select_f64s(s.less_than_f64s(nf1, nh_m), z, node_m),
+                )
+            };
             let e = s.sub_f64s(c.sp, x);
             let ae = s.abs_f64s(e);
             // NaN or |e| > e_bound.
@@ -1069,6 +1135,7 @@ impl<L: LaneLaw, F: Feed<L>> Kernel<'_, L, F> {
                     }
                 }
                 past = horizon(&cand, &start);
+                any_plain = plain_rate(&cand, &etd.wt);
             }
             assert!(g < past, "lane kernel: a lane ran past its last step");
         }

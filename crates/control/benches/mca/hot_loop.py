@@ -4,7 +4,8 @@
 usage: hot_loop.py ANNOTATE_TXT OUT_ASM [MIN_PERCENT]
 
 The loop is the address range from the first to the last instruction with at least MIN_PERCENT
-(default 0.3) of the samples. Jumps and calls are dropped (llvm-mca cannot follow them), and the
+(default 0.3) of the samples, without the cold blocks inside it (runs of 40 or more instructions
+that took no sample). Jumps and calls are dropped (llvm-mca cannot follow them), and the
 instruction mix is printed: instructions, vector arithmetic, memory loads and stores.
 """
 import collections
@@ -22,6 +23,23 @@ cut = float(sys.argv[3]) if len(sys.argv) > 3 else 0.3
 hot = [r for r in rows if r[0] >= cut]
 lo, hi = min(r[1] for r in hot), max(r[1] for r in hot)
 body = [r for r in rows if lo <= r[1] <= hi]
+# Cold blocks the compiler laid out inside the loop (a lane's refill, say) show as long runs of
+# instructions without a sample: drop every run of at least COLD_RUN of them (a hot block's
+# instructions can miss the sampling too, but not 40 in a row at these sample counts).
+COLD_RUN = 40
+kept, run = [], []
+for r in body + [(1.0, None, "", "")]:
+    if r[0] == 0.0:
+        run.append(r)
+        continue
+    if len(run) < COLD_RUN:
+        kept.extend(run)
+    else:
+        print(f"left out a cold block of {len(run)} instructions at {run[0][1]:#x}")
+    run = []
+    if r[1] is not None:
+        kept.append(r)
+body = kept
 mix = collections.Counter(op for _, _, op, _ in body)
 loads = stores = 0
 for _, _, op, args in body:
