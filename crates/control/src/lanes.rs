@@ -22,8 +22,10 @@
 //! lane's delayed reads sit in the same slot and need no gather. The Hermite value at the middle
 //! of each interval is computed once, when the derivative at its end node is known, into a
 //! third ring that both delays read. Reads before a lane's own `t = 0` take the zero history: for
-//! a filter law (whose input is `+0` at and before `t = 0`) by zeroing the lane's slots at refill,
-//! so that the hot loop needs no history masks; for the algebraic RC by masks.
+//! a filter law (whose input is `+0` at and before `t = 0`) by zeroing the lane's slots at refill
+//! and the interval that straddles its `t = 0` at its first step, so that the hot loop needs no
+//! history masks; for the algebraic RC by masks. (Masks for every law are as exact; measured on
+//! the tuner's path they were slower, see docs/math.md 8.2, session 5.)
 //!
 //! A candidate may carry a fitness cap ([`Evaluator::fitness_batch_capped`], the lane form of
 //! [`Evaluator::fitness_capped_of`]): its lane hands in the partial sum once the sum passes the
@@ -881,7 +883,8 @@ impl<L: LaneLaw, F: Feed<L>> Kernel<'_, L, F> {
                         // A filter law's input is 0 before t = 0 and at it (u0 = +0), so a lane
                         // whose delay line reads +0 everywhere needs no history masks: its reads
                         // before its own t = 0 give the history value bit for bit. Nodes are
-                        // never read further back than tau_max_steps + 1 < capacity.
+                        // never read further back than tau_max_steps + 1 < capacity, so no value
+                        // the lane uses comes from an earlier candidate (but see `fresh`).
                         for slot in ub.iter_mut().chain(umid.iter_mut()) {
                             S::set(slot, l, 0.0);
                         }

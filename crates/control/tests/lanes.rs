@@ -367,3 +367,113 @@ fn resolved_widths_are_concrete() {
         .unwrap();
     assert_eq!(LaneWidth::Auto.resolved().unwrap(), widest);
 }
+
+/// Delay-line shapes around the ring's edges (`tau = h`, `tau = tau_max`, `tau_max` one step
+/// short of the capacity, several capacities), with candidates in bursts of identical ones so that
+/// lanes hand in and refill at the same step: the batch equals the scalar driver bit for bit, at
+/// every width, exact and capped. (From a review of session 5's delay-line changes.)
+#[test]
+fn batch_equals_scalar_driver_for_every_delay_line_shape() {
+    let base = load_scenario("table2").unwrap();
+    // (tau, tau_max) in steps of h = 1 ms; the ring holds at least tau_max + 3 nodes.
+    let shapes = [
+        (1, 1),
+        (1, 2),
+        (2, 2),
+        (3, 13),
+        (13, 13),
+        (1, 29),
+        (100, 125),
+    ];
+    let mut capacities = Vec::new();
+    for (rt, rm) in shapes {
+        let mut p = base.params().clone();
+        p.plant.delay_s = rt as f64 * 1e-3;
+        p.controller_knowledge.tau_max_s = rm as f64 * 1e-3;
+        let sc = p.check().unwrap();
+        let ev = Evaluator::new(&sc, EvalOptions::default()).unwrap();
+        let mut ws = ev.workspace();
+        let plan = ws.lane_plan().expect("the kernel should apply");
+        assert_eq!((plan.tau_steps, plan.tau_max_steps), (rt, rm));
+        capacities.push(plan.capacity);
+        for kind in [ControllerKind::Rtdc, ControllerKind::Rc] {
+            let mut specs = Vec::new();
+            for (k, s) in candidates(kind, 13).into_iter().enumerate() {
+                let burst = if k % 3 == 0 { 9 } else { 1 };
+                specs.extend(std::iter::repeat_n(s, burst));
+            }
+            let caps: Vec<f64> = (0..specs.len())
+                .map(|k| [f64::INFINITY, 1e-3, 0.02, 1e-6, f64::NAN][k % 5])
+                .collect();
+            let want: Vec<f64> = specs.iter().map(|s| ev.fitness_of(&mut ws, s)).collect();
+            let want_capped: Vec<f64> = specs
+                .iter()
+                .zip(&caps)
+                .map(|(s, &c)| ev.fitness_capped_of(&mut ws, s, c))
+                .collect();
+            for width in widths() {
+                let mut got = vec![f64::NAN; specs.len()];
+                ev.fitness_batch(&mut ws, &specs, &mut got, width).unwrap();
+                let mut got_capped = vec![f64::NAN; specs.len()];
+                ev.fitness_batch_capped(&mut ws, &specs, &caps, &mut got_capped, width)
+                    .unwrap();
+                for j in 0..specs.len() {
+                    let label = format!("({rt}, {rm}) {kind:?} {width:?} candidate {j}");
+                    assert_eq!(got[j].to_bits(), want[j].to_bits(), "{label}");
+                    assert_eq!(
+                        got_capped[j].to_bits(),
+                        want_capped[j].to_bits(),
+                        "{label} capped"
+                    );
+                }
+            }
+        }
+    }
+    // The shapes reach rings of 4 nodes (the smallest) and 128.
+    assert_eq!(capacities.first(), Some(&4));
+    assert_eq!(capacities.last(), Some(&128));
+}
+
+/// A candidate whose rate blend weight is exactly 1 (`gamma + K = 0`; its blend would be NaN)
+/// that enters a lane only by a refill, after an initial fill without one: the kernel's flag for
+/// such lanes must follow refills. (From a review of session 5; with the flag computed only at
+/// the initial fill, this fails.)
+#[test]
+fn a_plain_rate_candidate_arriving_by_refill() {
+    let table2 = load_scenario("table2").unwrap();
+    let mut unlimited = table2.params().clone();
+    unlimited.cable.limit = tautline_model::scenario::TensionLimit::Unlimited;
+    for sc in [table2.clone(), unlimited.check().unwrap()] {
+        let ev = Evaluator::new(&sc, EvalOptions::default()).unwrap();
+        let mut ws = ev.workspace();
+        // Twenty aggressive candidates fill the lanes (and fail early), then the plain one.
+        let mut specs: Vec<_> = (0..20)
+            .map(|k| {
+                ControllerKind::Rtdc
+                    .spec(&[100.0 * (k as f64 + 1.0), 100.0, 100.0, 1000.0])
+                    .unwrap()
+            })
+            .collect();
+        specs.push(ControllerKind::Rtdc.spec(&[0.0; 4]).unwrap());
+        specs.push(ControllerKind::Rtdc.spec(&[5.0, 1.0, 1e-9, 1e-9]).unwrap());
+        for k in 0..8 {
+            let gains = [5.0, 1.0, 1.0, 200.0 + k as f64];
+            specs.push(ControllerKind::Rtdc.spec(&gains).unwrap());
+        }
+        let want: Vec<f64> = specs.iter().map(|s| ev.fitness_of(&mut ws, s)).collect();
+        for width in widths() {
+            let mut got = vec![f64::NAN; specs.len()];
+            ev.fitness_batch(&mut ws, &specs, &mut got, width).unwrap();
+            for j in 0..specs.len() {
+                assert_eq!(
+                    got[j].to_bits(),
+                    want[j].to_bits(),
+                    "{width:?} candidate {j} {:?}: batch {} vs scalar {}",
+                    specs[j],
+                    got[j],
+                    want[j]
+                );
+            }
+        }
+    }
+}
