@@ -35,7 +35,7 @@ fn main() {
         .expect("batch");
     let mut bad = 0;
     for j in 0..n {
-        if got[j] != want[j] {
+        if got[j].to_bits() != want[j].to_bits() {
             bad += 1;
             if bad <= 10 {
                 println!("{j}: {:?} batch {} scalar {}", specs[j], got[j], want[j]);

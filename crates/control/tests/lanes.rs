@@ -1,6 +1,6 @@
 //! The lane-batched fitness equals the scalar driver's, candidate for candidate, at every lane
-//! width this CPU has: same arithmetic in the same order, so the values are equal as numbers
-//! (the issue asks for 1e-12 relative; we hold the kernel to equality).
+//! width this CPU has: same arithmetic in the same order, so the values are equal bit for bit
+//! (the issue asks for 1e-12 relative; we hold the kernel to identity).
 
 use tautline_control::{ControllerKind, ControllerSpec, EvalOptions, Evaluator, LaneWidth};
 use tautline_model::fixtures::load_scenario;
@@ -109,7 +109,7 @@ fn batch_equals_scalar_driver_in_both_scenarios() {
                 assert!(stats.lane_candidates > 0);
                 for (j, (g, w)) in got.iter().zip(&want).enumerate() {
                     assert!(
-                        g == w,
+                        g.to_bits() == w.to_bits(),
                         "{name} {kind:?} {width:?} candidate {j} {:?}: batch {g} vs scalar {w}",
                         specs[j]
                     );
@@ -136,7 +136,7 @@ fn the_sampled_model_falls_back_to_the_scalar_driver() {
         .unwrap();
     assert_eq!((st.scalar_candidates, st.lane_candidates), (0, 2));
     for (g, s) in got.iter().zip(&specs) {
-        assert_eq!(*g, ev.fitness_of(&mut ws, s));
+        assert_eq!(g.to_bits(), ev.fitness_of(&mut ws, s).to_bits());
     }
     let ev = Evaluator::new(
         &sc,
@@ -207,7 +207,7 @@ fn batch_equals_scalar_driver_at_the_edges() {
                 }
                 for (j, (g, w)) in got.iter().zip(&want).enumerate() {
                     assert!(
-                        g == w,
+                        g.to_bits() == w.to_bits(),
                         "{label} {kind:?} {width:?} candidate {j}: batch {g} vs scalar {w}"
                     );
                 }
@@ -275,7 +275,7 @@ fn capped_batch_equals_capped_scalar_driver() {
                     .unwrap();
                 for (k, (g, w)) in got.iter().zip(&want).enumerate() {
                     assert!(
-                        g == w,
+                        g.to_bits() == w.to_bits(),
                         "{name} {kind:?} {width:?} #{k}: batch {g} vs scalar {w}"
                     );
                 }
