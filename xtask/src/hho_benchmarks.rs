@@ -8,9 +8,10 @@ use tautline_hho::benchmarks::{SuiteConfig, render_markdown, run_suite};
 /// Options of `cargo xtask hho-benchmarks`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Output folder for `hho-benchmarks.md` and `hho-benchmarks.json`.
-    #[arg(long, default_value = "target/hho-benchmarks")]
-    out: PathBuf,
+    /// Output folder for `hho-benchmarks.md` and `hho-benchmarks.json` (default:
+    /// target/hho-benchmarks in the workspace root, from any directory).
+    #[arg(long)]
+    out: Option<PathBuf>,
     /// Number of seeds (the HHO paper uses 30 runs).
     #[arg(long, default_value_t = 30)]
     seeds: u64,
@@ -40,18 +41,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let t0 = std::time::Instant::now();
     let report = run_suite(&cfg).context("running the benchmark suite")?;
     let md = render_markdown(&report);
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
-    std::fs::write(args.out.join("hho-benchmarks.md"), &md)?;
+    let out = args
+        .out
+        .unwrap_or_else(|| crate::paths::default_out("hho-benchmarks"));
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    std::fs::write(out.join("hho-benchmarks.md"), &md)?;
     std::fs::write(
-        args.out.join("hho-benchmarks.json"),
+        out.join("hho-benchmarks.json"),
         serde_json::to_string_pretty(&report)?,
     )?;
     println!("{md}");
     eprintln!(
         "hho-benchmarks: {:.1} s; written to {}",
         t0.elapsed().as_secs_f64(),
-        args.out.display()
+        out.display()
     );
     Ok(())
 }

@@ -3,6 +3,7 @@
 mod ci;
 mod golden;
 mod hho_benchmarks;
+mod paths;
 mod reproduce;
 
 use clap::{Parser, Subcommand};

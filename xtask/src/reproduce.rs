@@ -18,9 +18,9 @@ pub struct Args {
     /// Small population and few iterations: a smoke test of the whole pipeline (about a second).
     #[arg(long)]
     quick: bool,
-    /// Output folder.
-    #[arg(long, default_value = "target/reproduce")]
-    out: PathBuf,
+    /// Output folder (default: target/reproduce in the workspace root, from any directory).
+    #[arg(long)]
+    out: Option<PathBuf>,
     /// Seed of every tuning run (default: each scenario's own seed).
     #[arg(long)]
     seed: Option<u64>,
@@ -56,7 +56,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .and_then(|w| w.resolved().map(|_| w))
         .map_err(|e| anyhow::anyhow!("--lanes {}: {e}", args.lanes))?;
 
-    let out = args.out.clone();
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| crate::paths::default_out("reproduce"));
     let parent = out
         .parent()
         .filter(|p| !p.as_os_str().is_empty())

@@ -354,6 +354,12 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
     let _ = writeln!(o, "## Is HHO the right tool? (same evaluation budget)\n");
     let _ = writeln!(
         o,
+        "`hho` is the optimiser as published; `hho-code` the same with the Levy-flight scale of the \
+         authors' MATLAB code (1.0 instead of the paper's 0.01; docs/math.md ch. 6); `de` and `pso` \
+         run with their defaults.\n"
+    );
+    let _ = writeln!(
+        o,
         "| scenario.controller | optimiser | best fitness | evaluations | wall s |\n|---|---|---|---|---|"
     );
     for (key, list) in &s.optimizers {
