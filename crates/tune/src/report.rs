@@ -147,9 +147,10 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
                 None
             };
             let verdict = match (ours, paper) {
-                (Some(a), Some(b)) if same_order(a, b) => {
-                    "reproduced (same order of magnitude)".to_string()
-                }
+                (Some(a), Some(b)) if same_order(a, b) => format!(
+                    "reproduced (same order of magnitude; factor {:.1})",
+                    (a / b).max(b / a)
+                ),
                 (Some(a), Some(b)) => format!("not reproduced (factor {:.1})", (a / b).max(b / a)),
                 (None, _) => "not run at this scale".to_string(),
                 (Some(_), None) => "beyond the paper".to_string(),
@@ -280,15 +281,22 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
             }
         );
         let rc_amp = c.metrics.steady_state_max_abs_error_m;
+        let rc_settles = c.metrics.settling_time_0p1_s.is_some();
         let _ = writeln!(
             o,
             "| RC fluctuation after stabilising | {} m | {} (max abs e over the second half) | {} |",
             p.rc_residual_amplitude.value,
             opt(rc_amp, 4, "m"),
-            if rc_amp.is_some_and(|a| same_order(a, p.rc_residual_amplitude.value)) {
-                "reproduced (same order)"
-            } else {
-                "not reproduced"
+            match rc_amp {
+                Some(a) if same_order(a, p.rc_residual_amplitude.value) && rc_settles => {
+                    "reproduced (same order)"
+                }
+                // The size matches, but about a loop that never settles (see its stability).
+                Some(a) if same_order(a, p.rc_residual_amplitude.value) => {
+                    "not reproduced: of the same order, but the loop never settles to 0.1 m, so it \
+                     is no fluctuation after stabilising"
+                }
+                _ => "not reproduced",
             }
         );
         let _ = writeln!(o);
