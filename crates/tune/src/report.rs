@@ -22,6 +22,21 @@ fn same_order(a: f64, b: f64) -> bool {
     a > 0.0 && b > 0.0 && (a / b).max(b / a) <= 3.0
 }
 
+/// The verdict on Section 4's claim that RC "fluctuates by about `paper_m` after stabilising",
+/// from our RC loop's largest error over the second half (`amp_m`) and whether it settles to
+/// 0.1 m at all: an error of the same order about a loop that never settles does not reproduce a
+/// claim about a settled one.
+fn fluctuation_verdict(amp_m: Option<f64>, paper_m: f64, settles: bool) -> &'static str {
+    match amp_m {
+        Some(a) if same_order(a, paper_m) && settles => "reproduced (same order)",
+        Some(a) if same_order(a, paper_m) => {
+            "not reproduced: of the same order, but the loop never settles to 0.1 m, so it is no \
+             fluctuation after stabilising"
+        }
+        _ => "not reproduced",
+    }
+}
+
 /// Renders the report.
 pub fn render(s: &Summary, p: &PaperValues) -> String {
     let mut o = String::new();
@@ -287,17 +302,7 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
             "| RC fluctuation after stabilising | {} m | {} (max abs e over the second half) | {} |",
             p.rc_residual_amplitude.value,
             opt(rc_amp, 4, "m"),
-            match rc_amp {
-                Some(a) if same_order(a, p.rc_residual_amplitude.value) && rc_settles => {
-                    "reproduced (same order)"
-                }
-                // The size matches, but about a loop that never settles (see its stability).
-                Some(a) if same_order(a, p.rc_residual_amplitude.value) => {
-                    "not reproduced: of the same order, but the loop never settles to 0.1 m, so it \
-                     is no fluctuation after stabilising"
-                }
-                _ => "not reproduced",
-            }
+            fluctuation_verdict(rc_amp, p.rc_residual_amplitude.value, rc_settles)
         );
         let _ = writeln!(o);
     }
@@ -398,4 +403,22 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
         s.timing.total_wall_s, s.timing.threads
     );
     o
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_fluctuation_counts_only_about_a_settled_loop() {
+        assert_eq!(
+            fluctuation_verdict(Some(1.1), 0.5, true),
+            "reproduced (same order)"
+        );
+        assert!(
+            fluctuation_verdict(Some(1.1), 0.5, false).starts_with("not reproduced: of the same")
+        );
+        assert_eq!(fluctuation_verdict(Some(5.0), 0.5, true), "not reproduced");
+        assert_eq!(fluctuation_verdict(None, 0.5, true), "not reproduced");
+    }
 }
