@@ -4,7 +4,7 @@
 //! [`Evaluator::fitness_of`] returns for each: the same closed loop (plant (4), RTDC (8)/(12) or
 //! RC, cable limit as anti-windup, the fitness observer with its early stop) integrated with the
 //! same ETDRK4/RK4 step, operation for operation, so every lane gives the scalar driver's value
-//! (tested to be equal as numbers, see `tests/lanes.rs`). The SIMD width is chosen at run time
+//! (tested to be equal bit for bit, see `tests/lanes.rs`). The SIMD width is chosen at run time
 //! ([`LaneWidth::Auto`]: 8 f64 lanes with AVX-512, 4 with AVX2, 1 otherwise) through `pulp`.
 //!
 //! A step is one long dependency chain (four RK stages, each waiting for the last), so one vector
@@ -1207,7 +1207,7 @@ impl Evaluator {
     }
 
     /// [`Evaluator::fitness_batch`] with a fitness cap per spec: `out[k]` is
-    /// [`Evaluator::fitness_capped_of`]`(ws, &specs[k], caps[k])`, equal as numbers. A lane whose
+    /// [`Evaluator::fitness_capped_of`]`(ws, &specs[k], caps[k])`, equal bit for bit. A lane whose
     /// sum passes its cap hands in that partial sum and takes the next candidate.
     pub fn fitness_batch_capped(
         &self,

@@ -216,7 +216,7 @@ fn batch_equals_scalar_driver_at_the_edges() {
     }
 }
 
-/// Fitness caps: the capped batch equals the capped scalar driver as numbers, and both keep the
+/// Fitness caps: the capped batch equals the capped scalar driver bit for bit, and both keep the
 /// contract of `fitness_capped_of` (exact up to the cap; above it a value over the cap that
 /// bounds the fitness from below).
 #[test]
