@@ -21,8 +21,9 @@ pub struct Args {
     /// Output folder (default: target/reproduce in the workspace root, from any directory).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Seed of every tuning run (default: each scenario's own seed).
-    #[arg(long)]
+    /// Seed of every tuning run, a whole number from 0 to 2^64 - 1 (default: each scenario's own
+    /// seed).
+    #[arg(long, allow_negative_numbers = true, value_parser = parse_seed)]
     seed: Option<u64>,
     /// Worker threads (default: all cores).
     #[arg(long)]
@@ -37,6 +38,17 @@ pub struct Args {
     /// Write the results as the new golden summary in fixtures/golden/.
     #[arg(long)]
     bless: bool,
+}
+
+/// `--seed`: a whole number from 0 to `u64::MAX`, with a message that says so (clap's own names
+/// only the parse error, "invalid digit found in string", for `-1`).
+fn parse_seed(text: &str) -> Result<u64, String> {
+    text.trim().parse::<u64>().map_err(|e| {
+        format!(
+            "{e}: a seed is a whole number from 0 to {} (no sign)",
+            u64::MAX
+        )
+    })
 }
 
 /// Runs the reproduction.
@@ -174,4 +186,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_seed;
+
+    #[test]
+    fn seeds_are_whole_numbers_without_a_sign() {
+        assert_eq!(parse_seed("0"), Ok(0));
+        assert_eq!(parse_seed("18446744073709551615"), Ok(u64::MAX));
+        for bad in ["-1", "1.5", "abc", "18446744073709551616"] {
+            let msg = parse_seed(bad).unwrap_err();
+            assert!(msg.contains("whole number from 0 to"), "{bad}: {msg}");
+        }
+    }
 }

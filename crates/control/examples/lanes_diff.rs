@@ -1,15 +1,34 @@
 //! Finds candidates whose lane-batched fitness differs from the scalar driver's (a debugging aid):
-//! `cargo run -p tautline-control --release --example lanes_diff [scenario] [kind] [n]`.
+//! `cargo run -p tautline-control --release --example lanes_diff [scenario] [kind] [n] [width]`
+//! (defaults `table2 rc 2000 auto`). Exits with 1 when a candidate differs, 2 on a bad argument.
 
 use tautline_control::{ControllerKind, EvalOptions, Evaluator, LaneWidth};
 
+const USAGE: &str = "usage: lanes_diff [SCENARIO] [rtdc|rc] [CANDIDATES] [auto|scalar|avx2|avx512]";
+
 fn main() {
+    match run() {
+        Ok(0) => {}
+        Ok(_) => std::process::exit(1),
+        Err(e) => {
+            eprintln!("error: {e}\n{USAGE}");
+            std::process::exit(2);
+        }
+    }
+}
+
+/// The number of candidates that differ.
+fn run() -> Result<usize, Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let scenario = args.get(1).map_or("table2", String::as_str);
-    let kind = ControllerKind::parse(args.get(2).map_or("rc", String::as_str)).expect("kind");
-    let n: usize = args.get(3).and_then(|a| a.parse().ok()).unwrap_or(2000);
-    let sc = tautline_model::fixtures::load_scenario(scenario).expect("scenario");
-    let ev = Evaluator::new(&sc, EvalOptions::default()).expect("evaluator");
+    let kind = ControllerKind::parse(args.get(2).map_or("rc", String::as_str))?;
+    let n: usize = match args.get(3) {
+        Some(a) => a.parse().map_err(|e| format!("candidates = {a:?}: {e}"))?,
+        None => 2000,
+    };
+    let width = LaneWidth::parse(args.get(4).map_or("auto", String::as_str))?;
+    let sc = tautline_model::fixtures::load_scenario(scenario)?;
+    let ev = Evaluator::new(&sc, EvalOptions::default())?;
     let mut ws = ev.workspace();
     let hi: &[f64] = match kind {
         ControllerKind::Rtdc => &[100.0, 100.0, 100.0, 1000.0],
@@ -23,16 +42,11 @@ fn main() {
         (state >> 11) as f64 / (1u64 << 53) as f64
     };
     let specs: Vec<_> = (0..n)
-        .map(|_| {
-            kind.spec(&hi.iter().map(|b| b * next()).collect::<Vec<_>>())
-                .expect("spec")
-        })
-        .collect();
+        .map(|_| kind.spec(&hi.iter().map(|b| b * next()).collect::<Vec<_>>()))
+        .collect::<Result<_, _>>()?;
     let want: Vec<f64> = specs.iter().map(|s| ev.fitness_of(&mut ws, s)).collect();
     let mut got = vec![0.0; n];
-    let width = LaneWidth::parse(args.get(4).map_or("auto", String::as_str)).expect("width");
-    ev.fitness_batch(&mut ws, &specs, &mut got, width)
-        .expect("batch");
+    ev.fitness_batch(&mut ws, &specs, &mut got, width)?;
     let mut bad = 0;
     for j in 0..n {
         if got[j].to_bits() != want[j].to_bits() {
@@ -43,4 +57,5 @@ fn main() {
         }
     }
     println!("{bad} of {n} differ");
+    Ok(bad)
 }

@@ -10,23 +10,44 @@
 use std::time::Instant;
 use tautline_control::{ControllerKind, EvalOptions, Evaluator, LaneWidth};
 
+const USAGE: &str =
+    "usage: lanes_timing [CANDIDATES] [scalar|avx2|avx512|all] [box SCENARIO rtdc|rc]";
+
 fn main() {
-    let n: usize = std::env::args()
-        .nth(1)
-        .and_then(|a| a.parse().ok())
-        .unwrap_or(256);
+    if let Err(e) = run() {
+        eprintln!("error: {e}\n{USAGE}");
+        std::process::exit(2);
+    }
+}
+
+fn run() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
+    let n: usize = match args.get(1) {
+        Some(a) => a
+            .parse()
+            .ok()
+            .filter(|n| *n > 0)
+            .ok_or_else(|| format!("candidates = {a:?}: a whole number >= 1"))?,
+        None => 256,
+    };
+    if let Some(a) = args.get(3).filter(|a| *a != "box") {
+        return Err(format!("third argument {a:?}: only \"box\" is known").into());
+    }
     let boxed = args.get(3).is_some_and(|a| a == "box");
     let scenario = if boxed {
         args.get(4).map_or("table2", String::as_str)
     } else {
         "table2"
     };
-    let sc = tautline_model::fixtures::load_scenario(scenario).expect("scenario");
-    let ev = Evaluator::new(&sc, EvalOptions::default()).expect("evaluator");
+    let only = match args.get(2).filter(|a| *a != "all") {
+        Some(a) => Some(LaneWidth::parse(a)?),
+        None => None,
+    };
+    let sc = tautline_model::fixtures::load_scenario(scenario)?;
+    let ev = Evaluator::new(&sc, EvalOptions::default())?;
     let mut ws = ev.workspace();
     let specs: Vec<_> = if boxed {
-        let kind = ControllerKind::parse(args.get(5).map_or("rtdc", String::as_str)).expect("kind");
+        let kind = ControllerKind::parse(args.get(5).map_or("rtdc", String::as_str))?;
         let hi: &[f64] = match kind {
             ControllerKind::Rtdc => &[100.0, 100.0, 100.0, 1000.0],
             ControllerKind::Rc => &[100.0, 100.0, 100.0, 100.0, 1.0],
@@ -43,19 +64,17 @@ fn main() {
                         b * ((state >> 11) as f64 / (1u64 << 53) as f64)
                     })
                     .collect();
-                kind.spec(&gains).expect("gains")
+                kind.spec(&gains)
             })
-            .collect()
+            .collect::<Result<_, _>>()?
     } else {
         let centre = [5.0, 1.0, 1.0, 200.0];
         (0..n)
             .map(|j| {
                 let f = 1.0 + 0.1 * ((j as f64 * 0.618_034).fract() - 0.5);
-                ControllerKind::Rtdc
-                    .spec(&centre.map(|c| c * f))
-                    .expect("gains")
+                ControllerKind::Rtdc.spec(&centre.map(|c| c * f))
             })
-            .collect()
+            .collect::<Result<_, _>>()?
     };
     let mut out = vec![0.0; n];
     let t = Instant::now();
@@ -63,10 +82,6 @@ fn main() {
         std::hint::black_box(ev.fitness_of(&mut ws, s));
     }
     let scalar_driver = t.elapsed().as_secs_f64();
-    let only = args
-        .get(2)
-        .filter(|a| *a != "all")
-        .map(|a| LaneWidth::parse(a).expect("lane width"));
     for w in [LaneWidth::Scalar, LaneWidth::Avx2, LaneWidth::Avx512] {
         if only.is_some_and(|o| o != w) {
             continue;
@@ -79,9 +94,7 @@ fn main() {
         let mut steps = 0;
         for _ in 0..7 {
             let t = Instant::now();
-            let st = ev
-                .fitness_batch(&mut ws, &specs, &mut out, w)
-                .expect("batch");
+            let st = ev.fitness_batch(&mut ws, &specs, &mut out, w)?;
             best = best.min(t.elapsed().as_secs_f64());
             steps = st.candidate_steps;
         }
@@ -105,4 +118,5 @@ fn main() {
             scalar_driver * 1e9 / (n as f64 * 10_000.0)
         );
     }
+    Ok(())
 }

@@ -18,22 +18,41 @@ use tautline_control::{ControllerKind, EvalOptions, Evaluator, exact_rate_weight
 use tautline_dynamics::EtdCoefficients;
 use tautline_model::drag::DragForm;
 
+const USAGE: &str = "usage: rtdc_reference [SETUP_FILE] [RUNS]";
+
 fn main() {
+    if let Err(e) = run() {
+        eprintln!("error: {e}\n{USAGE}");
+        std::process::exit(2);
+    }
+}
+
+fn run() -> Result<(), Box<dyn std::error::Error>> {
     let path = std::env::args()
         .nth(1)
         .unwrap_or_else(|| "/tmp/rtdc_setup.txt".to_string());
-    let runs: usize = std::env::args()
-        .nth(2)
-        .and_then(|a| a.parse().ok())
-        .unwrap_or(2000);
-    let sc = tautline_model::fixtures::load_scenario("table2").expect("table2");
-    let ev = Evaluator::new(&sc, EvalOptions::default()).expect("evaluator");
+    let runs: usize = match std::env::args().nth(2) {
+        Some(a) => a
+            .parse()
+            .ok()
+            .filter(|n| *n > 0)
+            .ok_or_else(|| format!("runs = {a:?}: a whole number >= 1"))?,
+        None => 2000,
+    };
+    let sc = tautline_model::fixtures::load_scenario("table2")?;
+    let ev = Evaluator::new(&sc, EvalOptions::default())?;
     let mut ws = ev.workspace();
     let gains = [5.0, 1.0, 1.0, 200.0];
-    let spec = ControllerKind::Rtdc.spec(&gains).expect("gains");
-    let plan = ws.lane_plan().expect("the regular step shape");
+    let spec = ControllerKind::Rtdc.spec(&gains)?;
+    let plan = ws
+        .lane_plan()
+        .ok_or("table2 no longer has the regular step shape the C loop assumes")?;
     let (c_per_m, drag) = ev.plant().drag_parts();
-    assert_eq!(drag, DragForm::Signed, "the C loop has the signed drag");
+    if drag != DragForm::Signed {
+        return Err(
+            format!("table2's drag form is {drag:?}; the C loop has the signed drag").into(),
+        );
+    }
     let limit = ev.limit();
     let m = ev.metrics_setup();
     let (alpha, beta, gamma, k) = (gains[0], gains[1], gains[2], gains[3]);
@@ -95,7 +114,7 @@ fn main() {
     for r in table {
         let _ = writeln!(out, "{:016x} {:016x}", r[0].to_bits(), r[1].to_bits());
     }
-    std::fs::write(&path, out).expect("write the setup");
+    std::fs::write(&path, out).map_err(|e| format!("writing {path}: {e}"))?;
 
     let mut times = Vec::with_capacity(runs);
     for _ in 0..runs {
@@ -110,4 +129,5 @@ fn main() {
         per(times[0]),
         per(times[runs / 2])
     );
+    Ok(())
 }

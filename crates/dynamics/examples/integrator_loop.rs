@@ -41,10 +41,18 @@ fn time<const EXACT_DECAY: bool>(
 }
 
 fn main() {
-    let reps: usize = std::env::args()
-        .nth(1)
-        .and_then(|a| a.parse().ok())
-        .unwrap_or(100);
+    let reps: usize = match std::env::args().nth(1) {
+        None => 100,
+        Some(a) => match a.parse() {
+            Ok(n) if n > 0 => n,
+            _ => {
+                eprintln!(
+                    "error: repetitions = {a:?}: a whole number >= 1\nusage: integrator_loop [REPS]"
+                );
+                std::process::exit(2);
+            }
+        },
+    };
     let h = 1e-3;
     let plant = Loop::new(h, 10_000);
     let mut sim = SimSpec::new(h, 10.0, 0.5, 1.0).check().expect("valid spec");

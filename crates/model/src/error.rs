@@ -53,13 +53,26 @@ pub enum FixtureError {
         error: ValidationError,
     },
     /// A scenario name that is neither a path nor a file in `fixtures/scenarios/`.
-    #[error("scenario {name:?}: no such file {path}")]
+    #[error(
+        "unknown scenario {name:?}: no file {path}; the scenarios there are {} (or give the path of a JSON file)",
+        known_list(known)
+    )]
     UnknownScenario {
         /// The name as given.
         name: String,
         /// Where it was looked for.
         path: PathBuf,
+        /// The scenario names that do exist (empty when the folder cannot be read).
+        known: Vec<String>,
     },
+}
+
+fn known_list(known: &[String]) -> String {
+    if known.is_empty() {
+        "none (the folder cannot be read)".to_owned()
+    } else {
+        known.join(", ")
+    }
 }
 
 impl FixtureError {

@@ -22,7 +22,12 @@ pub const FIXTURES_ENV: &str = "TAUTLINE_FIXTURES";
 pub fn fixtures_dir() -> PathBuf {
     match std::env::var_os(FIXTURES_ENV) {
         Some(dir) if !dir.is_empty() => PathBuf::from(dir),
-        _ => PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures")),
+        // Canonical when it exists, so messages show `/path/to/tautline/fixtures`, not the
+        // build tree's `crates/model/../../fixtures`.
+        _ => {
+            let dir = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures"));
+            std::fs::canonicalize(&dir).unwrap_or(dir)
+        }
     }
 }
 
@@ -110,6 +115,7 @@ pub fn load_scenario(name_or_path: &str) -> Result<Scenario, FixtureError> {
         return Err(FixtureError::UnknownScenario {
             name: name_or_path.to_owned(),
             path,
+            known: scenario_names().unwrap_or_default(),
         });
     }
     let params: ScenarioParams = load_json(&path)?;

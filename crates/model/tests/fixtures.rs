@@ -103,7 +103,12 @@ fn both_scenarios_load_and_derive_their_quantities() {
 fn unknown_scenario_name_is_reported() {
     let err = load_scenario("no-such-scenario").unwrap_err();
     assert!(matches!(err, FixtureError::UnknownScenario { .. }), "{err}");
-    assert!(err.to_string().contains("no-such-scenario"));
+    let msg = err.to_string();
+    assert!(msg.contains("no-such-scenario"), "{msg}");
+    // The message lists the scenarios that exist, and shows the fixtures folder without the
+    // build tree's `crates/model/../..`.
+    assert!(msg.contains("table2") && msg.contains("cable-20m"), "{msg}");
+    assert!(!msg.contains("/../"), "{msg}");
 }
 
 fn table1_with(replace: &str, with: &str) -> String {
