@@ -61,7 +61,7 @@ fn tune() -> Result<()> {
     let positional: Vec<&String> = args
         .iter()
         .enumerate()
-        .filter(|(k, a)| !a.starts_with("--") && !(*k > 0 && args[k - 1] == "--evals"))
+        .filter(|(k, a)| !(a.starts_with("--") || (*k > 0 && args[k - 1] == "--evals")))
         .map(|(_, a)| a)
         .collect();
     if let Some(flag) = args
