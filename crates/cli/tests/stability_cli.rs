@@ -138,3 +138,35 @@ fn bad_input_exits_2_naming_the_value_and_writes_nothing() {
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn the_text_summary_calls_a_delay_margin_one_only_for_a_stable_loop() {
+    let text = |scenario: &str, params: &str| {
+        let out = tautline()
+            .args([
+                "stability",
+                "--scenario",
+                scenario,
+                "--controller",
+                "rtdc",
+                "--params",
+                params,
+            ])
+            .output()
+            .unwrap();
+        assert!(out.status.success());
+        String::from_utf8(out.stdout).unwrap()
+    };
+    // Stable at tau = 0.1 s with its first crossing at 0.356 s (docs/math.md chapter 4).
+    let stable = text("cable-20m", "1,0.2,1,2");
+    assert!(
+        stable.contains("delay margin: 0.356") && stable.contains("(true 0.100000 s)"),
+        "{stable}"
+    );
+    // Unstable at the true 0.5 s: the first crossing is not a margin.
+    let unstable = text("table2", "5,1,1,200");
+    assert!(
+        unstable.contains("delay margin: none: unstable at the true 0.500000 s"),
+        "{unstable}"
+    );
+}

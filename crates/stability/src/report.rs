@@ -79,6 +79,36 @@ fn merge(a: &Spectrum, b: &Spectrum, max_roots: usize) -> Vec<C64> {
     all
 }
 
+/// What a loop's [`StabilityReport::delay_margin_s`] means, in words, with `digits` decimals.
+///
+/// The number is the smallest `tau >= 0` (tau_max held) with a root on the imaginary axis. It is a
+/// margin in the classical sense (the loop stays stable for every delay below it) only for a loop
+/// that is stable at the true delay `tau_s` with no crossing below it: then no root crosses on
+/// `[0, margin)` and the loop is stable there. For every other case the text says what the number
+/// is instead.
+#[must_use]
+pub fn describe_delay_margin(
+    stable: bool,
+    margin_s: Option<f64>,
+    tau_s: f64,
+    digits: usize,
+) -> String {
+    let d = digits;
+    match (stable, margin_s) {
+        (true, Some(m)) if m > tau_s => format!("{m:.d$} s (true {tau_s:.d$} s)"),
+        (true, Some(m)) => format!(
+            "stable at the true {tau_s:.d$} s, but a root crosses at {m:.d$} s below it: no margin"
+        ),
+        (true, None) => {
+            format!("no crossing found: stable for every delay (true {tau_s:.d$} s)")
+        }
+        (false, Some(m)) => {
+            format!("none: unstable at the true {tau_s:.d$} s (first root crossing at {m:.d$} s)")
+        }
+        (false, None) => format!("none: unstable at the true {tau_s:.d$} s and at every delay"),
+    }
+}
+
 /// Spectral abscissa of the loop with one collocation pass (fast path for tuners and maps).
 ///
 /// # Errors
@@ -135,4 +165,34 @@ pub fn analyse(
         },
         input: *lp,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::describe_delay_margin;
+
+    #[test]
+    fn a_delay_margin_is_called_one_only_for_a_loop_stable_below_it() {
+        assert_eq!(
+            describe_delay_margin(true, Some(0.75), 0.5, 4),
+            "0.7500 s (true 0.5000 s)"
+        );
+        assert!(describe_delay_margin(true, Some(0.25), 0.5, 4).ends_with("no margin"));
+        assert!(describe_delay_margin(true, None, 0.5, 4).starts_with("no crossing found"));
+        for cell in [
+            describe_delay_margin(false, Some(0.0053), 0.1, 4),
+            describe_delay_margin(false, Some(1.94), 0.1, 4),
+            describe_delay_margin(false, None, 0.1, 4),
+        ] {
+            assert!(
+                cell.starts_with("none: unstable at the true 0.1000 s"),
+                "{cell}"
+            );
+        }
+        assert!(describe_delay_margin(false, Some(1.94), 0.1, 4).contains("1.9400 s"));
+        assert_eq!(
+            describe_delay_margin(true, Some(0.75), 0.5, 2),
+            "0.75 s (true 0.50 s)"
+        );
+    }
 }

@@ -1,6 +1,7 @@
 //! `report.md`: every result of the reproduction next to the paper's value, with a verdict.
 
 use std::fmt::Write as _;
+use tautline_stability::report::describe_delay_margin;
 
 use tautline_model::paper::PaperValues;
 
@@ -213,7 +214,7 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
     let _ = writeln!(o, "## The tuned loops (Figures 7-9, root plots)\n");
     let _ = writeln!(
         o,
-        "| scenario.controller | parameters | fitness | from x(0)=0 | settle 0.1 m | settle 0.01 m | max abs e, 2nd half | peak T | slack | at limit | spectral abscissa | stable | delay margin (true tau) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "| scenario.controller | parameters | fitness | from x(0)=0 | settle 0.1 m | settle 0.01 m | max abs e, 2nd half | peak T | slack | at limit | spectral abscissa | stable | delay margin |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for (key, e) in &s.tuning {
         let params: Vec<String> = e
@@ -236,13 +237,16 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
             m.time_at_limit_s,
             e.spectral_abscissa,
             if e.stable { "yes" } else { "**no**" },
-            e.delay_margin_s.map_or_else(
-                || "none found".to_string(),
-                |d| format!("{d:.4} s ({:.4} s)", e.tau_s)
-            )
+            describe_delay_margin(e.stable, e.delay_margin_s, e.tau_s, 4)
         );
     }
-    let _ = writeln!(o);
+    let _ = writeln!(
+        o,
+        "\nDelay margin: the smallest delay `tau >= 0` (with `tau_max` held at its value) at which a \
+         root of the linearised loop lies on the imaginary axis (`delay_margin_s` in `summary.json`). \
+         It is a margin, the delay up to which the loop stays stable, only for a loop that is stable \
+         at the true delay with no crossing below it; for the others the cell says so.\n"
+    );
     let unstable: Vec<&str> = s
         .tuning
         .iter()

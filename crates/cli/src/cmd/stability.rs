@@ -8,6 +8,7 @@ use anyhow::{Context as _, anyhow};
 use tautline_control::ControllerKind;
 use tautline_model::fixtures;
 use tautline_stability::guub::{self, GainBox};
+use tautline_stability::report::describe_delay_margin;
 use tautline_stability::{
     C64, RootOptions, analyse, plot_roots, plot_stability_map, stability_map,
 };
@@ -146,10 +147,12 @@ pub fn run(args: Args) -> CmdResult {
             r.convergence.abscissa_n,
             r.convergence.abscissa_2n
         ),
-        match (r.delay_margin_s, r.crossing_frequency_rad_s) {
-            (Some(t), Some(w)) => format!("delay margin {t:.6} s (crossing at {w:.6} rad/s)"),
-            _ => "no imaginary-axis crossing for any tau".to_owned(),
-        },
+        format!(
+            "delay margin: {}{}",
+            describe_delay_margin(r.stable, r.delay_margin_s, r.input.delays.tau_s, 6),
+            r.crossing_frequency_rad_s
+                .map_or_else(String::new, |w| format!("; crossing at {w:.6} rad/s"))
+        ),
         "rightmost roots (re, im, |chi|/scale):".to_owned(),
     ];
     for d in r.roots.iter().take(6) {
