@@ -190,7 +190,7 @@ fn figure8(dir: &Path, ev: &Evaluator, runs: &[Trajectory]) -> Result<PathBuf, F
                 .map_err(&e)?
                 .label(format!(
                     "{} (fitness {:.4})",
-                    r.spec.label(),
+                    r.spec.short_label(),
                     r.metrics.fitness
                 ))
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
@@ -259,7 +259,7 @@ fn figure9(dir: &Path, ev: &Evaluator, runs: &[Trajectory]) -> Result<PathBuf, F
             chart
                 .draw_series(LineSeries::new(cmd, color.stroke_width(2)))
                 .map_err(&e)?
-                .label(format!("{}: commanded T(t)", r.spec.label()))
+                .label(format!("{}: commanded T(t)", r.spec.short_label()))
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
             let faint = color.mix(0.45);
             chart

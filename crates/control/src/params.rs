@@ -268,10 +268,33 @@ impl ControllerSpec {
         }
     }
 
-    /// `name(a,b,c,...)`, for labels.
+    /// `name(a,b,c,...)` with every gain in full (it parses back to the same gains), for names
+    /// and logs.
     pub fn label(&self) -> String {
         let vals: Vec<String> = self.values().iter().map(|v| format!("{v}")).collect();
         format!("{}({})", self.kind().name(), vals.join(","))
+    }
+
+    /// `name(a, b, c, ...)` with every gain to 4 significant digits, for figure legends
+    /// (`rtdc(52.37, 16.58, 25.66, 523.6)`); [`ControllerSpec::label`] has them in full.
+    pub fn short_label(&self) -> String {
+        let vals: Vec<String> = self.values().iter().map(|&v| significant(v, 4)).collect();
+        format!("{}({})", self.kind().name(), vals.join(", "))
+    }
+}
+
+/// `v` to `digits` significant digits in plain notation, trailing zeros dropped (gains are finite
+/// and `>= 0`; anything else is printed as it is).
+fn significant(v: f64, digits: i32) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let decimals = (digits - 1 - v.abs().log10().floor() as i32).clamp(0, 15) as usize;
+    let s = format!("{v:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_owned()
+    } else {
+        s
     }
 }
 
@@ -284,6 +307,15 @@ mod tests {
         let s = ControllerKind::Rtdc.parse_params("1,2,3,40").unwrap();
         assert_eq!(s.values(), vec![1.0, 2.0, 3.0, 40.0]);
         assert_eq!(s.label(), "rtdc(1,2,3,40)");
+        assert_eq!(s.short_label(), "rtdc(1, 2, 3, 40)");
+        let t = ControllerKind::Rtdc
+            .parse_params("52.36561234,16.58244,0.000213456,523.58771")
+            .unwrap();
+        assert_eq!(t.short_label(), "rtdc(52.37, 16.58, 0.0002135, 523.6)");
+        let big = ControllerKind::Rc
+            .parse_params("123456.7,0,1e-9,9.99996,1")
+            .unwrap();
+        assert_eq!(big.short_label(), "rc(123457, 0, 0.000000001, 10, 1)");
         let e = ControllerKind::Rtdc.parse_params("1,2,3").unwrap_err();
         assert!(e.to_string().contains("takes 4 parameters"), "{e}");
         assert!(e.to_string().contains("got 3"), "{e}");

@@ -16,6 +16,33 @@ fn werr(path: &Path, e: impl std::fmt::Display) -> TuneError {
     }
 }
 
+/// Ticks of a log axis over `[lo, hi]` (`0 < lo < hi`): the values `m 10^k` with `m` in 1, 2, 5
+/// inside the range; only the powers of ten when those are more than 12 and at least two of them
+/// fall inside; every `m` from 1 to 9 when 1, 2, 5 give fewer than 3. Each tick is parsed from its decimal text, so it prints as written (`0.3`,
+/// not `0.30000000000000004`).
+fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
+    if !(lo > 0.0 && hi > lo && hi.is_finite()) {
+        return Vec::new();
+    }
+    let (k0, k1) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    let ticks = |mantissas: &[u32]| -> Vec<f64> {
+        (k0..=k1)
+            .flat_map(|k| mantissas.iter().map(move |m| format!("{m}e{k}")))
+            .filter_map(|t| t.parse::<f64>().ok())
+            .filter(|t| (lo..=hi).contains(t))
+            .collect()
+    };
+    let all = ticks(&[1, 2, 5]);
+    let decades = ticks(&[1]);
+    if all.len() > 12 && decades.len() >= 2 {
+        decades
+    } else if all.len() < 3 {
+        ticks(&[1, 2, 3, 4, 5, 6, 7, 8, 9])
+    } else {
+        all
+    }
+}
+
 /// Writes `<stem>.svg` (fitness and normalised parameters against iteration, one panel each) and
 /// `<stem>.csv` into `figures` and `data`. Returns the files written.
 pub fn convergence_figure(
@@ -80,12 +107,16 @@ pub fn convergence_figure(
         .margin(10)
         .x_label_area_size(35)
         .y_label_area_size(70)
-        .build_cartesian_2d(0.0..iters, (lo..hi).log_scale())
+        .build_cartesian_2d(
+            0.0..iters,
+            (lo..hi).log_scale().with_key_points(log_ticks(lo, hi)),
+        )
         .map_err(|e| werr(&svg, e))?;
     chart
         .configure_mesh()
         .x_desc("iteration")
         .y_desc("fitness (log)")
+        .y_label_formatter(&|v| format!("{v}"))
         .draw()
         .map_err(|e| werr(&svg, e))?;
     for (i, (label, r)) in runs.iter().enumerate() {
@@ -156,4 +187,29 @@ pub fn convergence_figure(
     root.present().map_err(|e| werr(&svg, e))?;
     drop(root);
     Ok(vec![svg.clone(), csv])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::log_ticks;
+
+    #[test]
+    fn log_ticks_cover_the_range_and_print_as_written() {
+        // table2's RTDC run: the data lie in 0.0055..0.0113, the axis in half and twice that.
+        let t = log_ticks(0.0028, 0.0226);
+        assert_eq!(t, vec![0.005, 0.01, 0.02]);
+        assert!(t.iter().any(|&v| v < 0.01), "a tick below 0.01: {t:?}");
+        // Seven decades: only the powers of ten.
+        assert_eq!(
+            log_ticks(0.006, 2200.0),
+            vec![0.01, 0.1, 1.0, 10.0, 100.0, 1000.0]
+        );
+        // Less than a factor of 5: every mantissa, printed as written.
+        let labels: Vec<String> = log_ticks(0.21, 0.84)
+            .iter()
+            .map(|v| format!("{v}"))
+            .collect();
+        assert_eq!(labels, ["0.3", "0.4", "0.5", "0.6", "0.7", "0.8"]);
+        assert!(log_ticks(0.0, 1.0).is_empty() && log_ticks(2.0, 1.0).is_empty());
+    }
 }
