@@ -12,29 +12,24 @@ pub struct Args {
     /// target/hho-benchmarks in the workspace root, from any directory).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Number of seeds (the HHO paper uses 30 runs).
-    #[arg(long, default_value_t = 30)]
+    /// Number of seeds, at least 1 (the HHO paper uses 30 runs).
+    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u64).range(1..))]
     seeds: u64,
-    /// Dimension (the HHO paper uses 30).
-    #[arg(long, default_value_t = 30)]
-    dim: usize,
-    /// Iterations (the HHO paper uses 500).
-    #[arg(long, default_value_t = 500)]
-    iterations: usize,
+    /// Dimension, at least 1 (the HHO paper uses 30).
+    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u64).range(1..))]
+    dim: u64,
+    /// Iterations, at least 1 (the HHO paper uses 500).
+    #[arg(long, default_value_t = 500, value_parser = clap::value_parser!(u64).range(1..))]
+    iterations: u64,
 }
 
 /// Runs the suite and writes the table and the report.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    anyhow::ensure!(args.seeds >= 1, "--seeds = {} must be >= 1", args.seeds);
-    anyhow::ensure!(args.dim >= 1, "--dim = {} must be >= 1", args.dim);
-    anyhow::ensure!(
-        args.iterations >= 1,
-        "--iterations = {} must be >= 1",
-        args.iterations
-    );
+    // clap has checked the flags (bad values exit with code 2 before this runs).
     let cfg = SuiteConfig {
-        dim: args.dim,
-        iterations: args.iterations,
+        dim: usize::try_from(args.dim).context("--dim does not fit this machine's usize")?,
+        iterations: usize::try_from(args.iterations)
+            .context("--iterations does not fit this machine's usize")?,
         seeds: args.seeds,
         ..SuiteConfig::default()
     };

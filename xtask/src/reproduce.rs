@@ -25,13 +25,13 @@ pub struct Args {
     /// seed).
     #[arg(long, allow_negative_numbers = true, value_parser = parse_seed)]
     seed: Option<u64>,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
-    threads: Option<usize>,
+    /// Worker threads, at least 1 (default: all cores).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    threads: Option<u64>,
     /// SIMD width of the tunings' bulk evaluation: auto, scalar, avx2 or avx512 (results do not
     /// depend on it; an unavailable width is an error).
-    #[arg(long, default_value = "auto")]
-    lanes: String,
+    #[arg(long, default_value = "auto", value_parser = parse_lanes)]
+    lanes: LaneWidth,
     /// Compare the results with fixtures/golden/ (tolerances in docs/math.md); fail on a mismatch.
     #[arg(long, conflicts_with = "bless")]
     check: bool,
@@ -51,11 +51,18 @@ fn parse_seed(text: &str) -> Result<u64, String> {
     })
 }
 
+/// `--lanes`: a known width that this CPU has.
+fn parse_lanes(text: &str) -> Result<LaneWidth, String> {
+    LaneWidth::parse(text)
+        .and_then(|w| w.resolved().map(|_| w))
+        .map_err(|e| e.to_string())
+}
+
 /// Runs the reproduction.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    // clap has checked the flags (bad values exit with code 2 before this runs).
     let threads = match args.threads {
-        Some(0) => bail!("--threads = 0 must be >= 1"),
-        Some(n) => n,
+        Some(n) => usize::try_from(n).context("--threads does not fit this machine's usize")?,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
     let pool = rayon::ThreadPoolBuilder::new()
@@ -64,9 +71,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .context("building the thread pool")?;
     let mut cfg = ReproduceConfig::new(args.quick, threads);
     cfg.seed = args.seed;
-    cfg.lanes = LaneWidth::parse(&args.lanes)
-        .and_then(|w| w.resolved().map(|_| w))
-        .map_err(|e| anyhow::anyhow!("--lanes {}: {e}", args.lanes))?;
+    cfg.lanes = args.lanes;
 
     let out = args
         .out

@@ -200,7 +200,8 @@ fn quick_reproduction_matches_the_golden_summary() {
     assert!(String::from_utf8_lossy(&output.stdout).contains("matches"));
 }
 
-/// A bad `--lanes` is an error that names the flag and the value, before any work.
+/// A bad `--lanes` is an error that names the flag and the value, before any work: exit code 2,
+/// as for every bad flag value.
 #[test]
 fn an_unknown_lane_width_is_a_clear_error() {
     let dir = tempfile::tempdir().unwrap();
@@ -209,12 +210,39 @@ fn an_unknown_lane_width_is_a_clear_error() {
         .arg(dir.path().join("never"))
         .output()
         .expect("xtask runs");
-    assert!(!output.status.success());
+    assert_eq!(output.status.code(), Some(2));
     let err = String::from_utf8_lossy(&output.stderr);
-    assert!(err.contains("--lanes avx3"), "{err}");
+    assert!(err.contains("'avx3' for '--lanes"), "{err}");
     assert!(
         err.contains("expected one of: auto, scalar, avx2, avx512"),
         "{err}"
     );
     assert!(!dir.path().join("never").exists());
+}
+
+/// Every bad flag value exits with code 2 and names the flag and the value, before any work.
+#[test]
+fn bad_flag_values_exit_2_naming_flag_and_value() {
+    let dir = tempfile::tempdir().unwrap();
+    for (args, flag, value) in [
+        (vec!["reproduce", "--threads", "0"], "--threads", "'0'"),
+        (vec!["reproduce", "--seed", "-1"], "--seed", "'-1'"),
+        (vec!["hho-benchmarks", "--seeds", "0"], "--seeds", "'0'"),
+        (
+            vec!["hho-benchmarks", "--iterations", "x"],
+            "--iterations",
+            "'x'",
+        ),
+    ] {
+        let output = Command::new(env!("CARGO_BIN_EXE_xtask"))
+            .args(&args)
+            .arg("--out")
+            .arg(dir.path().join("never"))
+            .output()
+            .expect("xtask runs");
+        let err = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(flag) && err.contains(value), "{args:?}: {err}");
+        assert!(!dir.path().join("never").exists(), "{args:?}");
+    }
 }
