@@ -140,6 +140,19 @@ fn quick_reproduction_writes_everything() {
     }
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains("Section 2") && report.contains("Table 2") && report.contains("GUUB"));
+    // The tuned loops' table: each row's delay-margin cell agrees with its stability verdict (an
+    // unstable loop has no margin), and summary.json has the crossings the cell is made from.
+    for key in ["table2.rtdc", "table2.rc", "cable-20m.rtdc", "cable-20m.rc"] {
+        let e = &s["tuning"][key];
+        assert!(e.get("crossing_below_s").is_some() && e.get("crossing_above_s").is_some());
+        let row = report
+            .lines()
+            .find(|l| l.starts_with(&format!("| {key} |")) && l.contains("1/s"))
+            .unwrap_or_else(|| panic!("no row for {key}"));
+        let cell = row.trim_end_matches('|').rsplit('|').next().unwrap().trim();
+        let stable = e["stable"].as_bool().unwrap();
+        assert_eq!(!stable, cell.starts_with("none: unstable"), "{key}: {cell}");
+    }
 }
 
 #[test]
@@ -226,7 +239,11 @@ fn bad_flag_values_exit_2_naming_flag_and_value() {
     let dir = tempfile::tempdir().unwrap();
     for (args, flag, value) in [
         (vec!["reproduce", "--threads", "0"], "--threads", "'0'"),
-        (vec!["reproduce", "--seed", "-1"], "--seed", "'-1'"),
+        (
+            vec!["reproduce", "--seed", "-1"],
+            "whole number from 0 to",
+            "'-1'",
+        ),
         (vec!["hho-benchmarks", "--seeds", "0"], "--seeds", "'0'"),
         (
             vec!["hho-benchmarks", "--iterations", "x"],

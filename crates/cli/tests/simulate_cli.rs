@@ -137,7 +137,11 @@ fn out_writes_csv_and_three_figures() {
         );
     }
     let fig8 = std::fs::read_to_string(dir.path().join("figure8.svg")).unwrap();
-    assert!(fig8.contains("rtdc(5,1,1,200)") && fig8.contains("rc(1,0.3,1,2,0.01)"));
+    // Legends give the gains to 4 significant digits (ControllerSpec::short_label).
+    assert!(
+        fig8.contains("rtdc(5, 1, 1, 200)") && fig8.contains("rc(1, 0.3, 1, 2, 0.01)"),
+        "legends"
+    );
 }
 
 fn bad(args: &[&str], expect: &str) {

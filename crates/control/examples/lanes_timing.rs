@@ -11,7 +11,7 @@ use std::time::Instant;
 use tautline_control::{ControllerKind, EvalOptions, Evaluator, LaneWidth};
 
 const USAGE: &str =
-    "usage: lanes_timing [CANDIDATES] [scalar|avx2|avx512|all] [box SCENARIO rtdc|rc]";
+    "usage: lanes_timing [CANDIDATES] [auto|scalar|avx2|avx512|all] [box SCENARIO rtdc|rc]";
 
 fn main() {
     if let Err(e) = run() {
@@ -40,7 +40,8 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         "table2"
     };
     let only = match args.get(2).filter(|a| *a != "all") {
-        Some(a) => Some(LaneWidth::parse(a)?),
+        // `auto` is the width this CPU runs by default.
+        Some(a) => Some(LaneWidth::parse(a)?.resolved()?),
         None => None,
     };
     let sc = tautline_model::fixtures::load_scenario(scenario)?;

@@ -276,26 +276,36 @@ impl ControllerSpec {
     }
 
     /// `name(a, b, c, ...)` with every gain to 4 significant digits, for figure legends
-    /// (`rtdc(52.37, 16.58, 25.66, 523.6)`); [`ControllerSpec::label`] has them in full.
+    /// (`rtdc(52.37, 16.58, 25.66, 523.6)`; a gain below 1e-4 or from 1e4 up in scientific
+    /// notation, `1.235e-7`); [`ControllerSpec::label`] has them in full.
     pub fn short_label(&self) -> String {
         let vals: Vec<String> = self.values().iter().map(|&v| significant(v, 4)).collect();
         format!("{}({})", self.kind().name(), vals.join(", "))
     }
 }
 
-/// `v` to `digits` significant digits in plain notation, trailing zeros dropped (gains are finite
-/// and `>= 0`; anything else is printed as it is).
+/// `v` to `digits` significant digits, trailing zeros dropped: plain notation for
+/// `1e-4 <= |v| < 1e4`, scientific outside (`1.235e-7`, `1.235e9`); zero, NaN and infinities as
+/// `{}` prints them.
 fn significant(v: f64, digits: i32) -> String {
     if v == 0.0 || !v.is_finite() {
         return format!("{v}");
     }
-    let decimals = (digits - 1 - v.abs().log10().floor() as i32).clamp(0, 15) as usize;
-    let s = format!("{v:.decimals$}");
-    if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.').to_owned()
-    } else {
-        s
+    let trim = |s: String| {
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_owned()
+        } else {
+            s
+        }
+    };
+    if !(1e-4..1e4).contains(&v.abs()) {
+        let d = (digits - 1).max(0) as usize;
+        let s = format!("{v:.d$e}");
+        let (mantissa, exponent) = s.split_once('e').unwrap_or((&s, "0"));
+        return format!("{}e{exponent}", trim(mantissa.to_owned()));
     }
+    let decimals = (digits - 1 - v.abs().log10().floor() as i32).max(0) as usize;
+    trim(format!("{v:.decimals$}"))
 }
 
 #[cfg(test)]
@@ -313,9 +323,13 @@ mod tests {
             .unwrap();
         assert_eq!(t.short_label(), "rtdc(52.37, 16.58, 0.0002135, 523.6)");
         let big = ControllerKind::Rc
-            .parse_params("123456.7,0,1e-9,9.99996,1")
+            .parse_params("123456.7,0,1.23456e-9,9.99996,1")
             .unwrap();
-        assert_eq!(big.short_label(), "rc(123457, 0, 0.000000001, 10, 1)");
+        assert_eq!(big.short_label(), "rc(1.235e5, 0, 1.235e-9, 10, 1)");
+        let edges = ControllerKind::Rc
+            .parse_params("99999,0.0001,1e12,1e-300,100")
+            .unwrap();
+        assert_eq!(edges.short_label(), "rc(1e5, 0.0001, 1e12, 1e-300, 100)");
         let e = ControllerKind::Rtdc.parse_params("1,2,3").unwrap_err();
         assert!(e.to_string().contains("takes 4 parameters"), "{e}");
         assert!(e.to_string().contains("got 3"), "{e}");

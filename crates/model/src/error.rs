@@ -62,14 +62,15 @@ pub enum FixtureError {
         name: String,
         /// Where it was looked for.
         path: PathBuf,
-        /// The scenario names that do exist (empty when the folder cannot be read).
+        /// The scenario names that do exist (empty when there are none or the folder cannot be
+        /// read).
         known: Vec<String>,
     },
 }
 
 fn known_list(known: &[String]) -> String {
     if known.is_empty() {
-        "none (the folder cannot be read)".to_owned()
+        "none (no scenario file found there)".to_owned()
     } else {
         known.join(", ")
     }

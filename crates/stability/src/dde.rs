@@ -543,6 +543,48 @@ impl LinearDde {
             .min_by(|a, b| a.delay_s.total_cmp(&b.delay_s)))
     }
 
+    /// The crossings nearest to delay value `tau_s` for delay `index` (the others held): the
+    /// largest delay `<= tau_s` and the smallest delay `> tau_s` at which a characteristic root
+    /// lies on the imaginary axis (`omega > 0`), each `None` if there is none. A crossing at
+    /// `(tau_c, omega)` repeats at `tau_c + 2 pi k / omega` for every `k >= 0`, and the repeats
+    /// count. Between the two no root crosses, so the loop's stability at `tau_s` holds on the
+    /// whole open interval (on `[0, above)` when nothing lies below). See [`LinearDde::crossings`]
+    /// for what can be missed.
+    ///
+    /// # Errors
+    /// As [`LinearDde::crossings`].
+    pub fn crossings_around(
+        &self,
+        index: usize,
+        omega_max: f64,
+        tau_s: f64,
+    ) -> Result<(Option<f64>, Option<f64>), StabilityError> {
+        let (mut below, mut above): (Option<f64>, Option<f64>) = (None, None);
+        for c in self.crossings(index, omega_max)? {
+            let period = 2.0 * std::f64::consts::PI / c.omega_rad_s;
+            let (lo, hi) = if c.delay_s > tau_s {
+                (None, c.delay_s)
+            } else {
+                let k = ((tau_s - c.delay_s) / period).floor();
+                let mut lo = c.delay_s + k * period;
+                let mut hi = c.delay_s + (k + 1.0) * period;
+                // Rounding of k: keep lo <= tau_s < hi.
+                if lo > tau_s {
+                    (lo, hi) = (lo - period, lo);
+                }
+                if hi <= tau_s {
+                    (lo, hi) = (hi, hi + period);
+                }
+                (Some(lo), hi)
+            };
+            if let Some(lo) = lo {
+                below = Some(below.map_or(lo, |b: f64| b.max(lo)));
+            }
+            above = Some(above.map_or(hi, |a: f64| a.min(hi)));
+        }
+        Ok((below, above))
+    }
+
     /// A bound beyond which no imaginary-axis root can exist for any delays:
     /// `omega > sum_k ||A_k||_F` makes `Delta(i omega)` nonsingular.
     #[must_use]

@@ -52,6 +52,12 @@ pub struct StabilityReport {
     pub delay_margin_s: Option<f64>,
     /// Frequency of that crossing (rad/s).
     pub crossing_frequency_rad_s: Option<f64>,
+    /// The largest `tau <= ` the loop's true tau (tau_max held) with a root on the imaginary axis
+    /// (s), if any ([`crate::dde::LinearDde::crossings_around`]).
+    pub crossing_below_s: Option<f64>,
+    /// The smallest `tau >` the loop's true tau with a root on the imaginary axis (s), if any:
+    /// for a stable loop, the delay up to which it stays stable.
+    pub crossing_above_s: Option<f64>,
     /// Theorem 1 for RTDC (None for RC, or when no settings were given).
     pub guub: Option<GuubReport>,
     /// The roots with their residuals.
@@ -79,33 +85,45 @@ fn merge(a: &Spectrum, b: &Spectrum, max_roots: usize) -> Vec<C64> {
     all
 }
 
-/// What a loop's [`StabilityReport::delay_margin_s`] means, in words, with `digits` decimals.
+/// What a loop's delay crossings mean, in words, with `digits` decimals: `first_s`, `below_s` and
+/// `above_s` are [`StabilityReport`]'s `delay_margin_s` (the smallest `tau >= 0` with a root on
+/// the imaginary axis), `crossing_below_s` and `crossing_above_s`, and `tau_s` the true delay
+/// (tau_max held throughout).
 ///
-/// The number is the smallest `tau >= 0` (tau_max held) with a root on the imaginary axis. It is a
-/// margin in the classical sense (the loop stays stable for every delay below it) only for a loop
-/// that is stable at the true delay `tau_s` with no crossing below it: then no root crosses on
-/// `[0, margin)` and the loop is stable there. For every other case the text says what the number
-/// is instead.
+/// A stable loop's margin is `crossing_above_s`: no root crosses between `crossing_below_s` (or 0)
+/// and it, so the loop stays stable on that interval. When a crossing lies below the true delay the
+/// loop is stable only in a window of delays, and the text says so. An unstable loop has no margin.
 #[must_use]
 pub fn describe_delay_margin(
     stable: bool,
-    margin_s: Option<f64>,
+    first_s: Option<f64>,
+    below_s: Option<f64>,
+    above_s: Option<f64>,
     tau_s: f64,
     digits: usize,
 ) -> String {
     let d = digits;
-    match (stable, margin_s) {
-        (true, Some(m)) if m > tau_s => format!("{m:.d$} s (true {tau_s:.d$} s)"),
-        (true, Some(m)) => format!(
-            "stable at the true {tau_s:.d$} s, but a root crosses at {m:.d$} s below it: no margin"
-        ),
-        (true, None) => {
+    if !stable {
+        return match first_s {
+            Some(m) => {
+                format!(
+                    "none: unstable at the true {tau_s:.d$} s (first root crossing at {m:.d$} s)"
+                )
+            }
+            None => format!("none: unstable at the true {tau_s:.d$} s and at every delay"),
+        };
+    }
+    match (below_s, above_s) {
+        (None, Some(b)) => format!("{b:.d$} s (true {tau_s:.d$} s)"),
+        (None, None) => {
             format!("no crossing found: stable for every delay (true {tau_s:.d$} s)")
         }
-        (false, Some(m)) => {
-            format!("none: unstable at the true {tau_s:.d$} s (first root crossing at {m:.d$} s)")
-        }
-        (false, None) => format!("none: unstable at the true {tau_s:.d$} s and at every delay"),
+        (Some(a), Some(b)) => format!(
+            "{b:.d$} s, but only in a window: stable for tau in ({a:.d$}, {b:.d$}) s (true {tau_s:.d$} s)"
+        ),
+        (Some(a), None) => format!(
+            "none above: stable for every tau above {a:.d$} s, unstable just below (true {tau_s:.d$} s)"
+        ),
     }
 }
 
@@ -136,6 +154,8 @@ pub fn analyse(
     let roots = merge(&sp1, &sp2, opts.max_roots);
     let spectral_abscissa = roots.first().map_or(f64::NEG_INFINITY, |z| z.re);
     let margin = dde.delay_margin(0, lp.omega_max())?;
+    let (crossing_below_s, crossing_above_s) =
+        dde.crossings_around(0, lp.omega_max(), lp.delays.tau_s)?;
     let guub = match (&lp.controller, guub_settings) {
         (Controller::Rtdc(g), Some(s)) => Some(guub::evaluate(g, s)?),
         _ => None,
@@ -147,6 +167,8 @@ pub fn analyse(
         stable: spectral_abscissa < -STABILITY_TOL,
         delay_margin_s: margin.map(|c| c.delay_s),
         crossing_frequency_rad_s: margin.map(|c| c.omega_rad_s),
+        crossing_below_s,
+        crossing_above_s,
         guub,
         roots: roots
             .iter()
@@ -172,27 +194,35 @@ mod tests {
     use super::describe_delay_margin;
 
     #[test]
-    fn a_delay_margin_is_called_one_only_for_a_loop_stable_below_it() {
+    fn a_delay_margin_is_the_next_crossing_above_the_true_delay_of_a_stable_loop() {
+        let f = describe_delay_margin;
         assert_eq!(
-            describe_delay_margin(true, Some(0.75), 0.5, 4),
+            f(true, Some(0.75), None, Some(0.75), 0.5, 4),
             "0.7500 s (true 0.5000 s)"
         );
-        assert!(describe_delay_margin(true, Some(0.25), 0.5, 4).ends_with("no margin"));
-        assert!(describe_delay_margin(true, None, 0.5, 4).starts_with("no crossing found"));
+        assert_eq!(
+            f(true, Some(0.75), None, Some(0.75), 0.5, 2),
+            "0.75 s (true 0.50 s)"
+        );
+        // A crossing below the true delay: stable in a window only.
+        assert_eq!(
+            f(true, Some(0.149), Some(0.40), Some(0.57), 0.5, 3),
+            "0.570 s, but only in a window: stable for tau in (0.400, 0.570) s (true 0.500 s)"
+        );
+        assert!(f(true, Some(0.2), Some(0.3), None, 0.5, 4).starts_with("none above"));
+        assert!(f(true, None, None, None, 0.5, 4).starts_with("no crossing found"));
+        // An unstable loop has no margin, whatever its crossings.
         for cell in [
-            describe_delay_margin(false, Some(0.0053), 0.1, 4),
-            describe_delay_margin(false, Some(1.94), 0.1, 4),
-            describe_delay_margin(false, None, 0.1, 4),
+            f(false, Some(0.0053), None, Some(0.0053), 0.1, 4),
+            f(false, Some(1.94), None, Some(1.94), 0.1, 4),
+            f(false, Some(0.05), Some(0.05), Some(0.3), 0.1, 4),
+            f(false, None, None, None, 0.1, 4),
         ] {
             assert!(
                 cell.starts_with("none: unstable at the true 0.1000 s"),
                 "{cell}"
             );
         }
-        assert!(describe_delay_margin(false, Some(1.94), 0.1, 4).contains("1.9400 s"));
-        assert_eq!(
-            describe_delay_margin(true, Some(0.75), 0.5, 2),
-            "0.75 s (true 0.50 s)"
-        );
+        assert!(f(false, Some(1.94), None, Some(1.94), 0.1, 4).contains("1.9400 s"));
     }
 }

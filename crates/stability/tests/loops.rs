@@ -216,6 +216,47 @@ fn delay_margin_is_a_crossing() {
     }
 }
 
+/// A loop stable at its delay with a root crossing below it (found by a review's random scan, on
+/// `table2`'s delays): stable only in a window of delays, whose ends are crossings.
+#[test]
+fn a_stable_window_between_crossings_is_found_with_its_ends() {
+    let opts = RootOptions::default();
+    let lp = LinearLoop::new(
+        Controller::Rtdc(RtdcGains {
+            alpha: 9.91042,
+            beta: 0.0108236,
+            gamma: 11.2071,
+            k: 82.4168,
+        }),
+        LoopDelays {
+            tau_s: 0.5,
+            tau_max_s: 1.0,
+        },
+        1.0,
+    )
+    .unwrap();
+    let r = analyse(&lp, &opts, None).unwrap();
+    assert!(r.stable);
+    let first = r.delay_margin_s.unwrap();
+    let (a, b) = (r.crossing_below_s.unwrap(), r.crossing_above_s.unwrap());
+    assert!(first < a && a < 0.5 && 0.5 < b, "{first} {a} {b}");
+    let abscissa = |tau: f64| spectral_abscissa(&lp.with_tau(tau).unwrap(), &opts).unwrap();
+    // Stable inside the window, unstable just outside it and at the first crossing's far side.
+    for f in [0.05, 0.3, 0.6, 0.95] {
+        let tau = a + f * (b - a);
+        assert!(abscissa(tau) < 0.0, "tau = {tau}");
+    }
+    assert!(abscissa(a - 0.01 * (b - a)) > 0.0);
+    assert!(abscissa(b + 0.01 * (b - a)) > 0.0);
+    assert!(abscissa(0.5 * (first + a)) > 0.0);
+    // The stable loops of delay_margin_is_a_crossing have nothing below: the window starts at 0.
+    for lp in [rtdc(1.0, 0.2, 1.0, 2.0), rc(1.0, 0.2, 1.5, 1.0, 0.05)] {
+        let r = analyse(&lp, &opts, None).unwrap();
+        assert_eq!(r.crossing_below_s, None);
+        assert_eq!(r.crossing_above_s, r.delay_margin_s);
+    }
+}
+
 #[test]
 fn rc_k2_to_zero_is_continuous() {
     let opts = RootOptions::default();

@@ -45,6 +45,8 @@ fn json_keys_are_the_contract() {
         "stable",
         "delay_margin_s",
         "crossing_frequency_rad_s",
+        "crossing_below_s",
+        "crossing_above_s",
         "guub",
     ] {
         assert!(v.get(key).is_some(), "missing {key}");

@@ -128,3 +128,43 @@ fn n_and_2n_agree() {
     let est = s2.roots[0].collocation_estimate;
     assert!((est - s2.roots[0].s).abs() < 1e-8, "{est:?}");
 }
+
+/// `x' = -a x(t - tau)`: `i a` is a root at `tau_k = (pi/2 + 2 pi k)/a` for every `k >= 0`, so the
+/// crossings around a delay are the repeats of the one crossing, not only its smallest delay.
+#[test]
+fn crossings_around_a_delay_count_the_repeats() {
+    use std::f64::consts::PI;
+    let a = 1.7;
+    let tau_k = |k: f64| (0.5 * PI + 2.0 * PI * k) / a;
+    let d = scalar(a, 0.3);
+    let w = d.omega_bound();
+    for (tau, below, above) in [
+        (0.1, None, Some(tau_k(0.0))),
+        (
+            0.5 * (tau_k(0.0) + tau_k(1.0)),
+            Some(tau_k(0.0)),
+            Some(tau_k(1.0)),
+        ),
+        (
+            0.5 * (tau_k(3.0) + tau_k(4.0)),
+            Some(tau_k(3.0)),
+            Some(tau_k(4.0)),
+        ),
+    ] {
+        let (b, c) = d.crossings_around(0, w, tau).unwrap();
+        let close = |x: Option<f64>, y: Option<f64>| match (x, y) {
+            (Some(x), Some(y)) => (x - y).abs() < 1e-9,
+            (None, None) => true,
+            _ => false,
+        };
+        assert!(close(b, below) && close(c, above), "tau {tau}: {b:?} {c:?}");
+    }
+    // At a crossing (to rounding), it is one end of the pair, and the pair is one period long.
+    let (b, c) = d.crossings_around(0, w, tau_k(2.0)).unwrap();
+    let (b, c) = (b.unwrap(), c.unwrap());
+    assert!((c - b - 2.0 * PI / a).abs() < 1e-9, "{b} {c}");
+    assert!(
+        (b - tau_k(2.0)).abs() < 1e-9 || (c - tau_k(2.0)).abs() < 1e-9,
+        "{b} {c}"
+    );
+}

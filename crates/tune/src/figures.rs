@@ -18,7 +18,9 @@ fn werr(path: &Path, e: impl std::fmt::Display) -> TuneError {
 
 /// Ticks of a log axis over `[lo, hi]` (`0 < lo < hi`): the values `m 10^k` with `m` in 1, 2, 5
 /// inside the range; only the powers of ten when those are more than 12 and at least two of them
-/// fall inside; every `m` from 1 to 9 when 1, 2, 5 give fewer than 3. Each tick is parsed from its decimal text, so it prints as written (`0.3`,
+/// fall inside (thinned to at most 12); every `m` from 1 to 9 when 1, 2, 5 give fewer than 3.
+/// The caller's range spans at least a factor of 4 (half the smallest value to twice the
+/// largest), which always holds two or more ticks; a narrower one may hold none. Each tick is parsed from its decimal text, so it prints as written (`0.3`,
 /// not `0.30000000000000004`).
 fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
     if !(lo > 0.0 && hi > lo && hi.is_finite()) {
@@ -35,7 +37,9 @@ fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
     let all = ticks(&[1, 2, 5]);
     let decades = ticks(&[1]);
     if all.len() > 12 && decades.len() >= 2 {
-        decades
+        // Every decade up to 12 of them; beyond, every second, third, ... decade.
+        let stride = decades.len().div_ceil(12);
+        decades.into_iter().step_by(stride).collect()
     } else if all.len() < 3 {
         ticks(&[1, 2, 3, 4, 5, 6, 7, 8, 9])
     } else {
@@ -211,5 +215,14 @@ mod tests {
             .collect();
         assert_eq!(labels, ["0.3", "0.4", "0.5", "0.6", "0.7", "0.8"]);
         assert!(log_ticks(0.0, 1.0).is_empty() && log_ticks(2.0, 1.0).is_empty());
+        // Many decades: at most 12 ticks, still powers of ten.
+        let wide = log_ticks(1e-30, 1e30);
+        assert!(wide.len() <= 12 && wide.len() >= 6, "{wide:?}");
+        assert_eq!(wide[0], 1e-30);
+        // Every range of a factor 4 has at least two ticks.
+        for k in 0..200 {
+            let lo = 10f64.powf(-3.0 + 0.03 * k as f64);
+            assert!(log_ticks(lo, 4.0 * lo).len() >= 2, "{lo}");
+        }
     }
 }

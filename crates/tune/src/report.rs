@@ -237,15 +237,24 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
             m.time_at_limit_s,
             e.spectral_abscissa,
             if e.stable { "yes" } else { "**no**" },
-            describe_delay_margin(e.stable, e.delay_margin_s, e.tau_s, 4)
+            describe_delay_margin(
+                e.stable,
+                e.delay_margin_s,
+                e.crossing_below_s,
+                e.crossing_above_s,
+                e.tau_s,
+                4
+            )
         );
     }
     let _ = writeln!(
         o,
-        "\nDelay margin: the smallest delay `tau >= 0` (with `tau_max` held at its value) at which a \
-         root of the linearised loop lies on the imaginary axis (`delay_margin_s` in `summary.json`). \
-         It is a margin, the delay up to which the loop stays stable, only for a loop that is stable \
-         at the true delay with no crossing below it; for the others the cell says so.\n"
+        "\nDelay margin (with `tau_max` held at its value): for a loop stable at the true delay, the \
+         smallest larger delay at which a root of the linearised loop reaches the imaginary axis \
+         (`crossing_above_s` in `summary.json`); the loop stays stable up to it. When a root also \
+         crosses below the true delay (`crossing_below_s`), the loop is stable only in the window \
+         between the two, and the cell says so. An unstable loop has no margin; its cell gives the \
+         smallest delay with a crossing (`delay_margin_s`).\n"
     );
     let unstable: Vec<&str> = s
         .tuning

@@ -110,6 +110,11 @@ pub struct TunedEntry {
     pub delay_margin_s: Option<f64>,
     /// The scenario's true delay tau (s), for comparison with the margin.
     pub tau_s: f64,
+    /// The largest tau `<= tau_s` with a root on the imaginary axis (s), if any.
+    pub crossing_below_s: Option<f64>,
+    /// The smallest tau `> tau_s` with a root on the imaginary axis (s), if any: a stable loop
+    /// stays stable up to it.
+    pub crossing_above_s: Option<f64>,
     /// The GUUB conditions at the winner (RTDC only).
     pub guub: Option<GuubReport>,
     /// Metrics of the winner from the scenario's x(0) (keys of `tautline simulate --json`).
@@ -354,6 +359,8 @@ pub fn reproduce(
                     rightmost_roots: rep.rightmost_roots.clone(),
                     delay_margin_s: rep.delay_margin_s,
                     tau_s: sc.plant.delay_s,
+                    crossing_below_s: rep.crossing_below_s,
+                    crossing_above_s: rep.crossing_above_s,
                     guub: rep.guub,
                     metrics,
                     fitness_from_rest: metrics_from_rest.fitness,

@@ -149,9 +149,18 @@ pub fn run(args: Args) -> CmdResult {
         ),
         format!(
             "delay margin: {}{}",
-            describe_delay_margin(r.stable, r.delay_margin_s, r.input.delays.tau_s, 6),
-            r.crossing_frequency_rad_s
-                .map_or_else(String::new, |w| format!("; crossing at {w:.6} rad/s"))
+            describe_delay_margin(
+                r.stable,
+                r.delay_margin_s,
+                r.crossing_below_s,
+                r.crossing_above_s,
+                r.input.delays.tau_s,
+                6
+            ),
+            match (r.delay_margin_s, r.crossing_frequency_rad_s) {
+                (Some(t), Some(w)) => format!("; first crossing at tau = {t:.6} s, {w:.6} rad/s"),
+                _ => String::new(),
+            }
         ),
         "rightmost roots (re, im, |chi|/scale):".to_owned(),
     ];
