@@ -13,13 +13,13 @@ pub struct Args {
     #[arg(long)]
     out: Option<PathBuf>,
     /// Number of seeds, at least 1 (the HHO paper uses 30 runs).
-    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, default_value_t = 30, allow_negative_numbers = true, value_parser = crate::flags::parse_count)]
     seeds: u64,
     /// Dimension, at least 1 (the HHO paper uses 30).
-    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, default_value_t = 30, allow_negative_numbers = true, value_parser = crate::flags::parse_count)]
     dim: u64,
     /// Iterations, at least 1 (the HHO paper uses 500).
-    #[arg(long, default_value_t = 500, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, default_value_t = 500, allow_negative_numbers = true, value_parser = crate::flags::parse_count)]
     iterations: u64,
 }
 

@@ -1,6 +1,7 @@
 //! `cargo xtask`: project automation. `main` only parses and dispatches; one module per command.
 
 mod ci;
+mod flags;
 mod golden;
 mod hho_benchmarks;
 mod paths;

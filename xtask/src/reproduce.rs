@@ -22,11 +22,16 @@ pub struct Args {
     #[arg(long)]
     out: Option<PathBuf>,
     /// Seed of every tuning run, a whole number from 0 to 2^64 - 1 (default: each scenario's own
-    /// seed).
-    #[arg(long, allow_negative_numbers = true, value_parser = parse_seed)]
+    /// seed). Not with --check or --bless: the golden summary is made with the scenarios' seeds.
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        value_parser = parse_seed,
+        conflicts_with_all = ["check", "bless"]
+    )]
     seed: Option<u64>,
     /// Worker threads, at least 1 (default: all cores).
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, allow_negative_numbers = true, value_parser = crate::flags::parse_count)]
     threads: Option<u64>,
     /// SIMD width of the tunings' bulk evaluation: auto, scalar, avx2 or avx512 (results do not
     /// depend on it; an unavailable width is an error).

@@ -250,6 +250,13 @@ fn bad_flag_values_exit_2_naming_flag_and_value() {
             "--iterations",
             "'x'",
         ),
+        (vec!["hho-benchmarks", "--dim", "-1"], ">= 1", "'-1'"),
+        // The golden summary is made with the scenarios' own seeds.
+        (
+            vec!["reproduce", "--seed", "5", "--check"],
+            "--seed",
+            "'--check'",
+        ),
     ] {
         let output = Command::new(env!("CARGO_BIN_EXE_xtask"))
             .args(&args)

@@ -160,7 +160,8 @@ fn the_text_summary_calls_a_delay_margin_one_only_for_a_stable_loop() {
     // Stable at tau = 0.1 s with its first crossing at 0.356 s (docs/math.md chapter 4).
     let stable = text("cable-20m", "1,0.2,1,2");
     assert!(
-        stable.contains("delay margin: 0.356") && stable.contains("(true 0.100000 s)"),
+        stable.contains("delay margin: stable for tau < 0.356")
+            && stable.contains("(true 0.100000 s"),
         "{stable}"
     );
     // Unstable at the true 0.5 s: the first crossing is not a margin.

@@ -24,12 +24,14 @@ pub enum ControlError {
         got: usize,
     },
     /// A parameter that is not a number.
-    #[error("controller {controller}: parameter {index} = {text:?} is not a number")]
+    #[error("controller {controller}: parameter {index} ({name}) = {text:?} is not a number")]
     NotANumber {
         /// Controller name.
         controller: &'static str,
         /// 1-based position in the list.
         index: usize,
+        /// The parameter's name at that position (`"beyond the list"` past the last one).
+        name: &'static str,
         /// The rejected text.
         text: String,
     },

@@ -203,9 +203,11 @@ pub struct Metrics {
     pub max_abs_error_after_settling_0p01_m: Option<f64>,
     /// Largest `|e|` (m) over the second half of the horizon; null if the run did not complete.
     pub steady_state_max_abs_error_m: Option<f64>,
-    /// Largest `|e|` (m) over the simulated part (from `t = 0`).
+    /// Largest `|e|` (m) over the simulated part (from `t = 0`), including the node where the
+    /// error bound failed the run.
     pub max_abs_error_m: f64,
-    /// `|e|` (m) at the last simulated node.
+    /// `|e|` (m) at the last simulated node (for a run failed by the error bound, the node that
+    /// failed it).
     pub final_abs_error_m: f64,
     /// Largest commanded tension `T = -m u(t)` (N).
     pub peak_tension_n: f64,
@@ -301,6 +303,15 @@ impl MetricsObserver {
 impl<const NP: usize, const NC: usize> Observer<NP, NC> for MetricsObserver {
     fn observe(&mut self, v: &StepView<'_, NP, NC>) -> Flow {
         if <FitnessOnly as Observer<NP, NC>>::observe(&mut self.fit, v) == Flow::Stop {
+            // The node whose error failed the run is part of the record: the largest and the
+            // final error show the error that broke the bound, and the step count includes it
+            // (the integrals, the tensions and the settling bands stop at the node before).
+            let e = self.s.setpoint_m - v.y[0];
+            if self.fit.failed_at_s.is_some() && e.is_finite() {
+                self.last_n = v.n;
+                self.final_e = e;
+                self.max_ae = self.max_ae.max(e.abs());
+            }
             return Flow::Stop;
         }
         let e = self.s.setpoint_m - v.y[0];

@@ -227,6 +227,11 @@ impl ControllerKind {
             let v: f64 = part.parse().map_err(|_| ControlError::NotANumber {
                 controller: self.name(),
                 index: i + 1,
+                name: self
+                    .param_names()
+                    .get(i)
+                    .copied()
+                    .unwrap_or("beyond the list"),
                 text: part.to_owned(),
             })?;
             values.push(v);
@@ -330,6 +335,16 @@ mod tests {
             .parse_params("99999,0.0001,1e12,1e-300,100")
             .unwrap();
         assert_eq!(edges.short_label(), "rc(1e5, 0.0001, 1e12, 1e-300, 100)");
+        let e = ControllerKind::Rtdc.parse_params("5,1,1,abc").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "controller rtdc: parameter 4 (k) = \"abc\" is not a number"
+        );
+        let e = ControllerKind::Rc.parse_params("1,2,3,4,5,x").unwrap_err();
+        assert!(
+            e.to_string().contains("parameter 6 (beyond the list)"),
+            "{e}"
+        );
         let e = ControllerKind::Rtdc.parse_params("1,2,3").unwrap_err();
         assert!(e.to_string().contains("takes 4 parameters"), "{e}");
         assert!(e.to_string().contains("got 3"), "{e}");
@@ -349,7 +364,7 @@ mod tests {
         let e = ControllerKind::Rc.parse_params("1,2,inf,4,5").unwrap_err();
         assert!(e.to_string().contains("kd = inf"), "{e}");
         let e = ControllerKind::Rc.parse_params("1,x,3,4,5").unwrap_err();
-        assert!(e.to_string().contains("parameter 2 = \"x\""), "{e}");
+        assert!(e.to_string().contains("parameter 2 (ki) = \"x\""), "{e}");
         let e = ControllerKind::parse("pid").unwrap_err();
         assert!(e.to_string().contains("\"pid\""), "{e}");
         assert_eq!(ControllerKind::parse("RC").unwrap(), ControllerKind::Rc);

@@ -105,10 +105,25 @@ fn failed_runs_score_by_their_failure_time() {
     assert_eq!(r.diverged_at_s, Some(1.0));
     assert_eq!(r.settling_time_0p1_s, None);
     assert_eq!(r.steady_state_max_abs_error_m, None);
-    // A NaN error fails the run too (never a NaN fitness).
+    // The node that broke the bound is in the record: the largest and the final error are its
+    // 5.5 m (above e_bound = 5 m), and the steps count it.
+    assert_eq!((r.max_abs_error_m, r.final_abs_error_m), (5.5, 5.5));
+    assert_eq!(r.steps, 2);
+    // The integrals stop at the node before: ITSE over t in [0, 0.5] only.
+    assert!(
+        (r.itse - 0.25 * (0.0 + 0.5 * 9.0)).abs() < 1e-15,
+        "{}",
+        r.itse
+    );
+    // A NaN error fails the run too (never a NaN fitness), and leaves the record as it was.
     let (m, stop) = feed(&[1.0, f64::NAN], &[0.0; 2]);
     assert_eq!(stop, Some(1));
-    assert_eq!(m.finish(Outcome::Stopped { t_s: 0.5 }).fitness, 1195.0);
+    let r = m.finish(Outcome::Stopped { t_s: 0.5 });
+    assert_eq!(r.fitness, 1195.0);
+    assert_eq!(
+        (r.max_abs_error_m, r.final_abs_error_m, r.steps),
+        (1.0, 1.0, 0)
+    );
     // Numerical divergence reported by the driver.
     let (m, _) = feed(&[1.0, 2.0], &[0.0; 2]);
     let r = m.finish(Outcome::Diverged {

@@ -105,25 +105,37 @@ pub fn describe_delay_margin(
     let d = digits;
     if !stable {
         return match first_s {
-            Some(m) => {
-                format!(
-                    "none: unstable at the true {tau_s:.d$} s (first root crossing at {m:.d$} s)"
-                )
-            }
+            Some(m) => format!(
+                "none: unstable at the true {tau_s:.d$} s (a root first reaches the imaginary axis at tau = {m:.d$} s)"
+            ),
             None => format!("none: unstable at the true {tau_s:.d$} s and at every delay"),
         };
     }
+    // The extra delay the loop takes, as a share of the true delay.
+    let share = |b: f64| {
+        if tau_s > 0.0 {
+            format!(", +{:.0}%", 100.0 * (b - tau_s) / tau_s)
+        } else {
+            String::new()
+        }
+    };
     match (below_s, above_s) {
-        (None, Some(b)) => format!("{b:.d$} s (true {tau_s:.d$} s)"),
+        (None, Some(b)) => {
+            format!(
+                "stable for tau < {b:.d$} s (true {tau_s:.d$} s{})",
+                share(b)
+            )
+        }
         (None, None) => {
-            format!("no crossing found: stable for every delay (true {tau_s:.d$} s)")
+            format!("stable for every delay (no crossing found; true {tau_s:.d$} s)")
         }
         (Some(a), Some(b)) => format!(
-            "{b:.d$} s, but only in a window: stable for tau in ({a:.d$}, {b:.d$}) s (true {tau_s:.d$} s)"
+            "stable only for tau in ({a:.d$}, {b:.d$}) s (true {tau_s:.d$} s{})",
+            share(b)
         ),
-        (Some(a), None) => format!(
-            "none above: stable for every tau above {a:.d$} s, unstable just below (true {tau_s:.d$} s)"
-        ),
+        (Some(a), None) => {
+            format!("stable for every tau above {a:.d$} s, not below it (true {tau_s:.d$} s)")
+        }
     }
 }
 
@@ -198,19 +210,25 @@ mod tests {
         let f = describe_delay_margin;
         assert_eq!(
             f(true, Some(0.75), None, Some(0.75), 0.5, 4),
-            "0.7500 s (true 0.5000 s)"
+            "stable for tau < 0.7500 s (true 0.5000 s, +50%)"
         );
         assert_eq!(
-            f(true, Some(0.75), None, Some(0.75), 0.5, 2),
-            "0.75 s (true 0.50 s)"
+            f(true, Some(0.103), None, Some(0.103), 0.1, 2),
+            "stable for tau < 0.10 s (true 0.10 s, +3%)"
+        );
+        assert_eq!(
+            f(true, Some(0.75), None, Some(0.75), 0.0, 2),
+            "stable for tau < 0.75 s (true 0.00 s)"
         );
         // A crossing below the true delay: stable in a window only.
         assert_eq!(
             f(true, Some(0.149), Some(0.40), Some(0.57), 0.5, 3),
-            "0.570 s, but only in a window: stable for tau in (0.400, 0.570) s (true 0.500 s)"
+            "stable only for tau in (0.400, 0.570) s (true 0.500 s, +14%)"
         );
-        assert!(f(true, Some(0.2), Some(0.3), None, 0.5, 4).starts_with("none above"));
-        assert!(f(true, None, None, None, 0.5, 4).starts_with("no crossing found"));
+        assert!(
+            f(true, Some(0.2), Some(0.3), None, 0.5, 4).starts_with("stable for every tau above")
+        );
+        assert!(f(true, None, None, None, 0.5, 4).starts_with("stable for every delay"));
         // An unstable loop has no margin, whatever its crossings.
         for cell in [
             f(false, Some(0.0053), None, Some(0.0053), 0.1, 4),

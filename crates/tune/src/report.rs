@@ -1,6 +1,8 @@
 //! `report.md`: every result of the reproduction next to the paper's value, with a verdict.
 
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
+use tautline_control::ControllerKind;
 use tautline_stability::report::describe_delay_margin;
 
 use tautline_model::paper::PaperValues;
@@ -35,6 +37,22 @@ fn fluctuation_verdict(amp_m: Option<f64>, paper_m: f64, settles: bool) -> &'sta
              fluctuation after stabilising"
         }
         _ => "not reproduced",
+    }
+}
+
+/// The gains of tuning run `key` (`scenario.controller`) in `--params` order (the map in
+/// `summary.json` is alphabetical); the map's order for an unknown controller.
+fn ordered_params<'a>(key: &str, map: &'a BTreeMap<String, f64>) -> Vec<(&'a str, f64)> {
+    let kind = key
+        .rsplit_once('.')
+        .and_then(|(_, k)| ControllerKind::parse(k).ok());
+    match kind {
+        Some(kind) if kind.param_names().iter().all(|n| map.contains_key(*n)) => kind
+            .param_names()
+            .iter()
+            .filter_map(|n| map.get_key_value(*n).map(|(k, v)| (k.as_str(), *v)))
+            .collect(),
+        _ => map.iter().map(|(k, v)| (k.as_str(), *v)).collect(),
     }
 }
 
@@ -99,13 +117,21 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
         st.tethered_max_drag_tension_n,
         if teth_ok {
             format!(
-                "reproduced with a caveat: D* grows without bound as theta -> 0, so this is the edge of a grid starting at theta = {} rad, and it needs T = {:.0} N (limit {:.0} N, break load {:.0} N); with 0 <= T <= {:.0} N the maximum is {:.1} N",
+                "reproduced with a caveat: D* grows without bound as theta -> 0, so this is the edge of a grid starting at theta = {} rad, and it needs T = {:.0} N (limit {:.0} N, break load {:.0} N); with 0 <= T <= {:.0} N the maximum is {:.1} N{}",
                 st.theta_grid_start_rad,
                 st.tethered_max_drag_tension_n,
                 st.working_tension_max_n,
                 st.break_tension_max_n,
                 st.working_tension_max_n,
-                st.tethered_max_drag_tension_limited_n
+                st.tethered_max_drag_tension_limited_n,
+                if st.tethered_max_drag_tension_limited_cable_angle_rad <= st.theta_grid_start_rad {
+                    format!(
+                        ", again at the theta = {} rad edge (supremum {:.1} N as theta -> 0)",
+                        st.theta_grid_start_rad, st.tension_limited_supremum_n
+                    )
+                } else {
+                    String::new()
+                }
             )
         } else {
             "not reproduced (more than 0.5 % off)".to_string()
@@ -217,8 +243,7 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
         "| scenario.controller | parameters | fitness | from x(0)=0 | settle 0.1 m | settle 0.01 m | max abs e, 2nd half | peak T | slack | at limit | spectral abscissa | stable | delay margin |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for (key, e) in &s.tuning {
-        let params: Vec<String> = e
-            .best_params
+        let params: Vec<String> = ordered_params(key, &e.best_params)
             .iter()
             .map(|(k, v)| format!("{k} = {v:.4}"))
             .collect();
@@ -249,13 +274,36 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
     }
     let _ = writeln!(
         o,
-        "\nDelay margin (with `tau_max` held at its value): for a loop stable at the true delay, the \
-         smallest larger delay at which a root of the linearised loop reaches the imaginary axis \
-         (`crossing_above_s` in `summary.json`); the loop stays stable up to it. When a root also \
-         crosses below the true delay (`crossing_below_s`), the loop is stable only in the window \
-         between the two, and the cell says so. An unstable loop has no margin; its cell gives the \
-         smallest delay with a crossing (`delay_margin_s`).\n"
+        "\nDelay margin: how far the true input delay tau may grow before the linearised loop loses \
+         stability (for RTDC with its window length tau_max held). For a loop stable at the true \
+         delay the cell gives the delay at which a root first reaches the imaginary axis above it \
+         (`crossing_above_s` in `summary.json`) and the extra delay as a share of the true one; \
+         when a root also crosses below the true delay (`crossing_below_s`) the loop is stable only \
+         in the window between the two. An unstable loop has no margin; its cell gives the smallest \
+         delay at which a root reaches the axis (`delay_margin_s`). The other columns: `from \
+         x(0)=0`, the fitness of the same gains started at rest; `peak T`, the largest commanded \
+         cable tension; `slack` and `at limit`, the time the commanded tension spends at or below \
+         the cable's minimum (slack) and at or above its working maximum.\n"
     );
+    let _ = writeln!(
+        o,
+        "Each winner again (gains in full, in `--params` order):\n"
+    );
+    for (key, e) in &s.tuning {
+        if let Some((scenario, controller)) = key.rsplit_once('.') {
+            let gains: Vec<String> = ordered_params(key, &e.best_params)
+                .iter()
+                .map(|(_, v)| format!("{v}"))
+                .collect();
+            let _ = writeln!(
+                o,
+                "- `{key}`: `cargo run --release -p tautline-cli -- simulate --scenario {scenario} \
+                 --controller {controller} --params {}`",
+                gains.join(",")
+            );
+        }
+    }
+    let _ = writeln!(o);
     let unstable: Vec<&str> = s
         .tuning
         .iter()
@@ -382,7 +430,12 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
         o,
         "`hho` is the optimiser as published; `hho-code` the same with the Levy-flight scale of the \
          authors' MATLAB code (1.0 instead of the paper's 0.01; docs/math.md ch. 6); `de` and `pso` \
-         run with their defaults.\n"
+         run with their defaults. How to read a best fitness: from `J_max - K_error T_end` up to \
+         `J_max` it is a failed run, whose error left the bound `e_bound` at `t = (J_max - cost) / \
+         K_error` (with the scenario files' `J_max = 1200`, `K_error = 10 1/s` and `T_end = 10 s`, \
+         1100 is a run failed at its last node); above `J_max + 1` the best candidate violates the \
+         stability constraint; below, it is the paper's fitness of a run that stayed within the \
+         bound.\n"
     );
     let _ = writeln!(
         o,
@@ -421,6 +474,33 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn gains_are_listed_in_params_order() {
+        let map: BTreeMap<String, f64> = [
+            ("k1", 4.0),
+            ("k2", 5.0),
+            ("kd", 3.0),
+            ("ki", 2.0),
+            ("kp", 1.0),
+        ]
+        .into_iter()
+        .map(|(k, v)| (k.to_owned(), v))
+        .collect();
+        let names: Vec<&str> = ordered_params("cable-20m.rc", &map)
+            .iter()
+            .map(|p| p.0)
+            .collect();
+        assert_eq!(names, ["kp", "ki", "kd", "k1", "k2"]);
+        let values: Vec<f64> = ordered_params("cable-20m.rc", &map)
+            .iter()
+            .map(|p| p.1)
+            .collect();
+        assert_eq!(values, [1.0, 2.0, 3.0, 4.0, 5.0]);
+        // An unknown controller keeps the map's order.
+        let names: Vec<&str> = ordered_params("x.pid", &map).iter().map(|p| p.0).collect();
+        assert_eq!(names, ["k1", "k2", "kd", "ki", "kp"]);
+    }
 
     #[test]
     fn a_fluctuation_counts_only_about_a_settled_loop() {

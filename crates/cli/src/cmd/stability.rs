@@ -198,10 +198,13 @@ pub fn run(args: Args) -> CmdResult {
     }
     if let Some(f) = &feas {
         lines.push(format!(
-            "feasibility of (14)-(17) over the search box: {}; best smallest margin {:.4} at {:?}; smallest total violation {:.4}; analytic: sup(gamma - (gamma-g)^2/2) = {} <= {} -> {}",
+            "feasibility of (14)-(17) over the search box: {}; best smallest margin {:.4} at (alpha, beta, gamma, k) = ({}, {}, {}, {}); smallest total violation {:.4}; analytic: sup(gamma - (gamma-g)^2/2) = {} <= {} -> {}",
             if f.satisfiable { "SATISFIABLE" } else { "never all hold" },
             f.best_min_margin,
-            f.best_min_margin_at,
+            f.best_min_margin_at.alpha,
+            f.best_min_margin_at.beta,
+            f.best_min_margin_at.gamma,
+            f.best_min_margin_at.k,
             f.min_total_violation,
             f.analytic.sup_gamma_term,
             f.analytic.required,
