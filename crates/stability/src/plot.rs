@@ -53,11 +53,27 @@ pub fn plot_roots(path: &Path, roots: &[C64], title: &str) -> Result<(), Stabili
             BLACK.stroke_width(1),
         ))
         .map_err(|e| plot_err(path, e))?;
+    for (stable, color, label) in [
+        (true, BLUE, "root with Re s < 0 (decays)"),
+        (false, RED, "root with Re s >= 0 (does not decay)"),
+    ] {
+        chart
+            .draw_series(
+                finite
+                    .iter()
+                    .filter(|z| (z.re < 0.0) == stable)
+                    .map(|z| Cross::new((z.re, z.im), 5, color.stroke_width(2))),
+            )
+            .map_err(|e| plot_err(path, e))?
+            .label(label)
+            .legend(move |(x, y)| Cross::new((x + 10, y), 5, color.stroke_width(2)));
+    }
     chart
-        .draw_series(finite.iter().map(|z| {
-            let c = if z.re < 0.0 { BLUE } else { RED };
-            Cross::new((z.re, z.im), 5, c.stroke_width(2))
-        }))
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .border_style(BLACK)
+        .background_style(WHITE.mix(0.8))
+        .draw()
         .map_err(|e| plot_err(path, e))?;
     root.present().map_err(|e| plot_err(path, e))?;
     Ok(())
@@ -214,6 +230,24 @@ pub fn plot_stability_map(
         }
     }
     chart.draw_series(cells).map_err(|e| plot_err(path, e))?;
+    // The key: the colours, with "darker" for a larger |abscissa|.
+    for (color, label) in [
+        (
+            RGBColor(40, 40, 255),
+            "spectral abscissa < 0: decays (darker: faster)",
+        ),
+        (
+            RGBColor(255, 40, 40),
+            "spectral abscissa >= 0: grows (darker: faster)",
+        ),
+        (RGBColor(180, 180, 180), "not computed"),
+    ] {
+        chart
+            .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())
+            .map_err(|e| plot_err(path, e))?
+            .label(label)
+            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], color.filled()));
+    }
     if let Some((x, y)) = mark {
         chart
             .draw_series(std::iter::once(Cross::new(
@@ -221,8 +255,17 @@ pub fn plot_stability_map(
                 8,
                 BLACK.stroke_width(3),
             )))
-            .map_err(|e| plot_err(path, e))?;
+            .map_err(|e| plot_err(path, e))?
+            .label("the loop analysed")
+            .legend(|(x, y)| Cross::new((x + 7, y), 6, BLACK.stroke_width(3)));
     }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .border_style(BLACK)
+        .background_style(WHITE.mix(0.85))
+        .draw()
+        .map_err(|e| plot_err(path, e))?;
     root.present().map_err(|e| plot_err(path, e))?;
     Ok(())
 }

@@ -119,6 +119,7 @@ pub fn convergence_figure(
     chart
         .configure_mesh()
         .x_desc("iteration")
+        .x_label_formatter(&|v| format!("{v:.0}"))
         .y_desc("fitness (log)")
         .y_label_formatter(&|v| format!("{v}"))
         .draw()
@@ -163,6 +164,7 @@ pub fn convergence_figure(
         chart
             .configure_mesh()
             .x_desc("iteration")
+            .x_label_formatter(&|v| format!("{v:.0}"))
             .y_desc("parameter / final")
             .draw()
             .map_err(|e| werr(&svg, e))?;
