@@ -3,6 +3,7 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use tautline_control::ControllerKind;
+use tautline_control::params::significant;
 use tautline_stability::report::describe_delay_margin;
 
 use tautline_model::paper::PaperValues;
@@ -219,17 +220,20 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
             // Only `table2` is the paper's setting; `cable-20m` has no counterpart in the paper.
             let paper = if sc == "table2" {
                 format!(
-                    "the paper's Table 2 gives {:.1}",
+                    "the paper's Table 2 gives RC/RTDC {:.1}",
                     p.table2.rc[2] / p.table2.rtdc[2]
                 )
             } else {
                 "no run of the paper to compare with".to_string()
             };
+            // The factor by which the better one wins (>= 1), in the paper's RC/RTDC terms too.
+            let factor = (c.best_cost / r.best_cost).max(r.best_cost / c.best_cost);
             let _ = writeln!(
                 o,
-                "- `{sc}`: final fitness RTDC {:.4} vs RC {:.4}: {better} is better (ratio RC/RTDC {:.2}; {paper}).",
-                r.best_cost,
-                c.best_cost,
+                "- `{sc}`: final fitness RTDC {} vs RC {}: {better} is better by a factor {:.2} (RC/RTDC {:.3}; {paper}).",
+                significant(r.best_cost, 4),
+                significant(c.best_cost, 4),
+                factor,
                 c.best_cost / r.best_cost,
             );
         }
