@@ -153,7 +153,10 @@ pub fn convergence_figure(
             .unwrap_or_default();
         let mut chart = ChartBuilder::on(&bottom)
             .caption(
-                format!("{title}: best parameters / final value ({})", runs[0].0),
+                format!(
+                    "{title}: best parameters / final value ({}; clipped to [0, 3])",
+                    runs[0].0
+                ),
                 ("sans-serif", 18),
             )
             .margin(10)
@@ -180,7 +183,12 @@ pub fn convergence_figure(
                     color.stroke_width(2),
                 ))
                 .map_err(|e| werr(&svg, e))?
-                .label(format!("{name} (final {fin:.4})"))
+                .label(if fin.abs() > 1e-12 {
+                    format!("{name} (final {fin:.4})")
+                } else {
+                    // Nothing to divide by: the values themselves.
+                    format!("{name} (final 0: drawn as is)")
+                })
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
         }
         chart
