@@ -377,9 +377,9 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
     for (sc, f) in &s.guub_feasibility {
         let _ = writeln!(
             o,
-            "- `{sc}`: over the RTDC search box, the largest achievable smallest margin is {:.4e} and the smallest total violation {:.4e} ({} condition evaluations): the conditions {} be satisfied.",
-            f.best_min_margin,
-            f.min_total_violation,
+            "- `{sc}`: over the RTDC search box, the largest achievable smallest margin is {} and the smallest total violation {} ({} condition evaluations): the conditions {} be satisfied.",
+            significant(f.best_min_margin, 5),
+            significant(f.min_total_violation, 5),
             f.evaluations,
             if f.satisfiable {
                 "**can**"
@@ -397,9 +397,9 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
                 .collect();
             let _ = writeln!(
                 o,
-                "- winner of `{key}`: {}; penalty {:.4e}.",
+                "- winner of `{key}`: {}; penalty {}.",
                 held.join(", "),
-                g.penalty
+                significant(g.penalty, 5)
             );
         }
     }
