@@ -291,8 +291,9 @@ impl ControllerSpec {
 
 /// `v` to `digits` significant digits, trailing zeros dropped, for labels and reports: plain
 /// notation for `1e-4 <= |v| < 1e4`, scientific outside (`1.235e-7`, `1.235e9`); zero, NaN and
-/// infinities as `{}` prints them.
-pub fn significant(v: f64, digits: i32) -> String {
+/// infinities as `{}` prints them. `digits` is taken in `1..=17`.
+pub fn significant(v: f64, digits: usize) -> String {
+    let digits = digits.clamp(1, 17) as i32;
     if v == 0.0 || !v.is_finite() {
         return format!("{v}");
     }

@@ -52,11 +52,11 @@ pub struct StabilityReport {
     pub delay_margin_s: Option<f64>,
     /// Frequency of that crossing (rad/s).
     pub crossing_frequency_rad_s: Option<f64>,
-    /// The largest `tau <= ` the loop's true tau (tau_max held) with a root on the imaginary axis
-    /// (s), if any ([`crate::dde::LinearDde::crossings_around`]).
+    /// The largest delay at or below the loop's true tau (tau_max held) with a root on the
+    /// imaginary axis (s), if any ([`crate::dde::LinearDde::crossings_around`]).
     pub crossing_below_s: Option<f64>,
-    /// The smallest `tau >` the loop's true tau with a root on the imaginary axis (s), if any:
-    /// for a stable loop, the delay up to which it stays stable.
+    /// The smallest delay above the loop's true tau with a root on the imaginary axis (s), if
+    /// any: for a stable loop, the delay up to which it stays stable.
     pub crossing_above_s: Option<f64>,
     /// Theorem 1 for RTDC (None for RC, or when no settings were given).
     pub guub: Option<GuubReport>,
