@@ -26,7 +26,7 @@ pub struct Args {
     #[arg(
         long,
         allow_negative_numbers = true,
-        value_parser = parse_seed,
+        value_parser = crate::flags::parse_seed,
         conflicts_with_all = ["check", "bless"]
     )]
     seed: Option<u64>,
@@ -35,7 +35,7 @@ pub struct Args {
     threads: Option<u64>,
     /// SIMD width of the tunings' bulk evaluation: auto, scalar, avx2 or avx512 (results do not
     /// depend on it; an unavailable width is an error).
-    #[arg(long, default_value = "auto", value_parser = parse_lanes)]
+    #[arg(long, default_value = "auto", value_parser = crate::flags::parse_lanes)]
     lanes: LaneWidth,
     /// Compare the results with fixtures/golden/ (tolerances in docs/math.md); fail on a mismatch.
     #[arg(long, conflicts_with = "bless")]
@@ -43,24 +43,6 @@ pub struct Args {
     /// Write the results as the new golden summary in fixtures/golden/.
     #[arg(long)]
     bless: bool,
-}
-
-/// `--seed`: a whole number from 0 to `u64::MAX`, with a message that says so (clap's own names
-/// only the parse error, "invalid digit found in string", for `-1`).
-fn parse_seed(text: &str) -> Result<u64, String> {
-    text.trim().parse::<u64>().map_err(|e| {
-        format!(
-            "{e}: a seed is a whole number from 0 to {} (no sign)",
-            u64::MAX
-        )
-    })
-}
-
-/// `--lanes`: a known width that this CPU has.
-fn parse_lanes(text: &str) -> Result<LaneWidth, String> {
-    LaneWidth::parse(text)
-        .and_then(|w| w.resolved().map(|_| w))
-        .map_err(|e| e.to_string())
 }
 
 /// Runs the reproduction.
@@ -196,19 +178,4 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::parse_seed;
-
-    #[test]
-    fn seeds_are_whole_numbers_without_a_sign() {
-        assert_eq!(parse_seed("0"), Ok(0));
-        assert_eq!(parse_seed("18446744073709551615"), Ok(u64::MAX));
-        for bad in ["-1", "1.5", "abc", "18446744073709551616"] {
-            let msg = parse_seed(bad).unwrap_err();
-            assert!(msg.contains("whole number from 0 to"), "{bad}: {msg}");
-        }
-    }
 }

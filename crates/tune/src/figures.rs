@@ -20,8 +20,8 @@ fn werr(path: &Path, e: impl std::fmt::Display) -> TuneError {
 /// inside the range; only the powers of ten when those are more than 12 and at least two of them
 /// fall inside (thinned to at most 12); every `m` from 1 to 9 when 1, 2, 5 give fewer than 3.
 /// The caller's range spans at least a factor of 4 (half the smallest value to twice the
-/// largest), which always holds two or more ticks; a narrower one may hold none. Each tick is parsed from its decimal text, so it prints as written (`0.3`,
-/// not `0.30000000000000004`).
+/// largest), which always holds two or more ticks; a narrower one may hold none. Each tick is
+/// parsed from its decimal text, so it prints as written (`0.3`, not `0.30000000000000004`).
 fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
     if !(lo > 0.0 && hi > lo && hi.is_finite()) {
         return Vec::new();
