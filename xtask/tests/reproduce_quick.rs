@@ -140,6 +140,22 @@ fn quick_reproduction_writes_everything() {
     }
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains("Section 2") && report.contains("Table 2") && report.contains("GUUB"));
+    // Every table lists the paper's scenario first, RTDC before RC (the order of the runs), not
+    // the keys' alphabetical order.
+    let first_rows: Vec<usize> = ["table2.rtdc", "table2.rc", "cable-20m.rtdc", "cable-20m.rc"]
+        .iter()
+        .map(|k| {
+            report
+                .find(&format!("| {k} |"))
+                .unwrap_or_else(|| panic!("no row {k}"))
+        })
+        .collect();
+    assert!(first_rows.windows(2).all(|w| w[0] < w[1]), "{first_rows:?}");
+    let feasibility: Vec<usize> = ["- `table2`", "- `cable-20m`"]
+        .iter()
+        .map(|k| report.find(k).unwrap_or_else(|| panic!("no line {k}")))
+        .collect();
+    assert!(feasibility[0] < feasibility[1], "{feasibility:?}");
     // The tuned loops' table: each row's delay-margin cell agrees with its stability verdict (an
     // unstable loop has no margin), and summary.json has the crossings the cell is made from.
     for key in ["table2.rtdc", "table2.rc", "cable-20m.rtdc", "cable-20m.rc"] {

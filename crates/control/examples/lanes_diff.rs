@@ -7,6 +7,10 @@ use tautline_control::{ControllerKind, EvalOptions, Evaluator, LaneWidth};
 const USAGE: &str = "usage: lanes_diff [SCENARIO] [rtdc|rc] [CANDIDATES] [auto|scalar|avx2|avx512]";
 
 fn main() {
+    if std::env::args().skip(1).any(|a| a == "--help" || a == "-h") {
+        println!("{USAGE}");
+        return;
+    }
     match run() {
         Ok(0) => {}
         Ok(_) => std::process::exit(1),

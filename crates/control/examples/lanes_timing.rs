@@ -14,6 +14,10 @@ const USAGE: &str =
     "usage: lanes_timing [CANDIDATES] [auto|scalar|avx2|avx512|all] [box SCENARIO rtdc|rc]";
 
 fn main() {
+    if std::env::args().skip(1).any(|a| a == "--help" || a == "-h") {
+        println!("{USAGE}");
+        return;
+    }
     if let Err(e) = run() {
         eprintln!("error: {e}\n{USAGE}");
         std::process::exit(2);

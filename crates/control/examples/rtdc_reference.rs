@@ -21,6 +21,10 @@ use tautline_model::drag::DragForm;
 const USAGE: &str = "usage: rtdc_reference [SETUP_FILE] [RUNS]";
 
 fn main() {
+    if std::env::args().skip(1).any(|a| a == "--help" || a == "-h") {
+        println!("{USAGE}");
+        return;
+    }
     if let Err(e) = run() {
         eprintln!("error: {e}\n{USAGE}");
         std::process::exit(2);

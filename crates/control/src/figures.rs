@@ -34,6 +34,67 @@ fn thin<T: Copy>(v: &[T]) -> impl Iterator<Item = T> + '_ {
     v.iter().step_by(stride).copied().chain(v.last().copied())
 }
 
+/// The legend corner that hides the fewest drawn points: of the upper right (the default), upper
+/// left, lower right, lower left and middle right, the first whose box, `rows` legend rows high and
+/// 45% of the plot wide (the labels are long), covers the fewest points of `curves` (in plot
+/// coordinates over the ranges `x` and `y`).
+fn legend_corner<'a>(
+    curves: impl Iterator<Item = &'a [(f64, f64)]> + Clone,
+    x: (f64, f64),
+    y: (f64, f64),
+    rows: usize,
+) -> SeriesLabelPosition {
+    // About 18 px a row plus the border, of about 460 px of plot height.
+    let tall = (0.03 + 0.04 * rows as f64).min(0.5);
+    let wide = 0.45;
+    let boxes = [
+        (
+            SeriesLabelPosition::UpperRight,
+            (1.0 - wide, 1.0),
+            (1.0 - tall, 1.0),
+        ),
+        (
+            SeriesLabelPosition::UpperLeft,
+            (0.0, wide),
+            (1.0 - tall, 1.0),
+        ),
+        (
+            SeriesLabelPosition::LowerRight,
+            (1.0 - wide, 1.0),
+            (0.0, tall),
+        ),
+        (SeriesLabelPosition::LowerLeft, (0.0, wide), (0.0, tall)),
+        (
+            SeriesLabelPosition::MiddleRight,
+            (1.0 - wide, 1.0),
+            (0.5 - tall / 2.0, 0.5 + tall / 2.0),
+        ),
+    ];
+    let frac = |v: f64, (lo, hi): (f64, f64)| (v - lo) / (hi - lo);
+    let mut best = (usize::MAX, SeriesLabelPosition::UpperRight);
+    for (pos, bx, by) in boxes {
+        let covered = curves
+            .clone()
+            .flat_map(|c| c.iter())
+            .filter(|&&(px, py)| {
+                let (fx, fy) = (frac(px, x), frac(py, y));
+                (bx.0..=bx.1).contains(&fx) && (by.0..=by.1).contains(&fy)
+            })
+            .count();
+        if covered < best.0 {
+            best = (covered, pos);
+        }
+    }
+    best.1
+}
+
+/// A horizontal line across `[0, horizon]` at `level`, as points for [`legend_corner`].
+fn level_points(level: f64, horizon: f64) -> Vec<(f64, f64)> {
+    (0..=200)
+        .map(|k| (horizon * k as f64 / 200.0, level))
+        .collect()
+}
+
 /// Writes `trajectory.csv`, `figure7.svg`, `figure8.svg` and `figure9.svg` into `dir` (created if
 /// missing) and returns the paths written.
 pub fn write_all(
@@ -133,9 +194,15 @@ fn figure7(dir: &Path, ev: &Evaluator) -> Result<PathBuf, FigureError> {
                 .label(name.as_str())
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
         }
+        let corner = legend_corner(
+            curves.iter().map(|c| c.1.as_slice()),
+            (0.0, sc.time.horizon_s),
+            (ylo, yhi),
+            curves.len(),
+        );
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
+            .position(corner)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .draw()
@@ -182,9 +249,13 @@ fn figure8(dir: &Path, ev: &Evaluator, runs: &[Trajectory]) -> Result<PathBuf, F
                 ))
                 .map_err(&e)?;
         }
+        let mut drawn: Vec<Vec<(f64, f64)>> = [0.1, -0.1]
+            .map(|band| level_points(band, sc.time.horizon_s))
+            .into();
         for (i, r) in runs.iter().enumerate() {
             let color = Palette99::pick(i).to_rgba();
             let pts: Vec<(f64, f64)> = thin(&r.points).map(|p| (p.t_s, xd - p.x_m)).collect();
+            drawn.push(pts.clone());
             chart
                 .draw_series(LineSeries::new(pts, color.stroke_width(2)))
                 .map_err(&e)?
@@ -195,9 +266,15 @@ fn figure8(dir: &Path, ev: &Evaluator, runs: &[Trajectory]) -> Result<PathBuf, F
                 ))
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
         }
+        let corner = legend_corner(
+            drawn.iter().map(Vec::as_slice),
+            (0.0, sc.time.horizon_s),
+            (ylo, yhi),
+            runs.len(),
+        );
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
+            .position(corner)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .draw()
@@ -238,6 +315,10 @@ fn figure9(dir: &Path, ev: &Evaluator, runs: &[Trajectory]) -> Result<PathBuf, F
             .y_desc("T (N)")
             .draw()
             .map_err(&e)?;
+        let mut drawn = vec![
+            level_points(tmin, sc.time.horizon_s),
+            level_points(tmax, sc.time.horizon_s),
+        ];
         for (lvl, name) in [(tmin, "minimum (slack)"), (tmax, "working maximum")] {
             chart
                 .draw_series(LineSeries::new(
@@ -256,6 +337,8 @@ fn figure9(dir: &Path, ev: &Evaluator, runs: &[Trajectory]) -> Result<PathBuf, F
             let app: Vec<(f64, f64)> = thin(&r.points)
                 .map(|p| (p.t_s, -m * p.u_applied_m_s2))
                 .collect();
+            drawn.push(cmd.clone());
+            drawn.push(app.clone());
             chart
                 .draw_series(LineSeries::new(cmd, color.stroke_width(2)))
                 .map_err(&e)?
@@ -268,9 +351,15 @@ fn figure9(dir: &Path, ev: &Evaluator, runs: &[Trajectory]) -> Result<PathBuf, F
                 .label(format!("{}: applied T(t - tau)", r.spec.kind().name()))
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], faint));
         }
+        let corner = legend_corner(
+            drawn.iter().map(Vec::as_slice),
+            (0.0, sc.time.horizon_s),
+            (ylo, yhi),
+            2 + 2 * runs.len(),
+        );
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
+            .position(corner)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .draw()
@@ -278,4 +367,42 @@ fn figure9(dir: &Path, ev: &Evaluator, runs: &[Trajectory]) -> Result<PathBuf, F
         root.present().map_err(&e)?;
     }
     Ok(path.clone())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_legend_goes_where_no_curve_is() {
+        let x = (0.0, 10.0);
+        let y = (-1.0, 1.0);
+        // A curve along the top edge: the upper corners are covered, the lower right is free.
+        let top: Vec<(f64, f64)> = (0..=100).map(|k| (0.1 * k as f64, 0.95)).collect();
+        let corner = legend_corner([top.as_slice()].into_iter(), x, y, 2);
+        assert!(
+            matches!(corner, SeriesLabelPosition::LowerRight),
+            "{corner:?}"
+        );
+        // Curves along the top and the bottom: the middle right is the free one.
+        let bottom: Vec<(f64, f64)> = (0..=100).map(|k| (0.1 * k as f64, -0.95)).collect();
+        let corner = legend_corner([top.as_slice(), bottom.as_slice()].into_iter(), x, y, 2);
+        assert!(
+            matches!(corner, SeriesLabelPosition::MiddleRight),
+            "{corner:?}"
+        );
+        // Nothing drawn: the default corner.
+        let corner = legend_corner(core::iter::empty::<&[(f64, f64)]>(), x, y, 2);
+        assert!(
+            matches!(corner, SeriesLabelPosition::UpperRight),
+            "{corner:?}"
+        );
+        // A curve only in the upper right corner: the upper left is next in line.
+        let corner_only: Vec<(f64, f64)> = (0..=10).map(|k| (9.0 + 0.1 * k as f64, 0.9)).collect();
+        let corner = legend_corner([corner_only.as_slice()].into_iter(), x, y, 2);
+        assert!(
+            matches!(corner, SeriesLabelPosition::UpperLeft),
+            "{corner:?}"
+        );
+    }
 }

@@ -254,7 +254,6 @@ impl DelayLine {
     #[inline(always)]
     pub(crate) fn weighted(&self, j: usize, w: &[f64; 4]) -> f64 {
         let mask = self.mask;
-        // Slices of exactly mask + 1 elements: `i & mask` is provably in bounds, no checks per read.
         // A slice of exactly mask + 1 nodes: `i & mask` is provably in bounds, no checks per read.
         let nodes = &self.nodes[..=mask];
         let [ua, dua] = nodes[j & mask];

@@ -38,6 +38,10 @@ fn run<S: Solver>(obj: &dyn Objective, solver: S, evals: Option<u64>) -> Result<
 }
 
 fn main() {
+    if std::env::args().skip(1).any(|a| a == "--help" || a == "-h") {
+        println!("{USAGE}");
+        return;
+    }
     if let Err(e) = tune() {
         eprintln!("error: {e}\n{USAGE}");
         std::process::exit(2);

@@ -57,6 +57,23 @@ fn ordered_params<'a>(key: &str, map: &'a BTreeMap<String, f64>) -> Vec<(&'a str
     }
 }
 
+/// The entries of a map keyed `"<scenario>.<controller>"` (or `"<scenario>"`) in the order the
+/// runs were made (`timing.runs`: the paper's scenario and controller first), then any key no run
+/// names in key order. The maps themselves stay sorted, which keeps `summary.json` stable.
+fn in_run_order<'a, T>(s: &Summary, map: &'a BTreeMap<String, T>) -> Vec<(&'a String, &'a T)> {
+    let rank = |key: &str| {
+        s.timing.runs.iter().position(|r| {
+            r.label
+                .strip_prefix(key)
+                .is_some_and(|rest| rest.starts_with('.'))
+        })
+    };
+    let mut entries: Vec<(&String, &T)> = map.iter().collect();
+    // Stable: keys with the same rank (none) keep their sorted order.
+    entries.sort_by_key(|(k, _)| rank(k).unwrap_or(usize::MAX));
+    entries
+}
+
 /// Renders the report.
 pub fn render(s: &Summary, p: &PaperValues) -> String {
     let mut o = String::new();
@@ -180,7 +197,7 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
         o,
         "| scenario.controller | iteration | paper | ours | verdict |\n|---|---|---|---|---|"
     );
-    for (key, e) in &s.tuning {
+    for (key, e) in in_run_order(s, &s.tuning) {
         let ctrl = key.rsplit('.').next().unwrap_or("");
         for it in [1usize, 50, 100] {
             let ours = e.fitness_at_iteration.get(&it.to_string()).copied();
@@ -246,7 +263,7 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
         o,
         "| scenario.controller | parameters | fitness | from x(0)=0 | settle 0.1 m | settle 0.01 m | max abs e, 2nd half | peak T | slack | at limit | spectral abscissa | stable | delay margin |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
-    for (key, e) in &s.tuning {
+    for (key, e) in in_run_order(s, &s.tuning) {
         let params: Vec<String> = ordered_params(key, &e.best_params)
             .iter()
             .map(|(k, v)| format!("{k} = {v:.4}"))
@@ -293,7 +310,7 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
         o,
         "Each winner again (gains in full, in `--params` order):\n"
     );
-    for (key, e) in &s.tuning {
+    for (key, e) in in_run_order(s, &s.tuning) {
         if let Some((scenario, controller)) = key.rsplit_once('.') {
             let gains: Vec<String> = ordered_params(key, &e.best_params)
                 .iter()
@@ -374,7 +391,7 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
 
     // GUUB.
     let _ = writeln!(o, "## Theorem 1: the GUUB conditions (14)-(17)\n");
-    for (sc, f) in &s.guub_feasibility {
+    for (sc, f) in in_run_order(s, &s.guub_feasibility) {
         let _ = writeln!(
             o,
             "- `{sc}`: over the RTDC search box, the largest achievable smallest margin is {} and the smallest total violation {} ({} condition evaluations): the conditions {} be satisfied.",
@@ -388,7 +405,7 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
             }
         );
     }
-    for (key, e) in &s.tuning {
+    for (key, e) in in_run_order(s, &s.tuning) {
         if let Some(g) = &e.guub {
             let held: Vec<String> = g
                 .margins
@@ -445,7 +462,7 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
         o,
         "| scenario.controller | optimiser | best fitness | evaluations | wall s |\n|---|---|---|---|---|"
     );
-    for (key, list) in &s.optimizers {
+    for (key, list) in in_run_order(s, &s.optimizers) {
         for c in list {
             let _ = writeln!(
                 o,
