@@ -3,11 +3,24 @@
 
 use tautline_control::LaneWidth;
 
-/// A count that must be at least 1 (`--threads`, `--seeds`, `--dim`, `--iterations`).
+/// A count that must be at least 1 (`--seeds`, `--dim`, `--iterations`).
 pub fn parse_count(text: &str) -> Result<u64, String> {
     match text.trim().parse::<u64>() {
         Ok(n) if n >= 1 => Ok(n),
         _ => Err("must be a whole number >= 1".to_owned()),
+    }
+}
+
+/// The most worker threads `--threads` accepts: far more than any machine these runs are for has
+/// cores, and few enough that the operating system can start them (a huge count made the thread
+/// start-up abort the process instead of giving an error).
+pub const MAX_THREADS: u64 = 1024;
+
+/// `--threads`: a whole number from 1 to [`MAX_THREADS`].
+pub fn parse_threads(text: &str) -> Result<u64, String> {
+    match text.trim().parse::<u64>() {
+        Ok(n) if (1..=MAX_THREADS).contains(&n) => Ok(n),
+        _ => Err(format!("must be a whole number from 1 to {MAX_THREADS}")),
     }
 }
 
@@ -31,7 +44,7 @@ pub fn parse_lanes(text: &str) -> Result<LaneWidth, String> {
 
 #[cfg(test)]
 mod tests {
-    use super::{parse_count, parse_seed};
+    use super::{MAX_THREADS, parse_count, parse_seed, parse_threads};
 
     #[test]
     fn counts_are_whole_numbers_from_one() {
@@ -41,6 +54,19 @@ mod tests {
             assert_eq!(
                 parse_count(bad),
                 Err("must be a whole number >= 1".to_owned()),
+                "{bad:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn threads_are_bounded() {
+        assert_eq!(parse_threads("1"), Ok(1));
+        assert_eq!(parse_threads("1024"), Ok(MAX_THREADS));
+        for bad in ["0", "1025", "99999999999", "-2", "two"] {
+            assert_eq!(
+                parse_threads(bad),
+                Err("must be a whole number from 1 to 1024".to_owned()),
                 "{bad:?}"
             );
         }

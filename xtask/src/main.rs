@@ -28,10 +28,22 @@ enum Command {
     Reproduce(reproduce::Args),
 }
 
-fn main() -> anyhow::Result<()> {
-    match Cli::parse().command {
+fn main() -> std::process::ExitCode {
+    let result = match Cli::parse().command {
         Command::Ci => ci::run(),
         Command::HhoBenchmarks(args) => hho_benchmarks::run(args),
         Command::Reproduce(args) => reproduce::run(args),
+    };
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            // The message and its causes on one line each; no backtrace (even with
+            // RUST_BACKTRACE set): these are errors of input or environment, not of the program.
+            eprintln!("error: {e}");
+            for cause in e.chain().skip(1) {
+                eprintln!("  caused by: {cause}");
+            }
+            std::process::ExitCode::FAILURE
+        }
     }
 }

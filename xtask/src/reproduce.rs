@@ -30,8 +30,8 @@ pub struct Args {
         conflicts_with_all = ["check", "bless"]
     )]
     seed: Option<u64>,
-    /// Worker threads, at least 1 (default: all cores).
-    #[arg(long, allow_negative_numbers = true, value_parser = crate::flags::parse_count)]
+    /// Worker threads, from 1 to 1024 (default: all cores).
+    #[arg(long, allow_negative_numbers = true, value_parser = crate::flags::parse_threads)]
     threads: Option<u64>,
     /// SIMD width of the tunings' bulk evaluation: auto, scalar, avx2 or avx512 (results do not
     /// depend on it; an unavailable width is an error).
@@ -43,6 +43,43 @@ pub struct Args {
     /// Write the results as the new golden summary in fixtures/golden/.
     #[arg(long)]
     bless: bool,
+}
+
+/// Refuses an `--out` that the final move would destroy: a file, a path without a final name
+/// (`.`, `..`, `/`), or a non-empty folder that is not an earlier output (no `summary.json` and
+/// `report.md` in it).
+fn check_out(out: &Path) -> anyhow::Result<()> {
+    let named = out
+        .file_name()
+        .and_then(|n| n.to_str())
+        .is_some_and(|n| n != "." && n != "..");
+    if !named {
+        bail!(
+            "--out {}: name a folder to create (for example out/reproduce), not the current, parent or root folder",
+            out.display()
+        );
+    }
+    let Ok(meta) = std::fs::symlink_metadata(out) else {
+        return Ok(());
+    };
+    if !meta.is_dir() {
+        bail!(
+            "--out {}: a file (or link) of that name exists, and the output folder would replace it; choose another path",
+            out.display()
+        );
+    }
+    let earlier_output = out.join("summary.json").is_file() && out.join("report.md").is_file();
+    let empty = std::fs::read_dir(out)
+        .with_context(|| format!("--out {}: reading the folder", out.display()))?
+        .next()
+        .is_none();
+    if !(earlier_output || empty) {
+        bail!(
+            "--out {}: the folder exists and is not an earlier reproduction (no summary.json and report.md in it); its contents would be replaced, so choose a new or empty folder",
+            out.display()
+        );
+    }
+    Ok(())
 }
 
 /// Runs the reproduction.
@@ -64,6 +101,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| crate::paths::default_out("reproduce"));
+    // Before any work: the output replaces `out` at the end, so `out` must be new, empty or an
+    // earlier output (never a file or a folder of the user's).
+    check_out(&out)?;
     let parent = out
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
@@ -83,6 +123,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     }
     let staging = parent.join(format!("{prefix}{}", std::process::id()));
+    std::fs::create_dir(&staging).with_context(|| {
+        format!(
+            "--out {}: cannot create the staging folder {} beside it",
+            out.display(),
+            staging.display()
+        )
+    })?;
 
     let bar = ProgressBar::new(0);
     if std::io::stderr().is_terminal() {

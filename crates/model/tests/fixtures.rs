@@ -108,7 +108,7 @@ fn unknown_scenario_name_is_reported() {
     // The message lists the scenarios that exist, and shows the fixtures folder without the
     // build tree's `crates/model/../..`.
     assert!(msg.contains("table2") && msg.contains("cable-20m"), "{msg}");
-    assert!(!msg.contains("/../"), "{msg}");
+    assert!(!msg.contains("model/../.."), "{msg}");
 }
 
 fn table1_with(replace: &str, with: &str) -> String {

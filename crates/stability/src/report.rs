@@ -104,10 +104,25 @@ pub fn describe_delay_margin(
 ) -> String {
     let d = digits;
     if !stable {
-        return match first_s {
-            Some(m) => format!(
-                "none: unstable at the true {tau_s:.d$} s (a root first reaches the imaginary axis at tau = {m:.d$} s)"
+        // The nearest crossings bound the interval of delays on which the loop stays unstable;
+        // the smallest crossing at any delay is added when it is not one of them.
+        let near = match (below_s, above_s) {
+            (Some(a), Some(b)) => format!(
+                "; the nearest delays with a root on the imaginary axis are {a:.d$} s below and {b:.d$} s above, so it is unstable for every tau in between"
             ),
+            (Some(a), None) => format!(
+                "; the nearest delay with a root on the imaginary axis is {a:.d$} s below, none above, so it is unstable for every tau above {a:.d$} s"
+            ),
+            (None, Some(b)) => format!(
+                "; no root crosses the imaginary axis below it, so it is unstable for every tau from 0 up to {b:.d$} s, where a root next reaches the axis"
+            ),
+            (None, None) => String::new(),
+        };
+        return match first_s {
+            Some(m) if below_s != Some(m) && above_s != Some(m) => format!(
+                "none: unstable at the true {tau_s:.d$} s{near} (the smallest delay with a root on the axis is {m:.d$} s)"
+            ),
+            Some(_) => format!("none: unstable at the true {tau_s:.d$} s{near}"),
             None => format!("none: unstable at the true {tau_s:.d$} s and at every delay"),
         };
     }
@@ -241,6 +256,19 @@ mod tests {
                 "{cell}"
             );
         }
-        assert!(f(false, Some(1.94), None, Some(1.94), 0.1, 4).contains("1.9400 s"));
+        // Unstable from 0 up to the next crossing.
+        assert_eq!(
+            f(false, Some(1.94), None, Some(1.94), 0.1, 4),
+            "none: unstable at the true 0.1000 s; no root crosses the imaginary axis below it, so it is unstable for every tau from 0 up to 1.9400 s, where a root next reaches the axis"
+        );
+        // Between two crossings, with a smaller one further down (table2.rc's shape).
+        assert_eq!(
+            f(false, Some(0.0106), Some(0.463), Some(3.04), 0.5, 4),
+            "none: unstable at the true 0.5000 s; the nearest delays with a root on the imaginary axis are 0.4630 s below and 3.0400 s above, so it is unstable for every tau in between (the smallest delay with a root on the axis is 0.0106 s)"
+        );
+        assert!(
+            f(false, Some(0.05), Some(0.05), None, 0.1, 4)
+                .ends_with("none above, so it is unstable for every tau above 0.0500 s")
+        );
     }
 }

@@ -7,6 +7,7 @@ use tautline_control::params::significant;
 use tautline_stability::report::describe_delay_margin;
 
 use tautline_model::paper::PaperValues;
+use tautline_model::scenario::ScenarioParams;
 
 use crate::reproduce::Summary;
 
@@ -22,6 +23,45 @@ fn opt(v: Option<f64>, digits: usize, unit: &str) -> String {
 }
 
 /// Same order of magnitude: within a factor of 3.
+/// A fitness or cost for the tables: 4 significant digits below 1 (so 1.07e-4 does not print as
+/// 0.0001), 2 decimals from 1 up (failed-run and violation costs, whose decimals are the failure
+/// time in units of 0.1 s and the violation).
+fn fit(v: f64) -> String {
+    if v.abs() >= 1.0 {
+        format!("{v:.2}")
+    } else {
+        significant(v, 4)
+    }
+}
+
+/// What kind of cost a tuning's best is, with the scenario's fitness constants.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum CostKind {
+    /// A run that stayed within the error bound: the paper's fitness (plus any GUUB penalty).
+    Bounded,
+    /// A run whose error left the bound (`J_max - K_error t_error`).
+    Failed,
+    /// A bounded run that breaks the stability constraint (`J_max + 1 + violation`).
+    Violating,
+}
+
+fn cost_kind(cost: f64, sc: Option<&ScenarioParams>) -> CostKind {
+    let (j_max, failed_from) = match sc {
+        Some(sc) => (
+            sc.fitness.j_max,
+            sc.fitness.j_max - sc.fitness.k_error * sc.time.horizon_s,
+        ),
+        None => return CostKind::Bounded,
+    };
+    if cost > j_max {
+        CostKind::Violating
+    } else if cost >= failed_from {
+        CostKind::Failed
+    } else {
+        CostKind::Bounded
+    }
+}
+
 fn same_order(a: f64, b: f64) -> bool {
     a > 0.0 && b > 0.0 && (a / b).max(b / a) <= 3.0
 }
@@ -74,25 +114,32 @@ fn in_run_order<'a, T>(s: &Summary, map: &'a BTreeMap<String, T>) -> Vec<(&'a St
     entries
 }
 
-/// Renders the report.
-pub fn render(s: &Summary, p: &PaperValues) -> String {
+/// Renders the report; `scenarios` are the scenario files the runs used (for the fitness
+/// constants, the initial state and the horizon the text quotes).
+pub fn render(s: &Summary, p: &PaperValues, scenarios: &[&ScenarioParams]) -> String {
+    let scenario = |name: &str| scenarios.iter().copied().find(|sc| sc.name == name);
     let mut o = String::new();
     let _ = writeln!(o, "# tautline reproduction report\n");
     let _ = writeln!(o, "Paper: {}.\n", s.paper);
     let _ = writeln!(
         o,
-        "Run: {} scale, {} threads, {} lanes, {:.1} s wall time. Every number below is in `summary.json`; \
+        "Run: {} scale, {} thread{}, {} lanes, {:.1} s wall time. Every number below is in `summary.json`; \
          every figure is under `figures/` with its data under `data/`; the scenarios and seeds used \
-         are under `inputs/`. Regenerate with `cargo xtask reproduce{}`.\n",
+         are under `inputs/`. Regenerate with `cargo xtask reproduce{}{}` (the thread count and \
+         the lanes do not change the results).\n",
         if s.config.quick {
             "quick (smoke-test)"
         } else {
             "paper"
         },
         s.timing.threads,
+        if s.timing.threads == 1 { "" } else { "s" },
         s.timing.lanes,
         s.timing.total_wall_s,
-        if s.config.quick { " --quick" } else { "" }
+        if s.config.quick { " --quick" } else { "" },
+        s.config
+            .seed
+            .map_or(String::new(), |seed| format!(" --seed {seed}"))
     );
     if s.config.quick {
         let _ = writeln!(
@@ -187,9 +234,45 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
     let _ = writeln!(o, "## Section 4: tuning (Table 2, Figures 5-6)\n");
     let _ = writeln!(
         o,
-        "HHO, population x iterations as in each scenario file; iteration k is the best cost after \
-         k iterations (0 = initial population). The cost is the paper's fitness, except for a candidate that \
-         violates the stability constraint, which costs J_max + 1 + its violation. Scenario `table2` is the paper's procedure as printed \
+        "The fitness (Section 4's fitness function) of one simulated run is `J_max - K_error t_error` \
+         if the position error `e = x_d - x` leaves `|e| <= e_bound` at a grid node (the run stops at \
+         that time `t_error`), and otherwise the sum over the grid nodes `t_i` of `K_e t_i e_i^2`: a \
+         number without units, `K_e / step` times the rectangle rule for the time-weighted squared \
+         error `integral of t e^2 dt` (m^2 s^2). The constants, from the scenario files:\n"
+    );
+    let _ = writeln!(
+        o,
+        "| scenario | K_e | K_e / step | J_max | K_error | e_bound | x(0) | x_d | horizon T_end | step | a failed run costs |\n|---|---|---|---|---|---|---|---|---|---|---|"
+    );
+    let g = |v: f64| significant(v, 6);
+    for sc in scenarios {
+        let f = &sc.fitness;
+        let _ = writeln!(
+            o,
+            "| {} | {} | {} 1/s | {} | {} 1/s | {} m | {} m | {} m | {} s | {} s | {} to {} |",
+            sc.name,
+            g(f.k_e),
+            g(f.k_e / sc.time.step_s),
+            g(f.j_max),
+            g(f.k_error),
+            g(f.e_bound_m),
+            g(sc.initial.x0_m),
+            g(sc.initial.setpoint_m),
+            g(sc.time.horizon_s),
+            g(sc.time.step_s),
+            g(f.j_max - f.k_error * sc.time.horizon_s),
+            g(f.j_max),
+        );
+    }
+    let _ = writeln!(
+        o,
+        "\nSo a failed run costs between `J_max - K_error T_end` (a run that fails at its last node) \
+         and `J_max`, and a bounded one far less. HHO runs with population x \
+         iterations as in each scenario file; iteration k is the best cost after k iterations (0 = \
+         initial population). The cost is the fitness, except for a run that stays within the bound but \
+         breaks the stability constraint: it costs `J_max + 1 +` its violation (so it ranks after every \
+         failed run); a failed run keeps its fitness whether or not it breaks the constraint (it \
+         already ranks after every bounded run). Scenario `table2` is the paper's procedure as printed \
          (no stability constraint); `cable-20m` adds the constraint that the nominal linearised loop be \
          exponentially stable.\n"
     );
@@ -219,7 +302,7 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
                 o,
                 "| {key} | {it} | {} | {} | {verdict} |",
                 paper.map_or("-".to_string(), |v| format!("{v}")),
-                ours.map_or("-".to_string(), |v| format!("{v:.4}"))
+                ours.map_or("-".to_string(), fit)
             );
         }
     }
@@ -243,16 +326,46 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
             } else {
                 "no run of the paper to compare with".to_string()
             };
-            // The factor by which the better one wins (>= 1), in the paper's RC/RTDC terms too.
-            let factor = (c.best_cost / r.best_cost).max(r.best_cost / c.best_cost);
-            let _ = writeln!(
-                o,
-                "- `{sc}`: final fitness RTDC {} vs RC {}: {better} is better by a factor {:.2} (RC/RTDC {:.3}; {paper}).",
-                significant(r.best_cost, 4),
-                significant(c.best_cost, 4),
-                factor,
-                c.best_cost / r.best_cost,
+            let kinds = (
+                cost_kind(r.best_cost, scenario(sc)),
+                cost_kind(c.best_cost, scenario(sc)),
             );
+            let what = |k: CostKind| match k {
+                CostKind::Bounded => "",
+                CostKind::Failed => " (a failed run)",
+                CostKind::Violating => " (breaks the stability constraint)",
+            };
+            let head = format!(
+                "- `{sc}`: final fitness RTDC {}{} vs RC {}{}",
+                significant(r.best_cost, 4),
+                what(kinds.0),
+                significant(c.best_cost, 4),
+                what(kinds.1),
+            );
+            let _ = match kinds {
+                (CostKind::Bounded, CostKind::Bounded) => {
+                    // The factor by which the better one wins (>= 1), in the paper's RC/RTDC terms too.
+                    let factor = (c.best_cost / r.best_cost).max(r.best_cost / c.best_cost);
+                    writeln!(
+                        o,
+                        "{head}: {better} is better by a factor {:.2} (RC/RTDC {:.3}; {paper}).",
+                        factor,
+                        c.best_cost / r.best_cost,
+                    )
+                }
+                (CostKind::Bounded, _) => writeln!(
+                    o,
+                    "{head}: only RTDC found a run that stays within the bound and the constraint ({paper})."
+                ),
+                (_, CostKind::Bounded) => writeln!(
+                    o,
+                    "{head}: only RC found a run that stays within the bound and the constraint ({paper})."
+                ),
+                _ => writeln!(
+                    o,
+                    "{head}: neither tuning found a run that stays within the bound and the constraint, so no factor is given ({paper})."
+                ),
+            };
         }
     }
     let _ = writeln!(o);
@@ -266,15 +379,15 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
     for (key, e) in in_run_order(s, &s.tuning) {
         let params: Vec<String> = ordered_params(key, &e.best_params)
             .iter()
-            .map(|(k, v)| format!("{k} = {v:.4}"))
+            .map(|(k, v)| format!("{k} = {}", significant(*v, 6)))
             .collect();
         let m = &e.metrics;
         let _ = writeln!(
             o,
-            "| {key} | {} | {:.4} | {:.4} | {} | {} | {} | {:.1} N | {:.2} s | {:.2} s | {:.4} 1/s | {} | {} |",
+            "| {key} | {} | {} | {} | {} | {} | {} | {:.1} N | {:.2} s | {:.2} s | {:.4} 1/s | {} | {} |",
             params.join(", "),
-            m.fitness,
-            e.fitness_from_rest,
+            fit(m.fitness),
+            fit(e.fitness_from_rest),
             opt(m.settling_time_0p1_s, 2, "s"),
             opt(m.settling_time_0p01_s, 2, "s"),
             opt(m.steady_state_max_abs_error_m, 4, "m"),
@@ -300,8 +413,9 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
          delay the cell gives the delay at which a root first reaches the imaginary axis above it \
          (`crossing_above_s` in `summary.json`) and the extra delay as a share of the true one; \
          when a root also crosses below the true delay (`crossing_below_s`) the loop is stable only \
-         in the window between the two. An unstable loop has no margin; its cell gives the smallest \
-         delay at which a root reaches the axis (`delay_margin_s`). The other columns: `from \
+         in the window between the two. An unstable loop has no margin; its cell gives the nearest \
+         crossings around the true delay, between which the loop stays unstable, and the smallest \
+         delay with a root on the axis (`delay_margin_s`) when that is another one. The other columns: `from \
          x(0)=0`, the fitness of the same gains started at rest; `peak T`, the largest commanded \
          cable tension; `slack` and `at limit`, the time the commanded tension spends at or below \
          the cable's minimum (slack) and at or above its working maximum.\n"
@@ -391,6 +505,18 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
 
     // GUUB.
     let _ = writeln!(o, "## Theorem 1: the GUUB conditions (14)-(17)\n");
+    let _ = writeln!(
+        o,
+        "Each condition reads `lhs > rhs` in the gains (alpha, beta, gamma, K) and the scenario's \
+         GUUB constants; its margin is `lhs - rhs` (in the units of the condition, which mix \
+         gains; positive when it holds). A search over the RTDC box reports the largest smallest \
+         margin `max over the box of min_i margin_i` (positive iff all four can hold at once) and the \
+         smallest total violation `min over the box of sum_i max(0, -margin_i)`. The penalty of \
+         Remark 5 is `sum over the failing conditions of ({} + ln(1 + violation_i))`: 0 when all four \
+         hold, unweighted here (the tuner's weight is the scenario's `guub_penalty_weight`). \
+         Margins per condition are in `summary.json` (`tuning.*.guub.margins`).\n",
+        tautline_stability::guub::PENALTY_FLOOR
+    );
     for (sc, f) in in_run_order(s, &s.guub_feasibility) {
         let _ = writeln!(
             o,
@@ -451,12 +577,11 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
         o,
         "`hho` is the optimiser as published; `hho-code` the same with the Levy-flight scale of the \
          authors' MATLAB code (1.0 instead of the paper's 0.01; docs/math.md ch. 6); `de` and `pso` \
-         run with their defaults. How to read a best fitness: from `J_max - K_error T_end` up to \
-         `J_max` it is a failed run, whose error left the bound `e_bound` at `t = (J_max - cost) / \
-         K_error` (with the scenario files' `J_max = 1200`, `K_error = 10 1/s` and `T_end = 10 s`, \
-         1100 is a run failed at its last node); above `J_max + 1` the best candidate violates the \
-         stability constraint; below, it is the paper's fitness of a run that stayed within the \
-         bound.\n"
+         run with their defaults. How to read a best fitness (constants in the table of Section 4): \
+         from `J_max - K_error T_end` up to `J_max` it is a failed run, whose error left the bound \
+         `e_bound` at `t = (J_max - cost) / K_error`; above \
+         `J_max + 1` the best candidate breaks the stability constraint; below, it is the paper's \
+         fitness of a run that stayed within the bound.\n"
     );
     let _ = writeln!(
         o,
@@ -466,8 +591,11 @@ pub fn render(s: &Summary, p: &PaperValues) -> String {
         for c in list {
             let _ = writeln!(
                 o,
-                "| {key} | {} | {:.4} | {} | {:.1} |",
-                c.optimizer, c.best_cost, c.evaluations, c.wall_s
+                "| {key} | {} | {} | {} | {:.1} |",
+                c.optimizer,
+                fit(c.best_cost),
+                c.evaluations,
+                c.wall_s
             );
         }
     }

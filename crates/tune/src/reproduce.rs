@@ -420,7 +420,12 @@ pub fn reproduce(
     let json = serde_json::to_string_pretty(&summary).map_err(|e| werr(out, e))?;
     let path = out.join("summary.json");
     std::fs::write(&path, json).map_err(|e| werr(&path, e))?;
-    let md = crate::report::render(&summary, &paper);
+    let scenarios = SCENARIOS
+        .iter()
+        .map(|name| fixtures::load_scenario(name))
+        .collect::<Result<Vec<_>, _>>()?;
+    let params: Vec<_> = scenarios.iter().map(|sc| sc.params()).collect();
+    let md = crate::report::render(&summary, &paper, &params);
     let path = out.join("report.md");
     std::fs::write(&path, md).map_err(|e| werr(&path, e))?;
     Ok(summary)

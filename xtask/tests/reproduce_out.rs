@@ -1,0 +1,95 @@
+//! `cargo xtask reproduce --out`: the output folder replaces `--out` at the end, so a path that
+//! names a file or a folder of the user's is refused before any work, and left as it was.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn reproduce_quick(out: &Path, extra: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(["reproduce", "--quick", "--threads", "2"])
+        .args(extra)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .expect("xtask runs")
+}
+
+fn no_staging_left(dir: &Path) {
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        assert!(
+            !name.contains(".partial-") && !name.ends_with(".previous"),
+            "left behind: {name}"
+        );
+    }
+}
+
+#[test]
+fn a_file_is_not_replaced() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("notes.md");
+    std::fs::write(&file, "keep me").unwrap();
+    let o = reproduce_quick(&file, &[]);
+    assert_eq!(o.status.code(), Some(1), "{o:?}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("notes.md") && err.contains("a file"), "{err}");
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep me");
+    no_staging_left(dir.path());
+}
+
+#[test]
+fn a_folder_of_other_files_is_not_replaced() {
+    let dir = tempfile::tempdir().unwrap();
+    let mine = dir.path().join("mine");
+    std::fs::create_dir(&mine).unwrap();
+    std::fs::write(mine.join("data.csv"), "1,2").unwrap();
+    let o = reproduce_quick(&mine, &[]);
+    assert_eq!(o.status.code(), Some(1), "{o:?}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("not an earlier reproduction"), "{err}");
+    assert_eq!(
+        std::fs::read_to_string(mine.join("data.csv")).unwrap(),
+        "1,2"
+    );
+    no_staging_left(dir.path());
+}
+
+#[test]
+fn an_earlier_output_is_replaced() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("repro");
+    assert!(reproduce_quick(&out, &[]).status.success());
+    std::fs::write(out.join("stale.txt"), "from the first run").unwrap();
+    let o = reproduce_quick(&out, &["--seed", "7"]);
+    assert!(o.status.success(), "{o:?}");
+    assert!(!out.join("stale.txt").exists(), "the old output is gone");
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        report.contains("`cargo xtask reproduce --quick --seed 7`"),
+        "the regenerate line keeps the seed"
+    );
+    no_staging_left(dir.path());
+}
+
+#[test]
+fn the_current_folder_is_refused() {
+    let o = reproduce_quick(Path::new("."), &[]);
+    assert_eq!(o.status.code(), Some(1), "{o:?}");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("name a folder"));
+}
+
+#[test]
+fn a_huge_thread_count_is_a_flag_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(["reproduce", "--quick", "--threads", "99999999999", "--out"])
+        .arg(dir.path().join("r"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{o:?}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("99999999999") && err.contains("from 1 to 1024"),
+        "{err}"
+    );
+}
