@@ -208,7 +208,7 @@ fn bad_input_exits_2_naming_the_value_and_writes_nothing() {
             "--sampled",
             "0.0015",
         ],
-        "sampling period",
+        "scenario table2 with --sampled 0.0015: simulation set-up: sampling period",
     );
     // tau > tau_max in a scenario file.
     let dir = tempfile::tempdir().unwrap();
@@ -236,4 +236,41 @@ fn tautline_fixture(rel: &str) -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../fixtures")
         .join(rel)
+}
+
+#[test]
+fn the_text_summary_reads_in_words() {
+    let text = |params: &str, controller: &str| {
+        let out = tautline()
+            .args([
+                "simulate",
+                "--scenario",
+                "table2",
+                "--controller",
+                controller,
+                "--params",
+                params,
+            ])
+            .output()
+            .unwrap();
+        assert!(out.status.success());
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let done = text("5,1,1,200", "rtdc");
+    assert!(done.contains("outcome: completed the horizon;"), "{done}");
+    assert!(
+        done.contains("settling to 0.1 m: not settled; to 0.01 m: not settled"),
+        "{done}"
+    );
+    assert!(done.contains("final 1.255 m"), "{done}");
+    // A loop with no control leaves the 5 m bound at t = 1.146 s (a failed run).
+    let failed = text("0,0,0,0,0", "rc");
+    assert!(
+        failed.contains("outcome: failed: |e| left the error bound at t = 1.146 s;"),
+        "{failed}"
+    );
+    assert!(
+        failed.contains("max |e| second half - (the run ended before it)"),
+        "{failed}"
+    );
 }

@@ -171,3 +171,32 @@ fn the_text_summary_calls_a_delay_margin_one_only_for_a_stable_loop() {
         "{unstable}"
     );
 }
+
+#[test]
+fn rc_text_has_no_window_and_marks_the_feasibility_search_as_rtdc_s() {
+    let out = tautline()
+        .args([
+            "stability",
+            "--scenario",
+            "table2",
+            "--controller",
+            "rc",
+            "--params",
+            "2,1,2,1,0",
+            "--feasibility",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let first = text.lines().next().unwrap();
+    assert!(
+        first.starts_with("rc on scenario table2: tau = 0.5 s, g0"),
+        "{first}"
+    );
+    assert!(!first.contains("tau_max"), "{first}");
+    assert!(
+        text.contains("RTDC search box (these are RTDC's conditions"),
+        "{text}"
+    );
+}

@@ -66,6 +66,25 @@ fn out_writes_figures_and_csv() {
     }
     let fig4 = std::fs::read_to_string(dir.path().join("figure4.svg")).unwrap();
     assert!(fig4.contains("37.6") && fig4.contains("1.18"));
+    // Figure 2's grid marks where the equilibrium needs the cable to push (T < 0).
+    let fig2 = std::fs::read_to_string(dir.path().join("figure2.csv")).unwrap();
+    let mut rows = fig2.lines();
+    assert_eq!(
+        rows.next(),
+        Some("alpha_rad,theta_rad,drag_n,tension_n,cable_pulls")
+    );
+    let (mut pulls, mut pushes) = (0, 0);
+    for row in rows {
+        let cols: Vec<&str> = row.split(',').collect();
+        let tension: f64 = cols[3].parse().unwrap();
+        assert_eq!(cols[4] == "true", tension >= 0.0, "{row}");
+        if tension >= 0.0 {
+            pulls += 1;
+        } else {
+            pushes += 1;
+        }
+    }
+    assert!(pulls > 0 && pushes > 0, "{pulls} {pushes}");
 }
 
 #[test]

@@ -82,8 +82,11 @@ pub fn write_all(
     Ok(out)
 }
 
-/// Figure 2: `D(alpha, theta)` of eq. (2). The CSV holds the whole grid; the SVG draws one curve
-/// per cable angle of `figure2_cable_angles_rad`, marks the grid maximum and the paper's 263 N.
+/// Figure 2: `D(alpha, theta)` of eq. (2). The CSV holds the whole grid, with `cable_pulls`
+/// false where the equilibrium needs `T < 0` (pitch below `alpha_c`: the cable would have to push,
+/// so that drag and tension are the algebra of eq. (2), not a physical state); the SVG draws one
+/// curve per cable angle of `figure2_cable_angles_rad`, marks `alpha_c`, the grid maximum and the
+/// paper's 263 N.
 fn figure2(
     dir: &Path,
     model: &StaticModel,
@@ -92,11 +95,17 @@ fn figure2(
     paper: &PaperValues,
 ) -> Result<Vec<PathBuf>, FigureError> {
     let csv_path = dir.join("figure2.csv");
-    let mut csv = String::from("alpha_rad,theta_rad,drag_n,tension_n\n");
+    let mut csv = String::from("alpha_rad,theta_rad,drag_n,tension_n,cable_pulls\n");
     for &theta in &setup.thetas_rad {
         for &alpha in &setup.alphas_rad {
             let e = model.equilibrium(alpha, theta);
-            let _ = writeln!(csv, "{alpha},{theta},{},{}", e.drag_n, e.tension_n);
+            let _ = writeln!(
+                csv,
+                "{alpha},{theta},{},{},{}",
+                e.drag_n,
+                e.tension_n,
+                e.tension_n >= 0.0
+            );
         }
     }
     write_text(&csv_path, &csv)?;

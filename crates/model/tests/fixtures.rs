@@ -254,3 +254,23 @@ fn scenario_roundtrips_through_serde() {
     let back: ScenarioParams = serde_json::from_str(&serde_json::to_string(&p).unwrap()).unwrap();
     assert_eq!(p, back);
 }
+
+#[test]
+fn a_file_cut_short_says_where_in_words() {
+    let text = scenario_text();
+    // Cut right after the first top-level entry's comma, and inside the `time` object.
+    let top = &text[..text.find(",\n").unwrap() + 2];
+    let err = scenario_error(top);
+    assert_eq!(
+        err.field(),
+        Some("(top level, after its last complete entry)"),
+        "{err}"
+    );
+    let inner = &text[..text.find("\"step_s\"").unwrap()];
+    let err = scenario_error(inner);
+    let field = err.field().unwrap();
+    assert!(
+        field.ends_with("(after its last complete entry)") && !field.contains('?'),
+        "{err}"
+    );
+}

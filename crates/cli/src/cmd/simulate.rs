@@ -6,6 +6,8 @@ use std::path::PathBuf;
 
 use anyhow::{Context as _, anyhow};
 use serde::Serialize;
+use tautline_control::metrics::RunEnd;
+use tautline_control::params::significant;
 use tautline_control::{ControllerKind, ControllerSpec, EvalOptions, Evaluator, Metrics, figures};
 use tautline_model::fixtures;
 
@@ -82,8 +84,23 @@ pub fn run(args: Args) -> CmdResult {
         sampling_period_s: args.sampled,
         x0_m: args.x0,
     };
+    // The set-up can fail on the scenario or on the flags that change it: name both.
+    let flags: String = [
+        args.sampled.map(|p| format!("--sampled {p}")),
+        args.x0.map(|x| format!("--x0 {x}")),
+    ]
+    .into_iter()
+    .flatten()
+    .collect::<Vec<_>>()
+    .join(" ");
     let ev = Evaluator::new(&scenario, options)
-        .with_context(|| format!("scenario {}", scenario.name))
+        .with_context(|| {
+            if flags.is_empty() {
+                format!("scenario {}", scenario.name)
+            } else {
+                format!("scenario {} with {flags}", scenario.name)
+            }
+        })
         .map_err(CmdError::BadInput)?;
     if let Some(dir) = &args.out
         && dir.exists()
@@ -141,6 +158,24 @@ pub fn run(args: Args) -> CmdResult {
         return Ok(());
     }
     let opt = |x: Option<f64>| x.map_or("-".to_owned(), |v| format!("{v:.3}"));
+    // "at 1.234 s (max |e| after 0.050 m)", or "not settled".
+    let settling = |t: Option<f64>, after: Option<f64>| match t {
+        Some(t) => format!("at {t:.3} s (max |e| after {} m)", opt(after)),
+        None => "not settled".to_owned(),
+    };
+    let outcome = |m: &Metrics| match m.outcome {
+        RunEnd::Completed => "completed the horizon".to_owned(),
+        RunEnd::ErrorBound => format!(
+            "failed: |e| left the error bound{}",
+            m.diverged_at_s
+                .map_or(String::new(), |t| format!(" at t = {t:.3} s"))
+        ),
+        RunEnd::Diverged => format!(
+            "diverged{}",
+            m.diverged_at_s
+                .map_or(String::new(), |t| format!(" at t = {t:.3} s"))
+        ),
+    };
     for r in &reports {
         let m = &r.metrics;
         let label = format!(
@@ -158,26 +193,28 @@ pub fn run(args: Args) -> CmdResult {
                 r.scenario, r.model, r.tau_s, r.tau_max_s, r.cable_limit
             ),
             format!(
-                "  outcome {:?}{}; fitness {:.6} (sum part {:.6})",
-                m.outcome,
-                m.diverged_at_s
-                    .map_or(String::new(), |t| format!(" at t = {t} s")),
-                m.fitness,
-                m.fitness_sum
+                "  outcome: {}; fitness {} (sum part {})",
+                outcome(m),
+                significant(m.fitness, 6),
+                significant(m.fitness_sum, 6)
             ),
             format!("  ITSE {:.6} m^2 s^2, IAE {:.6} m s", m.itse, m.iae),
             format!(
-                "  settling to 0.1 m at {} s (max |e| after {}), to 0.01 m at {} s (max |e| after {})",
-                opt(m.settling_time_0p1_s),
-                opt(m.max_abs_error_after_settling_0p1_m),
-                opt(m.settling_time_0p01_s),
-                opt(m.max_abs_error_after_settling_0p01_m)
+                "  settling to 0.1 m: {}; to 0.01 m: {}",
+                settling(m.settling_time_0p1_s, m.max_abs_error_after_settling_0p1_m),
+                settling(
+                    m.settling_time_0p01_s,
+                    m.max_abs_error_after_settling_0p01_m
+                ),
             ),
             format!(
-                "  max |e| second half {} m, overall {:.4} m, final {:.2e} m",
-                opt(m.steady_state_max_abs_error_m),
+                "  max |e| second half {}, overall {:.4} m, final {} m",
+                m.steady_state_max_abs_error_m
+                    .map_or("- (the run ended before it)".to_owned(), |v| format!(
+                        "{v:.3} m"
+                    )),
                 m.max_abs_error_m,
-                m.final_abs_error_m
+                significant(m.final_abs_error_m, 4)
             ),
             format!(
                 "  tension peak {:.2} N, min {:.2} N, mean {:.2} N; slack {:.3} s, at limit {:.3} s",

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context as _, anyhow};
 use tautline_control::ControllerKind;
+use tautline_control::params::significant;
 use tautline_model::fixtures;
 use tautline_stability::guub::{self, GainBox};
 use tautline_stability::report::describe_delay_margin;
@@ -136,8 +137,16 @@ pub fn run(args: Args) -> CmdResult {
     let r = &report;
     let mut lines = vec![
         format!(
-            "{} on scenario {}: tau = {} s, tau_max = {} s, g0 = {g0}",
-            r.controller, scenario.name, delays.tau_s, delays.tau_max_s
+            "{} on scenario {}: tau = {} s{}, g0 = {g0}",
+            r.controller,
+            scenario.name,
+            delays.tau_s,
+            // Only RTDC's window uses tau_max; RC's loop has the input delay alone.
+            if r.controller == "rtdc" {
+                format!(", tau_max = {} s", delays.tau_max_s)
+            } else {
+                String::new()
+            }
         ),
         format!(
             "spectral abscissa {:.6} 1/s -> {} (N = {}: {:.3e}, 2N: {:.3e})",
@@ -183,22 +192,29 @@ pub fn run(args: Args) -> CmdResult {
         ));
         for m in &g.margins {
             lines.push(format!(
-                "  {}: lhs {:.4e} rhs {:.4e} margin {:.4e} {}",
+                "  {}: lhs {} rhs {} margin {} {}",
                 m.name,
-                m.lhs,
-                m.rhs,
-                m.margin,
+                significant(m.lhs, 5),
+                significant(m.rhs, 5),
+                significant(m.margin, 5),
                 if m.holds { "holds" } else { "fails" }
             ));
         }
         lines.push(format!(
-            "  theta1 {:.4e}, theta2 {:.4e}, penalty {:.4}",
-            g.theta1, g.theta2, g.penalty
+            "  theta1 {}, theta2 {}, penalty {}",
+            significant(g.theta1, 5),
+            significant(g.theta2, 5),
+            significant(g.penalty, 5)
         ));
     }
     if let Some(f) = &feas {
         lines.push(format!(
-            "feasibility of (14)-(17) over the search box: {}; best smallest margin {:.4} at (alpha, beta, gamma, k) = ({}, {}, {}, {}); smallest total violation {:.4}; analytic: sup(gamma - (gamma-g)^2/2) = {} <= {} -> {}",
+            "feasibility of (14)-(17) over the scenario's RTDC search box{}: {}; best smallest margin {:.4} at (alpha, beta, gamma, k) = ({}, {}, {}, {}); smallest total violation {:.4}; analytic: sup(gamma - (gamma-g)^2/2) = {} <= {} -> {}",
+            if r.controller == "rtdc" {
+                ""
+            } else {
+                " (these are RTDC's conditions, whatever --controller says)"
+            },
             if f.satisfiable { "SATISFIABLE" } else { "never all hold" },
             f.best_min_margin,
             f.best_min_margin_at.alpha,
