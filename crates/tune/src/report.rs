@@ -62,8 +62,34 @@ fn cost_kind(cost: f64, sc: Option<&ScenarioParams>) -> CostKind {
     }
 }
 
+/// A Table 2 value counts as reproduced when ours is within this factor of the paper's: the paper
+/// reports one run of a stochastic optimiser, with no seed, so only the size of a value can be
+/// compared, not its digits.
+const TABLE2_FACTOR: f64 = 3.0;
+
 fn same_order(a: f64, b: f64) -> bool {
-    a > 0.0 && b > 0.0 && (a / b).max(b / a) <= 3.0
+    a > 0.0 && b > 0.0 && (a / b).max(b / a) <= TABLE2_FACTOR
+}
+
+/// The verdict on one Table 2 cell: ours `a` against the paper's `b`, with the failure time of
+/// each when it is a failed run's cost (failed runs compare by that time, not by a ratio near 1).
+fn table2_verdict(a: f64, b: f64, failed_a: Option<f64>, failed_b: Option<f64>) -> String {
+    let factor = (a / b).max(b / a);
+    match (failed_a, failed_b) {
+        (Some(ta), Some(tb)) => format!(
+            "both failed runs (the error left the bound at t = {ta:.2} s here, {tb:.2} s in the paper)"
+        ),
+        (Some(ta), None) => format!(
+            "not reproduced: ours is a failed run (the error left the bound at t = {ta:.2} s), the paper's is not"
+        ),
+        (None, Some(tb)) => format!(
+            "not reproduced: the paper's is a failed run (its error left the bound at t = {tb:.2} s), ours is not"
+        ),
+        (None, None) if same_order(a, b) => {
+            format!("reproduced (within a factor {TABLE2_FACTOR}: {factor:.1})")
+        }
+        (None, None) => format!("not reproduced (factor {factor:.1})"),
+    }
 }
 
 /// The verdict on Section 4's claim that RC "fluctuates by about `paper_m` after stabilising",
@@ -274,7 +300,10 @@ pub fn render(s: &Summary, p: &PaperValues, scenarios: &[&ScenarioParams]) -> St
          failed run); a failed run keeps its fitness whether or not it breaks the constraint (it \
          already ranks after every bounded run). Scenario `table2` is the paper's procedure as printed \
          (no stability constraint); `cable-20m` adds the constraint that the nominal linearised loop be \
-         exponentially stable.\n"
+         exponentially stable. A Table 2 value counts as reproduced when ours is within a factor {} \
+         of the paper's, either way: the paper reports one run of a stochastic optimiser with no \
+         seed, so only the size of a value can be compared.\n",
+        TABLE2_FACTOR
     );
     let _ = writeln!(
         o,
@@ -282,6 +311,13 @@ pub fn render(s: &Summary, p: &PaperValues, scenarios: &[&ScenarioParams]) -> St
     );
     for (key, e) in in_run_order(s, &s.tuning) {
         let ctrl = key.rsplit('.').next().unwrap_or("");
+        let sc_name = key.split('.').next().unwrap_or("");
+        let sc = scenario(sc_name);
+        // When the run failed: the time its error left the bound, from its cost.
+        let failed_at = |cost: f64| {
+            sc.filter(|_| cost_kind(cost, sc) == CostKind::Failed)
+                .map(|sc| (sc.fitness.j_max - cost) / sc.fitness.k_error)
+        };
         for it in [1usize, 50, 100] {
             let ours = e.fitness_at_iteration.get(&it.to_string()).copied();
             let paper = if key.starts_with("table2.") {
@@ -290,11 +326,7 @@ pub fn render(s: &Summary, p: &PaperValues, scenarios: &[&ScenarioParams]) -> St
                 None
             };
             let verdict = match (ours, paper) {
-                (Some(a), Some(b)) if same_order(a, b) => format!(
-                    "reproduced (same order of magnitude; factor {:.1})",
-                    (a / b).max(b / a)
-                ),
-                (Some(a), Some(b)) => format!("not reproduced (factor {:.1})", (a / b).max(b / a)),
+                (Some(a), Some(b)) => table2_verdict(a, b, failed_at(a), failed_at(b)),
                 (None, _) => "not run at this scale".to_string(),
                 (Some(_), None) => "beyond the paper".to_string(),
             };
@@ -649,6 +681,23 @@ mod tests {
         // An unknown controller keeps the map's order.
         let names: Vec<&str> = ordered_params("x.pid", &map).iter().map(|p| p.0).collect();
         assert_eq!(names, ["k1", "k2", "kd", "ki", "kp"]);
+    }
+
+    #[test]
+    fn table2_cells_compare_failed_runs_by_their_failure_time() {
+        assert_eq!(
+            table2_verdict(0.0055, 0.007, None, None),
+            "reproduced (within a factor 3: 1.3)"
+        );
+        assert_eq!(
+            table2_verdict(0.0113, 0.7207, None, None),
+            "not reproduced (factor 63.8)"
+        );
+        assert!(
+            table2_verdict(1186.68, 1187.8993, Some(1.33), Some(1.21)).starts_with("both failed")
+        );
+        assert!(table2_verdict(1150.3, 0.07, Some(4.97), None).contains("ours is a failed run"));
+        assert!(table2_verdict(0.07, 1187.9, None, Some(1.21)).contains("the paper's is a failed"));
     }
 
     #[test]
