@@ -380,9 +380,9 @@ pub fn render(s: &Summary, p: &PaperValues, scenarios: &[&ScenarioParams]) -> St
                     let factor = (c.best_cost / r.best_cost).max(r.best_cost / c.best_cost);
                     writeln!(
                         o,
-                        "{head}: {better} is better by a factor {:.2} (RC/RTDC {:.3}; {paper}).",
-                        factor,
-                        c.best_cost / r.best_cost,
+                        "{head}: {better} is better by a factor {} (RC/RTDC {}; {paper}).",
+                        significant(factor, 3),
+                        significant(c.best_cost / r.best_cost, 4),
                     )
                 }
                 (CostKind::Bounded, _) => writeln!(

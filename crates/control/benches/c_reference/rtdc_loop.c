@@ -15,7 +15,13 @@
  *   /tmp/rtdc_loop /tmp/rtdc_setup.txt 2000
  *
  * Experiments that change the arithmetic (and so the last bits): add -DPLANT_REASSOCIATED (see
- * accel), or -march=native -ffp-contract=fast (gcc fuses multiply-adds).
+ * accel), -DU_REASSOC (the filter rate as K drive - (K + gamma) u, one multiply off u's chain), or
+ * -march=native -ffp-contract=fast (gcc fuses multiply-adds).
+ *
+ * Timing experiments that compute a different loop (the check reports DIFFERENT): -DBREAK_V (every
+ * stage's drag uses the step's start velocity) and -DBREAK_U (every stage's filter rate uses the
+ * step's start u) cut the two recurrences through the stages; with both, what is left is close to
+ * the loop's instruction throughput (docs/math.md 8.4, "Left").
  */
 #include <inttypes.h>
 #include <math.h>
@@ -112,12 +118,30 @@ static inline double accel(double neg_c, double v, double g, double ud, double d
 #endif
 }
 
+/* Stage velocity in the drag term: the stage's own, or (-DBREAK_V) the step's start value. */
+#ifdef BREAK_V
+#define VSTAGE(VS) v
+#else
+#define VSTAGE(VS) (VS)
+#endif
+
+/* The filter rate before the freeze: u' = (-gamma) u + K (drive - u) as the Rust paths do it, or
+ * reassociated (-DU_REASSOC), or with the step's start u (-DBREAK_U). */
+#if defined(U_REASSOC)
+#define DUEXPR(D, U) (kk * (D) - kg * (U))
+#elif defined(BREAK_U)
+#define DUEXPR(D, U) (mga * u + kk * ((D) - u))
+#else
+#define DUEXPR(D, U) (mga * (U) + kk * ((D) - (U)))
+#endif
+
 /* The fitness of one run. */
 static double run(const Setup *s, double *ub, double *dub) {
     const long mask = s->capacity - 1, rt = s->tau_steps, rm = s->tau_max_steps;
     const double h = s->h, hh = 0.5 * h, s6 = h / 6.0, sp = s->sp, lo = s->lo, hi = s->hi;
     const double al = s->alpha, be = s->beta, ga = s->gamma, mga = -s->gamma, kk = s->k;
-    const double a = s->rate;
+    const double a = s->rate, kg = kk - mga;
+    (void)kg;
     double x = s->x0, v = s->v0, i = 0.0, u = 0.0, w = 0.0;
     double ud0 = 0.0, um0 = 0.0, sum = 0.0;
     double g0 = s->gd[0], d0 = s->gd[1];
@@ -129,7 +153,7 @@ static double run(const Setup *s, double *ub, double *dub) {
     do {                                                                            \
         E = sp - (X);                                                               \
         double drive_ = ((al * E - (V)) + be * (I)) - ga * (W);                     \
-        DU = freeze((U), mga * (U) + kk * (drive_ - (U)), lo, hi);                  \
+        DU = freeze((U), DUEXPR(drive_, (U)), lo, hi);                              \
     } while (0)
 #define HERMITE(J) \
     ((mw[0] * ub[(J) & mask] + mw[1] * ub[((J) + 1) & mask]) + (mw[2] * dub[(J) & mask] + mw[3] * dub[((J) + 1) & mask]))
@@ -155,17 +179,17 @@ static double run(const Setup *s, double *ub, double *dub) {
         double ude = n < rt ? 0.0 : node_t, ume = n < rm ? 0.0 : node_m;
         /* stages 2, 3 */
         double xa = x + hh * v, va = v + hh * dv1, ia = i + s->q0 * e1, ua = s->e2 * u + s->q * n1, wa = w + hh * dw1;
-        double dv2 = accel(s->neg_c, va, gm, udm, dm), e2, du2;
+        double dv2 = accel(s->neg_c, VSTAGE(va), gm, udm, dm), e2, du2;
         RHS(xa, va, ia, ua, wa, e2, du2);
         double n2 = du2 + a * ua, dw2 = clampd(ua, lo, hi) - umm;
         double xb = x + hh * va, vb = v + hh * dv2, ib = i + s->q0 * e2, ubs = s->e2 * u + s->q * n2, wb = w + hh * dw2;
-        double dv3 = accel(s->neg_c, vb, gm, udm, dm), e3, du3;
+        double dv3 = accel(s->neg_c, VSTAGE(vb), gm, udm, dm), e3, du3;
         RHS(xb, vb, ib, ubs, wb, e3, du3);
         double n3 = du3 + a * ubs, dw3 = clampd(ubs, lo, hi) - umm;
         /* stage 4 */
         double xc = x + h * vb, vc = v + h * dv3, ic = ia + s->q0 * (2.0 * e3 - e1);
         double uc = s->e2 * ua + s->q * (2.0 * n3 - n1), wc = w + h * dw3;
-        double dv4 = accel(s->neg_c, vc, g1, ude, d1), e4, du4;
+        double dv4 = accel(s->neg_c, VSTAGE(vc), g1, ude, d1), e4, du4;
         RHS(xc, vc, ic, uc, wc, e4, du4);
         double n4 = du4 + a * uc, dw4 = clampd(uc, lo, hi) - ume;
         /* combination: RK4 for x, v, W; ETDRK4 for I (rate 0) and u */
