@@ -45,9 +45,34 @@ pub struct Args {
     bless: bool,
 }
 
-/// Refuses an `--out` that the final move would destroy: a file, a path without a final name
-/// (`.`, `..`, `/`), or a non-empty folder that is not an earlier output (no `summary.json` and
-/// `report.md` in it).
+/// The file every output folder of this command carries, so that a later run knows the folder is
+/// its own to replace.
+const MARKER: &str = ".tautline-reproduce";
+
+/// Whether `dir` is an earlier output of this command: it has the marker, or (outputs written
+/// before the marker existed) a `report.md` with this command's title and a `summary.json` naming
+/// the paper. Two files of those names alone are not enough.
+fn is_earlier_output(dir: &Path) -> bool {
+    if dir.join(MARKER).is_file() {
+        return true;
+    }
+    let report_ok = std::fs::read_to_string(dir.join("report.md"))
+        .is_ok_and(|t| t.starts_with("# tautline reproduction report"));
+    let summary_ok = std::fs::read_to_string(dir.join("summary.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .is_some_and(|v| {
+            v["paper"]
+                .as_str()
+                .is_some_and(|p| p.starts_with("Liang, Bai, Meng"))
+                && v.get("timing").is_some()
+        });
+    report_ok && summary_ok
+}
+
+/// Refuses an `--out` that the final move would destroy: a file or a link, a path without a final
+/// name (`.`, `..`, `/`, empty), or a non-empty folder that is not an earlier output
+/// ([`is_earlier_output`]). `out` is normalised first ([`normalise`]).
 fn check_out(out: &Path) -> anyhow::Result<()> {
     let named = out
         .file_name()
@@ -68,18 +93,37 @@ fn check_out(out: &Path) -> anyhow::Result<()> {
             out.display()
         );
     }
-    let earlier_output = out.join("summary.json").is_file() && out.join("report.md").is_file();
     let empty = std::fs::read_dir(out)
         .with_context(|| format!("--out {}: reading the folder", out.display()))?
         .next()
         .is_none();
-    if !(earlier_output || empty) {
+    if !(empty || is_earlier_output(out)) {
         bail!(
-            "--out {}: the folder exists and is not an earlier reproduction (no summary.json and report.md in it); its contents would be replaced, so choose a new or empty folder",
+            "--out {}: the folder exists and is not an earlier output of `cargo xtask reproduce`; its contents would be replaced, so choose a new or empty folder",
             out.display()
         );
     }
     Ok(())
+}
+
+/// `out` without a trailing `/` or `/.` (so that `link/` is checked as the link and `foo/.` as
+/// `foo`); `..` components stay, and a path ending in one has no final name.
+fn normalise(out: &Path) -> PathBuf {
+    out.components().collect()
+}
+
+/// Whether the process that made a staging folder `.<name>.partial-<pid>` is still running
+/// (Linux: `/proc/<pid>`; where there is no `/proc` every such folder counts as a leftover).
+fn staging_owner_alive(folder_name: &str, prefix: &str) -> bool {
+    let Some(pid) = folder_name
+        .strip_prefix(prefix)
+        .and_then(|p| p.parse::<u32>().ok())
+    else {
+        return false;
+    };
+    pid != std::process::id()
+        && Path::new("/proc").is_dir()
+        && Path::new("/proc").join(pid.to_string()).exists()
 }
 
 /// Runs the reproduction.
@@ -97,10 +141,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     cfg.seed = args.seed;
     cfg.lanes = args.lanes;
 
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| crate::paths::default_out("reproduce"));
+    let out = normalise(
+        &args
+            .out
+            .clone()
+            .unwrap_or_else(|| crate::paths::default_out("reproduce")),
+    );
     // Before any work: the output replaces `out` at the end, so `out` must be new, empty or an
     // earlier output (never a file or a folder of the user's).
     check_out(&out)?;
@@ -113,11 +159,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .file_name()
         .and_then(|n| n.to_str())
         .unwrap_or("reproduce");
-    // Leftovers of interrupted runs (any pid) go first.
+    // Leftovers of interrupted runs go first (not the staging folder of a run still going).
     let prefix = format!(".{name}.partial-");
     if let Ok(entries) = std::fs::read_dir(parent) {
         for e in entries.flatten() {
-            if e.file_name().to_string_lossy().starts_with(&prefix) {
+            let file_name = e.file_name().to_string_lossy().into_owned();
+            if file_name.starts_with(&prefix) && !staging_owner_alive(&file_name, &prefix) {
                 let _ = std::fs::remove_dir_all(e.path());
             }
         }
@@ -176,6 +223,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     } else {
         None
     };
+    // Mark the folder as ours, and check `out` again: something may have appeared there while
+    // the run went on.
+    std::fs::write(
+        staging.join(MARKER),
+        "written by `cargo xtask reproduce`; a later run replaces this folder\n",
+    )
+    .with_context(|| format!("writing {}", staging.join(MARKER).display()))?;
+    if let Err(e) = check_out(&out) {
+        bail!(
+            "{e}; the results of this run are kept in {} (until the next run with this --out)",
+            staging.display()
+        );
+    }
     // Move into place: the old output is renamed aside first, so at every moment one complete
     // output exists under `out` or its backup.
     let backup = parent.join(format!(".{name}.previous"));
@@ -225,4 +285,57 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{MARKER, is_earlier_output, normalise, staging_owner_alive};
+    use std::path::Path;
+
+    #[test]
+    fn only_this_command_s_folders_count_as_earlier_outputs() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        std::fs::write(
+            d.join("summary.json"),
+            r#"{"paper": "someone else", "timing": {}}"#,
+        )
+        .unwrap();
+        std::fs::write(d.join("report.md"), "# tautline reproduction report\n").unwrap();
+        assert!(!is_earlier_output(d), "another paper's summary");
+        std::fs::write(
+            d.join("summary.json"),
+            r#"{"paper": "Liang, Bai, Meng, HHO-Based ...", "timing": {}}"#,
+        )
+        .unwrap();
+        assert!(is_earlier_output(d), "an output from before the marker");
+        std::fs::write(d.join("report.md"), "# notes\n").unwrap();
+        assert!(!is_earlier_output(d), "a report of another title");
+        std::fs::write(d.join(MARKER), "").unwrap();
+        assert!(is_earlier_output(d), "the marker alone decides");
+    }
+
+    #[test]
+    fn trailing_slashes_and_dots_are_dropped() {
+        assert_eq!(normalise(Path::new("out/repro/")), Path::new("out/repro"));
+        assert_eq!(normalise(Path::new("out/repro/.")), Path::new("out/repro"));
+        assert_eq!(normalise(Path::new("out/..")).file_name(), None);
+        assert_eq!(normalise(Path::new("")).file_name(), None);
+    }
+
+    #[test]
+    fn a_staging_folder_of_a_running_process_is_kept() {
+        let prefix = ".repro.partial-";
+        // pid 1 always runs where there is a /proc; a pid past the kernel's limit never does.
+        if Path::new("/proc/1").exists() {
+            assert!(staging_owner_alive(".repro.partial-1", prefix));
+        }
+        assert!(!staging_owner_alive(".repro.partial-4294967295", prefix));
+        assert!(!staging_owner_alive(".repro.partial-x", prefix));
+        let own = format!("{prefix}{}", std::process::id());
+        assert!(
+            !staging_owner_alive(&own, prefix),
+            "our own pid is a leftover"
+        );
+    }
 }

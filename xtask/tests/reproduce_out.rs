@@ -46,7 +46,7 @@ fn a_folder_of_other_files_is_not_replaced() {
     let o = reproduce_quick(&mine, &[]);
     assert_eq!(o.status.code(), Some(1), "{o:?}");
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("not an earlier reproduction"), "{err}");
+    assert!(err.contains("not an earlier output"), "{err}");
     assert_eq!(
         std::fs::read_to_string(mine.join("data.csv")).unwrap(),
         "1,2"
@@ -72,10 +72,69 @@ fn an_earlier_output_is_replaced() {
 }
 
 #[test]
-fn the_current_folder_is_refused() {
-    let o = reproduce_quick(Path::new("."), &[]);
+fn a_folder_with_files_of_the_same_names_is_not_replaced() {
+    let dir = tempfile::tempdir().unwrap();
+    let mine = dir.path().join("project");
+    std::fs::create_dir(&mine).unwrap();
+    std::fs::write(mine.join("summary.json"), "{\"mine\": 1}").unwrap();
+    std::fs::write(mine.join("report.md"), "# my report").unwrap();
+    let o = reproduce_quick(&mine, &[]);
     assert_eq!(o.status.code(), Some(1), "{o:?}");
-    assert!(String::from_utf8_lossy(&o.stderr).contains("name a folder"));
+    assert_eq!(
+        std::fs::read_to_string(mine.join("report.md")).unwrap(),
+        "# my report"
+    );
+    no_staging_left(dir.path());
+}
+
+#[test]
+fn paths_without_a_final_name_or_through_a_link_are_refused() {
+    // Run inside a scratch folder with a file in it, so that a regression cannot touch this crate.
+    let dir = tempfile::tempdir().unwrap();
+    let work = dir.path().join("work");
+    std::fs::create_dir_all(work.join("sub")).unwrap();
+    std::fs::write(work.join("sentinel"), "here").unwrap();
+    #[cfg(unix)]
+    std::os::unix::fs::symlink(work.join("sub"), work.join("link")).unwrap();
+    let mut cases = vec![
+        (".", "name a folder"),
+        ("..", "name a folder"),
+        ("sub/..", "name a folder"),
+    ];
+    if cfg!(unix) {
+        cases.push(("link/", "a file (or link)"));
+    }
+    for (out, expect) in cases {
+        let o = Command::new(env!("CARGO_BIN_EXE_xtask"))
+            .current_dir(&work)
+            .args(["reproduce", "--quick", "--threads", "2", "--out", out])
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(1), "{out}: {o:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(expect), "{out}: {err}");
+        assert_eq!(
+            std::fs::read_to_string(work.join("sentinel")).unwrap(),
+            "here"
+        );
+        assert!(work.join("sub").is_dir());
+        no_staging_left(&work);
+        no_staging_left(dir.path());
+    }
+    // `sub/.` is the folder `sub`: empty, so it is used, and the sentinel beside it stays.
+    let o = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .current_dir(&work)
+        .args(["reproduce", "--quick", "--threads", "2", "--out", "sub/."])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{o:?}");
+    assert!(work.join("sub").join("summary.json").is_file());
+    assert!(work.join("sub").join(".tautline-reproduce").is_file());
+    assert_eq!(
+        std::fs::read_to_string(work.join("sentinel")).unwrap(),
+        "here"
+    );
+    no_staging_left(&work);
 }
 
 #[test]

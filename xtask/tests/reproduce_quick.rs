@@ -151,10 +151,13 @@ fn quick_reproduction_writes_everything() {
         })
         .collect();
     assert!(first_rows.windows(2).all(|w| w[0] < w[1]), "{first_rows:?}");
-    let feasibility: Vec<usize> = ["- `table2`", "- `cable-20m`"]
-        .iter()
-        .map(|k| report.find(k).unwrap_or_else(|| panic!("no line {k}")))
-        .collect();
+    let feasibility: Vec<usize> = [
+        "- `table2`: over the RTDC search box",
+        "- `cable-20m`: over the RTDC search box",
+    ]
+    .iter()
+    .map(|k| report.find(k).unwrap_or_else(|| panic!("no line {k}")))
+    .collect();
     assert!(feasibility[0] < feasibility[1], "{feasibility:?}");
     // The tuned loops' table: each row's delay-margin cell agrees with its stability verdict (an
     // unstable loop has no margin), and summary.json has the crossings the cell is made from.
@@ -167,7 +170,7 @@ fn quick_reproduction_writes_everything() {
             .unwrap_or_else(|| panic!("no row for {key}"));
         let cell = row.trim_end_matches('|').rsplit('|').next().unwrap().trim();
         let stable = e["stable"].as_bool().unwrap();
-        assert_eq!(!stable, cell.starts_with("none: unstable"), "{key}: {cell}");
+        assert_eq!(!stable, cell.starts_with("none:"), "{key}: {cell}");
     }
 }
 

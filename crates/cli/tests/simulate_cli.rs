@@ -270,7 +270,7 @@ fn the_text_summary_reads_in_words() {
         "{failed}"
     );
     assert!(
-        failed.contains("max |e| second half - (the run ended before it)"),
+        failed.contains("max |e| second half - (the run did not complete)"),
         "{failed}"
     );
 }

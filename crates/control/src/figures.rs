@@ -260,9 +260,9 @@ fn figure8(dir: &Path, ev: &Evaluator, runs: &[Trajectory]) -> Result<PathBuf, F
                 .draw_series(LineSeries::new(pts, color.stroke_width(2)))
                 .map_err(&e)?
                 .label(format!(
-                    "{} (fitness {:.4})",
+                    "{} (fitness {})",
                     r.spec.short_label(),
-                    r.metrics.fitness
+                    crate::params::significant(r.metrics.fitness, 4)
                 ))
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
         }

@@ -66,12 +66,12 @@ pub fn parse_json<T: DeserializeOwned>(text: &str, path: &Path) -> Result<T, Fix
     let mut de = serde_json::Deserializer::from_str(text);
     let value: T = serde_path_to_error::deserialize(&mut de).map_err(|e| {
         // serde_path_to_error ends the path with `?` where the next key is not known yet (a file
-        // cut short after a comma or a brace): say that in words.
+        // cut short after a comma or an opening brace): say that in words.
         let raw = e.path().to_string();
         let field = match raw.strip_suffix('?') {
             Some(rest) => match rest.trim_end_matches('.') {
-                "" => "(top level, after its last complete entry)".to_owned(),
-                inner => format!("{inner} (after its last complete entry)"),
+                "" => "(top level, where its next entry should begin)".to_owned(),
+                inner => format!("{inner} (where its next entry should begin)"),
             },
             None => raw,
         };

@@ -263,14 +263,14 @@ fn a_file_cut_short_says_where_in_words() {
     let err = scenario_error(top);
     assert_eq!(
         err.field(),
-        Some("(top level, after its last complete entry)"),
+        Some("(top level, where its next entry should begin)"),
         "{err}"
     );
     let inner = &text[..text.find("\"step_s\"").unwrap()];
     let err = scenario_error(inner);
     let field = err.field().unwrap();
     assert!(
-        field.ends_with("(after its last complete entry)") && !field.contains('?'),
+        field.ends_with("(where its next entry should begin)") && !field.contains('?'),
         "{err}"
     );
 }

@@ -104,6 +104,13 @@ pub fn describe_delay_margin(
 ) -> String {
     let d = digits;
     if !stable {
+        // A crossing at the true delay itself: the loop is on the boundary there, and which side
+        // of it is unstable is not known from the crossings alone.
+        if below_s.is_some_and(|a| (a - tau_s).abs() <= 1e-9 * tau_s.max(1.0)) {
+            return format!(
+                "none: a root sits on the imaginary axis at the true {tau_s:.d$} s (the loop is marginal there)"
+            );
+        }
         // The nearest crossings bound the interval of delays on which the loop stays unstable;
         // the smallest crossing at any delay is added when it is not one of them.
         let near = match (below_s, above_s) {
@@ -256,6 +263,11 @@ mod tests {
                 "{cell}"
             );
         }
+        // A crossing at the true delay: marginal, no interval claimed.
+        assert_eq!(
+            f(false, Some(0.5), Some(0.5), Some(0.9), 0.5, 4),
+            "none: a root sits on the imaginary axis at the true 0.5000 s (the loop is marginal there)"
+        );
         // Unstable from 0 up to the next crossing.
         assert_eq!(
             f(false, Some(1.94), None, Some(1.94), 0.1, 4),

@@ -3,13 +3,14 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use tautline_control::ControllerKind;
+use tautline_control::metrics::RunEnd;
 use tautline_control::params::significant;
 use tautline_stability::report::describe_delay_margin;
 
 use tautline_model::paper::PaperValues;
 use tautline_model::scenario::ScenarioParams;
 
-use crate::reproduce::Summary;
+use crate::reproduce::{Summary, TunedEntry};
 
 fn pct(ours: f64, paper: f64) -> f64 {
     100.0 * (ours - paper) / paper
@@ -24,8 +25,8 @@ fn opt(v: Option<f64>, digits: usize, unit: &str) -> String {
 
 /// Same order of magnitude: within a factor of 3.
 /// A fitness or cost for the tables: 4 significant digits below 1 (so 1.07e-4 does not print as
-/// 0.0001), 2 decimals from 1 up (failed-run and violation costs, whose decimals are the failure
-/// time in units of 0.1 s and the violation).
+/// 0.0001), 2 decimals from 1 up (a failed run's cost moves by 0.01 per ms of failure time with
+/// `K_error = 10 1/s`).
 fn fit(v: f64) -> String {
     if v.abs() >= 1.0 {
         format!("{v:.2}")
@@ -45,18 +46,32 @@ enum CostKind {
     Violating,
 }
 
-fn cost_kind(cost: f64, sc: Option<&ScenarioParams>) -> CostKind {
-    let (j_max, failed_from) = match sc {
-        Some(sc) => (
-            sc.fitness.j_max,
-            sc.fitness.j_max - sc.fitness.k_error * sc.time.horizon_s,
-        ),
-        None => return CostKind::Bounded,
-    };
-    if cost > j_max {
+/// The kind of a cost known only as a number (the optimiser's history), from the scenario's
+/// fitness constants; `None` when the number cannot tell: no scenario, a GUUB penalty weight above
+/// 0 (a bounded run's cost then reaches any size) or `K_error <= 0` (no failure band).
+fn cost_kind(cost: f64, sc: Option<&ScenarioParams>) -> Option<CostKind> {
+    let sc = sc?;
+    let f = &sc.fitness;
+    if sc.tuning.guub_penalty_weight > 0.0 || f.k_error <= 0.0 || !cost.is_finite() {
+        return None;
+    }
+    let failed_from = f.j_max - f.k_error * sc.time.horizon_s;
+    Some(if cost > f.j_max {
         CostKind::Violating
     } else if cost >= failed_from {
         CostKind::Failed
+    } else {
+        CostKind::Bounded
+    })
+}
+
+/// The kind of a tuned winner's cost, from its own run (outcome and constraint), whatever the
+/// weights.
+fn entry_kind(e: &TunedEntry) -> CostKind {
+    if e.metrics.outcome != RunEnd::Completed {
+        CostKind::Failed
+    } else if e.cost_parts.constraint_violated {
+        CostKind::Violating
     } else {
         CostKind::Bounded
     }
@@ -315,7 +330,7 @@ pub fn render(s: &Summary, p: &PaperValues, scenarios: &[&ScenarioParams]) -> St
         let sc = scenario(sc_name);
         // When the run failed: the time its error left the bound, from its cost.
         let failed_at = |cost: f64| {
-            sc.filter(|_| cost_kind(cost, sc) == CostKind::Failed)
+            sc.filter(|_| cost_kind(cost, sc) == Some(CostKind::Failed))
                 .map(|sc| (sc.fitness.j_max - cost) / sc.fitness.k_error)
         };
         for it in [1usize, 50, 100] {
@@ -358,10 +373,7 @@ pub fn render(s: &Summary, p: &PaperValues, scenarios: &[&ScenarioParams]) -> St
             } else {
                 "no run of the paper to compare with".to_string()
             };
-            let kinds = (
-                cost_kind(r.best_cost, scenario(sc)),
-                cost_kind(c.best_cost, scenario(sc)),
-            );
+            let kinds = (entry_kind(r), entry_kind(c));
             let what = |k: CostKind| match k {
                 CostKind::Bounded => "",
                 CostKind::Failed => " (a failed run)",
@@ -375,6 +387,19 @@ pub fn render(s: &Summary, p: &PaperValues, scenarios: &[&ScenarioParams]) -> St
                 what(kinds.1),
             );
             let _ = match kinds {
+                (CostKind::Bounded, CostKind::Bounded)
+                    if r.best_cost == c.best_cost || r.best_cost <= 0.0 || c.best_cost <= 0.0 =>
+                {
+                    writeln!(
+                        o,
+                        "{head}: no factor ({}; {paper}).",
+                        if r.best_cost == c.best_cost {
+                            "the two are equal"
+                        } else {
+                            "a cost of 0 has no ratio"
+                        }
+                    )
+                }
                 (CostKind::Bounded, CostKind::Bounded) => {
                     // The factor by which the better one wins (>= 1), in the paper's RC/RTDC terms too.
                     let factor = (c.best_cost / r.best_cost).max(r.best_cost / c.best_cost);
@@ -646,8 +671,10 @@ pub fn render(s: &Summary, p: &PaperValues, scenarios: &[&ScenarioParams]) -> St
     }
     let _ = writeln!(
         o,
-        "\nTotal {:.1} s on {} threads.",
-        s.timing.total_wall_s, s.timing.threads
+        "\nTotal {:.1} s on {} thread{}.",
+        s.timing.total_wall_s,
+        s.timing.threads,
+        if s.timing.threads == 1 { "" } else { "s" }
     );
     o
 }

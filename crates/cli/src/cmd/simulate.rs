@@ -210,7 +210,7 @@ pub fn run(args: Args) -> CmdResult {
             format!(
                 "  max |e| second half {}, overall {:.4} m, final {} m",
                 m.steady_state_max_abs_error_m
-                    .map_or("- (the run ended before it)".to_owned(), |v| format!(
+                    .map_or("- (the run did not complete)".to_owned(), |v| format!(
                         "{v:.3} m"
                     )),
                 m.max_abs_error_m,
