@@ -159,6 +159,24 @@ fn quick_reproduction_writes_everything() {
     .map(|k| report.find(k).unwrap_or_else(|| panic!("no line {k}")))
     .collect();
     assert!(feasibility[0] < feasibility[1], "{feasibility:?}");
+    // The RTDC-vs-RC line marks each winner whose own run failed, and gives a factor only
+    // between two bounded runs.
+    for sc in ["table2", "cable-20m"] {
+        let line = report
+            .lines()
+            .find(|l| l.starts_with(&format!("- `{sc}`: final fitness")))
+            .unwrap_or_else(|| panic!("no comparison line for {sc}"));
+        let failed = ["rtdc", "rc"]
+            .iter()
+            .filter(|c| s["tuning"][format!("{sc}.{c}")]["metrics"]["outcome"] != "completed")
+            .count();
+        assert_eq!(line.matches("(a failed run)").count(), failed, "{line}");
+        assert_eq!(
+            line.contains("better by a factor"),
+            failed == 0 && !line.contains("constraint)"),
+            "{line}"
+        );
+    }
     // The tuned loops' table: each row's delay-margin cell agrees with its stability verdict (an
     // unstable loop has no margin), and summary.json has the crossings the cell is made from.
     for key in ["table2.rtdc", "table2.rc", "cable-20m.rtdc", "cable-20m.rc"] {

@@ -711,6 +711,29 @@ mod tests {
     }
 
     #[test]
+    fn a_cost_is_classified_only_when_its_number_can_tell() {
+        let sc = tautline_model::fixtures::load_scenario("table2").unwrap();
+        let mut p = sc.params().clone();
+        // table2: J_max 1200, K_error 10 1/s, T_end 10 s: failed runs cost 1100..=1200.
+        assert_eq!(cost_kind(0.0055, Some(&p)), Some(CostKind::Bounded));
+        assert_eq!(cost_kind(1099.99, Some(&p)), Some(CostKind::Bounded));
+        assert_eq!(cost_kind(1100.0, Some(&p)), Some(CostKind::Failed));
+        assert_eq!(cost_kind(1187.9, Some(&p)), Some(CostKind::Failed));
+        assert_eq!(cost_kind(1201.5, Some(&p)), Some(CostKind::Violating));
+        assert_eq!(cost_kind(f64::NAN, Some(&p)), None);
+        assert_eq!(cost_kind(0.0055, None), None);
+        p.tuning.guub_penalty_weight = 0.1;
+        assert_eq!(
+            cost_kind(1150.0, Some(&p)),
+            None,
+            "a penalised bounded run can cost this"
+        );
+        p.tuning.guub_penalty_weight = 0.0;
+        p.fitness.k_error = 0.0;
+        assert_eq!(cost_kind(1200.0, Some(&p)), None, "no failure band");
+    }
+
+    #[test]
     fn table2_cells_compare_failed_runs_by_their_failure_time() {
         assert_eq!(
             table2_verdict(0.0055, 0.007, None, None),
