@@ -36,6 +36,17 @@ fn json_of(args: &[&str]) -> serde_json::Value {
     v
 }
 
+/// The text output of a successful run.
+fn text_of(args: &[&str]) -> String {
+    let out = tautline().args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
 #[test]
 fn json_has_the_contract_keys() {
     let v = json_of(&[
@@ -241,20 +252,15 @@ fn tautline_fixture(rel: &str) -> std::path::PathBuf {
 #[test]
 fn the_text_summary_reads_in_words() {
     let text = |params: &str, controller: &str| {
-        let out = tautline()
-            .args([
-                "simulate",
-                "--scenario",
-                "table2",
-                "--controller",
-                controller,
-                "--params",
-                params,
-            ])
-            .output()
-            .unwrap();
-        assert!(out.status.success());
-        String::from_utf8(out.stdout).unwrap()
+        text_of(&[
+            "simulate",
+            "--scenario",
+            "table2",
+            "--controller",
+            controller,
+            "--params",
+            params,
+        ])
     };
     let done = text("5,1,1,200", "rtdc");
     assert!(done.contains("outcome: completed the horizon;"), "{done}");

@@ -139,23 +139,29 @@ fn bad_input_exits_2_naming_the_value_and_writes_nothing() {
     assert_eq!(o.status.code(), Some(2));
 }
 
+/// The text output of a successful run.
+fn text_of(args: &[&str]) -> String {
+    let out = tautline().args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
 #[test]
 fn the_text_summary_calls_a_delay_margin_one_only_for_a_stable_loop() {
     let text = |scenario: &str, params: &str| {
-        let out = tautline()
-            .args([
-                "stability",
-                "--scenario",
-                scenario,
-                "--controller",
-                "rtdc",
-                "--params",
-                params,
-            ])
-            .output()
-            .unwrap();
-        assert!(out.status.success());
-        String::from_utf8(out.stdout).unwrap()
+        text_of(&[
+            "stability",
+            "--scenario",
+            scenario,
+            "--controller",
+            "rtdc",
+            "--params",
+            params,
+        ])
     };
     // Stable at tau = 0.1 s with its first crossing at 0.356 s (docs/math.md chapter 4).
     let stable = text("cable-20m", "1,0.2,1,2");
@@ -174,21 +180,16 @@ fn the_text_summary_calls_a_delay_margin_one_only_for_a_stable_loop() {
 
 #[test]
 fn rc_text_has_no_window_and_marks_the_feasibility_search_as_rtdc_s() {
-    let out = tautline()
-        .args([
-            "stability",
-            "--scenario",
-            "table2",
-            "--controller",
-            "rc",
-            "--params",
-            "2,1,2,1,0",
-            "--feasibility",
-        ])
-        .output()
-        .unwrap();
-    assert!(out.status.success());
-    let text = String::from_utf8(out.stdout).unwrap();
+    let text = text_of(&[
+        "stability",
+        "--scenario",
+        "table2",
+        "--controller",
+        "rc",
+        "--params",
+        "2,1,2,1,0",
+        "--feasibility",
+    ]);
     let first = text.lines().next().unwrap();
     assert!(
         first.starts_with("rc on scenario table2: tau = 0.5 s, g0"),
