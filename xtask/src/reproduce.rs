@@ -8,7 +8,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use tautline_control::LaneWidth;
-use tautline_tune::reproduce::{Event, ReproduceConfig, reproduce};
+use tautline_tune::report::REPORT_TITLE;
+use tautline_tune::reproduce::{Event, PAPER, ReproduceConfig, reproduce};
 
 use crate::golden;
 
@@ -50,22 +51,19 @@ pub struct Args {
 const MARKER: &str = ".tautline-reproduce";
 
 /// Whether `dir` is an earlier output of this command: it has the marker, or (outputs written
-/// before the marker existed) a `report.md` with this command's title and a `summary.json` naming
-/// the paper. Two files of those names alone are not enough.
+/// before the marker existed) a `report.md` with this command's title and a `summary.json` whose
+/// `paper` is this project's. Two files of those names alone are not enough.
 fn is_earlier_output(dir: &Path) -> bool {
     if dir.join(MARKER).is_file() {
         return true;
     }
-    let report_ok = std::fs::read_to_string(dir.join("report.md"))
-        .is_ok_and(|t| t.starts_with("# tautline reproduction report"));
+    let report_ok =
+        std::fs::read_to_string(dir.join("report.md")).is_ok_and(|t| t.starts_with(REPORT_TITLE));
     let summary_ok = std::fs::read_to_string(dir.join("summary.json"))
         .ok()
         .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
         .is_some_and(|v| {
-            v["paper"]
-                .as_str()
-                .is_some_and(|p| p.starts_with("Liang, Bai, Meng"))
-                && v.get("timing").is_some()
+            v["paper"].as_str().is_some_and(|p| p == PAPER) && v.get("timing").is_some()
         });
     report_ok && summary_ok
 }
@@ -289,7 +287,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
 #[cfg(test)]
 mod tests {
-    use super::{MARKER, is_earlier_output, normalise, staging_owner_alive};
+    use super::{MARKER, PAPER, REPORT_TITLE, is_earlier_output, normalise, staging_owner_alive};
     use std::path::Path;
 
     #[test]
@@ -301,13 +299,10 @@ mod tests {
             r#"{"paper": "someone else", "timing": {}}"#,
         )
         .unwrap();
-        std::fs::write(d.join("report.md"), "# tautline reproduction report\n").unwrap();
+        std::fs::write(d.join("report.md"), format!("{REPORT_TITLE}\n")).unwrap();
         assert!(!is_earlier_output(d), "another paper's summary");
-        std::fs::write(
-            d.join("summary.json"),
-            r#"{"paper": "Liang, Bai, Meng, HHO-Based ...", "timing": {}}"#,
-        )
-        .unwrap();
+        let ours = serde_json::json!({"paper": PAPER, "timing": {}});
+        std::fs::write(d.join("summary.json"), ours.to_string()).unwrap();
         assert!(is_earlier_output(d), "an output from before the marker");
         std::fs::write(d.join("report.md"), "# notes\n").unwrap();
         assert!(!is_earlier_output(d), "a report of another title");

@@ -314,6 +314,12 @@ impl Deref for Scenario {
 }
 
 impl ScenarioParams {
+    /// The least cost of a failed run, `J_max - K_error T_end` (Section 4's fitness function with
+    /// `t_error` at the end of the horizon): every failed run costs between this and `J_max`.
+    pub fn failed_run_floor(&self) -> f64 {
+        self.fitness.j_max - self.fitness.k_error * self.time.horizon_s
+    }
+
     /// Validates every field; errors read `scenario <name>: field <path> = <value> <requirement>`.
     pub fn check(self) -> Result<Scenario, ValidationError> {
         let c = Checker::new(format!("scenario {}", self.name));

@@ -171,7 +171,7 @@ impl<'a> TuningObjective<'a> {
             guub: guub_settings(sc)?,
             guub_weight,
             stability,
-            failed_from: f.j_max - f.k_error * sc.time.horizon_s,
+            failed_from: sc.failed_run_floor(),
             j_max: f.j_max,
             lanes: LaneWidth::Auto,
         })

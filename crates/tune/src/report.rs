@@ -55,10 +55,9 @@ fn cost_kind(cost: f64, sc: Option<&ScenarioParams>) -> Option<CostKind> {
     if sc.tuning.guub_penalty_weight > 0.0 || f.k_error <= 0.0 || !cost.is_finite() {
         return None;
     }
-    let failed_from = f.j_max - f.k_error * sc.time.horizon_s;
     Some(if cost > f.j_max {
         CostKind::Violating
-    } else if cost >= failed_from {
+    } else if cost >= sc.failed_run_floor() {
         CostKind::Failed
     } else {
         CostKind::Bounded
@@ -155,12 +154,15 @@ fn in_run_order<'a, T>(s: &Summary, map: &'a BTreeMap<String, T>) -> Vec<(&'a St
     entries
 }
 
+/// The first line of every `report.md` (how `cargo xtask reproduce` knows an earlier output).
+pub const REPORT_TITLE: &str = "# tautline reproduction report";
+
 /// Renders the report; `scenarios` are the scenario files the runs used (for the fitness
 /// constants, the initial state and the horizon the text quotes).
 pub fn render(s: &Summary, p: &PaperValues, scenarios: &[&ScenarioParams]) -> String {
     let scenario = |name: &str| scenarios.iter().copied().find(|sc| sc.name == name);
     let mut o = String::new();
-    let _ = writeln!(o, "# tautline reproduction report\n");
+    let _ = writeln!(o, "{REPORT_TITLE}\n");
     let _ = writeln!(o, "Paper: {}.\n", s.paper);
     let _ = writeln!(
         o,
@@ -301,7 +303,7 @@ pub fn render(s: &Summary, p: &PaperValues, scenarios: &[&ScenarioParams]) -> St
             g(sc.initial.setpoint_m),
             g(sc.time.horizon_s),
             g(sc.time.step_s),
-            g(f.j_max - f.k_error * sc.time.horizon_s),
+            g(sc.failed_run_floor()),
             g(f.j_max),
         );
     }

@@ -15,7 +15,7 @@ use tautline_control::{ControllerKind, EvalOptions, Evaluator, LaneWidth, Metric
 use tautline_hho::{IterState, Parallelism};
 use tautline_model::fixtures;
 use tautline_model::paper::PaperValues;
-use tautline_model::scenario::Scenario;
+use tautline_model::scenario::{Scenario, ScenarioParams};
 use tautline_model::statics::{self, StaticModel, StaticsReport};
 use tautline_stability::{
     C64, FeasibilityReport, GainBox, GuubReport, RootOptions, analyse, guub, plot_roots,
@@ -153,6 +153,10 @@ pub struct Timing {
     pub runs: Vec<RunTiming>,
 }
 
+/// The paper, as `summary.json`'s `paper` names it (how `cargo xtask reproduce` knows an earlier
+/// output).
+pub const PAPER: &str = "Liang, Bai, Meng, HHO-Based Cable Tension Control of Tethered UAV with Unknown Input Time Delay, Drones 2025, 9(9), 617";
+
 /// Timing of one tuning run.
 #[derive(Debug, Clone, Serialize)]
 pub struct RunTiming {
@@ -235,6 +239,8 @@ pub fn reproduce(
     let mut optimizers = BTreeMap::new();
     let mut feasibility = BTreeMap::new();
     let mut timings = Vec::new();
+    // The scenario files as used (seed included), for the report.
+    let mut used_scenarios = Vec::new();
     for name in SCENARIOS {
         let sc = fixtures::load_scenario(name)?;
         // The exact scenario used, with the seed actually used written into it.
@@ -244,6 +250,7 @@ pub fn reproduce(
         let dst = inputs.join(format!("{name}.json"));
         let text = serde_json::to_string_pretty(&used).map_err(|e| werr(&dst, e))?;
         std::fs::write(&dst, text).map_err(|e| werr(&dst, e))?;
+        used_scenarios.push(used);
         let ev = Evaluator::new(&sc, EvalOptions::default())?;
         let ev_rest = Evaluator::new(
             &sc,
@@ -404,7 +411,7 @@ pub fn reproduce(
     .map_err(|e| werr(&seeds_path, e))?;
 
     let summary = Summary {
-        paper: "Liang, Bai, Meng, HHO-Based Cable Tension Control of Tethered UAV with Unknown Input Time Delay, Drones 2025, 9(9), 617",
+        paper: PAPER,
         config: cfg.clone(),
         statics: statics_report,
         tuning,
@@ -420,11 +427,7 @@ pub fn reproduce(
     let json = serde_json::to_string_pretty(&summary).map_err(|e| werr(out, e))?;
     let path = out.join("summary.json");
     std::fs::write(&path, json).map_err(|e| werr(&path, e))?;
-    let scenarios = SCENARIOS
-        .iter()
-        .map(|name| fixtures::load_scenario(name))
-        .collect::<Result<Vec<_>, _>>()?;
-    let params: Vec<_> = scenarios.iter().map(|sc| sc.params()).collect();
+    let params: Vec<&ScenarioParams> = used_scenarios.iter().collect();
     let md = crate::report::render(&summary, &paper, &params);
     let path = out.join("report.md");
     std::fs::write(&path, md).map_err(|e| werr(&path, e))?;
