@@ -28,7 +28,7 @@ pub fn extract(s: &Summary) -> Value {
     let mut tuning = Map::new();
     for (k, e) in &s.tuning {
         tuning.insert(
-            k.clone(),
+            k.to_string(),
             json!({
                 "fitness_at_iteration": e.fitness_at_iteration,
                 "best_params": e.best_params,
@@ -46,8 +46,31 @@ pub fn extract(s: &Summary) -> Value {
             .iter()
             .map(|c| json!({"optimizer": c.optimizer, "best_cost": c.best_cost, "evaluations": c.evaluations}))
             .collect();
-        optimizers.insert(k.clone(), Value::Array(v));
+        optimizers.insert(k.to_string(), Value::Array(v));
     }
+    let mut penalty = Map::new();
+    for (k, runs) in &s.penalty {
+        let v: Vec<Value> = runs
+            .iter()
+            .map(|r| {
+                json!({
+                    "weight": r.weight,
+                    "best_params": r.entry.best_params,
+                    "best_cost": r.entry.best_cost,
+                    "fitness": r.entry.cost_parts.fitness,
+                    "guub_penalty": r.entry.cost_parts.guub_penalty,
+                    "evaluations": r.entry.evaluations,
+                    "spectral_abscissa": r.entry.spectral_abscissa,
+                })
+            })
+            .collect();
+        penalty.insert(k.to_string(), Value::Array(v));
+    }
+    let seeds = json!({
+        "seeds": s.table2_seeds.seeds,
+        "fitness": s.table2_seeds.fitness,
+        "ratio_rc_over_rtdc": s.table2_seeds.ratio_rc_over_rtdc,
+    });
     json!({
         "description": "Golden summary of cargo xtask reproduce (compared with --check; rewritten with --bless)",
         "quick": s.config.quick,
@@ -55,6 +78,8 @@ pub fn extract(s: &Summary) -> Value {
         "statics": statics,
         "tuning": tuning,
         "optimizers": optimizers,
+        "table2_seeds": seeds,
+        "penalty": penalty,
     })
 }
 

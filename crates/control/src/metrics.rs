@@ -142,8 +142,9 @@ pub struct MetricsSetup {
     pub tension_max_n: f64,
 }
 
-/// The two settling bands (m).
-pub const SETTLING_BANDS_M: [f64; 2] = [0.1, 0.01];
+/// The settling bands (m): 0.1 m and 0.01 m (Section 4's claims about RTDC) and 0.5 m (its
+/// claims about RC's fluctuation and when RC starts to converge).
+pub const SETTLING_BANDS_M: [f64; 3] = [0.1, 0.01, 0.5];
 
 #[derive(Debug, Clone, Copy, Default)]
 struct Band {
@@ -166,7 +167,7 @@ pub struct MetricsObserver {
     iae: f64,
     max_ae: f64,
     final_e: f64,
-    bands: [Band; 2],
+    bands: [Band; 3],
     half_max: Option<f64>,
     t_peak: f64,
     t_min: f64,
@@ -196,6 +197,8 @@ pub struct Metrics {
     pub settling_time_0p1_s: Option<f64>,
     /// The same for 0.01 m.
     pub settling_time_0p01_s: Option<f64>,
+    /// The same for 0.5 m.
+    pub settling_time_0p5_s: Option<f64>,
     /// Largest `|e|` (m) after the 0.1 m settling time (the residual oscillation); null if not
     /// settled.
     pub max_abs_error_after_settling_0p1_m: Option<f64>,
@@ -239,7 +242,7 @@ impl MetricsObserver {
             iae: 0.0,
             max_ae: 0.0,
             final_e: 0.0,
-            bands: [Band::default(); 2],
+            bands: [Band::default(); 3],
             half_max: None,
             t_peak: f64::NEG_INFINITY,
             t_min: f64::INFINITY,
@@ -273,6 +276,7 @@ impl MetricsObserver {
         };
         let (s1, m1) = settle(&self.bands[0]);
         let (s2, m2) = settle(&self.bands[1]);
+        let (s3, _) = settle(&self.bands[2]);
         let nodes = self.nodes.max(1) as f64;
         let finite_or = |x: f64, d: f64| if x.is_finite() { x } else { d };
         Metrics {
@@ -284,6 +288,7 @@ impl MetricsObserver {
             iae: self.iae,
             settling_time_0p1_s: s1,
             settling_time_0p01_s: s2,
+            settling_time_0p5_s: s3,
             max_abs_error_after_settling_0p1_m: m1,
             max_abs_error_after_settling_0p01_m: m2,
             steady_state_max_abs_error_m: if completed { self.half_max } else { None },

@@ -172,6 +172,17 @@ pub fn load_paper_values() -> Result<PaperValues, FixtureError> {
     Ok(values)
 }
 
+/// Loads `fixtures/paper/choices.json`: the constants of the scenario files that the paper does not
+/// print, each with its origin.
+pub fn load_choices() -> Result<crate::choices::Choices, FixtureError> {
+    let path = paper_dir().join("choices.json");
+    let choices: crate::choices::Choices = load_json(&path)?;
+    choices
+        .check(&format!("choices {}", path.display()))
+        .map_err(|error| FixtureError::Invalid { path, error })?;
+    Ok(choices)
+}
+
 /// Loads and validates a statics setup file (`fixtures/paper/statics.json` format).
 pub fn load_statics_setup(path: &Path) -> Result<ValidStaticsSetup, FixtureError> {
     let setup: StaticsSetup = load_json(path)?;

@@ -11,6 +11,7 @@
 //! * [`statics`]: Section 2 (eqs. (1)-(2), Figures 2-4); [`figures`] draws them.
 //! * [`fixtures`]: the one loader for everything under `fixtures/`.
 //! * [`paper`]: the numbers the paper prints, for comparison.
+//! * [`choices`]: the constants the paper does not print, each with its origin.
 //!
 //! # Sign conventions
 //! `x` is horizontal position (m), `+x` downwind; `e = x_d - x`; `u` is the cable input (m/s^2);
@@ -48,6 +49,7 @@
 //! closed-form statics and signals. It never panics on file contents, never returns a silent
 //! NaN from validated inputs, and physical constants have no `Default`.
 
+pub mod choices;
 pub mod constants;
 pub mod drag;
 pub mod error;

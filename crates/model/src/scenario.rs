@@ -320,6 +320,22 @@ impl ScenarioParams {
         self.fitness.j_max - self.fitness.k_error * self.time.horizon_s
     }
 
+    /// The largest cost of a run that stays within the error bound: Section 4's sum
+    /// `sum_{n=1}^{N} K_e t_n e_n^2` with `t_n = n h`, `N = T_end / h` and every `|e_n|` at the
+    /// bound, `K_e e_bound^2 h N (N + 1) / 2`. Every bounded run costs at most this.
+    pub fn bounded_run_ceiling(&self) -> f64 {
+        let n = (self.time.horizon_s / self.time.step_s).round();
+        self.fitness.k_e * self.fitness.e_bound_m.powi(2) * self.time.step_s * n * (n + 1.0) / 2.0
+    }
+
+    /// The cable tension (N) that holds the mean disturbance at rest: `x'' = 0` in eq. (4) with
+    /// `f(0) = 0` gives `g0 u = -d_mean`, so `T = -m u = m d_mean / g0` (the offsets of `d` and
+    /// `g`).
+    pub fn hover_tension_n(&self) -> f64 {
+        let d_mean: f64 = self.disturbance.components.iter().map(|c| c.offset).sum();
+        self.plant.mass_kg * d_mean / self.coupling.offset
+    }
+
     /// Validates every field; errors read `scenario <name>: field <path> = <value> <requirement>`.
     pub fn check(self) -> Result<Scenario, ValidationError> {
         let c = Checker::new(format!("scenario {}", self.name));

@@ -19,6 +19,7 @@ pub mod guub;
 pub mod loops;
 pub mod plot;
 pub mod report;
+pub mod scan;
 
 pub use complex::C64;
 pub use count::{abscissa_by_count, roots_right_of};
@@ -30,3 +31,4 @@ pub use guub::{
 pub use loops::{Controller, LinearLoop, LoopDelays, RcGains, RtdcGains};
 pub use plot::{StabilityMap, plot_roots, plot_stability_map, stability_map};
 pub use report::{StabilityReport, analyse, spectral_abscissa};
+pub use scan::{FrozenGScan, frozen_g_scan};

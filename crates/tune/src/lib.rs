@@ -17,6 +17,7 @@ pub mod objective;
 pub mod report;
 pub mod reproduce;
 pub mod run;
+pub mod summary;
 
 pub use error::TuneError;
 pub use objective::{CostParts, StabilityConstraint, TuningObjective, sum_cap};

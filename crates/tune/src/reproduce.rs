@@ -10,57 +10,24 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use serde::Serialize;
-use tautline_control::{ControllerKind, EvalOptions, Evaluator, LaneWidth, Metrics};
+use tautline_control::{ControllerKind, EvalOptions, Evaluator};
 use tautline_hho::{IterState, Parallelism};
 use tautline_model::fixtures;
 use tautline_model::paper::PaperValues;
 use tautline_model::scenario::{Scenario, ScenarioParams};
-use tautline_model::statics::{self, StaticModel, StaticsReport};
-use tautline_stability::{
-    C64, FeasibilityReport, GainBox, GuubReport, RootOptions, analyse, guub, plot_roots,
-};
+use tautline_model::statics::{self, StaticModel};
+use tautline_stability::{C64, GainBox, RootOptions, analyse, frozen_g_scan, guub, plot_roots};
 
-use crate::objective::{
-    CostParts, StabilityConstraint, TuningObjective, guub_settings, linear_loop,
-};
+use crate::objective::{StabilityConstraint, TuningObjective, guub_settings, linear_loop};
 use crate::run::{Optimizer, TuningConfig, TuningResult, tune};
+pub use crate::summary::{
+    CompareEntry, PAPER, PenaltyRun, ReproduceConfig, RunKey, RunTiming, SeedStudy, Spread, Summary,
+    Timing, TunedEntry,
+};
 use crate::{TuneError, figures};
 
 /// The scenarios of the reproduction, in order.
 pub const SCENARIOS: [&str; 2] = ["table2", "cable-20m"];
-
-/// Settings of a reproduction.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ReproduceConfig {
-    /// Smoke-test scale (population 16, 6 iterations) instead of the scenario's (paper: 1000 x 100).
-    pub quick: bool,
-    /// Overrides every scenario's seed.
-    pub seed: Option<u64>,
-    /// Rayon threads in use (recorded; the caller builds the pool).
-    pub threads: usize,
-    /// The comparison optimisers, run at the HHO run's evaluation budget.
-    pub compare: Vec<Optimizer>,
-    /// Collocation nodes of the tuner's stability constraint.
-    pub constraint_nodes: usize,
-    /// The SIMD width of every tuning's bulk evaluation (results do not depend on it).
-    pub lanes: LaneWidth,
-}
-
-impl ReproduceConfig {
-    /// Defaults: the paper's scale, scenario seeds; as controls HHO with the authors' code's Levy
-    /// scale (1.0; the main run uses the scale as printed, 0.01), DE and PSO.
-    pub fn new(quick: bool, threads: usize) -> Self {
-        Self {
-            quick,
-            seed: None,
-            threads,
-            compare: vec![Optimizer::HhoCode, Optimizer::De, Optimizer::Pso],
-            constraint_nodes: 8,
-            lanes: LaneWidth::Auto,
-        }
-    }
-}
 
 /// Progress events for a progress bar.
 #[derive(Debug, Clone)]
@@ -73,120 +40,6 @@ pub enum Event<'a> {
     RunFinished(&'a str, f64),
     /// A stage of the pipeline (statics, figures, ...).
     Stage(&'a str),
-}
-
-/// The analysis of one tuned controller.
-#[derive(Debug, Clone, Serialize)]
-pub struct TunedEntry {
-    /// Best cost after iterations 1, 50, 100 (Table 2).
-    pub fitness_at_iteration: BTreeMap<String, f64>,
-    /// The winner's parameters by name.
-    pub best_params: BTreeMap<String, f64>,
-    /// The winner's cost as the optimiser saw it.
-    pub best_cost: f64,
-    /// Its parts (fitness, GUUB penalty, constraint).
-    pub cost_parts: CostParts,
-    /// Evaluations spent.
-    pub evaluations: u64,
-    /// Wall time (s).
-    pub wall_s: f64,
-    /// Evaluations per second.
-    pub evals_per_s: f64,
-    /// Population and iterations.
-    pub population: usize,
-    /// Iterations.
-    pub iterations: usize,
-    /// Seed.
-    pub seed: u64,
-    /// Whether the stability constraint was on.
-    pub stability_constraint: bool,
-    /// Nominal linearised loop exponentially stable.
-    pub stable: bool,
-    /// Its spectral abscissa (1/s).
-    pub spectral_abscissa: f64,
-    /// Rightmost roots `[re, im]`.
-    pub rightmost_roots: Vec<[f64; 2]>,
-    /// Delay margin (s) with tau_max held: the smallest tau at which a root crosses the axis.
-    pub delay_margin_s: Option<f64>,
-    /// The scenario's true delay tau (s), for comparison with the margin.
-    pub tau_s: f64,
-    /// The largest tau `<= tau_s` with a root on the imaginary axis (s), if any.
-    pub crossing_below_s: Option<f64>,
-    /// The smallest tau `> tau_s` with a root on the imaginary axis (s), if any: a stable loop
-    /// stays stable up to it.
-    pub crossing_above_s: Option<f64>,
-    /// The GUUB conditions at the winner (RTDC only).
-    pub guub: Option<GuubReport>,
-    /// Metrics of the winner from the scenario's x(0) (keys of `tautline simulate --json`).
-    pub metrics: Metrics,
-    /// The fitness of the winner from x(0) = 0.
-    pub fitness_from_rest: f64,
-    /// Metrics from x(0) = 0.
-    pub metrics_from_rest: Metrics,
-}
-
-/// One comparison run.
-#[derive(Debug, Clone, Serialize)]
-pub struct CompareEntry {
-    /// Optimiser name.
-    pub optimizer: &'static str,
-    /// Best cost.
-    pub best_cost: f64,
-    /// Best parameters.
-    pub best_params: BTreeMap<String, f64>,
-    /// Evaluations.
-    pub evaluations: u64,
-    /// Wall time (s).
-    pub wall_s: f64,
-}
-
-/// Timing of the whole reproduction.
-#[derive(Debug, Clone, Serialize)]
-pub struct Timing {
-    /// Wall time of everything (s).
-    pub total_wall_s: f64,
-    /// Rayon threads.
-    pub threads: usize,
-    /// The SIMD width the tunings ran at (`auto` resolved: `scalar`, `avx2` or `avx512`).
-    pub lanes: &'static str,
-    /// Per run: label, wall time, evaluations per second.
-    pub runs: Vec<RunTiming>,
-}
-
-/// The paper, as `summary.json`'s `paper` names it (how `cargo xtask reproduce` knows an earlier
-/// output).
-pub const PAPER: &str = "Liang, Bai, Meng, HHO-Based Cable Tension Control of Tethered UAV with Unknown Input Time Delay, Drones 2025, 9(9), 617";
-
-/// Timing of one tuning run.
-#[derive(Debug, Clone, Serialize)]
-pub struct RunTiming {
-    /// `scenario.controller.optimizer`.
-    pub label: String,
-    /// Wall time (s).
-    pub wall_s: f64,
-    /// Evaluations.
-    pub evaluations: u64,
-    /// Evaluations per second.
-    pub evals_per_s: f64,
-}
-
-/// Everything `summary.json` holds.
-#[derive(Debug, Clone, Serialize)]
-pub struct Summary {
-    /// The paper.
-    pub paper: &'static str,
-    /// Settings.
-    pub config: ReproduceConfig,
-    /// Section 2 (keys of `tautline statics --json`).
-    pub statics: StaticsReport,
-    /// `"<scenario>.<controller>"` -> the tuned controller.
-    pub tuning: BTreeMap<String, TunedEntry>,
-    /// `"<scenario>.<controller>"` -> HHO and the comparison optimisers at the same budget.
-    pub optimizers: BTreeMap<String, Vec<CompareEntry>>,
-    /// `"<scenario>"` -> the GUUB feasibility analysis over the RTDC search box.
-    pub guub_feasibility: BTreeMap<String, FeasibilityReport>,
-    /// Timing.
-    pub timing: Timing,
 }
 
 fn werr(path: &Path, e: impl std::fmt::Display) -> TuneError {
@@ -202,6 +55,123 @@ fn scale(sc: &Scenario, cfg: &ReproduceConfig) -> (usize, usize, u64) {
         (16, 6, seed)
     } else {
         (sc.tuning.population, sc.tuning.iterations, seed)
+    }
+}
+
+/// The scenario whose Table 2 the paper prints: its cells are compared, tuned at several seeds and
+/// with Remark 5's penalty.
+pub const TABLE2_SCENARIO: &str = "table2";
+
+/// Frozen-g grid points of each winner's scan over Assumption 5's range.
+const FROZEN_G_POINTS: usize = 41;
+
+/// One scenario's evaluators and settings, shared by its runs.
+struct ScenarioRun<'a> {
+    name: &'a str,
+    sc: Scenario,
+    ev: Evaluator,
+    ev_rest: Evaluator,
+    constraint: Option<StabilityConstraint>,
+    guub: tautline_stability::ValidGuubSettings,
+    population: usize,
+    iterations: usize,
+    seed: u64,
+}
+
+impl<'a> ScenarioRun<'a> {
+    fn new(name: &'a str, cfg: &ReproduceConfig) -> Result<Self, TuneError> {
+        let sc = fixtures::load_scenario(name)?;
+        let (population, iterations, seed) = scale(&sc, cfg);
+        let ev = Evaluator::new(&sc, EvalOptions::default())?;
+        let ev_rest = Evaluator::new(
+            &sc,
+            EvalOptions {
+                x0_m: Some(0.0),
+                ..EvalOptions::default()
+            },
+        )?;
+        let constraint = StabilityConstraint::of_scenario(&sc, cfg.constraint_nodes);
+        let guub = guub_settings(&sc)?;
+        Ok(Self {
+            name,
+            sc,
+            ev,
+            ev_rest,
+            constraint,
+            guub,
+            population,
+            iterations,
+            seed,
+        })
+    }
+
+    /// The HHO tuning of `kind` at `seed` with penalty weight `weight`.
+    fn config(&self, kind: ControllerKind, seed: u64, weight: f64, cfg: &ReproduceConfig) -> TuningConfig {
+        TuningConfig {
+            controller: kind,
+            optimizer: Optimizer::Hho,
+            population: self.population,
+            iterations: self.iterations,
+            seed,
+            max_evals: None,
+            guub_weight: weight,
+            stability: self.constraint,
+            parallelism: Parallelism::Rayon,
+            lanes: cfg.lanes,
+        }
+    }
+
+    /// The winner of `run` analysed: its cost parts, metrics from x(0) and from rest, rightmost
+    /// roots, delay crossings, GUUB margins and frozen-g scan. Returns the entry and the
+    /// trajectory (for Figures 7-9).
+    fn analyse(
+        &self,
+        kind: ControllerKind,
+        run: &TuningResult,
+        weight: f64,
+    ) -> Result<(TunedEntry, tautline_control::Trajectory), TuneError> {
+        let spec = kind.spec(&run.best_position)?;
+        let mut ws = self.ev.workspace();
+        let obj = TuningObjective::new(&self.ev, kind, weight, self.constraint)?;
+        let cost_parts = obj.parts(&mut ws, &run.best_position);
+        let traj = self.ev.trajectory(&mut ws, &spec);
+        let mut ws_rest = self.ev_rest.workspace();
+        let metrics_from_rest = self.ev_rest.metrics(&mut ws_rest, &spec);
+        let lp = linear_loop(&self.sc, kind, &run.best_position)?;
+        let rep = analyse(&lp, &RootOptions::default(), Some(&self.guub))?;
+        let frozen_g = frozen_g_scan(
+            &lp,
+            self.sc.g_lo(),
+            self.sc.g_hi(),
+            FROZEN_G_POINTS,
+            &RootOptions::default(),
+        )?;
+        let entry = TunedEntry {
+            fitness_at_iteration: run.fitness_at_iteration.clone(),
+            best_params: run.best_params.clone(),
+            best_cost: run.best_cost,
+            cost_parts,
+            evaluations: run.evaluations,
+            wall_s: run.wall_s,
+            evals_per_s: run.evals_per_s,
+            population: self.population,
+            iterations: self.iterations,
+            seed: run.config.seed,
+            stability_constraint: self.constraint.is_some(),
+            stable: rep.stable,
+            spectral_abscissa: rep.spectral_abscissa,
+            rightmost_roots: rep.rightmost_roots.clone(),
+            delay_margin_s: rep.delay_margin_s,
+            tau_s: self.sc.plant.delay_s,
+            crossing_below_s: rep.crossing_below_s,
+            crossing_above_s: rep.crossing_above_s,
+            guub: rep.guub,
+            metrics: traj.metrics,
+            fitness_from_rest: metrics_from_rest.fitness,
+            metrics_from_rest,
+            frozen_g,
+        };
+        Ok((entry, traj))
     }
 }
 
@@ -222,6 +192,7 @@ pub fn reproduce(
         std::fs::create_dir_all(d).map_err(|e| werr(d, e))?;
     }
     let paper = fixtures::load_paper_values()?;
+    let choices = fixtures::load_choices()?;
 
     // Section 2.
     on_event(Event::Stage("statics"));
@@ -238,57 +209,37 @@ pub fn reproduce(
     let mut tuning = BTreeMap::new();
     let mut optimizers = BTreeMap::new();
     let mut feasibility = BTreeMap::new();
+    let mut penalty = BTreeMap::new();
+    let mut seed_study = None;
     let mut timings = Vec::new();
     // The scenario files as used (seed included), for the report.
     let mut used_scenarios = Vec::new();
     for name in SCENARIOS {
-        let sc = fixtures::load_scenario(name)?;
+        let run = ScenarioRun::new(name, cfg)?;
         // The exact scenario used, with the seed actually used written into it.
-        let (population, iterations, seed) = scale(&sc, cfg);
-        let mut used = sc.params().clone();
-        used.tuning.seed = seed;
+        let mut used = run.sc.params().clone();
+        used.tuning.seed = run.seed;
         let dst = inputs.join(format!("{name}.json"));
         let text = serde_json::to_string_pretty(&used).map_err(|e| werr(&dst, e))?;
         std::fs::write(&dst, text).map_err(|e| werr(&dst, e))?;
         used_scenarios.push(used);
-        let ev = Evaluator::new(&sc, EvalOptions::default())?;
-        let ev_rest = Evaluator::new(
-            &sc,
-            EvalOptions {
-                x0_m: Some(0.0),
-                ..EvalOptions::default()
-            },
-        )?;
-        let constraint = StabilityConstraint::of_scenario(&sc, cfg.constraint_nodes);
-        let guub_s = guub_settings(&sc)?;
         on_event(Event::Stage("guub feasibility"));
-        let b = &sc.search.rtdc;
+        let b = &run.sc.search.rtdc;
         let gain_box = GainBox {
             alpha: (b.alpha[0], b.alpha[1]),
             beta: (b.beta[0], b.beta[1]),
             gamma: (b.gamma[0], b.gamma[1]),
             k: (b.k[0], b.k[1]),
         };
-        feasibility.insert(name.to_string(), guub::feasibility(&gain_box, &guub_s)?);
+        feasibility.insert(name.to_string(), guub::feasibility(&gain_box, &run.guub)?);
 
         let mut trajectories = Vec::new();
         let mut runs_for_fig = Vec::new();
         for kind in ControllerKind::ALL {
-            let key = format!("{name}.{}", kind.name());
-            let base = TuningConfig {
-                controller: kind,
-                optimizer: Optimizer::Hho,
-                population,
-                iterations,
-                seed,
-                max_evals: None,
-                guub_weight: sc.tuning.guub_penalty_weight,
-                stability: constraint,
-                parallelism: Parallelism::Rayon,
-                lanes: cfg.lanes,
-            };
+            let key = RunKey::new(name, kind);
+            let base = run.config(kind, run.seed, run.sc.tuning.guub_penalty_weight, cfg);
             let label = format!("{key}.hho");
-            let hho = run_one(&ev, &base, &label, on_event)?;
+            let hho = run_one(&run.ev, &base, &label, on_event)?;
             timings.push(timing_of(&label, &hho));
             let mut compare = vec![CompareEntry {
                 optimizer: Optimizer::Hho.name(),
@@ -301,12 +252,12 @@ pub fn reproduce(
                 let c = TuningConfig {
                     optimizer: opt,
                     // Enough iterations that the budget, not the count, ends the run.
-                    iterations: (hho.evaluations as usize / population.max(1)) + 1,
+                    iterations: (hho.evaluations as usize / run.population.max(1)) + 1,
                     max_evals: Some(hho.evaluations),
                     ..base.clone()
                 };
                 let label = format!("{key}.{}", opt.name());
-                let r = run_one(&ev, &c, &label, on_event)?;
+                let r = run_one(&run.ev, &c, &label, on_event)?;
                 timings.push(timing_of(&label, &r));
                 compare.push(CompareEntry {
                     optimizer: opt.name(),
@@ -320,60 +271,9 @@ pub fn reproduce(
 
             // The winner.
             on_event(Event::Stage("analysing the winner"));
-            let spec = kind.spec(&hho.best_position)?;
-            let mut ws = ev.workspace();
-            let obj = TuningObjective::new(&ev, kind, base.guub_weight, constraint)?;
-            let cost_parts = obj.parts(&mut ws, &hho.best_position);
-            let traj = ev.trajectory(&mut ws, &spec);
-            let metrics = traj.metrics;
-            let mut ws_rest = ev_rest.workspace();
-            let metrics_from_rest = ev_rest.metrics(&mut ws_rest, &spec);
-            let lp = linear_loop(&sc, kind, &hho.best_position)?;
-            let rep = analyse(&lp, &RootOptions::default(), Some(&guub_s))?;
-            let roots: Vec<C64> = rep
-                .rightmost_roots
-                .iter()
-                .map(|r| C64 { re: r[0], im: r[1] })
-                .collect();
-            let root_svg = figs.join(format!("roots-{name}-{}.svg", kind.name()));
-            plot_roots(
-                &root_svg,
-                &roots,
-                &format!("{key}: rightmost roots of the tuned loop"),
-            )?;
-            let root_csv = data.join(format!("roots-{name}-{}.csv", kind.name()));
-            let mut text = String::from("re,im\n");
-            for r in &rep.rightmost_roots {
-                text.push_str(&format!("{:e},{:e}\n", r[0], r[1]));
-            }
-            std::fs::write(&root_csv, text).map_err(|e| werr(&root_csv, e))?;
-            tuning.insert(
-                key,
-                TunedEntry {
-                    fitness_at_iteration: hho.fitness_at_iteration.clone(),
-                    best_params: hho.best_params.clone(),
-                    best_cost: hho.best_cost,
-                    cost_parts,
-                    evaluations: hho.evaluations,
-                    wall_s: hho.wall_s,
-                    evals_per_s: hho.evals_per_s,
-                    population,
-                    iterations,
-                    seed,
-                    stability_constraint: constraint.is_some(),
-                    stable: rep.stable,
-                    spectral_abscissa: rep.spectral_abscissa,
-                    rightmost_roots: rep.rightmost_roots.clone(),
-                    delay_margin_s: rep.delay_margin_s,
-                    tau_s: sc.plant.delay_s,
-                    crossing_below_s: rep.crossing_below_s,
-                    crossing_above_s: rep.crossing_above_s,
-                    guub: rep.guub,
-                    metrics,
-                    fitness_from_rest: metrics_from_rest.fitness,
-                    metrics_from_rest,
-                },
-            );
+            let (entry, traj) = run.analyse(kind, &hho, base.guub_weight)?;
+            write_roots(&figs, &data, &key, &entry)?;
+            tuning.insert(key, entry);
             trajectories.push(traj);
             runs_for_fig.push((kind, hho));
         }
@@ -390,7 +290,7 @@ pub fn reproduce(
             figures::convergence_figure(&figs, &data, &stem, &title, &[("hho", r)])?;
         }
         let tmp = out.join(format!(".figs-{name}"));
-        let files = tautline_control::figures::write_all(&tmp, &ev, &trajectories)
+        let files = tautline_control::figures::write_all(&tmp, &run.ev, &trajectories)
             .map_err(|e| werr(&tmp, e))?;
         for f in files {
             let fname = f.file_name().and_then(|s| s.to_str()).unwrap_or("file");
@@ -401,8 +301,28 @@ pub fn reproduce(
             std::fs::rename(&f, &dest).map_err(|e| werr(&dest, e))?;
         }
         let _ = std::fs::remove_dir_all(&tmp);
+
+        if name == TABLE2_SCENARIO {
+            seed_study = Some(seed_study_of(&run, cfg, &runs_for_fig, &mut timings, on_event)?);
+            for &weight in &cfg.penalty_weights {
+                let kind = ControllerKind::Rtdc;
+                let key = RunKey::new(name, kind);
+                let c = run.config(kind, run.seed, weight, cfg);
+                let label = format!("{key}.hho.penalty-{weight}");
+                let r = run_one(&run.ev, &c, &label, on_event)?;
+                timings.push(timing_of(&label, &r));
+                let (entry, _) = run.analyse(kind, &r, weight)?;
+                penalty
+                    .entry(key)
+                    .or_insert_with(Vec::new)
+                    .push(PenaltyRun { weight, entry });
+            }
+        }
     }
-    let seeds: BTreeMap<&str, u64> = tuning.iter().map(|(k, v)| (k.as_str(), v.seed)).collect();
+    let seeds: BTreeMap<String, u64> = tuning
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.seed))
+        .collect();
     let seeds_path = inputs.join("seeds.json");
     std::fs::write(
         &seeds_path,
@@ -410,6 +330,10 @@ pub fn reproduce(
     )
     .map_err(|e| werr(&seeds_path, e))?;
 
+    let params: Vec<&ScenarioParams> = used_scenarios.iter().collect();
+    let input_rows = choices
+        .resolve(&params)
+        .map_err(|e| werr(&fixtures::paper_dir().join("choices.json"), e))?;
     let summary = Summary {
         paper: PAPER,
         config: cfg.clone(),
@@ -417,6 +341,13 @@ pub fn reproduce(
         tuning,
         optimizers,
         guub_feasibility: feasibility,
+        inputs: input_rows,
+        calibration: choices.calibration.clone(),
+        table2_seeds: seed_study.ok_or_else(|| TuneError::Write {
+            path: out.display().to_string(),
+            message: format!("the scenarios of the reproduction do not include {TABLE2_SCENARIO}"),
+        })?,
+        penalty,
         timing: Timing {
             total_wall_s: t_all.elapsed().as_secs_f64(),
             threads: cfg.threads,
@@ -427,11 +358,92 @@ pub fn reproduce(
     let json = serde_json::to_string_pretty(&summary).map_err(|e| werr(out, e))?;
     let path = out.join("summary.json");
     std::fs::write(&path, json).map_err(|e| werr(&path, e))?;
-    let params: Vec<&ScenarioParams> = used_scenarios.iter().collect();
     let md = crate::report::render(&summary, &paper, &params);
     let path = out.join("report.md");
     std::fs::write(&path, md).map_err(|e| werr(&path, e))?;
     Ok(summary)
+}
+
+/// Table 2 at `cfg.table2_seeds` seeds: the main runs' seed first (their results reused), then the
+/// seeds after it.
+fn seed_study_of(
+    run: &ScenarioRun<'_>,
+    cfg: &ReproduceConfig,
+    main: &[(ControllerKind, TuningResult)],
+    timings: &mut Vec<RunTiming>,
+    on_event: &mut dyn FnMut(Event<'_>),
+) -> Result<SeedStudy, TuneError> {
+    let seeds: Vec<u64> = (0..cfg.table2_seeds.max(1) as u64)
+        .map(|i| run.seed.wrapping_add(i))
+        .collect();
+    let mut fitness: BTreeMap<String, BTreeMap<String, Vec<f64>>> = BTreeMap::new();
+    let mut finals: BTreeMap<&'static str, Vec<f64>> = BTreeMap::new();
+    for (kind, first) in main {
+        let per_iter = fitness.entry(kind.name().to_owned()).or_default();
+        let mut record = |r: &TuningResult| {
+            for (it, v) in &r.fitness_at_iteration {
+                per_iter.entry(it.clone()).or_default().push(*v);
+            }
+            finals.entry(kind.name()).or_default().push(r.best_cost);
+        };
+        record(first);
+        for &seed in &seeds[1..] {
+            let c = run.config(*kind, seed, run.sc.tuning.guub_penalty_weight, cfg);
+            let label = format!("{}.{}.hho.seed-{seed}", run.name, kind.name());
+            let r = run_one(&run.ev, &c, &label, on_event)?;
+            timings.push(timing_of(&label, &r));
+            record(&r);
+        }
+    }
+    let spread = fitness
+        .iter()
+        .map(|(k, per)| {
+            let s = per
+                .iter()
+                .filter_map(|(it, v)| Spread::of(v).map(|s| (it.clone(), s)))
+                .collect();
+            (k.clone(), s)
+        })
+        .collect();
+    let ratio: Vec<f64> = match (
+        finals.get(ControllerKind::Rc.name()),
+        finals.get(ControllerKind::Rtdc.name()),
+    ) {
+        (Some(rc), Some(rtdc)) => rc.iter().zip(rtdc).map(|(c, r)| c / r).collect(),
+        _ => Vec::new(),
+    };
+    Ok(SeedStudy {
+        scenario: run.name.to_owned(),
+        seeds,
+        population: run.population,
+        iterations: run.iterations,
+        fitness,
+        spread,
+        ratio_spread: Spread::of(&ratio),
+        ratio_rc_over_rtdc: ratio,
+    })
+}
+
+/// The root plot and its CSV of a tuned winner.
+fn write_roots(figs: &Path, data: &Path, key: &RunKey, e: &TunedEntry) -> Result<(), TuneError> {
+    let roots: Vec<C64> = e
+        .rightmost_roots
+        .iter()
+        .map(|r| C64 { re: r[0], im: r[1] })
+        .collect();
+    let stem = format!("roots-{}-{}", key.scenario, key.controller.name());
+    let root_svg = figs.join(format!("{stem}.svg"));
+    plot_roots(
+        &root_svg,
+        &roots,
+        &format!("{key}: rightmost roots of the tuned loop"),
+    )?;
+    let root_csv = data.join(format!("{stem}.csv"));
+    let mut text = String::from("re,im\n");
+    for r in &e.rightmost_roots {
+        text.push_str(&format!("{:e},{:e}\n", r[0], r[1]));
+    }
+    std::fs::write(&root_csv, text).map_err(|e| werr(&root_csv, e))
 }
 
 fn timing_of(label: &str, r: &TuningResult) -> RunTiming {

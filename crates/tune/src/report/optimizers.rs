@@ -1,0 +1,36 @@
+//! Is HHO the right tool: every optimiser at the HHO run's evaluation budget.
+
+use std::fmt::{self, Write as _};
+
+use super::{Ctx, fit, in_run_order};
+
+pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
+    let s = c.s;
+    writeln!(o, "## Is HHO the right tool? (same evaluation budget)\n")?;
+    writeln!(
+        o,
+        "`hho` is the optimiser as published; `hho-code` follows the authors' MATLAB code \
+         (docs/math.md ch. 5 says what differs); `de` and `pso` run with their defaults. How to \
+         read a best fitness (constants in the table of Section 4): from `J_max - K_error T_end` up \
+         to `J_max` it is a failed run, whose error left the bound `e_bound` at \
+         `t = (J_max - cost) / K_error`; above `J_max + 1` the best candidate breaks the stability \
+         constraint; below, it is the paper's fitness of a run that stayed within the bound.\n"
+    )?;
+    writeln!(
+        o,
+        "| scenario.controller | optimiser | best fitness | evaluations | wall s |\n|---|---|---|---|---|"
+    )?;
+    for (key, list) in in_run_order(s, &s.optimizers) {
+        for e in list {
+            writeln!(
+                o,
+                "| {key} | {} | {} | {} | {:.1} |",
+                e.optimizer,
+                fit(e.best_cost),
+                e.evaluations,
+                e.wall_s
+            )?;
+        }
+    }
+    writeln!(o)
+}
