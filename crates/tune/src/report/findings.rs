@@ -135,11 +135,17 @@ fn table2_ranking(c: &Ctx<'_>) -> Option<String> {
             fit(rc.fitness_from_rest)
         )
     };
+    let as_paper = if rtdc_wins {
+        "as in the paper"
+    } else {
+        "unlike the paper"
+    };
     Some(format!(
-        "In `{TABLE2_SCENARIO}` (the paper's procedure as printed) {w} beats {l}, as in the paper \
-         (final fitness RTDC {} vs RC {}{seeds}), but {stability}. {rest}",
+        "In `{TABLE2_SCENARIO}` (the paper's procedure as printed) {w} beats {l}, {as_paper} \
+         (final fitness RTDC {} vs RC {}{seeds}), {} {stability}. {rest}",
         fit(r.best_cost),
         fit(rc.best_cost),
+        if r.stable && rc.stable { "and" } else { "but" },
     ))
 }
 
@@ -237,11 +243,13 @@ fn switched_off(c: &Ctx<'_>) -> Vec<String> {
                 })
             })
             .collect();
-        if !off.is_empty() {
-            out.push(format!(
-                "The `{key}` tuner switches off {}.",
-                off.join(" and ")
-            ));
+        if let Some((last, rest)) = off.split_last() {
+            let list = if rest.is_empty() {
+                last.clone()
+            } else {
+                format!("{} and {last}", rest.join(", "))
+            };
+            out.push(format!("The `{key}` tuner switches off {list}."));
         }
     }
     out

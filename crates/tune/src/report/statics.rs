@@ -88,9 +88,6 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
             "not reproduced (more than 0.5 % off)".to_string()
         }
     )?;
-    let _ = writeln!(o)?;
-
-    // Section 4: Table 2.
     remark1(o, c)?;
     writeln!(o)?;
     super::figures::embed(o, &["figure2", "figure3", "figure4"], None)

@@ -4,6 +4,7 @@
 use std::fmt::{self, Write as _};
 
 use tautline_control::params::significant;
+use tautline_stability::FeasibilityReport;
 use tautline_stability::guub::PENALTY_FLOOR;
 
 use super::{Ctx, in_run_order, scenarios_in_run_order};
@@ -16,22 +17,33 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
         "Each condition reads `lhs > rhs` in the gains (alpha, beta, gamma, K) and the scenario's \
          GUUB constants; its margin is `lhs - rhs` (positive when it holds).\n"
     )?;
+    // One certificate per distinct outcome (scenarios with the same g range share it).
+    let mut groups: Vec<(String, &FeasibilityReport, Vec<&str>)> = Vec::new();
     for (name, f) in scenarios_in_run_order(s, &s.guub_feasibility) {
-        let g = c
-            .scenario(name)
-            .map_or(String::new(), |sc| {
-                format!(
-                    " for g in [{}, {}]",
-                    significant(sc.coupling.lower_bound(), 3),
-                    significant(sc.coupling.upper_bound(), 3)
-                )
-            });
+        let g = c.scenario(name).map_or(String::new(), |sc| {
+            format!(
+                " for g in [{}, {}]",
+                significant(sc.coupling.lower_bound(), 3),
+                significant(sc.coupling.upper_bound(), 3)
+            )
+        });
+        match groups
+            .iter_mut()
+            .find(|(gg, ff, _)| *gg == g && ff.analytic == f.analytic)
+        {
+            Some(group) => group.2.push(name),
+            None => groups.push((g, f, vec![name])),
+        }
+    }
+    for (g, f, names) in &groups {
+        let names: Vec<String> = names.iter().map(|n| format!("`{n}`")).collect();
         writeln!(
             o,
-            "- `{name}`, the certificate: (15) reads `alpha^3 > 3 alpha^2 / 2 + (terms >= 0)`, so \
+            "The certificate ({}): (15) reads `alpha^3 > 3 alpha^2 / 2 + (terms >= 0)`, so \
              alpha > 3/2; (14) then needs K > 3 + 5 alpha > 10.5; and (16) then needs \
              `gamma - G2(gamma)/2 > 3/2 + 3 alpha + alpha^2/2 > {}`, where `G2` is `(gamma - g)^2` \
-             at its worst g, while the largest value of its left side over gamma is {}{g}. {}",
+             at its worst g, while the largest value of its left side over gamma is {}{g}. {}\n",
+            names.join(", "),
             significant(f.analytic.required, 4),
             significant(f.analytic.sup_gamma_term, 4),
             if f.analytic.impossible {
@@ -45,7 +57,7 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
     }
     writeln!(
         o,
-        "\nA search over the RTDC box confirms the certificate: it reports the largest smallest \
+        "A search over the RTDC box confirms the certificate: it reports the largest smallest \
          margin it found, `max over the box of min_i margin_i` (positive iff all four hold at \
          once), and the smallest total violation it found, `min over the box of sum_i max(0, \
          -margin_i)`. Both are the best a search found, not proven optima.\n"
