@@ -24,7 +24,7 @@ fn meaning(gain: &str) -> &'static str {
         "gamma" => "RTDC's history term (gamma W and the filter pole)",
         "beta" => "RTDC's integral term",
         "alpha" => "RTDC's proportional term",
-        "k2" => "RC's filter (K2 = 0: u algebraic)",
+        "k2" => "RC's filter (u becomes algebraic)",
         "ki" => "RC's integral term",
         "kd" => "RC's derivative term",
         "kp" => "RC's proportional term",
@@ -269,10 +269,10 @@ fn on_constraint(c: &Ctx<'_>) -> Vec<String> {
         let rate = sc_c.min_decay_rate_1_s;
         if (e.spectral_abscissa + rate).abs() <= ON_CONSTRAINT_SHARE * rate {
             out.push(format!(
-                "The `{key}` winner sits on the decay-rate constraint: its spectral abscissa is {} \
+                "The `{key}` winner sits on the decay-rate constraint: its spectral abscissa is {:.6} \
                  1/s against the required -{} 1/s, so the optimum lies on the constraint's edge and \
                  the constraint, not the fitness alone, shapes it.",
-                significant(e.spectral_abscissa, 5),
+                e.spectral_abscissa,
                 significant(rate, 3)
             ));
         }
@@ -322,7 +322,7 @@ fn delay_margins(c: &Ctx<'_>) -> Option<String> {
         .filter_map(|(k, e)| {
             e.crossing_above_s.map(|b| {
                 format!(
-                    "`{k}` up to tau = {} s ({:+.0} % of the true {} s)",
+                    "`{k}` up to tau = {} s ({:+.0} % over the true {} s)",
                     significant(b, 4),
                     100.0 * (b - e.tau_s) / e.tau_s,
                     significant(e.tau_s, 3)
@@ -332,7 +332,8 @@ fn delay_margins(c: &Ctx<'_>) -> Option<String> {
         .collect();
     (!parts.is_empty()).then(|| {
         format!(
-            "The delay the paper calls unknown: the stable winners keep stability only {}.",
+            "The delay the paper calls unknown: the stable winners keep stability only up to a \
+             little more than their true delay: {}.",
             parts.join(", ")
         )
     })
