@@ -241,6 +241,24 @@ fn bad_input_exits_2_naming_the_value_and_writes_nothing() {
         ],
         "1.5",
     );
+    // A delay shorter than one step (h = 1 ms) in a scenario file: refused, not simulated.
+    let text = std::fs::read_to_string(tautline_fixture("scenarios/table2.json"))
+        .unwrap()
+        .replace("\"delay_s\": 0.5", "\"delay_s\": 0.0004");
+    let path = dir.path().join("short.json");
+    std::fs::write(&path, text).unwrap();
+    bad(
+        &[
+            "simulate",
+            "--scenario",
+            path.to_str().unwrap(),
+            "--controller",
+            "rc",
+            "--params",
+            "1,2,3,4,5",
+        ],
+        "plant.delay_s = 0.0004 must be >= time.step_s = 0.001",
+    );
 }
 
 fn tautline_fixture(rel: &str) -> std::path::PathBuf {

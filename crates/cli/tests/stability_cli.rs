@@ -58,6 +58,40 @@ fn rtdc_json_has_the_contract_keys_and_the_guub_block() {
     assert_eq!(v["feasibility"]["satisfiable"].as_bool(), Some(false));
 }
 
+/// gamma = 0 makes the right side of (14) infinite: the JSON flags the condition and the capped
+/// penalty term, and the text says the penalty is capped rather than printing it as a distance.
+#[test]
+fn a_capped_penalty_is_reported_as_capped() {
+    let args = [
+        "stability",
+        "--scenario",
+        "cable-20m",
+        "--controller",
+        "rtdc",
+        "--params",
+        "1,0.2,0,2",
+    ];
+    let mut with_json = args.to_vec();
+    with_json.push("--json");
+    let v = json(&with_json);
+    let g = &v["guub"];
+    assert_eq!(g["margins"][0]["rhs_infinite"].as_bool(), Some(true));
+    assert!(g["margins"][0]["margin"].is_null());
+    assert_eq!(g["margins"][2]["rhs_infinite"].as_bool(), Some(false));
+    assert_eq!(g["penalty_capped"].as_bool(), Some(true));
+    assert_eq!(g["penalty_terms"][0]["kind"], "capped");
+    assert_eq!(g["penalty_terms"][3]["kind"], "holds");
+    let finite = g["penalty_finite_part"].as_f64().unwrap();
+    assert!(finite >= 0.0 && finite < g["penalty"].as_f64().unwrap() - 700.0);
+    let out = tautline().args(args).output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("(capped: (14) infinite") && text.contains("rhs infinite at this point"),
+        "{text}"
+    );
+}
+
 #[test]
 fn rc_json_has_no_guub_block_and_case_is_ignored() {
     let v = json(&[

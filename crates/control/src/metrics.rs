@@ -145,6 +145,12 @@ pub struct MetricsSetup {
 /// The two settling bands (m).
 pub const SETTLING_BANDS_M: [f64; 2] = [0.1, 0.01];
 
+/// The least part of the simulated span a settled run must stay in its band: a run settles at
+/// `t_s` (it enters the band at `t_s` and stays inside until the end) only when at least this
+/// fraction of the span is left, `t_end - t_s >= SETTLING_MIN_DWELL_FRACTION * t_end`; otherwise it is
+/// "not settled". With the paper's 10 s horizon: settled by 9 s, with 1 s in the band to show it.
+pub const SETTLING_MIN_DWELL_FRACTION: f64 = 0.1;
+
 #[derive(Debug, Clone, Copy, Default)]
 struct Band {
     /// Last node with `|e| > band`.
@@ -191,8 +197,9 @@ pub struct Metrics {
     pub itse: f64,
     /// `int |e| dt` (m s), trapezoid rule over the simulated part.
     pub iae: f64,
-    /// Time (s) after which `|e| <= 0.1 m` for the rest of the run (0 if always); null if not
-    /// settled by the end or the run did not complete.
+    /// Time (s) at which `|e|` enters the 0.1 m band for good: the first node after the last one
+    /// with `|e| > 0.1 m` (0 if never outside). Null ("not settled") if the run did not complete,
+    /// or if less than [`SETTLING_MIN_DWELL_FRACTION`] of the simulated span is left after it.
     pub settling_time_0p1_s: Option<f64>,
     /// The same for 0.01 m.
     pub settling_time_0p01_s: Option<f64>,
@@ -261,15 +268,19 @@ impl MetricsObserver {
         };
         let completed = end == RunEnd::Completed;
         let h = self.s.step_s;
+        // Settled at node j + 1 (the first node of the final stretch inside the band) only with
+        // the minimum dwell left: last_n - (j + 1) >= fraction * last_n, in whole nodes.
+        let span = self.last_n as f64;
         let settle = |b: &Band| -> (Option<f64>, Option<f64>) {
             if !completed {
                 return (None, None);
             }
-            match b.last_violation {
-                None => (Some(0.0), Some(b.max_since)),
-                Some(j) if j >= self.last_n => (None, None),
-                Some(j) => (Some((j + 1) as f64 * h), Some(b.max_since)),
+            let first_in = b.last_violation.map_or(0, |j| j + 1);
+            let left = self.last_n as f64 - first_in as f64;
+            if first_in > self.last_n || left < SETTLING_MIN_DWELL_FRACTION * span - 1e-9 {
+                return (None, None);
             }
+            (Some(first_in as f64 * h), Some(b.max_since))
         };
         let (s1, m1) = settle(&self.bands[0]);
         let (s2, m2) = settle(&self.bands[1]);

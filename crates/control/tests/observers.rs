@@ -96,6 +96,32 @@ fn metrics_follow_their_definitions() {
 }
 
 #[test]
+fn settling_needs_a_tenth_of_the_span_left() {
+    // 21 nodes, t = 0 .. 10 s: settled at t_s only if 10 - t_s >= 1 s (SETTLING_MIN_DWELL_FRACTION).
+    assert_eq!(tautline_control::metrics::SETTLING_MIN_DWELL_FRACTION, 0.1);
+    let run = |last_out: usize| {
+        let xs: Vec<f64> = (0..=20)
+            .map(|n| if n <= last_out { 0.5 } else { 0.001 })
+            .collect();
+        let (m, stop) = feed(&xs, &[0.0; 21]);
+        assert_eq!(stop, None);
+        m.finish(Outcome::Completed)
+    };
+    // Last node outside at t = 8.5 s: in the band from 9 s, 1 s left: settled at 9 s.
+    let r = run(17);
+    assert_eq!(r.settling_time_0p1_s, Some(9.0));
+    assert_eq!(r.settling_time_0p01_s, Some(9.0));
+    assert_eq!(r.max_abs_error_after_settling_0p1_m, Some(0.001));
+    // Last node outside at t = 9 s: in the band from 9.5 s with only 0.5 s left: not settled
+    // (entering the band near the end shows nothing about staying in it).
+    let r = run(18);
+    assert_eq!(r.settling_time_0p1_s, None);
+    assert_eq!(r.max_abs_error_after_settling_0p1_m, None);
+    // Outside at the last node: not settled either.
+    assert_eq!(run(20).settling_time_0p1_s, None);
+}
+
+#[test]
 fn failed_runs_score_by_their_failure_time() {
     let (m, stop) = feed(&[1.0, 3.0, 5.5, 9.0], &[0.0; 4]);
     assert_eq!(stop, Some(2));

@@ -272,13 +272,15 @@ impl DelayLine {
 
     /// The input at past time `s`, with `side` a time in the same smooth piece as `s` (the
     /// delayed midpoint of the step being taken): history is used when `side < 0`, so a jump or a
-    /// kink at `t = 0` is never interpolated across. For [`Interpolation::ZeroOrderHold`] the value is
-    /// taken from the node interval containing `side`.
+    /// kink at `t = 0` is never interpolated across, and whenever `s` itself is before 0 (by more
+    /// than [`GRID_SNAP`] steps, which absorbs the rounding of `t - delay` on the grid): a
+    /// time before 0 always reads the history, `u(s)` for `s < 0` is the history's value. For
+    /// [`Interpolation::ZeroOrderHold`] the value is taken from the node interval containing `side`.
     ///
     /// Reads that need the newest node's unknown derivative (delays shorter than one step) use the
     /// quadratic through `u_{n-1}`, `du_{n-1}` and `u_n`, extrapolated past `t_n` if needed.
     pub fn read<H: History>(&self, s: f64, side: f64, history: &H) -> f64 {
-        if side < 0.0 || self.len == 0 {
+        if side < 0.0 || s < -GRID_SNAP * self.h || self.len == 0 {
             return history.value(s.min(0.0));
         }
         let s = s.max(0.0);
@@ -421,6 +423,10 @@ mod tests {
         assert_eq!(d.read(0.0, -0.01, &ZeroHistory), 0.0);
         assert_eq!(d.read(0.0, 0.01, &ZeroHistory), 1.0);
         assert_eq!(d.read(-1e-17, 0.01, &ZeroHistory), 1.0);
+        // A time before 0 reads the history even when the step's midpoint is after 0 (the first
+        // stage of a step that straddles the delayed t = 0 without landing on it).
+        assert_eq!(d.read(-0.04, 0.01, &ZeroHistory), 0.0);
+        assert_eq!(d.read(-0.04, 0.01, &ConstantHistory(3.0)), 3.0);
     }
 
     #[test]

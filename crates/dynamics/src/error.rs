@@ -39,6 +39,18 @@ pub enum DynamicsError {
         /// The rejected bound, in seconds.
         tau_max: f64,
     },
+    /// The input delay must cover at least one step: the fixed-step driver reads delayed
+    /// inputs from the nodes behind the newest one (a shorter delay would need the current
+    /// step's own unknown input).
+    #[error(
+        "delay tau = {tau} s is below the step h = {h} s: use a delay of at least one step or a smaller step"
+    )]
+    DelayBelowStep {
+        /// The delay, in seconds.
+        tau: f64,
+        /// The step, in seconds.
+        h: f64,
+    },
     /// The delay may not exceed the bound the delay line was sized for.
     #[error("delay tau = {tau} s exceeds the delay bound tau_max = {tau_max} s")]
     DelayAboveBound {

@@ -80,7 +80,7 @@ impl TimeGrid {
 }
 
 /// The plant's input delay `tau` and the bound `tau_max` known to the controller (paper Assumption 4),
-/// validated against a step `h`: `0 < tau <= tau_max`, `tau_max >= h`.
+/// validated against a step `h`: `h <= tau <= tau_max` (within [`GRID_SNAP`] of a step).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Delays {
     tau: f64,
@@ -88,7 +88,8 @@ pub struct Delays {
 }
 
 impl Delays {
-    /// Validates `0 < tau <= tau_max` and `tau_max >= h` (all in seconds).
+    /// Validates `0 < tau <= tau_max`, `tau_max >= h` and `tau >= h` (all in seconds). Delays
+    /// shorter than one step are refused ([`DynamicsError::DelayBelowStep`]), not supported.
     pub fn new(tau: f64, tau_max: f64, h: f64) -> Result<Self, DynamicsError> {
         if !(h.is_finite() && h > 0.0) {
             return Err(DynamicsError::BadStep { h });
@@ -104,6 +105,9 @@ impl Delays {
         }
         if tau_max < h * (1.0 - GRID_SNAP) {
             return Err(DynamicsError::DelayBoundBelowStep { tau_max, h });
+        }
+        if tau < h * (1.0 - GRID_SNAP) {
+            return Err(DynamicsError::DelayBelowStep { tau, h });
         }
         Ok(Self { tau, tau_max })
     }

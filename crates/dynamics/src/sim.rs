@@ -249,7 +249,14 @@ struct ReadPlan {
     /// Stage nodes whose read lands exactly on a node (weights `(1, 0, 0, 0)`): read the node's
     /// value alone. Same value as the weighted sum, up to the sign of a zero result.
     on_node: [bool; 3],
-    /// Steps `n < n_hist` read the history (the delayed midpoint is before 0).
+    /// `delay / h`, snapped to a whole number on the grid.
+    r: f64,
+    /// Steps `n < n_mid_hist` read the history at every stage (the delayed midpoint is before 0,
+    /// so the step is integrated on the history's side).
+    n_mid_hist: usize,
+    /// Steps `n >= n_hist` read the delay line at every stage (the delayed start of the step is
+    /// at or after 0). In between (`n = floor(r)` when `0 < frac(r) <= 1/2`) the first stage reads
+    /// the history, the later ones the delay line.
     n_hist: usize,
     /// The fast path is valid (delay at least one step).
     fast: bool,
@@ -292,13 +299,17 @@ impl ReadPlan {
             };
         }
         // (n + 1/2) h - delay < 0  <=>  n < r - 1/2
-        let n_hist = (r - 0.5).ceil().max(0.0) as usize;
+        let n_mid_hist = (r - 0.5).ceil().max(0.0) as usize;
+        // n h - delay < 0  <=>  n < r
+        let n_hist = r.ceil().max(0.0) as usize;
         let on_node = weights.map(|w| w == [1.0, 0.0, 0.0, 0.0]);
         Self {
             delay,
             offset,
             weights,
             on_node,
+            r,
+            n_mid_hist,
             n_hist,
             fast: r >= 1.0,
         }
@@ -346,17 +357,21 @@ impl Reads {
 }
 
 impl ReadPlan {
-    /// The fast read of a step past the plan's history part (`n >= n_hist`).
+    /// The fast read of a stage whose delayed time is at or after 0 (every stage of a step
+    /// `n >= n_hist`; see [`ReadPlan::fast_read`] for the others), so `n + offset[k] >= 0`.
     #[inline(always)]
     fn node(&self, buf: &DelayLine, n: usize, k: usize) -> f64 {
-        let j = (n as i64 + self.offset[k]).max(0) as usize;
+        let j = n as i64 + self.offset[k];
+        debug_assert!(j >= 0, "delayed read before t = 0 on the delay line");
+        let j = j.max(0) as usize;
         if self.on_node[k] {
             return buf.node_fast(j);
         }
         buf.weighted(j, &self.weights[k])
     }
 
-    /// The fast read, with the history before the delayed midpoint reaches 0.
+    /// The fast read, with the history where [`DelayLine::read`] takes it: every stage of a step
+    /// whose delayed midpoint is before 0, and any stage whose own delayed time is before 0.
     #[inline(always)]
     fn fast_read<H: History>(
         &self,
@@ -367,8 +382,11 @@ impl ReadPlan {
         history: &H,
     ) -> f64 {
         if n < self.n_hist {
-            let s = (n as f64 + 0.5 * k as f64) * h - self.delay;
-            return history.value(s.min(0.0));
+            let c = n as f64 + 0.5 * k as f64;
+            if n < self.n_mid_hist || c < self.r {
+                let s = c * h - self.delay;
+                return history.value(s.min(0.0));
+            }
         }
         self.node(buf, n, k)
     }

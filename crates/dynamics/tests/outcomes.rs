@@ -148,23 +148,14 @@ fn bad_specs_are_typed_errors_naming_the_value() {
 }
 
 #[test]
-fn delays_shorter_than_a_step_work() {
-    // tau = 0.4 h: reads fall inside the current step and use the quadratic extrapolation. Compare
-    // x' = -x(t - tau) against a fine solution.
-    let run = |h: f64| {
-        let mut sim = SimSpec::new(h, 2.0, 4e-4, 2e-3).check().unwrap();
-        let r = sim.run(
-            &common::NegDelayed,
-            &common::Feedthrough,
-            [1.0],
-            &tautline_dynamics::ConstantHistory(1.0),
-            &mut NoObserver,
-        );
-        assert_eq!(r.outcome, Outcome::Completed);
-        r.y[0]
-    };
-    let (coarse, fine) = (run(1e-3), run(1e-4));
-    assert!((coarse - fine).abs() < 1e-7, "{coarse} vs {fine}");
+fn delays_shorter_than_a_step_are_refused() {
+    // tau = 0.4 h would read inside the current step (the newest node's derivative is not known
+    // yet): refused with the delay and the step named, not integrated at a lower order.
+    let e = SimSpec::new(1e-3, 2.0, 4e-4, 2e-3).check().unwrap_err();
+    assert_eq!(e, DynamicsError::DelayBelowStep { tau: 4e-4, h: 1e-3 });
+    assert!(e.to_string().contains("delay tau = 0.0004 s is below the step h = 0.001 s"));
+    // The same delay with a step ten times smaller is four steps: accepted.
+    assert!(SimSpec::new(1e-4, 2.0, 4e-4, 2e-3).check().is_ok());
 }
 
 #[test]

@@ -57,7 +57,7 @@ proptest! {
         steps in 50usize..3000,
     ) {
         let h = 1e-3;
-        let tau = (tau_frac * tau_max).max(1e-6);
+        let tau = (tau_frac * tau_max).max(h);
         let tau_max = tau_max.max(h);
         let mut sim = SimSpec::new(h, steps as f64 * h, tau, tau_max).check().unwrap();
         let r = sim.run(&Idle, &Signal::Sine(omega), [0.0], &ZeroHistory, &mut NoObserver);

@@ -50,7 +50,10 @@
 //!
 //! `init`: `N`. Each iteration: one per `Y` and per `Z`, plus one per hawk, except that with
 //! [`HhoOptions::reuse_dive_costs`] a dive hawk whose final position was already evaluated
-//! (accepted clipped `Y`/`Z`, or unchanged) keeps its known cost; see [`HhoStats`].
+//! (accepted clipped `Y`/`Z`, or unchanged) keeps its known cost; see [`HhoStats`]. Under
+//! [`Schedule::AuthorsCode`] (the authors' `HHO.m`, which evaluates at the top of each of its `T`
+//! iterations) the `T`-th move's hawks are not evaluated: `N T` hawk evaluations in all instead
+//! of `N (T + 1)`, plus the dives.
 //!
 //! ```
 //! use tautline_hho::{Executor, Parallelism, testfns::Sphere};
@@ -134,6 +137,23 @@ pub enum ExplorationBranch {
     AuthorsCode,
 }
 
+/// When the hawks are evaluated, and so how many evaluations `T` iterations cost.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Schedule {
+    /// `init` evaluates the initial hawks, every iteration moves them and evaluates the moved
+    /// hawks: `N (T + 1)` hawk evaluations, and the best can come from the `T`-th move.
+    /// **Default.**
+    EvaluateEachMove,
+    /// The authors' `HHO.m`: each of the `T` iterations evaluates the hawks at its top (clip,
+    /// evaluate, update the rabbit) and then moves them, so the `T`-th move is never evaluated:
+    /// `N T` hawk evaluations. Here `init` is the top of the first iteration and iteration `k`
+    /// moves the hawks and, for `k < T`, evaluates them (the top of iteration `k + 1`); the last
+    /// iteration moves them (its dives still evaluate `Y` and `Z`, as in the authors' code, but
+    /// the rabbit changes only at the top evaluations) and keeps the last evaluated population
+    /// as the solver's state. The rabbit is the best of the `N T` top evaluations.
+    AuthorsCode,
+}
+
 /// Every point where the paper, the authors' code and this crate may differ.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct HhoOptions {
@@ -154,6 +174,8 @@ pub struct HhoOptions {
     /// either way for a deterministic objective; only the evaluation count changes. Switch it
     /// off for noisy objectives or to match the authors' evaluation count.
     pub reuse_dive_costs: bool,
+    /// When hawks are evaluated. Default [`Schedule::EvaluateEachMove`].
+    pub schedule: Schedule,
 }
 
 impl Default for HhoOptions {
@@ -165,6 +187,25 @@ impl Default for HhoOptions {
             update: UpdateMode::Snapshot,
             exploration_branch: ExplorationBranch::Paper,
             reuse_dive_costs: true,
+            schedule: Schedule::EvaluateEachMove,
+        }
+    }
+}
+
+impl HhoOptions {
+    /// The options that follow the authors' `HHO.m` where it controls the result's cost and
+    /// flow: the Levy factor 1 ([`LevyScale::AuthorsCode`]), the evaluation schedule
+    /// [`Schedule::AuthorsCode`] and every hawk evaluated at the top of each iteration
+    /// (`reuse_dive_costs = false`), so a run of `T` iterations costs exactly `N T` hawk
+    /// evaluations plus its dives. The rest keeps the crate's defaults (snapshot updates, clipped
+    /// dives, Eq. (1)'s branch as printed); see [`UpdateMode`], [`HhoOptions::clip_dives`],
+    /// [`ExplorationBranch`].
+    pub fn authors_code() -> Self {
+        Self {
+            levy_scale: LevyScale::AuthorsCode,
+            schedule: Schedule::AuthorsCode,
+            reuse_dive_costs: false,
+            ..Self::default()
         }
     }
 }
@@ -250,6 +291,11 @@ impl HhoParams {
         self.options.reuse_dive_costs = r;
         self
     }
+    /// Sets [`HhoOptions::schedule`].
+    pub fn schedule(mut self, s: Schedule) -> Self {
+        self.options.schedule = s;
+        self
+    }
     /// Validates: population >= 2, iterations >= 1, seed given, Levy factor positive finite.
     ///
     /// ```
@@ -308,13 +354,16 @@ pub struct HhoStats {
     pub evals_z: u64,
     /// Hawk evaluations saved by [`HhoOptions::reuse_dive_costs`].
     pub evals_reused: u64,
+    /// Moves whose hawks were never evaluated (the last move under [`Schedule::AuthorsCode`]).
+    pub unevaluated_moves: u64,
 }
 
 impl HhoStats {
     /// The evaluation count these statistics imply for `population` hawks:
-    /// `N (1 + iterations) + evals_y + evals_z - evals_reused`.
+    /// `N (1 + iterations - unevaluated_moves) + evals_y + evals_z - evals_reused`.
     pub fn evals_expected(&self, population: u64) -> u64 {
-        population * (1 + self.iterations) + self.evals_y + self.evals_z - self.evals_reused
+        population * (1 + self.iterations - self.unevaluated_moves) + self.evals_y + self.evals_z
+            - self.evals_reused
     }
     /// All dives.
     pub fn dives(&self) -> u64 {
@@ -627,7 +676,13 @@ impl Hho {
         }
     }
 
-    fn step_snapshot<O: Objective + ?Sized>(&mut self, obj: &O, par: Parallelism, e1: f64) {
+    fn step_snapshot<O: Objective + ?Sized>(
+        &mut self,
+        obj: &O,
+        par: Parallelism,
+        e1: f64,
+        evaluate: bool,
+    ) {
         let Some(pop) = self.pop.as_ref() else { return };
         let (n, d) = (pop.n, pop.dim);
         let b = obj.bounds();
@@ -750,10 +805,18 @@ impl Hho {
             pop.evals += evals;
             std::mem::swap(&mut pop.x, &mut self.next);
         }
-        self.evaluate_moved(obj, par);
+        if evaluate {
+            self.evaluate_moved(obj, par);
+        }
     }
 
-    fn step_in_place<O: Objective + ?Sized>(&mut self, obj: &O, par: Parallelism, e1: f64) {
+    fn step_in_place<O: Objective + ?Sized>(
+        &mut self,
+        obj: &O,
+        par: Parallelism,
+        e1: f64,
+        evaluate: bool,
+    ) {
         let Some(mut pop) = self.pop.take() else {
             return;
         };
@@ -854,7 +917,9 @@ impl Hho {
             }
         }
         self.pop = Some(pop);
-        self.evaluate_moved(obj, par);
+        if evaluate {
+            self.evaluate_moved(obj, par);
+        }
     }
 
     /// Clips every hawk and evaluates those without a known cost in one bulk call.
@@ -978,11 +1043,26 @@ impl Solver for Hho {
     fn next_iter<O: Objective + ?Sized>(&mut self, obj: &O, par: Parallelism) -> Result<(), Error> {
         let t = self.pop.as_ref().ok_or(Error::NotInitialised)?.iter;
         let e1 = 2.0 * (1.0 - t as f64 / self.params.iterations as f64); // Eq. (3)
+        // Under the authors' schedule the T-th move is never evaluated: the state keeps the
+        // population evaluated at the top of the last iteration (and its costs).
+        let last_unevaluated =
+            self.params.options.schedule == Schedule::AuthorsCode && t + 1 >= self.params.iterations;
+        let kept = if last_unevaluated {
+            self.pop.as_ref().map(|p| (p.x.clone(), p.cost.clone()))
+        } else {
+            None
+        };
+        let evaluate = !last_unevaluated;
         match self.params.options.update {
-            UpdateMode::Snapshot => self.step_snapshot(obj, par, e1),
-            UpdateMode::InPlace => self.step_in_place(obj, par, e1),
+            UpdateMode::Snapshot => self.step_snapshot(obj, par, e1, evaluate),
+            UpdateMode::InPlace => self.step_in_place(obj, par, e1, evaluate),
         }
         if let Some(p) = self.pop.as_mut() {
+            if let Some((x, cost)) = kept {
+                p.x = x;
+                p.cost = cost;
+                self.stats.unevaluated_moves += 1;
+            }
             p.iter += 1;
         }
         self.stats.iterations += 1;

@@ -1,6 +1,8 @@
 //! HHO: evaluation counts, every case, the greedy dive rule, the energy schedule, quality.
 
-use tautline_hho::hho::{DiveOutcome, HawkCase, Hho, HhoParams, LevyScale, UpdateMode, rules};
+use tautline_hho::hho::{
+    DiveOutcome, HawkCase, Hho, HhoOptions, HhoParams, LevyScale, Schedule, UpdateMode, rules,
+};
 use tautline_hho::testfns::{Counting, Kind, Sphere, TestFunction};
 use tautline_hho::{Bounds, Error, Executor, FnObjective, Objective, Parallelism, Solver};
 
@@ -351,4 +353,83 @@ fn dimension_mismatch_is_an_error() {
         h.next_iter(&f, Parallelism::Sequential).unwrap_err(),
         Error::NotInitialised
     );
+}
+
+/// The authors' schedule (`HHO.m`: evaluate at the top of each of the T iterations, so the T-th
+/// move is never evaluated): exactly `N T` hawk evaluations plus the dives' `Y` and `Z`.
+#[test]
+fn authors_schedule_counts_n_t_hawk_evaluations() {
+    for update in [UpdateMode::Snapshot, UpdateMode::InPlace] {
+        let f = Counting::new(TestFunction::shifted(Kind::Ackley, 5, 1).unwrap());
+        let (n, t) = (40u64, 60u64);
+        let p = HhoParams::new(n as usize, t as usize)
+            .seed(17)
+            .options(HhoOptions::authors_code())
+            .update(update)
+            .check()
+            .unwrap();
+        let out = Executor::new(&f, Hho::new(p)).run().unwrap();
+        let s = *out.solver.stats();
+        assert_eq!(out.report.iterations, t as usize);
+        assert_eq!(s.unevaluated_moves, 1);
+        assert_eq!(s.evals_reused, 0);
+        assert_eq!(f.count(), out.report.evals, "{update:?}");
+        assert_eq!(out.report.evals, n * t + s.evals_y + s.evals_z, "{update:?}");
+        assert_eq!(out.report.evals, s.evals_expected(n));
+        // Every one of the T moves was made (the last one's dives were evaluated too).
+        let cases =
+            s.explore_random_hawk + s.explore_mean + s.soft_besiege + s.hard_besiege + s.dives();
+        assert_eq!(cases, n * t);
+    }
+}
+
+/// The control flow of the authors' schedule on a tiny problem: every point it evaluates, in
+/// order, is what the crate's default schedule evaluates (same seed, same options otherwise)
+/// up to the default's final evaluation of the T-th move; its best and its state are the
+/// default's after T - 1 iterations, i.e. the best of the N T evaluations at the tops.
+#[test]
+fn authors_schedule_follows_the_authors_control_flow() {
+    use std::sync::Mutex;
+    let b = Bounds::new(vec![-3.0, -2.0], vec![4.0, 5.0]).unwrap();
+    let shifted = |x: &[f64]| (x[0] - 1.3).powi(2) + 2.0 * (x[1] + 0.7).powi(2) + (3.0 * x[0]).sin();
+    for update in [UpdateMode::Snapshot, UpdateMode::InPlace] {
+        for t in [1usize, 2, 5] {
+            let n = 6usize;
+            let run = |opts: HhoOptions, iters: Option<usize>| {
+                let log = Mutex::new(Vec::<Vec<f64>>::new());
+                let f = FnObjective::new(b.clone(), |x: &[f64]| {
+                    log.lock().unwrap().push(x.to_vec());
+                    shifted(x)
+                });
+                let p = HhoParams::new(n, t).seed(5).options(opts).update(update);
+                let mut ex = Executor::new(&f, Hho::new(p.check().unwrap()));
+                if let Some(k) = iters {
+                    ex = ex.max_iters(k);
+                }
+                let out = ex.run().unwrap();
+                let pos = out.solver.state().unwrap().positions.to_vec();
+                drop(f);
+                (out, pos, log.into_inner().unwrap())
+            };
+            let code = HhoOptions::authors_code();
+            let eval_each = HhoOptions {
+                schedule: Schedule::EvaluateEachMove,
+                ..code
+            };
+            let (a, a_pos, a_log) = run(code, None);
+            let (d, _, d_log) = run(eval_each, None);
+            // Same points in the same order; the default evaluates the T-th move's N hawks more.
+            assert_eq!(d_log.len(), a_log.len() + n, "{update:?} T = {t}");
+            assert_eq!(&d_log[..a_log.len()], &a_log[..], "{update:?} T = {t}");
+            assert_eq!(d.report.evals, a.report.evals + n as u64);
+            // The authors' best is the best of the hawks evaluated at the top of an iteration:
+            // the default schedule's state after T - 1 iterations.
+            let (p, p_pos, _) = run(eval_each, Some(t - 1));
+            assert_eq!(a.report.best_cost.to_bits(), p.report.best_cost.to_bits());
+            assert_eq!(a.report.best_position, p.report.best_position);
+            assert_eq!(a_pos, p_pos, "state = last evaluated population");
+            // Evaluating the last move too can only find a better or equal best.
+            assert!(a.report.best_cost >= d.report.best_cost);
+        }
+    }
 }

@@ -348,6 +348,15 @@ impl ScenarioParams {
         c.positive("plant.air_density_kg_m3", p.air_density_kg_m3)?;
         c.positive("plant.area_m2", p.area_m2)?;
         let tau = c.positive("plant.delay_s", p.delay_s)?;
+        // The integrator reads delayed inputs from past nodes: a delay of at least one step
+        // (within the grid tolerance of 1e-9 steps).
+        if tau < step * (1.0 - 1e-9) {
+            return Err(c.fail(
+                "plant.delay_s",
+                tau,
+                format!("must be >= time.step_s = {step} (at least one integration step)"),
+            ));
+        }
 
         // signals
         self.coupling.check(&c, "coupling")?;

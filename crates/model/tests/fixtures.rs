@@ -199,9 +199,11 @@ fn set(v: &mut serde_json::Value, path: &[&str], value: serde_json::Value) {
 #[test]
 fn bad_scenarios_name_the_field() {
     use serde_json::json;
-    let cases: [(&[&str], serde_json::Value, &str); 14] = [
+    let cases: [(&[&str], serde_json::Value, &str); 15] = [
         (&["plant", "mass_kg"], json!(-1.0), "plant.mass_kg"),
         (&["plant", "delay_s"], json!(0.0), "plant.delay_s"),
+        // Shorter than one step (time.step_s = 0.001).
+        (&["plant", "delay_s"], json!(0.0004), "plant.delay_s"),
         (
             &["controller_knowledge", "tau_max_s"],
             json!(0.2),

@@ -133,6 +133,74 @@ pub struct ConditionMargin {
     pub margin: f64,
     /// `margin > 0`.
     pub holds: bool,
+    /// The right side is infinite (`gamma = 0` in (14), `K = 0` in (16)): the margin is `-inf`,
+    /// a condition that cannot hold at this point rather than a measured shortfall.
+    pub rhs_infinite: bool,
+}
+
+/// What one condition adds to the penalty ([`penalty_of`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum PenaltyTerm {
+    /// The condition holds (`margin > 0`): adds 0.
+    Holds,
+    /// Violated by the finite amount `violation = -margin >= 0`: adds
+    /// `value = PENALTY_FLOOR + ln(1 + violation)`.
+    Violated {
+        /// `-margin`.
+        violation: f64,
+        /// The term added to the penalty.
+        value: f64,
+    },
+    /// The margin is `-inf` (an infinite right side, see [`ConditionMargin::rhs_infinite`]) or
+    /// the violation exceeds `f64::MAX`: the term is the cap
+    /// `value = PENALTY_FLOOR + ln(1 + f64::MAX)` (about 710.8), an artefact of the cap that keeps
+    /// the penalty finite, not a measure of how far the condition is from holding.
+    Capped {
+        /// The term added to the penalty (the cap).
+        value: f64,
+    },
+}
+
+impl PenaltyTerm {
+    /// The term of one margin.
+    #[must_use]
+    pub fn of(margin: f64) -> Self {
+        if margin > 0.0 {
+            return Self::Holds;
+        }
+        let violation = -margin;
+        if violation > f64::MAX {
+            return Self::Capped {
+                value: PENALTY_FLOOR + f64::MAX.ln_1p(),
+            };
+        }
+        Self::Violated {
+            violation,
+            value: PENALTY_FLOOR + violation.clamp(0.0, f64::MAX).ln_1p(),
+        }
+    }
+
+    /// The number added to the penalty.
+    #[must_use]
+    pub fn value(&self) -> f64 {
+        match *self {
+            Self::Holds => 0.0,
+            Self::Violated { value, .. } | Self::Capped { value } => value,
+        }
+    }
+
+    /// True for [`PenaltyTerm::Capped`].
+    #[must_use]
+    pub fn is_capped(&self) -> bool {
+        matches!(self, Self::Capped { .. })
+    }
+}
+
+/// The penalty term of each margin (see [`PenaltyTerm`]).
+#[must_use]
+pub fn penalty_terms(margins: &[f64; 4]) -> [PenaltyTerm; 4] {
+    margins.map(PenaltyTerm::of)
 }
 
 /// Everything Theorem 1 says about one gain set.
@@ -155,7 +223,16 @@ pub struct GuubReport {
     /// The bound on `|e|` it implies, `sqrt(2 theta2 / theta1) / alpha` (m).
     pub ultimate_error_bound_m: Option<f64>,
     /// Penalty for the fitness (Remark 5), see [`penalty_of`]. Unweighted: the tuner owns the weight.
+    /// When [`GuubReport::penalty_capped`] it contains the cap of an infinite violation and is
+    /// not a measure of distance: report it as such (see [`GuubReport::penalty_terms`]).
     pub penalty: f64,
+    /// What each condition (14)-(17) adds to `penalty`, in order.
+    pub penalty_terms: [PenaltyTerm; 4],
+    /// Some term of `penalty` is the cap of an infinite violation ([`PenaltyTerm::Capped`]).
+    pub penalty_capped: bool,
+    /// The part of `penalty` from finitely violated conditions alone (`penalty` minus the capped
+    /// terms): the meaningful number when `penalty_capped`.
+    pub penalty_finite_part: f64,
 }
 
 fn check_gains(g: &RtdcGains) -> Result<(), StabilityError> {
@@ -219,18 +296,10 @@ pub fn sides(g: &RtdcGains, s: &ValidGuubSettings) -> [(f64, f64); 4] {
 /// Penalty of a set of margins: `sum_i [margin_i <= 0] (PENALTY_FLOOR + ln(1 + violation_i))`,
 /// `violation_i = -margin_i` capped at `f64::MAX` (so `-inf` margins give a finite penalty,
 /// at most `4 (1 + 709.8)`). Zero iff every margin is `> 0`; never NaN for non-NaN margins.
+/// The term of each margin, with whether it is the cap, is [`PenaltyTerm::of`].
 #[must_use]
 pub fn penalty_of(margins: &[f64]) -> f64 {
-    margins
-        .iter()
-        .map(|&m| {
-            if m > 0.0 {
-                0.0
-            } else {
-                PENALTY_FLOOR + (-m).clamp(0.0, f64::MAX).ln_1p()
-            }
-        })
-        .sum()
+    margins.iter().map(|&m| PenaltyTerm::of(m).value()).sum()
 }
 
 /// Evaluates Theorem 1 for one gain set.
@@ -251,6 +320,7 @@ pub fn evaluate(g: &RtdcGains, settings: &ValidGuubSettings) -> Result<GuubRepor
             rhs,
             margin,
             holds: margin > 0.0,
+            rhs_infinite: rhs == f64::INFINITY,
         }
     });
     let all_hold = margins.iter().all(|m| m.holds);
@@ -290,7 +360,14 @@ pub fn evaluate(g: &RtdcGains, settings: &ValidGuubSettings) -> Result<GuubRepor
     } else {
         (None, None)
     };
+    let penalty_terms = penalty_terms(&margins.map(|m| m.margin));
     let penalty = penalty_of(&margins.map(|m| m.margin));
+    let penalty_capped = penalty_terms.iter().any(PenaltyTerm::is_capped);
+    let penalty_finite_part = penalty_terms
+        .iter()
+        .filter(|t| !t.is_capped())
+        .map(PenaltyTerm::value)
+        .sum();
     Ok(GuubReport {
         margins,
         all_hold,
@@ -300,6 +377,9 @@ pub fn evaluate(g: &RtdcGains, settings: &ValidGuubSettings) -> Result<GuubRepor
         ultimate_bound,
         ultimate_error_bound_m,
         penalty,
+        penalty_terms,
+        penalty_capped,
+        penalty_finite_part,
     })
 }
 
@@ -386,7 +466,9 @@ impl GainBox {
     }
 }
 
-/// Result of the feasibility search.
+/// Result of the feasibility search. Its optima are the largest (smallest) values *found* by a
+/// deterministic multi-start local search, not certified global optima: the analytic
+/// certificate ([`AnalyticCertificate`]) is what proves infeasibility.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct FeasibilityReport {
     /// Largest smallest-margin found, `max_box min_i margin_i`.
@@ -405,6 +487,8 @@ pub struct FeasibilityReport {
     pub analytic: AnalyticCertificate,
     /// Condition evaluations spent.
     pub evaluations: usize,
+    /// Local searches run (per objective), from the best distinct grid points.
+    pub starts: usize,
 }
 
 fn to_gains(x: [f64; 4]) -> RtdcGains {
@@ -428,9 +512,182 @@ fn total_violation(m: &[f64; 4]) -> f64 {
     m.iter().map(|&v| (-v).max(0.0)).sum()
 }
 
-/// Deterministic feasibility search of (14)-(17) over a gain box: a tensor grid (linear and
-/// geometric points per axis, 23 each) followed by a compass (pattern) search from the 8 best grid
-/// points of each objective, step halved down to `1e-10` of the box width.
+/// Grid points per axis of the search's first stage: 11 linear and 12 geometric.
+const GRID_LINEAR: usize = 11;
+const GRID_GEOMETRIC: usize = 12;
+/// Local searches per objective, from the best grid points that are at least two grid cells
+/// apart from each other.
+const STARTS: usize = 12;
+/// Nelder-Mead restarts from the best point of the previous run (each with a fresh simplex).
+const RESTARTS: usize = 30;
+/// Iterations of one Nelder-Mead run.
+const NM_ITERATIONS: usize = 2000;
+
+/// Maximises `f` over the box by Nelder-Mead (reflection 1, expansion 2, contraction 1/2,
+/// shrink 1/2), every trial point projected onto the box. `step` is the initial simplex's edge
+/// per coordinate (a coordinate with step 0 stays fixed). Deterministic.
+fn nelder_mead(
+    f: &dyn Fn(&[f64; 4]) -> f64,
+    x0: [f64; 4],
+    step: [f64; 4],
+    ranges: &[(f64, f64); 4],
+    evals: &mut usize,
+) -> ([f64; 4], f64) {
+    let clamp = |mut x: [f64; 4]| {
+        for i in 0..4 {
+            x[i] = x[i].clamp(ranges[i].0, ranges[i].1);
+        }
+        x
+    };
+    let mut eval = |x: &[f64; 4]| {
+        *evals += 1;
+        let v = f(x);
+        if v.is_nan() { f64::NEG_INFINITY } else { v }
+    };
+    let mut simplex: Vec<([f64; 4], f64)> = Vec::with_capacity(5);
+    let x0 = clamp(x0);
+    simplex.push((x0, eval(&x0)));
+    for i in 0..4 {
+        let mut x = x0;
+        // Step inwards when the outward step would leave the box.
+        x[i] = if x0[i] + step[i] <= ranges[i].1 {
+            x0[i] + step[i]
+        } else {
+            x0[i] - step[i]
+        };
+        let x = clamp(x);
+        simplex.push((x, eval(&x)));
+    }
+    for _ in 0..NM_ITERATIONS {
+        // Best first (largest f); ties keep their order, so the run is deterministic.
+        simplex.sort_by(|a, b| b.1.total_cmp(&a.1));
+        let (fb, fw) = (simplex[0].1, simplex[4].1);
+        let size = (1..5)
+            .map(|k| {
+                (0..4)
+                    .map(|i| {
+                        let w = (ranges[i].1 - ranges[i].0).max(1e-300);
+                        ((simplex[k].0[i] - simplex[0].0[i]) / w).abs()
+                    })
+                    .fold(0.0, f64::max)
+            })
+            .fold(0.0, f64::max);
+        if size < 1e-13 || (fb - fw).abs() <= 1e-15 * (1.0 + fb.abs()) && size < 1e-9 {
+            break;
+        }
+        let mut c = [0.0; 4];
+        for (x, _) in &simplex[..4] {
+            for i in 0..4 {
+                c[i] += x[i] / 4.0;
+            }
+        }
+        let worst = simplex[4].0;
+        let along = |t: f64| clamp(std::array::from_fn(|i| c[i] + t * (c[i] - worst[i])));
+        let xr = along(1.0);
+        let fr = eval(&xr);
+        if fr > simplex[0].1 {
+            let xe = along(2.0);
+            let fe = eval(&xe);
+            simplex[4] = if fe > fr { (xe, fe) } else { (xr, fr) };
+            continue;
+        }
+        if fr > simplex[3].1 {
+            simplex[4] = (xr, fr);
+            continue;
+        }
+        // Contract: outside if the reflection beat the worst, inside otherwise.
+        let (xc, fc) = if fr > fw {
+            let x = along(0.5);
+            (x, eval(&x))
+        } else {
+            let x = along(-0.5);
+            (x, eval(&x))
+        };
+        if fc > fw.max(fr) {
+            simplex[4] = (xc, fc);
+            continue;
+        }
+        let best = simplex[0].0;
+        for k in 1..5 {
+            let x = clamp(std::array::from_fn(|i| best[i] + 0.5 * (simplex[k].0[i] - best[i])));
+            simplex[k] = (x, eval(&x));
+        }
+    }
+    simplex.sort_by(|a, b| b.1.total_cmp(&a.1));
+    simplex[0]
+}
+
+/// Compass (pattern) search polishing `start`: each coordinate `+-step`, step halved when no
+/// move improves, down to `1e-12` of the box width.
+fn compass(
+    f: &dyn Fn(&[f64; 4]) -> f64,
+    start: ([f64; 4], f64),
+    ranges: &[(f64, f64); 4],
+    evals: &mut usize,
+) -> ([f64; 4], f64) {
+    let (mut x, mut fx) = start;
+    let width: [f64; 4] = std::array::from_fn(|i| ranges[i].1 - ranges[i].0);
+    let mut step: [f64; 4] = std::array::from_fn(|i| {
+        (1e-3 * x[i].abs()).max(1e-9 * width[i])
+    });
+    let mut iters = 0;
+    while iters < 4000 && (0..4).any(|i| step[i] > 1e-12 * width[i].max(1e-300)) {
+        iters += 1;
+        let mut improved = false;
+        for i in 0..4 {
+            for dir in [1.0, -1.0] {
+                let mut y = x;
+                y[i] = (y[i] + dir * step[i]).clamp(ranges[i].0, ranges[i].1);
+                let fy = f(&y);
+                *evals += 1;
+                if fy > fx {
+                    x = y;
+                    fx = fy;
+                    improved = true;
+                }
+            }
+        }
+        if !improved {
+            for st in &mut step {
+                *st *= 0.5;
+            }
+        }
+    }
+    (x, fx)
+}
+
+/// The local search from one start: Nelder-Mead restarted from its own best with a simplex a
+/// tenth of the point's scale until a restart gains nothing, then a compass polish.
+fn local_search(
+    f: &dyn Fn(&[f64; 4]) -> f64,
+    x0: [f64; 4],
+    first_step: [f64; 4],
+    ranges: &[(f64, f64); 4],
+    evals: &mut usize,
+) -> ([f64; 4], f64) {
+    let width: [f64; 4] = std::array::from_fn(|i| ranges[i].1 - ranges[i].0);
+    let mut best = nelder_mead(f, x0, first_step, ranges, evals);
+    for _ in 0..RESTARTS {
+        let step: [f64; 4] = std::array::from_fn(|i| (0.1 * best.0[i].abs()).max(1e-6 * width[i]));
+        let next = nelder_mead(f, best.0, step, ranges, evals);
+        let gain = next.1 - best.1;
+        if next.1 > best.1 {
+            best = next;
+        }
+        if gain.is_nan() || gain <= 1e-14 * (1.0 + best.1.abs()) {
+            break;
+        }
+    }
+    let polished = compass(f, best, ranges, evals);
+    if polished.1 > best.1 { polished } else { best }
+}
+
+/// Deterministic feasibility search of (14)-(17) over a gain box: a tensor grid (11 linear and
+/// 12 geometric points per axis) and, for each of the two objectives (the smallest margin, to
+/// maximise; the total violation, to minimise), a local search from each of the [`STARTS`] best
+/// grid points that lie at least two grid cells apart: Nelder-Mead projected onto the box,
+/// restarted from its own best until a restart gains nothing, then a compass polish. The
+/// results are the best values *found*.
 ///
 /// # Errors
 /// [`StabilityError::InvalidParameter`] for a malformed box.
@@ -443,15 +700,17 @@ pub fn feasibility(
     let axes: Vec<Vec<f64>> = ranges
         .iter()
         .map(|&(lo, hi)| {
-            let mut v: Vec<f64> = (0..=10).map(|i| lo + (hi - lo) * i as f64 / 10.0).collect();
+            let mut v: Vec<f64> = (0..GRID_LINEAR)
+                .map(|i| lo + (hi - lo) * i as f64 / (GRID_LINEAR - 1) as f64)
+                .collect();
             let glo = if lo > 0.0 {
                 lo
             } else {
                 (hi * 1e-4).max(f64::MIN_POSITIVE)
             };
             if hi > glo {
-                for i in 0..12 {
-                    v.push(glo * (hi / glo).powf(i as f64 / 11.0));
+                for i in 0..GRID_GEOMETRIC {
+                    v.push(glo * (hi / glo).powf(i as f64 / (GRID_GEOMETRIC - 1) as f64));
                 }
             }
             v.sort_by(f64::total_cmp);
@@ -460,66 +719,71 @@ pub fn feasibility(
         })
         .collect();
     let mut evals = 0usize;
-    let mut pts: Vec<([f64; 4], f64, f64)> = Vec::new();
-    for &a in &axes[0] {
-        for &b in &axes[1] {
-            for &c in &axes[2] {
-                for &d in &axes[3] {
+    // (grid indices, point, smallest margin, total violation)
+    let mut pts: Vec<([usize; 4], [f64; 4], f64, f64)> = Vec::new();
+    for (ia, &a) in axes[0].iter().enumerate() {
+        for (ib, &b) in axes[1].iter().enumerate() {
+            for (ic, &c) in axes[2].iter().enumerate() {
+                for (id, &d) in axes[3].iter().enumerate() {
                     let x = [a, b, c, d];
                     let m = margins_at(x, settings);
                     evals += 1;
-                    pts.push((x, min_margin(&m), total_violation(&m)));
+                    pts.push(([ia, ib, ic, id], x, min_margin(&m), total_violation(&m)));
                 }
             }
         }
     }
-    let refine = |start: [f64; 4], obj: &dyn Fn(&[f64; 4]) -> f64, evals: &mut usize| {
-        let mut x = start;
-        let mut fx = obj(&margins_at(x, settings));
-        let mut step: [f64; 4] = std::array::from_fn(|i| (ranges[i].1 - ranges[i].0) / 20.0);
-        let width: [f64; 4] = std::array::from_fn(|i| ranges[i].1 - ranges[i].0);
-        let mut iters = 0;
-        while iters < 4000 && (0..4).any(|i| step[i] > 1e-10 * width[i].max(1e-300)) {
-            iters += 1;
-            let mut improved = false;
-            for i in 0..4 {
-                for dir in [1.0, -1.0] {
-                    let mut y = x;
-                    y[i] = (y[i] + dir * step[i]).clamp(ranges[i].0, ranges[i].1);
-                    let fy = obj(&margins_at(y, settings));
-                    *evals += 1;
-                    if fy > fx {
-                        x = y;
-                        fx = fy;
-                        improved = true;
-                    }
-                }
-            }
-            if !improved {
-                for st in &mut step {
-                    *st *= 0.5;
+    // The starts: best first, skipping points within one grid cell of an earlier start.
+    let pick = |order: &[usize]| -> Vec<usize> {
+        let mut chosen: Vec<usize> = Vec::new();
+        for &i in order {
+            let far = chosen.iter().all(|&j| {
+                (0..4).any(|k| pts[i].0[k].abs_diff(pts[j].0[k]) >= 2)
+            });
+            if far {
+                chosen.push(i);
+                if chosen.len() == STARTS {
+                    break;
                 }
             }
         }
-        (x, fx)
+        chosen
     };
-    let by_min = |m: &[f64; 4]| min_margin(m);
-    let by_viol = |m: &[f64; 4]| -total_violation(m);
+    // The first simplex: the local grid spacing around the start, per axis.
+    let spacing = |idx: [usize; 4]| -> [f64; 4] {
+        std::array::from_fn(|k| {
+            let ax = &axes[k];
+            let i = idx[k];
+            let up = if i + 1 < ax.len() { ax[i + 1] - ax[i] } else { 0.0 };
+            let down = if i > 0 { ax[i] - ax[i - 1] } else { 0.0 };
+            let s = match (up > 0.0, down > 0.0) {
+                (true, true) => up.min(down),
+                (true, false) => up,
+                (false, true) => down,
+                _ => 0.0,
+            };
+            0.5 * s
+        })
+    };
+    let by_min = |x: &[f64; 4]| min_margin(&margins_at(*x, settings));
+    let by_viol = |x: &[f64; 4]| -total_violation(&margins_at(*x, settings));
     let mut order: Vec<usize> = (0..pts.len()).collect();
-    order.sort_by(|&i, &j| pts[j].1.total_cmp(&pts[i].1));
-    let mut best = (pts[order[0]].0, f64::NEG_INFINITY);
-    for &i in order.iter().take(8) {
-        let (x, f) = refine(pts[i].0, &by_min, &mut evals);
-        if f > best.1 {
-            best = (x, f);
+    order.sort_by(|&i, &j| pts[j].2.total_cmp(&pts[i].2));
+    let starts_min = pick(&order);
+    let mut best = (pts[order[0]].1, pts[order[0]].2);
+    for &i in &starts_min {
+        let r = local_search(&by_min, pts[i].1, spacing(pts[i].0), &ranges, &mut evals);
+        if r.1 > best.1 {
+            best = r;
         }
     }
-    order.sort_by(|&i, &j| pts[i].2.total_cmp(&pts[j].2));
-    let mut bestv = (pts[order[0]].0, f64::NEG_INFINITY);
-    for &i in order.iter().take(8) {
-        let (x, f) = refine(pts[i].0, &by_viol, &mut evals);
-        if f > bestv.1 {
-            bestv = (x, f);
+    order.sort_by(|&i, &j| pts[i].3.total_cmp(&pts[j].3));
+    let starts_viol = pick(&order);
+    let mut bestv = (pts[order[0]].1, -pts[order[0]].3);
+    for &i in &starts_viol {
+        let r = local_search(&by_viol, pts[i].1, spacing(pts[i].0), &ranges, &mut evals);
+        if r.1 > bestv.1 {
+            bestv = r;
         }
     }
     let best_margins = margins_at(best.0, settings);
@@ -532,6 +796,7 @@ pub fn feasibility(
         satisfiable: best.1 > 0.0,
         analytic: analytic_certificate(settings),
         evaluations: evals,
+        starts: starts_min.len().max(starts_viol.len()),
     })
 }
 

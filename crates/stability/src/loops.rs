@@ -100,6 +100,112 @@ impl RtdcGains {
     }
 }
 
+/// A PID law `u = Kd e' + Kp e + Ki int e` (the gains RC calls `K1 Kd`, `K1 Kp`, `K1 Ki`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct EquivalentPid {
+    /// Proportional gain (1/s^2 in the loop's units: `u` is an acceleration per unit `g`).
+    pub kp: f64,
+    /// Integral gain (1/s^3).
+    pub ki: f64,
+    /// Derivative gain (1/s).
+    pub kd: f64,
+}
+
+impl RtdcGains {
+    /// RTDC's controller transfer function `C(s) = u(s) / e(s)` from eqs. (8) and (12)
+    /// linearised (`W(s) = (1 - e^{-s tau_max}) u(s) / s`):
+    ///
+    /// ```text
+    /// C(s) = K (s^2 + alpha s + beta) / (s (s + gamma + K) + K gamma (1 - e^{-s tau_max}))
+    /// ```
+    ///
+    /// (`chi(s) = s^2 den(s) + g0 K e^{-s tau} (s^2 + alpha s + beta)` is the loop's
+    /// characteristic function with the plant `g0 e^{-s tau} / s^2`).
+    #[must_use]
+    pub fn transfer(&self, s: C64, tau_max_s: f64) -> C64 {
+        let RtdcGains {
+            alpha,
+            beta,
+            gamma,
+            k,
+        } = *self;
+        let num = (s * s + s * alpha + C64::real(beta)) * k;
+        let window = C64::ONE - (-s * tau_max_s).exp();
+        let den = s * (s + C64::real(gamma + k)) + window * (k * gamma);
+        num / den
+    }
+
+    /// RTDC's low-frequency (quasi-static) equivalent PID: with the filter (12) at equilibrium
+    /// (`u' = 0`, so `K lambda = gamma u`) and the window of a slowly varying input `W = tau_max u`,
+    /// eq. (8) gives `u (1 + gamma tau_max + gamma / K) = e' + alpha e + beta int e`, i.e.
+    ///
+    /// ```text
+    /// u = r (e' + alpha e + beta int e),   r = K / (K + gamma + K gamma tau_max) = 1 / (1 + gamma tau_max + gamma / K)
+    /// ```
+    ///
+    /// so `Kd = r <= 1` (`= 1` only for `gamma = 0`; `< 1 / (1 + gamma tau_max)` otherwise),
+    /// `Kp = r alpha`, `Ki = r beta`: the leading term of `C(s)` as `s -> 0` (`s C(s) -> Ki`, and
+    /// `s C(s) = r (s^2 + alpha s + beta) (1 + O(s))`). With the plant `g0 / s^2` the three roots
+    /// of `s^3 + g0 (Kd s^2 + Kp s + Ki)` sum to `-g0 Kd >= -g0`, so the slowest has a real part
+    /// `>= -g0 / 3`. `K = 0` gives the zero law.
+    #[must_use]
+    pub fn low_frequency_pid(&self, tau_max_s: f64) -> EquivalentPid {
+        let RtdcGains {
+            alpha,
+            beta,
+            gamma,
+            k,
+        } = *self;
+        let c0 = k + gamma + k * gamma * tau_max_s;
+        let r = if k > 0.0 { k / c0 } else { 0.0 };
+        EquivalentPid {
+            kp: r * alpha,
+            ki: r * beta,
+            kd: r,
+        }
+    }
+
+    /// The exact Taylor coefficients of `s C(s) = Ki + Kp s + Kd s^2 + O(s^3)` at `s = 0`
+    /// (what a PID fitted to `C` at vanishing frequency has). With `c0 = K + gamma + K gamma tau_max`,
+    /// `a1 = 1 - K gamma tau_max^2 / 2`, `a2 = K gamma tau_max^3 / 6` (the expansion
+    /// `den(s) / s = c0 + a1 s + a2 s^2 + O(s^3)`) and `r = K / c0`:
+    ///
+    /// ```text
+    /// Ki = r beta,  Kp = r (alpha - beta a1 / c0),  Kd = r (1 - alpha a1 / c0 + beta (a1^2 / c0^2 - a2 / c0))
+    /// ```
+    ///
+    /// These agree with [`RtdcGains::low_frequency_pid`] to leading order; the corrections come
+    /// from the filter's and the window's lag, and `Kd` here is not bounded by 1 (it exceeds 1 when
+    /// `alpha (K gamma tau_max^2 / 2 - 1) / c0` is large, e.g. `alpha = 50`, `gamma = 10`, `K = 100`,
+    /// `tau_max = 1`: 2.1). `K = 0` gives zeros.
+    #[must_use]
+    pub fn low_frequency_taylor(&self, tau_max_s: f64) -> EquivalentPid {
+        let RtdcGains {
+            alpha,
+            beta,
+            gamma,
+            k,
+        } = *self;
+        if k <= 0.0 {
+            return EquivalentPid {
+                kp: 0.0,
+                ki: 0.0,
+                kd: 0.0,
+            };
+        }
+        let tm = tau_max_s;
+        let c0 = k + gamma + k * gamma * tm;
+        let a1 = 1.0 - k * gamma * tm * tm / 2.0;
+        let a2 = k * gamma * tm * tm * tm / 6.0;
+        let r = k / c0;
+        EquivalentPid {
+            ki: r * beta,
+            kp: r * (alpha - beta * a1 / c0),
+            kd: r * (1.0 - alpha * a1 / c0 + beta * (a1 * a1 / (c0 * c0) - a2 / c0)),
+        }
+    }
+}
+
 impl RcGains {
     /// Validates: every gain finite and `>= 0`.
     ///

@@ -254,3 +254,81 @@ fn feasibility_rejects_a_bad_box() {
     let e = guub::feasibility(&b, &s).unwrap_err();
     assert!(e.to_string().contains("box.alpha"), "{e}");
 }
+
+/// The search is an optimiser, not a grid: at tau_max = 0.05 s the largest smallest margin of
+/// the paper's box is -0.64055 at (alpha, beta, gamma, K) = (0, 0, 2.105, 3.4525) (where the
+/// margins of (14) and (16) are equal; a 400 x 400 scan of (gamma, K) at alpha = beta = 0 gives
+/// the same), which the earlier compass search missed (-0.888). Tolerances: 1e-4 on the margin,
+/// 0.01 on gamma and K, 1e-6 on alpha and beta.
+#[test]
+fn search_reaches_the_known_optimum_at_small_tau_max() {
+    let s = paper_settings(0.05).check().unwrap();
+    let f = feasibility(&GainBox::paper_rtdc(), &s).unwrap();
+    assert!(!f.satisfiable);
+    assert!(
+        (f.best_min_margin - (-0.64055)).abs() < 1e-4,
+        "{}",
+        f.best_min_margin
+    );
+    let at = f.best_min_margin_at;
+    assert!(at.alpha < 1e-6 && at.beta < 1e-6, "{at:?}");
+    assert!((at.gamma - 2.105).abs() < 0.01 && (at.k - 3.4525).abs() < 0.01, "{at:?}");
+    // The reported margins are those of the reported point, and (14) and (16) are balanced.
+    let m = f.best_margins;
+    assert!((m[0] - m[2]).abs() < 1e-4, "{m:?}");
+    let mm = m.iter().copied().fold(f64::INFINITY, f64::min);
+    assert_eq!(mm, f.best_min_margin);
+    // No point of a fine scan around it does better (it is the largest found, and locally the
+    // largest).
+    for i in -20..=20 {
+        for j in -20..=20 {
+            let g = RtdcGains {
+                alpha: 0.0,
+                beta: 0.0,
+                gamma: at.gamma + 0.005 * i as f64,
+                k: at.k + 0.005 * j as f64,
+            };
+            let r = evaluate(&g, &s).unwrap();
+            let v = r
+                .margins
+                .iter()
+                .map(|m| m.margin)
+                .fold(f64::INFINITY, f64::min);
+            assert!(v <= f.best_min_margin + 1e-9, "{g:?}: {v}");
+        }
+    }
+}
+
+/// A penalty that contains the cap of an infinite violation says so: gamma = 0 makes the right
+/// side of (14) infinite, its term is the cap (not a measured violation), and the finite part is
+/// the rest.
+#[test]
+fn capped_penalty_terms_are_flagged() {
+    use tautline_stability::guub::{PENALTY_FLOOR, PenaltyTerm};
+    let s = paper_settings(1.0).check().unwrap();
+    let g = RtdcGains {
+        alpha: 2.0,
+        beta: 1.0,
+        gamma: 0.0,
+        k: 4.0,
+    };
+    let r = evaluate(&g, &s).unwrap();
+    assert!(r.margins[0].rhs_infinite && r.margins[0].margin == f64::NEG_INFINITY);
+    assert!(!r.margins[2].rhs_infinite);
+    let cap = PENALTY_FLOOR + f64::MAX.ln_1p();
+    assert_eq!(r.penalty_terms[0], PenaltyTerm::Capped { value: cap });
+    assert!(r.penalty_capped);
+    assert!((cap - 710.78).abs() < 0.01, "{cap}");
+    let finite: f64 = r.penalty_terms[1..].iter().map(PenaltyTerm::value).sum();
+    assert_eq!(r.penalty_finite_part, finite);
+    assert!((r.penalty - (cap + finite)).abs() < 1e-9);
+    assert!(matches!(r.penalty_terms[2], PenaltyTerm::Violated { .. }));
+    assert_eq!(r.penalty_terms[3], PenaltyTerm::Holds);
+    // A finite point: nothing capped, the finite part is the penalty.
+    let r = evaluate(&RtdcGains { gamma: 3.0, ..g }, &s).unwrap();
+    assert!(!r.penalty_capped && r.margins.iter().all(|m| !m.rhs_infinite));
+    assert_eq!(r.penalty_finite_part, r.penalty);
+    // JSON: the kind is named.
+    let v = serde_json::to_value(PenaltyTerm::Capped { value: cap }).unwrap();
+    assert_eq!(v["kind"], "capped");
+}

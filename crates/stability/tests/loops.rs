@@ -295,3 +295,65 @@ fn bad_loop_inputs_are_rejected_by_name() {
     let e = rtdc(1.0, 0.2, 1.0, 2.0).with_tau(-0.1).unwrap_err();
     assert!(e.to_string().contains("tau_s"), "{e}");
 }
+
+/// RTDC's low-frequency equivalent PID against its transfer function: `s C(s)` at `s = i w`,
+/// `w = 1e-3 rad/s`, gives `Ki - Kd w^2 + i Kp w + O(w^3)`; the Taylor gains match it to 1e-4
+/// (relative), the quasi-static gains are their leading order, and the quasi-static derivative
+/// gain never exceeds 1 while the Taylor one can.
+#[test]
+fn rtdc_equivalent_pid_matches_the_transfer_function_at_low_frequency() {
+    let cases = [
+        // (alpha, beta, gamma, K, tau_max): the cable-20m winner (gamma = 0), others in the box.
+        (6.002221064213644, 1.127680525167323, 0.0, 413.70846574351214, 0.2),
+        (1.0, 0.2, 1.0, 2.0, 0.2),
+        (3.0, 0.5, 2.0, 50.0, 1.0),
+        (50.0, 0.0, 10.0, 100.0, 1.0),
+        (0.0, 0.0, 5.0, 7.0, 0.5),
+    ];
+    let w = 1e-3;
+    for (alpha, beta, gamma, k, tm) in cases {
+        let g = RtdcGains {
+            alpha,
+            beta,
+            gamma,
+            k,
+        };
+        let s = C64::new(0.0, w);
+        let f = s * g.transfer(s, tm);
+        let t = g.low_frequency_taylor(tm);
+        let close = |got: f64, want: f64| (got - want).abs() <= 1e-4 * (1.0 + want.abs());
+        assert!(close(f.re, t.ki), "{g:?}: Ki {} vs {}", f.re, t.ki);
+        assert!(close(f.im / w, t.kp), "{g:?}: Kp {} vs {}", f.im / w, t.kp);
+        let kd_num = (t.ki - f.re) / (w * w);
+        assert!(close(kd_num, t.kd), "{g:?}: Kd {kd_num} vs {}", t.kd);
+        let q = g.low_frequency_pid(tm);
+        let r = k / (k + gamma + k * gamma * tm);
+        assert_eq!((q.kd, q.kp, q.ki), (r, r * alpha, r * beta));
+        assert!(q.kd <= 1.0);
+        assert_eq!(q.ki, t.ki);
+        if gamma > 0.0 {
+            assert!(q.kd < 1.0 / (1.0 + gamma * tm));
+        }
+        if alpha == 0.0 && beta == 0.0 {
+            assert!((q.kd - t.kd).abs() < 1e-15);
+        }
+    }
+    // gamma = 0: the quasi-static law is the unit-derivative PID e' + alpha e + beta int e.
+    let g = RtdcGains {
+        alpha: 6.0,
+        beta: 1.1,
+        gamma: 0.0,
+        k: 400.0,
+    };
+    assert_eq!(g.low_frequency_pid(0.2).kd, 1.0);
+    // The Taylor derivative gain is not bounded by 1.
+    let g = RtdcGains {
+        alpha: 50.0,
+        beta: 0.0,
+        gamma: 10.0,
+        k: 100.0,
+    };
+    let t = g.low_frequency_taylor(1.0);
+    assert!(t.kd > 2.0 && t.kd < 2.2, "{}", t.kd);
+    assert!(g.low_frequency_pid(1.0).kd < 0.1);
+}

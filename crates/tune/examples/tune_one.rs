@@ -12,7 +12,7 @@ use std::time::Instant;
 
 use tautline_control::{ControllerKind, EvalOptions, Evaluator};
 use tautline_hho::de::{De, DeParams};
-use tautline_hho::hho::{Hho, HhoParams, LevyScale};
+use tautline_hho::hho::{Hho, HhoOptions, HhoParams};
 use tautline_hho::pso::{Pso, PsoParams};
 use tautline_hho::{ExactCosts, Executor, Objective, Parallelism, Solver};
 use tautline_model::fixtures::load_scenario;
@@ -99,7 +99,7 @@ fn tune() -> Result<()> {
             Hho::new(
                 HhoParams::new(n, t)
                     .seed(seed)
-                    .levy_scale(LevyScale::AuthorsCode)
+                    .options(HhoOptions::authors_code())
                     .check()?,
             ),
             evals,

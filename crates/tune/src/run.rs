@@ -7,7 +7,7 @@ use std::time::Instant;
 use serde::Serialize;
 use tautline_control::{ControllerKind, Evaluator, LaneWidth};
 use tautline_hho::de::{De, DeParams};
-use tautline_hho::hho::{Hho, HhoParams, LevyScale};
+use tautline_hho::hho::{Hho, HhoOptions, HhoParams};
 use tautline_hho::pso::{Pso, PsoParams};
 use tautline_hho::random_search::{RandomSearch, RandomSearchParams};
 use tautline_hho::{Executor, IterState, Parallelism, Solver};
@@ -19,9 +19,12 @@ use crate::objective::{StabilityConstraint, TuningObjective};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Optimizer {
-    /// Harris Hawks Optimization with the hho crate's defaults (Levy scale as printed, 0.01).
+    /// Harris Hawks Optimization with the hho crate's defaults (Levy scale as printed, 0.01;
+    /// every move evaluated: `N (T + 1)` hawk evaluations).
     Hho,
-    /// HHO with the Levy scale of the authors' MATLAB code (1.0).
+    /// HHO as the authors' MATLAB code runs it ([`HhoOptions::authors_code`]): Levy scale 1.0,
+    /// hawks evaluated at the top of each of the `T` iterations (the `T`-th move is never
+    /// evaluated: `N T` hawk evaluations), no reuse of dive costs.
     HhoCode,
     /// Differential evolution, DE/rand/1/bin, F = 0.5, CR = 0.9.
     De,
@@ -161,7 +164,7 @@ pub fn tune(
         Optimizer::HhoCode => {
             let p = HhoParams::new(n, t)
                 .seed(seed)
-                .levy_scale(LevyScale::AuthorsCode)
+                .options(HhoOptions::authors_code())
                 .check()?;
             drive(&obj, Hho::new(p), cfg, on_iter)?
         }

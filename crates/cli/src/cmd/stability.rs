@@ -192,24 +192,48 @@ pub fn run(args: Args) -> CmdResult {
         ));
         for m in &g.margins {
             lines.push(format!(
-                "  {}: lhs {} rhs {} margin {} {}",
+                "  {}: lhs {} rhs {} margin {} {}{}",
                 m.name,
                 significant(m.lhs, 5),
                 significant(m.rhs, 5),
                 significant(m.margin, 5),
-                if m.holds { "holds" } else { "fails" }
+                if m.holds { "holds" } else { "fails" },
+                if m.rhs_infinite {
+                    " (rhs infinite at this point: cannot hold)"
+                } else {
+                    ""
+                }
             ));
         }
+        // A capped term is the cap that keeps the penalty finite, not a distance: say so.
+        let capped: Vec<&str> = g
+            .margins
+            .iter()
+            .zip(&g.penalty_terms)
+            .filter(|(_, t)| t.is_capped())
+            .map(|(m, _)| m.name)
+            .collect();
+        let penalty = if capped.is_empty() {
+            significant(g.penalty, 5)
+        } else {
+            format!(
+                "{} (capped: {} infinite, each adds the cap {}; from the finite violations {})",
+                significant(g.penalty, 5),
+                capped.join(", "),
+                significant(guub::PENALTY_FLOOR + f64::MAX.ln_1p(), 5),
+                significant(g.penalty_finite_part, 5)
+            )
+        };
         lines.push(format!(
             "  theta1 {}, theta2 {}, penalty {}",
             significant(g.theta1, 5),
             significant(g.theta2, 5),
-            significant(g.penalty, 5)
+            penalty
         ));
     }
     if let Some(f) = &feas {
         lines.push(format!(
-            "feasibility of (14)-(17) over the scenario's RTDC search box{}: {}; best smallest margin {:.4} at (alpha, beta, gamma, k) = ({}, {}, {}, {}); smallest total violation {:.4}; analytic: sup(gamma - (gamma-g)^2/2) = {} <= {} -> {}",
+            "feasibility of (14)-(17) over the scenario's RTDC search box{}: {}; largest smallest margin found {:.4} at (alpha, beta, gamma, k) = ({}, {}, {}, {}); smallest total violation found {:.4}; analytic: sup(gamma - (gamma-g)^2/2) = {} <= {} -> {}",
             if r.controller == "rtdc" {
                 ""
             } else {
