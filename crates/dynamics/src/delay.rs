@@ -270,17 +270,22 @@ impl DelayLine {
         nodes[j & mask][0]
     }
 
-    /// The input at past time `s`, with `side` a time in the same smooth piece as `s` (the
-    /// delayed midpoint of the step being taken): history is used when `side < 0`, so a jump or a
-    /// kink at `t = 0` is never interpolated across, and whenever `s` itself is before 0 (by more
-    /// than [`GRID_SNAP`] steps, which absorbs the rounding of `t - delay` on the grid): a
-    /// time before 0 always reads the history, `u(s)` for `s < 0` is the history's value. For
-    /// [`Interpolation::ZeroOrderHold`] the value is taken from the node interval containing `side`.
+    /// The input at past time `s`: the history's value for `s < 0`, the delay line's
+    /// reconstruction for `s > 0` (times within [`GRID_SNAP`] steps of 0 count as 0, which absorbs
+    /// the rounding of `t - delay` on the grid). At `s = 0` itself, `side` (a time in the same piece
+    /// of the step being taken: its delayed midpoint) picks the one-sided value: `side < 0` gives
+    /// the history's `history(0)` (the end of a piece that lands on the delayed 0 from the left), else
+    /// the first node `u(0)`. So a jump or a kink at `t = 0` is never interpolated across, and every
+    /// stage of a step that straddles the delayed 0 without landing on it reads the input at its own
+    /// time. For [`Interpolation::ZeroOrderHold`] (where callers pass `s = side`) the value is taken
+    /// from the node interval containing `side`.
     ///
-    /// Reads that need the newest node's unknown derivative (delays shorter than one step) use the
-    /// quadratic through `u_{n-1}`, `du_{n-1}` and `u_n`, extrapolated past `t_n` if needed.
+    /// Reads that need the newest node's unknown derivative (delays shorter than one step, which
+    /// [`crate::SimSpec::check`] refuses; only direct calls get here) use the quadratic through
+    /// `u_{n-1}`, `du_{n-1}` and `u_n`, extrapolated past `t_n` if needed.
     pub fn read<H: History>(&self, s: f64, side: f64, history: &H) -> f64 {
-        if side < 0.0 || s < -GRID_SNAP * self.h || self.len == 0 {
+        let snap = GRID_SNAP * self.h;
+        if self.len == 0 || s < -snap || (s <= snap && side < 0.0) {
             return history.value(s.min(0.0));
         }
         let s = s.max(0.0);
@@ -423,10 +428,14 @@ mod tests {
         assert_eq!(d.read(0.0, -0.01, &ZeroHistory), 0.0);
         assert_eq!(d.read(0.0, 0.01, &ZeroHistory), 1.0);
         assert_eq!(d.read(-1e-17, 0.01, &ZeroHistory), 1.0);
-        // A time before 0 reads the history even when the step's midpoint is after 0 (the first
-        // stage of a step that straddles the delayed t = 0 without landing on it).
+        // Every stage of a step that straddles the delayed t = 0 without landing on it reads at
+        // its own time: the history before 0 (even when the step's midpoint is after 0), the
+        // line after 0 (even when the midpoint is before 0).
         assert_eq!(d.read(-0.04, 0.01, &ZeroHistory), 0.0);
         assert_eq!(d.read(-0.04, 0.01, &ConstantHistory(3.0)), 3.0);
+        assert_eq!(d.read(0.04, -0.01, &ConstantHistory(3.0)), 1.0);
+        // At 0 (within the grid tolerance) the side decides.
+        assert_eq!(d.read(1e-17, -0.01, &ConstantHistory(3.0)), 3.0);
     }
 
     #[test]

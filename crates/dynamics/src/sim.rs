@@ -251,12 +251,9 @@ struct ReadPlan {
     on_node: [bool; 3],
     /// `delay / h`, snapped to a whole number on the grid.
     r: f64,
-    /// Steps `n < n_mid_hist` read the history at every stage (the delayed midpoint is before 0,
-    /// so the step is integrated on the history's side).
-    n_mid_hist: usize,
     /// Steps `n >= n_hist` read the delay line at every stage (the delayed start of the step is
-    /// at or after 0). In between (`n = floor(r)` when `0 < frac(r) <= 1/2`) the first stage reads
-    /// the history, the later ones the delay line.
+    /// at or after 0); before, each stage reads as [`DelayLine::read`] does (see
+    /// [`ReadPlan::fast_read`]).
     n_hist: usize,
     /// The fast path is valid (delay at least one step).
     fast: bool,
@@ -298,8 +295,6 @@ impl ReadPlan {
                 Interpolation::ZeroOrderHold => [1.0, 0.0, 0.0, 0.0],
             };
         }
-        // (n + 1/2) h - delay < 0  <=>  n < r - 1/2
-        let n_mid_hist = (r - 0.5).ceil().max(0.0) as usize;
         // n h - delay < 0  <=>  n < r
         let n_hist = r.ceil().max(0.0) as usize;
         let on_node = weights.map(|w| w == [1.0, 0.0, 0.0, 0.0]);
@@ -309,7 +304,6 @@ impl ReadPlan {
             weights,
             on_node,
             r,
-            n_mid_hist,
             n_hist,
             fast: r >= 1.0,
         }
@@ -370,8 +364,9 @@ impl ReadPlan {
         buf.weighted(j, &self.weights[k])
     }
 
-    /// The fast read, with the history where [`DelayLine::read`] takes it: every stage of a step
-    /// whose delayed midpoint is before 0, and any stage whose own delayed time is before 0.
+    /// The fast read with [`DelayLine::read`]'s rule: a stage whose delayed time is before 0
+    /// reads the history there, one after 0 the delay line; at 0 exactly (in units of steps,
+    /// `n + k/2 = r`) the history's `history(0)` when the step's delayed midpoint is before 0.
     #[inline(always)]
     fn fast_read<H: History>(
         &self,
@@ -383,7 +378,7 @@ impl ReadPlan {
     ) -> f64 {
         if n < self.n_hist {
             let c = n as f64 + 0.5 * k as f64;
-            if n < self.n_mid_hist || c < self.r {
+            if c < self.r || (c == self.r && n as f64 + 0.5 < self.r) {
                 let s = c * h - self.delay;
                 return history.value(s.min(0.0));
             }

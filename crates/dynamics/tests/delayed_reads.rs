@@ -104,11 +104,12 @@ fn states_are_unbiased_for_delays_off_the_grid() {
                 );
                 assert_eq!(r.outcome, Outcome::Completed);
                 let t = horizon;
-                // W(t) = int_{t - tau_max}^t (1 + sin(omega s)) ds.
-                let w_exact =
-                    tau_max + ((omega * (t - tau_max)).cos() - (omega * t).cos()) / omega;
+                // W' = u(t) - u(t - tau_max) from W(0) = 0:
+                // W(t) = int_{t - tau_max}^t u - int_{-tau_max}^0 u, u(s) = 1 + sin(omega s).
+                let prim = |s: f64| s - (omega * s).cos() / omega;
+                let w_exact = (prim(t) - prim(t - tau_max)) - (prim(0.0) - prim(-tau_max));
                 // x(t) = int_0^t u(s - tau) ds = int_{-tau}^{t - tau} (1 + sin(omega s)) ds.
-                let x_exact = t + ((omega * tau).cos() - (omega * (t - tau)).cos()) / omega;
+                let x_exact = prim(t - tau) - prim(-tau);
                 // The stale read this replaces was off by about (h / 6) omega h = 1.25e-7.
                 assert!(
                     (r.w - w_exact).abs() < 1e-11,
