@@ -172,7 +172,7 @@ fn sampled_model_converges_to_continuous() {
 /// (x0 = 0, so u jumps nowhere: see `stiff_filters_are_stable_and_accurate` for the jump).
 #[test]
 fn large_k_and_small_tau_limits() {
-    let tau = 1e-4; // below the step: the driver reads u(t - tau) inside the current step
+    let tau = 1e-3; // one step, the shortest delay the driver accepts
     let s = table2_with(|p| {
         p.plant.delay_s = tau;
         p.controller_knowledge.tau_max_s = 1e-3;
