@@ -132,7 +132,10 @@ fn delays_below_one_step_are_refused() {
     let e = SimSpec::new(1e-3, 1.0, 4e-4, 0.1).check().unwrap_err();
     assert_eq!(e, DynamicsError::DelayBelowStep { tau: 4e-4, h: 1e-3 });
     let text = e.to_string();
-    assert!(text.contains("tau = 0.0004") && text.contains("h = 0.001"), "{text}");
+    assert!(
+        text.contains("tau = 0.0004") && text.contains("h = 0.001"),
+        "{text}"
+    );
     // One step exactly (within the grid tolerance) is accepted.
     assert!(SimSpec::new(1e-3, 1.0, 1e-3, 0.1).check().is_ok());
     assert!(

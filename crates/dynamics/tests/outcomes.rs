@@ -153,7 +153,10 @@ fn delays_shorter_than_a_step_are_refused() {
     // yet): refused with the delay and the step named, not integrated at a lower order.
     let e = SimSpec::new(1e-3, 2.0, 4e-4, 2e-3).check().unwrap_err();
     assert_eq!(e, DynamicsError::DelayBelowStep { tau: 4e-4, h: 1e-3 });
-    assert!(e.to_string().contains("delay tau = 0.0004 s is below the step h = 0.001 s"));
+    assert!(
+        e.to_string()
+            .contains("delay tau = 0.0004 s is below the step h = 0.001 s")
+    );
     // The same delay with a step ten times smaller is four steps: accepted.
     assert!(SimSpec::new(1e-4, 2.0, 4e-4, 2e-3).check().is_ok());
 }

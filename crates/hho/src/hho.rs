@@ -1045,8 +1045,8 @@ impl Solver for Hho {
         let e1 = 2.0 * (1.0 - t as f64 / self.params.iterations as f64); // Eq. (3)
         // Under the authors' schedule the T-th move is never evaluated: the state keeps the
         // population evaluated at the top of the last iteration (and its costs).
-        let last_unevaluated =
-            self.params.options.schedule == Schedule::AuthorsCode && t + 1 >= self.params.iterations;
+        let last_unevaluated = self.params.options.schedule == Schedule::AuthorsCode
+            && t + 1 >= self.params.iterations;
         let kept = if last_unevaluated {
             self.pop.as_ref().map(|p| (p.x.clone(), p.cost.clone()))
         } else {

@@ -374,7 +374,11 @@ fn authors_schedule_counts_n_t_hawk_evaluations() {
         assert_eq!(s.unevaluated_moves, 1);
         assert_eq!(s.evals_reused, 0);
         assert_eq!(f.count(), out.report.evals, "{update:?}");
-        assert_eq!(out.report.evals, n * t + s.evals_y + s.evals_z, "{update:?}");
+        assert_eq!(
+            out.report.evals,
+            n * t + s.evals_y + s.evals_z,
+            "{update:?}"
+        );
         assert_eq!(out.report.evals, s.evals_expected(n));
         // Every one of the T moves was made (the last one's dives were evaluated too).
         let cases =
@@ -391,7 +395,8 @@ fn authors_schedule_counts_n_t_hawk_evaluations() {
 fn authors_schedule_follows_the_authors_control_flow() {
     use std::sync::Mutex;
     let b = Bounds::new(vec![-3.0, -2.0], vec![4.0, 5.0]).unwrap();
-    let shifted = |x: &[f64]| (x[0] - 1.3).powi(2) + 2.0 * (x[1] + 0.7).powi(2) + (3.0 * x[0]).sin();
+    let shifted =
+        |x: &[f64]| (x[0] - 1.3).powi(2) + 2.0 * (x[1] + 0.7).powi(2) + (3.0 * x[0]).sin();
     for update in [UpdateMode::Snapshot, UpdateMode::InPlace] {
         for t in [1usize, 2, 5] {
             let n = 6usize;

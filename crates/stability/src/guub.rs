@@ -609,7 +609,9 @@ fn nelder_mead(
         }
         let best = simplex[0].0;
         for k in 1..5 {
-            let x = clamp(std::array::from_fn(|i| best[i] + 0.5 * (simplex[k].0[i] - best[i])));
+            let x = clamp(std::array::from_fn(|i| {
+                best[i] + 0.5 * (simplex[k].0[i] - best[i])
+            }));
             simplex[k] = (x, eval(&x));
         }
     }
@@ -627,9 +629,7 @@ fn compass(
 ) -> ([f64; 4], f64) {
     let (mut x, mut fx) = start;
     let width: [f64; 4] = std::array::from_fn(|i| ranges[i].1 - ranges[i].0);
-    let mut step: [f64; 4] = std::array::from_fn(|i| {
-        (1e-3 * x[i].abs()).max(1e-9 * width[i])
-    });
+    let mut step: [f64; 4] = std::array::from_fn(|i| (1e-3 * x[i].abs()).max(1e-9 * width[i]));
     let mut iters = 0;
     while iters < 4000 && (0..4).any(|i| step[i] > 1e-12 * width[i].max(1e-300)) {
         iters += 1;
@@ -737,9 +737,9 @@ pub fn feasibility(
     let pick = |order: &[usize]| -> Vec<usize> {
         let mut chosen: Vec<usize> = Vec::new();
         for &i in order {
-            let far = chosen.iter().all(|&j| {
-                (0..4).any(|k| pts[i].0[k].abs_diff(pts[j].0[k]) >= 2)
-            });
+            let far = chosen
+                .iter()
+                .all(|&j| (0..4).any(|k| pts[i].0[k].abs_diff(pts[j].0[k]) >= 2));
             if far {
                 chosen.push(i);
                 if chosen.len() == STARTS {
@@ -754,7 +754,11 @@ pub fn feasibility(
         std::array::from_fn(|k| {
             let ax = &axes[k];
             let i = idx[k];
-            let up = if i + 1 < ax.len() { ax[i + 1] - ax[i] } else { 0.0 };
+            let up = if i + 1 < ax.len() {
+                ax[i + 1] - ax[i]
+            } else {
+                0.0
+            };
             let down = if i > 0 { ax[i] - ax[i - 1] } else { 0.0 };
             let s = match (up > 0.0, down > 0.0) {
                 (true, true) => up.min(down),

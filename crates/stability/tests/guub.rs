@@ -272,7 +272,10 @@ fn search_reaches_the_known_optimum_at_small_tau_max() {
     );
     let at = f.best_min_margin_at;
     assert!(at.alpha < 1e-6 && at.beta < 1e-6, "{at:?}");
-    assert!((at.gamma - 2.105).abs() < 0.01 && (at.k - 3.4525).abs() < 0.01, "{at:?}");
+    assert!(
+        (at.gamma - 2.105).abs() < 0.01 && (at.k - 3.4525).abs() < 0.01,
+        "{at:?}"
+    );
     // The reported margins are those of the reported point, and (14) and (16) are balanced.
     let m = f.best_margins;
     assert!((m[0] - m[2]).abs() < 1e-4, "{m:?}");

@@ -304,7 +304,13 @@ fn bad_loop_inputs_are_rejected_by_name() {
 fn rtdc_equivalent_pid_matches_the_transfer_function_at_low_frequency() {
     let cases = [
         // (alpha, beta, gamma, K, tau_max): the cable-20m winner (gamma = 0), others in the box.
-        (6.002221064213644, 1.127680525167323, 0.0, 413.70846574351214, 0.2),
+        (
+            6.002221064213644,
+            1.127680525167323,
+            0.0,
+            413.70846574351214,
+            0.2,
+        ),
         (1.0, 0.2, 1.0, 2.0, 0.2),
         (3.0, 0.5, 2.0, 50.0, 1.0),
         (50.0, 0.0, 10.0, 100.0, 1.0),
