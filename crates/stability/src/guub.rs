@@ -608,11 +608,11 @@ fn nelder_mead(
             continue;
         }
         let best = simplex[0].0;
-        for k in 1..5 {
+        for vertex in simplex.iter_mut().skip(1) {
             let x = clamp(std::array::from_fn(|i| {
-                best[i] + 0.5 * (simplex[k].0[i] - best[i])
+                best[i] + 0.5 * (vertex.0[i] - best[i])
             }));
-            simplex[k] = (x, eval(&x));
+            *vertex = (x, eval(&x));
         }
     }
     simplex.sort_by(|a, b| b.1.total_cmp(&a.1));
