@@ -150,7 +150,8 @@ pub enum Schedule {
     /// moves the hawks and, for `k < T`, evaluates them (the top of iteration `k + 1`); the last
     /// iteration moves them (its dives still evaluate `Y` and `Z`, as in the authors' code, but
     /// the rabbit changes only at the top evaluations) and keeps the last evaluated population
-    /// as the solver's state. The rabbit is the best of the `N T` top evaluations.
+    /// as the solver's state. The rabbit is the best of the `N T` top evaluations. The case
+    /// counts ([`HhoStats`]) and [`Hho::last_cases`] include the `T`-th move.
     AuthorsCode,
 }
 
