@@ -249,7 +249,11 @@ struct ReadPlan {
     /// Stage nodes whose read lands exactly on a node (weights `(1, 0, 0, 0)`): read the node's
     /// value alone. Same value as the weighted sum, up to the sign of a zero result.
     on_node: [bool; 3],
-    /// Steps `n < n_hist` read the history (the delayed midpoint is before 0).
+    /// `delay / h`, snapped to a whole number on the grid.
+    r: f64,
+    /// Steps `n >= n_hist` read the delay line at every stage (the delayed start of the step is
+    /// at or after 0); before, each stage reads as [`DelayLine::read`] does (see
+    /// [`ReadPlan::fast_read`]).
     n_hist: usize,
     /// The fast path is valid (delay at least one step).
     fast: bool,
@@ -291,14 +295,15 @@ impl ReadPlan {
                 Interpolation::ZeroOrderHold => [1.0, 0.0, 0.0, 0.0],
             };
         }
-        // (n + 1/2) h - delay < 0  <=>  n < r - 1/2
-        let n_hist = (r - 0.5).ceil().max(0.0) as usize;
+        // n h - delay < 0  <=>  n < r
+        let n_hist = r.ceil().max(0.0) as usize;
         let on_node = weights.map(|w| w == [1.0, 0.0, 0.0, 0.0]);
         Self {
             delay,
             offset,
             weights,
             on_node,
+            r,
             n_hist,
             fast: r >= 1.0,
         }
@@ -346,17 +351,22 @@ impl Reads {
 }
 
 impl ReadPlan {
-    /// The fast read of a step past the plan's history part (`n >= n_hist`).
+    /// The fast read of a stage whose delayed time is at or after 0 (every stage of a step
+    /// `n >= n_hist`; see [`ReadPlan::fast_read`] for the others), so `n + offset[k] >= 0`.
     #[inline(always)]
     fn node(&self, buf: &DelayLine, n: usize, k: usize) -> f64 {
-        let j = (n as i64 + self.offset[k]).max(0) as usize;
+        let j = n as i64 + self.offset[k];
+        debug_assert!(j >= 0, "delayed read before t = 0 on the delay line");
+        let j = j.max(0) as usize;
         if self.on_node[k] {
             return buf.node_fast(j);
         }
         buf.weighted(j, &self.weights[k])
     }
 
-    /// The fast read, with the history before the delayed midpoint reaches 0.
+    /// The fast read with [`DelayLine::read`]'s rule: a stage whose delayed time is before 0
+    /// reads the history there, one after 0 the delay line; at 0 exactly (in units of steps,
+    /// `n + k/2 = r`) the history's `history(0)` when the step's delayed midpoint is before 0.
     #[inline(always)]
     fn fast_read<H: History>(
         &self,
@@ -367,8 +377,11 @@ impl ReadPlan {
         history: &H,
     ) -> f64 {
         if n < self.n_hist {
-            let s = (n as f64 + 0.5 * k as f64) * h - self.delay;
-            return history.value(s.min(0.0));
+            let c = n as f64 + 0.5 * k as f64;
+            if c < self.r || (c == self.r && n as f64 + 0.5 < self.r) {
+                let s = c * h - self.delay;
+                return history.value(s.min(0.0));
+            }
         }
         self.node(buf, n, k)
     }
