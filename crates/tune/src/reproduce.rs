@@ -16,7 +16,7 @@ use tautline_model::fixtures;
 use tautline_model::paper::PaperValues;
 use tautline_model::scenario::{Scenario, ScenarioParams};
 use tautline_model::statics::{self, StaticModel};
-use tautline_stability::{C64, GainBox, RootOptions, analyse, frozen_g_scan, guub, plot_roots};
+use tautline_stability::{C64, Controller, GainBox, RootOptions, analyse, frozen_g_scan, guub, plot_roots};
 
 use crate::objective::{StabilityConstraint, TuningObjective, guub_settings, linear_loop};
 use crate::run::{Optimizer, TuningConfig, TuningResult, tune};
@@ -146,6 +146,13 @@ impl<'a> ScenarioRun<'a> {
             FROZEN_G_POINTS,
             &RootOptions::default(),
         )?;
+        let (equivalent_pid, equivalent_pid_taylor) = match lp.controller {
+            Controller::Rtdc(g) => (
+                Some(g.low_frequency_pid(lp.delays.tau_max_s)),
+                Some(g.low_frequency_taylor(lp.delays.tau_max_s)),
+            ),
+            Controller::Rc(_) => (None, None),
+        };
         let entry = TunedEntry {
             fitness_at_iteration: run.fitness_at_iteration.clone(),
             best_params: run.best_params.clone(),
@@ -170,6 +177,8 @@ impl<'a> ScenarioRun<'a> {
             fitness_from_rest: metrics_from_rest.fitness,
             metrics_from_rest,
             frozen_g,
+            equivalent_pid,
+            equivalent_pid_taylor,
         };
         Ok((entry, traj))
     }

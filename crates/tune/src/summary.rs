@@ -9,7 +9,7 @@ use serde::{Serialize, Serializer};
 use tautline_control::{ControllerKind, LaneWidth, Metrics};
 use tautline_model::choices::{Calibration, InputRow};
 use tautline_model::statics::StaticsReport;
-use tautline_stability::{FeasibilityReport, FrozenGScan, GuubReport};
+use tautline_stability::{EquivalentPid, FeasibilityReport, FrozenGScan, GuubReport};
 
 use crate::objective::CostParts;
 use crate::run::Optimizer;
@@ -146,6 +146,12 @@ pub struct TunedEntry {
     pub metrics_from_rest: Metrics,
     /// Stability with g frozen over Assumption 5's range.
     pub frozen_g: FrozenGScan,
+    /// RTDC only: the low-frequency (quasi-static) equivalent PID of the winner
+    /// (`RtdcGains::low_frequency_pid`), `Kd <= 1`.
+    pub equivalent_pid: Option<EquivalentPid>,
+    /// RTDC only: the exact Taylor coefficients of `s C(s)` at `s = 0`
+    /// (`RtdcGains::low_frequency_taylor`).
+    pub equivalent_pid_taylor: Option<EquivalentPid>,
 }
 
 /// One comparison run.

@@ -124,6 +124,7 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
         )?;
     }
     frozen_g(o, c)?;
+    equivalent_pid(o, c)?;
     claims(o, c)?;
     let mut figs = Vec::new();
     for name in c.scenario_names() {
@@ -182,6 +183,49 @@ fn frozen_g(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
                 (false, None) => "none around the nominal g".to_owned(),
             }
         )?;
+    }
+    writeln!(o)
+}
+
+/// RTDC's low-frequency equivalent PID: why the tuned RTDC loops are slow.
+fn equivalent_pid(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
+    let s = c.s;
+    let rows: Vec<String> = in_run_order(s, &s.tuning)
+        .into_iter()
+        .filter_map(|(key, e)| {
+            let q = e.equivalent_pid?;
+            let t = e.equivalent_pid_taylor?;
+            let g0 = c.scenario(&key.scenario)?.coupling.offset;
+            Some(format!(
+                "| {key} | {} | {} | {} | {} 1/s | {} |",
+                significant(q.kd, 4),
+                significant(q.kp, 4),
+                significant(q.ki, 4),
+                significant(-g0 * q.kd / 3.0, 4),
+                significant(t.kd, 4)
+            ))
+        })
+        .collect();
+    if rows.is_empty() {
+        return Ok(());
+    }
+    writeln!(
+        o,
+        "**RTDC at low frequency is a PID with a derivative gain of at most 1.** With the filter \
+         (12) at equilibrium and the window of a slowly varying input `W = tau_max u`, eq. (8) \
+         gives `u = r (e' + alpha e + beta int e)` with `r = K / (K + gamma + K gamma tau_max) <= 1` \
+         (docs/math.md ch. 4): `Kd = r`, `Kp = r alpha`, `Ki = r beta`. With the plant `g0 / s^2` \
+         the three roots of `s^3 + g0 (Kd s^2 + Kp s + Ki)` sum to `-g0 Kd`, so the slowest decays \
+         no faster than `-g0 Kd / 3`: a tuned RTDC loop is slow whatever its other gains. The \
+         exact Taylor coefficient of `s C(s)` at `s^2` (last column) adds the filter's and the \
+         window's lag and is not bounded by 1.\n"
+    )?;
+    writeln!(
+        o,
+        "| scenario.controller | Kd = r | Kp | Ki | slowest root no faster than | Taylor Kd |\n|---|---|---|---|---|---|"
+    )?;
+    for r in rows {
+        writeln!(o, "{r}")?;
     }
     writeln!(o)
 }

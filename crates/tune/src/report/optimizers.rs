@@ -9,8 +9,11 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
     writeln!(o, "## Is HHO the right tool? (same evaluation budget)\n")?;
     writeln!(
         o,
-        "`hho` is the optimiser as published; `hho-code` follows the authors' MATLAB code \
-         (docs/math.md ch. 5 says what differs); `de` and `pso` run with their defaults. How to \
+        "`hho` is the optimiser as published (every move evaluated, the Levy-flight scale 0.01 as \
+         printed); `hho-code` runs it as the authors' MATLAB code does: Levy scale 1.0, the \
+         population evaluated at the top of each of the T iterations (so the T-th move is never \
+         scored: N T hawk evaluations plus the dives) and no reuse of dive costs (docs/math.md \
+         ch. 5); `de` and `pso` run with their defaults. How to \
          read a best fitness (constants in the table of Section 4): from `J_max - K_error T_end` up \
          to `J_max` it is a failed run, whose error left the bound `e_bound` at \
          `t = (J_max - cost) / K_error`; above `J_max + 1` the best candidate breaks the stability \

@@ -5,7 +5,7 @@ use std::fmt::{self, Write as _};
 
 use tautline_control::params::significant;
 use tautline_stability::FeasibilityReport;
-use tautline_stability::guub::PENALTY_FLOOR;
+use tautline_stability::guub::{PENALTY_FLOOR, PenaltyTerm};
 
 use super::{Ctx, in_run_order, scenarios_in_run_order};
 
@@ -96,32 +96,37 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
         let held: Vec<String> = g
             .margins
             .iter()
-            .map(|m| {
-                if m.holds {
-                    format!("{} holds", m.name)
-                } else if m.margin.is_finite() {
-                    format!("{} fails by {}", m.name, significant(-m.margin, 4))
-                } else {
-                    format!(
-                        "{} fails with an infinite right side (a gain at 0 divides it), so its \
-                         penalty term is the cap 1 + ln(f64::MAX) = {} (an artefact of the cap, \
-                         not a size)",
-                        m.name,
-                        significant(PENALTY_FLOOR + f64::MAX.ln(), 5)
-                    )
+            .zip(g.penalty_terms.iter())
+            .map(|(m, term)| match term {
+                PenaltyTerm::Holds => format!("{} holds", m.name),
+                PenaltyTerm::Violated { violation, .. } => {
+                    format!("{} fails by {}", m.name, significant(*violation, 4))
                 }
+                PenaltyTerm::Capped { value } => format!(
+                    "{} fails {} (its penalty term is the cap {}: an artefact that keeps the \
+                     penalty finite, not a size)",
+                    m.name,
+                    if m.rhs_infinite {
+                        "with an infinite right side (a gain at 0 divides it)"
+                    } else {
+                        "by more than f64::MAX"
+                    },
+                    significant(*value, 5)
+                ),
             })
             .collect();
-        let capped = g.margins.iter().any(|m| !m.margin.is_finite());
         writeln!(
             o,
             "- winner of `{key}`: {}; penalty {}{}.",
             held.join(", "),
             significant(g.penalty, 5),
-            if capped {
-                " (mostly the cap's artefact)"
+            if g.penalty_capped {
+                format!(
+                    " (with the cap; from the finite violations alone {})",
+                    significant(g.penalty_finite_part, 5)
+                )
             } else {
-                ""
+                String::new()
             }
         )?;
     }
