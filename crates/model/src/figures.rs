@@ -8,6 +8,10 @@ use plotters::prelude::*;
 use crate::paper::PaperValues;
 use crate::statics::{StaticModel, StaticsReport, ValidStaticsSetup};
 
+pub mod curves;
+
+pub use curves::{CurveStyle, SubPixelCurves, tick_label};
+
 /// Failure while writing a figure or its data.
 #[derive(Debug, thiserror::Error)]
 pub enum FigureError {
