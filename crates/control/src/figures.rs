@@ -9,7 +9,7 @@ use plotters::prelude::*;
 use crate::eval::{Evaluator, Trajectory};
 
 pub use tautline_model::figures::FigureError;
-use tautline_model::figures::{io_err, plot_err};
+use tautline_model::figures::{CurveStyle, SubPixelCurves, io_err, plot_err, tick_label};
 
 const SIZE: (u32, u32) = (900, 560);
 
@@ -154,21 +154,23 @@ fn figure7(dir: &Path, ev: &Evaluator) -> Result<PathBuf, FigureError> {
     let stride = n.div_ceil(MAX_POINTS).max(1);
     let ts: Vec<f64> = (0..=n).step_by(stride).map(|i| i as f64 * h).collect();
     let total = sc.disturbance_signal();
-    let mut curves: Vec<(String, Vec<(f64, f64)>)> = vec![(
+    let mut signals: Vec<(String, Vec<(f64, f64)>)> = vec![(
         "d = total".to_owned(),
         ts.iter().map(|&t| (t, total.value(t))).collect(),
     )];
     for c in &sc.disturbance.components {
         let sig = c.signal();
-        curves.push((
+        signals.push((
             c.name.clone(),
             ts.iter().map(|&t| (t, sig.value(t))).collect(),
         ));
     }
-    let (ylo, yhi) = range_of(curves.iter().flat_map(|c| c.1.iter().map(|p| p.1)), 1.0);
+    let (ylo, yhi) = range_of(signals.iter().flat_map(|c| c.1.iter().map(|p| p.1)), 1.0);
     let e = plot_err(&path);
+    let mut svg = String::new();
+    let mut curves = SubPixelCurves::new();
     {
-        let root = SVGBackend::new(&path, SIZE).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
         root.fill(&WHITE).map_err(&e)?;
         let mut chart = ChartBuilder::on(&root)
             .caption(
@@ -184,21 +186,23 @@ fn figure7(dir: &Path, ev: &Evaluator) -> Result<PathBuf, FigureError> {
             .configure_mesh()
             .x_desc("t (s)")
             .y_desc("d (m/s²)")
+            .x_label_formatter(&tick_label)
+            .y_label_formatter(&tick_label)
             .draw()
             .map_err(&e)?;
-        for (i, (name, pts)) in curves.iter().enumerate() {
-            let color = Palette99::pick(i).to_rgba();
-            chart
-                .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))
+        for (i, (name, pts)) in signals.iter().enumerate() {
+            let style = CurveStyle::solid(&Palette99::pick(i).to_rgba(), 2.0);
+            curves
+                .draw(&mut chart, pts.iter().copied(), &style)
                 .map_err(&e)?
                 .label(name.as_str())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+                .legend(style.legend());
         }
         let corner = legend_corner(
-            curves.iter().map(|c| c.1.as_slice()),
+            signals.iter().map(|c| c.1.as_slice()),
             (0.0, sc.time.horizon_s),
             (ylo, yhi),
-            curves.len(),
+            signals.len(),
         );
         chart
             .configure_series_labels()
@@ -209,6 +213,7 @@ fn figure7(dir: &Path, ev: &Evaluator) -> Result<PathBuf, FigureError> {
             .map_err(&e)?;
         root.present().map_err(&e)?;
     }
+    curves.write(&path, &svg)?;
     Ok(path.clone())
 }
 
@@ -222,8 +227,10 @@ fn figure8(dir: &Path, ev: &Evaluator, runs: &[Trajectory]) -> Result<PathBuf, F
         0.2,
     );
     let e = plot_err(&path);
+    let mut svg = String::new();
+    let mut curves = SubPixelCurves::new();
     {
-        let root = SVGBackend::new(&path, SIZE).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
         root.fill(&WHITE).map_err(&e)?;
         let mut chart = ChartBuilder::on(&root)
             .caption(
@@ -239,38 +246,64 @@ fn figure8(dir: &Path, ev: &Evaluator, runs: &[Trajectory]) -> Result<PathBuf, F
             .configure_mesh()
             .x_desc("t (s)")
             .y_desc("e (m)")
+            .x_label_formatter(&tick_label)
+            .y_label_formatter(&tick_label)
             .draw()
             .map_err(&e)?;
-        for band in [0.1, -0.1] {
-            chart
-                .draw_series(LineSeries::new(
-                    [(0.0, band), (sc.time.horizon_s, band)],
-                    BLACK.mix(0.3),
-                ))
+        let horizon = sc.time.horizon_s;
+        let mut drawn: Vec<Vec<(f64, f64)>> = Vec::new();
+        // The paper: "the system converges within 2 s to within 0.1 m, [...] the oscillation
+        // amplitude after stabilization is less than 0.01 m" (RTDC, Section 4).
+        for (band, what, style) in [
+            (
+                0.1,
+                "the paper's RTDC is inside it by 2 s",
+                CurveStyle::solid(&BLACK.mix(0.55), 1.0).dashed(8.0, 4.0),
+            ),
+            (
+                0.01,
+                "the paper's RTDC oscillation after settling",
+                CurveStyle::solid(&BLUE.mix(0.6), 1.0).dashed(2.0, 2.0),
+            ),
+        ] {
+            curves
+                .draw(&mut chart, [(0.0, band), (horizon, band)], &style)
+                .map_err(&e)?
+                .label(format!("|e| = {band} m: {what}"))
+                .legend(style.legend());
+            curves
+                .draw(&mut chart, [(0.0, -band), (horizon, -band)], &style)
                 .map_err(&e)?;
+            drawn.extend([band, -band].map(|b| level_points(b, horizon)));
         }
-        let mut drawn: Vec<Vec<(f64, f64)>> = [0.1, -0.1]
-            .map(|band| level_points(band, sc.time.horizon_s))
-            .into();
+        let mark_s = 2.0;
+        if mark_s < horizon {
+            let style = CurveStyle::solid(&RGBColor(150, 90, 0), 1.0).dashed(4.0, 3.0);
+            curves
+                .draw(&mut chart, [(mark_s, ylo), (mark_s, yhi)], &style)
+                .map_err(&e)?
+                .label(format!("t = {mark_s} s"))
+                .legend(style.legend());
+        }
         for (i, r) in runs.iter().enumerate() {
-            let color = Palette99::pick(i).to_rgba();
+            let style = CurveStyle::solid(&Palette99::pick(i).to_rgba(), 2.0);
             let pts: Vec<(f64, f64)> = thin(&r.points).map(|p| (p.t_s, xd - p.x_m)).collect();
-            drawn.push(pts.clone());
-            chart
-                .draw_series(LineSeries::new(pts, color.stroke_width(2)))
+            curves
+                .draw(&mut chart, pts.iter().copied(), &style)
                 .map_err(&e)?
                 .label(format!(
                     "{} (fitness {})",
                     r.spec.short_label(),
                     crate::params::significant(r.metrics.fitness, 4)
                 ))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+                .legend(style.legend());
+            drawn.push(pts);
         }
         let corner = legend_corner(
             drawn.iter().map(Vec::as_slice),
             (0.0, sc.time.horizon_s),
             (ylo, yhi),
-            runs.len(),
+            runs.len() + 3,
         );
         chart
             .configure_series_labels()
@@ -281,6 +314,7 @@ fn figure8(dir: &Path, ev: &Evaluator, runs: &[Trajectory]) -> Result<PathBuf, F
             .map_err(&e)?;
         root.present().map_err(&e)?;
     }
+    curves.write(&path, &svg)?;
     Ok(path.clone())
 }
 
@@ -296,8 +330,10 @@ fn figure9(dir: &Path, ev: &Evaluator, runs: &[Trajectory]) -> Result<PathBuf, F
         10.0,
     );
     let e = plot_err(&path);
+    let mut svg = String::new();
+    let mut curves = SubPixelCurves::new();
     {
-        let root = SVGBackend::new(&path, SIZE).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
         root.fill(&WHITE).map_err(&e)?;
         let mut chart = ChartBuilder::on(&root)
             .caption(
@@ -313,21 +349,31 @@ fn figure9(dir: &Path, ev: &Evaluator, runs: &[Trajectory]) -> Result<PathBuf, F
             .configure_mesh()
             .x_desc("t (s)")
             .y_desc("T (N)")
+            .x_label_formatter(&tick_label)
+            .y_label_formatter(&tick_label)
             .draw()
             .map_err(&e)?;
         let mut drawn = vec![
             level_points(tmin, sc.time.horizon_s),
             level_points(tmax, sc.time.horizon_s),
         ];
-        for (lvl, name) in [(tmin, "minimum (slack)"), (tmax, "working maximum")] {
-            chart
-                .draw_series(LineSeries::new(
-                    [(0.0, lvl), (sc.time.horizon_s, lvl)],
-                    RED.mix(0.5),
-                ))
+        for (lvl, name, style) in [
+            (
+                tmin,
+                "minimum (slack)",
+                CurveStyle::solid(&BLACK.mix(0.8), 1.5).dashed(3.0, 3.0),
+            ),
+            (
+                tmax,
+                "working maximum",
+                CurveStyle::solid(&RGBColor(110, 0, 170), 1.5).dashed(10.0, 5.0),
+            ),
+        ] {
+            curves
+                .draw(&mut chart, [(0.0, lvl), (sc.time.horizon_s, lvl)], &style)
                 .map_err(&e)?
                 .label(format!("{name} {lvl} N"))
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.mix(0.5)));
+                .legend(style.legend());
         }
         for (i, r) in runs.iter().enumerate() {
             let color = Palette99::pick(i).to_rgba();
@@ -337,19 +383,20 @@ fn figure9(dir: &Path, ev: &Evaluator, runs: &[Trajectory]) -> Result<PathBuf, F
             let app: Vec<(f64, f64)> = thin(&r.points)
                 .map(|p| (p.t_s, -m * p.u_applied_m_s2))
                 .collect();
-            drawn.push(cmd.clone());
-            drawn.push(app.clone());
-            chart
-                .draw_series(LineSeries::new(cmd, color.stroke_width(2)))
+            let style = CurveStyle::solid(&color, 2.0);
+            curves
+                .draw(&mut chart, cmd.iter().copied(), &style)
                 .map_err(&e)?
                 .label(format!("{}: commanded T(t)", r.spec.short_label()))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
-            let faint = color.mix(0.45);
-            chart
-                .draw_series(LineSeries::new(app, faint.stroke_width(1)))
+                .legend(style.legend());
+            let faint = CurveStyle::solid(&color.mix(0.45), 1.0);
+            curves
+                .draw(&mut chart, app.iter().copied(), &faint)
                 .map_err(&e)?
                 .label(format!("{}: applied T(t - tau)", r.spec.kind().name()))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], faint));
+                .legend(faint.legend());
+            drawn.push(cmd);
+            drawn.push(app);
         }
         let corner = legend_corner(
             drawn.iter().map(Vec::as_slice),
@@ -366,6 +413,7 @@ fn figure9(dir: &Path, ev: &Evaluator, runs: &[Trajectory]) -> Result<PathBuf, F
             .map_err(&e)?;
         root.present().map_err(&e)?;
     }
+    curves.write(&path, &svg)?;
     Ok(path.clone())
 }
 

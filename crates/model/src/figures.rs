@@ -116,23 +116,30 @@ fn figure2(
 
     let svg_path = dir.join("figure2.svg");
     let thetas = &setup.setup.figure2_cable_angles_rad;
-    let curves: Vec<(f64, Vec<(f64, f64)>)> = thetas
+    // T = (U1 sin(alpha) - G) / sin(theta) changes sign at alpha_c = asin(G / U1) whatever theta:
+    // each curve is split there, the part with T < 0 drawn dashed, both parts sharing the point
+    // at alpha_c so that they meet on its line.
+    let ac = r.untethered_critical_pitch_rad;
+    let drag_curves: Vec<(f64, Vec<(f64, f64)>, Vec<(f64, f64)>)> = thetas
         .iter()
         .map(|&t| {
-            (
-                t,
-                setup
-                    .alphas_rad
-                    .iter()
-                    .map(|&a| (a, model.tethered_drag_n(a, t)))
-                    .collect(),
-            )
+            let at = |a: f64| (a, model.tethered_drag_n(a, t));
+            let pushes = |a: f64| model.tethered_tension_n(a, t) < 0.0;
+            let grid = setup.alphas_rad.iter().copied();
+            let mut physical: Vec<(f64, f64)> =
+                grid.clone().filter(|&a| !pushes(a)).map(at).collect();
+            let mut pushing: Vec<(f64, f64)> = grid.filter(|&a| pushes(a)).map(at).collect();
+            if !physical.is_empty() && !pushing.is_empty() {
+                physical.insert(0, at(ac));
+                pushing.push(at(ac));
+            }
+            (t, physical, pushing)
         })
         .collect();
     let (ylo, yhi) = range_of(
-        curves
+        drag_curves
             .iter()
-            .flat_map(|(_, c)| c.iter().map(|p| p.1))
+            .flat_map(|(_, c, d)| c.iter().chain(d).map(|p| p.1))
             .chain([r.tethered_max_drag_n, 0.0]),
     );
     let (xlo, xhi) = (
@@ -140,8 +147,10 @@ fn figure2(
         *setup.alphas_rad.last().unwrap_or(&1.6),
     );
     let e = plot_err(&svg_path);
+    let mut svg = String::new();
+    let mut curves = SubPixelCurves::new();
     {
-        let root = SVGBackend::new(&svg_path, SIZE).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
         root.fill(&WHITE).map_err(&e)?;
         let mut chart = ChartBuilder::on(&root)
             .caption(
@@ -157,27 +166,54 @@ fn figure2(
             .configure_mesh()
             .x_desc("UAV pitch α (rad)")
             .y_desc("wind drag held D (N)")
+            .y_label_formatter(&tick_label)
             .draw()
             .map_err(&e)?;
-        for (i, (theta, pts)) in curves.iter().enumerate() {
-            let color = Palette99::pick(i).to_rgba();
+        let shade = RGBColor(120, 120, 120).mix(0.15);
+        if ac > xlo {
             chart
-                .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))
+                .draw_series([Rectangle::new(
+                    [(xlo, ylo), (ac.min(xhi), yhi)],
+                    shade.filled(),
+                )])
+                .map_err(&e)?
+                .label("α < α_c (shaded, curves dashed): T < 0, the cable would push: not physical")
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 20, y + 5)], shade.filled())
+                });
+        }
+        for (i, (theta, physical, pushing)) in drag_curves.iter().enumerate() {
+            let color = Palette99::pick(i).to_rgba();
+            curves
+                .draw(
+                    &mut chart,
+                    pushing.iter().copied(),
+                    &CurveStyle::solid(&color.mix(0.8), 1.5).dashed(6.0, 4.0),
+                )
+                .map_err(&e)?;
+            let style = CurveStyle::solid(&color, 2.0);
+            curves
+                .draw(&mut chart, physical.iter().copied(), &style)
                 .map_err(&e)?
                 .label(format!("θ = {theta:.3} rad"))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+                .legend(style.legend());
         }
-        let ac = r.untethered_critical_pitch_rad;
-        chart
-            .draw_series(LineSeries::new([(ac, ylo), (ac, yhi)], BLACK.mix(0.5)))
+        curves
+            .draw(
+                &mut chart,
+                [(ac, ylo), (ac, yhi)],
+                &CurveStyle::solid(&BLACK.mix(0.5), 1.0),
+            )
             .map_err(&e)?
-            .label(format!(
-                "α_c = {ac:.4} rad: T < 0 (cable pushes) to the left"
-            ))
+            .label(format!("α_c = asin(G/U1) = {ac:.4} rad: T = 0"))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.5)));
         let p = paper.tethered_max_drag.value;
-        chart
-            .draw_series(LineSeries::new([(xlo, p), (xhi, p)], RED.mix(0.6)))
+        curves
+            .draw(
+                &mut chart,
+                [(xlo, p), (xhi, p)],
+                &CurveStyle::solid(&RED.mix(0.6), 1.0),
+            )
             .map_err(&e)?
             .label(format!("paper: {p} N"))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.mix(0.6)));
@@ -199,6 +235,7 @@ fn figure2(
             .map_err(&e)?;
         root.present().map_err(&e)?;
     }
+    curves.write(&svg_path, &svg)?;
     Ok(vec![svg_path.clone(), csv_path])
 }
 
@@ -229,8 +266,10 @@ fn figure3(
         *setup.alphas_rad.last().unwrap_or(&1.6),
     );
     let yhi = 1.1 * r.untethered_max_drag_n;
+    let mut svg = String::new();
+    let mut curves = SubPixelCurves::new();
     {
-        let root = SVGBackend::new(&svg_path, SIZE).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
         root.fill(&WHITE).map_err(&e)?;
         let mut chart = ChartBuilder::on(&root)
             .caption(
@@ -248,21 +287,33 @@ fn figure3(
             .y_desc("wind drag held D (N)")
             .draw()
             .map_err(&e)?;
-        chart
-            .draw_series(LineSeries::new(pts.iter().copied(), BLUE.stroke_width(2)))
+        curves
+            .draw(
+                &mut chart,
+                pts.iter().copied(),
+                &CurveStyle::solid(&BLUE, 2.0),
+            )
             .map_err(&e)?
             .label(format!("G cot α, G = {:.3} N", r.weight_n))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE));
-        chart
-            .draw_series(LineSeries::new([(ac, 0.0), (ac, yhi)], BLACK.mix(0.5)))
+        curves
+            .draw(
+                &mut chart,
+                [(ac, 0.0), (ac, yhi)],
+                &CurveStyle::solid(&BLACK.mix(0.5), 1.0),
+            )
             .map_err(&e)?
             .label(format!(
                 "α_c = asin(G/U1) = {ac:.4} rad (less lift cannot hover)"
             ))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.5)));
         let p = paper.untethered_max_drag.value;
-        chart
-            .draw_series(LineSeries::new([(xlo, p), (xhi, p)], RED.mix(0.6)))
+        curves
+            .draw(
+                &mut chart,
+                [(xlo, p), (xhi, p)],
+                &CurveStyle::solid(&RED.mix(0.6), 1.0),
+            )
             .map_err(&e)?
             .label(format!("paper: {p} N"))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.mix(0.6)));
@@ -280,6 +331,7 @@ fn figure3(
             .map_err(&e)?;
         root.present().map_err(&e)?;
     }
+    curves.write(&svg_path, &svg)?;
     Ok(vec![svg_path.clone(), csv_path])
 }
 
@@ -334,8 +386,10 @@ fn figure4(
     let e = plot_err(&svg_path);
     let (xlo, xhi) = (0.0, *setup.thetas_rad.last().unwrap_or(&1.6));
     let (_, yhi) = range_of(opt.iter().map(|p| p.1));
+    let mut svg = String::new();
+    let mut curves = SubPixelCurves::new();
     {
-        let root = SVGBackend::new(&svg_path, SIZE).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
         root.fill(&WHITE).map_err(&e)?;
         let mut chart = ChartBuilder::on(&root)
             .caption(
@@ -353,36 +407,53 @@ fn figure4(
             .y_desc("wind drag held D* (N)")
             .draw()
             .map_err(&e)?;
-        chart
-            .draw_series(LineSeries::new(opt.iter().copied(), BLUE.stroke_width(2)))
+        curves
+            .draw(
+                &mut chart,
+                opt.iter().copied(),
+                &CurveStyle::solid(&BLUE, 2.0),
+            )
             .map_err(&e)?
             .label("no tension limit (paper)")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE));
-        chart
-            .draw_series(LineSeries::new(lim.iter().copied(), GREEN.stroke_width(2)))
+        curves
+            .draw(
+                &mut chart,
+                lim.iter().copied(),
+                &CurveStyle::solid(&GREEN, 2.0),
+            )
             .map_err(&e)?
             .label(format!(
                 "{} ≤ T ≤ {} N (working limit)",
                 work.min_n, work.max_n
             ))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], GREEN));
-        chart
-            .draw_series(LineSeries::new(
+        curves
+            .draw(
+                &mut chart,
                 lim_b.iter().copied(),
-                MAGENTA.stroke_width(2),
-            ))
+                &CurveStyle::solid(&MAGENTA, 2.0),
+            )
             .map_err(&e)?
             .label(format!("{} ≤ T ≤ {} N (break load)", brk.min_n, brk.max_n))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], MAGENTA));
         let p = paper.untethered_max_drag.value;
-        chart
-            .draw_series(LineSeries::new([(xlo, p), (xhi, p)], RED.mix(0.6)))
+        curves
+            .draw(
+                &mut chart,
+                [(xlo, p), (xhi, p)],
+                &CurveStyle::solid(&RED.mix(0.6), 1.0),
+            )
             .map_err(&e)?
             .label(format!("paper: free maximum {p} N"))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.mix(0.6)));
         let tp = r.critical_cable_angle_paper_rad;
-        chart
-            .draw_series(LineSeries::new([(tp, 0.0), (tp, yhi)], RED.mix(0.6)))
+        curves
+            .draw(
+                &mut chart,
+                [(tp, 0.0), (tp, yhi)],
+                &CurveStyle::solid(&RED.mix(0.6), 1.0),
+            )
             .map_err(&e)?
             .label(format!(
                 "θ = {tp:.4} rad: D* = {p} N (paper prints {} rad)",
@@ -390,8 +461,12 @@ fn figure4(
             ))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.mix(0.6)));
         let tc = r.critical_cable_angle_rad;
-        chart
-            .draw_series(LineSeries::new([(tc, 0.0), (tc, yhi)], BLACK.mix(0.6)))
+        curves
+            .draw(
+                &mut chart,
+                [(tc, 0.0), (tc, yhi)],
+                &CurveStyle::solid(&BLACK.mix(0.6), 1.0),
+            )
             .map_err(&e)?
             .label(format!(
                 "θ_c = acos(G/U1) = {tc:.4} rad: T* = 0, D* = {:.2} N",
@@ -407,5 +482,6 @@ fn figure4(
             .map_err(&e)?;
         root.present().map_err(&e)?;
     }
+    curves.write(&svg_path, &svg)?;
     Ok(vec![svg_path.clone(), csv_path])
 }
