@@ -387,7 +387,17 @@ pub fn reproduce(
             };
             let stem = format!("{fig}-{name}");
             let title = format!("{} tuning, scenario {name}", kind.name().to_uppercase());
-            figures::convergence_figure(&figs, &data, &stem, &title, &[("hho", r)])?;
+            figures::convergence_figure(
+                &figs,
+                &data,
+                &stem,
+                &title,
+                &[("hho", r)],
+                (name == "table2")
+                    .then(|| figures::ReferencePoints::table2(&paper, kind.name()))
+                    .flatten()
+                    .as_ref(),
+            )?;
         }
         let tmp = out.join(format!(".figs-{name}"));
         let files = tautline_control::figures::write_all(&tmp, &ev, &trajectories)
