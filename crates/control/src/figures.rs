@@ -284,6 +284,11 @@ fn figure8(dir: &Path, ev: &Evaluator, runs: &[Trajectory]) -> Result<PathBuf, F
                 .map_err(&e)?
                 .label(format!("t = {mark_s} s"))
                 .legend(style.legend());
+            drawn.push(
+                (0..=200)
+                    .map(|k| (mark_s, ylo + (yhi - ylo) * f64::from(k) / 200.0))
+                    .collect(),
+            );
         }
         for (i, r) in runs.iter().enumerate() {
             let style = CurveStyle::solid(&Palette99::pick(i).to_rgba(), 2.0);

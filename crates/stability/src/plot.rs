@@ -17,6 +17,19 @@ fn plot_err(path: &Path, e: impl std::fmt::Display) -> StabilityError {
     }
 }
 
+/// A tick label as plotters prints an `f64` axis by default, except that a value printing as a
+/// negative zero (`-0.0`, a key point a rounding error below 0) loses its sign. (The figure
+/// modules of the other crates share `tautline_model::figures::tick_label`; this crate depends on
+/// no other workspace crate, so it keeps its own.)
+fn tick_label(v: &f64) -> String {
+    use plotters::coord::ranged1d::ValueFormatter;
+    let s = plotters::coord::types::RangedCoordf64::format(v);
+    match s.strip_prefix('-') {
+        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_owned(),
+        _ => s,
+    }
+}
+
 /// Scatter plot of characteristic roots in the complex plane, with the imaginary axis.
 ///
 /// # Errors
@@ -45,6 +58,8 @@ pub fn plot_roots(path: &Path, roots: &[C64], title: &str) -> Result<(), Stabili
         .configure_mesh()
         .x_desc("Re s (1/s)")
         .y_desc("Im s (rad/s)")
+        .x_label_formatter(&tick_label)
+        .y_label_formatter(&tick_label)
         .draw()
         .map_err(|e| plot_err(path, e))?;
     chart
@@ -205,6 +220,8 @@ pub fn plot_stability_map(
         .configure_mesh()
         .x_desc(map.x_name.as_str())
         .y_desc(map.y_name.as_str())
+        .x_label_formatter(&tick_label)
+        .y_label_formatter(&tick_label)
         .draw()
         .map_err(|e| plot_err(path, e))?;
     let mut cells = Vec::with_capacity(nx * ny);
@@ -268,4 +285,17 @@ pub fn plot_stability_map(
         .map_err(|e| plot_err(path, e))?;
     root.present().map_err(|e| plot_err(path, e))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tick_label;
+
+    #[test]
+    fn negative_zero_ticks_print_as_zero() {
+        assert_eq!(tick_label(&-1e-17), "0.0");
+        assert_eq!(tick_label(&-0.0), "0.0");
+        assert_eq!(tick_label(&-0.2), "-0.2");
+        assert_eq!(tick_label(&30.0), "30.0");
+    }
 }

@@ -213,7 +213,14 @@ pub fn convergence_figure(
                         + Text::new(significant(v, 5), (9, -4), ("sans-serif", 13).into_font())
                 }))
                 .map_err(|e| werr(&svg, e))?
-                .label(reference.label.as_str())
+                .label(if shown.len() < reference.points.len() {
+                    format!(
+                        "{}; points after iteration {last_iter} not drawn",
+                        reference.label
+                    )
+                } else {
+                    reference.label.clone()
+                })
                 .legend(move |(x, y)| TriangleMarker::new((x + 10, y), 6, mark.filled()));
         }
         chart
@@ -403,7 +410,7 @@ mod tests {
         let svg = std::fs::read_to_string(&files[0]).unwrap();
         // The reference label and the values of the points within the run; iteration 50 lies
         // beyond the run's last iteration and is left out.
-        assert!(svg.contains("published"));
+        assert!(svg.contains("published; points after iteration 3 not drawn"));
         assert!(svg.contains(">\n0.7\n</text>") && svg.contains(">\n0.09\n</text>"));
         assert!(!svg.contains(">\n0.01\n</text>"));
         // One panel per gain, each titled with its unit and final value, on its own axis

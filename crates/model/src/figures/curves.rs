@@ -432,6 +432,8 @@ mod tests {
 
     #[test]
     fn negative_zero_ticks_print_as_zero() {
+        // What plotters prints by default for a key point just below 0.
+        assert_eq!(RangedCoordf64::format(&-1e-17), "-0.0");
         assert_eq!(tick_label(&-0.0), "0.0");
         assert_eq!(tick_label(&-1e-17), "0.0");
         assert_eq!(tick_label(&0.0), "0.0");
