@@ -5,6 +5,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use tautline_control::params::significant;
 use tautline_model::figures::{CurveStyle, SubPixelCurves, tick_label};
@@ -208,9 +209,20 @@ pub fn convergence_figure(
             let mark = RGBColor(0, 0, 0);
             chart
                 .draw_series(shown.iter().map(|&(k, v)| {
+                    // The value beside its marker, on the left in the right fifth of the panel
+                    // (where it would run off the edge).
+                    let (dx, h) = if k as f64 > 0.8 * iters {
+                        (-9, HPos::Right)
+                    } else {
+                        (9, HPos::Left)
+                    };
+                    let font = ("sans-serif", 13)
+                        .into_font()
+                        .color(&BLACK)
+                        .pos(Pos::new(h, VPos::Center));
                     EmptyElement::at((k as f64, v))
                         + TriangleMarker::new((0, 0), 7, mark.filled())
-                        + Text::new(significant(v, 5), (9, -4), ("sans-serif", 13).into_font())
+                        + Text::new(significant(v, 5), (dx, -6), font)
                 }))
                 .map_err(|e| werr(&svg, e))?
                 .label(if shown.len() < reference.points.len() {
