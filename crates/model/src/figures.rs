@@ -86,6 +86,9 @@ pub fn write_all(
     Ok(out)
 }
 
+/// A curve of Figure 2: cable angle (rad), the part with `T >= 0`, the part with `T < 0`.
+type SplitCurve = (f64, Vec<(f64, f64)>, Vec<(f64, f64)>);
+
 /// Figure 2: `D(alpha, theta)` of eq. (2). The CSV holds the whole grid, with `cable_pulls`
 /// false where the equilibrium needs `T < 0` (pitch below `alpha_c`: the cable would have to push,
 /// so that drag and tension are the algebra of eq. (2), not a physical state); the SVG draws one
@@ -120,7 +123,7 @@ fn figure2(
     // each curve is split there, the part with T < 0 drawn dashed, both parts sharing the point
     // at alpha_c so that they meet on its line.
     let ac = r.untethered_critical_pitch_rad;
-    let drag_curves: Vec<(f64, Vec<(f64, f64)>, Vec<(f64, f64)>)> = thetas
+    let drag_curves: Vec<SplitCurve> = thetas
         .iter()
         .map(|&t| {
             let at = |a: f64| (a, model.tethered_drag_n(a, t));
