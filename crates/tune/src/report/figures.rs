@@ -9,48 +9,52 @@ pub(crate) fn caption(stem: &str) -> String {
         None => (stem, ""),
     };
     match base {
-        "figure2" => "Figure 2: the drag a tethered UAV can hold against its pitch, one curve per \
-            cable angle. See the drag grow as the cable flattens (small theta) and the grey \
-            stretch left of alpha_c, where the cable would have to push (T < 0): the algebra of \
-            eq. (2), not a state the cable can hold. The grid maximum sits at the theta = 0.1 rad \
-            edge and needs a tension above the 150 N limit."
+        "figure2" => "Figure 2: the wind drag a tethered UAV holds at full lift against its pitch, \
+            one curve per cable angle, eq. (2). Only the solid parts are physical: left of alpha_c \
+            (shaded, curves dashed) the equilibrium needs T < 0, a cable that pushes. The grid \
+            maximum next to the paper's 263 N sits at the theta = 0.1 rad edge of the grid and \
+            needs a tension above the 150 N limit."
             .to_owned(),
-        "figure3" => "Figure 3: the free UAV's drag against its pitch, eq. (1). See the curve end at \
-            the critical pitch alpha_c, where lift is spent on weight, at the 37.6 N maximum."
+        "figure3" => "Figure 3: the free UAV's drag G cot(alpha), eq. (1), falls from its maximum \
+            (the paper's 37.6 N) at the critical pitch alpha_c to 0 at pi/2; below alpha_c the UAV \
+            cannot hover."
             .to_owned(),
-        "figure4" => "Figure 4: the best tethered drag against the cable angle, with and without the \
-            tension limits. See where it crosses the free UAV's 37.6 N: the critical cable angle \
-            (1.18 rad in the paper where it meets the rounded value, 1.2203 rad exactly)."
+        "figure4" => "Figure 4: the best tethered drag D*(theta) against the cable angle. It falls \
+            steeply from small angles to the free UAV's 37.6 N near theta = 1.18-1.22 rad (the \
+            paper's critical angle where it meets the rounded value, 1.2203 rad exactly); the \
+            working (150 N) and break (200 N) tension limits cut its small-angle peak."
             .to_owned(),
         "figure5" | "figure6" => {
             let ctrl = if base == "figure5" { "RTDC" } else { "RC" };
             format!(
-                "{} ({ctrl}, scenario `{scenario}`): the best fitness per iteration on a log axis \
-                 (the paper's Table 2 points where it prints them) and each gain of the best hawk \
-                 on its own axis. See how early the fitness stops falling and which gains settle \
-                 at an end of their box.",
+                "{} ({ctrl}, scenario `{scenario}`): the best fitness per iteration on a log axis, \
+                 with the paper's Table 2 values as triangles where it prints them, and below it \
+                 each gain of the best hawk on its own axis. See where the fitness stops falling, \
+                 how far the paper's points sit from our curve, and which gains end at an edge of \
+                 their box (a term switched off).",
                 if base == "figure5" { "Figure 5" } else { "Figure 6" }
             )
         }
         "figure7" => format!(
-            "Figure 7 (scenario `{scenario}`): the disturbance d(t) = d1 + d2 and the coupling \
-             g(t) the loops ride out. See the 7 m/s^2 mean that the cable must hold with about \
-             10 N."
+            "Figure 7 (scenario `{scenario}`): the disturbance d = d1 + d2 the loops ride out, a \
+             slow 7 + sin(2t) gust plus a small fast term; its 7 m/s^2 mean is what the cable \
+             holds with about 10 N."
         ),
         "figure8" => format!(
-            "Figure 8 (scenario `{scenario}`): the position error of both tuned loops, with the \
-             0.1 m and 0.01 m bands and the paper's 2 s mark. See whether a curve enters a band \
-             and stays there, and compare with the paper's claim that RTDC is within 0.1 m by \
-             2 s."
+            "Figure 8 (scenario `{scenario}`): the position error of the tuned RTDC and RC loops \
+             against the 0.1 m and 0.01 m bands and the 2 s mark the paper cites. See whether a \
+             curve enters a band and stays there; the paper claims RTDC is within 0.1 m by 2 s \
+             and within 0.01 m after."
         ),
         "figure9" => format!(
-            "Figure 9 (scenario `{scenario}`): the commanded cable tension of both loops, with \
-             the 0 N floor (a cable cannot push) and the 150 N working limit. See how long each \
-             loop sits on a limit: what the linearised analysis leaves out."
+            "Figure 9 (scenario `{scenario}`): the commanded (bold) and delayed applied (faint) \
+             cable tension of each loop between the 0 N floor (a cable cannot push; black dotted) \
+             and the 150 N working maximum (purple dashed). See how long each loop sits on a \
+             limit: what the linearised analysis leaves out."
         ),
         "roots" => format!(
-            "Rightmost characteristic roots of the tuned loop `{}` (linearised at g = 1). See \
-             whether any root lies right of the imaginary axis: that loop is linearly unstable.",
+            "Rightmost characteristic roots of the tuned loop `{}`, linearised at g = 1. A root \
+             right of Re s = 0 means the loop is linearly unstable.",
             scenario.rsplit_once('-').map_or(scenario.to_owned(), |(sc, c)| format!("{sc}.{c}"))
         ),
         _ => format!("Figure `{stem}`."),
