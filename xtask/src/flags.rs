@@ -3,11 +3,23 @@
 
 use tautline_control::LaneWidth;
 
-/// A count that must be at least 1 (`--seeds`, `--dim`, `--iterations`).
+/// A count that must be at least 1 (`--seeds`, `--iterations`).
 pub fn parse_count(text: &str) -> Result<u64, String> {
     match text.trim().parse::<u64>() {
         Ok(n) if n >= 1 => Ok(n),
         _ => Err("must be a whole number >= 1".to_owned()),
+    }
+}
+
+/// The largest `--dim` of `cargo xtask hho-benchmarks` (the HHO paper's scalability study goes to
+/// 10000; a larger one made the population's allocation abort the process).
+pub const MAX_DIM: u64 = 10_000;
+
+/// `--dim`: a whole number from 1 to [`MAX_DIM`].
+pub fn parse_dim(text: &str) -> Result<u64, String> {
+    match text.trim().parse::<u64>() {
+        Ok(n) if (1..=MAX_DIM).contains(&n) => Ok(n),
+        _ => Err(format!("must be a whole number from 1 to {MAX_DIM}")),
     }
 }
 
@@ -35,7 +47,8 @@ pub fn parse_seed(text: &str) -> Result<u64, String> {
     })
 }
 
-/// `--lanes`: a known width that this CPU has.
+/// `--lanes`: a known width that this CPU has, in any case (`AVX2` is `avx2`, as every enum value
+/// of the command lines).
 pub fn parse_lanes(text: &str) -> Result<LaneWidth, String> {
     LaneWidth::parse(text)
         .and_then(|w| w.resolved().map(|_| w))
@@ -44,7 +57,9 @@ pub fn parse_lanes(text: &str) -> Result<LaneWidth, String> {
 
 #[cfg(test)]
 mod tests {
-    use super::{MAX_THREADS, parse_count, parse_seed, parse_threads};
+    use super::{
+        MAX_DIM, MAX_THREADS, parse_count, parse_dim, parse_lanes, parse_seed, parse_threads,
+    };
 
     #[test]
     fn counts_are_whole_numbers_from_one() {
@@ -57,6 +72,35 @@ mod tests {
                 "{bad:?}"
             );
         }
+    }
+
+    #[test]
+    fn dimensions_are_bounded() {
+        assert_eq!(parse_dim("1"), Ok(1));
+        assert_eq!(parse_dim("10000"), Ok(MAX_DIM));
+        for bad in ["0", "10001", "1e10", "10000000000", "-1"] {
+            assert_eq!(
+                parse_dim(bad),
+                Err("must be a whole number from 1 to 10000".to_owned()),
+                "{bad:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn lane_names_are_case_insensitive() {
+        for (text, want) in [("AVX2", "avx2"), ("Scalar", "scalar"), (" auto ", "auto")] {
+            // avx2 may be unavailable on this CPU: then the error names the width, not the case.
+            match parse_lanes(text) {
+                Ok(w) => assert_eq!(w.name(), want),
+                Err(e) => assert!(e.contains("not available"), "{text}: {e}"),
+            }
+        }
+        assert!(
+            parse_lanes("AVX3")
+                .unwrap_err()
+                .contains("unknown lane width")
+        );
     }
 
     #[test]

@@ -110,18 +110,192 @@ fn normalise(out: &Path) -> PathBuf {
     out.components().collect()
 }
 
-/// Whether the process that made a staging folder `.<name>.partial-<pid>` is still running
-/// (Linux: `/proc/<pid>`; where there is no `/proc` every such folder counts as a leftover).
-fn staging_owner_alive(folder_name: &str, prefix: &str) -> bool {
-    let Some(pid) = folder_name
-        .strip_prefix(prefix)
-        .and_then(|p| p.parse::<u32>().ok())
-    else {
-        return false;
-    };
+/// The first line of [`MARKER`]; a staging folder's marker adds `pid <pid>` on the next line.
+const MARKER_TEXT: &str = "written by `cargo xtask reproduce`; a later run replaces this folder";
+
+/// The pid recorded in `dir`'s marker, if `dir` carries this command's marker with one.
+fn marker_pid(dir: &Path) -> Option<u32> {
+    let text = std::fs::read_to_string(dir.join(MARKER)).ok()?;
+    let mut lines = text.lines();
+    if lines.next()? != MARKER_TEXT {
+        return None;
+    }
+    lines.next()?.strip_prefix("pid ")?.trim().parse().ok()
+}
+
+/// Writes this command's marker into `dir`, with this process's pid.
+fn write_marker(dir: &Path) -> anyhow::Result<()> {
+    let path = dir.join(MARKER);
+    std::fs::write(
+        &path,
+        format!("{MARKER_TEXT}\npid {}\n", std::process::id()),
+    )
+    .with_context(|| format!("writing {}", path.display()))
+}
+
+/// Whether process `pid` is running (Linux: `/proc/<pid>`; where there is no `/proc`, no other
+/// process counts as running). This process counts as gone: its own leftovers are its to remove.
+fn process_alive(pid: u32) -> bool {
     pid != std::process::id()
         && Path::new("/proc").is_dir()
         && Path::new("/proc").join(pid.to_string()).exists()
+}
+
+/// Whether a `.<name>.partial-*` folder is a leftover of this command to remove: it carries this
+/// command's marker with the pid of the run that made it, and that process is gone. Anything else
+/// (a user's folder of that name, a running reproduction's staging folder) is left alone.
+fn is_stale_staging(dir: &Path) -> bool {
+    std::fs::symlink_metadata(dir).is_ok_and(|m| m.is_dir())
+        && marker_pid(dir).is_some_and(|pid| !process_alive(pid))
+}
+
+/// Whether a `.<name>.previous` folder is this command's backup of an earlier output: a folder
+/// (not a link) that is an earlier output ([`is_earlier_output`]).
+fn is_own_backup(dir: &Path) -> bool {
+    std::fs::symlink_metadata(dir).is_ok_and(|m| m.is_dir()) && is_earlier_output(dir)
+}
+
+/// The steps of the final move, where the fault-injection hook of the tests can stop it as a kill
+/// would.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum MoveStep {
+    /// The old output was renamed to `.<name>.previous` (two-rename path only).
+    OldMovedAside,
+    /// The new output is in place; the old one is still to be removed.
+    NewInPlace,
+}
+
+#[cfg(test)]
+thread_local! {
+    /// The step after which [`fault_point`] fails, as if the process were killed there.
+    static KILL_AFTER: std::cell::Cell<Option<MoveStep>> = const { std::cell::Cell::new(None) };
+}
+
+/// Fault-injection hook (tests only): stops the move after `step` when a test asks for it.
+#[cfg_attr(not(test), inline(always))]
+fn fault_point(step: MoveStep) -> anyhow::Result<()> {
+    #[cfg(test)]
+    if KILL_AFTER.with(|k| k.get()) == Some(step) {
+        bail!("fault injected after {step:?}");
+    }
+    let _ = step;
+    Ok(())
+}
+
+/// How the new output was moved into place.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Swap {
+    /// There was no old output: one rename.
+    Fresh,
+    /// One atomic exchange (Linux `renameat2(RENAME_EXCHANGE)`): `out` was never missing.
+    Exchanged,
+    /// Two renames (the platform or file system has no exchange): between them `out` was
+    /// missing and the old output was in `.<name>.previous`, which the next run restores.
+    TwoRenames,
+}
+
+/// Exchanges `a` and `b` atomically (both must exist). `Ok(false)` when the platform or the file
+/// system cannot.
+#[cfg(target_os = "linux")]
+fn exchange(a: &Path, b: &Path) -> anyhow::Result<bool> {
+    use rustix::fs::{CWD, RenameFlags, renameat_with};
+    use rustix::io::Errno;
+    match renameat_with(CWD, a, CWD, b, RenameFlags::EXCHANGE) {
+        Ok(()) => Ok(true),
+        Err(Errno::INVAL | Errno::NOSYS | Errno::OPNOTSUPP) => Ok(false),
+        Err(e) => Err(std::io::Error::from(e))
+            .with_context(|| format!("exchanging {} and {}", a.display(), b.display())),
+    }
+}
+
+/// Exchanges `a` and `b` atomically: not available here.
+#[cfg(not(target_os = "linux"))]
+fn exchange(_a: &Path, _b: &Path) -> anyhow::Result<bool> {
+    Ok(false)
+}
+
+/// Moves `staging` onto `out`, replacing an earlier output: atomically where the platform allows
+/// ([`Swap::Exchanged`]), else by two renames through `backup` ([`Swap::TwoRenames`]). The old
+/// output is removed afterwards. `try_exchange: false` forces the two renames (tests).
+fn move_into_place(
+    staging: &Path,
+    out: &Path,
+    backup: &Path,
+    try_exchange: bool,
+) -> anyhow::Result<Swap> {
+    if !out.exists() {
+        std::fs::rename(staging, out)
+            .with_context(|| format!("moving {} to {}", staging.display(), out.display()))?;
+        fault_point(MoveStep::NewInPlace)?;
+        return Ok(Swap::Fresh);
+    }
+    if try_exchange && exchange(staging, out)? {
+        // `staging` now holds the old output (an earlier output of ours, checked before).
+        fault_point(MoveStep::NewInPlace)?;
+        std::fs::remove_dir_all(staging)
+            .with_context(|| format!("removing the old output, now {}", staging.display()))?;
+        return Ok(Swap::Exchanged);
+    }
+    if backup.exists() {
+        if !is_own_backup(backup) {
+            bail!(
+                "{} exists and is not a backup of this command's; move it away and run again (the results of this run are in {})",
+                backup.display(),
+                staging.display()
+            );
+        }
+        std::fs::remove_dir_all(backup)
+            .with_context(|| format!("removing {}", backup.display()))?;
+    }
+    std::fs::rename(out, backup)
+        .with_context(|| format!("moving the old {} aside", out.display()))?;
+    fault_point(MoveStep::OldMovedAside)?;
+    std::fs::rename(staging, out)
+        .with_context(|| format!("moving {} to {}", staging.display(), out.display()))?;
+    fault_point(MoveStep::NewInPlace)?;
+    std::fs::remove_dir_all(backup).with_context(|| format!("removing {}", backup.display()))?;
+    Ok(Swap::TwoRenames)
+}
+
+/// Before a run: an earlier run killed between the two renames of [`move_into_place`] left `out`
+/// missing and the old output in `backup`; put it back. A backup beside an existing `out` is the
+/// leftover of a kill after the second rename: remove it. Only a backup that is an earlier output
+/// of this command is touched. Returns what was done, to be said.
+fn recover(out: &Path, backup: &Path) -> anyhow::Result<Option<String>> {
+    if !is_own_backup(backup) {
+        return Ok(None);
+    }
+    if std::fs::symlink_metadata(out).is_err() {
+        std::fs::rename(backup, out).with_context(|| {
+            format!(
+                "restoring the previous output {} to {}",
+                backup.display(),
+                out.display()
+            )
+        })?;
+        return Ok(Some(format!(
+            "an earlier run was interrupted while moving its output into place: restored the previous output {} from {}",
+            out.display(),
+            backup.display()
+        )));
+    }
+    std::fs::remove_dir_all(backup).with_context(|| format!("removing {}", backup.display()))?;
+    Ok(Some(format!(
+        "removed {}, the previous output left by an interrupted run after its new output was in place",
+        backup.display()
+    )))
+}
+
+/// Removes the `.<name>.partial-*` folders in `parent` that [`is_stale_staging`] allows.
+fn sweep_staging(parent: &Path, prefix: &str) {
+    if let Ok(entries) = std::fs::read_dir(parent) {
+        for e in entries.flatten() {
+            let file_name = e.file_name().to_string_lossy().into_owned();
+            if file_name.starts_with(prefix) && is_stale_staging(&e.path()) {
+                let _ = std::fs::remove_dir_all(e.path());
+            }
+        }
+    }
 }
 
 /// Runs the reproduction.
@@ -145,28 +319,28 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .clone()
             .unwrap_or_else(|| crate::paths::default_out("reproduce")),
     );
-    // Before any work: the output replaces `out` at the end, so `out` must be new, empty or an
-    // earlier output (never a file or a folder of the user's).
-    check_out(&out)?;
     let parent = out
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(parent).with_context(|| format!("creating {}", parent.display()))?;
     let name = out
         .file_name()
         .and_then(|n| n.to_str())
-        .unwrap_or("reproduce");
-    // Leftovers of interrupted runs go first (not the staging folder of a run still going).
-    let prefix = format!(".{name}.partial-");
-    if let Ok(entries) = std::fs::read_dir(parent) {
-        for e in entries.flatten() {
-            let file_name = e.file_name().to_string_lossy().into_owned();
-            if file_name.starts_with(&prefix) && !staging_owner_alive(&file_name, &prefix) {
-                let _ = std::fs::remove_dir_all(e.path());
-            }
-        }
+        .unwrap_or("reproduce")
+        .to_owned();
+    let backup = parent.join(format!(".{name}.previous"));
+    // An interrupted move of an earlier run is repaired first, and said.
+    if let Some(what) = recover(&out, &backup)? {
+        eprintln!("reproduce: {what}");
     }
+    // Before any work: the output replaces `out` at the end, so `out` must be new, empty or an
+    // earlier output (never a file or a folder of the user's).
+    check_out(&out)?;
+    std::fs::create_dir_all(parent).with_context(|| format!("creating {}", parent.display()))?;
+    // Leftovers of interrupted runs go first: only staging folders with this command's marker
+    // whose process is gone.
+    let prefix = format!(".{name}.partial-");
+    sweep_staging(parent, &prefix);
     let staging = parent.join(format!("{prefix}{}", std::process::id()));
     std::fs::create_dir(&staging).with_context(|| {
         format!(
@@ -175,6 +349,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             staging.display()
         )
     })?;
+    write_marker(&staging)?;
 
     let bar = ProgressBar::new(0);
     if std::io::stderr().is_terminal() {
@@ -221,34 +396,26 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     } else {
         None
     };
-    // Mark the folder as ours, and check `out` again: something may have appeared there while
-    // the run went on.
-    std::fs::write(
-        staging.join(MARKER),
-        "written by `cargo xtask reproduce`; a later run replaces this folder\n",
-    )
-    .with_context(|| format!("writing {}", staging.join(MARKER).display()))?;
+    // The folder is marked as ours (the pipeline may have rewritten it); check `out` again:
+    // something may have appeared there while the run went on.
+    write_marker(&staging)?;
     if let Err(e) = check_out(&out) {
         bail!(
             "{e}; the results of this run are kept in {} (until the next run with this --out)",
             staging.display()
         );
     }
-    // Move into place: the old output is renamed aside first, so at every moment one complete
-    // output exists under `out` or its backup.
-    let backup = parent.join(format!(".{name}.previous"));
-    if backup.exists() {
-        std::fs::remove_dir_all(&backup)?;
-    }
-    if out.exists() {
-        std::fs::rename(&out, &backup)
-            .with_context(|| format!("moving the old {} aside", out.display()))?;
-    }
-    std::fs::rename(&staging, &out)
-        .with_context(|| format!("moving {} to {}", staging.display(), out.display()))?;
-    if backup.exists() {
-        std::fs::remove_dir_all(&backup)
-            .with_context(|| format!("removing {}", backup.display()))?;
+    let swap = move_into_place(&staging, &out, &backup, true).with_context(|| {
+        format!(
+            "moving the results into {}; the next run with this --out repairs an interrupted move",
+            out.display()
+        )
+    })?;
+    if swap == Swap::TwoRenames {
+        eprintln!(
+            "reproduce: this file system cannot exchange folders atomically; {} was replaced by two renames",
+            out.display()
+        );
     }
     println!(
         "reproduce: wrote {} (report.md, summary.json, figures/, data/, inputs/) in {:.1} s on {} thread{}",
@@ -287,7 +454,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
 #[cfg(test)]
 mod tests {
-    use super::{MARKER, PAPER, REPORT_TITLE, is_earlier_output, normalise, staging_owner_alive};
+    use super::*;
     use std::path::Path;
 
     #[test]
@@ -318,19 +485,146 @@ mod tests {
         assert_eq!(normalise(Path::new("")).file_name(), None);
     }
 
+    /// A folder with a file `name` holding `text`.
+    fn folder_with(dir: &Path, name: &str, text: &str) {
+        std::fs::create_dir_all(dir).unwrap();
+        std::fs::write(dir.join(name), text).unwrap();
+    }
+
+    /// An earlier output: the marker (as written by a run) and a report.
+    fn output(dir: &Path, report: &str) {
+        folder_with(dir, "report.md", report);
+        write_marker(dir).unwrap();
+    }
+
+    fn report_of(dir: &Path) -> String {
+        std::fs::read_to_string(dir.join("report.md")).unwrap()
+    }
+
     #[test]
-    fn a_staging_folder_of_a_running_process_is_kept() {
-        let prefix = ".repro.partial-";
-        // pid 1 always runs where there is a /proc; a pid past the kernel's limit never does.
+    fn only_marked_staging_folders_of_finished_processes_are_stale() {
+        let tmp = tempfile::tempdir().unwrap();
+        let d = tmp.path();
+        // A user's folder that happens to carry the name: no marker, kept.
+        let user = d.join(".repro.partial-4294967295");
+        folder_with(&user, "thesis.tex", "mine");
+        assert!(!is_stale_staging(&user));
+        // A marker of another program (or an older format without the pid): kept.
+        std::fs::write(user.join(MARKER), "something else\npid 4294967295\n").unwrap();
+        assert!(!is_stale_staging(&user));
+        std::fs::write(user.join(MARKER), format!("{MARKER_TEXT}\n")).unwrap();
+        assert!(!is_stale_staging(&user));
+        // Ours, made by a process that is gone: stale.
+        let gone = d.join(".repro.partial-12");
+        folder_with(&gone, MARKER, &format!("{MARKER_TEXT}\npid 4294967295\n"));
+        assert!(is_stale_staging(&gone));
+        // Ours, of a process that runs (pid 1 always does where there is a /proc): kept.
         if Path::new("/proc/1").exists() {
-            assert!(staging_owner_alive(".repro.partial-1", prefix));
+            let live = d.join(".repro.partial-1");
+            folder_with(&live, MARKER, &format!("{MARKER_TEXT}\npid 1\n"));
+            assert!(!is_stale_staging(&live));
         }
-        assert!(!staging_owner_alive(".repro.partial-4294967295", prefix));
-        assert!(!staging_owner_alive(".repro.partial-x", prefix));
-        let own = format!("{prefix}{}", std::process::id());
-        assert!(
-            !staging_owner_alive(&own, prefix),
-            "our own pid is a leftover"
+        // Our own pid counts as gone (its leftovers are ours).
+        let own = d.join(".repro.partial-own");
+        std::fs::create_dir(&own).unwrap();
+        write_marker(&own).unwrap();
+        assert!(is_stale_staging(&own));
+        sweep_staging(d, ".repro.partial-");
+        assert!(user.join("thesis.tex").is_file(), "the user's folder stays");
+        assert!(!gone.exists() && !own.exists());
+    }
+
+    #[test]
+    fn a_backup_that_is_not_ours_is_never_touched() {
+        let tmp = tempfile::tempdir().unwrap();
+        let (out, backup) = (tmp.path().join("fresh"), tmp.path().join(".fresh.previous"));
+        folder_with(&backup, "thesis.tex", "mine");
+        assert_eq!(recover(&out, &backup).unwrap(), None);
+        assert!(!out.exists());
+        output(&out, "old");
+        assert_eq!(recover(&out, &backup).unwrap(), None);
+        let staging = tmp.path().join(".fresh.partial-1");
+        output(&staging, "new");
+        // The two-rename path refuses to delete the user's backup-named folder.
+        let e = move_into_place(&staging, &out, &backup, false).unwrap_err();
+        assert!(e.to_string().contains("not a backup"), "{e}");
+        assert_eq!(
+            std::fs::read_to_string(backup.join("thesis.tex")).unwrap(),
+            "mine"
         );
+        assert_eq!(report_of(&out), "old");
+        assert_eq!(report_of(&staging), "new");
+    }
+
+    #[test]
+    fn the_exchange_replaces_the_output_in_one_step() {
+        let tmp = tempfile::tempdir().unwrap();
+        let (out, backup) = (tmp.path().join("o"), tmp.path().join(".o.previous"));
+        let staging = tmp.path().join(".o.partial-1");
+        output(&out, "old");
+        output(&staging, "new");
+        // Killed right after the exchange: `out` is the new output, the old one waits in the
+        // staging folder, swept by the next run (its marker's pid is this process's, "gone").
+        KILL_AFTER.with(|k| k.set(Some(MoveStep::NewInPlace)));
+        let r = move_into_place(&staging, &out, &backup, true);
+        KILL_AFTER.with(|k| k.set(None));
+        assert!(r.unwrap_err().to_string().contains("fault injected"));
+        assert_eq!(report_of(&out), "new", "`out` is never missing");
+        let exchanged = staging.exists();
+        if exchanged {
+            // Exchanged: the old output is in the staging folder.
+            assert_eq!(report_of(&staging), "old");
+            sweep_staging(tmp.path(), ".o.partial-");
+            assert!(!staging.exists());
+        } else {
+            // No exchange on this file system: two renames, the old output in the backup.
+            assert_eq!(report_of(&backup), "old");
+            recover(&out, &backup).unwrap();
+        }
+        // Uninterrupted: one step, nothing left beside.
+        output(&staging, "newer");
+        let swap = move_into_place(&staging, &out, &backup, true).unwrap();
+        assert_eq!(report_of(&out), "newer");
+        assert!(!staging.exists() && !backup.exists());
+        let want = if exchanged {
+            Swap::Exchanged
+        } else {
+            Swap::TwoRenames
+        };
+        assert_eq!(swap, want);
+        // Linux file systems in common use (ext4, xfs, btrfs, tmpfs, overlayfs) exchange.
+        assert!(
+            exchanged || !cfg!(target_os = "linux"),
+            "no RENAME_EXCHANGE here"
+        );
+    }
+
+    #[test]
+    fn a_kill_between_the_two_renames_is_repaired_by_the_next_run() {
+        let tmp = tempfile::tempdir().unwrap();
+        let (out, backup) = (tmp.path().join("o"), tmp.path().join(".o.previous"));
+        let staging = tmp.path().join(".o.partial-1");
+        output(&out, "old");
+        output(&staging, "new");
+        KILL_AFTER.with(|k| k.set(Some(MoveStep::OldMovedAside)));
+        let e = move_into_place(&staging, &out, &backup, false).unwrap_err();
+        KILL_AFTER.with(|k| k.set(None));
+        assert!(e.to_string().contains("fault injected"), "{e}");
+        assert!(!out.exists(), "the kill left `out` missing");
+        assert_eq!(report_of(&backup), "old");
+        // The next run puts the previous output back, and says so.
+        let said = recover(&out, &backup).unwrap().unwrap();
+        assert!(said.contains("restored the previous output"), "{said}");
+        assert_eq!(report_of(&out), "old");
+        assert!(!backup.exists());
+        // Killed after the second rename: the new output is in place, the backup is removed.
+        KILL_AFTER.with(|k| k.set(Some(MoveStep::NewInPlace)));
+        move_into_place(&staging, &out, &backup, false).unwrap_err();
+        KILL_AFTER.with(|k| k.set(None));
+        assert_eq!(report_of(&out), "new");
+        let said = recover(&out, &backup).unwrap().unwrap();
+        assert!(said.contains("removed"), "{said}");
+        assert!(!backup.exists());
+        assert_eq!(report_of(&out), "new");
     }
 }

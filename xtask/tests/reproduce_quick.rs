@@ -287,7 +287,22 @@ fn bad_flag_values_exit_2_naming_flag_and_value() {
             "--iterations",
             "'x'",
         ),
-        (vec!["hho-benchmarks", "--dim", "-1"], ">= 1", "'-1'"),
+        (
+            vec!["hho-benchmarks", "--dim", "-1"],
+            "from 1 to 10000",
+            "'-1'",
+        ),
+        // A dimension whose population cannot be allocated: refused before the run.
+        (
+            vec!["hho-benchmarks", "--dim", "1e10"],
+            "from 1 to 10000",
+            "'1e10'",
+        ),
+        (
+            vec!["hho-benchmarks", "--dim", "10000000000"],
+            "from 1 to 10000",
+            "'10000000000'",
+        ),
         // The golden summary is made with the scenarios' own seeds.
         (
             vec!["reproduce", "--seed", "5", "--check"],

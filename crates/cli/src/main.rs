@@ -1,5 +1,6 @@
 //! `tautline`: the command-line front end. This file only parses arguments (clap derive) and
-//! dispatches to one module per subcommand in `cmd/`; exit code 2 means bad input.
+//! dispatches to one module per subcommand in `cmd/`; exit code 2 means bad input, 1 a failure
+//! while running or writing (stdout included).
 
 mod cmd;
 
@@ -29,10 +30,10 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result = match cli.command {
+    let result = cmd::output::check_stdout_open().and_then(|()| match cli.command {
         Command::Statics(args) => cmd::statics::run(args),
         Command::Simulate(args) => cmd::simulate::run(args),
         Command::Stability(args) => cmd::stability::run(args),
-    };
-    cmd::finish(result)
+    });
+    cmd::finish(result.and_then(|()| cmd::flush_stdout()))
 }

@@ -56,6 +56,36 @@ pub enum ControlError {
         /// The rejected value.
         value: f64,
     },
+    /// An initial state beyond the simulation's divergence bound: the run would end before its
+    /// first node.
+    #[error(
+        "initial {name} = {v} {unit} is beyond the divergence bound {bound} {unit} of the simulation: the run would end before its first node",
+        v = tautline_model::error::shown(*value)
+    )]
+    InitialStateBeyondBound {
+        /// `position x0` or `velocity v0`.
+        name: &'static str,
+        /// The rejected value.
+        value: f64,
+        /// Its unit.
+        unit: &'static str,
+        /// The divergence bound.
+        bound: f64,
+    },
+    /// The per-step tables of a time grid would exceed the memory budget.
+    #[error(
+        "the time grid (time.horizon_s / time.step_s) has {steps} steps, whose per-step tables would need {bytes} bytes ({mib:.1} MiB), more than the budget of {budget} bytes ({budget_mib:.0} MiB): use a shorter horizon or a larger step",
+        mib = *bytes as f64 / 1048576.0,
+        budget_mib = *budget as f64 / 1048576.0
+    )]
+    TimeGridTooLarge {
+        /// Steps of the grid.
+        steps: usize,
+        /// Bytes the tables would need.
+        bytes: u128,
+        /// The budget, bytes ([`crate::eval::MEMORY_BUDGET_BYTES`]).
+        budget: u128,
+    },
     /// A lane width name that is not one of `auto`, `scalar`, `avx2`, `avx512`.
     #[error("unknown lane width {name:?} (expected one of: auto, scalar, avx2, avx512)")]
     UnknownLaneWidth {

@@ -13,6 +13,36 @@ use crate::metrics::{FitnessConstants, FitnessOnly, Metrics, MetricsObserver, Me
 use crate::params::{ControllerKind, ControllerSpec};
 use crate::plant::{InputLimit, TuavPlant};
 
+/// The memory budget (bytes) of the per-step tables of one evaluator: the tabulated signals
+/// ([`TABLE_BYTES_PER_STEP`]) and, where a trajectory is recorded, its nodes and their CSV text
+/// ([`TRACE_BYTES_PER_STEP`] per run). 1 GiB: about 16 million steps of tables (4.6 hours at the
+/// paper's 1 ms step), or 4.5 million steps with one recorded trajectory.
+pub const MEMORY_BUDGET_BYTES: u64 = 1 << 30;
+
+/// Bytes per step of the signal tables of [`TuavPlant`]: `g` and `d` at two stage points per step
+/// (two `f64` tables) and the interleaved `[g, d]` table (8 `f64` in all).
+pub const TABLE_BYTES_PER_STEP: u64 = 8 * 8;
+
+/// Bytes per step of one recorded trajectory: its [`TracePoint`] (48 bytes) and, for
+/// `trajectory.csv`, about 160 bytes of text.
+pub const TRACE_BYTES_PER_STEP: u64 = std::mem::size_of::<TracePoint>() as u64 + 160;
+
+/// The bytes of the per-step tables of `steps` steps with `traces` recorded trajectories, checked
+/// against [`MEMORY_BUDGET_BYTES`] (no overflow: computed in `u128`).
+pub fn check_memory_budget(steps: usize, traces: usize) -> Result<u128, ControlError> {
+    let per_step =
+        u128::from(TABLE_BYTES_PER_STEP) + traces as u128 * u128::from(TRACE_BYTES_PER_STEP);
+    let bytes = (steps as u128 + 1) * per_step;
+    if bytes > u128::from(MEMORY_BUDGET_BYTES) {
+        return Err(ControlError::TimeGridTooLarge {
+            steps,
+            bytes,
+            budget: u128::from(MEMORY_BUDGET_BYTES),
+        });
+    }
+    Ok(bytes)
+}
+
 /// Options of an [`Evaluator`] beyond the scenario.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct EvalOptions {
@@ -118,6 +148,23 @@ impl Evaluator {
             scenario.plant.delay_s,
             scenario.controller_knowledge.tau_max_s,
         );
+        // An initial state the driver would call diverged before its first node is bad input, not
+        // an outcome with no trajectory and no error.
+        let bound = spec.divergence_bound;
+        for (name, value, unit) in [
+            ("position x0", x0, "m"),
+            ("velocity v0", scenario.initial.v0_m_s, "m/s"),
+        ] {
+            if value.abs() > bound {
+                return Err(ControlError::InitialStateBeyondBound {
+                    name,
+                    value,
+                    unit,
+                    bound,
+                });
+            }
+        }
+        check_memory_budget(scenario.n_steps(), 0)?;
         spec.sampling_period_s = options.sampling_period_s;
         let proto = spec.check()?;
         let f = &scenario.fitness;
@@ -236,7 +283,8 @@ impl Evaluator {
         obs.finish(outcome)
     }
 
-    /// The recorded trajectory and metrics of one run (allocates the trace).
+    /// The recorded trajectory and metrics of one run (allocates the trace: check its size first
+    /// with [`check_memory_budget`]).
     pub fn trajectory(&self, ws: &mut Simulation, spec: &ControllerSpec) -> Trajectory {
         let mut obs = Both(
             MetricsObserver::new(self.metrics),

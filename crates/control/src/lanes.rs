@@ -74,9 +74,10 @@ pub enum LaneWidth {
 }
 
 impl LaneWidth {
-    /// Parses `auto`, `scalar`, `avx2`, `avx512`.
+    /// Parses `auto`, `scalar`, `avx2`, `avx512`, in any case (like every enum value of the
+    /// command lines: `AVX2` is `avx2`), surrounding blanks ignored.
     pub fn parse(text: &str) -> Result<Self, ControlError> {
-        match text {
+        match text.trim().to_ascii_lowercase().as_str() {
             "auto" => Ok(Self::Auto),
             "scalar" => Ok(Self::Scalar),
             "avx2" => Ok(Self::Avx2),

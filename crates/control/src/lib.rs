@@ -46,7 +46,10 @@ pub mod plant;
 
 pub use controllers::{LoopController, Rc, Rtdc, decay_step, exact_rate_weight};
 pub use error::ControlError;
-pub use eval::{EvalOptions, Evaluator, TracePoint, TraceRecorder, Trajectory};
+pub use eval::{
+    EvalOptions, Evaluator, MEMORY_BUDGET_BYTES, TracePoint, TraceRecorder, Trajectory,
+    check_memory_budget,
+};
 pub use lanes::{BatchQueue, BatchStats, LaneWidth};
 pub use metrics::{FitnessConstants, FitnessOnly, Metrics, MetricsObserver, MetricsSetup, RunEnd};
 pub use params::{

@@ -131,9 +131,26 @@ impl CompensatedSum {
     }
 }
 
-/// The smallest capacity (in nodes) a delay line for `tau_max` at step `h` needs.
+/// The most nodes a delay line may hold (after rounding up to a power of two): 2^22 nodes, 64 MiB
+/// of `[u, u']` pairs (and 768 MiB in the 8-lane batched kernel, which keeps three lane vectors
+/// per node). With the 1 ms step of the paper's scenarios this is a delay bound of about 4,194 s.
+pub const MAX_DELAY_LINE_NODES: usize = 1 << 22;
+
+/// The smallest capacity (in nodes) a delay line for `tau_max` at step `h` needs, or `None` when
+/// it does not fit in a `usize` (no silent wrap or saturation).
+pub fn checked_min_capacity(tau_max: f64, h: f64) -> Option<usize> {
+    let steps = ((tau_max / h) * (1.0 - GRID_SNAP)).ceil();
+    // 2^53: every whole number below it is exact in f64 and fits a usize on 64-bit targets.
+    if !(steps.is_finite() && (0.0..9.007_199_254_740_992e15).contains(&steps)) {
+        return None;
+    }
+    usize::try_from(steps as u64).ok()?.checked_add(3)
+}
+
+/// The smallest capacity (in nodes) a delay line for `tau_max` at step `h` needs
+/// (`usize::MAX` when it does not fit; see [`checked_min_capacity`]).
 pub fn min_capacity(tau_max: f64, h: f64) -> usize {
-    ((tau_max / h) * (1.0 - GRID_SNAP)).ceil() as usize + 3
+    checked_min_capacity(tau_max, h).unwrap_or(usize::MAX)
 }
 
 /// A ring buffer holding the input `u` and its derivative at the nodes `t_j = j h`, allocated once.
@@ -168,7 +185,14 @@ impl DelayLine {
         if !(tau_max.is_finite() && tau_max > 0.0) {
             return Err(DynamicsError::BadDelayBound { tau_max });
         }
-        let minimum = min_capacity(tau_max, h);
+        let too_large = |nodes: f64| DynamicsError::DelayLineTooLarge {
+            tau_max,
+            h,
+            nodes,
+            max: MAX_DELAY_LINE_NODES,
+        };
+        let minimum =
+            checked_min_capacity(tau_max, h).ok_or_else(|| too_large((tau_max / h).ceil()))?;
         let cap = match capacity {
             Some(c) if c < minimum => {
                 return Err(DynamicsError::CapacityTooSmall {
@@ -179,8 +203,11 @@ impl DelayLine {
             }
             Some(c) => c,
             None => minimum,
-        }
-        .next_power_of_two();
+        };
+        let cap = cap
+            .checked_next_power_of_two()
+            .filter(|&c| c <= MAX_DELAY_LINE_NODES)
+            .ok_or_else(|| too_large(cap as f64))?;
         Ok(Self {
             h,
             mask: cap - 1,
@@ -409,6 +436,51 @@ mod tests {
             let s = k as f64 * 0.0123;
             let got = d.read(s, s, &ZeroHistory);
             assert!((got - f(s).0).abs() < 1e-13, "s = {s}: {got} vs {}", f(s).0);
+        }
+    }
+
+    #[test]
+    fn capacity_arithmetic_is_checked_and_bounded() {
+        let h = 1e-3;
+        // The largest bound that fits: 2^22 nodes hold tau_max / h + 3 <= 2^22.
+        let fits = (MAX_DELAY_LINE_NODES - 3) as f64 * h;
+        let d = DelayLine::new(fits, h, None, Interpolation::Hermite).unwrap();
+        assert_eq!(d.capacity(), MAX_DELAY_LINE_NODES);
+        // Just above, 1e5 s, 1e15 s, 1e17 s (which wrapped the capacity arithmetic) and 1e300 s:
+        // refused with the bound, the step and the nodes named, before anything is allocated.
+        for tau_max in [fits + 2.0 * h, 1e5, 1e15, 1e17, 1e300] {
+            let e = DelayLine::new(tau_max, h, None, Interpolation::Hermite).unwrap_err();
+            assert!(
+                matches!(
+                    e,
+                    DynamicsError::DelayLineTooLarge {
+                        max: MAX_DELAY_LINE_NODES,
+                        ..
+                    }
+                ),
+                "{tau_max}: {e:?}"
+            );
+            let shown = if tau_max < 1e16 {
+                format!("{tau_max}")
+            } else {
+                format!("{tau_max:e}")
+            };
+            assert!(
+                e.to_string().contains(&format!("tau_max = {shown} s")),
+                "{e}"
+            );
+        }
+        assert_eq!(checked_min_capacity(1e300, h), None);
+        assert_eq!(checked_min_capacity(1e17, h), None);
+        assert_eq!(checked_min_capacity(1.0, h), Some(1003));
+        assert_eq!(min_capacity(1e300, h), usize::MAX);
+        // An explicit capacity above the limit (or whose next power of two overflows).
+        for cap in [MAX_DELAY_LINE_NODES + 1, usize::MAX] {
+            let e = DelayLine::new(1.0, h, Some(cap), Interpolation::Hermite).unwrap_err();
+            assert!(
+                matches!(e, DynamicsError::DelayLineTooLarge { .. }),
+                "{e:?}"
+            );
         }
     }
 

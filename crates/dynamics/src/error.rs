@@ -2,6 +2,16 @@
 
 use thiserror::Error;
 
+/// A number as the messages show it: as written for ordinary magnitudes, in exponent form outside
+/// `[1e-5, 1e16)` (`1e300`, not three hundred digits).
+fn shown(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-5..1e16).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
 /// Everything that can be wrong with a simulation set-up. No input makes this crate panic.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum DynamicsError {
@@ -88,6 +98,22 @@ pub enum DynamicsError {
         minimum: usize,
         /// The bound, in seconds.
         tau_max: f64,
+    },
+    /// The delay line for this delay bound and step would hold more nodes than allowed.
+    #[error(
+        "delay bound tau_max = {t} s at step h = {h} s needs a delay line of {n} nodes, more than the {max} allowed: use a smaller tau_max or a larger step",
+        t = shown(*tau_max),
+        n = shown(*nodes)
+    )]
+    DelayLineTooLarge {
+        /// The bound, in seconds.
+        tau_max: f64,
+        /// The step, in seconds.
+        h: f64,
+        /// Nodes needed (before rounding to a power of two when the request is explicit).
+        nodes: f64,
+        /// The most allowed ([`crate::MAX_DELAY_LINE_NODES`]).
+        max: usize,
     },
     /// The linear decay rate of a state (ETD hint) must be finite and non-negative.
     #[error("linear decay rate of controller state {index} = {rate} 1/s must be finite and >= 0")]

@@ -56,8 +56,8 @@ mod sim;
 mod system;
 
 pub use delay::{
-    CompensatedSum, ConstantHistory, DelayLine, FnHistory, History, Interpolation, ZeroHistory,
-    min_capacity,
+    CompensatedSum, ConstantHistory, DelayLine, FnHistory, History, Interpolation,
+    MAX_DELAY_LINE_NODES, ZeroHistory, checked_min_capacity, min_capacity,
 };
 pub use error::DynamicsError;
 pub use etd::EtdCoefficients;

@@ -93,6 +93,16 @@ pub(crate) struct Checker {
     context: String,
 }
 
+/// A number as error messages show it: as written for ordinary magnitudes (`0.5`, `1`, `150`),
+/// in exponent form outside `[1e-5, 1e16)` (`1e300`, not three hundred digits).
+pub fn shown(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-5..1e16).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
 impl Checker {
     pub(crate) fn new(context: impl Into<String>) -> Self {
         Self {
@@ -119,7 +129,7 @@ impl Checker {
         if value.is_finite() {
             Ok(value)
         } else {
-            Err(self.fail(field, value, "must be finite"))
+            Err(self.fail(field, shown(value), "must be finite"))
         }
     }
 
@@ -129,7 +139,7 @@ impl Checker {
         if value > 0.0 {
             Ok(value)
         } else {
-            Err(self.fail(field, value, "must be > 0"))
+            Err(self.fail(field, shown(value), "must be > 0"))
         }
     }
 
@@ -139,7 +149,7 @@ impl Checker {
         if value >= 0.0 {
             Ok(value)
         } else {
-            Err(self.fail(field, value, "must be >= 0"))
+            Err(self.fail(field, shown(value), "must be >= 0"))
         }
     }
 
@@ -155,7 +165,11 @@ impl Checker {
         if value >= min {
             Ok(value)
         } else {
-            Err(self.fail(field, value, format!("must be >= {what} = {min}")))
+            Err(self.fail(
+                field,
+                shown(value),
+                format!("must be >= {what} = {}", shown(min)),
+            ))
         }
     }
 
@@ -171,7 +185,11 @@ impl Checker {
         if value > min {
             Ok(value)
         } else {
-            Err(self.fail(field, value, format!("must be > {what} = {min}")))
+            Err(self.fail(
+                field,
+                shown(value),
+                format!("must be > {what} = {}", shown(min)),
+            ))
         }
     }
 
@@ -182,14 +200,14 @@ impl Checker {
         lohi: [f64; 2],
     ) -> Result<[f64; 2], ValidationError> {
         let [lo, hi] = lohi;
-        let shown = format!("[{lo}, {hi}]");
+        let text = format!("[{}, {}]", shown(lo), shown(hi));
         if !lo.is_finite() || !hi.is_finite() {
-            return Err(self.fail(field, shown, "must have finite bounds"));
+            return Err(self.fail(field, text, "must have finite bounds"));
         }
         if lo < hi {
             Ok(lohi)
         } else {
-            Err(self.fail(field, shown, "must satisfy lo < hi"))
+            Err(self.fail(field, text, "must satisfy lo < hi"))
         }
     }
 

@@ -11,8 +11,16 @@ use std::ops::Deref;
 use serde::{Deserialize, Serialize};
 
 use crate::drag::{DragForm, drag_c_per_m};
-use crate::error::{Checker, ValidationError};
+use crate::error::{Checker, ValidationError, shown};
 use crate::signal::{Signal, Sine};
+
+/// The largest delay bound `controller_knowledge.tau_max_s` (s) a scenario may declare (the same
+/// limit as the GUUB conditions'): the delay line holds `tau_max / step_s` nodes.
+pub const MAX_TAU_MAX_S: f64 = 1e3;
+
+/// The most components `disturbance.components` may list (each with at most
+/// [`crate::signal::MAX_SINES`] sines): the signals are tabulated at every half step.
+pub const MAX_DISTURBANCE_COMPONENTS: usize = 16;
 
 /// Time grid of a simulation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -348,8 +356,26 @@ impl ScenarioParams {
         c.positive("plant.air_density_kg_m3", p.air_density_kg_m3)?;
         c.positive("plant.area_m2", p.area_m2)?;
         let tau = c.positive("plant.delay_s", p.delay_s)?;
+        // A step longer than the delay cannot resolve it (the delayed input would be read
+        // inside the step that produces it).
+        if tau < step * (1.0 - 1e-9) {
+            return Err(c.fail(
+                "plant.delay_s",
+                shown(tau),
+                format!(
+                    "must be at least one step, time.step_s = {step} s (a longer step cannot resolve the delay)"
+                ),
+            ));
+        }
 
         // signals
+        if self.disturbance.components.len() > MAX_DISTURBANCE_COMPONENTS {
+            return Err(c.fail(
+                "disturbance.components",
+                format!("{} components", self.disturbance.components.len()),
+                format!("must have at most {MAX_DISTURBANCE_COMPONENTS}"),
+            ));
+        }
         self.coupling.check(&c, "coupling")?;
         if self.coupling.lower_bound() <= 0.0 {
             return Err(c.fail(
@@ -389,6 +415,13 @@ impl ScenarioParams {
             tau,
             "plant.delay_s",
         )?;
+        if tau_max > MAX_TAU_MAX_S {
+            return Err(c.fail(
+                "controller_knowledge.tau_max_s",
+                shown(tau_max),
+                format!("must be <= {MAX_TAU_MAX_S} s"),
+            ));
+        }
 
         // cable
         let cb = &self.cable;

@@ -5,6 +5,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Checker, ValidationError};
 
+/// The most sine terms one signal of a scenario may have: every term is evaluated at every half
+/// step of the horizon when the signal is tabulated.
+pub const MAX_SINES: usize = 64;
+
 /// One sinusoid `amplitude * sin(omega t + phase)`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -74,6 +78,13 @@ impl Signal {
     /// Checks that every number is finite; `field` prefixes the field names in errors.
     pub(crate) fn check(&self, c: &Checker, field: &str) -> Result<(), ValidationError> {
         c.finite(&format!("{field}.offset"), self.offset)?;
+        if self.sines.len() > MAX_SINES {
+            return Err(c.fail(
+                &format!("{field}.sines"),
+                format!("{} terms", self.sines.len()),
+                format!("must have at most {MAX_SINES} terms"),
+            ));
+        }
         for (i, s) in self.sines.iter().enumerate() {
             c.finite(&format!("{field}.sines[{i}].amplitude"), s.amplitude)?;
             c.finite(&format!("{field}.sines[{i}].omega_rad_s"), s.omega_rad_s)?;

@@ -36,7 +36,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::constants::GRAVITY_M_S2;
 use crate::drag::CableDragForm;
-use crate::error::{Checker, ValidationError};
+use crate::error::{Checker, ValidationError, shown};
 use crate::table1::Table1;
 
 /// Weight and maximum lift: all that Section 2 needs. Build it with [`StaticModel::new`] or
@@ -294,13 +294,20 @@ impl AngleRange {
         if n > 1e6 {
             return Err(c.fail(
                 &format!("{field}.step_rad"),
-                step,
+                shown(step),
                 "gives more than 1e6 points",
             ));
         }
         Ok((0..n as usize).map(|i| start + i as f64 * step).collect())
     }
 }
+
+/// The most points the alpha x theta grid of [`StaticsSetup`] may have (the paper's grid has
+/// 158 x 148 = 23,384): bounds the analysis and the size of `figure2.csv`, which lists every point.
+pub const MAX_GRID_POINTS: usize = 1_000_000;
+
+/// The most cable angles Figure 2 may draw as curves.
+pub const MAX_FIGURE2_CURVES: usize = 32;
 
 /// Settings of the Section 2 analysis (`fixtures/paper/statics.json`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -341,6 +348,21 @@ impl StaticsSetup {
         let c = Checker::new(context);
         let alphas_rad = self.alpha.check(&c, "alpha", 0.0, false)?;
         let thetas_rad = self.theta.check(&c, "theta", 0.0, true)?;
+        let points = alphas_rad.len() as f64 * thetas_rad.len() as f64;
+        if points > MAX_GRID_POINTS as f64 {
+            return Err(c.fail(
+                "alpha.step_rad/theta.step_rad",
+                format!("{} x {} points", alphas_rad.len(), thetas_rad.len()),
+                format!("the alpha x theta grid must have at most {MAX_GRID_POINTS} points"),
+            ));
+        }
+        if self.figure2_cable_angles_rad.len() > MAX_FIGURE2_CURVES {
+            return Err(c.fail(
+                "figure2_cable_angles_rad",
+                format!("{} angles", self.figure2_cable_angles_rad.len()),
+                format!("must list at most {MAX_FIGURE2_CURVES}"),
+            ));
+        }
         for (name, b) in [
             ("working_tension", self.working_tension),
             ("break_tension", self.break_tension),

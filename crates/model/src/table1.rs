@@ -8,7 +8,12 @@ use serde::{Deserialize, Serialize};
 
 use crate::constants::GRAVITY_M_S2;
 use crate::drag::CableDragForm;
-use crate::error::{Checker, ValidationError};
+use crate::error::{Checker, ValidationError, shown};
+
+/// The largest value any Table 1 entry may take, in its SI unit: far above any UAV or cable, and
+/// small enough that every product and square of Section 2's formulas stays finite (a lift of
+/// 1e300 N would make `U1^2` infinite).
+pub const MAX_TABLE1_VALUE: f64 = 1e12;
 
 /// One tabulated quantity with its provenance.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -98,7 +103,15 @@ impl Table1File {
         };
         let positive = |name: &str, e: &Entry, unit: &str| -> Result<f64, ValidationError> {
             let v = entry(name, e, unit)?;
-            c.positive(&format!("{name}.value"), v)
+            c.positive(&format!("{name}.value"), v)?;
+            if v > MAX_TABLE1_VALUE {
+                return Err(c.fail(
+                    &format!("{name}.value"),
+                    shown(v),
+                    format!("must be <= {MAX_TABLE1_VALUE:e} (in {unit})"),
+                ));
+            }
+            Ok(v)
         };
         let t = Table1 {
             uav_mass_kg: positive("uav_mass", &self.uav_mass, "kg")?,
@@ -124,7 +137,15 @@ impl Table1File {
             uav_max_lift_n: positive("uav_max_lift", &self.uav_max_lift, "N")?,
             reference_wind_speed_m_s: {
                 let v = entry("reference_wind_speed", &self.reference_wind_speed, "m/s")?;
-                c.non_negative("reference_wind_speed.value", v)?
+                c.non_negative("reference_wind_speed.value", v)?;
+                if v > MAX_TABLE1_VALUE {
+                    return Err(c.fail(
+                        "reference_wind_speed.value",
+                        shown(v),
+                        format!("must be <= {MAX_TABLE1_VALUE:e} (in m/s)"),
+                    ));
+                }
+                v
             },
         };
         let weight = t.weight_n();

@@ -160,6 +160,59 @@ impl LinearLoop {
         })
     }
 
+    /// Whether the controller's output stays 0 (RTDC `K = 0`, RC `K1 = 0`): the loop is open, and
+    /// its characteristic function is `s^3 (s + gamma)` (RTDC) or `s^3 (K2 s + 1)` (RC), with a
+    /// triple root at `s = 0` (a fourfold one for RTDC with `gamma = 0`).
+    #[must_use]
+    pub fn is_open(&self) -> bool {
+        match self.controller {
+            Controller::Rtdc(g) => g.k == 0.0,
+            Controller::Rc(g) => g.k1 == 0.0,
+        }
+    }
+
+    /// A bound (1/s) on the roots of `chi`'s Taylor polynomial about `s = 0` (Fujiwara's bound,
+    /// `2 max |a_{n-j}|^{1/j}` for a monic polynomial, with every coefficient bounded by the sum of
+    /// the magnitudes of its terms): RTDC's quartic `s^4 + (gamma + K + K gamma tau_max) s^3 +
+    /// g0 K (1 + alpha tau + beta tau^2/2) s^2 + g0 K (alpha + beta tau) s + g0 K beta`, RC's cubic
+    /// `s^3 + g0 K1 (Kd + Kp tau + Ki tau^2/2) s^2 + g0 K1 (Kp + Ki tau) s + g0 K1 Ki` (its `K2 s^4`
+    /// dropped). When it is small (`bound * max(tau, tau_max, K2) << 1`), the loop's rightmost
+    /// roots cluster within it of `s = 0`: gains this small make the loop nearly open.
+    #[must_use]
+    pub fn small_root_radius(&self) -> f64 {
+        let (g0, tau, tm) = (self.g0, self.delays.tau_s, self.delays.tau_max_s);
+        let coeffs: Vec<f64> = match self.controller {
+            Controller::Rtdc(RtdcGains {
+                alpha,
+                beta,
+                gamma,
+                k,
+            }) => vec![
+                gamma + k + k * gamma * tm,
+                g0 * k * (1.0 + alpha * tau + 0.5 * beta * tau * tau),
+                g0 * k * (alpha + beta * tau),
+                g0 * k * beta,
+            ],
+            Controller::Rc(RcGains { kp, ki, kd, k1, .. }) => vec![
+                g0 * k1 * (kd + kp * tau + 0.5 * ki * tau * tau),
+                g0 * k1 * (kp + ki * tau),
+                g0 * k1 * ki,
+            ],
+        };
+        let n = coeffs.len();
+        coeffs
+            .iter()
+            .enumerate()
+            .map(|(i, &a)| {
+                let j = (i + 1) as f64;
+                // Fujiwara halves the constant term.
+                let a = if i + 1 == n { 0.5 * a } else { a };
+                a.abs().powf(1.0 / j)
+            })
+            .fold(0.0, f64::max)
+            * 2.0
+    }
+
     /// The same loop with another true delay `tau` (used by delay-margin checks and maps).
     ///
     /// # Errors

@@ -1,5 +1,6 @@
 //! Subcommands, one module each, plus the error type that maps failures to exit codes.
 
+pub mod output;
 pub mod simulate;
 pub mod stability;
 pub mod statics;
@@ -17,6 +18,14 @@ pub enum CmdError {
 
 /// Result of a subcommand.
 pub type CmdResult = Result<(), CmdError>;
+
+/// Flushes stdout: an error (a closed pipe, a full disk) is a failure, exit code 1.
+pub fn flush_stdout() -> CmdResult {
+    use std::io::Write as _;
+    std::io::stdout()
+        .flush()
+        .map_err(|e| CmdError::Failed(anyhow::anyhow!(e).context("writing to stdout")))
+}
 
 /// Prints the error (with its causes) to stderr and returns the exit code.
 pub fn finish(result: CmdResult) -> ExitCode {

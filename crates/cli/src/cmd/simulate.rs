@@ -8,10 +8,13 @@ use anyhow::{Context as _, anyhow};
 use serde::Serialize;
 use tautline_control::metrics::RunEnd;
 use tautline_control::params::significant;
-use tautline_control::{ControllerKind, ControllerSpec, EvalOptions, Evaluator, Metrics, figures};
+use tautline_control::{
+    ControllerKind, ControllerSpec, EvalOptions, Evaluator, Metrics, check_memory_budget, figures,
+};
+use tautline_model::error::shown;
 use tautline_model::fixtures;
 
-use super::{CmdError, CmdResult};
+use super::{CmdError, CmdResult, output};
 
 /// Options of `tautline simulate`.
 #[derive(Debug, clap::Args)]
@@ -86,13 +89,20 @@ pub fn run(args: Args) -> CmdResult {
     };
     // The set-up can fail on the scenario or on the flags that change it: name both.
     let flags: String = [
-        args.sampled.map(|p| format!("--sampled {p}")),
-        args.x0.map(|x| format!("--x0 {x}")),
+        args.sampled.map(|p| format!("--sampled {}", shown(p))),
+        args.x0.map(|x| format!("--x0 {}", shown(x))),
     ]
     .into_iter()
     .flatten()
     .collect::<Vec<_>>()
     .join(" ");
+    if args.out.is_some() {
+        // The trajectories (and their CSV) are recorded only for the files: check, before the
+        // evaluator tabulates anything, that they fit the memory budget with the tables.
+        check_memory_budget(scenario.n_steps(), specs.len())
+            .with_context(|| format!("scenario {} with --out", scenario.name))
+            .map_err(CmdError::BadInput)?;
+    }
     let ev = Evaluator::new(&scenario, options)
         .with_context(|| {
             if flags.is_empty() {
@@ -102,31 +112,31 @@ pub fn run(args: Args) -> CmdResult {
             }
         })
         .map_err(CmdError::BadInput)?;
-    if let Some(dir) = &args.out
-        && dir.exists()
-        && !dir.is_dir()
-    {
-        return Err(bad(anyhow!(
-            "--out {} exists and is not a directory",
-            dir.display()
-        )));
+    if let Some(dir) = &args.out {
+        output::check_out_dir(dir)?;
     }
 
     let mut ws = ev.workspace();
-    let runs: Vec<_> = specs.iter().map(|s| ev.trajectory(&mut ws, s)).collect();
-
     let mut written = Vec::new();
-    if let Some(dir) = &args.out {
-        written = figures::write_all(dir, &ev, &runs).map_err(|e| CmdError::Failed(e.into()))?;
-    }
+    let runs: Vec<(ControllerSpec, Metrics)> = if let Some(dir) = &args.out {
+        let traces: Vec<_> = specs.iter().map(|s| ev.trajectory(&mut ws, s)).collect();
+        let staging = output::Staging::new(dir)?;
+        let files = figures::write_all(staging.path(), &ev, &traces)
+            .map_err(|e| CmdError::Failed(e.into()))?;
+        written = staging.commit(&files)?;
+        traces.iter().map(|t| (t.spec, t.metrics)).collect()
+    } else {
+        // Metrics only: no per-step table.
+        specs.iter().map(|s| (*s, ev.metrics(&mut ws, s))).collect()
+    };
 
     let reports: Vec<RunReport<'_>> = runs
         .iter()
-        .map(|r| RunReport {
+        .map(|(spec, metrics)| RunReport {
             scenario: &scenario.name,
-            controller: r.spec.kind().name(),
-            params: r.spec.values(),
-            param_names: r.spec.kind().param_names(),
+            controller: spec.kind().name(),
+            params: spec.values(),
+            param_names: spec.kind().param_names(),
             model: if ev.is_sampled() {
                 "sampled"
             } else {
@@ -140,7 +150,7 @@ pub fn run(args: Args) -> CmdResult {
             } else {
                 "unlimited"
             },
-            metrics: r.metrics,
+            metrics: *metrics,
         })
         .collect();
 

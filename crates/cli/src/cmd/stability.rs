@@ -11,11 +11,12 @@ use tautline_model::fixtures;
 use tautline_stability::guub::{self, GainBox};
 use tautline_stability::report::describe_delay_margin;
 use tautline_stability::{
-    C64, RootOptions, analyse, plot_roots, plot_stability_map, stability_map,
+    C64, Controller, LinearLoop, RootOptions, StabilityError, analyse, plot_roots,
+    plot_stability_map, stability_map,
 };
 use tautline_tune::objective::{guub_settings, linear_loop};
 
-use super::{CmdError, CmdResult};
+use super::{CmdError, CmdResult, output};
 
 /// Options of `tautline stability`.
 #[derive(Debug, clap::Args)]
@@ -47,6 +48,61 @@ fn bad(e: impl Into<anyhow::Error>) -> CmdError {
     CmdError::BadInput(e.into())
 }
 
+/// Below this bound (1/s) on the roots near `s = 0` ([`LinearLoop::small_root_radius`]) the
+/// rightmost roots cannot be told apart in double precision.
+const ROOT_RESOLUTION_1_S: f64 = 1e-6;
+
+/// The failure of the root computation as the user sees it. Gains that leave the loop open
+/// (`K = 0`, `K1 = 0`) or so nearly open that every rightmost root lies within
+/// [`ROOT_RESOLUTION_1_S`] of `s = 0` are inside the parameters' range, but the root finder cannot
+/// confirm a root of such a cluster: they are refused as input (exit 2) with the reason and what
+/// is known exactly. Any other failure is a failure of the analysis (exit 1).
+fn degenerate(lp: &LinearLoop, params: &str, e: StabilityError) -> CmdError {
+    if !matches!(e, StabilityError::NoRoots { .. }) {
+        return CmdError::Failed(e.into());
+    }
+    let radius = lp.small_root_radius();
+    let exact = match lp.controller {
+        Controller::Rtdc(g) if lp.is_open() => Some(format!(
+            "with K = 0 the controller's output stays 0 and the loop is open: chi(s) = s^3 (s + gamma), roots s = 0 ({}){}",
+            if g.gamma == 0.0 {
+                "four times"
+            } else {
+                "three times"
+            },
+            if g.gamma == 0.0 {
+                String::new()
+            } else {
+                format!(" and s = -gamma = {}", significant(-g.gamma, 6))
+            }
+        )),
+        Controller::Rc(g) if lp.is_open() => Some(format!(
+            "with K1 = 0 the controller's output stays 0 and the loop is open: chi(s) = s^3 (K2 s + 1), roots s = 0 (three times){}",
+            if g.k2 > 0.0 {
+                format!(" and s = -1/K2 = {}", significant(-1.0 / g.k2, 6))
+            } else {
+                String::new()
+            }
+        )),
+        _ if radius < ROOT_RESOLUTION_1_S => Some(format!(
+            "the gains are so small that every rightmost characteristic root lies within {radius:.1e} 1/s of s = 0"
+        )),
+        _ => None,
+    };
+    match exact {
+        Some(why) => CmdError::BadInput(anyhow!(
+            "--params {params} ({}): {why}; such a root cluster cannot be resolved by the root finder ({e}), so the loop is not analysed: it is not asymptotically stable (a root at s = 0){}",
+            lp.controller.name(),
+            if lp.is_open() {
+                ""
+            } else {
+                " or within that distance of it"
+            }
+        )),
+        None => CmdError::Failed(e.into()),
+    }
+}
+
 /// Runs the analysis. All inputs are read and validated before anything is written.
 pub fn run(args: Args) -> CmdResult {
     // One parser and one scenario mapping for every subcommand and the tuner.
@@ -62,9 +118,12 @@ pub fn run(args: Args) -> CmdResult {
         ..RootOptions::default()
     };
     let gs = guub_settings(&scenario).map_err(bad)?;
+    if let Some(dir) = &args.out {
+        output::check_out_dir(dir)?;
+    }
     let delays = lp.delays;
     let g0 = lp.g0;
-    let report = analyse(&lp, &opts, Some(&gs)).map_err(|e| CmdError::Failed(e.into()))?;
+    let report = analyse(&lp, &opts, Some(&gs)).map_err(|e| degenerate(&lp, &args.params, e))?;
     let feas = if args.feasibility {
         let b = &scenario.search.rtdc;
         let gain_box = GainBox {
@@ -81,22 +140,21 @@ pub fn run(args: Args) -> CmdResult {
     let mut written = Vec::new();
     if let Some(dir) = &args.out {
         let failed = |e: tautline_stability::StabilityError| CmdError::Failed(e.into());
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("creating {}", dir.display()))
-            .map_err(CmdError::Failed)?;
+        let staging = output::Staging::new(dir)?;
+        let mut files = Vec::new();
         let roots: Vec<C64> = report
             .rightmost_roots
             .iter()
             .map(|z| C64::new(z[0], z[1]))
             .collect();
-        let p = dir.join("roots.svg");
+        let p = staging.path().join("roots.svg");
         plot_roots(
             &p,
             &roots,
             &format!("{} rightmost roots", report.controller),
         )
         .map_err(failed)?;
-        written.push(p);
+        files.push(p);
         let mut tau_hi = 2.0 * delays.tau_max_s.max(delays.tau_s);
         if let Some(m) = report.delay_margin_s {
             tau_hi = tau_hi.max((1.5 * m).min(10.0 * delays.tau_max_s));
@@ -106,7 +164,7 @@ pub fn run(args: Args) -> CmdResult {
             ..RootOptions::default()
         };
         let map = stability_map(&lp, &map_opts, tau_hi, 3.0, 25, 20).map_err(failed)?;
-        let p = dir.join("stability_map.svg");
+        let p = staging.path().join("stability_map.svg");
         plot_stability_map(
             &p,
             &map,
@@ -114,7 +172,8 @@ pub fn run(args: Args) -> CmdResult {
             "spectral abscissa sign (blue stable, red unstable)",
         )
         .map_err(failed)?;
-        written.push(p);
+        files.push(p);
+        written = staging.commit(&files)?;
     }
 
     let mut stdout = std::io::stdout().lock();

@@ -7,7 +7,7 @@ use anyhow::{Context as _, anyhow};
 use tautline_model::statics::{self, StaticModel};
 use tautline_model::{figures, fixtures};
 
-use super::{CmdError, CmdResult};
+use super::{CmdError, CmdResult, output};
 
 /// Options of `tautline statics`.
 #[derive(Debug, clap::Args)]
@@ -36,14 +36,19 @@ pub fn run(args: Args) -> CmdResult {
     let setup =
         fixtures::load_statics_setup(&setup_path).map_err(|e| CmdError::BadInput(e.into()))?;
     let paper = fixtures::load_paper_values().map_err(|e| CmdError::BadInput(e.into()))?;
+    if let Some(dir) = &args.out {
+        output::check_out_dir(dir)?;
+    }
     let report = statics::analyse(&table1, &setup, paper.untethered_max_drag.value)
         .map_err(|e| CmdError::BadInput(e.into()))?;
 
     let mut written = Vec::new();
     if let Some(dir) = &args.out {
         let model = StaticModel::from_table1(&table1);
-        written = figures::write_all(dir, &model, &setup, &report, &paper)
+        let staging = output::Staging::new(dir)?;
+        let files = figures::write_all(staging.path(), &model, &setup, &report, &paper)
             .map_err(|e| CmdError::Failed(e.into()))?;
+        written = staging.commit(&files)?;
     }
 
     let mut stdout = std::io::stdout().lock();

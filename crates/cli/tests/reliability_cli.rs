@@ -1,0 +1,494 @@
+//! What `tautline` does with hostile or careless input: sizes bounded before anything is
+//! allocated, output files replaced atomically without following links, one exit-code rule for
+//! `--out` and stdout, and an answer or a refusal for every valid-looking input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+fn tautline() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_tautline"))
+}
+
+fn fixture(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures")
+        .join(rel)
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Asserts exit code `code` and that stderr contains every one of `expect`.
+fn assert_fails(o: &Output, code: i32, expect: &[&str], what: &str) {
+    let err = stderr(o);
+    assert_eq!(o.status.code(), Some(code), "{what}: {err}");
+    for e in expect {
+        assert!(err.contains(e), "{what}: {e:?} not in {err}");
+    }
+}
+
+/// `table2.json` with `edit` applied to its text, written into `dir`.
+fn scenario_with(dir: &Path, name: &str, edit: impl Fn(String) -> String) -> PathBuf {
+    let good = std::fs::read_to_string(fixture("scenarios/table2.json")).unwrap();
+    let text = edit(good.clone());
+    assert_ne!(text, good, "{name}: the edit changed nothing");
+    let p = dir.join(format!("{name}.json"));
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn simulate(scenario: &Path, extra: &[&str]) -> Output {
+    tautline()
+        .args(["simulate", "--scenario"])
+        .arg(scenario)
+        .args(["--controller", "rtdc", "--params", "5,1,1,200"])
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn a_delay_bound_the_integrator_cannot_hold_is_refused_naming_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    // 1e5 s aborted on an allocation, 1e15 s panicked, 1e17 s wrapped and "succeeded".
+    for tau_max in ["1e3", "1e5", "1e15", "1e17", "1e300"] {
+        let p = scenario_with(dir.path(), "tau", |t| {
+            t.replace("\"tau_max_s\": 1.0", &format!("\"tau_max_s\": {tau_max}"))
+        });
+        let o = simulate(&p, &["--json"]);
+        if tau_max == "1e3" {
+            // The largest accepted (1e6 nodes of 1 ms): it runs.
+            assert!(o.status.success(), "{tau_max}: {}", stderr(&o));
+            continue;
+        }
+        assert_fails(
+            &o,
+            2,
+            &["controller_knowledge.tau_max_s", "must be <= 1000 s"],
+            tau_max,
+        );
+        assert!(o.stdout.is_empty());
+    }
+    // Within 1e3 s but at a step so fine that the delay line would exceed its node limit: the
+    // integrator's own check names tau_max and the step.
+    let p = scenario_with(dir.path(), "fine", |t| {
+        t.replace("\"tau_max_s\": 1.0", "\"tau_max_s\": 1000.0")
+            .replace("\"step_s\": 0.001", "\"step_s\": 0.0001")
+            .replace("\"horizon_s\": 10.0", "\"horizon_s\": 1.0")
+    });
+    let o = simulate(&p, &["--json"]);
+    assert_fails(
+        &o,
+        2,
+        &[
+            "tau_max = 1000 s",
+            "h = 0.0001 s",
+            "more than the 4194304 allowed",
+        ],
+        "fine step",
+    );
+}
+
+#[test]
+fn a_time_grid_over_the_memory_budget_is_refused_with_steps_and_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    // 1e9 steps (16 GB up front) and 1e8 steps (3.2 GB): refused before anything is allocated.
+    for (horizon, steps) in [("1000000.0", "1000000000"), ("100000.0", "100000000")] {
+        let p = scenario_with(dir.path(), "long", |t| {
+            t.replace("\"horizon_s\": 10.0", &format!("\"horizon_s\": {horizon}"))
+        });
+        let o = simulate(&p, &["--json"]);
+        assert_fails(
+            &o,
+            2,
+            &[
+                &format!("time.step_s) has {steps} steps"),
+                "bytes",
+                "budget of 1073741824 bytes",
+            ],
+            horizon,
+        );
+    }
+    // 1e7 steps fit the tables (640 MB) but not the trajectories --out would record.
+    let p = scenario_with(dir.path(), "ten-million", |t| {
+        t.replace("\"horizon_s\": 10.0", "\"horizon_s\": 10000.0")
+    });
+    let out = dir.path().join("figs");
+    let o = tautline()
+        .args(["simulate", "--scenario"])
+        .arg(&p)
+        .args(["--controller", "rtdc", "--params", "5,1,1,200", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_fails(&o, 2, &["with --out", "has 10000000 steps"], "--out");
+    assert!(!out.exists());
+}
+
+#[test]
+fn json_without_out_records_no_trajectory_and_matches_the_recorded_run() {
+    // `--json` alone runs the metrics-only path: the same numbers as the run that records the
+    // trajectory for `--out`.
+    let base = ["--controller", "rc", "--params", "1,0.3,1,2,0.01"];
+    let json = |out: Option<&Path>| {
+        let mut c = tautline();
+        c.args(["simulate", "--scenario", "table2"])
+            .args(base)
+            .arg("--json");
+        if let Some(d) = out {
+            c.arg("--out").arg(d);
+        }
+        let o = c.output().unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
+    };
+    let dir = tempfile::tempdir().unwrap();
+    assert_eq!(json(None), json(Some(dir.path())));
+}
+
+#[test]
+fn unbounded_work_in_signals_and_grids_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let sine = r#"{ "amplitude": 0.0, "omega_rad_s": 1.0, "phase_rad": 0.0 }"#;
+    let many = vec![sine; 65].join(", ");
+    let p = scenario_with(dir.path(), "sines", |t| {
+        t.replacen("\"sines\": [", &format!("\"sines\": [{many}, "), 1)
+    });
+    let o = simulate(&p, &["--json"]);
+    assert_fails(
+        &o,
+        2,
+        &["coupling.sines", "must have at most 64 terms"],
+        "sines",
+    );
+    // The statics grid: 1e6 points per axis at most, and 1e6 in all (here 1571 x 1471).
+    let setup = std::fs::read_to_string(fixture("paper/statics.json"))
+        .unwrap()
+        .replace("\"step_rad\": 0.01", "\"step_rad\": 0.001");
+    let s = dir.path().join("statics.json");
+    std::fs::write(&s, setup).unwrap();
+    let o = tautline()
+        .args(["statics", "--json", "--setup"])
+        .arg(&s)
+        .output()
+        .unwrap();
+    assert_fails(
+        &o,
+        2,
+        &["1571 x 1471 points", "at most 1000000 points"],
+        "grid",
+    );
+    let setup = std::fs::read_to_string(fixture("paper/statics.json"))
+        .unwrap()
+        .replace("\"step_rad\": 0.01", "\"step_rad\": 1e-7");
+    std::fs::write(&s, setup).unwrap();
+    let o = tautline()
+        .args(["statics", "--json", "--setup"])
+        .arg(&s)
+        .output()
+        .unwrap();
+    assert_fails(
+        &o,
+        2,
+        &["alpha.step_rad = 1e-7", "more than 1e6 points"],
+        "axis",
+    );
+}
+
+#[test]
+fn a_step_longer_than_the_delay_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = scenario_with(dir.path(), "coarse", |t| {
+        t.replace("\"step_s\": 0.001", "\"step_s\": 1.0")
+    });
+    let o = simulate(&p, &["--json"]);
+    assert_fails(
+        &o,
+        2,
+        &["plant.delay_s = 0.5", "must be at least one step", "1 s"],
+        "step 1 s, delay 0.5 s",
+    );
+}
+
+#[test]
+fn an_initial_state_beyond_the_divergence_bound_is_refused_and_one_beyond_the_error_bound_fails_at_t0()
+ {
+    let table2 = fixture("scenarios/table2.json");
+    let o = simulate(&table2, &["--x0", "1e308", "--json"]);
+    assert_fails(
+        &o,
+        2,
+        &[
+            "--x0 1e308",
+            "initial position x0 = 1e308 m",
+            "divergence bound",
+        ],
+        "x0 1e308",
+    );
+    // Outside the error bound (5 m) but inside the divergence bound: an outcome at t = 0 with
+    // its real error, not zeros.
+    let o = simulate(&table2, &["--x0", "7", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["outcome"], "error-bound", "{v}");
+    assert_eq!(v["diverged_at_s"], 0.0, "{v}");
+    assert_eq!(v["max_abs_error_m"], 7.0, "{v}");
+}
+
+#[test]
+fn a_table1_value_too_large_is_refused_naming_the_input_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let t1 = std::fs::read_to_string(fixture("paper/table1.json"))
+        .unwrap()
+        .replace("\"value\": 40.0,", "\"value\": 1e300,");
+    let p = dir.path().join("t1.json");
+    std::fs::write(&p, t1).unwrap();
+    let o = tautline()
+        .args(["statics", "--json", "--table1"])
+        .arg(&p)
+        .output()
+        .unwrap();
+    assert_fails(
+        &o,
+        2,
+        &["uav_max_lift.value = 1e300", "must be <= 1e12"],
+        "lift",
+    );
+    assert!(!stderr(&o).contains("paper_rounded_free_drag_n"));
+}
+
+#[test]
+fn enum_values_are_case_insensitive() {
+    for c in ["RTDC", "Rtdc", " rtdc "] {
+        let o = tautline()
+            .args(["stability", "--scenario", "table2", "--controller", c])
+            .args(["--params", "1,0.2,1,2", "--json"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{c}: {}", stderr(&o));
+    }
+}
+
+/// The three subcommands, each with `--out` appended by the caller.
+fn with_out(sub: &str) -> Command {
+    let mut c = tautline();
+    match sub {
+        "simulate" => c.args([
+            "simulate",
+            "--scenario",
+            "table2",
+            "--controller",
+            "rtdc",
+            "--params",
+            "5,1,1,200",
+            "--json",
+        ]),
+        "statics" => c.args(["statics", "--json"]),
+        _ => c.args([
+            "stability",
+            "--scenario",
+            "table2",
+            "--controller",
+            "rtdc",
+            "--params",
+            "1,0.2,1,2",
+            "--json",
+        ]),
+    };
+    c.arg("--out");
+    c
+}
+
+#[test]
+fn out_onto_a_file_is_bad_input_for_every_subcommand() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("notes.txt");
+    std::fs::write(&file, "keep").unwrap();
+    let link = dir.path().join("link");
+    std::os::unix::fs::symlink(&file, &link).unwrap();
+    for sub in ["simulate", "statics", "stability"] {
+        for target in [&file, &link] {
+            let o = with_out(sub).arg(target).output().unwrap();
+            assert_fails(&o, 2, &["--out", "not a directory"], sub);
+            assert!(o.stdout.is_empty(), "{sub}: refused before the run");
+        }
+        assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep");
+    }
+}
+
+#[test]
+fn out_files_replace_links_without_following_them_and_leave_no_staging() {
+    for (sub, name) in [
+        ("simulate", "trajectory.csv"),
+        ("statics", "figure2.svg"),
+        ("stability", "roots.svg"),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let victim = dir.path().join("victim.txt");
+        std::fs::write(&victim, "keep").unwrap();
+        let out = dir.path().join("out");
+        std::fs::create_dir(&out).unwrap();
+        std::os::unix::fs::symlink(&victim, out.join(name)).unwrap();
+        let o = with_out(sub).arg(&out).output().unwrap();
+        assert!(o.status.success(), "{sub}: {}", stderr(&o));
+        assert_eq!(
+            std::fs::read_to_string(&victim).unwrap(),
+            "keep",
+            "{sub}: the link's target was written"
+        );
+        let meta = std::fs::symlink_metadata(out.join(name)).unwrap();
+        assert!(
+            meta.is_file(),
+            "{sub}: {name} is the new file, not the link"
+        );
+        let names: Vec<String> = std::fs::read_dir(&out)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert!(
+            names.iter().all(|n| !n.starts_with('.')),
+            "{sub}: staging left: {names:?}"
+        );
+    }
+}
+
+#[test]
+fn an_unwritable_out_folder_fails_with_exit_1_and_keeps_the_old_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    std::fs::write(out.join("figure2.svg"), "old").unwrap();
+    let mut perm = std::fs::metadata(&out).unwrap().permissions();
+    std::os::unix::fs::PermissionsExt::set_mode(&mut perm, 0o555);
+    std::fs::set_permissions(&out, perm.clone()).unwrap();
+    // Root ignores the mode: nothing to check then.
+    let writable = std::fs::write(out.join("probe"), "").is_ok();
+    let o = with_out("statics").arg(&out).output().unwrap();
+    std::os::unix::fs::PermissionsExt::set_mode(&mut perm, 0o755);
+    std::fs::set_permissions(&out, perm).unwrap();
+    if writable {
+        return;
+    }
+    assert_fails(&o, 1, &["out"], "read-only --out");
+    assert_eq!(
+        std::fs::read_to_string(out.join("figure2.svg")).unwrap(),
+        "old"
+    );
+}
+
+#[test]
+fn a_closed_stdout_or_pipe_is_a_failure_not_a_silent_success() {
+    // stdout closed (`>&-`).
+    let o = Command::new("sh")
+        .arg("-c")
+        .arg("exec \"$0\" statics --json >&-")
+        .arg(env!("CARGO_BIN_EXE_tautline"))
+        .output()
+        .unwrap();
+    assert_fails(&o, 1, &["stdout is closed"], ">&-");
+    // `> /dev/null` is a choice, not a closed stdout.
+    let o = tautline()
+        .args(["statics", "--json"])
+        .stdout(Stdio::null())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "> /dev/null: {}", stderr(&o));
+    // A pipe whose reader is gone (`| true` after true exited).
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    for args in [
+        vec!["statics", "--json"],
+        vec!["statics"],
+        vec![
+            "simulate",
+            "--scenario",
+            "table2",
+            "--controller",
+            "rc",
+            "--params",
+            "1,0.3,1,2,0.01",
+            "--json",
+        ],
+    ] {
+        let o = tautline()
+            .args(&args)
+            .stdout(Stdio::from(writer.try_clone().unwrap()))
+            .stderr(Stdio::piped())
+            .output()
+            .unwrap();
+        assert_fails(&o, 1, &["writing to stdout"], &format!("{args:?}"));
+    }
+}
+
+fn stability(controller: &str, params: &str) -> Output {
+    tautline()
+        .args([
+            "stability",
+            "--scenario",
+            "table2",
+            "--controller",
+            controller,
+        ])
+        .args(["--params", params, "--json"])
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn an_open_or_nearly_open_loop_is_refused_with_its_known_roots() {
+    // K = 0 with gamma = 0: chi(s) = s^4, all four roots at 0.
+    for p in ["0,0,0,0", "1,0,0,0", "0,1,0,0"] {
+        let o = stability("rtdc", p);
+        assert_fails(
+            &o,
+            2,
+            &[
+                &format!("--params {p} (rtdc)"),
+                "the loop is open",
+                "s = 0 (four times)",
+                "not asymptotically stable",
+            ],
+            p,
+        );
+        assert!(o.stdout.is_empty());
+    }
+    // K = 0 with a gamma too small to resolve -gamma from 0.
+    let o = stability("rtdc", "0,0,1e-300,0");
+    assert_fails(
+        &o,
+        2,
+        &["s = 0 (three times) and s = -gamma = -1e-300"],
+        "gamma 1e-300",
+    );
+    // Non-zero gains so small that the roots cluster at 0 (the bound is computed, not assumed).
+    for (c, p, radius) in [
+        ("rtdc", "1e-300,1e-300,1e-300,1e-300", "2.0e-150"),
+        ("rtdc", "1e-20,1e-20,1e-20,1e-20", "2.0e-10"),
+        ("rc", "1,0.3,1,1e-300,1e-300", "1.1e-100"),
+    ] {
+        let o = stability(c, p);
+        assert_fails(
+            &o,
+            2,
+            &[&format!(
+                "every rightmost characteristic root lies within {radius} 1/s"
+            )],
+            p,
+        );
+    }
+    // Small gains whose roots the finder resolves are answered as before, and K = 0 with a
+    // gamma it resolves is answered: the open loop s^3 (s + 1), abscissa 0, not stable.
+    for (c, p) in [
+        ("rtdc", "1e-10,1e-10,1e-10,1e-10"),
+        ("rtdc", "1,0.2,1,0"),
+        ("rc", "0,0,0,0,0"),
+    ] {
+        let o = stability(c, p);
+        assert!(o.status.success(), "{p}: {}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(v["stable"], false, "{p}");
+        let a = v["spectral_abscissa"].as_f64().unwrap();
+        assert!(a.abs() < 1e-3, "{p}: abscissa {a}");
+    }
+}
