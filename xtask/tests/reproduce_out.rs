@@ -152,3 +152,112 @@ fn a_huge_thread_count_is_a_flag_error() {
         "{err}"
     );
 }
+
+/// The marker a run writes into its staging folder (first line) with the pid of that run.
+fn staging_marker(pid: u32) -> String {
+    format!("written by `cargo xtask reproduce`; a later run replaces this folder\npid {pid}\n")
+}
+
+#[test]
+fn folders_beside_out_that_are_not_ours_are_never_deleted() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("fresh");
+    // A user's folders that happen to carry the names of the backup and of staging folders.
+    for name in [
+        ".fresh.previous",
+        ".fresh.partial-1",
+        ".fresh.partial-4294967295",
+    ] {
+        let d = dir.path().join(name);
+        std::fs::create_dir(&d).unwrap();
+        std::fs::write(d.join("thesis.tex"), "mine").unwrap();
+    }
+    // A staging folder of a reproduction still running (pid 1 always runs where there is a
+    // /proc) and one whose process is gone: only the second is a leftover.
+    let live = dir.path().join(".fresh.partial-1");
+    std::fs::write(live.join(".tautline-reproduce"), staging_marker(1)).unwrap();
+    let stale = dir.path().join(".fresh.partial-99");
+    std::fs::create_dir(&stale).unwrap();
+    std::fs::write(
+        stale.join(".tautline-reproduce"),
+        staging_marker(4_294_967_295),
+    )
+    .unwrap();
+    let o = reproduce_quick(&out, &[]);
+    assert!(o.status.success(), "{o:?}");
+    for name in [".fresh.previous", ".fresh.partial-4294967295"] {
+        assert_eq!(
+            std::fs::read_to_string(dir.path().join(name).join("thesis.tex")).unwrap(),
+            "mine",
+            "{name}"
+        );
+    }
+    if Path::new("/proc/1").exists() {
+        assert!(
+            live.join("thesis.tex").is_file(),
+            "a live run's folder stays"
+        );
+    }
+    assert!(!stale.exists(), "the dead run's staging folder is removed");
+    // The second run (the exchange path) leaves the user's backup-named folder alone too.
+    let o = reproduce_quick(&out, &[]);
+    assert!(o.status.success(), "{o:?}");
+    assert!(dir.path().join(".fresh.previous/thesis.tex").is_file());
+}
+
+#[test]
+fn a_run_killed_between_the_two_renames_is_repaired_and_said() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("repro");
+    assert!(reproduce_quick(&out, &[]).status.success());
+    // The state a kill between the two renames leaves: `out` missing, the old output in the
+    // backup (the fault-injection unit tests in src/reproduce.rs make it by a kill).
+    let backup = dir.path().join(".repro.previous");
+    std::fs::rename(&out, &backup).unwrap();
+    let o = reproduce_quick(&out, &["--seed", "3"]);
+    assert!(o.status.success(), "{o:?}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("restored the previous output") && err.contains(".repro.previous"),
+        "{err}"
+    );
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("--seed 3"), "the new output replaced it");
+    no_staging_left(dir.path());
+}
+
+#[test]
+fn enum_flag_values_are_case_insensitive() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = reproduce_quick(&dir.path().join("r"), &["--lanes", "SCALAR"]);
+    assert!(o.status.success(), "{o:?}");
+}
+
+#[test]
+fn hho_benchmarks_out_onto_a_file_is_refused_before_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("notes.md");
+    std::fs::write(&file, "keep me").unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args([
+            "hho-benchmarks",
+            "--seeds",
+            "1",
+            "--iterations",
+            "1",
+            "--dim",
+            "2",
+        ])
+        .arg("--out")
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{o:?}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("notes.md") && err.contains("not a folder"),
+        "{err}"
+    );
+    assert!(o.stdout.is_empty(), "refused before the run");
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep me");
+}
