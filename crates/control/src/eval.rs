@@ -28,11 +28,12 @@ pub const TABLE_BYTES_PER_STEP: u64 = 8 * 8;
 pub const TRACE_BYTES_PER_STEP: u64 = std::mem::size_of::<TracePoint>() as u64 + 160;
 
 /// The bytes of the per-step tables of `steps` steps with `traces` recorded trajectories, checked
-/// against [`MEMORY_BUDGET_BYTES`] (no overflow: computed in `u128`).
+/// against [`MEMORY_BUDGET_BYTES`] (no overflow: computed in `u128`, saturating).
 pub fn check_memory_budget(steps: usize, traces: usize) -> Result<u128, ControlError> {
-    let per_step =
-        u128::from(TABLE_BYTES_PER_STEP) + traces as u128 * u128::from(TRACE_BYTES_PER_STEP);
-    let bytes = (steps as u128 + 1) * per_step;
+    let per_step = (traces as u128)
+        .saturating_mul(u128::from(TRACE_BYTES_PER_STEP))
+        .saturating_add(u128::from(TABLE_BYTES_PER_STEP));
+    let bytes = (steps as u128 + 1).saturating_mul(per_step);
     if bytes > u128::from(MEMORY_BUDGET_BYTES) {
         return Err(ControlError::TimeGridTooLarge {
             steps,
@@ -311,5 +312,22 @@ mod tests {
     #[test]
     fn evaluator_is_sync_and_send() {
         assert_sync::<Evaluator>();
+    }
+
+    #[test]
+    fn the_memory_budget_counts_tables_and_traces_without_overflow() {
+        // 10 s at 1 ms: 10,001 nodes of 64 bytes, plus 208 per recorded run.
+        assert_eq!(check_memory_budget(10_000, 0), Ok(10_001 * 64));
+        assert_eq!(check_memory_budget(10_000, 2), Ok(10_001 * (64 + 2 * 208)));
+        let most = (MEMORY_BUDGET_BYTES / TABLE_BYTES_PER_STEP) as usize - 1;
+        assert!(check_memory_budget(most, 0).is_ok());
+        for (steps, traces) in [(most + 1, 0), (most, 1), (usize::MAX, usize::MAX)] {
+            let e = check_memory_budget(steps, traces).unwrap_err();
+            assert!(
+                matches!(e, ControlError::TimeGridTooLarge { steps: s, .. } if s == steps),
+                "{e:?}"
+            );
+            assert!(e.to_string().contains(&format!("has {steps} steps")), "{e}");
+        }
     }
 }

@@ -286,3 +286,25 @@ fn rate_free_states_give_the_same_numbers_as_rate_zero_decay() {
         }
     }
 }
+
+#[test]
+fn a_delay_bound_the_delay_line_cannot_hold_is_refused_by_the_check() {
+    // 1e5 s aborted on the allocation, 1e15 s overflowed the capacity, 1e17 s wrapped it.
+    for tau_max in [1e5, 1e15, 1e17, 1e300] {
+        let e = SimSpec::new(1e-3, 1.0, 0.1, tau_max).check().unwrap_err();
+        assert!(
+            matches!(e, DynamicsError::DelayLineTooLarge { .. }),
+            "{tau_max}: {e:?}"
+        );
+        assert!(e.to_string().contains("tau_max"), "{e}");
+    }
+    let mut s = SimSpec::new(1e-3, 1.0, 0.1, 0.2);
+    s.capacity = Some(usize::MAX);
+    assert!(matches!(
+        s.check().unwrap_err(),
+        DynamicsError::DelayLineTooLarge { .. }
+    ));
+    // The largest accepted bound at this step still checks.
+    let fits = (tautline_dynamics::MAX_DELAY_LINE_NODES - 3) as f64 * 1e-3;
+    assert!(SimSpec::new(1e-3, 1.0, 0.1, fits).check().is_ok());
+}
