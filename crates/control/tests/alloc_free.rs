@@ -10,10 +10,17 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 struct Counting;
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    /// Set on the thread under test only: the test harness's own threads allocate at any time.
+    static COUNTING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
 // SAFETY: forwards to the system allocator unchanged; only counts calls.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        if COUNTING.try_with(|c| c.get()).unwrap_or(false) {
+            ALLOCS.fetch_add(1, Ordering::SeqCst);
+        }
         // SAFETY: same contract as the caller's.
         unsafe { System.alloc(layout) }
     }
@@ -33,11 +40,13 @@ fn fitness_and_metrics_allocate_nothing() {
     let mut ws = ev.workspace();
     let specs = [rtdc(RTDC_OK), rc(RC_OK), rc([1.0, 0.3, 1.0, 2.0, 0.0])];
     let before = ALLOCS.load(Ordering::SeqCst);
+    COUNTING.with(|c| c.set(true));
     let mut acc = 0.0;
     for spec in &specs {
         acc += ev.fitness_of(&mut ws, spec);
         acc += ev.metrics(&mut ws, spec).fitness;
     }
+    COUNTING.with(|c| c.set(false));
     let after = ALLOCS.load(Ordering::SeqCst);
     assert!(acc.is_finite());
     assert_eq!(after - before, 0, "allocations during evaluation");

@@ -172,8 +172,10 @@ fn sampled_model_converges_to_continuous() {
 /// (x0 = 0, so u jumps nowhere: see `stiff_filters_are_stable_and_accurate` for the jump).
 #[test]
 fn large_k_and_small_tau_limits() {
-    let tau = 1e-4; // below the step: the driver reads u(t - tau) inside the current step
+    // One step of 0.1 ms (a scenario's delay is at least one step).
+    let tau = 1e-4;
     let s = table2_with(|p| {
+        p.time.step_s = tau;
         p.plant.delay_s = tau;
         p.controller_knowledge.tau_max_s = 1e-3;
         p.cable.limit = tautline_model::scenario::TensionLimit::Unlimited;
