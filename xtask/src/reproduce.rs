@@ -406,10 +406,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     let swap = move_into_place(&staging, &out, &backup, true).with_context(|| {
-        format!(
-            "moving the results into {}; the next run with this --out repairs an interrupted move",
-            out.display()
-        )
+        if marker_pid(&staging) == Some(std::process::id()) {
+            format!(
+                "moving the results into {}: the results of this run are kept in {} (until the next run with this --out)",
+                out.display(),
+                staging.display()
+            )
+        } else {
+            format!(
+                "moving the results into {}; the next run with this --out repairs an interrupted move",
+                out.display()
+            )
+        }
     })?;
     if swap == Swap::TwoRenames {
         eprintln!(
