@@ -354,6 +354,42 @@ fn out_files_replace_links_without_following_them_and_leave_no_staging() {
 }
 
 #[test]
+fn a_killed_run_s_staging_folder_is_removed_by_the_next_run_and_nothing_else() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    // Left by a run that was killed (its pid is gone), by one still running (pid 1), and a
+    // user's folder of such a name without the marker.
+    let dead = out.join(".tautline-partial-4294967295-0");
+    let live = out.join(".tautline-partial-1-0");
+    let user = out.join(".tautline-partial-mine");
+    for (d, marker) in [
+        (&dead, Some("pid 4294967295\n")),
+        (&live, Some("pid 1\n")),
+        (&user, None),
+    ] {
+        std::fs::create_dir(d).unwrap();
+        std::fs::write(d.join("figure2.svg"), "partial").unwrap();
+        if let Some(m) = marker {
+            std::fs::write(d.join(".tautline-staging"), m).unwrap();
+        }
+    }
+    let o = with_out("statics").arg(&out).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!dead.exists(), "the killed run's staging folder is removed");
+    assert!(
+        user.join("figure2.svg").is_file(),
+        "the user's folder stays"
+    );
+    if Path::new("/proc/1").exists() {
+        assert!(
+            live.join("figure2.svg").is_file(),
+            "a live run's folder stays"
+        );
+    }
+}
+
+#[test]
 fn an_unwritable_out_folder_fails_with_exit_1_and_keeps_the_old_files() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");

@@ -7,7 +7,8 @@
 //!   finished file is then renamed onto `DIR/<name>`. A rename replaces the directory entry: a
 //!   link already at `DIR/<name>` is replaced by the file, its target is never written. A failure
 //!   (a full disk, a permission) leaves the earlier files as they were and removes the staging
-//!   folder.
+//!   folder; a staging folder left by a killed run (its marker names a process that is gone) is
+//!   removed by the next run into the same `--out`.
 //! - stdout closed (not merely a closed pipe, which the writes report) is a failure (exit 1),
 //!   found before anything runs: the writes would succeed into `/dev/null` and the output be
 //!   lost ([`check_stdout_open`]).
@@ -38,6 +39,42 @@ pub fn check_out_dir(dir: &Path) -> Result<(), CmdError> {
     )))
 }
 
+/// The name of a staging folder starts with this (then `<pid>-<n>`).
+const PREFIX: &str = ".tautline-partial-";
+
+/// The file in a staging folder that records the pid of the process that made it.
+const MARKER: &str = ".tautline-staging";
+
+/// Removes the staging folders in `dir` left by runs that were killed: folders (not links) named
+/// [`PREFIX`]... whose [`MARKER`] names a process that is gone (Linux: no `/proc/<pid>`; without
+/// `/proc` nothing is removed). Anything else of that name is left alone.
+fn sweep(dir: &Path) {
+    let proc_fs = Path::new("/proc");
+    if !proc_fs.is_dir() {
+        return;
+    }
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let path = e.path();
+        let ours = e.file_name().to_string_lossy().starts_with(PREFIX)
+            && e.file_type().is_ok_and(|t| t.is_dir());
+        if !ours {
+            continue;
+        }
+        let pid = std::fs::read_to_string(path.join(MARKER))
+            .ok()
+            .and_then(|t| t.trim().strip_prefix("pid ")?.parse::<u32>().ok());
+        if let Some(pid) = pid
+            && pid != std::process::id()
+            && !proc_fs.join(pid.to_string()).exists()
+        {
+            let _ = std::fs::remove_dir_all(&path);
+        }
+    }
+}
+
 /// A staging folder inside `--out`; its files are renamed into `--out` by [`Staging::commit`].
 /// Dropped without a commit, it removes itself (it is ours: created exclusively by this process).
 #[derive(Debug)]
@@ -48,22 +85,28 @@ pub struct Staging {
 }
 
 impl Staging {
-    /// Creates `dir` (if needed) and a fresh staging folder in it.
+    /// Creates `dir` (if needed) and a fresh staging folder in it, marked with this process's
+    /// pid; first removes the staging folders of earlier runs that were killed ([`sweep`]).
     pub fn new(dir: &Path) -> Result<Self, CmdError> {
         check_out_dir(dir)?;
         std::fs::create_dir_all(dir)
             .with_context(|| format!("creating {}", dir.display()))
             .map_err(CmdError::Failed)?;
+        sweep(dir);
         let pid = std::process::id();
         for n in 0..100u32 {
-            let path = dir.join(format!(".tautline-partial-{pid}-{n}"));
+            let path = dir.join(format!("{PREFIX}{pid}-{n}"));
             match std::fs::create_dir(&path) {
                 Ok(()) => {
-                    return Ok(Self {
+                    let staging = Self {
                         dir: dir.to_path_buf(),
                         path,
                         done: false,
-                    });
+                    };
+                    std::fs::write(staging.path.join(MARKER), format!("pid {pid}\n"))
+                        .with_context(|| format!("writing {}", staging.path.display()))
+                        .map_err(CmdError::Failed)?;
+                    return Ok(staging);
                 }
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
                 Err(e) => {
