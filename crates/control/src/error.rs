@@ -81,10 +81,10 @@ pub enum ControlError {
     TimeGridTooLarge {
         /// Steps of the grid.
         steps: usize,
-        /// Bytes the tables would need.
-        bytes: u128,
+        /// Bytes the tables would need (saturating at `u64::MAX`).
+        bytes: u64,
         /// The budget, bytes ([`crate::eval::MEMORY_BUDGET_BYTES`]).
-        budget: u128,
+        budget: u64,
     },
     /// A lane width name that is not one of `auto`, `scalar`, `avx2`, `avx512`.
     #[error("unknown lane width {name:?} (expected one of: auto, scalar, avx2, avx512)")]

@@ -28,17 +28,18 @@ pub const TABLE_BYTES_PER_STEP: u64 = 8 * 8;
 pub const TRACE_BYTES_PER_STEP: u64 = std::mem::size_of::<TracePoint>() as u64 + 160;
 
 /// The bytes of the per-step tables of `steps` steps with `traces` recorded trajectories, checked
-/// against [`MEMORY_BUDGET_BYTES`] (no overflow: computed in `u128`, saturating).
-pub fn check_memory_budget(steps: usize, traces: usize) -> Result<u128, ControlError> {
+/// against [`MEMORY_BUDGET_BYTES`] (no overflow: computed in `u128`, saturating at `u64::MAX`).
+pub fn check_memory_budget(steps: usize, traces: usize) -> Result<u64, ControlError> {
     let per_step = (traces as u128)
         .saturating_mul(u128::from(TRACE_BYTES_PER_STEP))
         .saturating_add(u128::from(TABLE_BYTES_PER_STEP));
     let bytes = (steps as u128 + 1).saturating_mul(per_step);
-    if bytes > u128::from(MEMORY_BUDGET_BYTES) {
+    let bytes = u64::try_from(bytes).unwrap_or(u64::MAX);
+    if bytes > MEMORY_BUDGET_BYTES {
         return Err(ControlError::TimeGridTooLarge {
             steps,
             bytes,
-            budget: u128::from(MEMORY_BUDGET_BYTES),
+            budget: MEMORY_BUDGET_BYTES,
         });
     }
     Ok(bytes)
