@@ -2,6 +2,7 @@
 //! setting by default), written as a markdown table and a JSON report.
 
 use anyhow::{Context, bail};
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use tautline_hho::benchmarks::{SuiteConfig, render_markdown, run_suite};
 
@@ -68,7 +69,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &out.join("hho-benchmarks.json"),
         &serde_json::to_string_pretty(&report)?,
     )?;
-    println!("{md}");
+    // A closed stdout is an error, not a panic.
+    writeln!(std::io::stdout().lock(), "{md}").context("writing to stdout")?;
     eprintln!(
         "hho-benchmarks: {:.1} s; written to {}",
         t0.elapsed().as_secs_f64(),

@@ -2,7 +2,7 @@
 //! place (an interrupted run leaves no half-written report), with a progress bar on a terminal and
 //! optional comparison against (or blessing of) the golden summary in `fixtures/golden/`.
 
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write as _};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
@@ -329,8 +329,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .unwrap_or("reproduce")
         .to_owned();
     let backup = parent.join(format!(".{name}.previous"));
-    // An interrupted move of an earlier run is repaired first, and said.
-    if let Some(what) = recover(&out, &backup)? {
+    // An interrupted move of an earlier run is repaired first, and said (for a path with a final
+    // name: the others are refused next).
+    if out.file_name().is_some()
+        && let Some(what) = recover(&out, &backup)?
+    {
         eprintln!("reproduce: {what}");
     }
     // Before any work: the output replaces `out` at the end, so `out` must be new, empty or an
@@ -425,18 +428,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             out.display()
         );
     }
-    println!(
+    let mut stdout = std::io::stdout().lock();
+    writeln!(
+        stdout,
         "reproduce: wrote {} (report.md, summary.json, figures/, data/, inputs/) in {:.1} s on {} thread{}",
         out.display(),
         summary.timing.total_wall_s,
         threads,
         if threads == 1 { "" } else { "s" }
-    );
+    )
+    .context("writing to stdout")?;
     for r in &summary.timing.runs {
-        println!(
+        writeln!(
+            stdout,
             "  {:32} {:8.2} s {:10} evaluations {:10.0} evaluations/s",
             r.label, r.wall_s, r.evaluations, r.evals_per_s
-        );
+        )
+        .context("writing to stdout")?;
     }
     if let Some(c) = check {
         let mismatches = c?;
@@ -445,7 +453,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let shown = golden_path
                 .canonicalize()
                 .unwrap_or_else(|_| golden_path.clone());
-            println!("reproduce --check: matches {}", shown.display());
+            writeln!(stdout, "reproduce --check: matches {}", shown.display())
+                .context("writing to stdout")?;
         } else {
             for m in &mismatches {
                 eprintln!("mismatch: {m}");

@@ -261,3 +261,31 @@ fn hho_benchmarks_out_onto_a_file_is_refused_before_the_run() {
     assert!(o.stdout.is_empty(), "refused before the run");
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep me");
 }
+
+#[test]
+fn a_pipe_whose_reader_is_gone_is_an_error_not_a_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let o = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args([
+            "hho-benchmarks",
+            "--seeds",
+            "1",
+            "--iterations",
+            "1",
+            "--dim",
+            "2",
+        ])
+        .arg("--out")
+        .arg(dir.path().join("bench"))
+        .stdout(std::process::Stdio::from(writer))
+        .stderr(std::process::Stdio::piped())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("writing to stdout"), "{err}");
+    // The files were written (atomically) before the table was printed.
+    assert!(dir.path().join("bench/hho-benchmarks.json").is_file());
+}
