@@ -13,6 +13,38 @@ use crate::metrics::{FitnessConstants, FitnessOnly, Metrics, MetricsObserver, Me
 use crate::params::{ControllerKind, ControllerSpec};
 use crate::plant::{InputLimit, TuavPlant};
 
+/// The memory budget (bytes) of the per-step tables of one evaluator: the tabulated signals
+/// ([`TABLE_BYTES_PER_STEP`]) and, where a trajectory is recorded, its nodes and their CSV text
+/// ([`TRACE_BYTES_PER_STEP`] per run). 1 GiB: about 16 million steps of tables (4.6 hours at the
+/// paper's 1 ms step), or 4.5 million steps with one recorded trajectory.
+pub const MEMORY_BUDGET_BYTES: u64 = 1 << 30;
+
+/// Bytes per step of the signal tables of [`TuavPlant`]: `g` and `d` at two stage points per step
+/// (two `f64` tables) and the interleaved `[g, d]` table (8 `f64` in all).
+pub const TABLE_BYTES_PER_STEP: u64 = 8 * 8;
+
+/// Bytes per step of one recorded trajectory: its [`TracePoint`] (48 bytes) and, for
+/// `trajectory.csv`, about 160 bytes of text.
+pub const TRACE_BYTES_PER_STEP: u64 = std::mem::size_of::<TracePoint>() as u64 + 160;
+
+/// The bytes of the per-step tables of `steps` steps with `traces` recorded trajectories, checked
+/// against [`MEMORY_BUDGET_BYTES`] (no overflow: computed in `u128`, saturating at `u64::MAX`).
+pub fn check_memory_budget(steps: usize, traces: usize) -> Result<u64, ControlError> {
+    let per_step = (traces as u128)
+        .saturating_mul(u128::from(TRACE_BYTES_PER_STEP))
+        .saturating_add(u128::from(TABLE_BYTES_PER_STEP));
+    let bytes = (steps as u128 + 1).saturating_mul(per_step);
+    let bytes = u64::try_from(bytes).unwrap_or(u64::MAX);
+    if bytes > MEMORY_BUDGET_BYTES {
+        return Err(ControlError::TimeGridTooLarge {
+            steps,
+            bytes,
+            budget: MEMORY_BUDGET_BYTES,
+        });
+    }
+    Ok(bytes)
+}
+
 /// Options of an [`Evaluator`] beyond the scenario.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct EvalOptions {
@@ -118,6 +150,23 @@ impl Evaluator {
             scenario.plant.delay_s,
             scenario.controller_knowledge.tau_max_s,
         );
+        // An initial state the driver would call diverged before its first node is bad input, not
+        // an outcome with no trajectory and no error.
+        let bound = spec.divergence_bound;
+        for (name, value, unit) in [
+            ("position x0", x0, "m"),
+            ("velocity v0", scenario.initial.v0_m_s, "m/s"),
+        ] {
+            if value.abs() > bound {
+                return Err(ControlError::InitialStateBeyondBound {
+                    name,
+                    value,
+                    unit,
+                    bound,
+                });
+            }
+        }
+        check_memory_budget(scenario.n_steps(), 0)?;
         spec.sampling_period_s = options.sampling_period_s;
         let proto = spec.check()?;
         let f = &scenario.fitness;
@@ -236,7 +285,8 @@ impl Evaluator {
         obs.finish(outcome)
     }
 
-    /// The recorded trajectory and metrics of one run (allocates the trace).
+    /// The recorded trajectory and metrics of one run (allocates the trace: check its size first
+    /// with [`check_memory_budget`]).
     pub fn trajectory(&self, ws: &mut Simulation, spec: &ControllerSpec) -> Trajectory {
         let mut obs = Both(
             MetricsObserver::new(self.metrics),
@@ -263,5 +313,22 @@ mod tests {
     #[test]
     fn evaluator_is_sync_and_send() {
         assert_sync::<Evaluator>();
+    }
+
+    #[test]
+    fn the_memory_budget_counts_tables_and_traces_without_overflow() {
+        // 10 s at 1 ms: 10,001 nodes of 64 bytes, plus 208 per recorded run.
+        assert_eq!(check_memory_budget(10_000, 0), Ok(10_001 * 64));
+        assert_eq!(check_memory_budget(10_000, 2), Ok(10_001 * (64 + 2 * 208)));
+        let most = (MEMORY_BUDGET_BYTES / TABLE_BYTES_PER_STEP) as usize - 1;
+        assert!(check_memory_budget(most, 0).is_ok());
+        for (steps, traces) in [(most + 1, 0), (most, 1), (usize::MAX, usize::MAX)] {
+            let e = check_memory_budget(steps, traces).unwrap_err();
+            assert!(
+                matches!(e, ControlError::TimeGridTooLarge { steps: s, .. } if s == steps),
+                "{e:?}"
+            );
+            assert!(e.to_string().contains(&format!("has {steps} steps")), "{e}");
+        }
     }
 }

@@ -174,6 +174,7 @@ fn sampled_model_converges_to_continuous() {
 fn large_k_and_small_tau_limits() {
     let tau = 1e-3; // one step, the shortest delay the driver accepts
     let s = table2_with(|p| {
+        p.time.step_s = tau;
         p.plant.delay_s = tau;
         p.controller_knowledge.tau_max_s = 1e-3;
         p.cable.limit = tautline_model::scenario::TensionLimit::Unlimited;
