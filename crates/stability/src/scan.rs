@@ -67,8 +67,15 @@ pub fn frozen_g_scan(
         })
         .unwrap_or(0);
     let stable_range = stable(near).then(|| {
-        let lo = (0..=near).rev().take_while(|&i| stable(i)).last().unwrap_or(near);
-        let hi = (near..points).take_while(|&i| stable(i)).last().unwrap_or(near);
+        let lo = (0..=near)
+            .rev()
+            .take_while(|&i| stable(i))
+            .last()
+            .unwrap_or(near);
+        let hi = (near..points)
+            .take_while(|&i| stable(i))
+            .last()
+            .unwrap_or(near);
         [abscissa[lo][0], abscissa[hi][0]]
     });
     Ok(FrozenGScan {
@@ -108,7 +115,11 @@ mod tests {
         assert!((scan.abscissa[24][0] - 5.0).abs() < 1e-15);
         // Each point agrees with a direct computation.
         for p in &scan.abscissa {
-            let direct = spectral_abscissa(&LinearLoop::new(lp.controller, lp.delays, p[0]).unwrap(), &opts).unwrap();
+            let direct = spectral_abscissa(
+                &LinearLoop::new(lp.controller, lp.delays, p[0]).unwrap(),
+                &opts,
+            )
+            .unwrap();
             assert_eq!(p[1], direct);
         }
         let at1 = spectral_abscissa(&lp, &opts).unwrap();

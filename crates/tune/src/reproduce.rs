@@ -16,13 +16,15 @@ use tautline_model::fixtures;
 use tautline_model::paper::PaperValues;
 use tautline_model::scenario::{Scenario, ScenarioParams};
 use tautline_model::statics::{self, StaticModel};
-use tautline_stability::{C64, Controller, GainBox, RootOptions, analyse, frozen_g_scan, guub, plot_roots};
+use tautline_stability::{
+    C64, Controller, GainBox, RootOptions, analyse, frozen_g_scan, guub, plot_roots,
+};
 
 use crate::objective::{StabilityConstraint, TuningObjective, guub_settings, linear_loop};
 use crate::run::{Optimizer, TuningConfig, TuningResult, tune};
 pub use crate::summary::{
-    CompareEntry, PAPER, PenaltyRun, ReproduceConfig, RunKey, RunTiming, SeedStudy, Spread, Summary,
-    Timing, TunedEntry,
+    CompareEntry, PAPER, PenaltyRun, ReproduceConfig, RunKey, RunTiming, SeedStudy, Spread,
+    Summary, Timing, TunedEntry,
 };
 use crate::{TuneError, figures};
 
@@ -106,7 +108,13 @@ impl<'a> ScenarioRun<'a> {
     }
 
     /// The HHO tuning of `kind` at `seed` with penalty weight `weight`.
-    fn config(&self, kind: ControllerKind, seed: u64, weight: f64, cfg: &ReproduceConfig) -> TuningConfig {
+    fn config(
+        &self,
+        kind: ControllerKind,
+        seed: u64,
+        weight: f64,
+        cfg: &ReproduceConfig,
+    ) -> TuningConfig {
         TuningConfig {
             controller: kind,
             optimizer: Optimizer::Hho,
@@ -322,7 +330,13 @@ pub fn reproduce(
         let _ = std::fs::remove_dir_all(&tmp);
 
         if name == TABLE2_SCENARIO {
-            seed_study = Some(seed_study_of(&run, cfg, &runs_for_fig, &mut timings, on_event)?);
+            seed_study = Some(seed_study_of(
+                &run,
+                cfg,
+                &runs_for_fig,
+                &mut timings,
+                on_event,
+            )?);
             for &weight in &cfg.penalty_weights {
                 let kind = ControllerKind::Rtdc;
                 let key = RunKey::new(name, kind);

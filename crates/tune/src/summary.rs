@@ -226,7 +226,6 @@ pub struct Summary {
     pub timing: Timing,
 }
 
-
 /// The median and range of a set of values.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Spread {

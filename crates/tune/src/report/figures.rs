@@ -9,21 +9,25 @@ pub(crate) fn caption(stem: &str) -> String {
         None => (stem, ""),
     };
     match base {
-        "figure2" => "Figure 2: the wind drag a tethered UAV holds at full lift against its pitch, \
+        "figure2" => {
+            "Figure 2: the wind drag a tethered UAV holds at full lift against its pitch, \
             one curve per cable angle, eq. (2). Only the solid parts are physical: left of alpha_c \
             (shaded, curves dashed) the equilibrium needs T < 0, a cable that pushes. The grid \
             maximum next to the paper's 263 N sits at the theta = 0.1 rad edge of the grid and \
             needs a tension above the 150 N limit."
-            .to_owned(),
+                .to_owned()
+        }
         "figure3" => "Figure 3: the free UAV's drag G cot(alpha), eq. (1), falls from its maximum \
             (the paper's 37.6 N) at the critical pitch alpha_c to 0 at pi/2; below alpha_c the UAV \
             cannot hover."
             .to_owned(),
-        "figure4" => "Figure 4: the best tethered drag D*(theta) against the cable angle. It falls \
+        "figure4" => {
+            "Figure 4: the best tethered drag D*(theta) against the cable angle. It falls \
             steeply from small angles to the free UAV's 37.6 N near theta = 1.18-1.22 rad (the \
             paper's critical angle where it meets the rounded value, 1.2203 rad exactly); the \
             working (150 N) and break (200 N) tension limits cut its small-angle peak."
-            .to_owned(),
+                .to_owned()
+        }
         "figure5" | "figure6" => {
             let ctrl = if base == "figure5" { "RTDC" } else { "RC" };
             format!(
@@ -32,7 +36,11 @@ pub(crate) fn caption(stem: &str) -> String {
                  each gain of the best hawk on its own axis. See where the fitness stops falling, \
                  how far the paper's points sit from our curve, and which gains end at an edge of \
                  their box (a term switched off).",
-                if base == "figure5" { "Figure 5" } else { "Figure 6" }
+                if base == "figure5" {
+                    "Figure 5"
+                } else {
+                    "Figure 6"
+                }
             )
         }
         "figure7" => format!(
@@ -55,7 +63,9 @@ pub(crate) fn caption(stem: &str) -> String {
         "roots" => format!(
             "Rightmost characteristic roots of the tuned loop `{}`, linearised at g = 1. A root \
              right of Re s = 0 means the loop is linearly unstable.",
-            scenario.rsplit_once('-').map_or(scenario.to_owned(), |(sc, c)| format!("{sc}.{c}"))
+            scenario
+                .rsplit_once('-')
+                .map_or(scenario.to_owned(), |(sc, c)| format!("{sc}.{c}"))
         ),
         _ => format!("Figure `{stem}`."),
     }

@@ -84,7 +84,11 @@ fn table2_ranking(c: &Ctx<'_>) -> Option<String> {
     let rc = c.entry(TABLE2_SCENARIO, ControllerKind::Rc)?;
     let study = &c.s.table2_seeds;
     let rtdc_wins = r.best_cost < rc.best_cost;
-    let (w, l) = if rtdc_wins { ("RTDC", "RC") } else { ("RC", "RTDC") };
+    let (w, l) = if rtdc_wins {
+        ("RTDC", "RC")
+    } else {
+        ("RC", "RTDC")
+    };
     let stability = match (r.stable, rc.stable) {
         (false, false) => format!(
             "only with linearly unstable loops (spectral abscissae RTDC {}, RC {}): the 10 s \
@@ -221,11 +225,22 @@ fn switched_off(c: &Ctx<'_>) -> Vec<String> {
         let boxes: Vec<(&str, [f64; 2])> = match key.controller {
             ControllerKind::Rtdc => {
                 let b = &sc.search.rtdc;
-                vec![("alpha", b.alpha), ("beta", b.beta), ("gamma", b.gamma), ("k", b.k)]
+                vec![
+                    ("alpha", b.alpha),
+                    ("beta", b.beta),
+                    ("gamma", b.gamma),
+                    ("k", b.k),
+                ]
             }
             ControllerKind::Rc => {
                 let b = &sc.search.rc;
-                vec![("kp", b.kp), ("ki", b.ki), ("kd", b.kd), ("k1", b.k1), ("k2", b.k2)]
+                vec![
+                    ("kp", b.kp),
+                    ("ki", b.ki),
+                    ("kd", b.kd),
+                    ("k1", b.k1),
+                    ("k2", b.k2),
+                ]
             }
         };
         let off: Vec<String> = boxes
@@ -292,11 +307,9 @@ fn frozen_g(c: &Ctx<'_>) -> Vec<String> {
             continue;
         };
         let where_ = match e.frozen_g.stable_range {
-            Some([lo, hi]) if hi < last[0] && lo > first[0] => format!(
-                "outside [{}, {}]",
-                significant(lo, 3),
-                significant(hi, 3)
-            ),
+            Some([lo, hi]) if hi < last[0] && lo > first[0] => {
+                format!("outside [{}, {}]", significant(lo, 3), significant(hi, 3))
+            }
             Some([_, hi]) if hi < last[0] => format!("above about {}", significant(hi, 3)),
             Some([lo, _]) => format!("below about {}", significant(lo, 3)),
             None => "near the nominal g".to_owned(),

@@ -86,7 +86,10 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
          commanded tension spends at or below the cable's minimum (slack) and at or above its \
          working maximum.\n"
     )?;
-    writeln!(o, "Each winner again (gains in full, in `--params` order):\n")?;
+    writeln!(
+        o,
+        "Each winner again (gains in full, in `--params` order):\n"
+    )?;
     for (key, e) in in_run_order(s, &s.tuning) {
         let gains: Vec<String> = ordered_params(key.controller, &e.best_params)
             .iter()
@@ -284,8 +287,9 @@ fn claims(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
         opt(onset, 2, "s"),
         p.rc_residual_amplitude.value,
         match onset {
-            Some(t) if t >= 0.75 * p.rc_convergence_onset.value
-                && t <= 1.25 * p.rc_convergence_onset.value =>
+            Some(t)
+                if t >= 0.75 * p.rc_convergence_onset.value
+                    && t <= 1.25 * p.rc_convergence_onset.value =>
                 "reproduced (within 25 %)",
             Some(t) if t < 0.75 * p.rc_convergence_onset.value => {
                 "not reproduced: ours converges earlier"

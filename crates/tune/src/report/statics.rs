@@ -142,12 +142,19 @@ fn remark1(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
     let hover: Vec<String> = c
         .scenarios
         .iter()
-        .map(|sc| format!("{} N in `{}`", significant(sc.hover_tension_n(), 4), sc.name))
+        .map(|sc| {
+            format!(
+                "{} N in `{}`",
+                significant(sc.hover_tension_n(), 4),
+                sc.name
+            )
+        })
         .collect();
     let near = c.scenario_names().iter().all(|name| {
         ControllerKind::ALL.iter().all(|k| {
-            c.entry(name, *k)
-                .is_none_or(|e| (e.metrics.mean_tension_n / p.typical_tension.value - 1.0).abs() <= 0.2)
+            c.entry(name, *k).is_none_or(|e| {
+                (e.metrics.mean_tension_n / p.typical_tension.value - 1.0).abs() <= 0.2
+            })
         })
     });
     writeln!(

@@ -159,7 +159,8 @@ fn table(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
             if ours.is_none() {
                 notes.push("not run at this scale".to_owned());
             }
-            if paper.is_some() && s.calibration.scenario == key.scenario
+            if paper.is_some()
+                && s.calibration.scenario == key.scenario
                 && s.calibration.iterations.contains(&it)
             {
                 notes.push("*calibrated*".to_owned());
@@ -273,7 +274,11 @@ fn ratio(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
     let Some(sp) = &study.ratio_spread else {
         return Ok(());
     };
-    let rtdc_wins = study.ratio_rc_over_rtdc.iter().filter(|r| **r > 1.0).count();
+    let rtdc_wins = study
+        .ratio_rc_over_rtdc
+        .iter()
+        .filter(|r| **r > 1.0)
+        .count();
     let t2 = &c.p.table2;
     let paper_ratio = match (t2.rc.last(), t2.rtdc.last()) {
         (Some(rc), Some(rtdc)) => format!("{}", significant(rc / rtdc, 3)),
