@@ -140,6 +140,64 @@ fn quick_reproduction_writes_everything() {
     }
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains("Section 2") && report.contains("Table 2") && report.contains("GUUB"));
+    // The findings come first, then the inputs, then the paper's sections.
+    let heads: Vec<usize> = [
+        "## Findings",
+        "## Inputs and choices",
+        "## Section 2",
+        "## Section 4",
+        "## Theorem 1",
+    ]
+    .iter()
+    .map(|h| report.find(h).unwrap_or_else(|| panic!("no section {h}")))
+    .collect();
+    assert!(heads.windows(2).all(|w| w[0] < w[1]), "{heads:?}");
+    // Every figure written is embedded once, with a caption, and every embedded figure exists.
+    let embedded: Vec<&str> = report
+        .match_indices("](figures/")
+        .map(|(i, _)| {
+            let rest = &report[i + "](figures/".len()..];
+            &rest[..rest.find(')').unwrap()]
+        })
+        .collect();
+    for f in &embedded {
+        assert!(
+            out.join("figures").join(f).is_file(),
+            "{f} embedded but not written"
+        );
+        let after = &report[report.find(&format!("](figures/{f})")).unwrap()..];
+        let caption = after.lines().nth(2).unwrap_or("");
+        assert!(
+            caption.starts_with('*') && caption.len() > 40,
+            "{f}: no caption under it: {caption:?}"
+        );
+    }
+    let written: Vec<String> = std::fs::read_dir(out.join("figures"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    for f in &written {
+        assert_eq!(
+            embedded.iter().filter(|e| **e == f.as_str()).count(),
+            1,
+            "{f} written, embedded {} times",
+            embedded.iter().filter(|e| **e == f.as_str()).count()
+        );
+    }
+    // The 8-seed Table 2 and the penalty study are in the summary and the report.
+    assert_eq!(s["table2_seeds"]["seeds"].as_array().unwrap().len(), 8);
+    assert_eq!(
+        s["table2_seeds"]["ratio_rc_over_rtdc"]
+            .as_array()
+            .unwrap()
+            .len(),
+        8
+    );
+    assert_eq!(s["penalty"]["table2.rtdc"].as_array().unwrap().len(), 2);
+    assert!(report.contains("ours over 8 seeds: median (min-max)"));
+    assert!(report.contains("*calibrated*"));
+    // The paper's RC values at iterations 1 and 50 cannot occur under the scenario's constants.
+    assert!(report.contains("**Paper values that cannot occur under our constants.**"));
     // Every table lists the paper's scenario first, RTDC before RC (the order of the runs), not
     // the keys' alphabetical order.
     let first_rows: Vec<usize> = ["table2.rtdc", "table2.rc", "cable-20m.rtdc", "cable-20m.rc"]

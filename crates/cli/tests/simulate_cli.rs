@@ -257,7 +257,7 @@ fn bad_input_exits_2_naming_the_value_and_writes_nothing() {
             "--params",
             "1,2,3,4,5",
         ],
-        "plant.delay_s = 0.0004 must be >= time.step_s = 0.001",
+        "plant.delay_s = 0.0004 must be at least one step, time.step_s = 0.001 s",
     );
 }
 

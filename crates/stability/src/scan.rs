@@ -128,7 +128,7 @@ mod tests {
         assert!(at5 > 0.0, "unstable at g = 5: {at5}");
         assert!(!scan.stable_everywhere);
         let [lo, hi] = scan.stable_range.unwrap();
-        assert!(lo <= 1.0 && 1.0 <= hi && hi < 5.0, "{lo} {hi}");
+        assert!(lo <= 1.0 && (1.0..5.0).contains(&hi), "{lo} {hi}");
     }
 
     #[test]

@@ -281,7 +281,7 @@ fn ratio(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
         .count();
     let t2 = &c.p.table2;
     let paper_ratio = match (t2.rc.last(), t2.rtdc.last()) {
-        (Some(rc), Some(rtdc)) => format!("{}", significant(rc / rtdc, 3)),
+        (Some(rc), Some(rtdc)) => significant(rc / rtdc, 3),
         _ => "-".to_owned(),
     };
     writeln!(
