@@ -219,13 +219,13 @@ fn equivalent_pid(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
          gives `u = r (e' + alpha e + beta int e)` with `r = K / (K + gamma + K gamma tau_max) <= 1` \
          (docs/math.md ch. 4): `Kd = r`, `Kp = r alpha`, `Ki = r beta`. With the plant `g0 / s^2` \
          the three roots of `s^3 + g0 (Kd s^2 + Kp s + Ki)` sum to `-g0 Kd`, so the slowest decays \
-         no faster than `-g0 Kd / 3`: a tuned RTDC loop is slow whatever its other gains. The \
+         no faster than `g0 Kd / 3` (its real part is at least `-g0 Kd / 3`): a tuned RTDC loop is slow whatever its other gains. The \
          exact Taylor coefficient of `s C(s)` at `s^2` (last column) adds the filter's and the \
          window's lag and is not bounded by 1.\n"
     )?;
     writeln!(
         o,
-        "| scenario.controller | Kd = r | Kp | Ki | slowest root no faster than | Taylor Kd |\n|---|---|---|---|---|---|"
+        "| scenario.controller | Kd = r | Kp | Ki | real part of the slowest mode, at least | Taylor Kd |\n|---|---|---|---|---|---|"
     )?;
     for r in rows {
         writeln!(o, "{r}")?;
