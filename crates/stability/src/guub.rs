@@ -684,7 +684,7 @@ fn local_search(
 
 /// Deterministic feasibility search of (14)-(17) over a gain box: a tensor grid (11 linear and
 /// 12 geometric points per axis) and, for each of the two objectives (the smallest margin, to
-/// maximise; the total violation, to minimise), a local search from each of the [`STARTS`] best
+/// maximise; the total violation, to minimise), a local search from each of the `STARTS` (12) best
 /// grid points that lie at least two grid cells apart: Nelder-Mead projected onto the box,
 /// restarted from its own best until a restart gains nothing, then a compass polish. The
 /// results are the best values *found*.
