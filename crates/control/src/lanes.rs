@@ -216,7 +216,10 @@ trait LaneLaw: Copy + Send + Sync {
     fn rate_weight(&self) -> f64;
 
     /// `(e, du)`: the controller right-hand side (`I' = e`, `u'` frozen at a bound).
-    #[allow(clippy::too_many_arguments)]
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "mirrors the scalar driver's stage helper operation for operation"
+    )]
     fn rhs<S: Group>(
         s: S,
         k: &[S::V; 8],
@@ -246,7 +249,10 @@ trait LaneLaw: Copy + Send + Sync {
     }
 
     /// The slow-manifold rate of the filter output (see [`crate::exact_rate_weight`]).
-    #[allow(clippy::too_many_arguments)]
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "mirrors the scalar driver's stage helper operation for operation"
+    )]
     fn slow_rate<S: Group>(
         s: S,
         k: &[S::V; 8],
@@ -562,7 +568,10 @@ impl LaneLaw for RcAlgebraic {
 }
 
 /// The commanded input of a law at a stage.
-#[allow(clippy::too_many_arguments)]
+#[allow(
+    clippy::too_many_arguments,
+    reason = "mirrors the scalar driver's stage helper operation for operation"
+)]
 #[inline(always)]
 fn output<S: Group, L: LaneLaw>(
     s: S,
@@ -679,7 +688,10 @@ fn accel<S: Group>(s: S, neg_c: S::V, v: S::V, g: S::V, ud: S::V, d: S::V) -> S:
 }
 
 /// The half-step stage state `y + (h/2) y'` (ETD form `e2 u + q N` for the filter state).
-#[allow(clippy::too_many_arguments)]
+#[allow(
+    clippy::too_many_arguments,
+    reason = "mirrors the scalar driver's stage helper operation for operation"
+)]
 #[inline(always)]
 fn half_step<S: Group>(
     s: S,
@@ -701,7 +713,10 @@ fn half_step<S: Group>(
 }
 
 /// A later stage's controller derivatives `(e, N, W')` at stage state `y` (`N = u' + a u`).
-#[allow(clippy::too_many_arguments)]
+#[allow(
+    clippy::too_many_arguments,
+    reason = "mirrors the scalar driver's stage helper operation for operation"
+)]
 #[inline(always)]
 fn later_stage<S: Group, L: LaneLaw>(
     s: S,

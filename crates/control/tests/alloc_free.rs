@@ -1,5 +1,8 @@
 //! A fitness evaluation allocates nothing (counted with a global allocator in this test binary).
-#![allow(unsafe_code)]
+#![allow(
+    unsafe_code,
+    reason = "a counting global allocator implements the unsafe GlobalAlloc trait"
+)]
 
 mod common;
 

@@ -3,7 +3,10 @@
 //! `W(t) = int_{t - tau_max}^t u(s) ds` carried as a state, `W' = u(t) - u(t - tau_max)`.
 
 // The stage arithmetic indexes several same-length arrays in lockstep; index loops read best.
-#![allow(clippy::needless_range_loop)]
+#![allow(
+    clippy::needless_range_loop,
+    reason = "the stage arithmetic indexes several same-length arrays in lockstep"
+)]
 
 use crate::DynamicsError;
 use crate::delay::{DelayLine, History, Interpolation};
@@ -632,7 +635,10 @@ impl Simulation {
         }
     }
 
-    #[allow(clippy::too_many_arguments)]
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "a hot-path stage helper takes its stage values by argument so they stay in registers"
+    )]
     #[inline(always)]
     fn eval<const NP: usize, const NC: usize, P: Plant<NP>, C: Controller<NP, NC>>(
         plant: &P,
@@ -659,7 +665,10 @@ impl Simulation {
 
     /// The first stage at `t0`: derivatives and the input derivative `du/dt` (stored in the delay
     /// line for the Hermite reads of the later stages).
-    #[allow(clippy::too_many_arguments)]
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "a hot-path stage helper takes its stage values by argument so they stay in registers"
+    )]
     #[inline(always)]
     fn first_stage<const NP: usize, const NC: usize, P: Plant<NP>, C: Controller<NP, NC>>(
         plant: &P,
@@ -678,7 +687,10 @@ impl Simulation {
 
     /// The remaining stages of scheme `S` over `[t0, t0 + dt]` given the first stage and the
     /// delayed reads `(u(t - tau), u(t - tau_max))` at the middle and the end of the step.
-    #[allow(clippy::too_many_arguments)]
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "a hot-path stage helper takes its stage values by argument so they stay in registers"
+    )]
     #[inline(always)]
     fn finish_step<const S: u8, const NP: usize, const NC: usize, P, C>(
         plant: &P,
@@ -802,7 +814,10 @@ impl Simulation {
         (yn, xn, wn)
     }
 
-    #[allow(clippy::too_many_arguments)]
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "a hot-path stage helper takes its stage values by argument so they stay in registers"
+    )]
     fn run_continuous<const S: u8, const FAST: bool, const NP: usize, const NC: usize, P, C, H, O>(
         &mut self,
         plant: &P,

@@ -62,7 +62,10 @@ pub trait Controller<const NP: usize, const NC: usize> {
     fn output(&self, t: f64, y: &[f64; NP], xc: &[f64; NC], w: f64) -> f64;
 
     /// `du/dt` by the chain rule, given the derivatives of everything `output` reads.
-    #[allow(clippy::too_many_arguments)]
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "the trait method receives every stage quantity a controller may use"
+    )]
     fn output_rate(
         &self,
         t: f64,

@@ -1,5 +1,9 @@
 //! Test systems with known solutions, shared by the integration tests.
-#![allow(dead_code, missing_docs)]
+#![allow(
+    dead_code,
+    missing_docs,
+    reason = "shared test helpers: each test binary uses a part"
+)]
 
 use tautline_dynamics::{Controller, Plant, SampledController, Stage};
 

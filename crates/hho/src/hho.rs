@@ -591,7 +591,10 @@ impl Hho {
     /// Draws the energy and the case of one hawk and writes its new position (or its `Y`) to
     /// `out`. `x_i` is the hawk, `rabbit` the best, `mean` the current `X_m`, `rand_row` gives
     /// the row of hawk `k` for the random-hawk rule.
-    #[allow(clippy::too_many_arguments)]
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "one hawk's move reads the whole iteration state; a struct would only rename it"
+    )]
     fn plan_hawk<'p>(
         rng: &mut ChaCha8Rng,
         stats: &mut HhoStats,
@@ -971,7 +974,10 @@ impl Hho {
 
 /// `Z = Y + S * LF(D)`, Eqs. (8), (13), drawing `S` (D uniforms), then `u` (D normals), then
 /// `v` (D normals), like the authors' `rand(1,dim).*Levy(dim)`. `s` and `lf` are scratch.
-#[allow(clippy::too_many_arguments)]
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the dive draws read the whole iteration state; a struct would only rename it"
+)]
 fn make_z(
     rng: &mut ChaCha8Rng,
     sigma: f64,

@@ -1,6 +1,9 @@
 //! Time to the rightmost roots of one parameter set (one collocation pass, the default N = 24, Newton refined),
 //! so a tuner can afford it as a constraint.
-#![allow(missing_docs)]
+#![allow(
+    missing_docs,
+    reason = "criterion's macros generate undocumented items"
+)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;

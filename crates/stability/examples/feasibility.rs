@@ -2,7 +2,7 @@
 //! analysis of one RTDC and one RC loop.
 //!
 //! `cargo run -p tautline-stability --example feasibility`
-#![allow(missing_docs)]
+#![allow(missing_docs, reason = "an example binary")]
 
 use tautline_stability::guub::{GainBox, GuubSettings, feasibility};
 use tautline_stability::{

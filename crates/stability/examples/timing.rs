@@ -1,7 +1,7 @@
 //! Times the collocation eigenvalue solve against the whole root computation for N = 16, 24, 32.
 //!
 //! `cargo run -p tautline-stability --release --example timing`
-#![allow(missing_docs)]
+#![allow(missing_docs, reason = "an example binary")]
 use tautline_stability::*;
 fn main() {
     let lp = LinearLoop::new(

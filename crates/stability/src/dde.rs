@@ -664,7 +664,10 @@ struct Lu {
 }
 
 impl Lu {
-    #[allow(clippy::needless_range_loop)] // dense elimination reads clearer with indices
+    #[allow(
+        clippy::needless_range_loop,
+        reason = "dense elimination reads clearer with indices"
+    )]
     fn factor(mut a: Vec<Vec<C64>>) -> Option<Self> {
         let n = a.len();
         let mut perm: Vec<usize> = (0..n).collect();
@@ -710,7 +713,10 @@ impl Lu {
 
 /// Determinant of a small complex matrix by Gaussian elimination with partial pivoting.
 #[must_use]
-#[allow(clippy::needless_range_loop)] // dense elimination reads clearer with indices
+#[allow(
+    clippy::needless_range_loop,
+    reason = "dense elimination reads clearer with indices"
+)]
 pub fn det(mut a: Vec<Vec<C64>>) -> C64 {
     let n = a.len();
     let mut d = C64::ONE;

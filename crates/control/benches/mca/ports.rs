@@ -18,7 +18,7 @@ mod x86 {
     macro_rules! kernel {
         ($name:ident, |$a:ident, $k:ident, $m:ident, $c:ident| $op:expr) => {
             #[target_feature(enable = "avx2")]
-            #[allow(unused_variables)]
+            #[allow(unused_variables, reason = "each kernel's expression uses only some of the macro's bindings")]
             pub unsafe fn $name(n: u64) -> f64 {
                 // Opaque to the compiler, so no operation folds away.
                 let $m = _mm256_castsi256_pd(_mm256_set1_epi64x(std::hint::black_box(-1)));

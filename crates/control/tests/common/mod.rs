@@ -1,5 +1,9 @@
 //! Shared helpers of the integration tests.
-#![allow(dead_code, missing_docs)]
+#![allow(
+    dead_code,
+    missing_docs,
+    reason = "shared test helpers: each test binary uses a part"
+)]
 
 use tautline_control::{ControllerKind, ControllerSpec, EvalOptions, Evaluator};
 use tautline_model::scenario::{Scenario, ScenarioParams, TensionLimit};

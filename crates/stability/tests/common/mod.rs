@@ -1,5 +1,9 @@
 //! Test helpers: a complex Lambert W and a fixed-step simulator for linear DDEs.
-#![allow(dead_code, clippy::needless_range_loop)]
+#![allow(
+    dead_code,
+    clippy::needless_range_loop,
+    reason = "shared test helpers: each test binary uses a part; matrices read clearer with indices"
+)]
 
 use tautline_stability::{C64, LinearDde};
 
