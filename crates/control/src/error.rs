@@ -4,6 +4,7 @@ use thiserror::Error;
 
 /// Everything that can be wrong with a controller or a closed-loop set-up.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum ControlError {
     /// A controller name that is not `rtdc` or `rc`.
     #[error("unknown controller {name:?} (expected one of: rtdc, rc)")]

@@ -14,6 +14,7 @@ fn shown(v: f64) -> String {
 
 /// Everything that can be wrong with a simulation set-up. No input makes this crate panic.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum DynamicsError {
     /// The step `h` must be finite and strictly positive.
     #[error("step h = {h} s must be finite and > 0")]

@@ -4,6 +4,7 @@ use thiserror::Error;
 
 /// Errors returned by parameter validation, bound construction and runs.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum Error {
     /// The population is too small for the algorithm.
     #[error("population = {value} must be >= {min}")]

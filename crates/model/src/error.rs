@@ -22,6 +22,7 @@ pub struct ValidationError {
 
 /// Everything that can go wrong when reading a fixture or a user-supplied JSON file.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum FixtureError {
     /// The file could not be read.
     #[error("cannot read {path}: {source}")]

@@ -14,6 +14,7 @@ pub use curves::{CurveStyle, SubPixelCurves, tick_label};
 
 /// Failure while writing a figure or its data.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum FigureError {
     /// A file could not be written.
     #[error("cannot write {path}: {source}")]

@@ -4,6 +4,7 @@ use thiserror::Error;
 
 /// Errors from building or analysing a delay system or the GUUB conditions.
 #[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum StabilityError {
     /// A parameter is outside its admissible range (or not finite).
     #[error("invalid value for `{field}`: {value} ({reason})")]

@@ -4,6 +4,7 @@ use thiserror::Error;
 
 /// What can go wrong when setting up or running a tuning.
 #[derive(Debug, Error)]
+#[non_exhaustive]
 pub enum TuneError {
     /// The closed loop could not be prepared (scenario, delays, parameters).
     #[error(transparent)]
