@@ -43,9 +43,9 @@ fn write_replacing(path: &Path, text: &str) -> anyhow::Result<()> {
 pub fn run(args: Args) -> anyhow::Result<()> {
     // clap has checked the flags (bad values exit with code 2 before this runs).
     let cfg = SuiteConfig {
-        dim: usize::try_from(args.dim).context("--dim does not fit this machine's usize")?,
+        dim: usize::try_from(args.dim).context("--dim does not fit the platform's usize")?,
         iterations: usize::try_from(args.iterations)
-            .context("--iterations does not fit this machine's usize")?,
+            .context("--iterations does not fit the platform's usize")?,
         seeds: args.seeds,
         ..SuiteConfig::default()
     };

@@ -302,7 +302,7 @@ fn sweep_staging(parent: &Path, prefix: &str) {
 pub fn run(args: Args) -> anyhow::Result<()> {
     // clap has checked the flags (bad values exit with code 2 before this runs).
     let threads = match args.threads {
-        Some(n) => usize::try_from(n).context("--threads does not fit this machine's usize")?,
+        Some(n) => usize::try_from(n).context("--threads does not fit the platform's usize")?,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
     let pool = rayon::ThreadPoolBuilder::new()

@@ -25,7 +25,7 @@
 //! a filter law (whose input is `+0` at and before `t = 0`) by zeroing the lane's slots at refill
 //! and the interval that straddles its `t = 0` at its first step, so that the hot loop needs no
 //! history masks; for the algebraic RC by masks. (Masks for every law are as exact; measured on
-//! the tuner's path they were slower, see docs/math.md 8.2, session 5.)
+//! the tuner's path they were slower, see docs/math.md 8.2.)
 //!
 //! A candidate may carry a fitness cap ([`Evaluator::fitness_batch_capped`], the lane form of
 //! [`Evaluator::fitness_capped_of`]): its lane hands in the partial sum once the sum passes the

@@ -371,7 +371,7 @@ fn resolved_widths_are_concrete() {
 /// Delay-line shapes around the ring's edges (`tau = h`, `tau = tau_max`, `tau_max` one step
 /// short of the capacity, several capacities), with candidates in bursts of identical ones so that
 /// lanes hand in and refill at the same step: the batch equals the scalar driver bit for bit, at
-/// every width, exact and capped. (From a review of session 5's delay-line changes.)
+/// every width, exact and capped.
 #[test]
 fn batch_equals_scalar_driver_for_every_delay_line_shape() {
     let base = load_scenario("table2").unwrap();
@@ -436,8 +436,8 @@ fn batch_equals_scalar_driver_for_every_delay_line_shape() {
 
 /// A candidate whose rate blend weight is exactly 1 (`gamma + K = 0`; its blend would be NaN)
 /// that enters a lane only by a refill, after an initial fill without one: the kernel's flag for
-/// such lanes must follow refills. (From a review of session 5; with the flag computed only at
-/// the initial fill, this fails.)
+/// such lanes must follow refills. (With the flag computed only at the initial fill, this
+/// fails.)
 #[test]
 fn a_plain_rate_candidate_arriving_by_refill() {
     let table2 = load_scenario("table2").unwrap();

@@ -1,6 +1,6 @@
 /* The paper's RTDC loop on `table2` as plain C: the computation of `Evaluator::fitness_of` for one
  * candidate, written the way a C programmer would, to measure what a plain C loop of this shape
- * costs on this machine (issue 8's single-simulation target).
+ * costs on the machine it runs on (the single-simulation speed target, docs/math.md 8.4).
  *
  * Same arithmetic in the same order as the Rust paths (crates/control/src/lanes.rs mirrors the
  * scalar driver operation for operation; this is its one-lane transcription): plant (4) with the

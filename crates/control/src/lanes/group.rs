@@ -18,7 +18,7 @@ pub(super) trait Group: Copy {
     /// Lanes of one `V`.
     const LANES: usize;
     /// True where a variable blend costs more than an `and-not` (AVX2's `vblendvpd` runs at one
-    /// per cycle on this machine's Golden Cove cores, `benches/mca/ports.rs`, against two for
+    /// per cycle on Golden Cove cores (the development machine's), `benches/mca/ports.rs`, against two for
     /// `vminpd`; AVX-512 blends under a mask register, and the scalar select is a branch or a
     /// `cmov`): the kernel then writes [`crate::InputLimit::freeze`] with masks.
     const BLEND_IS_SLOW: bool;
