@@ -13,7 +13,7 @@
 //! (`group::Two`): two 4-lane vectors with AVX2 (8 candidates in flight), four scalar candidates
 //! without SIMD, one 8-lane vector with AVX-512 (where a second one measured slower). Each lane
 //! still does its candidate's operations in the scalar driver's order, so its numbers do not
-//! change. See `docs/math.md` section 8.2 for the measurements.
+//! change. See `docs/performance.md`, section 3, for the measurements.
 //!
 //! Lanes do not wait for each other: a lane whose run fails (error bound, divergence) or
 //! completes hands in its result and takes the next candidate at once, so early stopping saves
@@ -25,7 +25,7 @@
 //! a filter law (whose input is `+0` at and before `t = 0`) by zeroing the lane's slots at refill
 //! and the interval that straddles its `t = 0` at its first step, so that the hot loop needs no
 //! history masks; for the algebraic RC by masks. (Masks for every law are as exact; measured on
-//! the tuner's path they were slower, see docs/math.md 8.2.)
+//! the tuner's path they were slower, see docs/performance.md, section 3.)
 //!
 //! A candidate may carry a fitness cap ([`Evaluator::fitness_batch_capped`], the lane form of
 //! [`Evaluator::fitness_capped_of`]): its lane hands in the partial sum once the sum passes the
@@ -1352,7 +1352,7 @@ fn run_kernel<L: LaneLaw, F: Feed<L>>(
         feed,
         _law: core::marker::PhantomData,
     };
-    // The grouping of each width, chosen by measurement (docs/math.md 8.2); one instance each.
+    // The grouping of each width, chosen by measurement (docs/performance.md, section 3); one instance each.
     match resolved {
         Resolved::Scalar => Simd::vectorize(pulp::Scalar::new(), Quad(kernel)),
         #[cfg(target_arch = "x86_64")]

@@ -1,6 +1,6 @@
 //! The lane-batched fitness equals the scalar driver's, candidate for candidate, at every lane
 //! width this CPU has: same arithmetic in the same order, so the values are equal bit for bit
-//! (the issue asks for 1e-12 relative; we hold the kernel to identity).
+//! (identity, not merely agreement to 1e-12 relative).
 
 use tautline_control::{ControllerKind, ControllerSpec, EvalOptions, Evaluator, LaneWidth};
 use tautline_model::fixtures::load_scenario;

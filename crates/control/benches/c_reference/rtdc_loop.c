@@ -1,6 +1,6 @@
 /* The paper's RTDC loop on `table2` as plain C: the computation of `Evaluator::fitness_of` for one
  * candidate, written the way a C programmer would, to measure what a plain C loop of this shape
- * costs on the machine it runs on (the single-simulation speed target, docs/math.md 8.4).
+ * costs on the machine it runs on (the single-simulation speed target, docs/performance.md, section 2).
  *
  * Same arithmetic in the same order as the Rust paths (crates/control/src/lanes.rs mirrors the
  * scalar driver operation for operation; this is its one-lane transcription): plant (4) with the
@@ -21,7 +21,7 @@
  * Timing experiments that compute a different loop (the check reports DIFFERENT): -DBREAK_V (every
  * stage's drag uses the step's start velocity) and -DBREAK_U (every stage's filter rate uses the
  * step's start u) cut the two recurrences through the stages; with both, what is left is close to
- * the loop's instruction throughput (docs/math.md 8.4, "Left").
+ * the loop's instruction throughput (docs/performance.md, section 2, "What limits it").
  */
 #include <inttypes.h>
 #include <math.h>

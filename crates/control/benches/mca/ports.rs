@@ -8,7 +8,7 @@
 //!
 //! Twelve independent accumulators per loop, so latency never limits: the figures are
 //! instructions per cycle at the clock given (default 3.4 GHz, from the 2-cycle dependent add of
-//! docs/math.md chapter 8; pass another in GHz as the first argument). `vblendvpd` shows whether a
+//! docs/performance.md, section 0; pass another in GHz as the first argument). `vblendvpd` shows whether a
 //! variable blend is one uop (up to 3 per cycle) or several (1 per cycle or less).
 
 #[cfg(target_arch = "x86_64")]

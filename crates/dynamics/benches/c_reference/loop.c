@@ -1,4 +1,4 @@
-/* The plain C loop behind the integrator's speed target (docs/math.md 8.1), written for tautline (MIT OR Apache-2.0).
+/* The plain C loop behind the integrator's speed target (docs/performance.md, section 1), written for tautline (MIT OR Apache-2.0).
  *
  * The same computation as `dynamics/rk4_delayed_loop_10k` (benches/integrator.rs): classic RK4 on
  * x'' = -c v|v| + g(t) u(t - tau) + d(t) with tabulated g, d; the RTDC-shaped controller
