@@ -259,6 +259,40 @@ fn a_table1_value_too_large_is_refused_naming_the_input_field() {
 }
 
 #[test]
+fn a_stronger_uav_than_the_papers_gets_an_answer_without_the_paper_style_angle() {
+    // Lift 41 N or 100 N: the free maximum is above the paper's rounded 37.6 N, which D* never
+    // meets; the analysis answers, with the paper-style angle null and the exact one given.
+    for lift in ["41.0", "100.0"] {
+        let dir = tempfile::tempdir().unwrap();
+        let t1 = std::fs::read_to_string(fixture("paper/table1.json"))
+            .unwrap()
+            .replace("\"value\": 40.0,", &format!("\"value\": {lift},"));
+        let p = dir.path().join("t1.json");
+        std::fs::write(&p, t1).unwrap();
+        let o = tautline()
+            .args(["statics", "--json", "--table1"])
+            .arg(&p)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{lift}: {}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert!(v["untethered_max_drag_n"].as_f64().unwrap() > 37.6, "{v}");
+        assert!(v["critical_cable_angle_paper_rad"].is_null(), "{v}");
+        assert!(v["critical_cable_angle_rad"].as_f64().unwrap() > 0.0, "{v}");
+        let text = tautline()
+            .args(["statics", "--table1"])
+            .arg(&p)
+            .output()
+            .unwrap();
+        assert!(text.status.success(), "{lift}: {}", stderr(&text));
+        assert!(
+            String::from_utf8_lossy(&text.stdout).contains("no paper-style angle"),
+            "{lift}"
+        );
+    }
+}
+
+#[test]
 fn enum_values_are_case_insensitive() {
     for c in ["RTDC", "Rtdc", " rtdc "] {
         let o = tautline()

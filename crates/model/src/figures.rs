@@ -451,19 +451,20 @@ fn figure4(
             .map_err(&e)?
             .label(format!("paper: free maximum {p} N"))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.mix(0.6)));
-        let tp = r.critical_cable_angle_paper_rad;
-        curves
-            .draw(
-                &mut chart,
-                [(tp, 0.0), (tp, yhi)],
-                &CurveStyle::solid(&RED.mix(0.6), 1.0),
-            )
-            .map_err(&e)?
-            .label(format!(
-                "θ = {tp:.4} rad: D* = {p} N (paper prints {} rad)",
-                paper.critical_cable_angle.value
-            ))
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.mix(0.6)));
+        if let Some(tp) = r.critical_cable_angle_paper_rad {
+            curves
+                .draw(
+                    &mut chart,
+                    [(tp, 0.0), (tp, yhi)],
+                    &CurveStyle::solid(&RED.mix(0.6), 1.0),
+                )
+                .map_err(&e)?
+                .label(format!(
+                    "θ = {tp:.4} rad: D* = {p} N (paper prints {} rad)",
+                    paper.critical_cable_angle.value
+                ))
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.mix(0.6)));
+        }
         let tc = r.critical_cable_angle_rad;
         curves
             .draw(

@@ -412,7 +412,8 @@ pub struct StaticsReport {
     /// Exact critical cable angle `acos(G / U1)` (rad), where `T*` reaches zero.
     pub critical_cable_angle_rad: f64,
     /// The paper's critical angle: where `D*` meets the rounded free maximum (rad); paper 1.18.
-    pub critical_cable_angle_paper_rad: f64,
+    /// Null when the model's free maximum is above the rounded value (`D*` never meets it).
+    pub critical_cable_angle_paper_rad: Option<f64>,
 
     /// Gravity used (m/s^2).
     pub gravity_m_s2: f64,
@@ -447,7 +448,7 @@ pub struct StaticsReport {
     /// The exact critical angle in degrees.
     pub critical_cable_angle_deg: f64,
     /// The paper-style critical angle in degrees; paper 67.6.
-    pub critical_cable_angle_paper_deg: f64,
+    pub critical_cable_angle_paper_deg: Option<f64>,
     /// The rounded free maximum used for the paper-style angle (N), from `reported.json`.
     pub paper_rounded_free_drag_n: f64,
     /// Second root of `D* = ` rounded free maximum, above `theta_c`, where the cable would push
@@ -476,13 +477,6 @@ pub fn analyse(
     let c = Checker::new("statics analysis");
     let model = StaticModel::from_table1(table1);
     let free = model.free_max_drag_n();
-    c.at_least(
-        "paper_rounded_free_drag_n",
-        paper_rounded_free_drag_n,
-        free,
-        "the free maximum",
-    )?;
-
     let best = grid_maximum(&model, &setup.alphas_rad, &setup.thetas_rad, None)
         .ok_or_else(|| c.fail("alpha/theta grids", "empty", "must not be empty"))?;
     let working = setup.setup.working_tension;
@@ -506,15 +500,13 @@ pub fn analyse(
         })?;
 
     let theta_c = model.critical_cable_angle_rad();
-    let theta_paper = model
-        .cable_angle_for_drag_rad(paper_rounded_free_drag_n)
-        .ok_or_else(|| {
-            c.fail(
-                "paper_rounded_free_drag_n",
-                paper_rounded_free_drag_n,
-                "has no root",
-            )
-        })?;
+    // D* falls from +inf to the free maximum: it meets the rounded value only when that is at
+    // least the model's free maximum (a stronger or lighter UAV than the paper's has none).
+    let theta_paper = if paper_rounded_free_drag_n >= free {
+        model.cable_angle_for_drag_rad(paper_rounded_free_drag_n)
+    } else {
+        None
+    };
     let theta0 = setup.thetas_rad[0];
     let form = setup.setup.cable_drag_form;
     Ok(StaticsReport {
@@ -543,7 +535,7 @@ pub fn analyse(
         working_tension_max_n: working.max_n,
         break_tension_max_n: brk.max_n,
         critical_cable_angle_deg: theta_c.to_degrees(),
-        critical_cable_angle_paper_deg: theta_paper.to_degrees(),
+        critical_cable_angle_paper_deg: theta_paper.map(f64::to_degrees),
         paper_rounded_free_drag_n,
         critical_cable_angle_paper_upper_rad: model
             .cable_angle_for_drag_upper_rad(paper_rounded_free_drag_n),

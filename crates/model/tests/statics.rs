@@ -38,18 +38,18 @@ fn headline_numbers_match_the_paper() {
     );
     assert!(
         rel(
-            r.critical_cable_angle_paper_rad,
+            r.critical_cable_angle_paper_rad.unwrap(),
             p.critical_cable_angle.value
         ) < PAPER_REL_TOL,
-        "{}",
+        "{:?}",
         r.critical_cable_angle_paper_rad
     );
     assert!(
         rel(
-            r.critical_cable_angle_paper_deg,
+            r.critical_cable_angle_paper_deg.unwrap(),
             p.critical_cable_angle_deg.value
         ) < PAPER_REL_TOL,
-        "{}",
+        "{:?}",
         r.critical_cable_angle_paper_deg
     );
     // The exact critical angle is NOT the paper's 1.18 rad: it is 3 % larger.

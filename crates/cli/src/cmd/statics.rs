@@ -97,15 +97,23 @@ pub fn run(args: Args) -> CmdResult {
             r.tethered_max_drag_break_limited_n,
             r.tension_limited_supremum_n
         ),
-        format!(
-            "critical cable angle: exact {:.4} rad ({:.2} deg, T* = 0); paper-style {:.4} rad ({:.2} deg, D* = {} N; paper {} rad)",
-            r.critical_cable_angle_rad,
-            r.critical_cable_angle_deg,
-            r.critical_cable_angle_paper_rad,
-            r.critical_cable_angle_paper_deg,
-            r.paper_rounded_free_drag_n,
-            paper.critical_cable_angle.value
-        ),
+        match (r.critical_cable_angle_paper_rad, r.critical_cable_angle_paper_deg) {
+            (Some(rad), Some(deg)) => format!(
+                "critical cable angle: exact {:.4} rad ({:.2} deg, T* = 0); paper-style {rad:.4} rad ({deg:.2} deg, D* = {} N; paper {} rad)",
+                r.critical_cable_angle_rad,
+                r.critical_cable_angle_deg,
+                r.paper_rounded_free_drag_n,
+                paper.critical_cable_angle.value
+            ),
+            _ => format!(
+                "critical cable angle: exact {:.4} rad ({:.2} deg, T* = 0); no paper-style angle: the free maximum {:.3} N is above the paper's rounded {} N, which D* never meets (paper {} rad)",
+                r.critical_cable_angle_rad,
+                r.critical_cable_angle_deg,
+                r.untethered_max_drag_n,
+                r.paper_rounded_free_drag_n,
+                paper.critical_cable_angle.value
+            ),
+        },
         format!(
             "Remark 1: cable weight {:.3} N (paper {}), drag at {} m/s {:.3} N over d*l = {} m^2 (paper {}; (1/2) C rho v^2 d l gives {:.3} N)",
             r.cable_weight_n,

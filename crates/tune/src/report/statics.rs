@@ -62,32 +62,34 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
             "not reproduced (more than 0.5 % off)".to_string()
         }
     )?;
-    let crit_ok = pct(
-        st.critical_cable_angle_paper_rad,
-        p.critical_cable_angle.value,
-    )
-    .abs()
-        <= 0.5;
-    writeln!(
-        o,
-        "| critical cable angle | {} rad | {:.4} rad where D* meets the rounded {} N ({:+.2} %); exactly {:.4} rad where the optimal tension reaches zero | {} |",
-        p.critical_cable_angle.value,
-        st.critical_cable_angle_paper_rad,
-        p.untethered_max_drag.value,
-        pct(
-            st.critical_cable_angle_paper_rad,
-            p.critical_cable_angle.value
-        ),
-        st.critical_cable_angle_rad,
-        if crit_ok {
-            format!(
-                "reproduced with a caveat: the paper's value comes from the rounded free maximum; the exact angle is {:.4} rad",
-                st.critical_cable_angle_rad
-            )
-        } else {
-            "not reproduced (more than 0.5 % off)".to_string()
+    match st.critical_cable_angle_paper_rad {
+        Some(paper_style) => {
+            let off = pct(paper_style, p.critical_cable_angle.value);
+            writeln!(
+                o,
+                "| critical cable angle | {} rad | {paper_style:.4} rad where D* meets the rounded {} N ({off:+.2} %); exactly {:.4} rad where the optimal tension reaches zero | {} |",
+                p.critical_cable_angle.value,
+                p.untethered_max_drag.value,
+                st.critical_cable_angle_rad,
+                if off.abs() <= 0.5 {
+                    format!(
+                        "reproduced with a caveat: the paper's value comes from the rounded free maximum; the exact angle is {:.4} rad",
+                        st.critical_cable_angle_rad
+                    )
+                } else {
+                    "not reproduced (more than 0.5 % off)".to_string()
+                }
+            )?;
         }
-    )?;
+        None => writeln!(
+            o,
+            "| critical cable angle | {} rad | exactly {:.4} rad where the optimal tension reaches zero; D* never meets the rounded {} N (the free maximum is {:.3} N) | not comparable: this Table 1 is not the paper's |",
+            p.critical_cable_angle.value,
+            st.critical_cable_angle_rad,
+            p.untethered_max_drag.value,
+            st.untethered_max_drag_n
+        )?,
+    }
     remark1(o, c)?;
     writeln!(o)?;
     super::figures::embed(o, &["figure2", "figure3", "figure4"], None)
