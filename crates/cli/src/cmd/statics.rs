@@ -97,7 +97,10 @@ pub fn run(args: Args) -> CmdResult {
             r.tethered_max_drag_break_limited_n,
             r.tension_limited_supremum_n
         ),
-        match (r.critical_cable_angle_paper_rad, r.critical_cable_angle_paper_deg) {
+        match (
+            r.critical_cable_angle_paper_rad,
+            r.critical_cable_angle_paper_deg,
+        ) {
             (Some(rad), Some(deg)) => format!(
                 "critical cable angle: exact {:.4} rad ({:.2} deg, T* = 0); paper-style {rad:.4} rad ({deg:.2} deg, D* = {} N; paper {} rad)",
                 r.critical_cable_angle_rad,

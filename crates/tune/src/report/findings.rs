@@ -315,9 +315,9 @@ fn frozen_g(c: &Ctx<'_>) -> Vec<String> {
             None => "near the nominal g".to_owned(),
         };
         out.push(format!(
-            "The stable verdict of `{key}` holds for g frozen at the nominal {} only in part: the \
-             loop loses stability for frozen g {where_}, inside Assumption 5's range [{}, {}] \
-             (the robust certificate over g is the tool to put into the tuner's constraint).",
+            "The `{key}` winner is stable at the nominal g = {} but not over Assumption 5's \
+             range [{}, {}]: it loses stability for frozen g {where_} (a robust certificate over \
+             g in the tuner's constraint would prevent it).",
             c.scenario(&key.scenario)
                 .map_or("g0".to_owned(), |sc| significant(sc.coupling.offset, 3)),
             significant(first[0], 3),
@@ -375,7 +375,7 @@ fn paper_values(c: &Ctx<'_>) -> Option<String> {
         format!(
             "Table 2 prints values no run can score under constants consistent with its other cells \
              ({}): bounded runs score at most {}, failed ones {} - {} k. The paper's fitness or \
-             constants differ from the ones it prints (Section 4 below).",
+             constants differ from the ones it prints (see the Table 2 section of this report).",
             bad.join(", "),
             significant(sc.bounded_run_ceiling(), 4),
             significant(sc.fitness.j_max, 6),
@@ -391,8 +391,9 @@ fn penalty(c: &Ctx<'_>) -> Option<String> {
     let last = runs.last()?;
     Some(format!(
         "Remark 5's penalty (weight 0 in the scenarios, the paper prints none): tuning `{key}` with \
-         weight {} gives a fitness {} times the unpenalised optimum's ({} vs {}) and a loop that is \
-         {}; the penalty falls only from {} to {}, since the conditions cannot hold.",
+         weight {} gives a fitness {} times the unpenalised optimum's ({} vs {}), a loop that is \
+         {} and, from rest, a fitness of {}{}; the penalty falls only from {} to {}, since the \
+         conditions cannot hold.",
         significant(last.weight, 3),
         significant(last.entry.cost_parts.fitness / base.cost_parts.fitness, 3),
         fit(last.entry.cost_parts.fitness),
@@ -401,6 +402,12 @@ fn penalty(c: &Ctx<'_>) -> Option<String> {
             "linearly stable"
         } else {
             "linearly unstable"
+        },
+        fit(last.entry.fitness_from_rest),
+        if last.entry.metrics_from_rest.outcome != tautline_control::metrics::RunEnd::Completed {
+            " (a failed run: the error leaves the bound)"
+        } else {
+            ""
         },
         significant(base.cost_parts.guub_penalty, 4),
         significant(last.entry.cost_parts.guub_penalty, 4)

@@ -80,11 +80,12 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
          in the window between the two. An unstable loop has no margin; its cell gives the nearest \
          crossings around the true delay, between which the loop stays unstable, and the smallest \
          delay with a root on the axis (`delay_margin_s`) when that is another one. The other columns: `from \
-         x(0)=0`, the fitness of the same gains started at rest; `settle`, the time from which `|e|` \
-         stays within the band to the end of the run (see docs/math.md ch. 3 for the time it must \
-         leave); `peak T`, the largest commanded cable tension; `slack` and `at limit`, the time the \
+         x(0)=0`, the fitness of the same gains started at rest; `settle`, the time at which `|e|` \
+         enters the band for good (it stays inside to the end of the run), counted only with at \
+         least {}% of the horizon left after it (with 10 s: inside by 9 s), else \"not settled\"; `peak T`, the largest commanded cable tension; `slack` and `at limit`, the time the \
          commanded tension spends at or below the cable's minimum (slack) and at or above its \
-         working maximum.\n"
+         working maximum.\n",
+        tautline_control::metrics::SETTLING_MIN_DWELL_FRACTION * 100.0
     )?;
     writeln!(
         o,
@@ -183,11 +184,42 @@ fn frozen_g(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
                     significant(hi, 3),
                     significant((last[0] - first[0]) / (a.len().max(2) - 1) as f64, 2)
                 ),
-                (false, None) => "none around the nominal g".to_owned(),
+                (false, None) => match stable_stretches(a).as_slice() {
+                    [] => "none".to_owned(),
+                    runs => format!(
+                        "{} only, not at the nominal g",
+                        runs.iter()
+                            .map(|[lo, hi]| format!(
+                                "[{}, {}]",
+                                significant(*lo, 3),
+                                significant(*hi, 3)
+                            ))
+                            .collect::<Vec<_>>()
+                            .join(" and ")
+                    ),
+                },
             }
         )?;
     }
     writeln!(o)
+}
+
+/// The stretches `[lo, hi]` of grid points `[g, abscissa]` with a negative abscissa, in order.
+fn stable_stretches(a: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    let mut runs: Vec<[f64; 2]> = Vec::new();
+    let mut open = false;
+    for p in a {
+        if p[1] < 0.0 {
+            match (open, runs.last_mut()) {
+                (true, Some(r)) => r[1] = p[0],
+                _ => runs.push([p[0], p[0]]),
+            }
+            open = true;
+        } else {
+            open = false;
+        }
+    }
+    runs
 }
 
 /// RTDC's low-frequency equivalent PID: why the tuned RTDC loops are slow.
@@ -217,11 +249,13 @@ fn equivalent_pid(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
         "**RTDC at low frequency is a PID with a derivative gain of at most 1.** With the filter \
          (12) at equilibrium and the window of a slowly varying input `W = tau_max u`, eq. (8) \
          gives `u = r (e' + alpha e + beta int e)` with `r = K / (K + gamma + K gamma tau_max) <= 1` \
-         (docs/math.md ch. 4): `Kd = r`, `Kp = r alpha`, `Ki = r beta`. With the plant `g0 / s^2` \
-         the three roots of `s^3 + g0 (Kd s^2 + Kp s + Ki)` sum to `-g0 Kd`, so the slowest decays \
-         no faster than `g0 Kd / 3` (its real part is at least `-g0 Kd / 3`): a tuned RTDC loop is slow whatever its other gains. The \
-         exact Taylor coefficient of `s C(s)` at `s^2` (last column) adds the filter's and the \
-         window's lag and is not bounded by 1.\n"
+         (docs/math.md ch. 4): `Kd = r`, `Kp = r alpha`, `Ki = r beta`. In this quasi-static \
+         picture, with the plant `g0 / s^2` and no delay, the three roots of \
+         `s^3 + g0 (Kd s^2 + Kp s + Ki)` sum to `-g0 Kd`, so the slowest has a real part of at \
+         least `-g0 Kd / 3`: the loop cannot be fast whatever alpha and beta are. It is an \
+         approximation for slow signals only: the exact Taylor coefficient of `s C(s)` at `s^2` \
+         (last column) adds the filter's and the window's lag and is not bounded by 1, and the \
+         delay is left out, so for a loop the exact roots call unstable the bound says nothing.\n"
     )?;
     writeln!(
         o,
@@ -322,6 +356,19 @@ fn claims(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn stable_stretches_are_the_runs_of_negative_abscissae() {
+        let a = [
+            [0.8, -0.1],
+            [0.9, -0.05],
+            [1.0, 0.2],
+            [1.1, -0.01],
+            [1.2, 0.3],
+        ];
+        assert_eq!(stable_stretches(&a), vec![[0.8, 0.9], [1.1, 1.1]]);
+        assert!(stable_stretches(&[[1.0, 0.0]]).is_empty());
+    }
 
     #[test]
     fn a_fluctuation_counts_only_about_a_settled_loop() {

@@ -89,7 +89,7 @@ fn constants(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
         let f = &sc.fitness;
         writeln!(
             o,
-            "| {} | {} | {} 1/s | {} | {} 1/s | {} m | {} m | {} m | {} s | {} s | 0 to {} | {} to {} in steps of {} |",
+            "| {} | {} 1/(m^2 s) | {} 1/(m^2 s^2) | {} | {} 1/s | {} m | {} m | {} m | {} s | {} s | 0 to {} | {} to {} in steps of {} |",
             sc.name,
             g(f.k_e),
             g(f.k_e / sc.time.step_s),
@@ -179,12 +179,31 @@ fn table(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
             if paper.is_none() && ours.is_some() {
                 notes.push("beyond the paper".to_owned());
             }
+            let values = in_study
+                .then(|| {
+                    study
+                        .fitness
+                        .get(key.controller.name())
+                        .and_then(|m| m.get(&it.to_string()))
+                })
+                .flatten();
+            let failed = values.map_or(0, |v| {
+                v.iter()
+                    .filter(|c| cost_kind(**c, sc) == Some(CostKind::Failed))
+                    .count()
+            });
+            let over_text = match (over, values) {
+                (Some(sp), Some(v)) if failed > 0 && failed < v.len() => {
+                    format!("{} ({failed} of {} failed runs)", spread_text(sp), v.len())
+                }
+                (Some(sp), _) => spread_text(sp),
+                _ => "-".to_string(),
+            };
             writeln!(
                 o,
-                "| {key} | {it} | {} | {} | {} | {} |",
+                "| {key} | {it} | {} | {} | {over_text} | {} |",
                 paper.map_or("-".to_string(), |v| format!("{v}")),
                 ours.map_or("-".to_string(), fit),
-                over.map_or("-".to_string(), spread_text),
                 notes.join("; ")
             )?;
         }
@@ -209,10 +228,10 @@ fn seeds_text(seeds: &[u64]) -> String {
 /// What the paper's value is under our constants.
 fn paper_note(v: f64, sc: &ScenarioParams) -> String {
     match classify_paper_value(v, sc) {
-        PaperCell::Bounded => "the paper's a bounded run".to_owned(),
-        PaperCell::Failed(t) => format!("the paper's a failed run (t_error = {t:.3} s)"),
+        PaperCell::Bounded => "the paper's is a bounded run".to_owned(),
+        PaperCell::Failed(t) => format!("the paper's is a failed run (t_error = {t:.3} s)"),
         PaperCell::OffGrid(t) => format!(
-            "the paper's **cannot occur**: a failed run at t_error = {} s, not a multiple of the {} s step",
+            "the paper's **cannot occur**: it would be a run failed at t_error = {} s, not a multiple of the {} s step",
             significant(t, 6),
             significant(sc.time.step_s, 3)
         ),
@@ -259,11 +278,12 @@ fn impossible(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
     }
     writeln!(
         o,
-        "**Paper values that cannot occur under our constants.** {}. Since the other cells agree in \
-         order with these constants, the paper's fitness is not exactly this one: it adds a term a \
-         bounded run can make large (Remark 5's GUUB penalty, which the paper says it tuned with, \
-         would do both), or it uses another step, `K_error` or `J_max` than the ones that place its \
-         other values. The paper prints none of them.\n",
+        "**Paper values that cannot occur under our constants.** {}. The paper's other final and \
+         failed values fall where these constants put them (a bounded run below 1.25, a failed one \
+         between 1100 and 1200), so its fitness is not exactly this one for these cells: another \
+         step, `K_error` or `J_max`, or an added term. Remark 5's GUUB penalty, which the paper \
+         says it tuned with, is such a term, but (14)-(17) are conditions on RTDC's gains, so it \
+         cannot explain RC's cells (our RC cost has no penalty). The paper prints none of this.\n",
         bad.join("; ")
     )
 }
