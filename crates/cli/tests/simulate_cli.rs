@@ -221,6 +221,23 @@ fn bad_input_exits_2_naming_the_value_and_writes_nothing() {
         ],
         "scenario table2 with --sampled 0.0015: simulation set-up: sampling period",
     );
+    // A period longer than the 10 s horizon would never update the hold.
+    for period in ["11", "1e9"] {
+        bad(
+            &[
+                "simulate",
+                "--scenario",
+                "table2",
+                "--controller",
+                "rc",
+                "--params",
+                "1,2,3,4,5",
+                "--sampled",
+                period,
+            ],
+            "is longer than the horizon of 10 s",
+        );
+    }
     // tau > tau_max in a scenario file.
     let dir = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string(tautline_fixture("scenarios/table2.json"))

@@ -88,6 +88,16 @@ pub enum DynamicsError {
         /// The step, in seconds.
         h: f64,
     },
+    /// A sampled-data controller's period longer than the horizon would never update its hold.
+    #[error(
+        "sampling period = {period} s is longer than the horizon of {horizon} s: the held input would never be updated"
+    )]
+    SamplingPeriodBeyondHorizon {
+        /// The period, in seconds.
+        period: f64,
+        /// The horizon, in seconds.
+        horizon: f64,
+    },
     /// A switching time (breakpoint) must be finite.
     #[error("breakpoint t = {t} s must be finite")]
     BadBreakpoint {

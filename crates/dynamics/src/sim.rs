@@ -129,7 +129,15 @@ impl SimSpec {
         let period_steps = match self.sampling_period_s {
             None => None,
             Some(p) => match on_grid(p, h) {
-                Some(k) if p.is_finite() && k >= 1 => Some(k as usize),
+                Some(k) if p.is_finite() && k >= 1 => {
+                    if k as usize > grid.n_steps() {
+                        return Err(DynamicsError::SamplingPeriodBeyondHorizon {
+                            period: p,
+                            horizon: grid.horizon(),
+                        });
+                    }
+                    Some(k as usize)
+                }
                 _ => return Err(DynamicsError::BadSamplingPeriod { period: p, h }),
             },
         };
