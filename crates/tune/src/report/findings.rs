@@ -119,10 +119,7 @@ fn table2_ranking(c: &Ctx<'_>) -> Option<String> {
             significant(sp.min, 3),
             significant(sp.max, 3),
             study.seeds.len(),
-            match (c.p.table2.rc.last(), c.p.table2.rtdc.last()) {
-                (Some(a), Some(b)) => significant(a / b, 3),
-                _ => "-".to_owned(),
-            }
+            super::paper_final_ratio(c.p).map_or("-".to_owned(), |r| significant(r, 3))
         )
     });
     let rest_rtdc_wins = r.fitness_from_rest < rc.fitness_from_rest;

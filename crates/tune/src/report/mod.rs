@@ -161,6 +161,11 @@ pub(crate) fn fit(v: f64) -> String {
     }
 }
 
+/// The paper's final RC/RTDC ratio (Table 2's last column), if it prints both.
+pub(crate) fn paper_final_ratio(p: &PaperValues) -> Option<f64> {
+    Some(p.table2.rc.last()? / p.table2.rtdc.last()?)
+}
+
 /// `median (min-max)` of a spread, each with [`fit`].
 pub(crate) fn spread_text(sp: &Spread) -> String {
     format!("{} ({}-{})", fit(sp.median), fit(sp.min), fit(sp.max))

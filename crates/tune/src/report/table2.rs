@@ -299,11 +299,7 @@ fn ratio(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
         .iter()
         .filter(|r| **r > 1.0)
         .count();
-    let t2 = &c.p.table2;
-    let paper_ratio = match (t2.rc.last(), t2.rtdc.last()) {
-        (Some(rc), Some(rtdc)) => significant(rc / rtdc, 3),
-        _ => "-".to_owned(),
-    };
+    let paper_ratio = super::paper_final_ratio(c.p).map_or("-".to_owned(), |r| significant(r, 3));
     writeln!(
         o,
         "**Ranking and ratio** (`{}`, final best costs paired by seed): RC/RTDC {} at the scenario's \
@@ -413,11 +409,10 @@ fn versus(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
         };
         // Only the paper's scenario has a counterpart in the paper.
         let paper = if sc == TABLE2_SCENARIO {
-            let t2 = &c.p.table2;
-            match (t2.rc.last(), t2.rtdc.last()) {
-                (Some(a), Some(b)) => format!("the paper's Table 2 gives RC/RTDC {:.1}", a / b),
-                _ => "the paper gives no final values".to_owned(),
-            }
+            super::paper_final_ratio(c.p).map_or_else(
+                || "the paper gives no final values".to_owned(),
+                |r| format!("the paper's Table 2 gives RC/RTDC {r:.1}"),
+            )
         } else {
             "no run of the paper to compare with".to_string()
         };
