@@ -260,14 +260,21 @@ struct ReadPlan {
     /// Stage nodes whose read lands exactly on a node (weights `(1, 0, 0, 0)`): read the node's
     /// value alone. Same value as the weighted sum, up to the sign of a zero result.
     on_node: [bool; 3],
-    /// `delay / h`, snapped to a whole number on the grid.
-    r: f64,
     /// Steps `n >= n_hist` read the delay line at every stage (the delayed start of the step is
     /// at or after 0); before, each stage reads as [`DelayLine::read`] does (see
     /// [`ReadPlan::fast_read`]).
     n_hist: usize,
     /// The fast path is valid (delay at least one step).
     fast: bool,
+}
+
+/// `delay / h` in steps, snapped to a whole number when the delay is on the grid.
+#[inline(always)]
+fn steps_of(delay: f64, h: f64) -> f64 {
+    match on_grid(delay, h) {
+        Some(k) => k as f64,
+        None => delay / h,
+    }
 }
 
 impl ReadPlan {
@@ -280,11 +287,7 @@ impl ReadPlan {
     }
 
     fn new(delay: f64, h: f64, interp: Interpolation) -> Self {
-        let r = delay / h;
-        let r = match on_grid(delay, h) {
-            Some(k) => k as f64,
-            None => r,
-        };
+        let r = steps_of(delay, h);
         let mut offset = [0i64; 3];
         let mut weights = [[0.0; 4]; 3];
         let mid = 0.5 - r;
@@ -314,7 +317,6 @@ impl ReadPlan {
             offset,
             weights,
             on_node,
-            r,
             n_hist,
             fast: r >= 1.0,
         }
@@ -389,7 +391,8 @@ impl ReadPlan {
     ) -> f64 {
         if n < self.n_hist {
             let c = n as f64 + 0.5 * k as f64;
-            if c < self.r || (c == self.r && n as f64 + 0.5 < self.r) {
+            let r = steps_of(self.delay, h);
+            if c < r || (c == r && n as f64 + 0.5 < r) {
                 let s = c * h - self.delay;
                 return history.value(s.min(0.0));
             }
