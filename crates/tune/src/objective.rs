@@ -9,7 +9,7 @@ use tautline_dynamics::Simulation;
 use tautline_hho::{Bounds, Objective, Parallelism, better};
 use tautline_model::scenario::Scenario;
 use tautline_stability::{
-    Controller, GuubSettings, LinearLoop, LoopDelays, RcGains, RootOptions, RtdcGains,
+    Controller, GainBox, GuubSettings, LinearLoop, LoopDelays, RcGains, RootOptions, RtdcGains,
     ValidGuubSettings, abscissa_by_count, guub, roots_right_of, spectral_abscissa,
 };
 
@@ -91,6 +91,18 @@ pub fn linear_loop(
         },
         scenario.coupling.offset,
     )?)
+}
+
+/// The scenario's RTDC search box as the stability crate's [`GainBox`] (the box the GUUB
+/// feasibility search covers).
+pub fn rtdc_gain_box(scenario: &Scenario) -> GainBox {
+    let b = &scenario.search.rtdc;
+    GainBox {
+        alpha: (b.alpha[0], b.alpha[1]),
+        beta: (b.beta[0], b.beta[1]),
+        gamma: (b.gamma[0], b.gamma[1]),
+        k: (b.k[0], b.k[1]),
+    }
 }
 
 /// The GUUB settings of a scenario (Theorem 1's free constants come from the scenario file).

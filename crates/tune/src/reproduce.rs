@@ -16,11 +16,11 @@ use tautline_model::fixtures;
 use tautline_model::paper::PaperValues;
 use tautline_model::scenario::{Scenario, ScenarioParams};
 use tautline_model::statics::{self, StaticModel};
-use tautline_stability::{
-    C64, Controller, GainBox, RootOptions, analyse, frozen_g_scan, guub, plot_roots,
-};
+use tautline_stability::{C64, Controller, RootOptions, analyse, frozen_g_scan, guub, plot_roots};
 
-use crate::objective::{StabilityConstraint, TuningObjective, guub_settings, linear_loop};
+use crate::objective::{
+    StabilityConstraint, TuningObjective, guub_settings, linear_loop, rtdc_gain_box,
+};
 use crate::run::{Optimizer, TuningConfig, TuningResult, tune};
 pub use crate::summary::{
     CompareEntry, PAPER, PenaltyRun, ReproduceConfig, RunKey, RunTiming, SeedStudy, Spread,
@@ -241,14 +241,10 @@ pub fn reproduce(
         std::fs::write(&dst, text).map_err(|e| werr(&dst, e))?;
         used_scenarios.push(used);
         on_event(Event::Stage("guub feasibility"));
-        let b = &run.sc.search.rtdc;
-        let gain_box = GainBox {
-            alpha: (b.alpha[0], b.alpha[1]),
-            beta: (b.beta[0], b.beta[1]),
-            gamma: (b.gamma[0], b.gamma[1]),
-            k: (b.k[0], b.k[1]),
-        };
-        feasibility.insert(name.to_string(), guub::feasibility(&gain_box, &run.guub)?);
+        feasibility.insert(
+            name.to_string(),
+            guub::feasibility(&rtdc_gain_box(&run.sc), &run.guub)?,
+        );
 
         let mut trajectories = Vec::new();
         let mut runs_for_fig = Vec::new();

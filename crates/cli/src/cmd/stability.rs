@@ -8,13 +8,13 @@ use anyhow::{Context as _, anyhow};
 use tautline_control::ControllerKind;
 use tautline_control::params::significant;
 use tautline_model::fixtures;
-use tautline_stability::guub::{self, GainBox};
+use tautline_stability::guub;
 use tautline_stability::report::describe_delay_margin;
 use tautline_stability::{
     C64, Controller, LinearLoop, RootOptions, StabilityError, analyse, plot_roots,
     plot_stability_map, stability_map,
 };
-use tautline_tune::objective::{guub_settings, linear_loop};
+use tautline_tune::objective::{guub_settings, linear_loop, rtdc_gain_box};
 
 use super::{CmdError, CmdResult, output};
 
@@ -125,14 +125,7 @@ pub fn run(args: Args) -> CmdResult {
     let g0 = lp.g0;
     let report = analyse(&lp, &opts, Some(&gs)).map_err(|e| degenerate(&lp, &args.params, e))?;
     let feas = if args.feasibility {
-        let b = &scenario.search.rtdc;
-        let gain_box = GainBox {
-            alpha: (b.alpha[0], b.alpha[1]),
-            beta: (b.beta[0], b.beta[1]),
-            gamma: (b.gamma[0], b.gamma[1]),
-            k: (b.k[0], b.k[1]),
-        };
-        Some(guub::feasibility(&gain_box, &gs).map_err(bad)?)
+        Some(guub::feasibility(&rtdc_gain_box(&scenario), &gs).map_err(bad)?)
     } else {
         None
     };
