@@ -236,14 +236,24 @@ fn an_initial_state_beyond_the_divergence_bound_is_refused_and_one_beyond_the_er
     assert_eq!(v["max_abs_error_m"], 7.0, "{v}");
 }
 
+/// Table 1 with the UAV's maximum lift (40 N in the paper) replaced by `lift`, written into `dir`.
+fn table1_with_lift(dir: &std::path::Path, lift: &str) -> std::path::PathBuf {
+    let t1 = std::fs::read_to_string(fixture("paper/table1.json"))
+        .unwrap()
+        .replace("\"value\": 40.0,", &format!("\"value\": {lift},"));
+    assert!(
+        t1.contains(&format!("\"value\": {lift},")),
+        "the lift was not replaced"
+    );
+    let p = dir.join("t1.json");
+    std::fs::write(&p, t1).unwrap();
+    p
+}
+
 #[test]
 fn a_table1_value_too_large_is_refused_naming_the_input_field() {
     let dir = tempfile::tempdir().unwrap();
-    let t1 = std::fs::read_to_string(fixture("paper/table1.json"))
-        .unwrap()
-        .replace("\"value\": 40.0,", "\"value\": 1e300,");
-    let p = dir.path().join("t1.json");
-    std::fs::write(&p, t1).unwrap();
+    let p = table1_with_lift(dir.path(), "1e300");
     let o = tautline()
         .args(["statics", "--json", "--table1"])
         .arg(&p)
@@ -264,11 +274,7 @@ fn a_stronger_uav_than_the_papers_gets_an_answer_without_the_paper_style_angle()
     // meets; the analysis answers, with the paper-style angle null and the exact one given.
     for lift in ["41.0", "100.0"] {
         let dir = tempfile::tempdir().unwrap();
-        let t1 = std::fs::read_to_string(fixture("paper/table1.json"))
-            .unwrap()
-            .replace("\"value\": 40.0,", &format!("\"value\": {lift},"));
-        let p = dir.path().join("t1.json");
-        std::fs::write(&p, t1).unwrap();
+        let p = table1_with_lift(dir.path(), lift);
         let o = tautline()
             .args(["statics", "--json", "--table1"])
             .arg(&p)
