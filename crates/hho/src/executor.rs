@@ -8,12 +8,12 @@ use serde::Serialize;
 use crate::{Error, IterState, Objective, Parallelism, Solver, better_or_equal};
 
 /// Receives the state after `init` (iteration 0) and after every iteration.
-pub trait Observer {
+pub trait IterObserver {
     /// Called once per iteration with the solver's state.
     fn observe_iter(&mut self, state: &IterState<'_>);
 }
 
-impl<F: FnMut(&IterState<'_>)> Observer for F {
+impl<F: FnMut(&IterState<'_>)> IterObserver for F {
     fn observe_iter(&mut self, state: &IterState<'_>) {
         self(state)
     }
@@ -51,7 +51,7 @@ pub struct RunReport {
 
 /// A finished run: the report and the solver (for algorithm-specific statistics).
 #[derive(Debug)]
-pub struct Outcome<S> {
+pub struct Finished<S> {
     /// The summary.
     pub report: RunReport,
     /// The solver in its final state.
@@ -65,10 +65,10 @@ pub struct Outcome<S> {
 /// so the evaluation count may exceed `max_evals` by at most one iteration's evaluations.
 ///
 /// ```
-/// use tautline_hho::{Executor, Parallelism, History, testfns::Sphere, hho::{Hho, HhoParams}};
+/// use tautline_hho::{Executor, Parallelism, IterLog, testfns::Sphere, hho::{Hho, HhoParams}};
 /// let f = Sphere::new(5, -10.0, 10.0).unwrap();
 /// let hho = Hho::new(HhoParams::new(20, 50).seed(7).check().unwrap());
-/// let mut history = History::default();
+/// let mut history = IterLog::default();
 /// let out = Executor::new(&f, hho)
 ///     .parallelism(Parallelism::Sequential)
 ///     .observer(&mut history)
@@ -86,7 +86,7 @@ pub struct Executor<'a, O: ?Sized, S> {
     max_evals: Option<u64>,
     target_cost: Option<f64>,
     stop: Option<Arc<AtomicBool>>,
-    observers: Vec<&'a mut dyn Observer>,
+    observers: Vec<&'a mut dyn IterObserver>,
 }
 
 impl<'a, O: Objective + ?Sized, S: Solver> Executor<'a, O, S> {
@@ -135,13 +135,13 @@ impl<'a, O: Objective + ?Sized, S: Solver> Executor<'a, O, S> {
     }
 
     /// Adds an observer, called after `init` and after every iteration.
-    pub fn observer(mut self, obs: &'a mut dyn Observer) -> Self {
+    pub fn observer(mut self, obs: &'a mut dyn IterObserver) -> Self {
         self.observers.push(obs);
         self
     }
 
     /// Runs to termination.
-    pub fn run(mut self) -> Result<Outcome<S>, Error> {
+    pub fn run(mut self) -> Result<Finished<S>, Error> {
         if self.max_evals == Some(0) {
             return Err(Error::EvalBudget(0));
         }
@@ -194,14 +194,14 @@ impl<'a, O: Objective + ?Sized, S: Solver> Executor<'a, O, S> {
             evals: st.evals,
             reason,
         };
-        Ok(Outcome {
+        Ok(Finished {
             report,
             solver: self.solver,
         })
     }
 }
 
-/// One row of a [`History`]: what Figures 5-6 of the Drones paper plot, and more.
+/// One row of an [`IterLog`]: what Figures 5-6 of the Drones paper plot, and more.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct IterRecord {
     /// Iteration (0 = initial population).
@@ -273,12 +273,12 @@ fn mean_std(values: impl Iterator<Item = f64> + Clone) -> (f64, f64) {
 
 /// Records an [`IterRecord`] per iteration (serialise it for the convergence figures).
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
-pub struct History {
+pub struct IterLog {
     /// One record per observed iteration, in order.
     pub records: Vec<IterRecord>,
 }
 
-impl Observer for History {
+impl IterObserver for IterLog {
     fn observe_iter(&mut self, state: &IterState<'_>) {
         self.records.push(IterRecord::from_state(state));
     }

@@ -8,7 +8,7 @@
 //!
 //! The problem is an [`Objective`] (bounds + cost, with a bulk evaluation that runs in parallel
 //! under [`Parallelism::Rayon`]); a [`Solver`] is a state machine (`init`, `next_iter`) driven
-//! by an [`Executor`] that owns termination and calls [`Observer`]s such as [`History`].
+//! by an [`Executor`] that owns termination and calls [`IterObserver`]s such as [`IterLog`].
 //! Solvers ask for costs through [`Objective::cost_bulk_below`], with the bar each point is compared
 //! against, so an objective may stop an evaluation once its cost is known to lose; the run is the
 //! same as with exact costs ([`ExactCosts`]).
@@ -44,7 +44,7 @@ pub mod testfns;
 
 pub use error::Error;
 pub use executor::{
-    Executor, History, IterRecord, Observer, Outcome, RunReport, TerminationReason,
+    Executor, Finished, IterLog, IterObserver, IterRecord, RunReport, TerminationReason,
 };
 pub(crate) use objective::check_objective;
 pub use objective::{

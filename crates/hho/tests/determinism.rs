@@ -5,10 +5,10 @@ use tautline_hho::hho::{Hho, HhoParams, LevyScale, UpdateMode};
 use tautline_hho::pso::{Pso, PsoParams};
 use tautline_hho::random_search::{RandomSearch, RandomSearchParams};
 use tautline_hho::testfns::{Kind, TestFunction};
-use tautline_hho::{Executor, History, Objective, Parallelism, Solver};
+use tautline_hho::{Executor, IterLog, Objective, Parallelism, Solver};
 
-/// Bit patterns of everything a History records.
-fn fingerprint(h: &History) -> Vec<u64> {
+/// Bit patterns of everything an IterLog records.
+fn fingerprint(h: &IterLog) -> Vec<u64> {
     let mut v = Vec::new();
     for r in &h.records {
         v.push(r.iter as u64);
@@ -33,7 +33,7 @@ fn run<S: Solver + Send>(
         .build()
         .expect("pool");
     pool.install(|| {
-        let mut h = History::default();
+        let mut h = IterLog::default();
         Executor::new(f, make())
             .parallelism(par)
             .observer(&mut h)

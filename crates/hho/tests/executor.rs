@@ -9,7 +9,7 @@ use tautline_hho::hho::{Hho, HhoParams};
 use tautline_hho::pso::{Pso, PsoParams};
 use tautline_hho::random_search::{RandomSearch, RandomSearchParams};
 use tautline_hho::testfns::{Kind, TestFunction};
-use tautline_hho::{Executor, History, IterState, Objective, Parallelism, TerminationReason};
+use tautline_hho::{Executor, IterLog, IterState, Objective, Parallelism, TerminationReason};
 
 fn hho(n: usize, t: usize, seed: u64) -> Hho {
     Hho::new(HhoParams::new(n, t).seed(seed).check().unwrap())
@@ -29,7 +29,7 @@ fn termination_criteria() {
         .report;
     assert_eq!((r.iterations, r.reason), (3, TerminationReason::Iterations));
     // Evaluation budget: stops at the first iteration boundary at or past it.
-    let mut h = History::default();
+    let mut h = IterLog::default();
     let r = Executor::new(&f, hho(10, 100, 0))
         .max_evals(95)
         .observer(&mut h)
@@ -91,7 +91,7 @@ fn stop_flag_from_an_observer() {
 #[test]
 fn history_records_what_the_figures_need() {
     let f = TestFunction::shifted(Kind::Rosenbrock, 4, 5).unwrap();
-    let mut h = History::default();
+    let mut h = IterLog::default();
     let out = Executor::new(&f, hho(25, 30, 1))
         .observer(&mut h)
         .run()

@@ -28,7 +28,7 @@
 //! | `time.horizon_s` | s | `T_end`, a whole number of steps |
 //! | `plant.mass_kg` | kg | `m` > 0 (Table 1) |
 //! | `plant.drag_form` | - | `"signed"` or `"literal"` |
-//! | `plant.drag_coefficient`, `plant.air_density_kg_m3`, `plant.area_m2` | -, kg/m^3, m^2 | > 0; `c = C rho S / (2 m)` via [`scenario::Plant::c_per_m`] |
+//! | `plant.drag_coefficient`, `plant.air_density_kg_m3`, `plant.area_m2` | -, kg/m^3, m^2 | > 0; `c = C rho S / (2 m)` via [`scenario::PlantSpec::c_per_m`] |
 //! | `plant.delay_s` | s | true delay `tau` > 0 (unknown to the controller) |
 //! | `coupling` | - | `g(t)`: `{offset, sines: [{amplitude, omega_rad_s, phase_rad}]}`; `g_lo = offset - sum|a|` > 0 |
 //! | `disturbance.components` | m/s^2 | named `{name, description, offset, sines}`; summed into `d(t)` |

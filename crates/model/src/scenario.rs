@@ -25,7 +25,7 @@ pub const MAX_DISTURBANCE_COMPONENTS: usize = 16;
 /// Time grid of a simulation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct TimeGrid {
+pub struct TimeSpec {
     /// Integration step `h` (s), > 0. Section 4 fitness uses 1 ms.
     pub step_s: f64,
     /// Simulated horizon `T_end` (s); a whole number of steps.
@@ -35,7 +35,7 @@ pub struct TimeGrid {
 /// The plant of eq. (4), x channel: `x'' = f(x') + g(t) u(t - tau) + d(t)`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Plant {
+pub struct PlantSpec {
     /// UAV mass `m` (kg), Table 1.
     pub mass_kg: f64,
     /// Reading of the drag term (`"signed"`: `-c v|v|`, `"literal"`: `-c v^2`).
@@ -50,7 +50,7 @@ pub struct Plant {
     pub delay_s: f64,
 }
 
-impl Plant {
+impl PlantSpec {
     /// Drag constant `c = C_Dx rho S / (2 m)` (1/m) of eq. (4); 0.174929 for Table 1.
     pub fn c_per_m(&self) -> f64 {
         drag_c_per_m(
@@ -284,9 +284,9 @@ pub struct ScenarioParams {
     /// Provenance of its numbers.
     pub source: String,
     /// Time grid.
-    pub time: TimeGrid,
+    pub time: TimeSpec,
     /// Plant constants.
-    pub plant: Plant,
+    pub plant: PlantSpec,
     /// Coupling `g(t)`, dimensionless.
     pub coupling: Signal,
     /// Disturbance `d(t)` (m/s^2).

@@ -8,7 +8,7 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use tautline_stability::{
-    Controller, LinearLoop, LoopDelays, RcGains, RootOptions, RtdcGains, spectral_abscissa,
+    LinearLoop, LoopDelays, LoopGains, RcGains, RootOptions, RtdcGains, spectral_abscissa,
 };
 
 fn bench(c: &mut Criterion) {
@@ -18,7 +18,7 @@ fn bench(c: &mut Criterion) {
     };
     let opts = RootOptions::default();
     let rtdc = LinearLoop::new(
-        Controller::Rtdc(RtdcGains {
+        LoopGains::Rtdc(RtdcGains {
             alpha: 1.0,
             beta: 0.2,
             gamma: 1.0,
@@ -29,7 +29,7 @@ fn bench(c: &mut Criterion) {
     )
     .unwrap();
     let rc = LinearLoop::new(
-        Controller::Rc(RcGains {
+        LoopGains::Rc(RcGains {
             kp: 1.0,
             ki: 0.2,
             kd: 1.5,

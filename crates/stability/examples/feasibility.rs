@@ -6,7 +6,7 @@
 
 use tautline_stability::guub::{GainBox, GuubSettings, feasibility};
 use tautline_stability::{
-    Controller, LinearLoop, LoopDelays, RcGains, RootOptions, RtdcGains, analyse,
+    LinearLoop, LoopDelays, LoopGains, RcGains, RootOptions, RtdcGains, analyse,
 };
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -42,13 +42,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         tau_max_s: 0.2,
     };
     for c in [
-        Controller::Rtdc(RtdcGains {
+        LoopGains::Rtdc(RtdcGains {
             alpha: 1.0,
             beta: 0.2,
             gamma: 1.0,
             k: 2.0,
         }),
-        Controller::Rc(RcGains {
+        LoopGains::Rc(RcGains {
             kp: 1.0,
             ki: 0.2,
             kd: 1.5,

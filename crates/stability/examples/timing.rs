@@ -5,7 +5,7 @@
 use tautline_stability::*;
 fn main() {
     let lp = LinearLoop::new(
-        Controller::Rtdc(RtdcGains {
+        LoopGains::Rtdc(RtdcGains {
             alpha: 1.0,
             beta: 0.2,
             gamma: 1.0,

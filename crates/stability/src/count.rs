@@ -21,7 +21,7 @@
 //! (`tests/count.rs`).
 
 use crate::complex::C64;
-use crate::loops::{Controller, LinearLoop, RcGains, RtdcGains};
+use crate::loops::{LinearLoop, LoopGains, RcGains, RtdcGains};
 
 /// The largest number of samples of one count.
 const MAX_SAMPLES: usize = 200_000;
@@ -36,8 +36,8 @@ struct Split {
 impl Split {
     fn new(lp: &LinearLoop) -> Self {
         let p_roots = match lp.controller {
-            Controller::Rtdc(RtdcGains { gamma, k, .. }) => vec![0.0, 0.0, -gamma, -k],
-            Controller::Rc(RcGains { k2, .. }) => {
+            LoopGains::Rtdc(RtdcGains { gamma, k, .. }) => vec![0.0, 0.0, -gamma, -k],
+            LoopGains::Rc(RcGains { k2, .. }) => {
                 if k2 > 0.0 {
                     vec![0.0, 0.0, 0.0, -1.0 / k2]
                 } else {
@@ -56,7 +56,7 @@ impl Split {
         let s2 = s * s;
         // q, q' and P'/P; f = 1 + q/P, f' = (q' - q P'/P) / P.
         let (q, dq, p, dlog_p) = match self.lp.controller {
-            Controller::Rtdc(RtdcGains {
+            LoopGains::Rtdc(RtdcGains {
                 alpha,
                 beta,
                 gamma,
@@ -74,7 +74,7 @@ impl Split {
                 let dlog_p = C64::real(2.0) / s + sg.recip() + sk.recip();
                 (q, dq, p, dlog_p)
             }
-            Controller::Rc(RcGains { kp, ki, kd, k1, k2 }) => {
+            LoopGains::Rc(RcGains { kp, ki, kd, k1, k2 }) => {
                 let poly = s2 * kd + s * kp + C64::real(ki);
                 let dpoly = s * (2.0 * kd) + C64::real(kp);
                 let q = e_tau * poly * (g0 * k1);
@@ -96,7 +96,7 @@ impl Split {
         let r = sigma.abs() + omega;
         let d_tau = (-sigma * self.lp.delays.tau_s).exp();
         match self.lp.controller {
-            Controller::Rtdc(RtdcGains {
+            LoopGains::Rtdc(RtdcGains {
                 alpha,
                 beta,
                 gamma,
@@ -106,7 +106,7 @@ impl Split {
                 let q = k * gamma * r * r * d_max + g0 * k * d_tau * (r * r + alpha * r + beta);
                 q / omega.powi(4)
             }
-            Controller::Rc(RcGains { kp, ki, kd, k1, k2 }) => {
+            LoopGains::Rc(RcGains { kp, ki, kd, k1, k2 }) => {
                 let q = g0 * k1 * d_tau * (kd * r * r + kp * r + ki);
                 let lead = (k2 * omega).max(1.0 + k2 * sigma);
                 q / (omega.powi(3) * lead)

@@ -64,20 +64,20 @@ pub struct LoopDelays {
 /// A controller of the loop.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "lowercase")]
-pub enum Controller {
+pub enum LoopGains {
     /// The paper's robust time-delay compensator.
     Rtdc(RtdcGains),
     /// The comparison robust controller.
     Rc(RcGains),
 }
 
-impl Controller {
+impl LoopGains {
     /// `"rtdc"` or `"rc"`.
     #[must_use]
     pub fn name(&self) -> &'static str {
         match self {
-            Controller::Rtdc(_) => "rtdc",
-            Controller::Rc(_) => "rc",
+            LoopGains::Rtdc(_) => "rtdc",
+            LoopGains::Rc(_) => "rc",
         }
     }
 }
@@ -225,7 +225,7 @@ impl RcGains {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct LinearLoop {
     /// The controller.
-    pub controller: Controller,
+    pub controller: LoopGains,
     /// The delays.
     pub delays: LoopDelays,
     /// Nominal coupling `g0` (offset of `g(t)`).
@@ -237,14 +237,10 @@ impl LinearLoop {
     ///
     /// # Errors
     /// [`StabilityError::InvalidParameter`] naming the value.
-    pub fn new(
-        controller: Controller,
-        delays: LoopDelays,
-        g0: f64,
-    ) -> Result<Self, StabilityError> {
+    pub fn new(controller: LoopGains, delays: LoopDelays, g0: f64) -> Result<Self, StabilityError> {
         match &controller {
-            Controller::Rtdc(g) => g.check()?,
-            Controller::Rc(g) => g.check()?,
+            LoopGains::Rtdc(g) => g.check()?,
+            LoopGains::Rc(g) => g.check()?,
         }
         check(
             "tau_s",
@@ -272,8 +268,8 @@ impl LinearLoop {
     #[must_use]
     pub fn is_open(&self) -> bool {
         match self.controller {
-            Controller::Rtdc(g) => g.k == 0.0,
-            Controller::Rc(g) => g.k1 == 0.0,
+            LoopGains::Rtdc(g) => g.k == 0.0,
+            LoopGains::Rc(g) => g.k1 == 0.0,
         }
     }
 
@@ -288,7 +284,7 @@ impl LinearLoop {
     pub fn small_root_radius(&self) -> f64 {
         let (g0, tau, tm) = (self.g0, self.delays.tau_s, self.delays.tau_max_s);
         let coeffs: Vec<f64> = match self.controller {
-            Controller::Rtdc(RtdcGains {
+            LoopGains::Rtdc(RtdcGains {
                 alpha,
                 beta,
                 gamma,
@@ -299,7 +295,7 @@ impl LinearLoop {
                 g0 * k * (alpha + beta * tau),
                 g0 * k * beta,
             ],
-            Controller::Rc(RcGains { kp, ki, kd, k1, .. }) => vec![
+            LoopGains::Rc(RcGains { kp, ki, kd, k1, .. }) => vec![
                 g0 * k1 * (kd + kp * tau + 0.5 * ki * tau * tau),
                 g0 * k1 * (kp + ki * tau),
                 g0 * k1 * ki,
@@ -343,7 +339,7 @@ impl LinearLoop {
         let g0 = self.g0;
         let tau = self.delays.tau_s;
         match self.controller {
-            Controller::Rtdc(RtdcGains {
+            LoopGains::Rtdc(RtdcGains {
                 alpha,
                 beta,
                 gamma,
@@ -369,7 +365,7 @@ impl LinearLoop {
                         .with_bookkeeping_roots(vec![C64::ZERO]),
                 )
             }
-            Controller::Rc(RcGains { kp, ki, kd, k1, k2 }) => {
+            LoopGains::Rc(RcGains { kp, ki, kd, k1, k2 }) => {
                 if k2 > 0.0 {
                     // z = [e, e', I, u]
                     let mut a0 = Mat::<f64>::zeros(4, 4);
@@ -406,7 +402,7 @@ impl LinearLoop {
         let s2 = s * s;
         let s3 = s2 * s;
         let terms: Vec<C64> = match self.controller {
-            Controller::Rtdc(RtdcGains {
+            LoopGains::Rtdc(RtdcGains {
                 alpha,
                 beta,
                 gamma,
@@ -423,7 +419,7 @@ impl LinearLoop {
                     e_tau * (g0 * k * beta),
                 ]
             }
-            Controller::Rc(RcGains { kp, ki, kd, k1, k2 }) => vec![
+            LoopGains::Rc(RcGains { kp, ki, kd, k1, k2 }) => vec![
                 s3 * s * k2,
                 s3,
                 e_tau * s2 * (g0 * k1 * kd),
@@ -455,7 +451,7 @@ impl LinearLoop {
     pub fn omega_max(&self) -> f64 {
         let g0 = self.g0;
         let w = match self.controller {
-            Controller::Rtdc(RtdcGains {
+            LoopGains::Rtdc(RtdcGains {
                 alpha,
                 beta,
                 gamma,
@@ -469,7 +465,7 @@ impl LinearLoop {
                 };
                 c.sqrt().min(b).max(1.0)
             }
-            Controller::Rc(RcGains { kp, ki, kd, k1, k2 }) => {
+            LoopGains::Rc(RcGains { kp, ki, kd, k1, k2 }) => {
                 let c = g0 * k1 * (kd + kp + ki);
                 let b = if k2 > 0.0 {
                     (c / k2).sqrt()

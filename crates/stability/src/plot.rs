@@ -3,7 +3,7 @@
 use crate::complex::C64;
 use crate::dde::RootOptions;
 use crate::error::StabilityError;
-use crate::loops::{Controller, LinearLoop};
+use crate::loops::{LinearLoop, LoopGains};
 use crate::report::spectral_abscissa;
 use plotters::prelude::*;
 use rayon::prelude::*;
@@ -155,13 +155,13 @@ pub fn stability_map(
         .collect();
     let cell = |tau: f64, f: f64| -> Option<f64> {
         let c = match lp.controller {
-            Controller::Rtdc(mut g) => {
+            LoopGains::Rtdc(mut g) => {
                 g.k *= f;
-                Controller::Rtdc(g)
+                LoopGains::Rtdc(g)
             }
-            Controller::Rc(mut g) => {
+            LoopGains::Rc(mut g) => {
                 g.k1 *= f;
-                Controller::Rc(g)
+                LoopGains::Rc(g)
             }
         };
         let mut d = lp.delays;
@@ -174,8 +174,8 @@ pub fn stability_map(
         .map(|&f| xs.iter().map(|&t| cell(t, f)).collect())
         .collect();
     let gain = match lp.controller {
-        Controller::Rtdc(_) => "K / K_nominal",
-        Controller::Rc(_) => "K1 / K1_nominal",
+        LoopGains::Rtdc(_) => "K / K_nominal",
+        LoopGains::Rc(_) => "K1 / K1_nominal",
     };
     Ok(StabilityMap {
         x_name: "tau (s)".into(),

@@ -6,7 +6,7 @@ use crate::complex::C64;
 use crate::dde::{RootOptions, Spectrum};
 use crate::error::StabilityError;
 use crate::guub::{self, GuubReport, ValidGuubSettings};
-use crate::loops::{Controller, LinearLoop};
+use crate::loops::{LinearLoop, LoopGains};
 use serde::Serialize;
 
 /// A loop is reported stable when its spectral abscissa is below `-STABILITY_TOL` (1/s).
@@ -191,7 +191,7 @@ pub fn analyse(
     let (crossing_below_s, crossing_above_s) =
         dde.crossings_around(0, lp.omega_max(), lp.delays.tau_s)?;
     let guub = match (&lp.controller, guub_settings) {
-        (Controller::Rtdc(g), Some(s)) => Some(guub::evaluate(g, s)?),
+        (LoopGains::Rtdc(g), Some(s)) => Some(guub::evaluate(g, s)?),
         _ => None,
     };
     Ok(StabilityReport {

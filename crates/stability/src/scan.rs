@@ -88,13 +88,13 @@ pub fn frozen_g_scan(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::loops::{Controller, LoopDelays, RcGains};
+    use crate::loops::{LoopDelays, LoopGains, RcGains};
 
     #[test]
     fn a_loop_stable_at_g0_and_unstable_at_high_g_gives_the_stretch() {
         // An RC loop with a large loop gain: its margin shrinks as g scales the gain up.
         let lp = LinearLoop::new(
-            Controller::Rc(RcGains {
+            LoopGains::Rc(RcGains {
                 kp: 2.0,
                 ki: 0.2,
                 kd: 2.0,
@@ -134,7 +134,7 @@ mod tests {
     #[test]
     fn bad_ranges_are_refused() {
         let lp = LinearLoop::new(
-            Controller::Rc(RcGains {
+            LoopGains::Rc(RcGains {
                 kp: 1.0,
                 ki: 0.1,
                 kd: 1.0,

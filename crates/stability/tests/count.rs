@@ -3,7 +3,7 @@
 //! the number of refined roots there (lines within 1e-6 of a root are skipped).
 
 use tautline_stability::{
-    Controller, LinearLoop, LoopDelays, RcGains, RootOptions, RtdcGains, abscissa_by_count,
+    LinearLoop, LoopDelays, LoopGains, RcGains, RootOptions, RtdcGains, abscissa_by_count,
     roots_right_of,
 };
 
@@ -14,7 +14,7 @@ fn lcg(state: &mut u64) -> f64 {
     (*state >> 11) as f64 / (1u64 << 53) as f64
 }
 
-fn gains(kind: usize, st: &mut u64) -> Controller {
+fn gains(kind: usize, st: &mut u64) -> LoopGains {
     // Log-uniform over the tuner's boxes (small gains matter), with some exact zeros.
     let mut g = |hi: f64| {
         let r = lcg(st);
@@ -25,14 +25,14 @@ fn gains(kind: usize, st: &mut u64) -> Controller {
         }
     };
     if kind == 0 {
-        Controller::Rtdc(RtdcGains {
+        LoopGains::Rtdc(RtdcGains {
             alpha: g(100.0),
             beta: g(100.0),
             gamma: g(100.0),
             k: g(1000.0),
         })
     } else {
-        Controller::Rc(RcGains {
+        LoopGains::Rc(RcGains {
             kp: g(100.0),
             ki: g(100.0),
             kd: g(100.0),
@@ -95,10 +95,10 @@ fn count_matches_the_refined_roots() {
                             // A zero gain leaves a multiple root at 0, which the refined set lists
                             // once: there only the verdict (any root right of the line) is compared.
                             let degenerate = match c {
-                                Controller::Rtdc(g) => {
+                                LoopGains::Rtdc(g) => {
                                     [g.alpha, g.beta, g.gamma, g.k].contains(&0.0)
                                 }
-                                Controller::Rc(g) => [g.kp, g.ki, g.kd, g.k1].contains(&0.0),
+                                LoopGains::Rc(g) => [g.kp, g.ki, g.kd, g.k1].contains(&0.0),
                             };
                             if degenerate {
                                 assert_eq!(
@@ -131,7 +131,7 @@ fn count_matches_the_refined_roots() {
 #[test]
 fn a_pole_of_the_delay_free_part_on_the_line_is_inconclusive() {
     let lp = LinearLoop::new(
-        Controller::Rtdc(RtdcGains {
+        LoopGains::Rtdc(RtdcGains {
             alpha: 1.0,
             beta: 0.2,
             gamma: 0.1,

@@ -4,7 +4,7 @@
 mod common;
 
 use tautline_stability::{
-    C64, Controller, LinearLoop, LoopDelays, RcGains, RootOptions, RtdcGains, analyse,
+    C64, LinearLoop, LoopDelays, LoopGains, RcGains, RootOptions, RtdcGains, analyse,
     spectral_abscissa,
 };
 
@@ -15,7 +15,7 @@ const D: LoopDelays = LoopDelays {
 
 fn rtdc(alpha: f64, beta: f64, gamma: f64, k: f64) -> LinearLoop {
     LinearLoop::new(
-        Controller::Rtdc(RtdcGains {
+        LoopGains::Rtdc(RtdcGains {
             alpha,
             beta,
             gamma,
@@ -28,7 +28,7 @@ fn rtdc(alpha: f64, beta: f64, gamma: f64, k: f64) -> LinearLoop {
 }
 
 fn rc(kp: f64, ki: f64, kd: f64, k1: f64, k2: f64) -> LinearLoop {
-    LinearLoop::new(Controller::Rc(RcGains { kp, ki, kd, k1, k2 }), D, 1.0).unwrap()
+    LinearLoop::new(LoopGains::Rc(RcGains { kp, ki, kd, k1, k2 }), D, 1.0).unwrap()
 }
 
 fn sample_points() -> Vec<C64> {
@@ -222,7 +222,7 @@ fn delay_margin_is_a_crossing() {
 fn a_stable_window_between_crossings_is_found_with_its_ends() {
     let opts = RootOptions::default();
     let lp = LinearLoop::new(
-        Controller::Rtdc(RtdcGains {
+        LoopGains::Rtdc(RtdcGains {
             alpha: 9.91042,
             beta: 0.0108236,
             gamma: 11.2071,
@@ -268,7 +268,7 @@ fn rc_k2_to_zero_is_continuous() {
 #[test]
 fn bad_loop_inputs_are_rejected_by_name() {
     let e = LinearLoop::new(
-        Controller::Rtdc(RtdcGains {
+        LoopGains::Rtdc(RtdcGains {
             alpha: -1.0,
             beta: 0.0,
             gamma: 0.0,
@@ -280,7 +280,7 @@ fn bad_loop_inputs_are_rejected_by_name() {
     .unwrap_err();
     assert!(e.to_string().contains("alpha"), "{e}");
     let e = LinearLoop::new(
-        Controller::Rc(RcGains {
+        LoopGains::Rc(RcGains {
             kp: 1.0,
             ki: 0.0,
             kd: 0.0,

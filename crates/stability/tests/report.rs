@@ -2,13 +2,13 @@
 
 use tautline_stability::guub::GuubSettings;
 use tautline_stability::{
-    C64, Controller, LinearLoop, LoopDelays, RcGains, RootOptions, RtdcGains, analyse, plot_roots,
+    C64, LinearLoop, LoopDelays, LoopGains, RcGains, RootOptions, RtdcGains, analyse, plot_roots,
     plot_stability_map, stability_map,
 };
 
 fn rtdc() -> LinearLoop {
     LinearLoop::new(
-        Controller::Rtdc(RtdcGains {
+        LoopGains::Rtdc(RtdcGains {
             alpha: 1.0,
             beta: 0.2,
             gamma: 1.0,
@@ -67,7 +67,7 @@ fn json_keys_are_the_contract() {
     }
     // RC: guub is null
     let rc = LinearLoop::new(
-        Controller::Rc(RcGains {
+        LoopGains::Rc(RcGains {
             kp: 1.0,
             ki: 0.2,
             kd: 1.5,

@@ -9,7 +9,7 @@ use tautline_dynamics::Simulation;
 use tautline_hho::{Bounds, Objective, Parallelism, better};
 use tautline_model::scenario::Scenario;
 use tautline_stability::{
-    Controller, GainBox, GuubSettings, LinearLoop, LoopDelays, RcGains, RootOptions, RtdcGains,
+    GainBox, GuubSettings, LinearLoop, LoopDelays, LoopGains, RcGains, RootOptions, RtdcGains,
     ValidGuubSettings, abscissa_by_count, guub, roots_right_of, spectral_abscissa,
 };
 
@@ -58,15 +58,15 @@ pub struct CostParts {
 }
 
 /// Converts gains (in `--params` order) into the stability crate's linear-loop controller.
-pub fn linear_controller(kind: ControllerKind, v: &[f64]) -> Controller {
+pub fn linear_controller(kind: ControllerKind, v: &[f64]) -> LoopGains {
     match kind {
-        ControllerKind::Rtdc => Controller::Rtdc(RtdcGains {
+        ControllerKind::Rtdc => LoopGains::Rtdc(RtdcGains {
             alpha: v[0],
             beta: v[1],
             gamma: v[2],
             k: v[3],
         }),
-        ControllerKind::Rc => Controller::Rc(RcGains {
+        ControllerKind::Rc => LoopGains::Rc(RcGains {
             kp: v[0],
             ki: v[1],
             kd: v[2],
@@ -245,8 +245,8 @@ impl<'a> TuningObjective<'a> {
     /// The GUUB penalty of `x` and the term it adds to the cost (`None` when its weight is 0).
     fn guub_part(&self, x: &[f64]) -> (f64, Option<f64>) {
         let guub_penalty = match linear_controller(self.kind, x) {
-            Controller::Rtdc(g) => guub::evaluate(&g, &self.guub).map_or(f64::MAX, |r| r.penalty),
-            Controller::Rc(_) => 0.0,
+            LoopGains::Rtdc(g) => guub::evaluate(&g, &self.guub).map_or(f64::MAX, |r| r.penalty),
+            LoopGains::Rc(_) => 0.0,
         };
         let added = (self.guub_weight > 0.0).then_some(self.guub_weight * guub_penalty);
         (guub_penalty, added)

@@ -16,7 +16,7 @@ use tautline_model::fixtures;
 use tautline_model::paper::PaperValues;
 use tautline_model::scenario::{Scenario, ScenarioParams};
 use tautline_model::statics::{self, StaticModel};
-use tautline_stability::{C64, Controller, RootOptions, analyse, frozen_g_scan, guub, plot_roots};
+use tautline_stability::{C64, LoopGains, RootOptions, analyse, frozen_g_scan, guub, plot_roots};
 
 use crate::objective::{
     StabilityConstraint, TuningObjective, guub_settings, linear_loop, rtdc_gain_box,
@@ -155,11 +155,11 @@ impl<'a> ScenarioRun<'a> {
             &RootOptions::default(),
         )?;
         let (equivalent_pid, equivalent_pid_taylor) = match lp.controller {
-            Controller::Rtdc(g) => (
+            LoopGains::Rtdc(g) => (
                 Some(g.low_frequency_pid(lp.delays.tau_max_s)),
                 Some(g.low_frequency_taylor(lp.delays.tau_max_s)),
             ),
-            Controller::Rc(_) => (None, None),
+            LoopGains::Rc(_) => (None, None),
         };
         let entry = TunedEntry {
             fitness_at_iteration: run.fitness_at_iteration.clone(),

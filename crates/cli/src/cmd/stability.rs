@@ -11,7 +11,7 @@ use tautline_model::fixtures;
 use tautline_stability::guub;
 use tautline_stability::report::describe_delay_margin;
 use tautline_stability::{
-    C64, Controller, LinearLoop, RootOptions, StabilityError, analyse, plot_roots,
+    C64, LinearLoop, LoopGains, RootOptions, StabilityError, analyse, plot_roots,
     plot_stability_map, stability_map,
 };
 use tautline_tune::objective::{guub_settings, linear_loop, rtdc_gain_box};
@@ -63,7 +63,7 @@ fn degenerate(lp: &LinearLoop, params: &str, e: StabilityError) -> CmdError {
     }
     let radius = lp.small_root_radius();
     let exact = match lp.controller {
-        Controller::Rtdc(g) if lp.is_open() => Some(format!(
+        LoopGains::Rtdc(g) if lp.is_open() => Some(format!(
             "with K = 0 the controller's output stays 0 and the loop is open: chi(s) = s^3 (s + gamma), roots s = 0 ({}){}",
             if g.gamma == 0.0 {
                 "four times"
@@ -76,7 +76,7 @@ fn degenerate(lp: &LinearLoop, params: &str, e: StabilityError) -> CmdError {
                 format!(" and s = -gamma = {}", significant(-g.gamma, 6))
             }
         )),
-        Controller::Rc(g) if lp.is_open() => Some(format!(
+        LoopGains::Rc(g) if lp.is_open() => Some(format!(
             "with K1 = 0 the controller's output stays 0 and the loop is open: chi(s) = s^3 (K2 s + 1), roots s = 0 (three times){}",
             if g.k2 > 0.0 {
                 format!(" and s = -1/K2 = {}", significant(-1.0 / g.k2, 6))
