@@ -7,8 +7,10 @@
 //! The driver supplies the window `W = int_{t - tau_max}^t u ds` (m/s) and integrates the linear
 //! decay of `u` exactly (ETDRK4 with the rate from `decay_rates`).
 
+use tautline_dynamics::lane::Scalar;
 use tautline_dynamics::{Controller, SampledController, Stage};
 
+use crate::law::{self, LawConsts, RcLaw, RtdcLaw};
 use crate::params::{ValidRc, ValidRtdc};
 use crate::plant::InputLimit;
 
@@ -110,8 +112,31 @@ impl Rtdc {
     #[inline(always)]
     fn drive(&self, y: &[f64; 2], int_e: f64, w: f64) -> f64 {
         let e = self.setpoint_m - y[0];
-        let window = if self.use_window { self.gamma * w } else { 0.0 };
-        -y[1] + self.alpha * e + self.beta * int_e - window
+        -y[1] + self.alpha * e + self.beta * int_e - self.window(w)
+    }
+
+    /// The history term `gamma W` of eq. (8) (0 without the window), and of its rate.
+    #[inline(always)]
+    fn window(&self, w: f64) -> f64 {
+        if self.use_window { self.gamma * w } else { 0.0 }
+    }
+
+    /// The gains as [`crate::law`] reads them.
+    #[inline(always)]
+    pub(crate) fn law(&self) -> RtdcLaw<f64> {
+        RtdcLaw {
+            alpha: self.alpha,
+            beta: self.beta,
+            neg_gamma: -self.gamma,
+            k: self.k,
+            k_over_rate: self.k / (self.gamma + self.k),
+        }
+    }
+
+    /// The set-point and the cable bounds as [`crate::law`] reads them.
+    #[inline(always)]
+    fn consts(&self) -> LawConsts<Scalar> {
+        law::scalar_consts(self.limit.lo(), self.limit.hi(), self.setpoint_m)
     }
 }
 
@@ -130,15 +155,22 @@ impl Controller<2, 2> for Rtdc {
 
     #[inline(always)]
     fn rhs(&self, _stage: Stage, y: &[f64; 2], xc: &[f64; 2], w: f64) -> [f64; 2] {
-        let e = self.setpoint_m - y[0];
-        let u = xc[1];
-        let du = -self.gamma * u + self.k * self.lambda(y, xc[0], u, w);
-        [e, self.limit.freeze(u, du)]
+        let (e, du) = law::rtdc_rhs(
+            Scalar,
+            &self.consts(),
+            &self.law(),
+            y[0],
+            y[1],
+            xc[0],
+            xc[1],
+            self.window(w),
+        );
+        [e, du]
     }
 
     #[inline(always)]
     fn output(&self, _t: f64, _y: &[f64; 2], xc: &[f64; 2], _w: f64) -> f64 {
-        self.limit.clamp(xc[1])
+        law::clamp(Scalar, &self.consts(), xc[1])
     }
 
     #[inline(always)]
@@ -155,27 +187,19 @@ impl Controller<2, 2> for Rtdc {
         if xc[1] > self.limit.hi() || xc[1] < self.limit.lo() {
             return 0.0;
         }
-        let a = self.gamma + self.k;
         let wt = self.rate_weight;
         if wt == 1.0 {
             return dxc[1];
         }
         // Slow manifold u = K m / (gamma + K): u' = K m' / (gamma + K), with
         // m' = e'' + alpha e' + beta e - gamma W' and e' = -v, e'' = -v'.
-        let e = self.setpoint_m - y[0];
-        let window = if self.use_window {
-            self.gamma * dw
-        } else {
-            0.0
-        };
-        let dm = -dy[1] - self.alpha * y[1] + self.beta * e - window;
-        let slow = self.k / a * dm;
-        let du = wt * dxc[1] + (1.0 - wt) * slow;
-        self.limit.freeze(xc[1], du)
+        let c = self.consts();
+        let slow = law::rtdc_slow_rate(Scalar, &c, &self.law(), y[0], y[1], dy[1], self.window(dw));
+        law::blended_rate(Scalar, &c, xc[1], dxc[1], wt, 1.0 - wt, slow)
     }
 
     fn project(&self, xc: &mut [f64; 2]) {
-        xc[1] = self.limit.clamp(xc[1]);
+        xc[1] = law::clamp(Scalar, &self.consts(), xc[1]);
     }
 }
 
@@ -250,8 +274,25 @@ impl Rc {
     /// `K1 (Kd e' + Kp e + Ki I)`: the filter's input.
     #[inline(always)]
     fn drive(&self, y: &[f64; 2], int_e: f64) -> f64 {
-        let e = self.setpoint_m - y[0];
-        self.k1 * (-self.kd * y[1] + self.kp * e + self.ki * int_e)
+        law::rc_drive(Scalar, &self.consts(), &self.law(), y[0], y[1], int_e)
+    }
+
+    /// The gains as [`crate::law`] reads them.
+    #[inline(always)]
+    pub(crate) fn law(&self) -> RcLaw<f64> {
+        RcLaw {
+            neg_kd: -self.kd,
+            kp: self.kp,
+            ki: self.ki,
+            k1: self.k1,
+            inv_k2: self.inv_k2,
+        }
+    }
+
+    /// The set-point and the cable bounds as [`crate::law`] reads them.
+    #[inline(always)]
+    fn consts(&self) -> LawConsts<Scalar> {
+        law::scalar_consts(self.limit.lo(), self.limit.hi(), self.setpoint_m)
     }
 }
 
@@ -273,21 +314,21 @@ impl Controller<2, 2> for Rc {
 
     #[inline(always)]
     fn rhs(&self, _stage: Stage, y: &[f64; 2], xc: &[f64; 2], _w: f64) -> [f64; 2] {
-        let e = self.setpoint_m - y[0];
+        let c = self.consts();
         if self.algebraic {
-            return [e, 0.0];
+            return [law::error(Scalar, &c, y[0]), 0.0];
         }
-        let u = xc[1];
-        let du = (self.drive(y, xc[0]) - u) * self.inv_k2;
-        [e, self.limit.freeze(u, du)]
+        let (e, du) = law::rc_rhs(Scalar, &c, &self.law(), y[0], y[1], xc[0], xc[1]);
+        [e, du]
     }
 
     #[inline(always)]
     fn output(&self, _t: f64, y: &[f64; 2], xc: &[f64; 2], _w: f64) -> f64 {
+        let c = self.consts();
         if self.algebraic {
-            self.limit.clamp(self.drive(y, xc[0]))
+            law::clamp(Scalar, &c, self.drive(y, xc[0]))
         } else {
-            self.limit.clamp(xc[1])
+            law::clamp(Scalar, &c, xc[1])
         }
     }
 
@@ -304,10 +345,8 @@ impl Controller<2, 2> for Rc {
     ) -> f64 {
         // d/dt K1 (Kd e' + Kp e + Ki I) with e' = -v, e'' = -v', I' = e: the algebraic law's
         // rate, and the slow-manifold rate of a stiff filter.
-        let slow = || {
-            let e = self.setpoint_m - y[0];
-            self.k1 * (-self.kd * dy[1] - self.kp * y[1] + self.ki * e)
-        };
+        let c = self.consts();
+        let slow = || law::rc_slow_rate(Scalar, &c, &self.law(), y[0], y[1], dy[1]);
         if self.algebraic {
             let u = self.drive(y, xc[0]);
             return if u > self.limit.hi() || u < self.limit.lo() {
@@ -323,13 +362,12 @@ impl Controller<2, 2> for Rc {
         if wt == 1.0 {
             return dxc[1];
         }
-        let du = wt * dxc[1] + (1.0 - wt) * slow();
-        self.limit.freeze(xc[1], du)
+        law::blended_rate(Scalar, &c, xc[1], dxc[1], wt, 1.0 - wt, slow())
     }
 
     fn project(&self, xc: &mut [f64; 2]) {
         if !self.algebraic {
-            xc[1] = self.limit.clamp(xc[1]);
+            xc[1] = law::clamp(Scalar, &self.consts(), xc[1]);
         }
     }
 }

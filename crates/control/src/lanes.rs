@@ -45,15 +45,17 @@ mod group;
 
 use core::sync::atomic::{AtomicUsize, Ordering};
 
-use group::{Group, One, Two};
+use group::{One, Two};
 use pulp::{Simd, WithSimd};
 use serde::{Deserialize, Serialize};
+use tautline_dynamics::lane::{self, Lanes, Scalar};
 use tautline_dynamics::{EtdCoefficients, LanePlan, Simulation};
 use tautline_model::drag::DragForm;
 
 use crate::controllers::{Rc, Rtdc};
 use crate::error::ControlError;
 use crate::eval::Evaluator;
+use crate::law::{self, LawConsts, RcLaw, RtdcLaw};
 use crate::metrics::FitnessConstants;
 use crate::params::ControllerSpec;
 use crate::plant::InputLimit;
@@ -196,6 +198,13 @@ struct Shared<'a> {
     fit: FitnessConstants,
 }
 
+impl Shared<'_> {
+    /// The set-point and the cable bounds as [`crate::law`] reads them, on one scalar lane.
+    fn consts(&self) -> LawConsts<Scalar> {
+        law::scalar_consts(self.lo, self.hi, self.setpoint_m)
+    }
+}
+
 /// One candidate's controller, as the lane kernel consumes it: the precomputed constants of
 /// [`Rtdc`] or [`Rc`] (identical values, so identical arithmetic).
 trait LaneLaw: Copy + Send + Sync {
@@ -220,10 +229,10 @@ trait LaneLaw: Copy + Send + Sync {
         clippy::too_many_arguments,
         reason = "mirrors the scalar driver's stage helper operation for operation"
     )]
-    fn rhs<S: Group>(
+    fn rhs<S: Lanes>(
         s: S,
         k: &[S::V; 8],
-        c: &Consts<S>,
+        c: &LawConsts<S>,
         x: S::V,
         v: S::V,
         i: S::V,
@@ -238,12 +247,12 @@ trait LaneLaw: Copy + Send + Sync {
     /// The commanded input at `t = 0` (zero controller state).
     fn output0(&self, sh: &Shared<'_>) -> f64 {
         let _ = self;
-        clamp_scalar(0.0, sh.lo, sh.hi)
+        law::clamp(Scalar, &sh.consts(), 0.0)
     }
 
     /// The algebraic law's drive `K1 (Kd e' + Kp e + Ki I)` (used only when `FILTER` is false).
     #[inline(always)]
-    fn drive<S: Group>(s: S, k: &[S::V; 8], c: &Consts<S>, x: S::V, v: S::V, i: S::V) -> S::V {
+    fn drive<S: Lanes>(s: S, k: &[S::V; 8], c: &LawConsts<S>, x: S::V, v: S::V, i: S::V) -> S::V {
         let _ = (s, k, x, v, i);
         c.zero
     }
@@ -253,107 +262,15 @@ trait LaneLaw: Copy + Send + Sync {
         clippy::too_many_arguments,
         reason = "mirrors the scalar driver's stage helper operation for operation"
     )]
-    fn slow_rate<S: Group>(
+    fn slow_rate<S: Lanes>(
         s: S,
         k: &[S::V; 8],
-        c: &Consts<S>,
+        c: &LawConsts<S>,
         x: S::V,
         v: S::V,
         dv: S::V,
         dw: S::V,
     ) -> S::V;
-}
-
-/// `f64::clamp` without its panic (the bounds are ordered by construction).
-fn clamp_scalar(u: f64, lo: f64, hi: f64) -> f64 {
-    if u < lo {
-        lo
-    } else if u > hi {
-        hi
-    } else {
-        u
-    }
-}
-
-/// Splatted scalars of the kernel.
-#[derive(Clone, Copy)]
-struct Consts<S: Group> {
-    zero: S::V,
-    one: S::V,
-    two: S::V,
-    lo: S::V,
-    hi: S::V,
-    sp: S::V,
-    inf: S::V,
-    neg_inf: S::V,
-}
-
-impl<S: Group> Consts<S> {
-    /// The constants for cable bounds `lo < hi` and set-point `sp_m`.
-    #[inline(always)]
-    fn new(s: S, lo: f64, hi: f64, sp_m: f64) -> Self {
-        Self {
-            zero: s.splat_f64s(0.0),
-            one: s.splat_f64s(1.0),
-            two: s.splat_f64s(2.0),
-            lo: s.splat_f64s(lo),
-            hi: s.splat_f64s(hi),
-            sp: s.splat_f64s(sp_m),
-            inf: s.splat_f64s(f64::INFINITY),
-            neg_inf: s.splat_f64s(f64::NEG_INFINITY),
-        }
-    }
-}
-
-#[inline(always)]
-fn clamp<S: Group>(s: S, c: &Consts<S>, u: S::V) -> S::V {
-    // f64::clamp as min(max(u, lo), hi): the same number for every finite u when lo < hi (only
-    // the sign of a zero result can differ). Stage values are finite while the run is (a state
-    // past the divergence bound ends the run first, and no operation here turns finite into NaN).
-    s.min_f64s(s.max_f64s(u, c.lo), c.hi)
-}
-
-/// [`crate::InputLimit::freeze`]: `du` with its outward part removed at a bound, as
-/// `min(du, 0)` where `u >= hi` and `max(du, 0)` where `u <= lo` (the same numbers for finite `du`
-/// and `lo < hi`). Where a blend is slow ([`Group::BLEND_IS_SLOW`]) it is [`freeze_masked`],
-/// elsewhere [`freeze_select`]; the two give the same bits for every non-NaN `du`
-/// (`tests::both_freezes_give_the_same_bits`).
-///
-/// A NaN `du` (which no run reaches: gains are at most 1e12 and states at most 1e9 at a step's
-/// start, so no stage overflows) leaves the scalar driver's freeze as NaN, but here becomes 0 at
-/// the upper bound and, in the masked form, `+inf` elsewhere (the select form: NaN when free, 0 at
-/// the lower bound). Either way the step's filter update is not finite, so the run fails at the
-/// same step as in the scalar driver, with the same fitness.
-#[inline(always)]
-fn freeze<S: Group>(s: S, c: &Consts<S>, u: S::V, du: S::V) -> S::V {
-    if S::BLEND_IS_SLOW {
-        freeze_masked(s, c, u, du)
-    } else {
-        freeze_select(s, c, u, du)
-    }
-}
-
-/// [`freeze`] as `max(min(du, top), bottom)` with `top = 0` where `u >= hi` (else `+inf`) and
-/// `bottom = 0` where `u <= lo` (else `-inf`): the same `min`/`max` instructions with the same
-/// operand order as [`freeze_select`] wherever a bound holds, and `du` itself elsewhere. The
-/// bounds are masks of `u` only: two single-uop `and-not`s off the `du` chain instead of two
-/// blends on it.
-#[inline(always)]
-fn freeze_masked<S: Group>(s: S, c: &Consts<S>, u: S::V, du: S::V) -> S::V {
-    let top = s.select_f64s(s.greater_than_or_equal_f64s(u, c.hi), c.zero, c.inf);
-    let bottom = s.select_f64s(s.less_than_or_equal_f64s(u, c.lo), c.zero, c.neg_inf);
-    s.max_f64s(s.min_f64s(du, top), bottom)
-}
-
-/// [`freeze`] as two selects: `min(du, 0)` where `u >= hi`, then `max(., 0)` where `u <= lo`.
-#[inline(always)]
-fn freeze_select<S: Group>(s: S, c: &Consts<S>, u: S::V, du: S::V) -> S::V {
-    let t = s.select_f64s(
-        s.greater_than_or_equal_f64s(u, c.hi),
-        s.min_f64s(du, c.zero),
-        du,
-    );
-    s.select_f64s(s.less_than_or_equal_f64s(u, c.lo), s.max_f64s(t, c.zero), t)
 }
 
 /// RTDC constants: alpha, beta, gamma, -gamma, K, K/(gamma + K).
@@ -385,45 +302,53 @@ impl LaneLaw for Rtdc {
         self.rate_weight
     }
     #[inline(always)]
-    fn rhs<S: Group>(
+    fn rhs<S: Lanes>(
         s: S,
         k: &[S::V; 8],
-        c: &Consts<S>,
+        c: &LawConsts<S>,
         x: S::V,
         v: S::V,
         i: S::V,
         u: S::V,
         w: S::V,
     ) -> (S::V, S::V) {
-        // Rtdc::rhs: e = x_d - x; lambda = ((-v + alpha e) + beta I) - gamma W - u (eq. (8));
-        // u' = (-gamma) u + K lambda (eq. (12)).
-        let e = s.sub_f64s(c.sp, x);
-        let drive = s.sub_f64s(
-            s.add_f64s(s.sub_f64s(s.mul_f64s(k[0], e), v), s.mul_f64s(k[1], i)),
-            s.mul_f64s(k[2], w),
-        );
-        let lambda = s.sub_f64s(drive, u);
-        let du = s.add_f64s(s.mul_f64s(k[3], u), s.mul_f64s(k[4], lambda));
-        (e, freeze(s, c, u, du))
+        law::rtdc_rhs(s, c, &rtdc_law::<S>(k), x, v, i, u, s.mul_f64s(k[2], w))
     }
     #[inline(always)]
-    fn slow_rate<S: Group>(
+    fn slow_rate<S: Lanes>(
         s: S,
         k: &[S::V; 8],
-        c: &Consts<S>,
+        c: &LawConsts<S>,
         x: S::V,
         v: S::V,
         dv: S::V,
         dw: S::V,
     ) -> S::V {
-        // (((-v') - alpha v) + beta e) - gamma W', times K/(gamma + K).
-        let e = s.sub_f64s(c.sp, x);
-        // ((-v') - alpha v) + beta e is beta e - (v' + alpha v), bit for bit.
-        let dm = s.sub_f64s(
-            s.sub_f64s(s.mul_f64s(k[1], e), s.add_f64s(dv, s.mul_f64s(k[0], v))),
-            s.mul_f64s(k[2], dw),
-        );
-        s.mul_f64s(k[5], dm)
+        law::rtdc_slow_rate(s, c, &rtdc_law::<S>(k), x, v, dv, s.mul_f64s(k[2], dw))
+    }
+}
+
+/// The RTDC law of the lane constants `[alpha, beta, gamma, -gamma, K, K/(gamma + K), ..]`.
+#[inline(always)]
+fn rtdc_law<S: Lanes>(k: &[S::V; 8]) -> RtdcLaw<S::V> {
+    RtdcLaw {
+        alpha: k[0],
+        beta: k[1],
+        neg_gamma: k[3],
+        k: k[4],
+        k_over_rate: k[5],
+    }
+}
+
+/// The RC law of the lane constants `[-Kd, Kp, Ki, K1, 1/K2, ..]`.
+#[inline(always)]
+fn rc_law<S: Lanes>(k: &[S::V; 8]) -> RcLaw<S::V> {
+    RcLaw {
+        neg_kd: k[0],
+        kp: k[1],
+        ki: k[2],
+        k1: k[3],
+        inv_k2: k[4],
     }
 }
 
@@ -455,54 +380,30 @@ impl LaneLaw for Rc {
         self.rate_weight
     }
     #[inline(always)]
-    fn rhs<S: Group>(
+    fn rhs<S: Lanes>(
         s: S,
         k: &[S::V; 8],
-        c: &Consts<S>,
+        c: &LawConsts<S>,
         x: S::V,
         v: S::V,
         i: S::V,
         u: S::V,
         _w: S::V,
     ) -> (S::V, S::V) {
-        // Rc::rhs: u' = (K1 (((-Kd) v + Kp e) + Ki I) - u) / K2.
-        let drive = rc_drive(s, k, c, x, v, i);
-        let du = s.mul_f64s(s.sub_f64s(drive, u), k[4]);
-        (s.sub_f64s(c.sp, x), freeze(s, c, u, du))
+        law::rc_rhs(s, c, &rc_law::<S>(k), x, v, i, u)
     }
     #[inline(always)]
-    fn slow_rate<S: Group>(
+    fn slow_rate<S: Lanes>(
         s: S,
         k: &[S::V; 8],
-        c: &Consts<S>,
+        c: &LawConsts<S>,
         x: S::V,
         v: S::V,
         dv: S::V,
         _dw: S::V,
     ) -> S::V {
-        // K1 ((((-Kd) v') - Kp v) + Ki e).
-        let e = s.sub_f64s(c.sp, x);
-        s.mul_f64s(
-            k[3],
-            s.add_f64s(
-                s.sub_f64s(s.mul_f64s(k[0], dv), s.mul_f64s(k[1], v)),
-                s.mul_f64s(k[2], e),
-            ),
-        )
+        law::rc_slow_rate(s, c, &rc_law::<S>(k), x, v, dv)
     }
-}
-
-/// `Rc::drive`: `K1 (((-Kd) v + Kp e) + Ki I)` with the RC constants `[-Kd, Kp, Ki, K1, ..]`.
-#[inline(always)]
-fn rc_drive<S: Group>(s: S, k: &[S::V; 8], c: &Consts<S>, x: S::V, v: S::V, i: S::V) -> S::V {
-    let e = s.sub_f64s(c.sp, x);
-    s.mul_f64s(
-        k[3],
-        s.add_f64s(
-            s.add_f64s(s.mul_f64s(k[0], v), s.mul_f64s(k[1], e)),
-            s.mul_f64s(k[2], i),
-        ),
-    )
 }
 
 /// The RC with `K2 < K2_ALGEBRAIC_S`: `u = clamp(K1 (Kd e' + Kp e + Ki I))`, no filter state.
@@ -531,33 +432,32 @@ impl LaneLaw for RcAlgebraic {
         1.0
     }
     fn output0(&self, sh: &Shared<'_>) -> f64 {
-        let r = &self.0;
-        let e = sh.setpoint_m - sh.y0[0];
-        let drive = r.k1 * (-r.kd * sh.y0[1] + r.kp * e + r.ki * 0.0);
-        clamp_scalar(drive, sh.lo, sh.hi)
+        let c = sh.consts();
+        let drive = law::rc_drive(Scalar, &c, &self.0.law(), sh.y0[0], sh.y0[1], 0.0);
+        law::clamp(Scalar, &c, drive)
     }
     #[inline(always)]
-    fn drive<S: Group>(s: S, k: &[S::V; 8], c: &Consts<S>, x: S::V, v: S::V, i: S::V) -> S::V {
-        rc_drive(s, k, c, x, v, i)
+    fn drive<S: Lanes>(s: S, k: &[S::V; 8], c: &LawConsts<S>, x: S::V, v: S::V, i: S::V) -> S::V {
+        law::rc_drive(s, c, &rc_law::<S>(k), x, v, i)
     }
     #[inline(always)]
-    fn rhs<S: Group>(
+    fn rhs<S: Lanes>(
         s: S,
         _k: &[S::V; 8],
-        c: &Consts<S>,
+        c: &LawConsts<S>,
         x: S::V,
         _v: S::V,
         _i: S::V,
         _u: S::V,
         _w: S::V,
     ) -> (S::V, S::V) {
-        (s.sub_f64s(c.sp, x), c.zero)
+        (law::error(s, c, x), c.zero)
     }
     #[inline(always)]
-    fn slow_rate<S: Group>(
+    fn slow_rate<S: Lanes>(
         s: S,
         k: &[S::V; 8],
-        c: &Consts<S>,
+        c: &LawConsts<S>,
         x: S::V,
         v: S::V,
         dv: S::V,
@@ -573,19 +473,19 @@ impl LaneLaw for RcAlgebraic {
     reason = "mirrors the scalar driver's stage helper operation for operation"
 )]
 #[inline(always)]
-fn output<S: Group, L: LaneLaw>(
+fn output<S: Lanes, L: LaneLaw>(
     s: S,
     k: &[S::V; 8],
-    c: &Consts<S>,
+    c: &LawConsts<S>,
     x: S::V,
     v: S::V,
     i: S::V,
     u: S::V,
 ) -> S::V {
     if L::FILTER {
-        clamp(s, c, u)
+        law::clamp(s, c, u)
     } else {
-        clamp(s, c, L::drive(s, k, c, x, v, i))
+        law::clamp(s, c, L::drive(s, k, c, x, v, i))
     }
 }
 
@@ -636,7 +536,7 @@ struct Kernel<'a, L: LaneLaw, F: Feed<L>> {
 
 /// The Hermite read at a step's midpoint: `(w0 u_a + w1 u_b) + (w2 du_a + w3 du_b)`, `b = a + 1`.
 #[inline(always)]
-fn hermite_mid<S: Group>(
+fn hermite_mid<S: Lanes>(
     s: S,
     mw: &[S::V; 4],
     ub: &[S::V],
@@ -645,10 +545,7 @@ fn hermite_mid<S: Group>(
     mask: usize,
 ) -> S::V {
     let b = (a + 1) & mask;
-    s.add_f64s(
-        s.add_f64s(s.mul_f64s(mw[0], ub[a]), s.mul_f64s(mw[1], ub[b])),
-        s.add_f64s(s.mul_f64s(mw[2], dub[a]), s.mul_f64s(mw[3], dub[b])),
-    )
+    lane::hermite(s, mw, ub[a], ub[b], dub[a], dub[b])
 }
 
 /// Zeroes, in `mid`, the lanes whose candidate starts at global step `g`: the interval
@@ -656,7 +553,7 @@ fn hermite_mid<S: Group>(
 /// refill, and inlined it would sit in the hot loop.
 #[cold]
 #[inline(never)]
-fn history_before_start<S: Group>(
+fn history_before_start<S: Lanes>(
     mid: &mut S::V,
     cand: &[usize; MAX_LANES],
     start: &[usize; MAX_LANES],
@@ -669,31 +566,13 @@ fn history_before_start<S: Group>(
     }
 }
 
-/// RK4's stage sum `(k1 + 2 (k2 + k3)) + k4`.
-#[inline(always)]
-fn comb<S: Group>(s: S, two: S::V, a: S::V, b: S::V, c: S::V, d: S::V) -> S::V {
-    s.add_f64s(s.add_f64s(a, s.mul_f64s(two, s.add_f64s(b, c))), d)
-}
-
-/// Eq. (4)'s acceleration `((-c) v) |v| + g u(t - tau)) + d`, in `TuavPlant::rhs`'s order.
-#[inline(always)]
-fn accel<S: Group>(s: S, neg_c: S::V, v: S::V, g: S::V, ud: S::V, d: S::V) -> S::V {
-    s.add_f64s(
-        s.add_f64s(
-            s.mul_f64s(s.mul_f64s(neg_c, v), s.abs_f64s(v)),
-            s.mul_f64s(g, ud),
-        ),
-        d,
-    )
-}
-
 /// The half-step stage state `y + (h/2) y'` (ETD form `e2 u + q N` for the filter state).
 #[allow(
     clippy::too_many_arguments,
     reason = "mirrors the scalar driver's stage helper operation for operation"
 )]
 #[inline(always)]
-fn half_step<S: Group>(
+fn half_step<S: Lanes>(
     s: S,
     hh: S::V,
     q0: S::V,
@@ -704,11 +583,11 @@ fn half_step<S: Group>(
     let [x, v, i, u, w] = y;
     let [dx, dv, de, n, dw] = d;
     [
-        s.add_f64s(x, s.mul_f64s(hh, dx)),
-        s.add_f64s(v, s.mul_f64s(hh, dv)),
-        s.add_f64s(i, s.mul_f64s(q0, de)),
-        s.add_f64s(s.mul_f64s(etd.e2, u), s.mul_f64s(etd.q, n)),
-        s.add_f64s(w, s.mul_f64s(hh, dw)),
+        lane::axpy(s, x, hh, dx),
+        lane::axpy(s, v, hh, dv),
+        lane::etd_half(s, i, q0, de),
+        lane::etd_half(s, s.mul_f64s(etd.e2, u), etd.q, n),
+        lane::axpy(s, w, hh, dw),
     ]
 }
 
@@ -718,10 +597,10 @@ fn half_step<S: Group>(
     reason = "mirrors the scalar driver's stage helper operation for operation"
 )]
 #[inline(always)]
-fn later_stage<S: Group, L: LaneLaw>(
+fn later_stage<S: Lanes, L: LaneLaw>(
     s: S,
     k: &[S::V; 8],
-    c: &Consts<S>,
+    c: &LawConsts<S>,
     rate: S::V,
     y: [S::V; 5],
     um: S::V,
@@ -735,7 +614,7 @@ fn later_stage<S: Group, L: LaneLaw>(
 
 /// Per-lane ETD coefficients of the filter state `u` (state `I` has rate 0: classic RK4 weights).
 #[derive(Clone, Copy)]
-struct EtdV<S: Group> {
+struct EtdV<S: Lanes> {
     e: S::V,
     e2: S::V,
     q: S::V,
@@ -780,7 +659,7 @@ impl<L: LaneLaw, F: Feed<L>> WithSimd for Quad<Kernel<'_, L, F>> {
 
 impl<L: LaneLaw, F: Feed<L>> Kernel<'_, L, F> {
     #[inline(always)]
-    fn body<S: Group>(self, s: S) -> BatchStats {
+    fn body<S: Lanes>(self, s: S) -> BatchStats {
         const { assert!(S::LANES <= MAX_LANES) };
         let Kernel { shared, feed, .. } = self;
         let lanes = S::LANES;
@@ -791,7 +670,7 @@ impl<L: LaneLaw, F: Feed<L>> Kernel<'_, L, F> {
         let (rt, rm) = (p.tau_steps, p.tau_max_steps);
         let last = p.n_steps - 1;
         let z = s.splat_f64s(0.0);
-        let c = Consts::new(s, shared.lo, shared.hi, shared.setpoint_m);
+        let c = LawConsts::new(s, shared.lo, shared.hi, shared.setpoint_m);
         let plain = EtdCoefficients::plain(h);
         let (q0, f1_0, f2x2_0, f3_0) = (
             s.splat_f64s(plain.q),
@@ -959,7 +838,7 @@ impl<L: LaneLaw, F: Feed<L>> Kernel<'_, L, F> {
             let [gm, dm, g1, d1] = stage.map(|a| S::load(&a[..lanes]));
 
             // Stage 1 (t_n): Plant::rhs, Controller::rhs, output, N = u' + a u, W' = u - u(t - tau_max).
-            let dv1 = accel(s, neg_c, v, g0, ud0, d0);
+            let dv1 = law::accel(s, neg_c, v, g0, ud0, d0);
             let (e1, du1) = L::rhs(s, &k, &c, x, v, i, u, w);
             // A filter state is clamped after every step (and starts at 0, inside the bounds), so
             // its output at the start of a step is the state itself.
@@ -972,15 +851,8 @@ impl<L: LaneLaw, F: Feed<L>> Kernel<'_, L, F> {
             let dw1 = s.sub_f64s(uo1, um0);
             // Controller::output_rate: the Hermite derivative stored at node n.
             dub[g & mask] = if L::FILTER {
-                let blend = freeze(
-                    s,
-                    &c,
-                    u,
-                    s.add_f64s(
-                        s.mul_f64s(etd.wt, du1),
-                        s.mul_f64s(etd.one_minus_wt, L::slow_rate(s, &k, &c, x, v, dv1, dw1)),
-                    ),
-                );
+                let slow = L::slow_rate(s, &k, &c, x, v, dv1, dw1);
+                let blend = law::blended_rate(s, &c, u, du1, etd.wt, etd.one_minus_wt, slow);
                 // Controller::output_rate's "outside the bounds" case cannot occur (see uo1).
                 if any_plain {
                     s.select_f64s(s.equal_f64s(etd.wt, c.one), du1, blend)
@@ -1024,45 +896,35 @@ impl<L: LaneLaw, F: Feed<L>> Kernel<'_, L, F> {
             // Stages 2 and 3 (t_n + h/2).
             let sa = half_step(s, hhv, q0, &etd, [x, v, i, u, w], [v, dv1, e1, n1, dw1]);
             let [_, va, ia, ua, _] = sa;
-            let dv2 = accel(s, neg_c, va, gm, udm, dm);
+            let dv2 = law::accel(s, neg_c, va, gm, udm, dm);
             let (e2, n2, dw2) = later_stage::<S, L>(s, &k, &c, etd.rate, sa, umm);
             let sb = half_step(s, hhv, q0, &etd, [x, v, i, u, w], [va, dv2, e2, n2, dw2]);
             let [_, vb, _, _, _] = sb;
-            let dv3 = accel(s, neg_c, vb, gm, udm, dm);
+            let dv3 = law::accel(s, neg_c, vb, gm, udm, dm);
             let (e3, n3, dw3) = later_stage::<S, L>(s, &k, &c, etd.rate, sb, umm);
 
             // Stage 4 (t_n + h).
-            let xc = s.add_f64s(x, s.mul_f64s(hv, vb));
-            let vc = s.add_f64s(v, s.mul_f64s(hv, dv3));
-            let ic = s.add_f64s(ia, s.mul_f64s(q0, s.sub_f64s(s.mul_f64s(c.two, e3), e1)));
-            let uc = s.add_f64s(
-                s.mul_f64s(etd.e2, ua),
-                s.mul_f64s(etd.q, s.sub_f64s(s.mul_f64s(c.two, n3), n1)),
-            );
-            let wc = s.add_f64s(w, s.mul_f64s(hv, dw3));
-            let dv4 = accel(s, neg_c, vc, g1, ude, d1);
+            let xc = lane::axpy(s, x, hv, vb);
+            let vc = lane::axpy(s, v, hv, dv3);
+            let ic = lane::etd_end(s, ia, q0, c.two, e3, e1);
+            let uc = lane::etd_end(s, s.mul_f64s(etd.e2, ua), etd.q, c.two, n3, n1);
+            let wc = lane::axpy(s, w, hv, dw3);
+            let dv4 = law::accel(s, neg_c, vc, g1, ude, d1);
             let (e4, n4, dw4) = later_stage::<S, L>(s, &k, &c, etd.rate, [xc, vc, ic, uc, wc], ume);
 
             // Combination: RK4 for x, v, W; ETDRK4 for I (rate 0) and u.
-            x = s.add_f64s(x, s.mul_f64s(s6, comb(s, c.two, v, va, vb, vc)));
-            v = s.add_f64s(v, s.mul_f64s(s6, comb(s, c.two, dv1, dv2, dv3, dv4)));
-            w = s.add_f64s(w, s.mul_f64s(s6, comb(s, c.two, dw1, dw2, dw3, dw4)));
-            i = s.add_f64s(
-                s.add_f64s(
-                    s.add_f64s(i, s.mul_f64s(f1_0, e1)),
-                    s.mul_f64s(f2x2_0, s.add_f64s(e2, e3)),
-                ),
-                s.mul_f64s(f3_0, e4),
-            );
-            let un = s.add_f64s(
-                s.add_f64s(
-                    s.add_f64s(s.mul_f64s(etd.e, u), s.mul_f64s(etd.f1, n1)),
-                    s.mul_f64s(etd.f2x2, s.add_f64s(n2, n3)),
-                ),
-                s.mul_f64s(etd.f3, n4),
+            x = lane::rk4_update(s, x, s6, c.two, [v, va, vb, vc]);
+            v = lane::rk4_update(s, v, s6, c.two, [dv1, dv2, dv3, dv4]);
+            w = lane::rk4_update(s, w, s6, c.two, [dw1, dw2, dw3, dw4]);
+            i = lane::etd_update(s, i, [f1_0, f2x2_0, f3_0], [e1, e2, e3, e4]);
+            let un = lane::etd_update(
+                s,
+                s.mul_f64s(etd.e, u),
+                [etd.f1, etd.f2x2, etd.f3],
+                [n1, n2, n3, n4],
             );
             // Controller::project (anti-windup clamp); the commanded input is the clamped state.
-            u = if L::FILTER { clamp(s, &c, un) } else { un };
+            u = if L::FILTER { law::clamp(s, &c, un) } else { un };
             let u_out = if L::FILTER {
                 u
             } else {
@@ -1097,12 +959,12 @@ impl<L: LaneLaw, F: Feed<L>> Kernel<'_, L, F> {
                     s.select_f64s(s.less_than_f64s(nf1, nh_m), z, node_m),
                 )
             };
-            let e = s.sub_f64s(c.sp, x);
+            let e = law::error(s, &c, x);
             let ae = s.abs_f64s(e);
             // NaN or |e| > e_bound.
             let e_bad = s.not_m64s(s.less_than_or_equal_f64s(ae, eb));
             let t1 = s.mul_f64s(nf1, hv);
-            sum = s.add_f64s(sum, s.mul_f64s(s.mul_f64s(s.mul_f64s(ke, t1), e), e));
+            sum = law::fitness_add(s, sum, ke, t1, e);
             nf = nf1;
             (g0, d0) = (g1, d1);
             let done = s.equal_f64s(nf1, n_end);
@@ -1364,7 +1226,7 @@ fn run_kernel<L: LaneLaw, F: Feed<L>>(
 
 #[cfg(test)]
 mod tests {
-    use super::group::{Group, One, Two};
+    use super::group::{One, Two};
     use super::*;
 
     /// Both forms of the freeze, lane by lane, against each other and against
@@ -1372,7 +1234,7 @@ mod tests {
     /// `lo < 0 < hi` and with a bound at 0. With `bitwise`, the two forms must agree bit for bit
     /// (x86's `min`/`max` return their second operand for two zeros; `f64::min`/`max`, which
     /// `pulp::Scalar` uses, leave the sign of a zero result unspecified).
-    fn freezes_agree<G: Group>(g: G, bitwise: bool) {
+    fn freezes_agree<G: Lanes>(g: G, bitwise: bool) {
         let dus = [
             0.0,
             -0.0,
@@ -1386,14 +1248,14 @@ mod tests {
             f64::NEG_INFINITY,
         ];
         for (lo, hi) in [(-2.0, 150.0), (0.0, 150.0), (-150.0, 0.0)] {
-            let c = Consts::new(g, lo, hi, 0.0);
+            let c = LawConsts::new(g, lo, hi, 0.0);
             let limit = InputLimit::from_bounds(Some((lo, hi)));
             let us = [lo - 1.0, lo, 0.5 * (lo + hi), hi, hi + 1.0];
             for u in us {
                 for du in dus {
                     let (uv, duv) = (g.splat_f64s(u), g.splat_f64s(du));
-                    let masked = freeze_masked(g, &c, uv, duv);
-                    let select = freeze_select(g, &c, uv, duv);
+                    let masked = law::freeze_masked(g, &c, uv, duv);
+                    let select = law::freeze_select(g, &c, uv, duv);
                     for l in 0..G::LANES {
                         let (m, s) = (G::get(&masked, l), G::get(&select, l));
                         let what = format!("bounds ({lo}, {hi}), u {u}, du {du}: {m:e} vs {s:e}");
@@ -1415,6 +1277,7 @@ mod tests {
 
     #[test]
     fn both_freezes_give_the_same_bits() {
+        freezes_agree(Scalar, true);
         let s = pulp::Scalar::new();
         freezes_agree(One(s), false);
         freezes_agree(Two(One(s)), false);

@@ -40,6 +40,7 @@ pub mod error;
 pub mod eval;
 pub mod figures;
 pub mod lanes;
+mod law;
 pub mod metrics;
 pub mod params;
 pub mod plant;

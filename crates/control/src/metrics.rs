@@ -3,7 +3,10 @@
 //! `|e| > e_bound` exactly as the paper's fitness does.
 
 use serde::Serialize;
+use tautline_dynamics::lane::Scalar;
 use tautline_dynamics::{Flow, Observer, Outcome, StepView};
+
+use crate::law;
 
 /// The constants of the Section 4 fitness (reading.md s.6):
 ///
@@ -101,7 +104,7 @@ impl<const NP: usize, const NC: usize> Observer<NP, NC> for FitnessOnly {
             return Flow::Stop;
         }
         if v.n > 0 {
-            self.sum += self.c.k_e * v.t * e * e;
+            self.sum = law::fitness_add(Scalar, self.sum, self.c.k_e, v.t, e);
             if self.sum > self.cap {
                 self.capped = true;
                 return Flow::Stop;

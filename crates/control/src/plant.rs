@@ -1,10 +1,13 @@
 //! The design model of eq. (4), x channel: `x'' = f(x') + g(t) u(t - tau) + d(t)`, and the cable's
 //! tension limit acting on the input.
 
+use tautline_dynamics::lane::Scalar;
 use tautline_dynamics::{Plant, Stage, StageNode};
 use tautline_model::drag::DragForm;
 use tautline_model::scenario::Scenario;
 use tautline_model::signal::{Signal, SignalTable};
+
+use crate::law::{self, LawConsts};
 
 /// Eq. (4) with the scenario's drag, coupling `g(t)` and disturbance `d(t)`. State `y = [x_m, v_m_s]`.
 ///
@@ -130,7 +133,11 @@ impl Plant<2> for TuavPlant {
     #[inline(always)]
     fn rhs(&self, stage: Stage, y: &[f64; 2], u_delayed: f64) -> [f64; 2] {
         let (g, d) = self.signals_at(stage);
-        [y[1], self.drag_accel(y[1]) + g * u_delayed + d]
+        let a = match self.drag {
+            DragForm::Signed => law::accel(Scalar, -self.c_per_m, y[1], g, u_delayed, d),
+            DragForm::Literal => self.drag_accel(y[1]) + g * u_delayed + d,
+        };
+        [y[1], a]
     }
 }
 
@@ -174,23 +181,72 @@ impl InputLimit {
     /// `u` clamped into the bounds.
     #[inline(always)]
     pub fn clamp(&self, u: f64) -> f64 {
-        u.clamp(self.lo, self.hi)
+        law::clamp(Scalar, &self.consts(), u)
     }
 
-    /// The rate `du` with its outward part removed at a bound (conditional integration).
+    /// The rate `du` with its outward part removed at a bound (conditional integration):
+    /// `0` where `(u >= hi && du > 0) || (u <= lo && du < 0)`, else `du`.
     #[inline(always)]
     pub fn freeze(&self, u: f64, du: f64) -> f64 {
-        if (u >= self.hi && du > 0.0) || (u <= self.lo && du < 0.0) {
-            0.0
-        } else {
-            du
-        }
+        law::freeze(Scalar, &self.consts(), u, du)
+    }
+
+    /// The bounds as [`crate::law`] reads them (the set-point is not used by clamp or freeze).
+    #[inline(always)]
+    fn consts(&self) -> LawConsts<Scalar> {
+        law::scalar_consts(self.lo, self.hi, 0.0)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The branchy definition of the freeze and `f64::clamp`, bit for bit (NaN and signed zeros
+    /// included): the shared law is the scalar code it replaced.
+    #[test]
+    fn limit_is_the_branchy_freeze_and_clamp_bit_for_bit() {
+        let vals = [
+            -3.0,
+            -2.0,
+            -1.0,
+            -0.0,
+            0.0,
+            0.5,
+            2.0,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        for (lo, hi) in [
+            (-2.0, 0.0),
+            (-2.0, -0.0),
+            (-1.0, 1.0),
+            (f64::NEG_INFINITY, f64::INFINITY),
+        ] {
+            let l = InputLimit::from_bounds(Some((lo, hi)));
+            for u in vals {
+                let want = if u.is_nan() { u } else { u.clamp(lo, hi) };
+                assert_eq!(
+                    l.clamp(u).to_bits(),
+                    want.to_bits(),
+                    "clamp({u}) in [{lo}, {hi}]"
+                );
+                for du in vals {
+                    let want = if (u >= hi && du > 0.0) || (u <= lo && du < 0.0) {
+                        0.0
+                    } else {
+                        du
+                    };
+                    assert_eq!(
+                        l.freeze(u, du).to_bits(),
+                        want.to_bits(),
+                        "freeze({u}, {du}) in [{lo}, {hi}]"
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn limit_freezes_outward_rates_only() {

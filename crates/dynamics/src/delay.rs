@@ -3,6 +3,7 @@
 
 use crate::DynamicsError;
 use crate::grid::GRID_SNAP;
+use crate::lane::{self, Scalar};
 use serde::{Deserialize, Serialize};
 
 /// The input before `t = 0` (a DDE's initial function). The paper uses `u(t) = 0` for `t < 0`.
@@ -285,7 +286,7 @@ impl DelayLine {
         let nodes = &self.nodes[..=mask];
         let [ua, dua] = nodes[j & mask];
         let [ub, dub] = nodes[(j + 1) & mask];
-        (w[0] * ua + w[1] * ub) + (w[2] * dua + w[3] * dub)
+        lane::hermite(Scalar, w, ua, ub, dua, dub)
     }
 
     /// The value at node `j` with the same bounds-check-free indexing as [`DelayLine::weighted`]

@@ -52,6 +52,7 @@ mod delay;
 mod error;
 mod etd;
 mod grid;
+pub mod lane;
 mod sim;
 mod system;
 

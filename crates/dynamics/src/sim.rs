@@ -12,6 +12,7 @@ use crate::DynamicsError;
 use crate::delay::{DelayLine, History, Interpolation};
 use crate::etd::EtdCoefficients;
 use crate::grid::{Delays, GRID_SNAP, TimeGrid, on_grid};
+use crate::lane::{self, Scalar};
 use crate::system::{
     Controller, Flow, Observer, Plant, SampledController, Stage, StageNode, StepView,
 };
@@ -449,7 +450,7 @@ pub struct Simulation {
 fn axpy<const N: usize>(y: &[f64; N], a: f64, x: &[f64; N]) -> [f64; N] {
     let mut out = *y;
     for i in 0..N {
-        out[i] += a * x[i];
+        out[i] = lane::axpy(Scalar, y[i], a, x[i]);
     }
     out
 }
@@ -517,7 +518,12 @@ fn half_step_xc<C: Controller<NP, NC>, const NP: usize, const NC: usize>(
 ) -> [f64; NC] {
     let mut out = [0.0; NC];
     for i in 0..NC {
-        out[i] = decay::<C, NP, NC>(i, etd.c[i].e2, xc[i]) + etd.c[i].q * nc[i];
+        out[i] = lane::etd_half(
+            Scalar,
+            decay::<C, NP, NC>(i, etd.c[i].e2, xc[i]),
+            etd.c[i].q,
+            nc[i],
+        );
     }
     out
 }
@@ -764,7 +770,7 @@ impl Simulation {
         let tm = t0 + hh;
         let ya = axpy(y, hh, &e1.dy);
         let xa = half_step_xc::<C, NP, NC>(etd, xc, &e1.nc);
-        let wa = w + hh * e1.dw;
+        let wa = lane::axpy(Scalar, w, hh, e1.dw);
         let (e2, _, _) = Self::eval(
             plant,
             ctrl,
@@ -778,7 +784,7 @@ impl Simulation {
         );
         let yb = axpy(y, hh, &e2.dy);
         let xb = half_step_xc::<C, NP, NC>(etd, xc, &e2.nc);
-        let wb = w + hh * e2.dw;
+        let wb = lane::axpy(Scalar, w, hh, e2.dw);
         let (e3, _, _) = Self::eval(
             plant,
             ctrl,
@@ -793,10 +799,16 @@ impl Simulation {
         let ycc = axpy(y, dt, &e3.dy);
         let mut xcc = [0.0; NC];
         for i in 0..NC {
-            xcc[i] = decay::<C, NP, NC>(i, etd.c[i].e2, xa[i])
-                + etd.c[i].q * (2.0 * e3.nc[i] - e1.nc[i]);
+            xcc[i] = lane::etd_end(
+                Scalar,
+                decay::<C, NP, NC>(i, etd.c[i].e2, xa[i]),
+                etd.c[i].q,
+                2.0,
+                e3.nc[i],
+                e1.nc[i],
+            );
         }
-        let wc = w + dt * e3.dw;
+        let wc = lane::axpy(Scalar, w, dt, e3.dw);
         let (e4, _, _) = Self::eval(
             plant,
             ctrl,
@@ -811,17 +823,25 @@ impl Simulation {
         let s6 = dt / 6.0;
         let mut yn = *y;
         for i in 0..NP {
-            yn[i] += s6 * (e1.dy[i] + 2.0 * (e2.dy[i] + e3.dy[i]) + e4.dy[i]);
+            yn[i] = lane::rk4_update(
+                Scalar,
+                y[i],
+                s6,
+                2.0,
+                [e1.dy[i], e2.dy[i], e3.dy[i], e4.dy[i]],
+            );
         }
         let mut xn = [0.0; NC];
         for i in 0..NC {
             let c = &etd.c[i];
-            xn[i] = decay::<C, NP, NC>(i, c.e, xc[i])
-                + c.f1 * e1.nc[i]
-                + c.f2x2 * (e2.nc[i] + e3.nc[i])
-                + c.f3 * e4.nc[i];
+            xn[i] = lane::etd_update(
+                Scalar,
+                decay::<C, NP, NC>(i, c.e, xc[i]),
+                [c.f1, c.f2x2, c.f3],
+                [e1.nc[i], e2.nc[i], e3.nc[i], e4.nc[i]],
+            );
         }
-        let wn = w + s6 * (e1.dw + 2.0 * (e2.dw + e3.dw) + e4.dw);
+        let wn = lane::rk4_update(Scalar, w, s6, 2.0, [e1.dw, e2.dw, e3.dw, e4.dw]);
         (yn, xn, wn)
     }
 

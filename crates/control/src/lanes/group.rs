@@ -1,4 +1,5 @@
-//! The lane kernel's arithmetic over one SIMD vector ([`One`]) or two interleaved ones ([`Two`]).
+//! The lane kernel's arithmetic ([`Lanes`]) over one SIMD vector ([`One`]) or two interleaved
+//! ones ([`Two`]).
 //!
 //! The kernel's step is one long dependency chain (four RK stages, each waiting for the last), so
 //! with one vector of candidates the core spends most cycles waiting on latencies, not on
@@ -8,62 +9,7 @@
 //! differs.
 
 use pulp::{Simd, bytemuck};
-
-/// The vector operations the lane kernel uses, over [`Group::LANES`] f64 lanes.
-pub(super) trait Group: Copy {
-    /// A vector of f64 lanes.
-    type V: Copy;
-    /// A lane mask.
-    type M: Copy;
-    /// Lanes of one `V`.
-    const LANES: usize;
-    /// True where a variable blend costs more than an `and-not` (AVX2's `vblendvpd` runs at one
-    /// per cycle on Golden Cove cores (the development machine's), `benches/mca/ports.rs`, against two for
-    /// `vminpd`; AVX-512 blends under a mask register, and the scalar select is a branch or a
-    /// `cmov`): the kernel then writes [`crate::InputLimit::freeze`] with masks.
-    const BLEND_IS_SLOW: bool;
-
-    /// Every lane `x`.
-    fn splat_f64s(self, x: f64) -> Self::V;
-    /// `a + b`.
-    fn add_f64s(self, a: Self::V, b: Self::V) -> Self::V;
-    /// `a - b`.
-    fn sub_f64s(self, a: Self::V, b: Self::V) -> Self::V;
-    /// `a * b` (never fused).
-    fn mul_f64s(self, a: Self::V, b: Self::V) -> Self::V;
-    /// `min(a, b)` as the target's min instruction.
-    fn min_f64s(self, a: Self::V, b: Self::V) -> Self::V;
-    /// `max(a, b)` as the target's max instruction.
-    fn max_f64s(self, a: Self::V, b: Self::V) -> Self::V;
-    /// `|a|`.
-    fn abs_f64s(self, a: Self::V) -> Self::V;
-    /// `m ? a : b` per lane.
-    fn select_f64s(self, m: Self::M, a: Self::V, b: Self::V) -> Self::V;
-    /// `a == b`.
-    fn equal_f64s(self, a: Self::V, b: Self::V) -> Self::M;
-    /// `a > b`.
-    fn greater_than_f64s(self, a: Self::V, b: Self::V) -> Self::M;
-    /// `a >= b`.
-    fn greater_than_or_equal_f64s(self, a: Self::V, b: Self::V) -> Self::M;
-    /// `a < b`.
-    fn less_than_f64s(self, a: Self::V, b: Self::V) -> Self::M;
-    /// `a <= b`.
-    fn less_than_or_equal_f64s(self, a: Self::V, b: Self::V) -> Self::M;
-    /// `a && b`.
-    fn and_m64s(self, a: Self::M, b: Self::M) -> Self::M;
-    /// `a || b`.
-    fn or_m64s(self, a: Self::M, b: Self::M) -> Self::M;
-    /// `!a`.
-    fn not_m64s(self, a: Self::M) -> Self::M;
-    /// True when any lane of `m` is set.
-    fn any(self, m: Self::M) -> bool;
-    /// Writes lane `lane` of `v`.
-    fn set(v: &mut Self::V, lane: usize, x: f64);
-    /// Reads lane `lane` of `v`.
-    fn get(v: &Self::V, lane: usize) -> f64;
-    /// The vector of `a[..LANES]`.
-    fn load(a: &[f64]) -> Self::V;
-}
+use tautline_dynamics::lane::Lanes;
 
 /// One vector of `S`.
 #[derive(Clone, Copy)]
@@ -75,10 +21,13 @@ pub(super) struct Two<S>(pub S);
 
 macro_rules! forward {
     ($($bin:ident),*; $($cmp:ident),*; $($mop:ident),*) => {
-        impl<S: Simd> Group for One<S> {
+        impl<S: Simd> Lanes for One<S> {
             type V = S::f64s;
             type M = S::m64s;
             const LANES: usize = S::F64_LANES;
+            // AVX2's `vblendvpd` runs at one per cycle on Golden Cove cores (the development
+            // machine's, `benches/mca/ports.rs`) against two for `vminpd`; AVX-512 blends under
+            // a mask register, and the scalar select is a branch or a `cmov`.
             const BLEND_IS_SLOW: bool = S::F64_LANES == 4;
             #[inline(always)]
             fn splat_f64s(self, x: f64) -> Self::V {
@@ -126,7 +75,7 @@ macro_rules! forward {
             }
         }
 
-        impl<G: Group> Group for Two<G> {
+        impl<G: Lanes> Lanes for Two<G> {
             type V = [G::V; 2];
             type M = [G::M; 2];
             const LANES: usize = 2 * G::LANES;
@@ -203,7 +152,7 @@ mod tests {
 
     /// Lane `l` of a grouped vector is element `l` of the slice it was loaded from, and every
     /// operation acts lane by lane.
-    fn lanes_line_up<G: Group>(g: G) {
+    fn lanes_line_up<G: Lanes>(g: G) {
         let n = G::LANES;
         let a: Vec<f64> = (0..n).map(|l| l as f64 - 1.5).collect();
         let mut v = G::load(&a);
