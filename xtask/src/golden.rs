@@ -1,4 +1,5 @@
-//! The golden summary of `cargo xtask reproduce`: the numbers a reproduction must give again.
+//! The golden files: the summary of `cargo xtask reproduce` (the numbers a reproduction must give
+//! again) and the control crate's golden trajectories, written together by `--bless`.
 //! Floats are compared with a relative tolerance of 1e-9 (plus 1e-12 absolute); counts exactly.
 
 use std::path::{Path, PathBuf};
@@ -93,6 +94,26 @@ pub fn bless(s: &Summary, path: &Path) -> anyhow::Result<()> {
     std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
     std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))?;
     Ok(())
+}
+
+/// Writes the golden trajectories of `tautline_control::golden` (`fixtures/golden/table2_*.csv`),
+/// which `crates/control/tests/golden.rs` compares.
+pub fn bless_trajectories() -> anyhow::Result<Vec<PathBuf>> {
+    use tautline_control::golden::{golden_csv, golden_specs, golden_trajectory};
+    let scenario = tautline_model::fixtures::load_scenario("table2")?;
+    let dir = tautline_model::fixtures::fixtures_dir().join("golden");
+    std::fs::create_dir_all(&dir)?;
+    let mut written = Vec::new();
+    for (stem, spec) in golden_specs()? {
+        let tr = golden_trajectory(&scenario, &spec)?;
+        let path = dir.join(format!("{stem}.csv"));
+        let tmp = path.with_extension("csv.tmp");
+        std::fs::write(&tmp, golden_csv(&spec, &tr))
+            .with_context(|| format!("writing {}", tmp.display()))?;
+        std::fs::rename(&tmp, &path).with_context(|| format!("writing {}", path.display()))?;
+        written.push(path);
+    }
+    Ok(written)
 }
 
 /// Compares a summary with the golden file; returns the mismatches (empty when it matches).

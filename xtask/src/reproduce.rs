@@ -41,7 +41,8 @@ pub struct Args {
     /// Compare the results with fixtures/golden/ (tolerances in docs/math.md); fail on a mismatch.
     #[arg(long, conflicts_with = "bless")]
     check: bool,
-    /// Write the results as the new golden summary in fixtures/golden/.
+    /// Write the results as the new golden summary in fixtures/golden/ (and the golden
+    /// trajectories the control tests compare: the one way to bless a golden file).
     #[arg(long)]
     bless: bool,
 }
@@ -393,6 +394,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.bless {
         golden::bless(&summary, &golden_path)?;
         eprintln!("reproduce: blessed {}", golden_path.display());
+        for path in golden::bless_trajectories()? {
+            eprintln!("reproduce: blessed {}", path.display());
+        }
     }
     let check = if args.check {
         Some(golden::check(&summary, &golden_path))

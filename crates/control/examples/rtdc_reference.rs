@@ -48,7 +48,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     let mut ws = ev.workspace();
     let gains = [5.0, 1.0, 1.0, 200.0];
     let spec = ControllerKind::Rtdc.spec(&gains)?;
-    let plan = ws
+    let plan = ev
         .lane_plan()
         .ok_or("table2 no longer has the regular step shape the C loop assumes")?;
     let (c_per_m, drag) = ev.plant().drag_parts();

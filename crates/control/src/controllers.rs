@@ -8,7 +8,7 @@
 //! decay of `u` exactly (ETDRK4 with the rate from `decay_rates`).
 
 use tautline_dynamics::lane::Scalar;
-use tautline_dynamics::{Controller, SampledController, Stage};
+use tautline_dynamics::{Controller, SampledController, Stage, StageValues};
 
 use crate::law::{self, LawConsts, RcLaw, RtdcLaw};
 use crate::params::{ValidRc, ValidRtdc};
@@ -174,16 +174,10 @@ impl Controller<2, 2> for Rtdc {
     }
 
     #[inline(always)]
-    fn output_rate(
-        &self,
-        _t: f64,
-        y: &[f64; 2],
-        dy: &[f64; 2],
-        xc: &[f64; 2],
-        dxc: &[f64; 2],
-        _w: f64,
-        dw: f64,
-    ) -> f64 {
+    fn output_rate(&self, at: &StageValues<'_, 2, 2>) -> f64 {
+        let StageValues {
+            y, dy, xc, dxc, dw, ..
+        } = *at;
         if xc[1] > self.limit.hi() || xc[1] < self.limit.lo() {
             return 0.0;
         }
@@ -333,16 +327,8 @@ impl Controller<2, 2> for Rc {
     }
 
     #[inline(always)]
-    fn output_rate(
-        &self,
-        _t: f64,
-        y: &[f64; 2],
-        dy: &[f64; 2],
-        xc: &[f64; 2],
-        dxc: &[f64; 2],
-        _w: f64,
-        _dw: f64,
-    ) -> f64 {
+    fn output_rate(&self, at: &StageValues<'_, 2, 2>) -> f64 {
+        let StageValues { y, dy, xc, dxc, .. } = *at;
         // d/dt K1 (Kd e' + Kp e + Ki I) with e' = -v, e'' = -v', I' = e: the algebraic law's
         // rate, and the slow-manifold rate of a stiff filter.
         let c = self.consts();

@@ -3,7 +3,8 @@
 
 use serde::Serialize;
 use tautline_dynamics::{
-    Both, Flow, Observer, RunSummary, SimSpec, Simulation, StepView, ZeroHistory,
+    Both, Flow, LanePlan, Observer, RunSummary, SimSpec, Simulation, StepView, Workspace,
+    ZeroHistory,
 };
 use tautline_model::scenario::Scenario;
 
@@ -123,7 +124,7 @@ macro_rules! with_controller {
 
 /// A scenario prepared for many closed-loop evaluations: `Sync`, deterministic, and
 /// allocation-free per [`Evaluator::fitness`] call (each worker thread owns one
-/// [`Evaluator::workspace`]).
+/// [`Evaluator::workspace`]; the validated [`Simulation`] is shared).
 #[derive(Debug, Clone)]
 pub struct Evaluator {
     scenario: Scenario,
@@ -131,14 +132,13 @@ pub struct Evaluator {
     limit: InputLimit,
     setpoint_m: f64,
     y0: [f64; 2],
-    sampled: bool,
     metrics: MetricsSetup,
-    proto: Simulation,
+    sim: Simulation,
 }
 
 impl Evaluator {
-    /// Prepares `scenario`: tabulates `g` and `d`, validates the simulation set-up (step, horizon,
-    /// `0 < tau <= tau_max`, sampling period) and allocates one prototype workspace.
+    /// Prepares `scenario`: tabulates `g` and `d` and validates the simulation set-up (step,
+    /// horizon, `0 < tau <= tau_max`, sampling period: the controller model).
     pub fn new(scenario: &Scenario, options: EvalOptions) -> Result<Self, ControlError> {
         let x0 = options.x0_m.unwrap_or(scenario.initial.x0_m);
         if !x0.is_finite() {
@@ -168,14 +168,13 @@ impl Evaluator {
         }
         check_memory_budget(scenario.n_steps(), 0)?;
         spec.sampling_period_s = options.sampling_period_s;
-        let proto = spec.check()?;
+        let sim = spec.check()?;
         let f = &scenario.fitness;
         Ok(Self {
             plant: TuavPlant::new(scenario),
             limit: InputLimit::from_bounds(scenario.input_bounds_m_s2()),
             setpoint_m: scenario.initial.setpoint_m,
             y0: [x0, scenario.initial.v0_m_s],
-            sampled: options.sampling_period_s.is_some(),
             metrics: MetricsSetup {
                 fitness: FitnessConstants {
                     k_e: f.k_e,
@@ -185,19 +184,34 @@ impl Evaluator {
                 },
                 setpoint_m: scenario.initial.setpoint_m,
                 step_s: scenario.time.step_s,
-                horizon_s: proto.grid().horizon(),
+                horizon_s: sim.grid().horizon(),
                 mass_kg: scenario.plant.mass_kg,
                 tension_min_n: scenario.cable.tension_min_n,
                 tension_max_n: scenario.cable.tension_max_n,
             },
             scenario: scenario.clone(),
-            proto,
+            sim,
         })
     }
 
-    /// A fresh workspace (one per worker thread); reuse it for every evaluation.
-    pub fn workspace(&self) -> Simulation {
-        self.proto.clone()
+    /// A fresh workspace (one per worker thread; allocates its delay line); reuse it for every
+    /// evaluation.
+    pub fn workspace(&self) -> Workspace {
+        self.sim.workspace()
+    }
+
+    /// The validated simulation (grid, delays, controller model).
+    pub fn simulation(&self) -> &Simulation {
+        &self.sim
+    }
+
+    /// The step shape the lane kernel needs, when every step of a run takes the regular path
+    /// (continuous model; see [`tautline_dynamics::ContinuousSim::lane_plan`]).
+    pub fn lane_plan(&self) -> Option<LanePlan> {
+        match &self.sim {
+            Simulation::Continuous(c) => c.lane_plan(),
+            Simulation::Sampled(_) => None,
+        }
     }
 
     /// The scenario.
@@ -222,7 +236,7 @@ impl Evaluator {
 
     /// True for the sampled-data controller model.
     pub fn is_sampled(&self) -> bool {
-        self.sampled
+        matches!(self.sim, Simulation::Sampled(_))
     }
 
     /// The metrics settings (fitness constants, mass, tension limits).
@@ -233,7 +247,7 @@ impl Evaluator {
     /// Runs any [`LoopController`] with any observer in this evaluator's controller model.
     pub fn run_with<const NC: usize, C, O>(
         &self,
-        ws: &mut Simulation,
+        ws: &mut Workspace,
         ctrl: &C,
         observer: &mut O,
     ) -> RunSummary<2, NC>
@@ -241,15 +255,18 @@ impl Evaluator {
         C: LoopController<NC>,
         O: Observer<2, NC>,
     {
-        if self.sampled {
-            ws.run_sampled(&self.plant, ctrl, self.y0, &ZeroHistory, observer)
-        } else {
-            ws.run(&self.plant, ctrl, self.y0, &ZeroHistory, observer)
+        match &self.sim {
+            Simulation::Continuous(sim) => {
+                sim.run(ws, &self.plant, ctrl, self.y0, &ZeroHistory, observer)
+            }
+            Simulation::Sampled(sim) => {
+                sim.run(ws, &self.plant, ctrl, self.y0, &ZeroHistory, observer)
+            }
         }
     }
 
     /// The fitness of a validated controller (reading.md s.6). Never NaN; allocation-free.
-    pub fn fitness_of(&self, ws: &mut Simulation, spec: &ControllerSpec) -> f64 {
+    pub fn fitness_of(&self, ws: &mut Workspace, spec: &ControllerSpec) -> f64 {
         let mut obs = FitnessOnly::new(self.metrics.fitness, self.setpoint_m);
         let outcome = with_controller!(self, spec, c => self.run_with(ws, &c, &mut obs).outcome);
         obs.fitness(outcome)
@@ -261,7 +278,7 @@ impl Evaluator {
     /// before its sum passes `cap`; otherwise the partial sum `P > cap`, and the fitness is
     /// `>= min(P, J_max - K_error T_end)`. Equal to [`Evaluator::fitness_of`] for a NaN or `+inf`
     /// `cap`. Allocation-free.
-    pub fn fitness_capped_of(&self, ws: &mut Simulation, spec: &ControllerSpec, cap: f64) -> f64 {
+    pub fn fitness_capped_of(&self, ws: &mut Workspace, spec: &ControllerSpec, cap: f64) -> f64 {
         let mut obs = FitnessOnly::new(self.metrics.fitness, self.setpoint_m).with_cap(cap);
         let outcome = with_controller!(self, spec, c => self.run_with(ws, &c, &mut obs).outcome);
         obs.fitness(outcome)
@@ -270,7 +287,7 @@ impl Evaluator {
     /// The fitness of `kind` with raw gains `params` (validated here; errors name the value).
     pub fn fitness(
         &self,
-        ws: &mut Simulation,
+        ws: &mut Workspace,
         kind: ControllerKind,
         params: &[f64],
     ) -> Result<f64, ControlError> {
@@ -279,7 +296,7 @@ impl Evaluator {
     }
 
     /// Every metric of one run; allocation-free.
-    pub fn metrics(&self, ws: &mut Simulation, spec: &ControllerSpec) -> Metrics {
+    pub fn metrics(&self, ws: &mut Workspace, spec: &ControllerSpec) -> Metrics {
         let mut obs = MetricsObserver::new(self.metrics);
         let outcome = with_controller!(self, spec, c => self.run_with(ws, &c, &mut obs).outcome);
         obs.finish(outcome)
@@ -287,11 +304,11 @@ impl Evaluator {
 
     /// The recorded trajectory and metrics of one run (allocates the trace: check its size first
     /// with [`check_memory_budget`]).
-    pub fn trajectory(&self, ws: &mut Simulation, spec: &ControllerSpec) -> Trajectory {
+    pub fn trajectory(&self, ws: &mut Workspace, spec: &ControllerSpec) -> Trajectory {
         let mut obs = Both(
             MetricsObserver::new(self.metrics),
             TraceRecorder {
-                points: Vec::with_capacity(self.proto.grid().n_steps() + 1),
+                points: Vec::with_capacity(self.sim.grid().n_steps() + 1),
             },
         );
         let outcome = with_controller!(self, spec, c => self.run_with(ws, &c, &mut obs).outcome);

@@ -299,7 +299,7 @@ fn figure8(dir: &Path, ev: &Evaluator, runs: &[Trajectory]) -> Result<PathBuf, F
                 .label(format!(
                     "{} (fitness {})",
                     r.spec.short_label(),
-                    crate::params::significant(r.metrics.fitness, 4)
+                    tautline_model::format::significant(r.metrics.fitness, 4)
                 ))
                 .legend(style.legend());
             drawn.push(pts);

@@ -34,7 +34,7 @@
 //! runs a candidate does not change its value.
 //!
 //! The kernel applies when the simulation has the regular step shape
-//! ([`tautline_dynamics::Simulation::lane_plan`]: RK4, continuous controller model, delays on the
+//! ([`tautline_dynamics::ContinuousSim::lane_plan`]: RK4, continuous controller model, delays on the
 //! grid), the drag is the signed form and the cable bounds satisfy `lo < hi`, `lo <= 0 <= hi` (a
 //! scenario with a minimum tension above 0 does not); otherwise every candidate goes through the scalar
 //! driver, so `fitness_batch` always returns the scalar values. RTDC, RC and the algebraic RC
@@ -49,7 +49,7 @@ use group::{One, Two};
 use pulp::{Simd, WithSimd};
 use serde::{Deserialize, Serialize};
 use tautline_dynamics::lane::{self, Lanes, Scalar};
-use tautline_dynamics::{EtdCoefficients, LanePlan, Simulation};
+use tautline_dynamics::{EtdCoefficients, LanePlan, Workspace};
 use tautline_model::drag::DragForm;
 
 use crate::controllers::{Rc, Rtdc};
@@ -1075,7 +1075,7 @@ impl Evaluator {
     /// delay line of lane vectors per call.
     pub fn fitness_batch(
         &self,
-        ws: &mut Simulation,
+        ws: &mut Workspace,
         specs: &[ControllerSpec],
         out: &mut [f64],
         width: LaneWidth,
@@ -1089,7 +1089,7 @@ impl Evaluator {
     /// sum passes its cap hands in that partial sum and takes the next candidate.
     pub fn fitness_batch_capped(
         &self,
-        ws: &mut Simulation,
+        ws: &mut Workspace,
         specs: &[ControllerSpec],
         caps: &[f64],
         out: &mut [f64],
@@ -1114,7 +1114,7 @@ impl Evaluator {
     /// candidate, and the split between threads does not change any result.
     pub fn fitness_batch_shared(
         &self,
-        ws: &mut Simulation,
+        ws: &mut Workspace,
         specs: &[ControllerSpec],
         caps: &[f64],
         queue: &BatchQueue,
@@ -1133,7 +1133,7 @@ impl Evaluator {
     /// Runs the candidates claimed from `queue` through the kernels (or the scalar driver).
     fn drain(
         &self,
-        ws: &mut Simulation,
+        ws: &mut Workspace,
         specs: &[ControllerSpec],
         caps: &[f64],
         queue: &BatchQueue,
@@ -1151,8 +1151,8 @@ impl Evaluator {
         let limit = self.limit();
         // The kernel's clamp and freeze assume ordered bounds around the zero initial state.
         let bounds_ok = limit.lo() < limit.hi() && limit.lo() <= 0.0 && 0.0 <= limit.hi();
-        let plan = match (self.is_sampled(), drag, ws.lane_plan(), bounds_ok) {
-            (false, DragForm::Signed, Some(p), true) => Some(p),
+        let plan = match (drag, self.lane_plan(), bounds_ok) {
+            (DragForm::Signed, Some(p), true) => Some(p),
             _ => None,
         };
         let mut stats = BatchStats::default();

@@ -39,6 +39,7 @@ pub mod controllers;
 pub mod error;
 pub mod eval;
 pub mod figures;
+pub mod golden;
 pub mod lanes;
 mod law;
 pub mod metrics;

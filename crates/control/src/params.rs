@@ -284,34 +284,13 @@ impl ControllerSpec {
     /// (`rtdc(52.37, 16.58, 25.66, 523.6)`; a gain below 1e-4 or from 1e4 up in scientific
     /// notation, `1.235e-7`); [`ControllerSpec::label`] has them in full.
     pub fn short_label(&self) -> String {
-        let vals: Vec<String> = self.values().iter().map(|&v| significant(v, 4)).collect();
+        let vals: Vec<String> = self
+            .values()
+            .iter()
+            .map(|&v| tautline_model::format::significant(v, 4))
+            .collect();
         format!("{}({})", self.kind().name(), vals.join(", "))
     }
-}
-
-/// `v` to `digits` significant digits, trailing zeros dropped, for labels and reports: plain
-/// notation for `1e-4 <= |v| < 1e4`, scientific outside (`1.235e-7`, `1.235e9`); zero, NaN and
-/// infinities as `{}` prints them. `digits` is taken in `1..=17`.
-pub fn significant(v: f64, digits: usize) -> String {
-    let digits = digits.clamp(1, 17) as i32;
-    if v == 0.0 || !v.is_finite() {
-        return format!("{v}");
-    }
-    let trim = |s: String| {
-        if s.contains('.') {
-            s.trim_end_matches('0').trim_end_matches('.').to_owned()
-        } else {
-            s
-        }
-    };
-    if !(1e-4..1e4).contains(&v.abs()) {
-        let d = (digits - 1).max(0) as usize;
-        let s = format!("{v:.d$e}");
-        let (mantissa, exponent) = s.split_once('e').unwrap_or((&s, "0"));
-        return format!("{}e{exponent}", trim(mantissa.to_owned()));
-    }
-    let decimals = (digits - 1 - v.abs().log10().floor() as i32).max(0) as usize;
-    trim(format!("{v:.decimals$}"))
 }
 
 #[cfg(test)]

@@ -83,7 +83,7 @@ fn batch_equals_scalar_driver_in_both_scenarios() {
         let sc = load_scenario(name).unwrap();
         let ev = Evaluator::new(&sc, EvalOptions::default()).unwrap();
         let mut ws = ev.workspace();
-        assert!(ws.lane_plan().is_some(), "{name}: the kernel should apply");
+        assert!(ev.lane_plan().is_some(), "{name}: the kernel should apply");
         for kind in [ControllerKind::Rtdc, ControllerKind::Rc] {
             let specs = candidates(kind, 101);
             let want: Vec<f64> = specs.iter().map(|s| ev.fitness_of(&mut ws, s)).collect();
@@ -190,7 +190,7 @@ fn batch_equals_scalar_driver_at_the_edges() {
         )
         .unwrap();
         let mut ws = ev.workspace();
-        assert!(ws.lane_plan().is_some(), "{label}: the kernel should apply");
+        assert!(ev.lane_plan().is_some(), "{label}: the kernel should apply");
         for kind in [ControllerKind::Rtdc, ControllerKind::Rc] {
             let specs = candidates(kind, 41);
             let want: Vec<f64> = specs.iter().map(|s| ev.fitness_of(&mut ws, s)).collect();
@@ -393,7 +393,7 @@ fn batch_equals_scalar_driver_for_every_delay_line_shape() {
         let sc = p.check().unwrap();
         let ev = Evaluator::new(&sc, EvalOptions::default()).unwrap();
         let mut ws = ev.workspace();
-        let plan = ws.lane_plan().expect("the kernel should apply");
+        let plan = ev.lane_plan().expect("the kernel should apply");
         assert_eq!((plan.tau_steps, plan.tau_max_steps), (rt, rm));
         capacities.push(plan.capacity);
         for kind in [ControllerKind::Rtdc, ControllerKind::Rc] {

@@ -20,7 +20,8 @@ fn run<const EXACT_DECAY: bool>(
     group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
     name: &str,
     plant: &Loop,
-    sim: &mut tautline_dynamics::Simulation,
+    sim: &tautline_dynamics::ContinuousSim,
+    ws: &mut tautline_dynamics::Workspace,
 ) {
     let ctrl = Rtdc::<EXACT_DECAY> {
         a: 2.0,
@@ -31,6 +32,7 @@ fn run<const EXACT_DECAY: bool>(
     group.bench_function(name, |b| {
         b.iter(|| {
             let r = sim.run(
+                ws,
                 plant,
                 &ctrl,
                 black_box([1.0, 0.0]),
@@ -46,13 +48,14 @@ fn bench(c: &mut Criterion) {
     let h = 1e-3;
     let n = 10_000;
     let plant = Loop::new(h, n);
-    let mut sim = SimSpec::new(h, n as f64 * h, 0.5, 1.0)
-        .check()
+    let sim = SimSpec::new(h, n as f64 * h, 0.5, 1.0)
+        .check_continuous()
         .expect("valid spec");
+    let mut ws = sim.workspace();
     let mut group = c.benchmark_group("dynamics");
     group.throughput(Throughput::Elements(n as u64));
-    run::<false>(&mut group, "rk4_delayed_loop_10k", &plant, &mut sim);
-    run::<true>(&mut group, "etdrk4_delayed_loop_10k", &plant, &mut sim);
+    run::<false>(&mut group, "rk4_delayed_loop_10k", &plant, &sim, &mut ws);
+    run::<true>(&mut group, "etdrk4_delayed_loop_10k", &plant, &sim, &mut ws);
     group.finish();
 }
 

@@ -14,7 +14,8 @@ use paper_loop::{Loop, Rtdc};
 fn time<const EXACT_DECAY: bool>(
     reps: usize,
     plant: &Loop,
-    sim: &mut tautline_dynamics::Simulation,
+    sim: &tautline_dynamics::ContinuousSim,
+    ws: &mut tautline_dynamics::Workspace,
 ) -> (f64, f64) {
     let ctrl = Rtdc::<EXACT_DECAY> {
         a: 2.0,
@@ -26,6 +27,7 @@ fn time<const EXACT_DECAY: bool>(
         .map(|_| {
             let t = Instant::now();
             let r = sim.run(
+                ws,
                 plant,
                 &ctrl,
                 black_box([1.0, 0.0]),
@@ -55,17 +57,27 @@ fn main() {
     };
     let h = 1e-3;
     let plant = Loop::new(h, 10_000);
-    let mut sim = SimSpec::new(h, 10.0, 0.5, 1.0).check().expect("valid spec");
+    let sim = SimSpec::new(h, 10.0, 0.5, 1.0)
+        .check_continuous()
+        .expect("valid spec");
+    let mut ws = sim.workspace();
     let ctrl = Rtdc::<false> {
         a: 2.0,
         b: 0.5,
         gamma: 0.3,
         k: 8.0,
     };
-    let r = sim.run(&plant, &ctrl, [1.0, 0.0], &ZeroHistory, &mut NoObserver);
+    let r = sim.run(
+        &mut ws,
+        &plant,
+        &ctrl,
+        [1.0, 0.0],
+        &ZeroHistory,
+        &mut NoObserver,
+    );
     println!("x(10 s) = {:.15} m (RK4)", r.y[0]);
-    let (b, m) = time::<false>(reps, &plant, &mut sim);
+    let (b, m) = time::<false>(reps, &plant, &sim, &mut ws);
     println!("rk4_delayed_loop_10k:    best {b:.2}, median {m:.2} ns per step");
-    let (b, m) = time::<true>(reps, &plant, &mut sim);
+    let (b, m) = time::<true>(reps, &plant, &sim, &mut ws);
     println!("etdrk4_delayed_loop_10k: best {b:.2}, median {m:.2} ns per step");
 }

@@ -219,6 +219,14 @@ impl DelayLine {
         })
     }
 
+    /// True when `other` has the same step, capacity and interpolation (so either serves the
+    /// same simulation).
+    pub(crate) fn same_shape(&self, other: &DelayLine) -> bool {
+        self.h.to_bits() == other.h.to_bits()
+            && self.mask == other.mask
+            && self.interp == other.interp
+    }
+
     /// Forgets every node (no reallocation).
     pub fn reset(&mut self) {
         self.nodes.iter_mut().for_each(|x| *x = [0.0; 2]);

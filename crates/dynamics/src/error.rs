@@ -98,6 +98,14 @@ pub enum DynamicsError {
         /// The horizon, in seconds.
         horizon: f64,
     },
+    /// A simulation of one controller model was asked for as the other.
+    #[error("a {wanted} simulation was asked for, but the spec is {spec}")]
+    WrongControllerModel {
+        /// The model asked for.
+        wanted: &'static str,
+        /// What the spec describes.
+        spec: &'static str,
+    },
     /// A switching time (breakpoint) must be finite.
     #[error("breakpoint t = {t} s must be finite")]
     BadBreakpoint {

@@ -19,11 +19,13 @@
 //!   for any `tau` in `(0, tau_max]` by cubic Hermite interpolation; history before `t = 0`.
 //! * Breakpoints: the step containing `t = tau`, `t = tau_max` (and their low-order combinations, and
 //!   any known switching time) is split so a step lands exactly on it; this keeps RK4 at order 4.
-//! * [`Simulation::run`] is generic over plant, controller, history and [`Observer`]: static
+//! * [`ContinuousSim::run`] is generic over plant, controller, history and [`Observer`]: static
 //!   dispatch, no allocation, no locking per step; a diverging run is an [`Outcome`], not a panic.
 //!
 //! ```
-//! use tautline_dynamics::{Controller, NoObserver, Plant, SimSpec, Stage, ZeroHistory, Outcome};
+//! use tautline_dynamics::{
+//!     Controller, NoObserver, Outcome, Plant, SimSpec, Stage, StageValues, ZeroHistory,
+//! };
 //!
 //! /// x'' = u(t - tau)
 //! struct DoubleIntegrator;
@@ -39,11 +41,11 @@
 //!         [-50.0 * (xc[0] + y[0] + 2.0 * y[1])]
 //!     }
 //!     fn output(&self, _t: f64, _y: &[f64; 2], xc: &[f64; 1], _w: f64) -> f64 { xc[0] }
-//!     fn output_rate(&self, _t: f64, _y: &[f64; 2], _dy: &[f64; 2], _xc: &[f64; 1],
-//!                    dxc: &[f64; 1], _w: f64, _dw: f64) -> f64 { dxc[0] }
+//!     fn output_rate(&self, at: &StageValues<'_, 2, 1>) -> f64 { at.dxc[0] }
 //! }
-//! let mut sim = SimSpec::new(1e-3, 20.0, 0.05, 0.1).check().unwrap();
-//! let r = sim.run(&DoubleIntegrator, &Pd, [1.0, 0.0], &ZeroHistory, &mut NoObserver);
+//! let sim = SimSpec::new(1e-3, 20.0, 0.05, 0.1).check_continuous().unwrap();
+//! let mut ws = sim.workspace();
+//! let r = sim.run(&mut ws, &DoubleIntegrator, &Pd, [1.0, 0.0], &ZeroHistory, &mut NoObserver);
 //! assert_eq!(r.outcome, Outcome::Completed);
 //! assert!(r.y[0].abs() < 1e-2);
 //! ```
@@ -63,8 +65,11 @@ pub use delay::{
 pub use error::DynamicsError;
 pub use etd::EtdCoefficients;
 pub use grid::{Delays, GRID_SNAP, TimeGrid, on_grid};
-pub use sim::{LanePlan, MAX_PIECES_PER_STEP, Outcome, RunSummary, Scheme, SimSpec, Simulation};
+pub use sim::{
+    ContinuousSim, LanePlan, MAX_PIECES_PER_STEP, Outcome, RunSummary, SampledSim, Scheme, SimSpec,
+    Simulation, Workspace,
+};
 pub use system::{
     Both, Controller, Flow, NoObserver, Observer, Plant, Recorder, Sample, SampledController,
-    Stage, StageNode, StepView,
+    Stage, StageNode, StageValues, StepView,
 };

@@ -14,7 +14,7 @@ use crate::etd::EtdCoefficients;
 use crate::grid::{Delays, GRID_SNAP, TimeGrid, on_grid};
 use crate::lane::{self, Scalar};
 use crate::system::{
-    Controller, Flow, Observer, Plant, SampledController, Stage, StageNode, StepView,
+    Controller, Flow, Observer, Plant, SampledController, Stage, StageNode, StageValues, StepView,
 };
 use serde::{Deserialize, Serialize};
 
@@ -117,7 +117,9 @@ impl SimSpec {
         }
     }
 
-    /// Validates every field and allocates the delay line: the only allocation of a simulation.
+    /// Validates every field and allocates the prototype delay line: a [`Simulation::Continuous`]
+    /// without a sampling period, a [`Simulation::Sampled`] with one. The only other allocation
+    /// of a simulation is [`Simulation::workspace`].
     pub fn check(&self) -> Result<Simulation, DynamicsError> {
         let grid = TimeGrid::new(self.h_s, self.horizon_s)?;
         let delays = Delays::new(self.tau_s, self.tau_max_s, self.h_s)?;
@@ -184,7 +186,7 @@ impl SimSpec {
         }
         let plan_tau = ReadPlan::new(delays.tau(), h, interp);
         let plan_tau_max = ReadPlan::new(delays.tau_max(), h, interp);
-        Ok(Simulation {
+        let setup = Setup {
             grid,
             delays,
             scheme: self.scheme,
@@ -192,11 +194,29 @@ impl SimSpec {
             plan_tau_max,
             n_hist_end: plan_tau.n_hist.max(plan_tau_max.n_hist),
             end_is_next_start: plan_tau.end_is_next_start() && plan_tau_max.end_is_next_start(),
-            buffer,
+            proto: buffer,
             breakpoints,
             bound: self.divergence_bound,
-            period_steps,
+        };
+        Ok(match period_steps {
+            None => Simulation::Continuous(ContinuousSim { s: setup }),
+            Some(period_steps) => Simulation::Sampled(SampledSim {
+                s: setup,
+                period_steps,
+            }),
         })
+    }
+
+    /// [`SimSpec::check`] for the continuous controller model: refuses a spec with a sampling
+    /// period.
+    pub fn check_continuous(&self) -> Result<ContinuousSim, DynamicsError> {
+        self.check()?.continuous()
+    }
+
+    /// [`SimSpec::check`] for the sampled-data controller model: refuses a spec without a
+    /// sampling period.
+    pub fn check_sampled(&self) -> Result<SampledSim, DynamicsError> {
+        self.check()?.sampled()
     }
 }
 
@@ -426,10 +446,10 @@ pub struct LanePlan {
     pub divergence_bound: f64,
 }
 
-/// A validated simulation with its delay line allocated; [`Simulation::run`] may be called many
-/// times (the tuner reuses one per worker) with no further allocation.
+/// What both controller models share: the grid, the delays, their read plans, the breakpoints,
+/// the bound and the prototype delay line.
 #[derive(Debug, Clone)]
-pub struct Simulation {
+struct Setup {
     grid: TimeGrid,
     delays: Delays,
     scheme: Scheme,
@@ -440,10 +460,166 @@ pub struct Simulation {
     /// A regular step's end reads are, bit for bit, the next step's start reads (same node, same
     /// weights), so they are reused.
     end_is_next_start: bool,
-    buffer: DelayLine,
+    /// The delay line a [`Workspace`] starts from (capacity and interpolation of this simulation).
+    proto: DelayLine,
     breakpoints: Vec<f64>,
     bound: f64,
-    period_steps: Option<usize>,
+}
+
+/// A validated simulation ([`SimSpec::check`]): the continuous controller model or the
+/// sampled-data one, each with its own `run`. Immutable and `Sync`: many threads run one
+/// simulation, each with its own [`Workspace`].
+#[derive(Debug, Clone)]
+pub enum Simulation {
+    /// The controller integrated with the plant ([`ContinuousSim::run`], [`Controller`]).
+    Continuous(ContinuousSim),
+    /// The controller sampled with a zero-order hold ([`SampledSim::run`], [`SampledController`]).
+    Sampled(SampledSim),
+}
+
+/// The continuous controller model: a validated simulation whose [`ContinuousSim::run`] may be
+/// called many times, each with a [`Workspace`] (the tuner keeps one per worker thread).
+#[derive(Debug, Clone)]
+pub struct ContinuousSim {
+    s: Setup,
+}
+
+/// The sampled-data controller model (zero-order hold, a period of whole steps).
+#[derive(Debug, Clone)]
+pub struct SampledSim {
+    s: Setup,
+    period_steps: usize,
+}
+
+/// The mutable state of one run (the delay line), kept by the caller and reused: the per-step
+/// loop allocates nothing. A workspace from [`Simulation::workspace`] (or its model's) fits that
+/// simulation; a run given one that does not fit (another capacity or interpolation) replaces it
+/// with one that does, so a mix-up costs an allocation, never a wrong result.
+#[derive(Debug, Clone)]
+pub struct Workspace {
+    buffer: DelayLine,
+}
+
+impl Workspace {
+    /// The delay line after a run (for cross-checks such as [`DelayLine::window_integral`]).
+    pub fn delay_line(&self) -> &DelayLine {
+        &self.buffer
+    }
+
+    /// Makes this workspace fit `setup` (allocates only when it did not).
+    #[inline]
+    fn fit(&mut self, setup: &Setup) -> &mut DelayLine {
+        if !self.buffer.same_shape(&setup.proto) {
+            self.buffer = setup.proto.clone();
+        }
+        &mut self.buffer
+    }
+}
+
+/// The accessors both models share.
+macro_rules! setup_accessors {
+    () => {
+        /// The grid.
+        pub fn grid(&self) -> &TimeGrid {
+            &self.s.grid
+        }
+
+        /// The delays.
+        pub fn delays(&self) -> &Delays {
+            &self.s.delays
+        }
+
+        /// The one-step method.
+        pub fn scheme(&self) -> Scheme {
+            self.s.scheme
+        }
+
+        /// The off-grid breakpoints the driver lands on.
+        pub fn breakpoints(&self) -> &[f64] {
+            &self.s.breakpoints
+        }
+
+        /// A workspace for this simulation (allocates its delay line).
+        pub fn workspace(&self) -> Workspace {
+            Workspace {
+                buffer: self.s.proto.clone(),
+            }
+        }
+    };
+}
+
+impl ContinuousSim {
+    setup_accessors!();
+}
+
+impl SampledSim {
+    setup_accessors!();
+
+    /// The sampling period in steps (at least 1).
+    pub fn period_steps(&self) -> usize {
+        self.period_steps
+    }
+}
+
+impl Simulation {
+    fn setup(&self) -> &Setup {
+        match self {
+            Simulation::Continuous(c) => &c.s,
+            Simulation::Sampled(c) => &c.s,
+        }
+    }
+
+    /// The grid.
+    pub fn grid(&self) -> &TimeGrid {
+        &self.setup().grid
+    }
+
+    /// The delays.
+    pub fn delays(&self) -> &Delays {
+        &self.setup().delays
+    }
+
+    /// The off-grid breakpoints the driver lands on.
+    pub fn breakpoints(&self) -> &[f64] {
+        &self.setup().breakpoints
+    }
+
+    /// A workspace for this simulation (allocates its delay line).
+    pub fn workspace(&self) -> Workspace {
+        Workspace {
+            buffer: self.setup().proto.clone(),
+        }
+    }
+
+    /// The sampled-data period in steps, if this is a sampled-data simulation.
+    pub fn sampling_period_steps(&self) -> Option<usize> {
+        match self {
+            Simulation::Continuous(_) => None,
+            Simulation::Sampled(c) => Some(c.period_steps),
+        }
+    }
+
+    /// The continuous model, or [`DynamicsError::WrongControllerModel`].
+    pub fn continuous(self) -> Result<ContinuousSim, DynamicsError> {
+        match self {
+            Simulation::Continuous(c) => Ok(c),
+            Simulation::Sampled(_) => Err(DynamicsError::WrongControllerModel {
+                wanted: "continuous",
+                spec: "sampled-data (a sampling period is set)",
+            }),
+        }
+    }
+
+    /// The sampled-data model, or [`DynamicsError::WrongControllerModel`].
+    pub fn sampled(self) -> Result<SampledSim, DynamicsError> {
+        match self {
+            Simulation::Sampled(c) => Ok(c),
+            Simulation::Continuous(_) => Err(DynamicsError::WrongControllerModel {
+                wanted: "sampled-data",
+                spec: "continuous (no sampling period)",
+            }),
+        }
+    }
 }
 
 #[inline(always)]
@@ -536,73 +712,44 @@ struct StageEval<const NP: usize, const NC: usize> {
     dw: f64,
 }
 
-impl Simulation {
-    /// The grid.
-    pub fn grid(&self) -> &TimeGrid {
-        &self.grid
-    }
-
-    /// The delays.
-    pub fn delays(&self) -> &Delays {
-        &self.delays
-    }
-
-    /// The off-grid breakpoints the driver lands on.
-    pub fn breakpoints(&self) -> &[f64] {
-        &self.breakpoints
-    }
-
-    /// The delay line after a run (for cross-checks such as [`DelayLine::window_integral`]).
-    pub fn delay_line(&self) -> &DelayLine {
-        &self.buffer
-    }
-
-    /// The step shape for a specialised integrator, when every step of [`Simulation::run`] takes
-    /// the regular path (see [`LanePlan`]); `None` otherwise. Reads before `t = 0` (steps
+impl ContinuousSim {
+    /// The step shape for a specialised integrator, when every step of [`ContinuousSim::run`]
+    /// takes the regular path (see [`LanePlan`]); `None` otherwise. Reads before `t = 0` (steps
     /// `n < delay_steps` for a delay) take the history value there.
     pub fn lane_plan(&self) -> Option<LanePlan> {
-        let h = self.grid.h();
+        let s = &self.s;
+        let h = s.grid.h();
         let whole = |d: f64| on_grid(d, h).filter(|k| *k >= 1).map(|k| k as usize);
-        let tau_steps = whole(self.delays.tau())?;
-        let tau_max_steps = whole(self.delays.tau_max())?;
-        if self.scheme != Scheme::Rk4
-            || self.grid.n_steps() == 0
-            || self.period_steps.is_some()
-            || !self.breakpoints.is_empty()
-            || self.buffer.interpolation() != Interpolation::Hermite
+        let tau_steps = whole(s.delays.tau())?;
+        let tau_max_steps = whole(s.delays.tau_max())?;
+        if s.scheme != Scheme::Rk4
+            || s.grid.n_steps() == 0
+            || !s.breakpoints.is_empty()
+            || s.proto.interpolation() != Interpolation::Hermite
         {
             return None;
         }
-        let p = self.plan_tau;
+        let p = s.plan_tau;
         if !(p.on_node[0] && !p.on_node[1] && p.on_node[2]) || p.n_hist != tau_steps {
             return None;
         }
         Some(LanePlan {
             h_s: h,
-            n_steps: self.grid.n_steps(),
+            n_steps: s.grid.n_steps(),
             tau_steps,
             tau_max_steps,
             mid_weights: p.weights[1],
-            capacity: self.buffer.capacity(),
-            divergence_bound: self.bound.min(f64::MAX),
+            capacity: s.proto.capacity(),
+            divergence_bound: s.bound.min(f64::MAX),
         })
     }
 
-    /// The sampled-data period in steps, if this is a sampled-data simulation.
-    pub fn sampling_period_steps(&self) -> Option<usize> {
-        self.period_steps
-    }
-
-    #[inline(always)]
-    fn read_general<H: History>(&self, delay: f64, t: f64, t_mid: f64, history: &H) -> f64 {
-        self.buffer.read(t - delay, t_mid - delay, history)
-    }
-
-    /// Runs the continuous-time closed loop from `y0` over the grid. The observer sees `t = 0` and
-    /// every node after it; the run ends when the horizon is reached, the observer stops it, or the
-    /// state diverges.
+    /// Runs the continuous-time closed loop from `y0` over the grid, with the delay line of `ws`.
+    /// The observer sees `t = 0` and every node after it; the run ends when the horizon is
+    /// reached, the observer stops it, or the state diverges.
     pub fn run<const NP: usize, const NC: usize, P, C, H, O>(
-        &mut self,
+        &self,
+        ws: &mut Workspace,
         plant: &P,
         ctrl: &C,
         y0: [f64; NP],
@@ -615,147 +762,180 @@ impl Simulation {
         H: History,
         O: Observer<NP, NC>,
     {
-        match self.scheme {
-            Scheme::Euler => {
-                if self.plan_tau.fast && self.plan_tau_max.fast {
-                    self.run_continuous::<0, true, NP, NC, P, C, H, O>(
-                        plant, ctrl, y0, history, observer,
-                    )
-                } else {
-                    self.run_continuous::<0, false, NP, NC, P, C, H, O>(
-                        plant, ctrl, y0, history, observer,
-                    )
-                }
-            }
-            Scheme::Heun => {
-                if self.plan_tau.fast && self.plan_tau_max.fast {
-                    self.run_continuous::<1, true, NP, NC, P, C, H, O>(
-                        plant, ctrl, y0, history, observer,
-                    )
-                } else {
-                    self.run_continuous::<1, false, NP, NC, P, C, H, O>(
-                        plant, ctrl, y0, history, observer,
-                    )
-                }
-            }
-            Scheme::Rk4 => {
-                if self.plan_tau.fast && self.plan_tau_max.fast {
-                    self.run_continuous::<2, true, NP, NC, P, C, H, O>(
-                        plant, ctrl, y0, history, observer,
-                    )
-                } else {
-                    self.run_continuous::<2, false, NP, NC, P, C, H, O>(
-                        plant, ctrl, y0, history, observer,
-                    )
-                }
-            }
+        let fast = self.s.plan_tau.fast && self.s.plan_tau_max.fast;
+        match (self.s.scheme, fast) {
+            (Scheme::Euler, true) => self.run_continuous::<EulerStep, true, NP, NC, P, C, H, O>(
+                ws, plant, ctrl, y0, history, observer,
+            ),
+            (Scheme::Euler, false) => self.run_continuous::<EulerStep, false, NP, NC, P, C, H, O>(
+                ws, plant, ctrl, y0, history, observer,
+            ),
+            (Scheme::Heun, true) => self.run_continuous::<HeunStep, true, NP, NC, P, C, H, O>(
+                ws, plant, ctrl, y0, history, observer,
+            ),
+            (Scheme::Heun, false) => self.run_continuous::<HeunStep, false, NP, NC, P, C, H, O>(
+                ws, plant, ctrl, y0, history, observer,
+            ),
+            (Scheme::Rk4, true) => self.run_continuous::<Rk4Step, true, NP, NC, P, C, H, O>(
+                ws, plant, ctrl, y0, history, observer,
+            ),
+            (Scheme::Rk4, false) => self.run_continuous::<Rk4Step, false, NP, NC, P, C, H, O>(
+                ws, plant, ctrl, y0, history, observer,
+            ),
         }
     }
+}
 
-    #[allow(
-        clippy::too_many_arguments,
-        reason = "a hot-path stage helper takes its stage values by argument so they stay in registers"
-    )]
-    #[inline(always)]
-    fn eval<const NP: usize, const NC: usize, P: Plant<NP>, C: Controller<NP, NC>>(
-        plant: &P,
-        ctrl: &C,
-        stage: Stage,
-        y: &[f64; NP],
-        xc: &[f64; NC],
-        w: f64,
-        ud: f64,
-        wt: f64,
-        rate: &[f64; NC],
-    ) -> (StageEval<NP, NC>, [f64; NC], f64) {
-        let dy = plant.rhs(stage, y, ud);
-        let dxc = ctrl.rhs(stage, y, xc, w);
-        let u = ctrl.output(stage.t, y, xc, w);
-        let mut nc = dxc;
-        for i in 0..NC {
-            if C::DECAYING[i] {
-                nc[i] += rate[i] * xc[i];
-            }
+/// The one-step method of a run, as a type: the step's shape is fixed at compile time.
+trait StepMethod {
+    /// The scheme this tag stands for.
+    const SCHEME: Scheme;
+}
+
+/// [`Scheme::Euler`]: explicit (exponential) Euler.
+struct EulerStep;
+/// [`Scheme::Heun`]: Heun (ETD2RK).
+struct HeunStep;
+/// [`Scheme::Rk4`]: classic RK4 (ETDRK4).
+struct Rk4Step;
+
+impl StepMethod for EulerStep {
+    const SCHEME: Scheme = Scheme::Euler;
+}
+impl StepMethod for HeunStep {
+    const SCHEME: Scheme = Scheme::Heun;
+}
+impl StepMethod for Rk4Step {
+    const SCHEME: Scheme = Scheme::Rk4;
+}
+
+/// The state at one stage: where it is, the plant and controller states and the window.
+#[derive(Clone, Copy)]
+struct StagePoint<'a, const NP: usize, const NC: usize> {
+    stage: Stage,
+    y: &'a [f64; NP],
+    xc: &'a [f64; NC],
+    w: f64,
+}
+
+/// The delayed reads `(u(t - tau), u(t - tau_max))` at the middle and the end of a step.
+#[derive(Clone, Copy)]
+struct StepReads {
+    mid: (f64, f64),
+    end: (f64, f64),
+}
+
+/// A step (or a piece of one) as its remaining stages need it: its span, where it lies on the
+/// grid, the state at its start and the first stage's derivatives.
+#[derive(Clone, Copy)]
+struct StepStart<'a, const NP: usize, const NC: usize> {
+    dt: f64,
+    t0: f64,
+    /// The grid step `n` for a whole regular step (its stages are on the signal tables), `None`
+    /// for a piece of a split step.
+    grid_step: Option<usize>,
+    y: &'a [f64; NP],
+    xc: &'a [f64; NC],
+    w: f64,
+    e1: &'a StageEval<NP, NC>,
+}
+
+/// The derivatives at one stage, the controller's rates `xc'` and its output `u`, given the
+/// delayed reads `(u(t - tau), u(t - tau_max))` there.
+#[inline(always)]
+fn eval<const NP: usize, const NC: usize, P: Plant<NP>, C: Controller<NP, NC>>(
+    plant: &P,
+    ctrl: &C,
+    rate: &[f64; NC],
+    at: StagePoint<'_, NP, NC>,
+    reads: (f64, f64),
+) -> (StageEval<NP, NC>, [f64; NC], f64) {
+    let (ud, wt) = reads;
+    let dy = plant.rhs(at.stage, at.y, ud);
+    let dxc = ctrl.rhs(at.stage, at.y, at.xc, at.w);
+    let u = ctrl.output(at.stage.t, at.y, at.xc, at.w);
+    let mut nc = dxc;
+    for i in 0..NC {
+        if C::DECAYING[i] {
+            nc[i] += rate[i] * at.xc[i];
         }
-        (StageEval { dy, nc, dw: u - wt }, dxc, u)
     }
+    (StageEval { dy, nc, dw: u - wt }, dxc, u)
+}
 
-    /// The first stage at `t0`: derivatives and the input derivative `du/dt` (stored in the delay
-    /// line for the Hermite reads of the later stages).
-    #[allow(
-        clippy::too_many_arguments,
-        reason = "a hot-path stage helper takes its stage values by argument so they stay in registers"
-    )]
-    #[inline(always)]
-    fn first_stage<const NP: usize, const NC: usize, P: Plant<NP>, C: Controller<NP, NC>>(
-        plant: &P,
-        ctrl: &C,
-        rate: &[f64; NC],
-        stage: Stage,
-        y: &[f64; NP],
-        xc: &[f64; NC],
-        w: f64,
-        reads0: (f64, f64),
-    ) -> (StageEval<NP, NC>, f64) {
-        let (e1, dxc1, _u1) = Self::eval(plant, ctrl, stage, y, xc, w, reads0.0, reads0.1, rate);
-        let du1 = ctrl.output_rate(stage.t, y, &e1.dy, xc, &dxc1, w, e1.dw);
-        (e1, du1)
-    }
+/// The first stage at `t0`: derivatives and the input derivative `du/dt` (stored in the delay
+/// line for the Hermite reads of the later stages).
+#[inline(always)]
+fn first_stage<const NP: usize, const NC: usize, P: Plant<NP>, C: Controller<NP, NC>>(
+    plant: &P,
+    ctrl: &C,
+    rate: &[f64; NC],
+    at: StagePoint<'_, NP, NC>,
+    reads0: (f64, f64),
+) -> (StageEval<NP, NC>, f64) {
+    let (e1, dxc1, _u1) = eval(plant, ctrl, rate, at, reads0);
+    let du1 = ctrl.output_rate(&StageValues {
+        t: at.stage.t,
+        y: at.y,
+        dy: &e1.dy,
+        xc: at.xc,
+        dxc: &dxc1,
+        w: at.w,
+        dw: e1.dw,
+    });
+    (e1, du1)
+}
 
-    /// The remaining stages of scheme `S` over `[t0, t0 + dt]` given the first stage and the
-    /// delayed reads `(u(t - tau), u(t - tau_max))` at the middle and the end of the step.
-    #[allow(
-        clippy::too_many_arguments,
-        reason = "a hot-path stage helper takes its stage values by argument so they stay in registers"
-    )]
-    #[inline(always)]
-    fn finish_step<const S: u8, const NP: usize, const NC: usize, P, C>(
-        plant: &P,
-        ctrl: &C,
-        etd: &Etd<NC>,
-        dt: f64,
-        t0: f64,
-        grid_step: Option<usize>,
-        y: &[f64; NP],
-        xc: &[f64; NC],
-        w: f64,
-        e1: &StageEval<NP, NC>,
-        mid: (f64, f64),
-        end: (f64, f64),
-    ) -> ([f64; NP], [f64; NC], f64)
-    where
-        P: Plant<NP>,
-        C: Controller<NP, NC>,
-    {
-        let st = |k: StageNode, t: f64| Stage {
-            t,
-            grid: grid_step.map(|n| (n, k)),
-        };
-        if S == 0 {
+/// The remaining stages of method `M` over `[t0, t0 + dt]` given the first stage and the
+/// delayed reads at the middle and the end of the step: the state `(y, xc, W)` at its end.
+#[inline(always)]
+fn finish_step<M: StepMethod, const NP: usize, const NC: usize, P, C>(
+    plant: &P,
+    ctrl: &C,
+    etd: &Etd<NC>,
+    start: &StepStart<'_, NP, NC>,
+    reads: StepReads,
+) -> ([f64; NP], [f64; NC], f64)
+where
+    P: Plant<NP>,
+    C: Controller<NP, NC>,
+{
+    let StepStart {
+        dt,
+        t0,
+        grid_step,
+        y,
+        xc,
+        w,
+        e1,
+    } = *start;
+    let StepReads { mid, end } = reads;
+    let st = |k: StageNode, t: f64| Stage {
+        t,
+        grid: grid_step.map(|n| (n, k)),
+    };
+    match M::SCHEME {
+        Scheme::Euler => {
             let mut xn = [0.0; NC];
             for i in 0..NC {
                 xn[i] = decay::<C, NP, NC>(i, etd.c[i].e, xc[i]) + etd.c[i].p1 * e1.nc[i];
             }
-            return (axpy(y, dt, &e1.dy), xn, w + dt * e1.dw);
+            (axpy(y, dt, &e1.dy), xn, w + dt * e1.dw)
         }
-        if S == 1 {
+        Scheme::Heun => {
             let yp = axpy(y, dt, &e1.dy);
             let mut xp = [0.0; NC];
             for i in 0..NC {
                 xp[i] = decay::<C, NP, NC>(i, etd.c[i].e, xc[i]) + etd.c[i].p1 * e1.nc[i];
             }
             let wp = w + dt * e1.dw;
-            let (e2, _, _) = Self::eval(
-                plant,
-                ctrl,
-                st(StageNode::End, t0 + dt),
-                &yp,
-                &xp,
-                wp,
-                end.0,
-                end.1,
-                &etd.rate,
-            );
+            let at = StagePoint {
+                stage: st(StageNode::End, t0 + dt),
+                y: &yp,
+                xc: &xp,
+                w: wp,
+            };
+            let (e2, _, _) = eval(plant, ctrl, &etd.rate, at, end);
             let mut yn = *y;
             for i in 0..NP {
                 yn[i] += 0.5 * dt * (e1.dy[i] + e2.dy[i]);
@@ -764,93 +944,91 @@ impl Simulation {
             for i in 0..NC {
                 xn[i] += etd.c[i].p2 * (e2.nc[i] - e1.nc[i]);
             }
-            return (yn, xn, w + 0.5 * dt * (e1.dw + e2.dw));
+            (yn, xn, w + 0.5 * dt * (e1.dw + e2.dw))
         }
-        let hh = 0.5 * dt;
-        let tm = t0 + hh;
-        let ya = axpy(y, hh, &e1.dy);
-        let xa = half_step_xc::<C, NP, NC>(etd, xc, &e1.nc);
-        let wa = lane::axpy(Scalar, w, hh, e1.dw);
-        let (e2, _, _) = Self::eval(
-            plant,
-            ctrl,
-            st(StageNode::Mid, tm),
-            &ya,
-            &xa,
-            wa,
-            mid.0,
-            mid.1,
-            &etd.rate,
-        );
-        let yb = axpy(y, hh, &e2.dy);
-        let xb = half_step_xc::<C, NP, NC>(etd, xc, &e2.nc);
-        let wb = lane::axpy(Scalar, w, hh, e2.dw);
-        let (e3, _, _) = Self::eval(
-            plant,
-            ctrl,
-            st(StageNode::Mid, tm),
-            &yb,
-            &xb,
-            wb,
-            mid.0,
-            mid.1,
-            &etd.rate,
-        );
-        let ycc = axpy(y, dt, &e3.dy);
-        let mut xcc = [0.0; NC];
-        for i in 0..NC {
-            xcc[i] = lane::etd_end(
-                Scalar,
-                decay::<C, NP, NC>(i, etd.c[i].e2, xa[i]),
-                etd.c[i].q,
-                2.0,
-                e3.nc[i],
-                e1.nc[i],
-            );
+        Scheme::Rk4 => {
+            let hh = 0.5 * dt;
+            let tm = t0 + hh;
+            let ya = axpy(y, hh, &e1.dy);
+            let xa = half_step_xc::<C, NP, NC>(etd, xc, &e1.nc);
+            let wa = lane::axpy(Scalar, w, hh, e1.dw);
+            let at = StagePoint {
+                stage: st(StageNode::Mid, tm),
+                y: &ya,
+                xc: &xa,
+                w: wa,
+            };
+            let (e2, _, _) = eval(plant, ctrl, &etd.rate, at, mid);
+            let yb = axpy(y, hh, &e2.dy);
+            let xb = half_step_xc::<C, NP, NC>(etd, xc, &e2.nc);
+            let wb = lane::axpy(Scalar, w, hh, e2.dw);
+            let at = StagePoint {
+                stage: st(StageNode::Mid, tm),
+                y: &yb,
+                xc: &xb,
+                w: wb,
+            };
+            let (e3, _, _) = eval(plant, ctrl, &etd.rate, at, mid);
+            let ycc = axpy(y, dt, &e3.dy);
+            let mut xcc = [0.0; NC];
+            for i in 0..NC {
+                xcc[i] = lane::etd_end(
+                    Scalar,
+                    decay::<C, NP, NC>(i, etd.c[i].e2, xa[i]),
+                    etd.c[i].q,
+                    2.0,
+                    e3.nc[i],
+                    e1.nc[i],
+                );
+            }
+            let wc = lane::axpy(Scalar, w, dt, e3.dw);
+            let at = StagePoint {
+                stage: st(StageNode::End, t0 + dt),
+                y: &ycc,
+                xc: &xcc,
+                w: wc,
+            };
+            let (e4, _, _) = eval(plant, ctrl, &etd.rate, at, end);
+            let s6 = dt / 6.0;
+            let mut yn = *y;
+            for i in 0..NP {
+                yn[i] = lane::rk4_update(
+                    Scalar,
+                    y[i],
+                    s6,
+                    2.0,
+                    [e1.dy[i], e2.dy[i], e3.dy[i], e4.dy[i]],
+                );
+            }
+            let mut xn = [0.0; NC];
+            for i in 0..NC {
+                let c = &etd.c[i];
+                xn[i] = lane::etd_update(
+                    Scalar,
+                    decay::<C, NP, NC>(i, c.e, xc[i]),
+                    [c.f1, c.f2x2, c.f3],
+                    [e1.nc[i], e2.nc[i], e3.nc[i], e4.nc[i]],
+                );
+            }
+            let wn = lane::rk4_update(Scalar, w, s6, 2.0, [e1.dw, e2.dw, e3.dw, e4.dw]);
+            (yn, xn, wn)
         }
-        let wc = lane::axpy(Scalar, w, dt, e3.dw);
-        let (e4, _, _) = Self::eval(
-            plant,
-            ctrl,
-            st(StageNode::End, t0 + dt),
-            &ycc,
-            &xcc,
-            wc,
-            end.0,
-            end.1,
-            &etd.rate,
-        );
-        let s6 = dt / 6.0;
-        let mut yn = *y;
-        for i in 0..NP {
-            yn[i] = lane::rk4_update(
-                Scalar,
-                y[i],
-                s6,
-                2.0,
-                [e1.dy[i], e2.dy[i], e3.dy[i], e4.dy[i]],
-            );
-        }
-        let mut xn = [0.0; NC];
-        for i in 0..NC {
-            let c = &etd.c[i];
-            xn[i] = lane::etd_update(
-                Scalar,
-                decay::<C, NP, NC>(i, c.e, xc[i]),
-                [c.f1, c.f2x2, c.f3],
-                [e1.nc[i], e2.nc[i], e3.nc[i], e4.nc[i]],
-            );
-        }
-        let wn = lane::rk4_update(Scalar, w, s6, 2.0, [e1.dw, e2.dw, e3.dw, e4.dw]);
-        (yn, xn, wn)
     }
+}
 
-    #[allow(
-        clippy::too_many_arguments,
-        reason = "a hot-path stage helper takes its stage values by argument so they stay in registers"
-    )]
-    fn run_continuous<const S: u8, const FAST: bool, const NP: usize, const NC: usize, P, C, H, O>(
-        &mut self,
+impl ContinuousSim {
+    fn run_continuous<
+        M: StepMethod,
+        const FAST: bool,
+        const NP: usize,
+        const NC: usize,
+        P,
+        C,
+        H,
+        O,
+    >(
+        &self,
+        ws: &mut Workspace,
         plant: &P,
         ctrl: &C,
         y0: [f64; NP],
@@ -863,24 +1041,25 @@ impl Simulation {
         H: History,
         O: Observer<NP, NC>,
     {
-        let h = self.grid.h();
-        let n_steps = self.grid.n_steps();
+        let s = &self.s;
+        let h = s.grid.h();
+        let n_steps = s.grid.n_steps();
         let rates = ctrl.decay_rates();
         let etd = Etd::new(rates, C::DECAYING, h);
         // Everything the loop reads, copied into locals or borrowed field by field, so the delay
         // line's stores cannot make the compiler reload it every step.
         let rd = Reads {
-            pt: self.plan_tau,
-            pm: self.plan_tau_max,
-            n_hist_end: self.n_hist_end,
-            tau: self.delays.tau(),
-            tau_max: self.delays.tau_max(),
+            pt: s.plan_tau,
+            pm: s.plan_tau_max,
+            n_hist_end: s.n_hist_end,
+            tau: s.delays.tau(),
+            tau_max: s.delays.tau_max(),
             h,
         };
-        let reuse_end = self.end_is_next_start;
-        let bound = self.bound;
-        let bps: &[f64] = &self.breakpoints;
-        let buffer = &mut self.buffer;
+        let reuse_end = s.end_is_next_start;
+        let bound = s.bound;
+        let bps: &[f64] = &s.breakpoints;
+        let buffer = ws.fit(s);
         buffer.reset();
         let mut y = y0;
         let mut xc = ctrl.initial_state(&y0);
@@ -946,27 +1125,34 @@ impl Simulation {
                     t: t0,
                     grid: Some((n, StageNode::Start)),
                 };
-                let (e1, du1) =
-                    Self::first_stage(plant, ctrl, &etd.rate, stage, &y, &xc, w, reads0);
+                let at = StagePoint {
+                    stage,
+                    y: &y,
+                    xc: &xc,
+                    w,
+                };
+                let (e1, du1) = first_stage(plant, ctrl, &etd.rate, at, reads0);
                 buffer.set_newest_derivative(du1);
                 let mid = rd.at::<FAST, H>(buffer, history, n, 1);
                 let end = rd.at::<FAST, H>(buffer, history, n, 2);
                 if fast && reuse_end && n >= rd.n_hist_end {
                     next_start = Some(end);
                 }
-                (y, xc, w) = Self::finish_step::<S, NP, NC, P, C>(
+                let start = StepStart {
+                    dt: h,
+                    t0,
+                    grid_step: Some(n),
+                    y: &y,
+                    xc: &xc,
+                    w,
+                    e1: &e1,
+                };
+                (y, xc, w) = finish_step::<M, NP, NC, P, C>(
                     plant,
                     ctrl,
                     &etd,
-                    h,
-                    t0,
-                    Some(n),
-                    &y,
-                    &xc,
-                    w,
-                    &e1,
-                    mid,
-                    end,
+                    &start,
+                    StepReads { mid, end },
                 );
             } else {
                 // Split the step at each breakpoint inside it: general reads, off-grid stages.
@@ -983,8 +1169,13 @@ impl Simulation {
                         buffer.read(a - tau, tm - tau, history),
                         buffer.read(a - tau_max, tm - tau_max, history),
                     );
-                    let (e1, du1) =
-                        Self::first_stage(plant, ctrl, &etd.rate, Stage::at(a), &y, &xc, w, r0);
+                    let at = StagePoint {
+                        stage: Stage::at(a),
+                        y: &y,
+                        xc: &xc,
+                        w,
+                    };
+                    let (e1, du1) = first_stage(plant, ctrl, &etd.rate, at, r0);
                     if p == 0 {
                         buffer.set_newest_derivative(du1);
                     }
@@ -996,8 +1187,21 @@ impl Simulation {
                         buffer.read(b - tau, tm - tau, history),
                         buffer.read(b - tau_max, tm - tau_max, history),
                     );
-                    (y, xc, w) = Self::finish_step::<S, NP, NC, P, C>(
-                        plant, ctrl, &etd_p, dt, a, None, &y, &xc, w, &e1, mid, end,
+                    let start = StepStart {
+                        dt,
+                        t0: a,
+                        grid_step: None,
+                        y: &y,
+                        xc: &xc,
+                        w,
+                        e1: &e1,
+                    };
+                    (y, xc, w) = finish_step::<M, NP, NC, P, C>(
+                        plant,
+                        ctrl,
+                        &etd_p,
+                        &start,
+                        StepReads { mid, end },
                     );
                     a = b;
                 }
@@ -1050,7 +1254,13 @@ impl Simulation {
             t: n_steps as f64 * h,
             grid: None,
         };
-        let (_, du) = Self::first_stage(plant, ctrl, &etd.rate, stage, &y, &xc, w, reads0);
+        let at = StagePoint {
+            stage,
+            y: &y,
+            xc: &xc,
+            w,
+        };
+        let (_, du) = first_stage(plant, ctrl, &etd.rate, at, reads0);
         buffer.set_newest_derivative(du);
         RunSummary {
             outcome: Outcome::Completed,
@@ -1060,12 +1270,16 @@ impl Simulation {
             w,
         }
     }
+}
 
-    /// Runs the sampled-data closed loop: the controller is sampled every `T` (a whole number of
-    /// steps), its output held (zero-order hold) and delayed; the plant and the window are integrated
-    /// with the scheme, landing on every instant where the delayed held input switches.
-    pub fn run_sampled<const NP: usize, const NC: usize, P, C, H, O>(
-        &mut self,
+impl SampledSim {
+    /// Runs the sampled-data closed loop with the delay line of `ws`: the controller is sampled
+    /// every `T` (a whole number of steps), its output held (zero-order hold) and delayed; the
+    /// plant and the window are integrated with the spec's scheme, landing on every instant where
+    /// the delayed held input switches.
+    pub fn run<const NP: usize, const NC: usize, P, C, H, O>(
+        &self,
+        ws: &mut Workspace,
         plant: &P,
         ctrl: &C,
         y0: [f64; NP],
@@ -1078,15 +1292,44 @@ impl Simulation {
         H: History,
         O: Observer<NP, NC>,
     {
-        let h = self.grid.h();
-        let n_steps = self.grid.n_steps();
-        let period_steps = self.period_steps.unwrap_or(1);
+        match self.s.scheme {
+            Scheme::Euler => self
+                .run_held::<EulerStep, NP, NC, P, C, H, O>(ws, plant, ctrl, y0, history, observer),
+            Scheme::Heun => self
+                .run_held::<HeunStep, NP, NC, P, C, H, O>(ws, plant, ctrl, y0, history, observer),
+            Scheme::Rk4 => {
+                self.run_held::<Rk4Step, NP, NC, P, C, H, O>(ws, plant, ctrl, y0, history, observer)
+            }
+        }
+    }
+
+    fn run_held<M: StepMethod, const NP: usize, const NC: usize, P, C, H, O>(
+        &self,
+        ws: &mut Workspace,
+        plant: &P,
+        ctrl: &C,
+        y0: [f64; NP],
+        history: &H,
+        observer: &mut O,
+    ) -> RunSummary<NP, NC>
+    where
+        P: Plant<NP>,
+        C: SampledController<NP, NC>,
+        H: History,
+        O: Observer<NP, NC>,
+    {
+        let s = &self.s;
+        let h = s.grid.h();
+        let n_steps = s.grid.n_steps();
+        let period_steps = self.period_steps;
         let period = period_steps as f64 * h;
-        self.buffer.reset();
+        let bound = s.bound;
+        let buffer = ws.fit(s);
+        buffer.reset();
         let mut y = y0;
         let mut xc = ctrl.initial_state(&y0);
         let mut w = 0.0;
-        let (tau, tau_max) = (self.delays.tau(), self.delays.tau_max());
+        let (tau, tau_max) = (s.delays.tau(), s.delays.tau_max());
         let mut u_hold = 0.0;
         let mut u_applied = history.value(-tau);
         let mut bp_i = 0usize;
@@ -1104,16 +1347,7 @@ impl Simulation {
             fn output(&self, _t: f64, _y: &[f64; NP], _xc: &[f64; 0], _w: f64) -> f64 {
                 self.0
             }
-            fn output_rate(
-                &self,
-                _t: f64,
-                _y: &[f64; NP],
-                _dy: &[f64; NP],
-                _xc: &[f64; 0],
-                _dxc: &[f64; 0],
-                _w: f64,
-                _dw: f64,
-            ) -> f64 {
+            fn output_rate(&self, _at: &StageValues<'_, NP, 0>) -> f64 {
                 0.0
             }
         }
@@ -1122,7 +1356,7 @@ impl Simulation {
             let t1 = (n + 1) as f64 * h;
             if n % period_steps == 0 {
                 u_hold = ctrl.sample(t0, &y, &mut xc, w, period);
-                if let Some(nf) = all_ok(&xc, self.bound).or(all_ok(&[u_hold], self.bound)) {
+                if let Some(nf) = all_ok(&xc, bound).or(all_ok(&[u_hold], bound)) {
                     let outcome = Outcome::Diverged {
                         t_s: t0,
                         non_finite: nf,
@@ -1137,7 +1371,7 @@ impl Simulation {
                 }
             }
             if n == 0 {
-                let ud = self.read_general(tau, 0.0, -0.5 * h, history);
+                let ud = buffer.read(-tau, -0.5 * h - tau, history);
                 let view = StepView {
                     n: 0,
                     t: 0.0,
@@ -1158,19 +1392,19 @@ impl Simulation {
                     };
                 }
             }
-            self.buffer.push(u_hold);
-            self.buffer.set_newest_derivative(0.0);
+            buffer.push(u_hold);
+            buffer.set_newest_derivative(0.0);
             let held = Held(u_hold);
             let mut n_pieces = 0usize;
-            while bp_i < self.breakpoints.len() && self.breakpoints[bp_i] < t1 {
+            while bp_i < s.breakpoints.len() && s.breakpoints[bp_i] < t1 {
                 if n_pieces < pieces.len() {
-                    pieces[n_pieces] = self.breakpoints[bp_i];
+                    pieces[n_pieces] = s.breakpoints[bp_i];
                     n_pieces += 1;
                 }
                 bp_i += 1;
             }
             let mut a = t0;
-            let (mut ys, mut ws) = (y, w);
+            let (mut ys, mut wsum) = (y, w);
             for p in 0..=n_pieces {
                 let b = if p < n_pieces { pieces[p] } else { t1 };
                 let dt = b - a;
@@ -1180,8 +1414,8 @@ impl Simulation {
                 let tm = a + 0.5 * dt;
                 // The delayed held inputs are constant on this piece: read them at its midpoint.
                 let r = (
-                    self.read_general(tau, tm, tm, history),
-                    self.read_general(tau_max, tm, tm, history),
+                    buffer.read(tm - tau, tm - tau, history),
+                    buffer.read(tm - tau_max, tm - tau_max, history),
                 );
                 u_applied = r.0;
                 let grid = if n_pieces == 0 { Some(n) } else { None };
@@ -1189,33 +1423,41 @@ impl Simulation {
                     t: a,
                     grid: grid.map(|n| (n, StageNode::Start)),
                 };
-                let (e1, _) = Self::first_stage(plant, &held, &etd.rate, stage, &ys, &[], ws, r);
+                let at = StagePoint {
+                    stage,
+                    y: &ys,
+                    xc: &[],
+                    w: wsum,
+                };
+                let (e1, _) = first_stage(plant, &held, &etd.rate, at, r);
                 let etd_p = if n_pieces == 0 {
                     etd
                 } else {
                     Etd::<0>::new([], [], dt)
                 };
-                let (yn, _, wn) = Self::finish_step::<S_RK4, NP, 0, _, _>(
+                let start = StepStart {
+                    dt,
+                    t0: a,
+                    grid_step: grid,
+                    y: &ys,
+                    xc: &[],
+                    w: wsum,
+                    e1: &e1,
+                };
+                let (yn, _, wn) = finish_step::<M, NP, 0, _, _>(
                     plant,
                     &held,
                     &etd_p,
-                    dt,
-                    a,
-                    grid,
-                    &ys,
-                    &[],
-                    ws,
-                    &e1,
-                    r,
-                    r,
+                    &start,
+                    StepReads { mid: r, end: r },
                 );
                 ys = yn;
-                ws = wn;
+                wsum = wn;
                 a = b;
             }
             y = ys;
-            w = ws;
-            if let Some(nf) = all_ok(&y, self.bound).or(all_ok(&[w], self.bound)) {
+            w = wsum;
+            if let Some(nf) = all_ok(&y, bound).or(all_ok(&[w], bound)) {
                 let outcome = Outcome::Diverged {
                     t_s: t1,
                     non_finite: nf,
@@ -1257,6 +1499,3 @@ impl Simulation {
         }
     }
 }
-
-/// The scheme tag of RK4 in `finish_step`.
-const S_RK4: u8 = 2;

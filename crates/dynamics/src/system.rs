@@ -62,24 +62,31 @@ pub trait Controller<const NP: usize, const NC: usize> {
     fn output(&self, t: f64, y: &[f64; NP], xc: &[f64; NC], w: f64) -> f64;
 
     /// `du/dt` by the chain rule, given the derivatives of everything `output` reads.
-    #[allow(
-        clippy::too_many_arguments,
-        reason = "the trait method receives every stage quantity a controller may use"
-    )]
-    fn output_rate(
-        &self,
-        t: f64,
-        y: &[f64; NP],
-        dy: &[f64; NP],
-        xc: &[f64; NC],
-        dxc: &[f64; NC],
-        w: f64,
-        dw: f64,
-    ) -> f64;
+    fn output_rate(&self, at: &StageValues<'_, NP, NC>) -> f64;
 
     /// Called after each step: project the state back onto its admissible set (for example an
     /// anti-windup clamp of a filter state). Default: nothing.
     fn project(&self, _xc: &mut [f64; NC]) {}
+}
+
+/// Everything [`Controller::output_rate`] may read at a stage: the values `output` reads and
+/// their time derivatives.
+#[derive(Debug, Clone, Copy)]
+pub struct StageValues<'a, const NP: usize, const NC: usize> {
+    /// Time (s).
+    pub t: f64,
+    /// Plant state.
+    pub y: &'a [f64; NP],
+    /// Its derivative `y'`.
+    pub dy: &'a [f64; NP],
+    /// Controller state.
+    pub xc: &'a [f64; NC],
+    /// Its derivative `xc'` (as the controller's `rhs` returned it).
+    pub dxc: &'a [f64; NC],
+    /// The window `W`.
+    pub w: f64,
+    /// Its derivative `W' = u(t) - u(t - tau_max)`.
+    pub dw: f64,
 }
 
 /// A sampled-data (digital) controller: read at `t_k = k T`, it updates its state over one period

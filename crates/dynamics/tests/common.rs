@@ -5,7 +5,7 @@
     reason = "shared test helpers: each test binary uses a part"
 )]
 
-use tautline_dynamics::{Controller, Plant, SampledController, Stage};
+use tautline_dynamics::{Controller, Plant, SampledController, Stage, StageValues};
 
 /// x' = -u(t - tau): with the feedthrough below, the DDE x'(t) = -x(t - tau).
 pub struct NegDelayed;
@@ -27,16 +27,8 @@ impl Controller<1, 0> for Feedthrough {
     fn output(&self, _t: f64, y: &[f64; 1], _xc: &[f64; 0], _w: f64) -> f64 {
         y[0]
     }
-    fn output_rate(
-        &self,
-        _t: f64,
-        _y: &[f64; 1],
-        dy: &[f64; 1],
-        _xc: &[f64; 0],
-        _dxc: &[f64; 0],
-        _w: f64,
-        _dw: f64,
-    ) -> f64 {
+    fn output_rate(&self, at: &StageValues<'_, 1, 0>) -> f64 {
+        let StageValues { dy, .. } = *at;
         dy[0]
     }
 }
@@ -106,16 +98,8 @@ impl<const NP: usize> Controller<NP, 0> for Signal {
             Signal::Sine(w) => (w * t).sin(),
         }
     }
-    fn output_rate(
-        &self,
-        t: f64,
-        _y: &[f64; NP],
-        _dy: &[f64; NP],
-        _xc: &[f64; 0],
-        _dxc: &[f64; 0],
-        _w: f64,
-        _dw: f64,
-    ) -> f64 {
+    fn output_rate(&self, at: &StageValues<'_, NP, 0>) -> f64 {
+        let StageValues { t, .. } = *at;
         match self {
             Signal::Step => 0.0,
             Signal::Sine(w) => w * (w * t).cos(),
@@ -169,16 +153,8 @@ impl Controller<2, 2> for Rtdc {
     fn output(&self, _t: f64, _y: &[f64; 2], xc: &[f64; 2], _w: f64) -> f64 {
         xc[1]
     }
-    fn output_rate(
-        &self,
-        _t: f64,
-        _y: &[f64; 2],
-        _dy: &[f64; 2],
-        _xc: &[f64; 2],
-        dxc: &[f64; 2],
-        _w: f64,
-        _dw: f64,
-    ) -> f64 {
+    fn output_rate(&self, at: &StageValues<'_, 2, 2>) -> f64 {
+        let StageValues { dxc, .. } = *at;
         dxc[1]
     }
 }

@@ -6,7 +6,8 @@ mod common;
 
 use common::*;
 use tautline_dynamics::{
-    Controller, DynamicsError, FnHistory, Outcome, Plant, Recorder, SimSpec, Stage, ZeroHistory,
+    Controller, DynamicsError, FnHistory, Outcome, Plant, Recorder, SimSpec, Stage, StageValues,
+    ZeroHistory,
 };
 
 /// `x' = u(t - tau)`: the plant integrates the applied input.
@@ -30,16 +31,8 @@ impl Controller<1, 0> for OnePlusSine {
     fn output(&self, t: f64, _y: &[f64; 1], _xc: &[f64; 0], _w: f64) -> f64 {
         1.0 + (self.0 * t).sin()
     }
-    fn output_rate(
-        &self,
-        t: f64,
-        _y: &[f64; 1],
-        _dy: &[f64; 1],
-        _xc: &[f64; 0],
-        _dxc: &[f64; 0],
-        _w: f64,
-        _dw: f64,
-    ) -> f64 {
+    fn output_rate(&self, at: &StageValues<'_, 1, 0>) -> f64 {
+        let StageValues { t, .. } = *at;
         self.0 * (self.0 * t).cos()
     }
 }
@@ -55,9 +48,17 @@ fn applied_input_before_the_delay_is_the_history() {
         for land in [true, false] {
             let mut spec = SimSpec::new(H, 0.5, tau, 0.4);
             spec.land_breakpoints = land;
-            let mut sim = spec.check().unwrap();
+            let sim = spec.check_continuous().unwrap();
+            let mut ws = sim.workspace();
             let mut rec = Recorder::<1, 0>::with_capacity(sim.grid().n_steps() + 1);
-            let r = sim.run(&Integrate, &Signal::Step, [0.0], &ZeroHistory, &mut rec);
+            let r = sim.run(
+                &mut ws,
+                &Integrate,
+                &Signal::Step,
+                [0.0],
+                &ZeroHistory,
+                &mut rec,
+            );
             assert_eq!(r.outcome, Outcome::Completed);
             for s in &rec.samples {
                 // The unit step is applied from t = tau on (right-continuous); before, the
@@ -72,9 +73,19 @@ fn applied_input_before_the_delay_is_the_history() {
         }
     }
     // The case that used to read u at s + h: tau = 0.3537 s, node t = 0.3535 s (n = 707).
-    let mut sim = SimSpec::new(H, 0.5, 0.3537, 0.4).check().unwrap();
+    let sim = SimSpec::new(H, 0.5, 0.3537, 0.4)
+        .check_continuous()
+        .unwrap();
+    let mut ws = sim.workspace();
     let mut rec = Recorder::<1, 0>::with_capacity(sim.grid().n_steps() + 1);
-    sim.run(&Integrate, &Signal::Step, [0.0], &ZeroHistory, &mut rec);
+    sim.run(
+        &mut ws,
+        &Integrate,
+        &Signal::Step,
+        [0.0],
+        &ZeroHistory,
+        &mut rec,
+    );
     let s = rec.samples[707];
     assert!((s.t - 0.3535).abs() < 1e-15);
     assert_eq!(s.u_applied, 0.0);
@@ -94,8 +105,10 @@ fn states_are_unbiased_for_delays_off_the_grid() {
             for tau in [tau_max, 0.2537] {
                 let mut spec = SimSpec::new(H, horizon, tau, tau_max);
                 spec.land_breakpoints = land;
-                let mut sim = spec.check().unwrap();
+                let sim = spec.check_continuous().unwrap();
+                let mut ws = sim.workspace();
                 let r = sim.run(
+                    &mut ws,
                     &Integrate,
                     &OnePlusSine(omega),
                     [0.0],

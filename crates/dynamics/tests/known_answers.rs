@@ -6,7 +6,8 @@ mod common;
 use common::*;
 use serde::Deserialize;
 use tautline_dynamics::{
-    ConstantHistory, Interpolation, NoObserver, Outcome, Recorder, Scheme, SimSpec, ZeroHistory,
+    ConstantHistory, DynamicsError, Interpolation, NoObserver, Outcome, Recorder, Scheme, SimSpec,
+    Simulation, Workspace, ZeroHistory,
 };
 
 #[derive(Deserialize)]
@@ -38,9 +39,11 @@ fn dde_values(tau: f64, h: f64, land: bool) -> Vec<f64> {
     let mut spec = SimSpec::new(h, 5.0, tau, tau);
     spec.land_breakpoints = land;
     spec.breakpoint_generations = 6;
-    let mut sim = spec.check().unwrap();
+    let sim = spec.check_continuous().unwrap();
+    let mut ws = sim.workspace();
     let mut rec = Recorder::<1, 0>::with_capacity(sim.grid().n_steps() + 1);
     let r = sim.run(
+        &mut ws,
         &NegDelayed,
         &Feedthrough,
         [1.0],
@@ -103,9 +106,11 @@ fn max_err_at_end(
     spec.land_breakpoints = land;
     spec.scheme = scheme;
     spec.interpolation = interp;
-    let mut sim = spec.check().unwrap();
+    let sim = spec.check_continuous().unwrap();
+    let mut ws = sim.workspace();
     let r = if sine {
         sim.run(
+            &mut ws,
             &osc,
             &Signal::Sine(3.0),
             [0.0, 0.0],
@@ -114,6 +119,7 @@ fn max_err_at_end(
         )
     } else {
         sim.run(
+            &mut ws,
             &osc,
             &Signal::Step,
             [0.0, 0.0],
@@ -220,7 +226,8 @@ fn euler_and_heun_have_their_orders() {
 fn paper_loop_final(h: f64, land: bool) -> f64 {
     let mut spec = SimSpec::new(h, 6.0, 0.5337, 1.0173);
     spec.land_breakpoints = land;
-    let mut sim = spec.check().unwrap();
+    let sim = spec.check_continuous().unwrap();
+    let mut ws = sim.workspace();
     let ctrl = Rtdc {
         a: 2.0,
         b: 0.5,
@@ -228,6 +235,7 @@ fn paper_loop_final(h: f64, land: bool) -> f64 {
         k: 8.0,
     };
     let r = sim.run(
+        &mut ws,
         &PaperPlant { c: 0.0 },
         &ctrl,
         [1.0, 0.0],
@@ -281,8 +289,10 @@ fn sampled_zero_order_hold_of_a_step_is_the_step() {
     };
     let mut spec = SimSpec::new(1e-3, 4.0, TAU, 0.9);
     spec.sampling_period_s = Some(0.01);
-    let mut sim = spec.check().unwrap();
-    let r = sim.run_sampled(
+    let sim = spec.check_sampled().unwrap();
+    let mut ws = sim.workspace();
+    let r = sim.run(
+        &mut ws,
         &osc,
         &Signal::Step,
         [0.0, 0.0],
@@ -305,8 +315,10 @@ fn sampled_model_converges_to_continuous_as_period_shrinks() {
     for period in [0.04, 0.02, 0.01] {
         let mut spec = SimSpec::new(1e-3, 4.0, TAU, 0.9);
         spec.sampling_period_s = Some(period);
-        let mut sim = spec.check().unwrap();
-        let r = sim.run_sampled(
+        let sim = spec.check_sampled().unwrap();
+        let mut ws = sim.workspace();
+        let r = sim.run(
+            &mut ws,
             &osc,
             &Signal::Sine(3.0),
             [0.0, 0.0],
@@ -318,4 +330,103 @@ fn sampled_model_converges_to_continuous_as_period_shrinks() {
     // Zero-order hold lags by half a period: first order in the period.
     let p = (errs[0] / errs[2]).log2() / 2.0;
     assert!((0.8..1.3).contains(&p), "errors {errs:?}, order {p}");
+}
+
+/// The sampled-data model integrates the plant with the spec's scheme: on a held step (whose
+/// closed form the RK4 run meets to 1e-11), Euler's error is first order in h and Heun's second.
+#[test]
+fn sampled_model_uses_the_specs_scheme() {
+    let osc = Oscillator {
+        zeta: 0.3,
+        omega: 4.0,
+    };
+    let exact = osc.step_response(4.0, TAU);
+    let err = |scheme: Scheme, h: f64| {
+        let mut spec = SimSpec::new(h, 4.0, TAU, 0.9);
+        spec.sampling_period_s = Some(0.01);
+        spec.scheme = scheme;
+        let sim = spec.check_sampled().unwrap();
+        assert_eq!(sim.scheme(), scheme);
+        let mut ws = sim.workspace();
+        let r = sim.run(
+            &mut ws,
+            &osc,
+            &Signal::Step,
+            [0.0, 0.0],
+            &ZeroHistory,
+            &mut NoObserver,
+        );
+        assert_eq!(r.outcome, Outcome::Completed);
+        (r.y[0] - exact).abs()
+    };
+    let order = |scheme: Scheme| (err(scheme, 1e-3) / err(scheme, 5e-4)).log2();
+    let (pe, ph) = (order(Scheme::Euler), order(Scheme::Heun));
+    assert!((0.8..1.3).contains(&pe), "Euler order {pe}");
+    assert!((1.7..2.4).contains(&ph), "Heun order {ph}");
+    assert!(err(Scheme::Rk4, 1e-3) < 1e-11);
+    assert!(err(Scheme::Euler, 1e-3) > 1e-6);
+}
+
+/// `check` returns the model the spec describes; asking for the other one is an error naming
+/// both, never a run of the wrong model.
+#[test]
+fn a_spec_gives_only_its_own_controller_model() {
+    let continuous = SimSpec::new(1e-3, 1.0, 0.1, 0.2);
+    let mut sampled = continuous.clone();
+    sampled.sampling_period_s = Some(0.01);
+    assert!(matches!(
+        continuous.check().unwrap(),
+        Simulation::Continuous(_)
+    ));
+    assert!(matches!(sampled.check().unwrap(), Simulation::Sampled(_)));
+    assert_eq!(sampled.check().unwrap().sampling_period_steps(), Some(10));
+    for (spec, wanted) in [(&continuous, "sampled-data"), (&sampled, "continuous")] {
+        let e = if wanted == "continuous" {
+            spec.check_continuous().unwrap_err()
+        } else {
+            spec.check_sampled().unwrap_err()
+        };
+        match e {
+            DynamicsError::WrongControllerModel { wanted: w, .. } => assert_eq!(w, wanted),
+            other => panic!("{other:?}"),
+        }
+        assert!(e.to_string().contains(wanted), "{e}");
+    }
+}
+
+/// A workspace made for another simulation (another capacity) is replaced by one that fits:
+/// the result is the same as with the simulation's own workspace.
+#[test]
+fn a_workspace_that_does_not_fit_is_replaced_not_misused() {
+    let osc = Oscillator {
+        zeta: 0.3,
+        omega: 4.0,
+    };
+    let sim = SimSpec::new(1e-3, 2.0, TAU, 0.9)
+        .check_continuous()
+        .unwrap();
+    let small = SimSpec::new(1e-3, 2.0, 0.01, 0.02)
+        .check_continuous()
+        .unwrap();
+    let mut own = sim.workspace();
+    let mut other = small.workspace();
+    let run = |ws: &mut Workspace| {
+        sim.run(
+            ws,
+            &osc,
+            &Signal::Step,
+            [0.0, 0.0],
+            &ZeroHistory,
+            &mut NoObserver,
+        )
+        .y
+    };
+    let a = run(&mut own);
+    let b = run(&mut other);
+    assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits));
+    assert_eq!(
+        other.delay_line().capacity(),
+        own.delay_line().capacity(),
+        "the workspace now fits"
+    );
 }

@@ -4,7 +4,7 @@ mod common;
 
 use tautline_dynamics::{
     Controller, DynamicsError, Flow, NoObserver, Observer, Outcome, Plant, Recorder, Scheme,
-    SimSpec, Stage, StepView, ZeroHistory,
+    SimSpec, Stage, StageValues, StepView, ZeroHistory,
 };
 
 struct Unstable;
@@ -25,16 +25,7 @@ impl Controller<1, 0> for NanController {
     fn output(&self, t: f64, _y: &[f64; 1], _xc: &[f64; 0], _w: f64) -> f64 {
         if t > 0.25 { f64::NAN } else { 0.0 }
     }
-    fn output_rate(
-        &self,
-        _t: f64,
-        _y: &[f64; 1],
-        _dy: &[f64; 1],
-        _xc: &[f64; 0],
-        _dxc: &[f64; 0],
-        _w: f64,
-        _dw: f64,
-    ) -> f64 {
+    fn output_rate(&self, _at: &StageValues<'_, 1, 0>) -> f64 {
         0.0
     }
 }
@@ -43,8 +34,10 @@ impl Controller<1, 0> for NanController {
 fn divergence_past_the_bound_is_reported_with_its_time() {
     let mut spec = SimSpec::new(1e-3, 10.0, 0.1, 0.2);
     spec.divergence_bound = 1e3;
-    let mut sim = spec.check().unwrap();
+    let sim = spec.check_continuous().unwrap();
+    let mut ws = sim.workspace();
     let r = sim.run(
+        &mut ws,
         &Unstable,
         &common::Feedthrough,
         [1.0],
@@ -63,8 +56,12 @@ fn divergence_past_the_bound_is_reported_with_its_time() {
 
 #[test]
 fn a_non_finite_input_is_a_divergence_not_a_panic() {
-    let mut sim = SimSpec::new(1e-3, 1.0, 0.1, 0.2).check().unwrap();
+    let sim = SimSpec::new(1e-3, 1.0, 0.1, 0.2)
+        .check_continuous()
+        .unwrap();
+    let mut ws = sim.workspace();
     let r = sim.run(
+        &mut ws,
         &common::NegDelayed,
         &NanController,
         [1.0],
@@ -94,9 +91,13 @@ impl<const NP: usize, const NC: usize> Observer<NP, NC> for StopAt {
 
 #[test]
 fn an_observer_can_stop_a_run_early() {
-    let mut sim = SimSpec::new(1e-3, 10.0, 0.1, 0.2).check().unwrap();
+    let sim = SimSpec::new(1e-3, 10.0, 0.1, 0.2)
+        .check_continuous()
+        .unwrap();
+    let mut ws = sim.workspace();
     let mut obs = StopAt(0.5, 0);
     let r = sim.run(
+        &mut ws,
         &common::NegDelayed,
         &common::Feedthrough,
         [1.0],
@@ -178,21 +179,17 @@ fn stiff_filter_states_stay_stable_at_any_rate() {
         fn output(&self, _t: f64, _y: &[f64; 1], xc: &[f64; 1], _w: f64) -> f64 {
             xc[0]
         }
-        fn output_rate(
-            &self,
-            _t: f64,
-            _y: &[f64; 1],
-            _dy: &[f64; 1],
-            _xc: &[f64; 1],
-            dxc: &[f64; 1],
-            _w: f64,
-            _dw: f64,
-        ) -> f64 {
+        fn output_rate(&self, at: &StageValues<'_, 1, 1>) -> f64 {
+            let StageValues { dxc, .. } = *at;
             dxc[0]
         }
     }
-    let mut sim = SimSpec::new(1e-3, 5.0, 1.0, 1.0).check().unwrap();
+    let sim = SimSpec::new(1e-3, 5.0, 1.0, 1.0)
+        .check_continuous()
+        .unwrap();
+    let mut ws = sim.workspace();
     let r = sim.run(
+        &mut ws,
         &common::NegDelayed,
         &Lag(1e7),
         [1.0],
@@ -234,17 +231,8 @@ impl Controller<2, 2> for RtdcRateFree {
     fn output(&self, t: f64, y: &[f64; 2], xc: &[f64; 2], w: f64) -> f64 {
         self.0.output(t, y, xc, w)
     }
-    fn output_rate(
-        &self,
-        t: f64,
-        y: &[f64; 2],
-        dy: &[f64; 2],
-        xc: &[f64; 2],
-        dxc: &[f64; 2],
-        w: f64,
-        dw: f64,
-    ) -> f64 {
-        self.0.output_rate(t, y, dy, xc, dxc, w, dw)
+    fn output_rate(&self, at: &StageValues<'_, 2, 2>) -> f64 {
+        self.0.output_rate(at)
     }
 }
 
@@ -255,7 +243,8 @@ fn rate_free_states_give_the_same_numbers_as_rate_zero_decay() {
         for tau in [0.5, 0.3337] {
             let mut spec = SimSpec::new(1e-3, 3.0, tau, 1.0);
             spec.scheme = scheme;
-            let mut sim = spec.check().unwrap();
+            let sim = spec.check_continuous().unwrap();
+            let mut ws = sim.workspace();
             let ctrl = common::Rtdc {
                 a: 2.0,
                 b: 0.5,
@@ -264,10 +253,10 @@ fn rate_free_states_give_the_same_numbers_as_rate_zero_decay() {
             };
             let plant = common::PaperPlant { c: 0.174929 };
             let mut rec_a = Recorder::with_capacity(3001);
-            let a = sim.run(&plant, &ctrl, [1.0, 0.0], &ZeroHistory, &mut rec_a);
+            let a = sim.run(&mut ws, &plant, &ctrl, [1.0, 0.0], &ZeroHistory, &mut rec_a);
             let free = RtdcRateFree(ctrl);
             let mut rec_b = Recorder::with_capacity(3001);
-            let b = sim.run(&plant, &free, [1.0, 0.0], &ZeroHistory, &mut rec_b);
+            let b = sim.run(&mut ws, &plant, &free, [1.0, 0.0], &ZeroHistory, &mut rec_b);
             assert_eq!(a.outcome, Outcome::Completed);
             assert_eq!(a.steps, b.steps);
             // Equal as numbers (only the sign of a zero may differ).

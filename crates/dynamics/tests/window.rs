@@ -20,8 +20,12 @@ fn window_state_does_not_drift_over_ten_million_steps() {
     // u = sin(omega t) from t = 0: W(t) = (cos(omega (t - tau_max)) - cos(omega t)) / omega for
     // t >= tau_max.
     let (h, n, tau_max, omega) = (1e-3, 10_000_000usize, 1.0, 3.0);
-    let mut sim = SimSpec::new(h, n as f64 * h, 0.5, tau_max).check().unwrap();
+    let sim = SimSpec::new(h, n as f64 * h, 0.5, tau_max)
+        .check_continuous()
+        .unwrap();
+    let mut ws = sim.workspace();
     let r = sim.run(
+        &mut ws,
         &Idle,
         &Signal::Sine(omega),
         [0.0],
@@ -31,7 +35,7 @@ fn window_state_does_not_drift_over_ten_million_steps() {
     assert_eq!(r.outcome, Outcome::Completed);
     let t = n as f64 * h;
     let exact = ((omega * (t - tau_max)).cos() - (omega * t).cos()) / omega;
-    let from_buffer = sim.delay_line().window_integral(tau_max, &ZeroHistory);
+    let from_buffer = ws.delay_line().window_integral(tau_max, &ZeroHistory);
     // Each step adds an O(h^5) local error and rounding of ~1e-16; over 1e7 steps both stay < 1e-10.
     assert!(
         (r.w - exact).abs() < 1e-10,
@@ -59,10 +63,11 @@ proptest! {
         let h = 1e-3;
         let tau = (tau_frac * tau_max).max(h);
         let tau_max = tau_max.max(h);
-        let mut sim = SimSpec::new(h, steps as f64 * h, tau, tau_max).check().unwrap();
-        let r = sim.run(&Idle, &Signal::Sine(omega), [0.0], &ZeroHistory, &mut NoObserver);
+        let sim = SimSpec::new(h, steps as f64 * h, tau, tau_max).check_continuous().unwrap();
+        let mut ws = sim.workspace();
+        let r = sim.run(&mut ws, &Idle, &Signal::Sine(omega), [0.0], &ZeroHistory, &mut NoObserver);
         prop_assert_eq!(r.outcome, Outcome::Completed);
-        let from_buffer = sim.delay_line().window_integral(tau_max, &ZeroHistory);
+        let from_buffer = ws.delay_line().window_integral(tau_max, &ZeroHistory);
         let bound = 1e-11 * (1.0 + omega);
         prop_assert!((r.w - from_buffer).abs() < bound, "state {} vs buffer {}", r.w, from_buffer);
     }
@@ -75,9 +80,10 @@ proptest! {
         let run = |cap: Option<usize>| {
             let mut spec = SimSpec::new(h, 2.0, tau, tau_max);
             spec.capacity = cap;
-            let mut sim = spec.check().unwrap();
+            let sim = spec.check_continuous().unwrap();
+            let mut ws = sim.workspace();
             let ctrl = common::Rtdc { a: 2.0, b: 0.5, gamma: 0.3, k: 8.0 };
-            sim.run(&common::PaperPlant { c: 0.17 }, &ctrl, [1.0, 0.0], &ZeroHistory, &mut NoObserver)
+            sim.run(&mut ws, &common::PaperPlant { c: 0.17 }, &ctrl, [1.0, 0.0], &ZeroHistory, &mut NoObserver)
         };
         let a = run(None);
         let b = run(Some(min_capacity(tau_max, h) + extra));

@@ -55,6 +55,7 @@ pub mod drag;
 pub mod error;
 pub mod figures;
 pub mod fixtures;
+pub mod format;
 pub mod paper;
 pub mod scenario;
 pub mod signal;

@@ -54,7 +54,7 @@ impl SplitMix {
 fn bench(c: &mut Criterion) {
     let scenario = tautline_model::fixtures::load_scenario("table2").expect("table2 scenario");
     let ev = Evaluator::new(&scenario, EvalOptions::default()).expect("evaluator");
-    let steps = ev.workspace().grid().n_steps();
+    let steps = ev.simulation().grid().n_steps();
     let mut ws = ev.workspace();
 
     let spec = ControllerKind::Rtdc.spec(&CENTRE).expect("rtdc gains");
@@ -72,7 +72,7 @@ fn bench(c: &mut Criterion) {
         }
     }
     // Steps actually simulated (a failed run stops at its node t_error = n h).
-    let h = ev.workspace().grid().h();
+    let h = ev.simulation().grid().h();
     let (mut completed, mut batch_steps) = (0usize, 0usize);
     for x in xs.chunks_exact(CENTRE.len()) {
         let s = ControllerKind::Rtdc.spec(x).expect("candidate gains");

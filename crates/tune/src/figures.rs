@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use tautline_control::params::significant;
 use tautline_model::figures::{CurveStyle, SubPixelCurves, tick_label};
+use tautline_model::format::significant;
 use tautline_model::paper::PaperValues;
 
 use crate::TuneError;

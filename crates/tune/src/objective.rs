@@ -5,7 +5,7 @@
 use rayon::prelude::*;
 use serde::Serialize;
 use tautline_control::{BatchQueue, ControllerKind, ControllerSpec, Evaluator, LaneWidth};
-use tautline_dynamics::Simulation;
+use tautline_dynamics::Workspace;
 use tautline_hho::{Bounds, Objective, Parallelism, better};
 use tautline_model::scenario::Scenario;
 use tautline_stability::{
@@ -57,34 +57,38 @@ pub struct CostParts {
     pub cost: f64,
 }
 
-/// Converts gains (in `--params` order) into the stability crate's linear-loop controller.
-pub fn linear_controller(kind: ControllerKind, v: &[f64]) -> LoopGains {
-    match kind {
-        ControllerKind::Rtdc => LoopGains::Rtdc(RtdcGains {
-            alpha: v[0],
-            beta: v[1],
-            gamma: v[2],
-            k: v[3],
-        }),
-        ControllerKind::Rc => LoopGains::Rc(RcGains {
-            kp: v[0],
-            ki: v[1],
-            kd: v[2],
-            k1: v[3],
-            k2: v[4],
-        }),
+/// The stability crate's gains of a validated controller: the one mapping from
+/// `tautline-control`'s parameters to `tautline-stability`'s (which depends on no other crate),
+/// field by field.
+pub fn loop_gains(spec: &ControllerSpec) -> LoopGains {
+    match spec {
+        ControllerSpec::Rtdc(p) => {
+            let p = p.params();
+            LoopGains::Rtdc(RtdcGains {
+                alpha: p.alpha,
+                beta: p.beta,
+                gamma: p.gamma,
+                k: p.k,
+            })
+        }
+        ControllerSpec::Rc(p) => {
+            let p = p.params();
+            LoopGains::Rc(RcGains {
+                kp: p.kp,
+                ki: p.ki,
+                kd: p.kd,
+                k1: p.k1,
+                k2: p.k2,
+            })
+        }
     }
 }
 
-/// The nominal linearised loop of a candidate in a scenario (g at its offset, drag linearised at
-/// hover, no saturation).
-pub fn linear_loop(
-    scenario: &Scenario,
-    kind: ControllerKind,
-    gains: &[f64],
-) -> Result<LinearLoop, TuneError> {
+/// The nominal linearised loop of a validated controller in a scenario (g at its offset, drag
+/// linearised at hover, no saturation).
+pub fn linear_loop(scenario: &Scenario, spec: &ControllerSpec) -> Result<LinearLoop, TuneError> {
     Ok(LinearLoop::new(
-        linear_controller(kind, gains),
+        loop_gains(spec),
         LoopDelays {
             tau_s: scenario.plant.delay_s,
             tau_max_s: scenario.controller_knowledge.tau_max_s,
@@ -213,11 +217,11 @@ impl<'a> TuningObjective<'a> {
     }
 
     /// Every part of the cost of candidate `x`, using workspace `ws`.
-    pub fn parts(&self, ws: &mut Simulation, x: &[f64]) -> CostParts {
+    pub fn parts(&self, ws: &mut Workspace, x: &[f64]) -> CostParts {
         match self.kind.spec(x) {
             Ok(spec) => {
                 let fitness = self.evaluator.fitness_of(ws, &spec);
-                self.parts_from_fitness(x, fitness, true)
+                self.parts_from_fitness(x, fitness, Abscissa::Always)
             }
             Err(_) => self.invalid(),
         }
@@ -236,29 +240,37 @@ impl<'a> TuningObjective<'a> {
     }
 
     /// Every part of the cost of a valid candidate `x` whose simulated fitness is `fitness`.
-    /// With `with_abscissa`, the spectral abscissa is reported even where the cheap count already
-    /// certified the constraint (the cost is the same either way).
-    pub fn parts_from_fitness(&self, x: &[f64], fitness: f64, with_abscissa: bool) -> CostParts {
-        self.parts_with(x, fitness, with_abscissa, None, None, f64::INFINITY)
+    /// `abscissa` says when the spectral abscissa is reported ([`Abscissa::Always`]: even where
+    /// the cheap count already certified the constraint; the cost is the same either way).
+    pub fn parts_from_fitness(&self, x: &[f64], fitness: f64, abscissa: Abscissa) -> CostParts {
+        self.parts_with(x, fitness, abscissa, Precomputed::default(), f64::INFINITY)
     }
 
-    /// The GUUB penalty of `x` and the term it adds to the cost (`None` when its weight is 0).
-    fn guub_part(&self, x: &[f64]) -> (f64, Option<f64>) {
-        let guub_penalty = match linear_controller(self.kind, x) {
-            LoopGains::Rtdc(g) => guub::evaluate(&g, &self.guub).map_or(f64::MAX, |r| r.penalty),
-            LoopGains::Rc(_) => 0.0,
+    /// The GUUB penalty of `x` and the term it adds to the cost.
+    fn guub_part(&self, x: &[f64]) -> GuubPart {
+        let penalty = match self.kind.spec(x).as_ref().map(loop_gains) {
+            Ok(LoopGains::Rtdc(g)) => {
+                guub::evaluate(&g, &self.guub).map_or(f64::MAX, |r| r.penalty)
+            }
+            Ok(LoopGains::Rc(_)) => 0.0,
+            // Not reached: only valid candidates are costed this way.
+            Err(_) => f64::MAX,
         };
-        let added = (self.guub_weight > 0.0).then_some(self.guub_weight * guub_penalty);
-        (guub_penalty, added)
+        let added = (self.guub_weight > 0.0).then_some(self.guub_weight * penalty);
+        GuubPart { penalty, added }
     }
 
-    /// The constraint's excess `abscissa + min_decay_rate` of `x`: `None` when the count
-    /// certified it (no root right of the line), else the measured excess (violated when
+    /// The constraint's excess `abscissa + min_decay_rate` of `x`: [`Excess::Certified`] when the
+    /// count certified it (no root right of the line), else the measured excess (violated when
     /// `>= 0`; infinite when nothing could be measured). Without `measure`, a violation the
     /// count sees is reported as excess 0 (a lower bound) instead of being measured by
     /// bisection: enough when the violation cost is worse than the limit whatever the excess.
-    fn constraint_excess(&self, c: &StabilityConstraint, x: &[f64], measure: bool) -> Option<f64> {
-        let lp = linear_loop(self.evaluator.scenario(), self.kind, x).ok();
+    fn constraint_excess(&self, c: &StabilityConstraint, x: &[f64], measure: bool) -> Excess {
+        let lp = self
+            .kind
+            .spec(x)
+            .ok()
+            .and_then(|spec| linear_loop(self.evaluator.scenario(), &spec).ok());
         let abscissa = || {
             lp.as_ref()
                 .and_then(|lp| spectral_abscissa(lp, &root_options(c)).ok())
@@ -274,10 +286,10 @@ impl<'a> TuningObjective<'a> {
                 .or_else(|| roots_right_of(lp, sigma - 1e-9 * (1.0 + sigma.abs())))
         });
         match (count, lp.as_ref()) {
-            (Some(0), _) => None,
-            (Some(_), Some(_)) if !measure => Some(0.0),
+            (Some(0), _) => Excess::Certified,
+            (Some(_), Some(_)) if !measure => Excess::Measured(0.0),
             // The count saw a root right of the line: violated, by the measured amount.
-            (Some(_), Some(lp)) => Some(
+            (Some(_), Some(lp)) => Excess::Measured(
                 abscissa_by_count(lp, sigma, CONSTRAINT_TOL)
                     .map(|a| (a - sigma).max(0.0))
                     // A counted root violates whatever the collocation says (as with
@@ -285,7 +297,7 @@ impl<'a> TuningObjective<'a> {
                     .or_else(|| abscissa().map(|a| (a - sigma).max(0.0)))
                     .unwrap_or(f64::INFINITY),
             ),
-            _ => Some(abscissa().map_or(f64::INFINITY, |a| a - sigma)),
+            _ => Excess::Measured(abscissa().map_or(f64::INFINITY, |a| a - sigma)),
         }
     }
 
@@ -296,9 +308,8 @@ impl<'a> TuningObjective<'a> {
         self.j_max + 1.0 + excess.min(1e6)
     }
 
-    /// `parts_from_fitness` with the GUUB part (`guub`, the value of `guub_part`) and the
-    /// constraint's excess (`known`, the value of `constraint_excess`) already known, so that
-    /// neither is computed twice. Under a finite `limit` the cost
+    /// `parts_from_fitness` with what planning already computed (`pre`: the GUUB part and the
+    /// constraint's excess), so that neither is computed twice. Under a finite `limit` the cost
     /// only has to be exact when it is within the limit: a violation whose cost is worse than
     /// the limit for any excess is not measured (the cost is then `violation_cost(0)`, and the
     /// other parts are not meaningful).
@@ -306,12 +317,15 @@ impl<'a> TuningObjective<'a> {
         &self,
         x: &[f64],
         fitness: f64,
-        with_abscissa: bool,
-        guub: Option<(f64, Option<f64>)>,
-        known: Option<Option<f64>>,
+        abscissa: Abscissa,
+        pre: Precomputed,
         limit: f64,
     ) -> CostParts {
-        let (guub_penalty, added) = guub.unwrap_or_else(|| self.guub_part(x));
+        let GuubPart {
+            penalty: guub_penalty,
+            added,
+        } = pre.guub.unwrap_or_else(|| self.guub_part(x));
+        let with_abscissa = abscissa == Abscissa::Always;
         let mut cost = fitness;
         if let Some(a) = added {
             cost += a;
@@ -321,13 +335,18 @@ impl<'a> TuningObjective<'a> {
         // A failed run is already ranked below every bounded one: no need to analyse it.
         if let (Some(c), true) = (self.stability, fitness < self.failed_from) {
             let measure = !better(limit, self.violation_cost(0.0));
-            let excess = known.unwrap_or_else(|| self.constraint_excess(&c, x, measure));
+            let excess = pre
+                .excess
+                .unwrap_or_else(|| self.constraint_excess(&c, x, measure));
             if with_abscissa {
-                spectral = linear_loop(self.evaluator.scenario(), self.kind, x)
+                spectral = self
+                    .kind
+                    .spec(x)
                     .ok()
+                    .and_then(|spec| linear_loop(self.evaluator.scenario(), &spec).ok())
                     .and_then(|lp| spectral_abscissa(&lp, &root_options(&c)).ok());
             }
-            if let Some(excess) = excess
+            if let Excess::Measured(excess) = excess
                 && excess >= 0.0
             {
                 violated = true;
@@ -365,12 +384,11 @@ impl<'a> TuningObjective<'a> {
         if !limit.is_finite() {
             return Plan::Simulate {
                 cap: f64::INFINITY,
-                guub: None,
-                known: None,
+                pre: Precomputed::default(),
             };
         }
         let guub = self.guub_part(x);
-        let added = guub.1;
+        let added = guub.added;
         let with_guub = |f: f64| added.map_or(f, |a| f + a);
         if !better(limit, with_guub(self.failed_from)) {
             // A failed run can be within the limit: the run has to be simulated to the end or
@@ -378,17 +396,22 @@ impl<'a> TuningObjective<'a> {
             // `parts_from_fitness`.
             return Plan::Simulate {
                 cap: f64::INFINITY,
-                guub: Some(guub),
-                known: None,
+                pre: Precomputed {
+                    guub: Some(guub),
+                    excess: None,
+                },
             };
         }
         // Measure a violation only if its cost could be within the limit (only possible when a
         // large GUUB term puts a failed run's cost above `J_max + 1`).
         let measure = !better(limit, self.violation_cost(0.0));
-        let known = self
-            .stability
-            .map(|c| self.constraint_excess(&c, x, measure));
-        if let Some(Some(excess)) = known
+        let pre = Precomputed {
+            guub: Some(guub),
+            excess: self
+                .stability
+                .map(|c| self.constraint_excess(&c, x, measure)),
+        };
+        if let Some(Excess::Measured(excess)) = pre.excess
             && excess >= 0.0
         {
             let floor = self.violation_cost(excess).min(with_guub(self.failed_from));
@@ -397,19 +420,14 @@ impl<'a> TuningObjective<'a> {
             }
             return Plan::Simulate {
                 cap: f64::INFINITY,
-                guub: Some(guub),
-                known,
+                pre,
             };
         }
         let cap = match added {
             None => limit,
             Some(a) => sum_cap(limit, a),
         };
-        Plan::Simulate {
-            cap,
-            guub: Some(guub),
-            known,
-        }
+        Plan::Simulate { cap, pre }
     }
 
     /// The bulk evaluation behind `cost_bulk` (no limits) and `cost_bulk_below`.
@@ -504,9 +522,9 @@ impl<'a> TuningObjective<'a> {
         let finish = |(k, (x, o)): (usize, (&[f64], &mut f64))| {
             *o = match plans[k] {
                 Plan::Known(c) => c,
-                Plan::Simulate { guub, known, .. } => {
+                Plan::Simulate { pre, .. } => {
                     let limit = limits.map_or(f64::INFINITY, |l| l[k]);
-                    self.parts_with(x, fit[slot[k]], false, guub, known, limit)
+                    self.parts_with(x, fit[slot[k]], Abscissa::IfViolated, pre, limit)
                         .cost
                 }
             };
@@ -531,13 +549,41 @@ impl<'a> TuningObjective<'a> {
 enum Plan {
     /// Its cost (or, under a limit, a value worse than the limit) is known without simulating.
     Known(f64),
-    /// Simulate with this fitness cap; `guub` is the GUUB part and `known` the constraint's
-    /// excess, when planning already computed them.
-    Simulate {
-        cap: f64,
-        guub: Option<(f64, Option<f64>)>,
-        known: Option<Option<f64>>,
-    },
+    /// Simulate with this fitness cap; `pre` holds what planning already computed.
+    Simulate { cap: f64, pre: Precomputed },
+}
+
+/// When [`TuningObjective::parts_from_fitness`] reports the spectral abscissa.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Abscissa {
+    /// Always (computed by collocation even where the count certified the constraint).
+    Always,
+    /// Only where the constraint is violated (its measured value); the optimiser's path.
+    IfViolated,
+}
+
+/// The GUUB part of a cost: the penalty and the term it adds (`None` when its weight is 0).
+#[derive(Debug, Clone, Copy)]
+struct GuubPart {
+    penalty: f64,
+    added: Option<f64>,
+}
+
+/// What the stability constraint's count and measurement found for a candidate.
+#[derive(Debug, Clone, Copy)]
+enum Excess {
+    /// No root right of the line `Re s = -min_decay_rate`: the constraint holds.
+    Certified,
+    /// The excess `abscissa + min_decay_rate` (violated when `>= 0`; a lower bound 0 where a
+    /// violation was not measured).
+    Measured(f64),
+}
+
+/// The parts of a cost that planning computed before the simulation (`None`: not yet).
+#[derive(Debug, Clone, Copy, Default)]
+struct Precomputed {
+    guub: Option<GuubPart>,
+    excess: Option<Excess>,
 }
 
 /// The collocation settings of the constraint's fallback: only the rightmost root matters, so
@@ -609,7 +655,8 @@ impl Objective for TuningObjective<'_> {
             Ok(spec) => {
                 let mut ws = self.evaluator.workspace();
                 let fitness = self.evaluator.fitness_of(&mut ws, &spec);
-                self.parts_from_fitness(x, fitness, false).cost
+                self.parts_from_fitness(x, fitness, Abscissa::IfViolated)
+                    .cost
             }
             Err(_) => self.invalid().cost,
         }

@@ -145,7 +145,7 @@ impl<'a> ScenarioRun<'a> {
         let traj = self.ev.trajectory(&mut ws, &spec);
         let mut ws_rest = self.ev_rest.workspace();
         let metrics_from_rest = self.ev_rest.metrics(&mut ws_rest, &spec);
-        let lp = linear_loop(&self.sc, kind, &run.best_position)?;
+        let lp = linear_loop(&self.sc, &spec)?;
         let rep = analyse(&lp, &RootOptions::default(), Some(&self.guub))?;
         let frozen_g = frozen_g_scan(
             &lp,

@@ -170,7 +170,8 @@ fn cheap_constraint_check_agrees_with_the_full_analysis() {
             ];
             (ControllerKind::Rc, g)
         };
-        let lp = tautline_tune::objective::linear_loop(sc, kind, &gains).unwrap();
+        let spec = kind.spec(&gains).unwrap();
+        let lp = tautline_tune::objective::linear_loop(sc, &spec).unwrap();
         let cheap = RootOptions {
             nodes: 8,
             max_roots: 1,

@@ -7,12 +7,12 @@ use std::path::PathBuf;
 use anyhow::{Context as _, anyhow};
 use serde::Serialize;
 use tautline_control::metrics::RunEnd;
-use tautline_control::params::significant;
 use tautline_control::{
     ControllerKind, ControllerSpec, EvalOptions, Evaluator, Metrics, check_memory_budget, figures,
 };
 use tautline_model::error::shown;
 use tautline_model::fixtures;
+use tautline_model::format::significant;
 
 use super::{CmdError, CmdResult, output};
 

@@ -6,8 +6,8 @@ use std::path::PathBuf;
 
 use anyhow::{Context as _, anyhow};
 use tautline_control::ControllerKind;
-use tautline_control::params::significant;
 use tautline_model::fixtures;
+use tautline_model::format::significant;
 use tautline_stability::guub;
 use tautline_stability::report::describe_delay_margin;
 use tautline_stability::{
@@ -109,7 +109,7 @@ pub fn run(args: Args) -> CmdResult {
     let kind = ControllerKind::parse(&args.controller).map_err(bad)?;
     let spec = kind.parse_params(&args.params).map_err(bad)?;
     let scenario = fixtures::load_scenario(&args.scenario).map_err(bad)?;
-    let lp = linear_loop(&scenario, kind, &spec.values()).map_err(bad)?;
+    let lp = linear_loop(&scenario, &spec).map_err(bad)?;
     if !(2..=400).contains(&args.nodes) {
         return Err(bad(anyhow!("--nodes: {} is not in 2..=400", args.nodes)));
     }

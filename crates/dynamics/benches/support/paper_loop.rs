@@ -1,7 +1,7 @@
 //! The paper-shaped loop shared by `benches/integrator.rs` and `examples/integrator_loop.rs`
 //! (included by `#[path]`, so both time exactly the same code).
 
-use tautline_dynamics::{Controller, Plant, Stage};
+use tautline_dynamics::{Controller, Plant, Stage, StageValues};
 
 /// x'' = -c v|v| + g(t) u(t - tau) + d(t), with g and d tabulated on the stage grid.
 pub struct Loop {
@@ -74,16 +74,8 @@ impl<const EXACT_DECAY: bool> Controller<2, 2> for Rtdc<EXACT_DECAY> {
         xc[1]
     }
     #[inline(always)]
-    fn output_rate(
-        &self,
-        _t: f64,
-        _y: &[f64; 2],
-        _dy: &[f64; 2],
-        _xc: &[f64; 2],
-        dxc: &[f64; 2],
-        _w: f64,
-        _dw: f64,
-    ) -> f64 {
+    fn output_rate(&self, at: &StageValues<'_, 2, 2>) -> f64 {
+        let StageValues { dxc, .. } = *at;
         dxc[1]
     }
 }

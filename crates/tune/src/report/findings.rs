@@ -4,7 +4,7 @@
 use std::fmt::{self, Write as _};
 
 use tautline_control::ControllerKind;
-use tautline_control::params::significant;
+use tautline_model::format::significant;
 
 use super::{CostKind, Ctx, entry_kind, fit, in_run_order};
 use crate::reproduce::TABLE2_SCENARIO;

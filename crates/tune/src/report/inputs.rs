@@ -4,7 +4,7 @@
 use std::fmt::{self, Write as _};
 
 use serde_json::Value;
-use tautline_control::params::significant;
+use tautline_model::format::significant;
 
 use super::Ctx;
 

@@ -4,7 +4,7 @@
 use std::fmt::{self, Write as _};
 
 use tautline_control::ControllerKind;
-use tautline_control::params::significant;
+use tautline_model::format::significant;
 use tautline_stability::report::describe_delay_margin;
 
 use super::{Ctx, fit, in_run_order, opt, ordered_params};

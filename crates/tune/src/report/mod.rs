@@ -7,7 +7,7 @@ use std::fmt::{self, Write as _};
 
 use tautline_control::ControllerKind;
 use tautline_control::metrics::RunEnd;
-use tautline_control::params::significant;
+use tautline_model::format::significant;
 use tautline_model::paper::PaperValues;
 use tautline_model::scenario::ScenarioParams;
 

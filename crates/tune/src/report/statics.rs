@@ -3,7 +3,7 @@
 use std::fmt::{self, Write as _};
 
 use tautline_control::ControllerKind;
-use tautline_control::params::significant;
+use tautline_model::format::significant;
 
 use super::{Ctx, pct};
 

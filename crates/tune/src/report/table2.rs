@@ -5,7 +5,7 @@
 use std::fmt::{self, Write as _};
 
 use tautline_control::ControllerKind;
-use tautline_control::params::significant;
+use tautline_model::format::significant;
 use tautline_model::scenario::ScenarioParams;
 
 use super::{CostKind, Ctx, cost_kind, entry_kind, fit, in_run_order, ordered_params, spread_text};

@@ -3,7 +3,7 @@
 
 use std::fmt::{self, Write as _};
 
-use tautline_control::params::significant;
+use tautline_model::format::significant;
 use tautline_stability::FeasibilityReport;
 use tautline_stability::guub::{PENALTY_FLOOR, PenaltyTerm};
 

@@ -1,0 +1,221 @@
+//! `report::render` on a hand-built summary: no optimiser runs, every number of the tuning part is
+//! chosen here, so the test knows what each section must print. The statics, the input rows and
+//! the calibration are the fixtures' (cheap and deterministic); the metrics are simulated for the
+//! hand-chosen gains.
+
+use std::collections::BTreeMap;
+
+use tautline_control::{ControllerKind, EvalOptions, Evaluator, LaneWidth, Metrics};
+use tautline_model::fixtures;
+use tautline_model::scenario::ScenarioParams;
+use tautline_model::statics;
+use tautline_stability::FrozenGScan;
+use tautline_tune::CostParts;
+use tautline_tune::report::render;
+use tautline_tune::summary::{
+    PAPER, ReproduceConfig, RunKey, RunTiming, SeedStudy, Spread, Summary, Timing, TunedEntry,
+};
+
+/// The metrics of `gains` on `table2` (from the scenario's x(0) or from rest).
+fn metrics(kind: ControllerKind, gains: &[f64], from_rest: bool) -> Metrics {
+    let sc = fixtures::load_scenario("table2").unwrap();
+    let opts = EvalOptions {
+        x0_m: from_rest.then_some(0.0),
+        ..EvalOptions::default()
+    };
+    let ev = Evaluator::new(&sc, opts).unwrap();
+    let mut ws = ev.workspace();
+    ev.metrics(&mut ws, &kind.spec(gains).unwrap())
+}
+
+/// A tuned entry with hand-chosen numbers: final cost `cost`, a stable loop at abscissa
+/// `abscissa`, stable for frozen g in [0.8, 1.2].
+fn entry(kind: ControllerKind, names: &[&str], gains: &[f64], cost: f64, abscissa: f64) -> TunedEntry {
+    let m = metrics(kind, gains, false);
+    let rest = metrics(kind, gains, true);
+    TunedEntry {
+        fitness_at_iteration: [("1", 10.0 * cost), ("50", 2.0 * cost), ("100", cost)]
+            .into_iter()
+            .map(|(k, v)| (k.to_owned(), v))
+            .collect(),
+        best_params: names
+            .iter()
+            .zip(gains)
+            .map(|(n, v)| ((*n).to_owned(), *v))
+            .collect(),
+        best_cost: cost,
+        cost_parts: CostParts {
+            fitness: cost,
+            guub_penalty: 0.0,
+            guub_weight: 0.0,
+            spectral_abscissa: Some(abscissa),
+            constraint_violated: false,
+            cost,
+        },
+        evaluations: 100_100,
+        wall_s: 1.5,
+        evals_per_s: 66_733.3,
+        population: 1000,
+        iterations: 100,
+        seed: 617,
+        stability_constraint: false,
+        stable: abscissa < 0.0,
+        spectral_abscissa: abscissa,
+        rightmost_roots: vec![[abscissa, 2.5]],
+        delay_margin_s: Some(0.25),
+        tau_s: 0.1,
+        crossing_below_s: None,
+        crossing_above_s: Some(0.25),
+        guub: None,
+        fitness_from_rest: rest.fitness,
+        metrics: m,
+        metrics_from_rest: rest,
+        frozen_g: FrozenGScan {
+            abscissa: vec![[0.8, abscissa], [1.0, abscissa], [1.2, abscissa]],
+            stable_everywhere: abscissa < 0.0,
+            stable_range: (abscissa < 0.0).then_some([0.8, 1.2]),
+        },
+        equivalent_pid: None,
+        equivalent_pid_taylor: None,
+    }
+}
+
+fn summary(rtdc_cost: f64, rc_cost: f64) -> (Summary, Vec<ScenarioParams>) {
+    let paper = fixtures::load_paper_values().unwrap();
+    let table1 = fixtures::load_default_table1().unwrap();
+    let setup = fixtures::load_statics_setup(&fixtures::default_statics_setup_path()).unwrap();
+    let statics = statics::analyse(&table1, &setup, paper.untethered_max_drag.value).unwrap();
+    let scenarios = vec![fixtures::load_scenario("table2").unwrap().params().clone()];
+    let refs: Vec<&ScenarioParams> = scenarios.iter().collect();
+    let choices = fixtures::load_choices().unwrap();
+    let mut tuning = BTreeMap::new();
+    tuning.insert(
+        RunKey::new("table2", ControllerKind::Rtdc),
+        entry(
+            ControllerKind::Rtdc,
+            &["alpha", "beta", "gamma", "k"],
+            &[5.0, 1.0, 1.0, 200.0],
+            rtdc_cost,
+            -0.75,
+        ),
+    );
+    tuning.insert(
+        RunKey::new("table2", ControllerKind::Rc),
+        entry(
+            ControllerKind::Rc,
+            &["kp", "ki", "kd", "k1", "k2"],
+            &[1.0, 0.3, 1.0, 2.0, 0.01],
+            rc_cost,
+            -0.5,
+        ),
+    );
+    let ratio = rc_cost / rtdc_cost;
+    let per_iter = |c: f64| -> BTreeMap<String, Vec<f64>> {
+        [("1", 10.0 * c), ("50", 2.0 * c), ("100", c)]
+            .into_iter()
+            .map(|(k, v)| (k.to_owned(), vec![v, v]))
+            .collect()
+    };
+    let spread = |c: f64| -> BTreeMap<String, Spread> {
+        [("1", 10.0 * c), ("50", 2.0 * c), ("100", c)]
+            .into_iter()
+            .map(|(k, v)| (k.to_owned(), Spread::of(&[v, v]).unwrap()))
+            .collect()
+    };
+    let s = Summary {
+        paper: PAPER,
+        config: ReproduceConfig {
+            table2_seeds: 2,
+            ..ReproduceConfig::new(false, 2)
+        },
+        statics,
+        tuning,
+        optimizers: BTreeMap::new(),
+        guub_feasibility: BTreeMap::new(),
+        inputs: choices.resolve(&refs).unwrap(),
+        calibration: choices.calibration.clone(),
+        table2_seeds: SeedStudy {
+            scenario: "table2".to_owned(),
+            seeds: vec![617, 618],
+            population: 1000,
+            iterations: 100,
+            fitness: [("rtdc", per_iter(rtdc_cost)), ("rc", per_iter(rc_cost))]
+                .into_iter()
+                .map(|(k, v)| (k.to_owned(), v))
+                .collect(),
+            spread: [("rtdc", spread(rtdc_cost)), ("rc", spread(rc_cost))]
+                .into_iter()
+                .map(|(k, v)| (k.to_owned(), v))
+                .collect(),
+            ratio_rc_over_rtdc: vec![ratio, ratio],
+            ratio_spread: Spread::of(&[ratio, ratio]),
+        },
+        penalty: BTreeMap::new(),
+        timing: Timing {
+            total_wall_s: 12.5,
+            threads: 2,
+            lanes: LaneWidth::Scalar.name(),
+            runs: vec![RunTiming {
+                label: "table2.rtdc.hho".to_owned(),
+                wall_s: 1.5,
+                evaluations: 100_100,
+                evals_per_s: 66_733.3,
+            }],
+        },
+    };
+    (s, scenarios)
+}
+
+fn rendered(rtdc_cost: f64, rc_cost: f64) -> String {
+    let (s, scenarios) = summary(rtdc_cost, rc_cost);
+    let refs: Vec<&ScenarioParams> = scenarios.iter().collect();
+    render(&s, &fixtures::load_paper_values().unwrap(), &refs)
+}
+
+#[test]
+fn every_section_is_rendered_in_order() {
+    let md = rendered(0.0123, 0.0456);
+    let headings = [
+        "## Findings",
+        "## Inputs and choices",
+        "## Section 2: static wind resistance (Figures 2-4)",
+        "## Section 4: tuning (Table 2, Figures 5-6)",
+        "## The tuned loops (Figures 7-9, root plots)",
+        "## Theorem 1: the GUUB conditions (14)-(17)",
+        "## Is HHO the right tool? (same evaluation budget)",
+        "## Timing",
+    ];
+    let mut at = 0;
+    for h in headings {
+        let i = md[at..]
+            .find(h)
+            .unwrap_or_else(|| panic!("{h:?} missing or out of order"));
+        at += i + h.len();
+    }
+    assert!(md.starts_with(tautline_tune::report::REPORT_TITLE), "title first");
+}
+
+#[test]
+fn the_hand_built_numbers_are_the_ones_printed() {
+    let md = rendered(0.0123, 0.0456);
+    // Table 2's final costs and the iteration-1 ones, beside the paper's.
+    for v in ["0.0123", "0.0456", "0.123", "0.456"] {
+        assert!(md.contains(v), "{v} not in the report");
+    }
+    // The winners' gains, the abscissae, the seeds and the timing.
+    for v in ["200", "-0.75", "-0.5", "617", "12.5"] {
+        assert!(md.contains(v), "{v} not in the report");
+    }
+    // The ratio RC / RTDC of the two seeds.
+    let ratio = tautline_model::format::significant(0.0456 / 0.0123, 3);
+    assert!(md.contains(&ratio), "ratio {ratio} not in the report");
+}
+
+#[test]
+fn the_report_follows_the_summary() {
+    // Swapping which controller wins changes the report; the same summary renders the same text.
+    let a = rendered(0.0123, 0.0456);
+    let b = rendered(0.0456, 0.0123);
+    assert_ne!(a, b);
+    assert_eq!(a, rendered(0.0123, 0.0456), "render is a function of its inputs");
+}
