@@ -30,7 +30,13 @@ fn metrics(kind: ControllerKind, gains: &[f64], from_rest: bool) -> Metrics {
 
 /// A tuned entry with hand-chosen numbers: final cost `cost`, a stable loop at abscissa
 /// `abscissa`, stable for frozen g in [0.8, 1.2].
-fn entry(kind: ControllerKind, names: &[&str], gains: &[f64], cost: f64, abscissa: f64) -> TunedEntry {
+fn entry(
+    kind: ControllerKind,
+    names: &[&str],
+    gains: &[f64],
+    cost: f64,
+    abscissa: f64,
+) -> TunedEntry {
     let m = metrics(kind, gains, false);
     let rest = metrics(kind, gains, true);
     TunedEntry {
@@ -192,7 +198,10 @@ fn every_section_is_rendered_in_order() {
             .unwrap_or_else(|| panic!("{h:?} missing or out of order"));
         at += i + h.len();
     }
-    assert!(md.starts_with(tautline_tune::report::REPORT_TITLE), "title first");
+    assert!(
+        md.starts_with(tautline_tune::report::REPORT_TITLE),
+        "title first"
+    );
 }
 
 #[test]
@@ -217,5 +226,9 @@ fn the_report_follows_the_summary() {
     let a = rendered(0.0123, 0.0456);
     let b = rendered(0.0456, 0.0123);
     assert_ne!(a, b);
-    assert_eq!(a, rendered(0.0123, 0.0456), "render is a function of its inputs");
+    assert_eq!(
+        a,
+        rendered(0.0123, 0.0456),
+        "render is a function of its inputs"
+    );
 }
