@@ -1,7 +1,7 @@
 //! The step's arithmetic written once, generic over the lane type.
 //!
 //! [`Lanes`] is the per-lane `f64` arithmetic a closed-loop step needs. [`Scalar`] implements it
-//! on plain `f64` (one lane), and the driver ([`crate::Simulation::run`]) and the delay line use
+//! on plain `f64` (one lane), and the driver ([`crate::ContinuousSim::run`]) and the delay line use
 //! it; a lane-batched integrator elsewhere (the SIMD fitness kernel of `tautline-control`)
 //! implements it on vectors of `f64` and calls the same stage functions below, so both compute
 //! every lane's numbers with the same operations in the same order. Nothing here knows of SIMD:

@@ -424,7 +424,7 @@ impl ReadPlan {
 
 /// The fixed shape of every step of a simulation whose steps are never split: what a
 /// specialised (for example lane-batched) integrator of the same scheme needs to reproduce
-/// [`Simulation::run`] operation for operation. Returned by [`Simulation::lane_plan`] only when it
+/// [`ContinuousSim::run`] operation for operation. Returned by [`ContinuousSim::lane_plan`] only when it
 /// applies (RK4, continuous controller model, no off-grid breakpoint, both delays at least one step
 /// and on the grid, so the delayed reads at the start and end of a step fall on nodes).
 #[derive(Debug, Clone, Copy, PartialEq)]
