@@ -26,6 +26,9 @@ enum Command {
     Simulate(cmd::simulate::Args),
     /// Section 3.3 and the exact linear answer: GUUB conditions (14)-(17), roots, delay margin.
     Stability(cmd::stability::Args),
+    /// Section 4 on your scenario: tune RTDC or RC (HHO, DE, PSO, random search), with the
+    /// winner's linear stability.
+    Tune(cmd::tune::Args),
 }
 
 fn main() -> ExitCode {
@@ -34,6 +37,7 @@ fn main() -> ExitCode {
         Command::Statics(args) => cmd::statics::run(args),
         Command::Simulate(args) => cmd::simulate::run(args),
         Command::Stability(args) => cmd::stability::run(args),
+        Command::Tune(args) => cmd::tune::run(args),
     });
     cmd::finish(result.and_then(|()| cmd::flush_stdout()))
 }

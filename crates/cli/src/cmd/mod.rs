@@ -4,6 +4,7 @@ pub mod output;
 pub mod simulate;
 pub mod stability;
 pub mod statics;
+pub mod tune;
 
 use std::process::ExitCode;
 

@@ -1,0 +1,283 @@
+//! `tautline tune`: one tuning run on a user's scenario (the pipeline of `cargo xtask reproduce`
+//! for one controller): the optimiser over the scenario's search box, the paper's fitness with the
+//! scenario's penalty weight and stability constraint, then the winner's linear stability.
+//!
+//! Objectives: `nominal` (the scenario as written). The robust objectives over sampled scenarios
+//! (`mean`, `worst`, `cvar:A`) are refused with a message until the Monte Carlo evaluator exists.
+
+use std::io::{IsTerminal as _, Write as _};
+use std::path::PathBuf;
+
+use anyhow::{Context as _, anyhow};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::json;
+use tautline_control::{ControllerKind, EvalOptions, Evaluator, LaneWidth};
+use tautline_hho::Parallelism;
+use tautline_model::fixtures;
+use tautline_model::format::significant;
+use tautline_stability::{RootOptions, analyse};
+use tautline_tune::figures::convergence_figure;
+use tautline_tune::objective::linear_loop;
+use tautline_tune::{Optimizer, StabilityConstraint, TuningConfig, tune};
+
+use super::{CmdError, CmdResult, output};
+
+/// The most threads `--threads` may ask for.
+const MAX_THREADS: usize = 1024;
+
+/// Collocation nodes of the stability constraint (as in `cargo xtask reproduce`).
+const CONSTRAINT_NODES: usize = 8;
+
+/// Options of `tautline tune`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Scenario name in fixtures/scenarios (e.g. table2, cable-20m) or a path to a JSON file.
+    #[arg(long, value_name = "NAME|FILE")]
+    pub scenario: String,
+    /// Controller: rtdc or rc.
+    #[arg(long, value_name = "rtdc|rc")]
+    pub controller: String,
+    /// Optimiser: hho (as published), hho-code (as the authors' code runs), de, pso, random.
+    #[arg(long, value_name = "NAME", default_value = "hho")]
+    pub optimizer: String,
+    /// Population (default: the scenario's `tuning.population`).
+    #[arg(long, value_name = "N")]
+    pub population: Option<usize>,
+    /// Iterations (default: the scenario's `tuning.iterations`).
+    #[arg(long, value_name = "T")]
+    pub iterations: Option<usize>,
+    /// Objective: nominal (the scenario as written; the robust objectives mean, worst and
+    /// cvar:A need the scenario's uncertainty and are not available yet).
+    #[arg(long, value_name = "nominal", default_value = "nominal")]
+    pub objective: String,
+    /// Samples of a robust objective.
+    #[arg(long, value_name = "M")]
+    pub samples: Option<usize>,
+    /// Seed (default: the scenario's `tuning.seed`).
+    #[arg(long, value_name = "S")]
+    pub seed: Option<u64>,
+    /// Worker threads (default: every core; the result does not depend on it).
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// Print one JSON object to stdout instead of a text summary (and no progress bar).
+    #[arg(long)]
+    pub json: bool,
+    /// Write tuning.json, convergence.svg and convergence.csv into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+fn bad(e: impl Into<anyhow::Error>) -> CmdError {
+    CmdError::BadInput(e.into())
+}
+
+fn failed(e: impl Into<anyhow::Error>) -> CmdError {
+    CmdError::Failed(e.into())
+}
+
+/// `--optimizer`, in any case.
+fn parse_optimizer(text: &str) -> Result<Optimizer, CmdError> {
+    match text.to_ascii_lowercase().as_str() {
+        "hho" => Ok(Optimizer::Hho),
+        "hho-code" => Ok(Optimizer::HhoCode),
+        "de" => Ok(Optimizer::De),
+        "pso" => Ok(Optimizer::Pso),
+        "random" | "random-search" => Ok(Optimizer::RandomSearch),
+        _ => Err(bad(anyhow!(
+            "--optimizer {text:?}: one of hho, hho-code, de, pso, random"
+        ))),
+    }
+}
+
+/// `--objective`: only `nominal` runs today; the robust forms are recognised and refused.
+fn check_objective(text: &str, samples: Option<usize>) -> Result<(), CmdError> {
+    let t = text.to_ascii_lowercase();
+    let robust = t == "mean" || t == "worst" || t.starts_with("cvar:");
+    if robust {
+        return Err(bad(anyhow!(
+            "--objective {text:?}: the robust objectives (mean, worst, cvar:A) need the Monte \
+             Carlo evaluator over the scenario's uncertainty, which this version does not have; \
+             use --objective nominal"
+        )));
+    }
+    if t != "nominal" {
+        return Err(bad(anyhow!(
+            "--objective {text:?}: one of nominal, mean, worst, cvar:A"
+        )));
+    }
+    if let Some(m) = samples {
+        return Err(bad(anyhow!(
+            "--samples {m}: only a robust objective draws samples (the objective is nominal)"
+        )));
+    }
+    Ok(())
+}
+
+/// Runs the tuning. All inputs are read and validated before anything runs or is written.
+pub fn run(args: Args) -> CmdResult {
+    let kind = ControllerKind::parse(&args.controller).map_err(bad)?;
+    let optimizer = parse_optimizer(&args.optimizer)?;
+    check_objective(&args.objective, args.samples)?;
+    let sc = fixtures::load_scenario(&args.scenario).map_err(bad)?;
+    let population = args.population.unwrap_or(sc.tuning.population);
+    let iterations = args.iterations.unwrap_or(sc.tuning.iterations);
+    if population < 2 {
+        return Err(bad(anyhow!("--population {population}: at least 2")));
+    }
+    if iterations < 1 {
+        return Err(bad(anyhow!("--iterations {iterations}: at least 1")));
+    }
+    let threads = match args.threads {
+        Some(0) => return Err(bad(anyhow!("--threads 0: at least 1"))),
+        Some(n) if n > MAX_THREADS => {
+            return Err(bad(anyhow!("--threads {n}: at most {MAX_THREADS}")));
+        }
+        Some(n) => n,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    if let Some(dir) = &args.out {
+        output::check_out_dir(dir)?;
+    }
+    let ev = Evaluator::new(&sc, EvalOptions::default()).map_err(bad)?;
+    let cfg = TuningConfig {
+        controller: kind,
+        optimizer,
+        population,
+        iterations,
+        seed: args.seed.unwrap_or(sc.tuning.seed),
+        max_evals: None,
+        guub_weight: sc.tuning.guub_penalty_weight,
+        stability: StabilityConstraint::of_scenario(&sc, CONSTRAINT_NODES),
+        parallelism: Parallelism::Rayon,
+        lanes: LaneWidth::Auto,
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("starting the worker threads")
+        .map_err(failed)?;
+    let bar = if args.json || !std::io::stderr().is_terminal() {
+        ProgressBar::hidden()
+    } else {
+        let b = ProgressBar::new(iterations as u64 + 1);
+        b.set_style(
+            ProgressStyle::with_template("{spinner} {msg} [{bar:30}] {pos}/{len} iterations")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        b.set_message(format!(
+            "{} {} on {}",
+            optimizer.name(),
+            kind.name(),
+            sc.name
+        ));
+        b
+    };
+    let result = pool.install(|| {
+        tune(&ev, &cfg, &mut |st| {
+            bar.set_position(st.iter as u64 + 1);
+        })
+    });
+    bar.finish_and_clear();
+    let r = result.context("tuning").map_err(failed)?;
+
+    // The winner: its fitness and its nominal linear stability.
+    let spec = kind.spec(&r.best_position).map_err(failed)?;
+    let mut ws = ev.workspace();
+    let fitness = ev.fitness_of(&mut ws, &spec);
+    let lp = linear_loop(&sc, &spec).map_err(failed)?;
+    let stability = analyse(&lp, &RootOptions::default(), None);
+    let (stable, abscissa) = match &stability {
+        Ok(rep) => (Some(rep.stable), Some(rep.spectral_abscissa)),
+        Err(_) => (None, None),
+    };
+    let history: Vec<f64> = r.history.iter().map(|row| row.best_cost).collect();
+    let value = json!({
+        "scenario": sc.name,
+        "controller": kind.name(),
+        "optimizer": optimizer.name(),
+        "objective": "nominal",
+        "population": population,
+        "iterations": iterations,
+        "seed": cfg.seed,
+        "best_params": r.best_params,
+        "best_fitness": fitness,
+        "best_cost": r.best_cost,
+        "history": history,
+        "evaluations": r.evaluations,
+        "stable": stable,
+        "spectral_abscissa": abscissa,
+        "wall_s": r.wall_s,
+    });
+
+    let mut written = Vec::new();
+    if let Some(dir) = &args.out {
+        let staging = output::Staging::new(dir)?;
+        let path = staging.path().join("tuning.json");
+        let text = serde_json::to_string_pretty(&value).map_err(failed)?;
+        std::fs::write(&path, text)
+            .with_context(|| format!("writing {}", path.display()))
+            .map_err(failed)?;
+        let mut files = vec![path];
+        let label = format!("{} {}", optimizer.name(), kind.name());
+        files.extend(
+            convergence_figure(
+                staging.path(),
+                staging.path(),
+                "convergence",
+                &format!("{} on {}: best cost per iteration", label, sc.name),
+                &[(label.as_str(), &r)],
+                None,
+            )
+            .map_err(failed)?,
+        );
+        written = staging.commit(&files)?;
+    }
+
+    let mut out = std::io::stdout().lock();
+    let write = |e: std::io::Error| CmdError::Failed(anyhow!(e).context("writing to stdout"));
+    if args.json {
+        writeln!(out, "{value:#}").map_err(write)?;
+        return Ok(());
+    }
+    writeln!(
+        out,
+        "{} tuned on {} by {} ({} x {}, seed {}): {} evaluations in {:.1} s",
+        kind.name(),
+        sc.name,
+        optimizer.name(),
+        population,
+        iterations,
+        cfg.seed,
+        r.evaluations,
+        r.wall_s
+    )
+    .map_err(write)?;
+    let gains: Vec<String> = r
+        .best_params
+        .iter()
+        .map(|(k, v)| format!("{k} = {}", significant(*v, 6)))
+        .collect();
+    writeln!(out, "best: {}", gains.join(", ")).map_err(write)?;
+    writeln!(
+        out,
+        "fitness {} (cost {})",
+        significant(fitness, 6),
+        significant(r.best_cost, 6)
+    )
+    .map_err(write)?;
+    match (&stability, stable, abscissa) {
+        (Ok(_), Some(s), Some(a)) => writeln!(
+            out,
+            "nominal linear loop: {} (spectral abscissa {} 1/s)",
+            if s { "stable" } else { "unstable" },
+            significant(a, 4)
+        ),
+        (Err(e), ..) => writeln!(out, "nominal linear loop: not decided ({e})"),
+        _ => Ok(()),
+    }
+    .map_err(write)?;
+    for p in &written {
+        writeln!(out, "wrote {}", p.display()).map_err(write)?;
+    }
+    Ok(())
+}

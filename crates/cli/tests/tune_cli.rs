@@ -1,0 +1,150 @@
+//! `tautline tune`: the JSON contract, determinism across thread counts, the output folder and
+//! the refusals. Small runs (8 hawks, 2 iterations) keep the debug-build test fast.
+
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn tautline() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_tautline"))
+}
+
+fn run(args: &[&str]) -> Output {
+    tautline().args(args).output().expect("tautline runs")
+}
+
+fn json(args: &[&str]) -> Value {
+    let o = run(args);
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    serde_json::from_slice(&o.stdout).expect("one JSON object")
+}
+
+const SMALL: [&str; 8] = [
+    "tune",
+    "--scenario",
+    "table2",
+    "--population",
+    "8",
+    "--iterations",
+    "2",
+    "--json",
+];
+
+#[test]
+fn json_has_the_contract_keys_and_a_monotone_history() {
+    let mut args = SMALL.to_vec();
+    args.extend(["--controller", "rc", "--threads", "1"]);
+    let v = json(&args);
+    for key in [
+        "best_params",
+        "best_fitness",
+        "history",
+        "evaluations",
+        "stable",
+    ] {
+        assert!(v.get(key).is_some(), "{key} missing in {v}");
+    }
+    let params = v["best_params"].as_object().unwrap();
+    let names: Vec<&str> = params.keys().map(String::as_str).collect();
+    assert_eq!(names, ["k1", "k2", "kd", "ki", "kp"]);
+    let history: Vec<f64> = v["history"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    // Index 0 is the initial population, then one value per iteration; the best never worsens.
+    assert_eq!(history.len(), 3);
+    assert!(history.windows(2).all(|w| w[1] <= w[0]), "{history:?}");
+    assert_eq!(v["best_cost"].as_f64(), history.last().copied());
+    assert!(v["evaluations"].as_u64().unwrap() >= 8 * 2);
+    assert!(v["stable"].is_boolean());
+    // Without a GUUB weight or a violated constraint the cost is the fitness.
+    assert_eq!(v["best_fitness"], v["best_cost"]);
+}
+
+#[test]
+fn the_result_does_not_depend_on_the_thread_count() {
+    let strip = |mut v: Value| {
+        v.as_object_mut().unwrap().remove("wall_s");
+        v
+    };
+    let mut one = SMALL.to_vec();
+    one.extend(["--controller", "rtdc", "--threads", "1"]);
+    let mut two = SMALL.to_vec();
+    two.extend(["--controller", "rtdc", "--threads", "2"]);
+    assert_eq!(strip(json(&one)), strip(json(&two)));
+}
+
+#[test]
+fn out_writes_the_result_and_the_convergence_figure() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("tuned");
+    let o = run(&[
+        "tune",
+        "--scenario",
+        "table2",
+        "--controller",
+        "rtdc",
+        "--optimizer",
+        "DE",
+        "--population",
+        "8",
+        "--iterations",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("rtdc tuned on table2 by de"), "{text}");
+    for f in ["tuning.json", "convergence.svg", "convergence.csv"] {
+        assert!(out.join(f).is_file(), "{f} not written");
+    }
+    let v: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("tuning.json")).unwrap()).unwrap();
+    assert_eq!(v["optimizer"], "de");
+    let csv = std::fs::read_to_string(out.join("convergence.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 3, "header and iterations 0..=2");
+}
+
+#[test]
+fn bad_input_is_exit_2_naming_the_flag_and_value() {
+    let cases: [(&[&str], &[&str]); 7] = [
+        (&["--optimizer", "anneal"], &["--optimizer", "anneal"]),
+        (&["--objective", "median"], &["--objective", "median"]),
+        (
+            &["--objective", "mean"],
+            &["--objective", "mean", "Monte Carlo"],
+        ),
+        (&["--samples", "16"], &["--samples 16", "nominal"]),
+        (&["--population", "1"], &["--population 1"]),
+        (&["--threads", "0"], &["--threads 0"]),
+        (&["--controller", "pid"], &["pid"]),
+    ];
+    for (extra, expect) in cases {
+        let mut args = vec!["tune", "--scenario", "table2"];
+        if !extra.contains(&"--controller") {
+            args.extend(["--controller", "rtdc"]);
+        }
+        args.extend_from_slice(extra);
+        let o = run(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {err}");
+        for e in expect {
+            assert!(err.contains(e), "{extra:?}: {e:?} not in {err}");
+        }
+    }
+    let o = run(&[
+        "tune",
+        "--scenario",
+        "no-such-scenario",
+        "--controller",
+        "rc",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+}
