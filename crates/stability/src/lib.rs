@@ -8,8 +8,12 @@
 //!   rightmost characteristic roots (Chebyshev collocation of the infinitesimal generator, faer
 //!   eigenvalues, Newton refinement), spectral abscissa and delay margin.
 //!
+//! - [`certificate`]: a proof that the loop decays at least at a given rate for every plant delay
+//!   and frozen coupling of a box (or the reason it cannot be proven).
+//!
 //! [`dde`] is generic (any linear DDE with discrete delays); [`loops`] alone knows the controllers.
 
+pub mod certificate;
 pub mod cheb;
 pub mod complex;
 pub mod count;
@@ -21,6 +25,10 @@ pub mod plot;
 pub mod report;
 pub mod scan;
 
+pub use certificate::{
+    Certificate, CertificateBox, CertificateOptions, CertificateReport, Undecided, certify,
+    proven_roots_right_of,
+};
 pub use complex::C64;
 pub use count::{abscissa_by_count, roots_right_of};
 pub use dde::{Crossing, LinearDde, Root, RootOptions, Spectrum};
