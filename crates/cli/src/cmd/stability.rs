@@ -11,8 +11,8 @@ use tautline_model::fixtures;
 use tautline_stability::guub;
 use tautline_stability::report::describe_delay_margin;
 use tautline_stability::{
-    C64, LinearLoop, LoopGains, RootOptions, StabilityError, analyse, plot_roots,
-    plot_stability_map, stability_map,
+    C64, CertificateBox, CertificateOptions, CertificateReport, LinearLoop, LoopGains, RootOptions,
+    StabilityError, analyse, certify, plot_roots, plot_stability_map, stability_map,
 };
 use tautline_tune::objective::{guub_settings, linear_loop, rtdc_gain_box};
 
@@ -39,9 +39,101 @@ pub struct Args {
     /// Write roots.svg and stability_map.svg into this directory.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Also certify the loop for every plant delay in LO..HI seconds (tau_max held; RTDC needs
+    /// HI <= tau_max): proven decay at least at --margin, or why not.
+    #[arg(long, value_name = "LO,HI", allow_hyphen_values = true)]
+    pub delay_range: Option<String>,
+    /// With --delay-range: every frozen coupling g in LO..HI (default: the scenario's offset g0).
+    #[arg(
+        long,
+        value_name = "LO,HI",
+        allow_hyphen_values = true,
+        requires = "delay_range"
+    )]
+    pub g_range: Option<String>,
+    /// With --delay-range: the decay rate to certify, 1/s (default: the scenario's
+    /// tuning.stability_constraint.min_decay_rate_1_s when the constraint is enabled, else 0).
+    #[arg(
+        long,
+        value_name = "RATE",
+        allow_hyphen_values = true,
+        requires = "delay_range"
+    )]
+    pub margin: Option<String>,
     /// Print one JSON object to stdout instead of a text summary.
     #[arg(long)]
     pub json: bool,
+}
+
+/// `LO,HI` of `flag`: two finite numbers, `LO <= HI`, `LO >= 0` (`> 0` when `positive`).
+fn parse_range(flag: &str, text: &str, positive: bool) -> Result<[f64; 2], CmdError> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    let [lo, hi] = parts.as_slice() else {
+        return Err(bad(anyhow!(
+            "{flag} {text}: expected two numbers LO,HI separated by a comma"
+        )));
+    };
+    let num = |v: &str| -> Result<f64, CmdError> {
+        let x: f64 = v
+            .parse()
+            .map_err(|_| bad(anyhow!("{flag} {text}: `{v}` is not a number")))?;
+        if !x.is_finite() {
+            return Err(bad(anyhow!("{flag} {text}: `{v}` is not finite")));
+        }
+        Ok(x)
+    };
+    let (lo, hi) = (num(lo)?, num(hi)?);
+    if positive && lo <= 0.0 {
+        return Err(bad(anyhow!("{flag} {text}: LO = {lo} must be > 0")));
+    }
+    if lo < 0.0 {
+        return Err(bad(anyhow!("{flag} {text}: LO = {lo} must be >= 0")));
+    }
+    if lo > hi {
+        return Err(bad(anyhow!("{flag} {text}: LO = {lo} > HI = {hi}")));
+    }
+    Ok([lo, hi])
+}
+
+/// The certificate's box from the flags, validated (exit 2 naming the flag and the value).
+fn certificate_box(
+    args: &Args,
+    lp: &LinearLoop,
+    default_margin: f64,
+) -> Result<Option<CertificateBox>, CmdError> {
+    let Some(d) = &args.delay_range else {
+        return Ok(None);
+    };
+    let tau = parse_range("--delay-range", d, false)?;
+    if matches!(lp.controller, LoopGains::Rtdc(_)) && tau[1] > lp.delays.tau_max_s {
+        return Err(bad(anyhow!(
+            "--delay-range {d}: HI = {} s exceeds the scenario's tau_max = {} s; RTDC is designed for tau <= tau_max (the window it knows), so a larger plant delay is refused",
+            tau[1],
+            lp.delays.tau_max_s
+        )));
+    }
+    let g = match &args.g_range {
+        Some(t) => parse_range("--g-range", t, true)?,
+        None => [lp.g0, lp.g0],
+    };
+    let margin = match &args.margin {
+        Some(t) => {
+            let m: f64 = t
+                .trim()
+                .parse()
+                .map_err(|_| bad(anyhow!("--margin {t}: not a number")))?;
+            if !(m.is_finite() && m >= 0.0) {
+                return Err(bad(anyhow!("--margin {t}: must be finite and >= 0")));
+            }
+            m
+        }
+        None => default_margin,
+    };
+    Ok(Some(CertificateBox {
+        tau_s: tau,
+        g,
+        margin,
+    }))
 }
 
 fn bad(e: impl Into<anyhow::Error>) -> CmdError {
@@ -118,12 +210,33 @@ pub fn run(args: Args) -> CmdResult {
         ..RootOptions::default()
     };
     let gs = guub_settings(&scenario).map_err(bad)?;
+    let sc = &scenario.tuning.stability_constraint;
+    let default_margin = if sc.enabled {
+        sc.min_decay_rate_1_s
+    } else {
+        0.0
+    };
+    let cert_box = certificate_box(&args, &lp, default_margin)?;
     if let Some(dir) = &args.out {
         output::check_out_dir(dir)?;
     }
     let delays = lp.delays;
     let g0 = lp.g0;
     let report = analyse(&lp, &opts, Some(&gs)).map_err(|e| degenerate(&lp, &args.params, e))?;
+    let cert: Option<CertificateReport> = match &cert_box {
+        Some(b) => Some(
+            certify(
+                &lp,
+                b,
+                &CertificateOptions {
+                    roots: opts,
+                    ..CertificateOptions::default()
+                },
+            )
+            .map_err(bad)?,
+        ),
+        None => None,
+    };
     let feas = if args.feasibility {
         Some(guub::feasibility(&rtdc_gain_box(&scenario), &gs).map_err(bad)?)
     } else {
@@ -178,6 +291,14 @@ pub fn run(args: Args) -> CmdResult {
         if let Some(f) = &feas {
             v["feasibility"] = serde_json::to_value(f)
                 .context("serialising the feasibility report")
+                .map_err(CmdError::Failed)?;
+        }
+        if let Some(c) = &cert {
+            v["certificate"] = serde_json::to_value(&c.certificate)
+                .context("serialising the certificate")
+                .map_err(CmdError::Failed)?;
+            v["certificate_evidence"] = serde_json::to_value(&c.evidence)
+                .context("serialising the certificate")
                 .map_err(CmdError::Failed)?;
         }
         let text = serde_json::to_string_pretty(&v)
@@ -303,6 +424,9 @@ pub fn run(args: Args) -> CmdResult {
             if f.analytic.impossible { "impossible" } else { "not excluded" }
         ));
     }
+    if let Some(c) = &cert {
+        lines.extend(describe_certificate(c));
+    }
     for p in &written {
         lines.push(format!("wrote {}", p.display()));
     }
@@ -310,4 +434,54 @@ pub fn run(args: Args) -> CmdResult {
         writeln!(stdout, "{l}").map_err(io)?;
     }
     Ok(())
+}
+
+/// The certificate in words: the box, the verdict (proven, refused with a witness, or undecided
+/// with the reasons), and the worst abscissa found (sampled).
+fn describe_certificate(r: &CertificateReport) -> Vec<String> {
+    let c = &r.certificate;
+    let b = &r.evidence.region;
+    let mut lines = vec![format!(
+        "certificate: tau in [{}, {}] s, frozen g in [{}, {}], decay rate >= {} 1/s: {}",
+        b.tau_s[0],
+        b.tau_s[1],
+        b.g[0],
+        b.g[1],
+        c.margin,
+        if c.certified {
+            "CERTIFIED (proven: no root crosses Re s = -margin anywhere in the box, none right of it at the anchor)"
+        } else if c.undecided.is_empty() {
+            "NOT certified (a confirmed root on or right of the line)"
+        } else {
+            "NOT certified (undecided, see below)"
+        }
+    )];
+    if let (Some(a), Some(t), Some(g)) = (c.worst_abscissa, c.at_tau_s, c.at_g) {
+        lines.push(format!(
+            "  worst spectral abscissa found {a:.6} 1/s at tau = {t:.6} s, g = {g:.6} (sampled: the largest found, not a proven maximum)"
+        ));
+    }
+    if let Some(w) = &r.evidence.witness {
+        lines.push(format!(
+            "  witness: root {:+.6} {:+.6}i at tau = {:.6} s, g = {:.6}",
+            w.root[0], w.root[1], w.tau_s, w.g
+        ));
+    }
+    for u in c.undecided.iter().take(8) {
+        let mut where_ = Vec::new();
+        if let Some([a, b]) = u.tau_s {
+            where_.push(format!("tau [{a:.6}, {b:.6}] s"));
+        }
+        if let Some([a, b]) = u.omega_rad_s {
+            where_.push(format!("omega [{a:.4}, {b:.4}] rad/s"));
+        }
+        lines.push(format!("  undecided: {} ({})", u.reason, where_.join(", ")));
+    }
+    if c.undecided.len() > 8 {
+        lines.push(format!(
+            "  ... {} more undecided entries (--json lists them)",
+            c.undecided.len() - 8
+        ));
+    }
+    lines
 }
