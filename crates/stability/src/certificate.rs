@@ -40,6 +40,7 @@
 //! smallest size or beyond the budget, a root within `1e-9` of the line) is listed in
 //! [`Certificate::undecided`], and `certified` is false.
 
+use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::complex::C64;
@@ -659,34 +660,43 @@ fn best(s: &[Sample]) -> Option<(f64, f64, f64)> {
         .map(|w| (w.0, w.1, w.2))
 }
 
-/// The rightmost root at `(tau, g)`, recorded in `samples`; a failure is recorded in `undecided`.
-fn sample(
+/// The rightmost roots at `points` `(tau, g)` (in parallel, recorded in order in `samples`; a
+/// failure is recorded in `undecided`), their abscissae.
+fn sample_all(
     lp: &LinearLoop,
-    tau: f64,
-    g: f64,
+    points: &[(f64, f64)],
     opts: &RootOptions,
     samples: &mut Vec<Sample>,
     undecided: &mut Vec<Undecided>,
-) -> Option<f64> {
-    let res = loop_at(lp, tau, g)
-        .and_then(|at| at.dde())
-        .and_then(|d| d.rightmost_roots(opts));
-    match res {
-        Ok(sp) => {
-            let z = sp.roots[0].s;
-            samples.push((z.re, tau, g, z));
-            Some(z.re)
-        }
-        Err(e) => {
-            undecided.push(Undecided {
-                reason: format!("the rightmost roots could not be computed: {e}"),
-                tau_s: Some([tau, tau]),
-                g: Some([g, g]),
-                omega_rad_s: None,
-            });
-            None
-        }
-    }
+) -> Vec<Option<f64>> {
+    let results: Vec<Result<C64, StabilityError>> = points
+        .par_iter()
+        .map(|&(tau, g)| {
+            loop_at(lp, tau, g)
+                .and_then(|at| at.dde())
+                .and_then(|d| d.rightmost_roots(opts))
+                .map(|sp| sp.roots[0].s)
+        })
+        .collect();
+    points
+        .iter()
+        .zip(results)
+        .map(|(&(tau, g), r)| match r {
+            Ok(z) => {
+                samples.push((z.re, tau, g, z));
+                Some(z.re)
+            }
+            Err(e) => {
+                undecided.push(Undecided {
+                    reason: format!("the rightmost roots could not be computed: {e}"),
+                    tau_s: Some([tau, tau]),
+                    g: Some([g, g]),
+                    omega_rad_s: None,
+                });
+                None
+            }
+        })
+        .collect()
 }
 
 fn finish(
@@ -772,12 +782,12 @@ pub fn certify(
     let mut samples: Vec<Sample> = Vec::new();
     let taus = grid(t_lo, t_hi, opts.grid_tau);
     let gs = grid(g_lo, g_hi, opts.grid_g);
-    for &t in &taus {
-        for &g in &gs {
-            sample(lp, t, g, &opts.roots, &mut samples, &mut undecided);
-        }
-    }
-    // Pattern search from the worst grid point.
+    let points: Vec<(f64, f64)> = taus
+        .iter()
+        .flat_map(|&t| gs.iter().map(move |&g| (t, g)))
+        .collect();
+    sample_all(lp, &points, &opts.roots, &mut samples, &mut undecided);
+    // Pattern search from the worst grid point: the four neighbours at a time, the best taken.
     if let Some((mut a, mut t, mut g)) = best(&samples) {
         let mut dt = if taus.len() > 1 {
             0.5 * (t_hi - t_lo) / (taus.len() - 1) as f64
@@ -791,19 +801,26 @@ pub fn certify(
         };
         let mut moves = 0;
         while moves < opts.refine_steps && (dt > 0.0 || dg > 0.0) {
-            let mut improved = false;
+            let mut cand: Vec<(f64, f64)> = Vec::new();
             for (ct, cg) in [(t + dt, g), (t - dt, g), (t, g + dg), (t, g - dg)] {
-                let (ct, cg) = (ct.clamp(t_lo, t_hi), cg.clamp(g_lo, g_hi));
-                if (ct == t && cg == g) || moves >= opts.refine_steps {
-                    continue;
+                let c = (ct.clamp(t_lo, t_hi), cg.clamp(g_lo, g_hi));
+                if c != (t, g) && !cand.contains(&c) && moves + cand.len() < opts.refine_steps {
+                    cand.push(c);
                 }
-                moves += 1;
-                if let Some(ca) = sample(lp, ct, cg, &opts.roots, &mut samples, &mut undecided)
+            }
+            moves += cand.len();
+            let found = sample_all(lp, &cand, &opts.roots, &mut samples, &mut undecided);
+            let mut improved = false;
+            for (&(ct, cg), ca) in cand.iter().zip(found) {
+                if let Some(ca) = ca
                     && ca > a
                 {
                     (a, t, g) = (ca, ct, cg);
                     improved = true;
                 }
+            }
+            if cand.is_empty() {
+                break;
             }
             if !improved {
                 dt *= 0.5;
