@@ -31,10 +31,12 @@
 //! keeps an allowance of `1e-12` of the sum of the moduli of `chi`'s terms, and every bound is
 //! inflated by the same factor, against rounding errors of order `1e-16` of those terms.
 //!
-//! The worst spectral abscissa over the box is **sampled**: the Newton-confirmed rightmost roots
-//! ([`crate::dde::LinearDde::rightmost_roots`]) on a grid, then a pattern search from the worst grid
-//! point. It is the largest found, not a proven maximum. A confirmed root right of the line at a
-//! sample is a sure "not certified" (a witness).
+//! The worst spectral abscissa over the box is **sampled**: abscissae by root counts
+//! ([`crate::count::abscissa_by_count`], the collocation roots where a count does not decide) on a
+//! grid, a pattern search from the worst grid point, and at the worst point found the
+//! Newton-confirmed rightmost root ([`crate::dde::LinearDde::rightmost_roots`]), whose real part
+//! is reported. It is the largest found, not a proven maximum. A confirmed root right of the line
+//! is a sure "not certified" (a witness).
 //!
 //! Anything the crate cannot decide (a count that does not close, cells that stay undecided at the
 //! smallest size or beyond the budget, a root within `1e-9` of the line) is listed in
@@ -44,6 +46,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::complex::C64;
+use crate::count::abscissa_by_count;
 use crate::dde::RootOptions;
 use crate::error::StabilityError;
 use crate::loops::{LinearLoop, LoopDelays, LoopGains, RcGains, RtdcGains};
@@ -77,7 +80,8 @@ pub struct CertificateOptions {
     pub refine_steps: usize,
     /// Cells the crossing exclusion may examine before the rest is reported undecided.
     pub max_cells: usize,
-    /// The rightmost-root settings of the samples.
+    /// The rightmost-root settings of the confirmation at the worst point (and of the scan where a
+    /// root count does not decide).
     pub roots: RootOptions,
 }
 
@@ -649,46 +653,68 @@ fn check_box(lp: &LinearLoop, b: &CertificateBox) -> Result<(), StabilityError> 
     Ok(())
 }
 
-/// One sample: (abscissa, tau, g, rightmost root).
-type Sample = (f64, f64, f64, C64);
+/// One sample: (abscissa, tau, g).
+type Sample = (f64, f64, f64);
 
-/// The worst sample as (abscissa, tau, g).
-fn best(s: &[Sample]) -> Option<(f64, f64, f64)> {
-    s.iter()
-        .copied()
-        .max_by(|a, b| a.0.total_cmp(&b.0))
-        .map(|w| (w.0, w.1, w.2))
+/// The worst sample.
+fn best(s: &[Sample]) -> Option<Sample> {
+    s.iter().copied().max_by(|a, b| a.0.total_cmp(&b.0))
 }
 
-/// The rightmost roots at `points` `(tau, g)` (in parallel, recorded in order in `samples`; a
-/// failure is recorded in `undecided`), their abscissae.
+/// The spectral abscissa at `(tau, g)` for the scan: by root counts
+/// ([`crate::count::abscissa_by_count`] from the line `-margin - 1`, then `-margin - 8`, to
+/// `1e-7`), and by the collocation roots where the count does not decide.
+fn scan_value(
+    lp: &LinearLoop,
+    tau: f64,
+    g: f64,
+    margin: f64,
+    opts: &RootOptions,
+) -> Result<f64, StabilityError> {
+    let at = loop_at(lp, tau, g)?;
+    for below in [1.0, 8.0] {
+        if let Some(a) = abscissa_by_count(&at, -margin - below, 1e-7) {
+            return Ok(a);
+        }
+    }
+    Ok(at.dde()?.rightmost_roots(opts)?.spectral_abscissa())
+}
+
+/// The Newton-confirmed rightmost root at `(tau, g)` ([`crate::dde::LinearDde::rightmost_roots`]).
+fn confirmed_rightmost(
+    lp: &LinearLoop,
+    tau: f64,
+    g: f64,
+    opts: &RootOptions,
+) -> Result<C64, StabilityError> {
+    Ok(loop_at(lp, tau, g)?.dde()?.rightmost_roots(opts)?.roots[0].s)
+}
+
+/// The scan values at `points` `(tau, g)` (in parallel, recorded in order in `samples`; a
+/// failure is recorded in `undecided`).
 fn sample_all(
     lp: &LinearLoop,
     points: &[(f64, f64)],
+    margin: f64,
     opts: &RootOptions,
     samples: &mut Vec<Sample>,
     undecided: &mut Vec<Undecided>,
 ) -> Vec<Option<f64>> {
-    let results: Vec<Result<C64, StabilityError>> = points
+    let results: Vec<Result<f64, StabilityError>> = points
         .par_iter()
-        .map(|&(tau, g)| {
-            loop_at(lp, tau, g)
-                .and_then(|at| at.dde())
-                .and_then(|d| d.rightmost_roots(opts))
-                .map(|sp| sp.roots[0].s)
-        })
+        .map(|&(tau, g)| scan_value(lp, tau, g, margin, opts))
         .collect();
     points
         .iter()
         .zip(results)
         .map(|(&(tau, g), r)| match r {
-            Ok(z) => {
-                samples.push((z.re, tau, g, z));
-                Some(z.re)
+            Ok(a) => {
+                samples.push((a, tau, g));
+                Some(a)
             }
             Err(e) => {
                 undecided.push(Undecided {
-                    reason: format!("the rightmost roots could not be computed: {e}"),
+                    reason: format!("the spectral abscissa could not be computed: {e}"),
                     tau_s: Some([tau, tau]),
                     g: Some([g, g]),
                     omega_rad_s: None,
@@ -786,7 +812,7 @@ pub fn certify(
         .iter()
         .flat_map(|&t| gs.iter().map(move |&g| (t, g)))
         .collect();
-    sample_all(lp, &points, &opts.roots, &mut samples, &mut undecided);
+    sample_all(lp, &points, m, &opts.roots, &mut samples, &mut undecided);
     // Pattern search from the worst grid point: the four neighbours at a time, the best taken.
     if let Some((mut a, mut t, mut g)) = best(&samples) {
         let mut dt = if taus.len() > 1 {
@@ -809,7 +835,7 @@ pub fn certify(
                 }
             }
             moves += cand.len();
-            let found = sample_all(lp, &cand, &opts.roots, &mut samples, &mut undecided);
+            let found = sample_all(lp, &cand, m, &opts.roots, &mut samples, &mut undecided);
             let mut improved = false;
             for (&(ct, cg), ca) in cand.iter().zip(found) {
                 if let Some(ca) = ca
@@ -829,13 +855,23 @@ pub fn certify(
         }
     }
     evidence.samples = samples.len();
-    let worst = best(&samples);
-    if let Some((a, t, g)) = worst {
+    // The worst point's abscissa as reported: its Newton-confirmed rightmost root.
+    let mut worst_root = None;
+    if let Some((_, t, g)) = best(&samples) {
+        match confirmed_rightmost(lp, t, g, &opts.roots) {
+            Ok(z) => worst_root = Some((z, t, g)),
+            Err(e) => undecided.push(Undecided {
+                reason: format!("the worst sample's rightmost root could not be confirmed: {e}"),
+                tau_s: Some([t, t]),
+                g: Some([g, g]),
+                omega_rad_s: None,
+            }),
+        }
+    }
+    let worst = worst_root.map(|(z, t, g)| (z.re, t, g));
+    if let Some((z, t, g)) = worst_root {
+        let a = z.re;
         if a > -m + LINE_TOL {
-            let z = samples
-                .iter()
-                .find(|s| s.1 == t && s.2 == g && s.0 == a)
-                .map_or(C64::real(a), |s| s.3);
             evidence.witness = Some(Witness {
                 tau_s: t,
                 g,
@@ -856,7 +892,7 @@ pub fn certify(
         }
     } else {
         undecided.push(Undecided {
-            reason: "no sample of the box could be computed".to_owned(),
+            reason: "no sample of the box could be computed and confirmed".to_owned(),
             tau_s: Some(region.tau_s),
             g: Some(region.g),
             omega_rad_s: None,

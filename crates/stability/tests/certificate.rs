@@ -353,7 +353,7 @@ fn crossing_at(c: LoopGains, m: f64, w: f64, repeat: f64) -> (f64, f64) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
 
     /// A box around an exactly constructed crossing of `Re s = -m` is never certified, even when
     /// the sampling sees only the box's centre.
@@ -444,4 +444,56 @@ fn a_g_range_is_certified_where_every_frozen_g_is_and_refused_where_one_is_not()
     .unwrap();
     assert!(!r.certificate.certified, "{r:?}");
     assert!(r.evidence.witness.is_some() || !r.certificate.undecided.is_empty());
+}
+
+#[test]
+fn what_cannot_be_decided_is_said_and_never_certified() {
+    let l = lp(LoopGains::Rc(rc_winner()));
+    // A budget of one cell cannot cover the line: the rest is listed as undecided.
+    let tiny = CertificateOptions {
+        max_cells: 1,
+        ..CertificateOptions::default()
+    };
+    let r = certify(&l, &region([0.05, 0.1], [1.0, 1.0], 0.0), &tiny).unwrap();
+    assert!(!r.certificate.certified);
+    assert!(!r.evidence.no_crossing_proven);
+    let u = &r.certificate.undecided;
+    assert!(!u.is_empty());
+    assert!(
+        u.iter()
+            .all(|x| x.omega_rad_s.is_some() && x.tau_s.is_some())
+    );
+    // The same box with the default budget is certified.
+    let full = certify(
+        &l,
+        &region([0.05, 0.1], [1.0, 1.0], 0.0),
+        &CertificateOptions::default(),
+    )
+    .unwrap();
+    assert!(full.certificate.certified);
+    // A margin equal to the loop's decay rate: its rightmost root sits on the line, within the
+    // root precision, so neither side can be claimed.
+    let a = spectral_abscissa(
+        &at(LoopGains::Rc(rc_winner()), 0.1, 1.0),
+        &RootOptions::default(),
+    )
+    .unwrap();
+    let r = certify(
+        &l,
+        &region([0.1, 0.1], [1.0, 1.0], -a),
+        &CertificateOptions::default(),
+    )
+    .unwrap();
+    assert!(!r.certificate.certified);
+    assert_eq!(r.certificate.undecided.len(), 1, "{r:?}");
+    assert!(r.certificate.undecided[0].reason.contains("within"));
+    // A box hugging the closed-form margin from below is still certified.
+    let (tau_c, _) = rc_delay_margin(&rc_winner(), 1.0);
+    let r = certify(
+        &l,
+        &region([0.05, tau_c - 1e-4], [1.0, 1.0], 0.0),
+        &CertificateOptions::default(),
+    )
+    .unwrap();
+    assert!(r.certificate.certified, "{r:?}");
 }
