@@ -662,7 +662,7 @@ fn best(s: &[Sample]) -> Option<Sample> {
 }
 
 /// The spectral abscissa at `(tau, g)` for the scan: by root counts
-/// ([`crate::count::abscissa_by_count`] from the line `-margin - 1`, then `-margin - 8`, to
+/// ([`crate::count::abscissa_by_count`] from the line `-margin - 0.999`, then `-margin - 7.999`, to
 /// `1e-7`), and by the collocation roots where the count does not decide.
 fn scan_value(
     lp: &LinearLoop,
@@ -672,7 +672,9 @@ fn scan_value(
     opts: &RootOptions,
 ) -> Result<f64, StabilityError> {
     let at = loop_at(lp, tau, g)?;
-    for below in [1.0, 8.0] {
+    // The count's brackets step up by 1 from the start: an odd start keeps its lines off the
+    // delay-free part's roots at 0 (where a count is inconclusive) when the margin is 0.
+    for below in [0.999, 7.999] {
         if let Some(a) = abscissa_by_count(&at, -margin - below, 1e-7) {
             return Ok(a);
         }
