@@ -60,12 +60,14 @@ pub mod scenario;
 pub mod signal;
 pub mod statics;
 pub mod table1;
+pub mod uncertainty;
 
 pub use constants::GRAVITY_M_S2;
 pub use drag::{CableDragForm, DragForm};
 pub use error::{FixtureError, ValidationError};
 pub use paper::PaperValues;
 pub use scenario::{Scenario, ScenarioParams};
-pub use signal::{Signal, SignalTable, Sine};
+pub use signal::{Signal, SignalTable, Sine, StageSeries};
 pub use statics::{StaticModel, StaticsReport};
 pub use table1::Table1;
+pub use uncertainty::{Distribution, DrydenParams, Uncertainty, UncertaintyParams};

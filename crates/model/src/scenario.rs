@@ -12,7 +12,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::drag::{DragForm, drag_c_per_m};
 use crate::error::{Checker, ValidationError, shown};
-use crate::signal::{Signal, Sine};
+use crate::signal::{Signal, Sine, StageSeries};
+use crate::uncertainty::{GUST_COMPONENT, Uncertainty, UncertaintyParams};
 
 /// The largest delay bound `controller_knowledge.tau_max_s` (s) a scenario may declare (the same
 /// limit as the GUUB conditions'): the delay line holds `tau_max / step_s` nodes.
@@ -80,6 +81,10 @@ pub struct NamedSignal {
     /// Sinusoidal parts.
     #[serde(default)]
     pub sines: Vec<Sine>,
+    /// A part tabulated on the stage grid: only in a realised scenario's Dryden gust component
+    /// ([`Scenario::sample`]); never read from or written to a file.
+    #[serde(skip)]
+    pub table: Option<StageSeries>,
 }
 
 impl NamedSignal {
@@ -88,6 +93,7 @@ impl NamedSignal {
         Signal {
             offset: self.offset,
             sines: self.sines.clone(),
+            table: self.table.clone(),
         }
     }
 }
@@ -107,6 +113,7 @@ impl Disturbance {
             Signal {
                 offset: 0.0,
                 sines: Vec::new(),
+                table: None,
             },
             |acc, c| acc.plus(&c.signal()),
         )
@@ -305,6 +312,11 @@ pub struct ScenarioParams {
     pub tuning: Tuning,
     /// GUUB constants.
     pub guub: Guub,
+    /// Optional: what is uncertain and how it is drawn ([`crate::uncertainty`]). Absent, the
+    /// scenario is nominal; present, the fields above are the nominal values and
+    /// [`Scenario::sample`] draws realisations.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<UncertaintyParams>,
 }
 
 /// A validated scenario; dereferences to its [`ScenarioParams`].
@@ -312,6 +324,7 @@ pub struct ScenarioParams {
 pub struct Scenario {
     params: ScenarioParams,
     n_steps: usize,
+    uncertainty: Option<Uncertainty>,
 }
 
 impl Deref for Scenario {
@@ -417,6 +430,18 @@ impl ScenarioParams {
                 return Err(c.fail(&format!("{field}.name"), &comp.name, "must be unique"));
             }
             comp.signal().check(&c, &field)?;
+            if let Some(tab) = &comp.table
+                && (tab.step_s() != step || tab.as_slice().len() != 2 * n_steps + 1)
+            {
+                return Err(c.fail(
+                    &format!("{field}.table"),
+                    format!("{} points {} s apart", tab.as_slice().len(), 0.5 * tab.step_s()),
+                    format!(
+                        "must hold the {} stage points of time.step_s = {step} s",
+                        2 * n_steps + 1
+                    ),
+                ));
+            }
         }
 
         // initial state
@@ -505,9 +530,16 @@ impl ScenarioParams {
             }
         }
 
+        // uncertainty, against the nominal values just checked
+        let uncertainty = match &self.uncertainty {
+            Some(u) => Some(u.check(&c, &self, step, tau_max)?),
+            None => None,
+        };
+
         Ok(Scenario {
             params: self,
             n_steps,
+            uncertainty,
         })
     }
 }
@@ -516,6 +548,62 @@ impl Scenario {
     /// The validated parameters.
     pub fn params(&self) -> &ScenarioParams {
         &self.params
+    }
+
+    /// The validated `uncertainty` section, `None` for a nominal scenario (and for every
+    /// realisation [`Scenario::sample`] returns).
+    pub fn uncertainty(&self) -> Option<&Uncertainty> {
+        self.uncertainty.as_ref()
+    }
+
+    /// The nominal scenario: this one with its `uncertainty` section removed (the file's point
+    /// values; `self` unchanged when it has none).
+    pub fn nominal(&self) -> Scenario {
+        let mut params = self.params.clone();
+        params.uncertainty = None;
+        Scenario {
+            params,
+            n_steps: self.n_steps,
+            uncertainty: None,
+        }
+    }
+
+    /// Realisation `index` of seed `seed`: every uncertain quantity drawn from its own stream
+    /// keyed by `(seed, index, its path)` ([`crate::uncertainty::stream`]), the Dryden gust (if
+    /// any) added as the disturbance component `"gust"` tabulated on the stage grid, and the
+    /// result validated like a file. The realisation has no uncertainty left, so every code path
+    /// of a nominal scenario takes it unchanged. The same `(index, seed)` gives the same
+    /// scenario whatever else was drawn before (common random numbers); a nominal scenario
+    /// returns itself.
+    ///
+    /// Errors cannot occur for a scenario that passed [`ScenarioParams::check`] (its ranges were
+    /// checked to keep every realisation valid); should one occur, it names the sample.
+    pub fn sample(&self, index: u64, seed: u64) -> Result<Scenario, ValidationError> {
+        let Some(unc) = &self.uncertainty else {
+            return Ok(self.clone());
+        };
+        let (mut params, gust) = unc.realise(&self.params, self.n_steps, index, seed);
+        if let (Some(values), Some(g)) = (gust, unc.gust()) {
+            let k = g.accel_gain(params.plant.drag_form, params.plant.c_per_m());
+            params.disturbance.components.push(NamedSignal {
+                name: GUST_COMPONENT.to_owned(),
+                description: format!(
+                    "Dryden longitudinal gust (MIL-F-8785C), sigma = {} m/s, L = {} m, V = {} m/s, \
+                     times the drag slope 2 c V = {} 1/s; sample {index} of seed {seed}",
+                    shown(g.sigma_m_s),
+                    shown(g.length_m),
+                    shown(g.airspeed_m_s),
+                    shown(k)
+                ),
+                offset: 0.0,
+                sines: Vec::new(),
+                table: StageSeries::new(params.time.step_s, values),
+            });
+        }
+        params.check().map_err(|mut e| {
+            e.context = format!("{} (sample {index} of seed {seed})", e.context);
+            e
+        })
     }
 
     /// Number of integration steps `N = horizon_s / step_s`.

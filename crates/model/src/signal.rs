@@ -1,5 +1,10 @@
 //! Time signals of Section 4: the coupling `g(t) = 1 + 0.2 sin 5t`, the disturbance
 //! `d(t) = d1 + d2` with `d1 = 7 + sin 2t`, and their tabulation on the RK4 stage grid.
+//!
+//! A signal may also carry a [`StageSeries`]: values given on the stage grid itself (a realised
+//! random gust, [`crate::uncertainty`]), added to its offset and sines. Files never hold one.
+
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
@@ -30,39 +35,62 @@ pub struct Signal {
     /// Sinusoidal parts (may be empty).
     #[serde(default)]
     pub sines: Vec<Sine>,
+    /// A part tabulated on the stage grid (a realised gust), added to the rest; `None` for every
+    /// signal read from a file (the field is not part of the schema: never read or written).
+    #[serde(skip)]
+    pub table: Option<StageSeries>,
 }
 
 impl Signal {
-    /// Value at time `t_s`.
+    /// Value at time `t_s`: offset, plus the sines, plus the table's value at `t_s` if there is
+    /// one ([`StageSeries::value`]: linear between stage points).
     pub fn value(&self, t_s: f64) -> f64 {
-        self.sines.iter().fold(self.offset, |acc, s| {
+        let v = self.sines.iter().fold(self.offset, |acc, s| {
             acc + s.amplitude * (s.omega_rad_s * t_s + s.phase_rad).sin()
-        })
+        });
+        match &self.table {
+            None => v,
+            Some(tab) => v + tab.value(t_s),
+        }
     }
 
-    /// Time derivative at `t_s`.
+    /// Time derivative at `t_s` (the table's part is the slope of its linear piece).
     pub fn derivative(&self, t_s: f64) -> f64 {
-        self.sines.iter().fold(0.0, |acc, s| {
+        let dv = self.sines.iter().fold(0.0, |acc, s| {
             acc + s.amplitude * s.omega_rad_s * (s.omega_rad_s * t_s + s.phase_rad).cos()
-        })
+        });
+        match &self.table {
+            None => dv,
+            Some(tab) => dv + tab.slope(t_s),
+        }
     }
 
-    /// Guaranteed lower bound `offset - sum |a_i|` (Assumption 5's `g_lo` for the coupling).
+    /// Guaranteed lower bound `offset - sum |a_i|` (Assumption 5's `g_lo` for the coupling), plus
+    /// the table's least value when there is one.
     pub fn lower_bound(&self) -> f64 {
-        self.offset - self.amplitude_sum()
+        let lo = self.offset - self.amplitude_sum();
+        match &self.table {
+            None => lo,
+            Some(tab) => lo + tab.min(),
+        }
     }
 
     /// Guaranteed upper bound `offset + sum |a_i|` (Assumption 5's `g_hi`, Assumption 6's `d_bar`
-    /// when the offset is non-negative).
+    /// when the offset is non-negative), plus the table's greatest value when there is one.
     pub fn upper_bound(&self) -> f64 {
-        self.offset + self.amplitude_sum()
+        let hi = self.offset + self.amplitude_sum();
+        match &self.table {
+            None => hi,
+            Some(tab) => hi + tab.max(),
+        }
     }
 
     fn amplitude_sum(&self) -> f64 {
         self.sines.iter().map(|s| s.amplitude.abs()).sum()
     }
 
-    /// The sum of two signals (offsets added, sines concatenated).
+    /// The sum of two signals (offsets added, sines concatenated, tables added: see
+    /// [`StageSeries::plus`]).
     pub fn plus(&self, other: &Signal) -> Signal {
         Signal {
             offset: self.offset + other.offset,
@@ -72,6 +100,12 @@ impl Signal {
                 .chain(other.sines.iter())
                 .copied()
                 .collect(),
+            table: match (&self.table, &other.table) {
+                (None, None) => None,
+                (Some(a), None) => Some(a.clone()),
+                (None, Some(b)) => Some(b.clone()),
+                (Some(a), Some(b)) => Some(a.plus(b)),
+            },
         }
     }
 
@@ -89,6 +123,15 @@ impl Signal {
             c.finite(&format!("{field}.sines[{i}].amplitude"), s.amplitude)?;
             c.finite(&format!("{field}.sines[{i}].omega_rad_s"), s.omega_rad_s)?;
             c.finite(&format!("{field}.sines[{i}].phase_rad"), s.phase_rad)?;
+        }
+        if let Some(tab) = &self.table
+            && let Some((i, v)) = tab.values.iter().enumerate().find(|(_, v)| !v.is_finite())
+        {
+            return Err(c.fail(
+                &format!("{field}.table[{i}]"),
+                crate::error::shown(*v),
+                "must be finite",
+            ));
         }
         Ok(())
     }
@@ -115,12 +158,34 @@ pub struct SignalTable {
 }
 
 impl SignalTable {
-    /// Samples `signal` at `t = i h / 2` for `i` in `0..=2 n_steps`.
+    /// Samples `signal` at `t = i h / 2` for `i` in `0..=2 n_steps`. A table the signal carries
+    /// on this grid (same step, a point `i`) contributes its stored value `i` exactly; otherwise
+    /// its value at `t` ([`StageSeries::value`]).
     pub fn new(signal: &Signal, step_s: f64, n_steps: usize) -> Self {
         let half = 0.5 * step_s;
-        let values = (0..=2 * n_steps)
-            .map(|i| signal.value(i as f64 * half))
-            .collect();
+        let values = match &signal.table {
+            None => (0..=2 * n_steps)
+                .map(|i| signal.value(i as f64 * half))
+                .collect(),
+            Some(tab) => {
+                let smooth = Signal {
+                    offset: signal.offset,
+                    sines: signal.sines.clone(),
+                    table: None,
+                };
+                let same_grid = tab.step_s == step_s;
+                (0..=2 * n_steps)
+                    .map(|i| {
+                        let t = i as f64 * half;
+                        let extra = match tab.values.get(i) {
+                            Some(&v) if same_grid => v,
+                            _ => tab.value(t),
+                        };
+                        smooth.value(t) + extra
+                    })
+                    .collect()
+            }
+        };
         Self {
             step_s,
             n_steps,
@@ -164,6 +229,114 @@ impl SignalTable {
     }
 }
 
+/// Values given on the RK4 stage grid of step `h`: point `i` at `t = i h / 2` (step `n`, stage `k`
+/// is point `2 n + k`, as in [`SignalTable`]). A realised Dryden gust ([`crate::uncertainty`]) is
+/// one.
+///
+/// Off the grid (a step split at a delay breakpoint) the value is the linear interpolation between
+/// the two neighbouring stage points; before `t = 0` it is the first value and after the last point
+/// the last value (held). The values are shared (`Arc`): cloning a scenario does not copy them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StageSeries {
+    step_s: f64,
+    values: Arc<[f64]>,
+}
+
+impl StageSeries {
+    /// A series of `values` (point `i` at `t = i step_s / 2`); `None` when `values` is empty or
+    /// `step_s` is not finite and > 0.
+    pub fn new(step_s: f64, values: Vec<f64>) -> Option<Self> {
+        (step_s.is_finite() && step_s > 0.0 && !values.is_empty()).then(|| Self {
+            step_s,
+            values: values.into(),
+        })
+    }
+
+    /// Step `h` (s) of the grid (points are `h / 2` apart).
+    pub fn step_s(&self) -> f64 {
+        self.step_s
+    }
+
+    /// The values, point `i` at `t = i h / 2`.
+    pub fn as_slice(&self) -> &[f64] {
+        &self.values
+    }
+
+    /// The piece of `t_s`: the index `j` of its left point and the fraction `s` in `[0, 1]` towards
+    /// `j + 1`; `(last, 0)` past the end, `(0, 0)` before the start.
+    fn piece(&self, t_s: f64) -> (usize, f64) {
+        let x = t_s / (0.5 * self.step_s);
+        let last = self.values.len() - 1;
+        // `!(x > 0)` also catches a NaN time: the first value, never a NaN index.
+        if !(x > 0.0) {
+            return (0, 0.0);
+        }
+        if x >= last as f64 {
+            return (last, 0.0);
+        }
+        let j = (x.floor() as usize).min(last - 1);
+        (j, x - j as f64)
+    }
+
+    /// Value at `t_s`: linear between stage points, held before the first and after the last.
+    pub fn value(&self, t_s: f64) -> f64 {
+        let (j, s) = self.piece(t_s);
+        if s == 0.0 {
+            return self.values[j];
+        }
+        self.values[j] + s * (self.values[j + 1] - self.values[j])
+    }
+
+    /// Slope (unit per s) of the linear piece holding `t_s`; 0 where the value is held.
+    pub fn slope(&self, t_s: f64) -> f64 {
+        let x = t_s / (0.5 * self.step_s);
+        let last = self.values.len() - 1;
+        if !(x >= 0.0) || x >= last as f64 {
+            return 0.0;
+        }
+        let j = (x.floor() as usize).min(last - 1);
+        (self.values[j + 1] - self.values[j]) / (0.5 * self.step_s)
+    }
+
+    /// Least value (the series is finite, so this bounds it).
+    pub fn min(&self) -> f64 {
+        self.values.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+
+    /// Greatest value.
+    pub fn max(&self) -> f64 {
+        self.values.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// The sum of two series on the grid of `self`: point by point when both have the same step
+    /// (over the longer length, a shorter one held at its last value), else `self` plus `other`
+    /// evaluated at `self`'s points.
+    pub fn plus(&self, other: &StageSeries) -> StageSeries {
+        let half = 0.5 * self.step_s;
+        let same = self.step_s == other.step_s;
+        let len = if same {
+            self.values.len().max(other.values.len())
+        } else {
+            self.values.len()
+        };
+        let values: Vec<f64> = (0..len)
+            .map(|i| {
+                let t = i as f64 * half;
+                let a = self.values.get(i).copied().unwrap_or_else(|| self.value(t));
+                let b = match other.values.get(i) {
+                    Some(&b) if same => b,
+                    _ => other.value(t),
+                };
+                a + b
+            })
+            .collect();
+        StageSeries {
+            step_s: self.step_s,
+            values: values.into(),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -176,6 +349,7 @@ mod tests {
                 omega_rad_s: 5.0,
                 phase_rad: 0.0,
             }],
+            table: None,
         }
     }
 
@@ -205,6 +379,7 @@ mod tests {
                     phase_rad: 0.0,
                 },
             ],
+            table: None,
         });
         for t in [0.0, 0.37, 1.9, 7.2] {
             let h = 1e-5;

@@ -1,0 +1,1212 @@
+//! Uncertainty in a scenario: the optional `uncertainty` section of a scenario file, its
+//! validation, and the draw of one realised (fully nominal) scenario per sample index.
+//!
+//! * [`UncertaintyParams`] is the section as parsed: `samples` (optional), `quantities` (a map
+//!   from the path of a scenario number to its [`Distribution`]) and `gust` (an optional
+//!   [`GustParams`], the Dryden longitudinal turbulence of MIL-F-8785C / MIL-HDBK-1797).
+//! * [`Uncertainty`] is the section validated once, against the nominal scenario, by
+//!   [`crate::scenario::ScenarioParams::check`]: every range finite and ordered, the delay range
+//!   inside `[time.step_s, controller_knowledge.tau_max_s]`, the coupling positive over every
+//!   combination of its ranges, masses and drag coefficients positive, every nominal value inside
+//!   its range.
+//! * [`crate::scenario::Scenario::sample`] draws sample `k` of seed `s`: each quantity from its
+//!   own keyed random stream ([`stream`]), so sample `k` is the same numbers whatever else is
+//!   drawn, in whatever order, by whatever controller or thread (common random numbers).
+//!
+//! A file without the section is nominal and its scenario is unchanged. `docs/math.md`, section
+//! "Uncertainty and gusts", gives the equations; the schema table is in the crate docs.
+
+use std::fmt;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha20Rng;
+use rand_distr::StandardNormal;
+use serde::de::{MapAccess, Visitor};
+use serde::ser::SerializeMap;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+use crate::drag::DragForm;
+use crate::error::{Checker, ValidationError, shown};
+use crate::scenario::{MAX_DISTURBANCE_COMPONENTS, ScenarioParams};
+
+/// The most values a `list` distribution may hold.
+pub const MAX_LIST_VALUES: usize = 1024;
+
+/// The largest `uncertainty.samples` a file may ask for.
+pub const MAX_SAMPLES: u64 = 1_000_000;
+
+/// Name of the disturbance component a realised Dryden gust is added as.
+pub const GUST_COMPONENT: &str = "gust";
+
+/// The stream name of the gust's white noise (see [`stream_id`]).
+pub const GUST_STREAM: &str = "uncertainty.gust";
+
+/// The 16 bytes that end every stream key: they set these streams apart from any other ChaCha20
+/// use of the same seed.
+const KEY_TAG: &[u8; 16] = b"tautline/unc/v1\0";
+
+/// The `uncertainty` section of a scenario file, as parsed (unknown fields rejected).
+///
+/// ```json
+/// "uncertainty": {
+///   "samples": 16,
+///   "quantities": {
+///     "plant.delay_s": { "uniform": [0.05, 0.2] },
+///     "plant.mass_kg": { "normal": { "mean": 1.4, "sd": 0.07, "lo": 1.26, "hi": 1.54 } },
+///     "coupling.offset": { "list": [0.9, 1.0, 1.1] },
+///     "disturbance.components[0].sines[*].phase_rad": { "uniform": [0.0, 6.283185307179586] }
+///   },
+///   "gust": { "dryden": { "sigma_m_s": 2.77, "length_m": 116.0, "airspeed_m_s": 6.0 } }
+/// }
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UncertaintyParams {
+    /// Number of samples `M` a robust evaluation should draw (optional; in `[1, 1e6]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub samples: Option<u64>,
+    /// The uncertain numbers: path of the field in the scenario file -> distribution.
+    #[serde(default)]
+    pub quantities: Quantities,
+    /// A stochastic gust added to the disturbance (optional).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gust: Option<GustParams>,
+}
+
+/// One uncertain number: how it is drawn.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Distribution {
+    /// Uniform on `[lo, hi]` (`lo == hi` is the point `lo`).
+    Uniform([f64; 2]),
+    /// Normal `(mean, sd)` truncated to `[lo, hi]` (`sd = 0` is the point `mean`).
+    Normal(TruncatedNormal),
+    /// One of the listed values, each with the same probability.
+    List(Vec<f64>),
+}
+
+/// Parameters of [`Distribution::Normal`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TruncatedNormal {
+    /// Mean of the untruncated normal, inside `[lo, hi]`.
+    pub mean: f64,
+    /// Standard deviation of the untruncated normal, >= 0.
+    pub sd: f64,
+    /// Lower truncation bound.
+    pub lo: f64,
+    /// Upper truncation bound, >= `lo`.
+    pub hi: f64,
+}
+
+/// The uncertain quantities of a file: `path -> distribution`, in file order. A path named twice
+/// is refused when parsed.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Quantities(pub Vec<(String, Distribution)>);
+
+impl Serialize for Quantities {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut map = s.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            map.serialize_entry(k, v)?;
+        }
+        map.end()
+    }
+}
+
+impl<'de> Deserialize<'de> for Quantities {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = Quantities;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("a map from a scenario field's path to a distribution")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut m: A) -> Result<Quantities, A::Error> {
+                let mut out: Vec<(String, Distribution)> = Vec::new();
+                while let Some(key) = m.next_key::<String>()? {
+                    if out.iter().any(|(k, _)| *k == key) {
+                        return Err(serde::de::Error::custom(format!(
+                            "the quantity {key:?} is given twice"
+                        )));
+                    }
+                    let dist = m.next_value::<Distribution>()?;
+                    out.push((key, dist));
+                }
+                Ok(Quantities(out))
+            }
+        }
+        d.deserialize_map(V)
+    }
+}
+
+/// The stochastic gust model of the `gust` field.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GustParams {
+    /// Dryden longitudinal turbulence, MIL-F-8785C / MIL-HDBK-1797.
+    Dryden(DrydenParams),
+}
+
+/// Dryden longitudinal turbulence `u_g` (MIL-F-8785C section 3.7.3.2, MIL-HDBK-1797 appendix A):
+/// shaping filter `H(s) = sigma sqrt(2 L / (pi V)) / (1 + (L / V) s)` on unit white noise.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DrydenParams {
+    /// Turbulence intensity `sigma_u` (m/s), >= 0: the gust velocity's standard deviation.
+    pub sigma_m_s: f64,
+    /// Scale length `L_u` (m), > 0.
+    pub length_m: f64,
+    /// Airspeed `V` (m/s), > 0: the mean wind past the hovering UAV, which both carries the
+    /// frozen turbulence past it (Taylor) and sets the drag linearisation `d_gust = k u_g`.
+    pub airspeed_m_s: f64,
+}
+
+impl DrydenParams {
+    /// Correlation time `L / V` (s).
+    pub fn correlation_time_s(&self) -> f64 {
+        self.length_m / self.airspeed_m_s
+    }
+
+    /// One-sided power spectral density (m^2/s^2 per rad/s) of the gust velocity at angular
+    /// frequency `omega_rad_s >= 0`, MIL-F-8785C's form in temporal frequency:
+    /// `Phi_u(omega) = sigma^2 (2 L / (pi V)) / (1 + (L omega / V)^2)`; its integral over
+    /// `[0, inf)` is `sigma^2`.
+    pub fn psd(&self, omega_rad_s: f64) -> f64 {
+        let l_v = self.correlation_time_s();
+        self.sigma_m_s.powi(2) * (2.0 * l_v / std::f64::consts::PI)
+            / (1.0 + (l_v * omega_rad_s).powi(2))
+    }
+
+    /// Autocovariance `R(lag) = sigma^2 exp(-V |lag| / L)` (m^2/s^2), the Fourier pair of
+    /// [`DrydenParams::psd`].
+    pub fn autocovariance(&self, lag_s: f64) -> f64 {
+        self.sigma_m_s.powi(2) * (-lag_s.abs() / self.correlation_time_s()).exp()
+    }
+
+    /// The exact one-step factor `phi = exp(-V dt / L)` of the filter sampled every `dt_s`.
+    pub fn phi(&self, dt_s: f64) -> f64 {
+        (-dt_s / self.correlation_time_s()).exp()
+    }
+
+    /// `n` samples of the gust velocity `u_g` (m/s), `dt_s` apart: the exact discretisation of
+    /// the shaping filter, `x_{j+1} = phi x_j + sigma sqrt(1 - phi^2) w_{j+1}` with
+    /// `phi = exp(-V dt / L)`, from the stationary start `x_0 = sigma w_0`; `w_j` standard normal
+    /// from `rng`, one per sample in order. Every `x_j` is `N(0, sigma^2)` and
+    /// `cov(x_j, x_{j+m}) = sigma^2 phi^m = R(m dt)`: no discretisation error.
+    pub fn velocity_series<R: Rng + ?Sized>(&self, dt_s: f64, n: usize, rng: &mut R) -> Vec<f64> {
+        let a = dt_s / self.correlation_time_s();
+        let phi = (-a).exp();
+        // 1 - phi^2 = -expm1(-2a), accurate when V dt / L is small.
+        let drive = self.sigma_m_s * (-(-2.0 * a).exp_m1()).sqrt();
+        let mut out = Vec::with_capacity(n);
+        if n == 0 {
+            return out;
+        }
+        let w0: f64 = rng.sample(StandardNormal);
+        let mut x = self.sigma_m_s * w0;
+        out.push(x);
+        for _ in 1..n {
+            let w: f64 = rng.sample(StandardNormal);
+            x = phi * x + drive * w;
+            out.push(x);
+        }
+        out
+    }
+
+    /// Gain `k` (1/s) of the gust's acceleration `d_gust = k u_g`: the plant's drag acts on the
+    /// velocity relative to the air, `f(v - W)`, with wind `W = V + u_g` (`+x` downwind); at rest
+    /// (`v = 0`) and linearised about the mean wind `V`, `d f(v - W) / d W = -f'(-V)`. For the
+    /// signed drag `-c v|v|` this is `2 c V`; for the literal `-c v^2` it is `-2 c V`.
+    pub fn accel_gain(&self, form: DragForm, c_per_m: f64) -> f64 {
+        -form.daccel_dv(c_per_m, -self.airspeed_m_s)
+    }
+}
+
+/// A scenario number that can be uncertain, with its indices resolved.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Target {
+    /// `plant.delay_s`.
+    DelayS,
+    /// `plant.mass_kg`.
+    MassKg,
+    /// `plant.drag_coefficient`.
+    DragCoefficient,
+    /// `initial.x0_m`.
+    X0M,
+    /// `coupling.offset`.
+    CouplingOffset,
+    /// `coupling.sines[sine].amplitude`.
+    CouplingAmplitude {
+        /// Index of the sine.
+        sine: usize,
+    },
+    /// `disturbance.components[component].offset`.
+    DisturbanceOffset {
+        /// Index of the component.
+        component: usize,
+    },
+    /// `disturbance.components[component].sines[sine].amplitude`.
+    DisturbanceAmplitude {
+        /// Index of the component.
+        component: usize,
+        /// Index of the sine.
+        sine: usize,
+    },
+    /// `disturbance.components[component].sines[sine].phase_rad`.
+    DisturbancePhase {
+        /// Index of the component.
+        component: usize,
+        /// Index of the sine.
+        sine: usize,
+    },
+}
+
+impl Target {
+    /// The field's path in the scenario file, e.g. `disturbance.components[0].sines[1].phase_rad`.
+    pub fn path(&self) -> String {
+        match *self {
+            Target::DelayS => "plant.delay_s".to_owned(),
+            Target::MassKg => "plant.mass_kg".to_owned(),
+            Target::DragCoefficient => "plant.drag_coefficient".to_owned(),
+            Target::X0M => "initial.x0_m".to_owned(),
+            Target::CouplingOffset => "coupling.offset".to_owned(),
+            Target::CouplingAmplitude { sine } => format!("coupling.sines[{sine}].amplitude"),
+            Target::DisturbanceOffset { component } => {
+                format!("disturbance.components[{component}].offset")
+            }
+            Target::DisturbanceAmplitude { component, sine } => {
+                format!("disturbance.components[{component}].sines[{sine}].amplitude")
+            }
+            Target::DisturbancePhase { component, sine } => {
+                format!("disturbance.components[{component}].sines[{sine}].phase_rad")
+            }
+        }
+    }
+
+    /// The nominal value in `p` (the indices were checked against `p`).
+    fn get(&self, p: &ScenarioParams) -> f64 {
+        match *self {
+            Target::DelayS => p.plant.delay_s,
+            Target::MassKg => p.plant.mass_kg,
+            Target::DragCoefficient => p.plant.drag_coefficient,
+            Target::X0M => p.initial.x0_m,
+            Target::CouplingOffset => p.coupling.offset,
+            Target::CouplingAmplitude { sine } => p.coupling.sines[sine].amplitude,
+            Target::DisturbanceOffset { component } => p.disturbance.components[component].offset,
+            Target::DisturbanceAmplitude { component, sine } => {
+                p.disturbance.components[component].sines[sine].amplitude
+            }
+            Target::DisturbancePhase { component, sine } => {
+                p.disturbance.components[component].sines[sine].phase_rad
+            }
+        }
+    }
+
+    /// Writes `v` into `p` (the indices were checked against the same scenario).
+    fn set(&self, p: &mut ScenarioParams, v: f64) {
+        match *self {
+            Target::DelayS => p.plant.delay_s = v,
+            Target::MassKg => p.plant.mass_kg = v,
+            Target::DragCoefficient => p.plant.drag_coefficient = v,
+            Target::X0M => p.initial.x0_m = v,
+            Target::CouplingOffset => p.coupling.offset = v,
+            Target::CouplingAmplitude { sine } => p.coupling.sines[sine].amplitude = v,
+            Target::DisturbanceOffset { component } => {
+                p.disturbance.components[component].offset = v
+            }
+            Target::DisturbanceAmplitude { component, sine } => {
+                p.disturbance.components[component].sines[sine].amplitude = v
+            }
+            Target::DisturbancePhase { component, sine } => {
+                p.disturbance.components[component].sines[sine].phase_rad = v
+            }
+        }
+    }
+}
+
+/// The paths `uncertainty.quantities` accepts, as error messages list them.
+const SUPPORTED: &str = "plant.delay_s, plant.mass_kg, plant.drag_coefficient, initial.x0_m, \
+coupling.offset, coupling.sines[J].amplitude, disturbance.components[I].offset, \
+disturbance.components[I].sines[J].amplitude, disturbance.components[I].sines[J].phase_rad \
+(J a sine index or * for every sine, each drawn on its own)";
+
+/// A sine selector of a path: one index or every sine (`[*]`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Sel {
+    One(usize),
+    All,
+}
+
+/// What a key names before its sine selector is expanded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Pattern {
+    Fixed(Target),
+    CouplingAmplitude(Sel),
+    DisturbanceAmplitude(usize, Sel),
+    DisturbancePhase(usize, Sel),
+}
+
+/// `"[12]rest"` -> `(Some(12), "rest")`; `"[*]rest"` -> `(None, "rest")`.
+fn bracket(s: &str) -> Option<(Sel, &str)> {
+    let s = s.strip_prefix('[')?;
+    let end = s.find(']')?;
+    let (inner, rest) = (&s[..end], &s[end + 1..]);
+    let sel = if inner == "*" {
+        Sel::All
+    } else if !inner.is_empty() && inner.bytes().all(|b| b.is_ascii_digit()) && inner.len() <= 9 {
+        Sel::One(inner.parse().ok()?)
+    } else {
+        return None;
+    };
+    Some((sel, rest))
+}
+
+fn parse_key(key: &str) -> Option<Pattern> {
+    let fixed = match key {
+        "plant.delay_s" => Some(Target::DelayS),
+        "plant.mass_kg" => Some(Target::MassKg),
+        "plant.drag_coefficient" => Some(Target::DragCoefficient),
+        "initial.x0_m" => Some(Target::X0M),
+        "coupling.offset" => Some(Target::CouplingOffset),
+        _ => None,
+    };
+    if let Some(t) = fixed {
+        return Some(Pattern::Fixed(t));
+    }
+    if let Some(rest) = key.strip_prefix("coupling.sines") {
+        let (sel, rest) = bracket(rest)?;
+        return (rest == ".amplitude").then_some(Pattern::CouplingAmplitude(sel));
+    }
+    let rest = key.strip_prefix("disturbance.components")?;
+    let (Sel::One(i), rest) = bracket(rest)? else {
+        return None;
+    };
+    if rest == ".offset" {
+        return Some(Pattern::Fixed(Target::DisturbanceOffset { component: i }));
+    }
+    let (sel, rest) = bracket(rest.strip_prefix(".sines")?)?;
+    match rest {
+        ".amplitude" => Some(Pattern::DisturbanceAmplitude(i, sel)),
+        ".phase_rad" => Some(Pattern::DisturbancePhase(i, sel)),
+        _ => None,
+    }
+}
+
+/// The 64-bit FNV-1a hash of `name`: the ChaCha20 stream number of a quantity (its canonical
+/// path, [`Target::path`]) or of the gust ([`GUST_STREAM`]). Stable across platforms and
+/// releases, so a stream never depends on which other quantities the file lists.
+pub fn stream_id(name: &str) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in name.bytes() {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+/// The random stream of quantity `stream` in sample `index` of seed `seed`: ChaCha20 keyed by
+/// `seed` (8 bytes, little endian), `index` (8 bytes, little endian) and a fixed 16-byte tag, on
+/// stream (nonce) `stream`. ChaCha20 is counter based: the stream is a pure function of
+/// `(seed, index, stream)`, whatever was drawn before, by whom, in which thread.
+pub fn stream(seed: u64, index: u64, stream: u64) -> ChaCha20Rng {
+    let mut key = [0u8; 32];
+    key[..8].copy_from_slice(&seed.to_le_bytes());
+    key[8..16].copy_from_slice(&index.to_le_bytes());
+    key[16..].copy_from_slice(KEY_TAG);
+    let mut rng = ChaCha20Rng::from_seed(key);
+    rng.set_stream(stream);
+    rng
+}
+
+/// Standard normal CDF `Phi(x) = erfc(-x / sqrt 2) / 2`.
+pub fn normal_cdf(x: f64) -> f64 {
+    0.5 * libm::erfc(-x / std::f64::consts::SQRT_2)
+}
+
+/// Inverse standard normal CDF for `p` in `(0, 1)`: Acklam's rational approximation (relative
+/// error < 1.2e-9) refined by one Halley step on `Phi(x) - p` (then within a few ulp of the
+/// exact quantile where `Phi` is computed to full precision). `-inf` for `p <= 0`, `+inf` for
+/// `p >= 1`, NaN for NaN.
+pub fn normal_quantile(p: f64) -> f64 {
+    if p.is_nan() {
+        return f64::NAN;
+    }
+    if p <= 0.0 {
+        return f64::NEG_INFINITY;
+    }
+    if p >= 1.0 {
+        return f64::INFINITY;
+    }
+    const A: [f64; 6] = [
+        -3.969_683_028_665_376e1,
+        2.209_460_984_245_205e2,
+        -2.759_285_104_469_687e2,
+        1.383_577_518_672_69e2,
+        -3.066_479_806_614_716e1,
+        2.506_628_277_459_239,
+    ];
+    const B: [f64; 5] = [
+        -5.447_609_879_822_406e1,
+        1.615_858_368_580_409e2,
+        -1.556_989_798_598_866e2,
+        6.680_131_188_771_972e1,
+        -1.328_068_155_288_572e1,
+    ];
+    const C: [f64; 6] = [
+        -7.784_894_002_430_293e-3,
+        -3.223_964_580_411_365e-1,
+        -2.400_758_277_161_838,
+        -2.549_732_539_343_734,
+        4.374_664_141_464_968,
+        2.938_163_982_698_783,
+    ];
+    const D: [f64; 4] = [
+        7.784_695_709_041_462e-3,
+        3.224_671_290_700_398e-1,
+        2.445_134_137_142_996,
+        3.754_408_661_907_416,
+    ];
+    const P_LOW: f64 = 0.02425;
+    let tail = |q: f64| {
+        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    };
+    let x = if p < P_LOW {
+        tail((-2.0 * p.ln()).sqrt())
+    } else if p <= 1.0 - P_LOW {
+        let q = p - 0.5;
+        let r = q * q;
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+    } else {
+        -tail((-2.0 * (1.0 - p).ln()).sqrt())
+    };
+    // Halley: e = Phi(x) - p, u = e sqrt(2 pi) exp(x^2 / 2), x -= u / (1 + x u / 2).
+    let e = normal_cdf(x) - p;
+    let u = e * (2.0 * std::f64::consts::PI).sqrt() * (0.5 * x * x).exp();
+    let refined = x - u / (1.0 + 0.5 * x * u);
+    if refined.is_finite() { refined } else { x }
+}
+
+impl Distribution {
+    /// The smallest and largest value it can draw.
+    pub fn support(&self) -> (f64, f64) {
+        match self {
+            Distribution::Uniform([lo, hi]) => (*lo, *hi),
+            Distribution::Normal(n) => (n.lo, n.hi),
+            Distribution::List(v) => (
+                v.iter().copied().fold(f64::INFINITY, f64::min),
+                v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            ),
+        }
+    }
+
+    /// Checks the distribution's own numbers; `field` names it in errors.
+    fn check(&self, c: &Checker, field: &str) -> Result<(), ValidationError> {
+        let ordered = |lo: f64, hi: f64, what: &str| -> Result<(), ValidationError> {
+            let f = format!("{field}.{what}");
+            let text = format!("[{}, {}]", shown(lo), shown(hi));
+            if !lo.is_finite() || !hi.is_finite() {
+                return Err(c.fail(&f, text, "must have finite bounds"));
+            }
+            if hi < lo {
+                return Err(c.fail(&f, text, "must satisfy lo <= hi"));
+            }
+            if !(hi - lo).is_finite() {
+                return Err(c.fail(&f, text, "must have a finite width hi - lo"));
+            }
+            Ok(())
+        };
+        match self {
+            Distribution::Uniform([lo, hi]) => ordered(*lo, *hi, "uniform"),
+            Distribution::Normal(n) => {
+                c.finite(&format!("{field}.normal.mean"), n.mean)?;
+                c.non_negative(&format!("{field}.normal.sd"), n.sd)?;
+                ordered(n.lo, n.hi, "normal.[lo, hi]")?;
+                if n.mean < n.lo || n.mean > n.hi {
+                    return Err(c.fail(
+                        &format!("{field}.normal.mean"),
+                        shown(n.mean),
+                        format!(
+                            "must lie in [lo, hi] = [{}, {}]",
+                            shown(n.lo),
+                            shown(n.hi)
+                        ),
+                    ));
+                }
+                Ok(())
+            }
+            Distribution::List(v) => {
+                if v.is_empty() {
+                    return Err(c.fail(&format!("{field}.list"), "[]", "must not be empty"));
+                }
+                if v.len() > MAX_LIST_VALUES {
+                    return Err(c.fail(
+                        &format!("{field}.list"),
+                        format!("{} values", v.len()),
+                        format!("must have at most {MAX_LIST_VALUES} values"),
+                    ));
+                }
+                for (i, &x) in v.iter().enumerate() {
+                    c.finite(&format!("{field}.list[{i}]"), x)?;
+                }
+                let (lo, hi) = self.support();
+                ordered(lo, hi, "list")
+            }
+        }
+    }
+
+    /// One draw from `rng` (a checked distribution). Uniform: `lo + (hi - lo) r` with `r` in
+    /// `[0, 1)` (53 bits); normal: the inverse CDF at a uniform point of `[Phi(a), Phi(b)]`,
+    /// `a = (lo - mean) / sd`, `b = (hi - mean) / sd`, clamped to `[lo, hi]` against rounding
+    /// (one uniform per draw, monotone in it); list: an index uniform on `0..len` (unbiased).
+    /// Point distributions (`lo == hi`, `sd == 0`, one value) return their point exactly.
+    pub fn draw<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
+        match self {
+            Distribution::Uniform([lo, hi]) => {
+                let r: f64 = rng.random();
+                (lo + (hi - lo) * r).clamp(*lo, *hi)
+            }
+            Distribution::Normal(n) => {
+                let r: f64 = rng.random();
+                if n.sd == 0.0 {
+                    return n.mean;
+                }
+                let pa = normal_cdf((n.lo - n.mean) / n.sd);
+                let pb = normal_cdf((n.hi - n.mean) / n.sd);
+                let p = pa + (pb - pa) * r;
+                let x = n.mean + n.sd * normal_quantile(p);
+                if x.is_nan() { n.mean } else { x.clamp(n.lo, n.hi) }
+            }
+            Distribution::List(v) => v[rng.random_range(0..v.len())],
+        }
+    }
+}
+
+/// One uncertain scenario number, validated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Quantity {
+    /// The number it sets.
+    pub target: Target,
+    /// The key it was given under in the file (`[*]` keys give one quantity per sine).
+    pub key: String,
+    /// How it is drawn.
+    pub distribution: Distribution,
+    /// Its random stream, [`stream_id`] of [`Target::path`].
+    pub stream: u64,
+}
+
+/// The `uncertainty` section, validated against its scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Uncertainty {
+    samples: Option<u64>,
+    quantities: Vec<Quantity>,
+    gust: Option<DrydenParams>,
+}
+
+impl Uncertainty {
+    /// The number of samples `M` the file asks for (`None` when it does not say).
+    pub fn samples(&self) -> Option<u64> {
+        self.samples
+    }
+
+    /// The uncertain numbers, in file order (a `[*]` key expanded in sine order).
+    pub fn quantities(&self) -> &[Quantity] {
+        &self.quantities
+    }
+
+    /// The Dryden gust, if any.
+    pub fn gust(&self) -> Option<&DrydenParams> {
+        self.gust.as_ref()
+    }
+
+    /// The quantity that sets `target`, if it is uncertain.
+    pub fn quantity(&self, target: Target) -> Option<&Quantity> {
+        self.quantities.iter().find(|q| q.target == target)
+    }
+
+    /// `p` with every quantity drawn for sample `index` of `seed` (uncertainty removed), and the
+    /// gust's acceleration on the stage grid of `p` (points `h / 2` apart, `2 N + 1` of them),
+    /// if there is a gust. The gust's gain uses the drawn mass and drag coefficient.
+    pub(crate) fn realise(
+        &self,
+        p: &ScenarioParams,
+        n_steps: usize,
+        index: u64,
+        seed: u64,
+    ) -> (ScenarioParams, Option<Vec<f64>>) {
+        let mut out = p.clone();
+        out.uncertainty = None;
+        for q in &self.quantities {
+            let v = q.distribution.draw(&mut stream(seed, index, q.stream));
+            q.target.set(&mut out, v);
+        }
+        let gust = self.gust.map(|g| {
+            let k = g.accel_gain(out.plant.drag_form, out.plant.c_per_m());
+            let mut rng = stream(seed, index, stream_id(GUST_STREAM));
+            let mut u = g.velocity_series(0.5 * out.time.step_s, 2 * n_steps + 1, &mut rng);
+            for x in &mut u {
+                *x *= k;
+            }
+            u
+        });
+        (out, gust)
+    }
+}
+
+impl UncertaintyParams {
+    /// Validates the section against the nominal scenario `p` (itself already checked: `step` is
+    /// `time.step_s`, `tau_max` is `controller_knowledge.tau_max_s`). Fields are named
+    /// `uncertainty.quantities.<key>...`, `uncertainty.gust.dryden.<field>`,
+    /// `uncertainty.samples`.
+    pub(crate) fn check(
+        &self,
+        c: &Checker,
+        p: &ScenarioParams,
+        step: f64,
+        tau_max: f64,
+    ) -> Result<Uncertainty, ValidationError> {
+        if let Some(m) = self.samples
+            && !(1..=MAX_SAMPLES).contains(&m)
+        {
+            return Err(c.fail(
+                "uncertainty.samples",
+                m,
+                format!("must be in [1, {MAX_SAMPLES}]"),
+            ));
+        }
+
+        let mut quantities: Vec<Quantity> = Vec::new();
+        for (key, dist) in &self.quantities.0 {
+            let field = format!("uncertainty.quantities.{key}");
+            let pattern = parse_key(key).ok_or_else(|| {
+                c.fail(
+                    &field,
+                    format!("{key:?}"),
+                    format!("is not an uncertain quantity; the paths supported are {SUPPORTED}"),
+                )
+            })?;
+            dist.check(c, &field)?;
+            let n_comp = p.disturbance.components.len();
+            let component = |i: usize| {
+                if i < n_comp {
+                    Ok(&p.disturbance.components[i])
+                } else {
+                    Err(c.fail(
+                        &field,
+                        format!("{key:?}"),
+                        format!("names component {i}; the scenario has {n_comp}"),
+                    ))
+                }
+            };
+            let sines = |n: usize, sel: Sel| -> Result<Vec<usize>, ValidationError> {
+                match sel {
+                    Sel::All if n == 0 => Err(c.fail(
+                        &field,
+                        format!("{key:?}"),
+                        "names every sine of a signal that has none",
+                    )),
+                    Sel::All => Ok((0..n).collect()),
+                    Sel::One(j) if j < n => Ok(vec![j]),
+                    Sel::One(j) => Err(c.fail(
+                        &field,
+                        format!("{key:?}"),
+                        format!("names sine {j}; the signal has {n}"),
+                    )),
+                }
+            };
+            let targets: Vec<Target> = match pattern {
+                Pattern::Fixed(t @ Target::DisturbanceOffset { component: i }) => {
+                    component(i)?;
+                    vec![t]
+                }
+                Pattern::Fixed(t) => vec![t],
+                Pattern::CouplingAmplitude(sel) => sines(p.coupling.sines.len(), sel)?
+                    .into_iter()
+                    .map(|sine| Target::CouplingAmplitude { sine })
+                    .collect(),
+                Pattern::DisturbanceAmplitude(i, sel) => sines(component(i)?.sines.len(), sel)?
+                    .into_iter()
+                    .map(|sine| Target::DisturbanceAmplitude { component: i, sine })
+                    .collect(),
+                Pattern::DisturbancePhase(i, sel) => sines(component(i)?.sines.len(), sel)?
+                    .into_iter()
+                    .map(|sine| Target::DisturbancePhase { component: i, sine })
+                    .collect(),
+            };
+            let (lo, hi) = dist.support();
+            for target in targets {
+                let path = target.path();
+                if let Some(other) = quantities.iter().find(|q| q.target == target) {
+                    return Err(c.fail(
+                        &field,
+                        format!("{key:?}"),
+                        format!("sets {path}, which {:?} sets already", other.key),
+                    ));
+                }
+                let nominal = target.get(p);
+                if nominal < lo || nominal > hi {
+                    return Err(c.fail(
+                        &field,
+                        format!("[{}, {}]", shown(lo), shown(hi)),
+                        format!(
+                            "must contain the nominal value {path} = {} (the nominal scenario is one of its realisations)",
+                            shown(nominal)
+                        ),
+                    ));
+                }
+                match target {
+                    Target::DelayS => {
+                        if lo < step * (1.0 - 1e-9) {
+                            return Err(c.fail(
+                                &field,
+                                format!("lo = {}", shown(lo)),
+                                format!(
+                                    "must be at least one step, time.step_s = {step} s (a longer step cannot resolve the delay)"
+                                ),
+                            ));
+                        }
+                        if hi > tau_max {
+                            return Err(c.fail(
+                                &field,
+                                format!("hi = {}", shown(hi)),
+                                format!(
+                                    "must be <= controller_knowledge.tau_max_s = {} (Assumption 4: the bound the controller knows)",
+                                    shown(tau_max)
+                                ),
+                            ));
+                        }
+                        if let Some(th) = p.guub.tau_hat_s
+                            && hi > th
+                        {
+                            return Err(c.fail(
+                                &field,
+                                format!("hi = {}", shown(hi)),
+                                format!("must be <= guub.tau_hat_s = {}", shown(th)),
+                            ));
+                        }
+                    }
+                    Target::MassKg | Target::DragCoefficient if lo <= 0.0 => {
+                        return Err(c.fail(
+                            &field,
+                            format!("lo = {}", shown(lo)),
+                            "must be > 0",
+                        ));
+                    }
+                    _ => {}
+                }
+                quantities.push(Quantity {
+                    target,
+                    key: key.to_owned(),
+                    distribution: dist.clone(),
+                    stream: stream_id(&path),
+                });
+            }
+        }
+
+        // Assumption 5 over the whole range: the least offset less the largest |amplitudes|.
+        let range_of = |t: Target, nominal: f64| {
+            quantities
+                .iter()
+                .find(|q| q.target == t)
+                .map_or((nominal, nominal), |q| q.distribution.support())
+        };
+        let g_offset_lo = range_of(Target::CouplingOffset, p.coupling.offset).0;
+        let g_amp: f64 = p
+            .coupling
+            .sines
+            .iter()
+            .enumerate()
+            .map(|(sine, s)| {
+                let (lo, hi) = range_of(Target::CouplingAmplitude { sine }, s.amplitude);
+                lo.abs().max(hi.abs())
+            })
+            .sum();
+        let g_lo = g_offset_lo - g_amp;
+        if !(g_lo > 0.0) {
+            let key = quantities
+                .iter()
+                .find(|q| {
+                    matches!(
+                        q.target,
+                        Target::CouplingOffset | Target::CouplingAmplitude { .. }
+                    )
+                })
+                .map_or("coupling", |q| q.key.as_str());
+            return Err(c.fail(
+                &format!("uncertainty.quantities.{key}"),
+                format!("least g_lo = {}", shown(g_lo)),
+                "makes the coupling's lower bound offset - sum|amplitude| <= 0 over the ranges; it must be > 0 (Assumption 5)",
+            ));
+        }
+
+        let gust = match self.gust {
+            None => None,
+            Some(GustParams::Dryden(g)) => {
+                let f = "uncertainty.gust.dryden";
+                c.non_negative(&format!("{f}.sigma_m_s"), g.sigma_m_s)?;
+                c.positive(&format!("{f}.length_m"), g.length_m)?;
+                c.positive(&format!("{f}.airspeed_m_s"), g.airspeed_m_s)?;
+                if !g.correlation_time_s().is_finite() || !(g.correlation_time_s() > 0.0) {
+                    return Err(c.fail(
+                        &format!("{f}.length_m"),
+                        shown(g.length_m),
+                        format!(
+                            "gives a correlation time length_m / airspeed_m_s = {} s; it must be finite and > 0",
+                            shown(g.correlation_time_s())
+                        ),
+                    ));
+                }
+                if p.disturbance.components.len() >= MAX_DISTURBANCE_COMPONENTS {
+                    return Err(c.fail(
+                        "uncertainty.gust",
+                        format!("{} components", p.disturbance.components.len()),
+                        format!(
+                            "needs room for its own component: disturbance.components must have at most {} with a gust",
+                            MAX_DISTURBANCE_COMPONENTS - 1
+                        ),
+                    ));
+                }
+                if p.disturbance.component(GUST_COMPONENT).is_some() {
+                    return Err(c.fail(
+                        "uncertainty.gust",
+                        format!("{GUST_COMPONENT:?}"),
+                        format!(
+                            "is added as the component {GUST_COMPONENT:?}; no other component may have that name"
+                        ),
+                    ));
+                }
+                Some(g)
+            }
+        };
+
+        // Distinct streams (a 64-bit hash collision between two paths would correlate them).
+        let mut ids: Vec<u64> = quantities.iter().map(|q| q.stream).collect();
+        ids.push(stream_id(GUST_STREAM));
+        ids.sort_unstable();
+        if ids.windows(2).any(|w| w[0] == w[1]) {
+            return Err(c.fail(
+                "uncertainty.quantities",
+                "two paths",
+                "hash to the same random stream; rename one",
+            ));
+        }
+
+        Ok(Uncertainty {
+            samples: self.samples,
+            quantities,
+            gust,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keys_parse_to_their_targets_and_odd_keys_do_not() {
+        assert_eq!(
+            parse_key("plant.delay_s"),
+            Some(Pattern::Fixed(Target::DelayS))
+        );
+        assert_eq!(
+            parse_key("disturbance.components[3].sines[*].phase_rad"),
+            Some(Pattern::DisturbancePhase(3, Sel::All))
+        );
+        assert_eq!(
+            parse_key("disturbance.components[0].sines[12].amplitude"),
+            Some(Pattern::DisturbanceAmplitude(0, Sel::One(12)))
+        );
+        assert_eq!(
+            parse_key("coupling.sines[0].amplitude"),
+            Some(Pattern::CouplingAmplitude(Sel::One(0)))
+        );
+        assert_eq!(
+            parse_key("disturbance.components[1].offset"),
+            Some(Pattern::Fixed(Target::DisturbanceOffset { component: 1 }))
+        );
+        for bad in [
+            "plant.area_m2",
+            "coupling.sines[0].omega_rad_s",
+            "coupling.sines[].amplitude",
+            "coupling.sines[-1].amplitude",
+            "disturbance.components[*].offset",
+            "disturbance.components[0].sines[0].phase",
+            "disturbance.components[0].sines[0].phase_rad.x",
+            "disturbance.components[99999999999].offset",
+            "",
+        ] {
+            assert_eq!(parse_key(bad), None, "{bad}");
+        }
+        // Every target's path parses back to it.
+        for t in [
+            Target::DelayS,
+            Target::MassKg,
+            Target::DragCoefficient,
+            Target::X0M,
+            Target::CouplingOffset,
+            Target::DisturbanceOffset { component: 2 },
+        ] {
+            assert_eq!(parse_key(&t.path()), Some(Pattern::Fixed(t)));
+        }
+    }
+
+    #[test]
+    fn stream_ids_are_fnv1a() {
+        // FNV-1a 64 test vectors (Fowler, Noll, Vo): "" and "a".
+        assert_eq!(stream_id(""), 0xcbf2_9ce4_8422_2325);
+        assert_eq!(stream_id("a"), 0xaf63_dc4c_8601_ec8c);
+    }
+
+    #[test]
+    fn the_quantile_inverts_the_cdf() {
+        // Phi(x) is computed by libm's erfc to a few ulp; after the Halley step the round trip
+        // Phi(Q(p)) matches p to 1e-15 relative on the lower half and 1e-15 absolute above it
+        // (where 1 - p carries the information).
+        for i in 1..1000 {
+            let p = i as f64 / 1000.0;
+            let back = normal_cdf(normal_quantile(p));
+            assert!((back - p).abs() <= 1e-15 * p.max(1e-300) + 2e-16, "p={p}: {back}");
+        }
+        for p in [1e-300, 1e-100, 1e-20, 1e-10, 1e-5] {
+            let back = normal_cdf(normal_quantile(p));
+            assert!(((back - p) / p).abs() < 1e-13, "p={p}: {back}");
+        }
+        // Known quantiles: Q(0.975) = 1.959963984540054, Q(0.5) = 0.
+        assert!((normal_quantile(0.975) - 1.959_963_984_540_054).abs() < 1e-14);
+        assert_eq!(normal_quantile(0.5), 0.0);
+        assert_eq!(normal_quantile(0.0), f64::NEG_INFINITY);
+        assert_eq!(normal_quantile(1.0), f64::INFINITY);
+    }
+
+    #[test]
+    fn point_distributions_return_their_point_exactly() {
+        let mut rng = stream(1, 2, 3);
+        for _ in 0..100 {
+            assert_eq!(Distribution::Uniform([0.3, 0.3]).draw(&mut rng), 0.3);
+            let n = TruncatedNormal {
+                mean: 1.7,
+                sd: 0.0,
+                lo: 1.0,
+                hi: 2.0,
+            };
+            assert_eq!(Distribution::Normal(n).draw(&mut rng), 1.7);
+            assert_eq!(Distribution::List(vec![-4.5]).draw(&mut rng), -4.5);
+        }
+    }
+
+    /// Kolmogorov distance between the draws' empirical CDF and `cdf`, at the draws.
+    fn ks(mut x: Vec<f64>, cdf: impl Fn(f64) -> f64) -> f64 {
+        x.sort_by(f64::total_cmp);
+        let n = x.len() as f64;
+        x.iter()
+            .enumerate()
+            .map(|(i, &v)| {
+                let f = cdf(v);
+                (f - i as f64 / n).abs().max(((i + 1) as f64 / n - f).abs())
+            })
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn draws_follow_their_distributions() {
+        // Kolmogorov-Smirnov with n = 20000 draws: sqrt(n) D exceeds 1.95 with probability
+        // 0.001 under the null, so the bound is D < 1.95 / sqrt(n) = 0.0138; a wrong scale or
+        // truncation (e.g. the untruncated normal) gives D of order 0.05 or more.
+        let n = 20_000;
+        let bound = 1.95 / (n as f64).sqrt();
+        let mut rng = stream(617, 0, stream_id("test.uniform"));
+        let d = Distribution::Uniform([-1.0, 3.0]);
+        let x: Vec<f64> = (0..n).map(|_| d.draw(&mut rng)).collect();
+        let dist = ks(x, |v| ((v + 1.0) / 4.0).clamp(0.0, 1.0));
+        assert!(dist < bound, "uniform: D = {dist}");
+
+        let tn = TruncatedNormal {
+            mean: 1.0,
+            sd: 0.5,
+            lo: 0.6,
+            hi: 2.5,
+        };
+        let mut rng = stream(617, 0, stream_id("test.normal"));
+        let d = Distribution::Normal(tn);
+        let x: Vec<f64> = (0..n).map(|_| d.draw(&mut rng)).collect();
+        assert!(x.iter().all(|v| (0.6..=2.5).contains(v)));
+        let (a, b) = (normal_cdf(-0.8), normal_cdf(3.0));
+        let dist = ks(x, |v| (normal_cdf((v - 1.0) / 0.5) - a) / (b - a));
+        assert!(dist < bound, "truncated normal: D = {dist}");
+
+        // A list: every value drawn, each count within 5 binomial sd of n/4 (sd = 61).
+        let d = Distribution::List(vec![1.0, 2.0, 3.0, 4.0]);
+        let mut rng = stream(617, 0, stream_id("test.list"));
+        let mut counts = [0usize; 4];
+        for _ in 0..n {
+            counts[d.draw(&mut rng) as usize - 1] += 1;
+        }
+        let sd = (n as f64 * 0.25 * 0.75).sqrt();
+        for c in counts {
+            assert!((c as f64 - n as f64 / 4.0).abs() < 5.0 * sd, "{counts:?}");
+        }
+    }
+
+    fn dryden() -> DrydenParams {
+        // A correlation time of 0.1 s against dt = 0.01 s: phi = exp(-0.1) = 0.905, short enough
+        // for a long realisation to pin the statistics down.
+        DrydenParams {
+            sigma_m_s: 1.5,
+            length_m: 10.0,
+            airspeed_m_s: 100.0,
+        }
+    }
+
+    #[test]
+    fn dryden_variance_matches_sigma_squared() {
+        let g = dryden();
+        let dt = 0.01;
+        let n = 2_000_000;
+        let x = g.velocity_series(dt, n, &mut stream(617, 0, stream_id("test.dryden")));
+        let mean = x.iter().sum::<f64>() / n as f64;
+        let var = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n as f64;
+        // The sample variance of an AR(1) series with factor phi has variance
+        // 2 sigma^4 (1 + phi^2) / (n (1 - phi^2)) (Bartlett): here relative sd 0.32 %, so
+        // 5 sd is 1.6 %.
+        let phi = g.phi(dt);
+        let rel_sd = (2.0 * (1.0 + phi * phi) / (n as f64 * (1.0 - phi * phi))).sqrt();
+        let s2 = g.sigma_m_s.powi(2);
+        assert!(
+            ((var - s2) / s2).abs() < 5.0 * rel_sd,
+            "var {var} vs {s2} (5 sd = {})",
+            5.0 * rel_sd
+        );
+        // The mean: sd sigma sqrt((1 + phi) / (n (1 - phi))) = 0.0046 m/s.
+        let mean_sd = g.sigma_m_s * ((1.0 + phi) / (n as f64 * (1.0 - phi))).sqrt();
+        assert!(mean.abs() < 5.0 * mean_sd, "mean {mean}");
+    }
+
+    #[test]
+    fn dryden_autocorrelation_matches_the_spectrum_pair() {
+        // R(lag) = sigma^2 exp(-V lag / L) is the Fourier pair of the one-sided PSD
+        // sigma^2 (2L/(pi V)) / (1 + (L w / V)^2): matching the autocorrelation at lags across
+        // the correlation time checks the spectrum's shape and corner frequency V / L.
+        let g = dryden();
+        let dt = 0.01;
+        let n = 2_000_000;
+        let x = g.velocity_series(dt, n, &mut stream(617, 1, stream_id("test.dryden")));
+        let c0 = x.iter().map(|v| v * v).sum::<f64>() / n as f64;
+        let phi = g.phi(dt);
+        for lag in [1usize, 5, 10, 20, 40] {
+            let ck = x[..n - lag]
+                .iter()
+                .zip(&x[lag..])
+                .map(|(a, b)| a * b)
+                .sum::<f64>()
+                / n as f64;
+            let r = ck / c0;
+            let want = g.autocovariance(lag as f64 * dt) / g.sigma_m_s.powi(2);
+            // Bartlett's variance of the sample autocorrelation of an AR(1) at lag k:
+            // [(1 + phi^2)(1 - phi^2k) / (1 - phi^2) - 2 k phi^2k] / n.
+            let p2k = phi.powi(2 * lag as i32);
+            let var =
+                ((1.0 + phi * phi) * (1.0 - p2k) / (1.0 - phi * phi) - 2.0 * lag as f64 * p2k)
+                    / n as f64;
+            assert!(
+                (r - want).abs() < 5.0 * var.sqrt(),
+                "lag {lag}: r = {r}, want {want}, 5 sd = {}",
+                5.0 * var.sqrt()
+            );
+        }
+    }
+
+    #[test]
+    fn dryden_periodogram_matches_the_psd() {
+        // Welch: 1953 segments of 1024 points (Hann window, no overlap), the periodogram at
+        // w = V/L x {0.25, 1, 4} averaged over the segments. Each segment's value is ~ exponential
+        // about the mean (relative sd 1), so the average has relative sd 1/sqrt(1953) = 2.3 %;
+        // the bound is 5 sd = 11 %. The sampled process's spectrum differs from the continuous
+        // PSD by aliasing and the window's leakage, both under 1 % here (V dt / L = 0.1, the
+        // frequencies far below Nyquist, the window's main lobe 0.06 of the corner).
+        let g = dryden();
+        let dt = 0.01;
+        let seg = 1024usize;
+        let k_segs = 1953usize;
+        let x = g.velocity_series(dt, seg * k_segs, &mut stream(617, 2, stream_id("test.dryden")));
+        let window: Vec<f64> = (0..seg)
+            .map(|i| {
+                let s = (std::f64::consts::PI * i as f64 / seg as f64).sin();
+                s * s
+            })
+            .collect();
+        let u: f64 = window.iter().map(|w| w * w).sum::<f64>();
+        let corner = 1.0 / g.correlation_time_s();
+        for factor in [0.25, 1.0, 4.0] {
+            // Round to a DFT bin of the segment so the estimate is at an exact frequency.
+            let bin = (factor * corner * dt * seg as f64 / (2.0 * std::f64::consts::PI)).round();
+            let w = 2.0 * std::f64::consts::PI * bin / (dt * seg as f64);
+            let (cos, sin): (Vec<f64>, Vec<f64>) = (0..seg)
+                .map(|i| {
+                    let a = w * i as f64 * dt;
+                    (a.cos() * window[i], a.sin() * window[i])
+                })
+                .unzip();
+            let mut acc = 0.0;
+            for s in x.chunks_exact(seg) {
+                let re: f64 = s.iter().zip(&cos).map(|(a, b)| a * b).sum();
+                let im: f64 = s.iter().zip(&sin).map(|(a, b)| a * b).sum();
+                acc += re * re + im * im;
+            }
+            // One-sided density in rad/s: |X|^2 dt / (pi U) with U = sum w^2.
+            let est = acc / k_segs as f64 * dt / (std::f64::consts::PI * u);
+            let want = g.psd(w);
+            let rel = (est - want) / want;
+            assert!(
+                rel.abs() < 5.0 / (k_segs as f64).sqrt(),
+                "w = {w}: {est} vs {want} ({rel})"
+            );
+        }
+    }
+
+    #[test]
+    fn psd_integrates_to_sigma_squared() {
+        // Substituting w = (V/L) tan(t) turns the integral over [0, inf) into
+        // sigma^2 (2/pi) * integral of dt over [0, pi/2]; the midpoint rule on 10^4 panels of
+        // the PSD in the original variable (Jacobian (V/L) sec^2 t) is exact to rounding.
+        let g = dryden();
+        let m = 10_000;
+        let corner = 1.0 / g.correlation_time_s();
+        let mut sum = 0.0;
+        for i in 0..m {
+            let t = (i as f64 + 0.5) / m as f64 * std::f64::consts::FRAC_PI_2;
+            let w = corner * t.tan();
+            sum += g.psd(w) * corner / t.cos().powi(2);
+        }
+        let integral = sum * std::f64::consts::FRAC_PI_2 / m as f64;
+        assert!((integral - g.sigma_m_s.powi(2)).abs() < 1e-12, "{integral}");
+    }
+
+    #[test]
+    fn gust_gain_is_the_drag_slope_at_the_mean_wind() {
+        let g = DrydenParams {
+            sigma_m_s: 1.0,
+            length_m: 100.0,
+            airspeed_m_s: 6.0,
+        };
+        let c = 0.174929;
+        assert!((g.accel_gain(DragForm::Signed, c) - 2.0 * c * 6.0).abs() < 1e-15);
+        assert!((g.accel_gain(DragForm::Literal, c) + 2.0 * c * 6.0).abs() < 1e-15);
+        // Against a central difference of the drag on the relative velocity -W at W = V.
+        let f = |w: f64| DragForm::Signed.accel(c, -w);
+        let fd = (f(6.0 + 1e-6) - f(6.0 - 1e-6)) / 2e-6;
+        assert!((fd - g.accel_gain(DragForm::Signed, c)).abs() < 1e-7, "{fd}");
+    }
+
+    #[test]
+    fn streams_depend_only_on_their_key() {
+        let draw = |seed, index, s| stream(seed, index, s).random::<u64>();
+        assert_eq!(draw(1, 7, 3), draw(1, 7, 3));
+        assert_ne!(draw(1, 7, 3), draw(1, 8, 3));
+        assert_ne!(draw(1, 7, 3), draw(2, 7, 3));
+        assert_ne!(draw(1, 7, 3), draw(1, 7, 4));
+    }
+}
