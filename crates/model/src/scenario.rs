@@ -435,7 +435,11 @@ impl ScenarioParams {
             {
                 return Err(c.fail(
                     &format!("{field}.table"),
-                    format!("{} points {} s apart", tab.as_slice().len(), 0.5 * tab.step_s()),
+                    format!(
+                        "{} points {} s apart",
+                        tab.as_slice().len(),
+                        0.5 * tab.step_s()
+                    ),
                     format!(
                         "must hold the {} stage points of time.step_s = {step} s",
                         2 * n_steps + 1

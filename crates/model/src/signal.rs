@@ -305,7 +305,10 @@ impl StageSeries {
 
     /// Greatest value.
     pub fn max(&self) -> f64 {
-        self.values.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        self.values
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max)
     }
 
     /// The sum of two series on the grid of `self`: point by point when both have the same step

@@ -529,11 +529,7 @@ impl Distribution {
                     return Err(c.fail(
                         &format!("{field}.normal.mean"),
                         shown(n.mean),
-                        format!(
-                            "must lie in [lo, hi] = [{}, {}]",
-                            shown(n.lo),
-                            shown(n.hi)
-                        ),
+                        format!("must lie in [lo, hi] = [{}, {}]", shown(n.lo), shown(n.hi)),
                     ));
                 }
                 Ok(())
@@ -578,7 +574,11 @@ impl Distribution {
                 let pb = normal_cdf((n.hi - n.mean) / n.sd);
                 let p = pa + (pb - pa) * r;
                 let x = n.mean + n.sd * normal_quantile(p);
-                if x.is_nan() { n.mean } else { x.clamp(n.lo, n.hi) }
+                if x.is_nan() {
+                    n.mean
+                } else {
+                    x.clamp(n.lo, n.hi)
+                }
             }
             Distribution::List(v) => v[rng.random_range(0..v.len())],
         }
@@ -789,11 +789,7 @@ impl UncertaintyParams {
                         }
                     }
                     Target::MassKg | Target::DragCoefficient if lo <= 0.0 => {
-                        return Err(c.fail(
-                            &field,
-                            format!("lo = {}", shown(lo)),
-                            "must be > 0",
-                        ));
+                        return Err(c.fail(&field, format!("lo = {}", shown(lo)), "must be > 0"));
                     }
                     _ => {}
                 }
@@ -969,7 +965,10 @@ mod tests {
         for i in 1..1000 {
             let p = i as f64 / 1000.0;
             let back = normal_cdf(normal_quantile(p));
-            assert!((back - p).abs() <= 1e-15 * p.max(1e-300) + 2e-16, "p={p}: {back}");
+            assert!(
+                (back - p).abs() <= 1e-15 * p.max(1e-300) + 2e-16,
+                "p={p}: {back}"
+            );
         }
         for p in [1e-300, 1e-100, 1e-20, 1e-10, 1e-5] {
             let back = normal_cdf(normal_quantile(p));
@@ -1108,9 +1107,9 @@ mod tests {
             // Bartlett's variance of the sample autocorrelation of an AR(1) at lag k:
             // [(1 + phi^2)(1 - phi^2k) / (1 - phi^2) - 2 k phi^2k] / n.
             let p2k = phi.powi(2 * lag as i32);
-            let var =
-                ((1.0 + phi * phi) * (1.0 - p2k) / (1.0 - phi * phi) - 2.0 * lag as f64 * p2k)
-                    / n as f64;
+            let var = ((1.0 + phi * phi) * (1.0 - p2k) / (1.0 - phi * phi)
+                - 2.0 * lag as f64 * p2k)
+                / n as f64;
             assert!(
                 (r - want).abs() < 5.0 * var.sqrt(),
                 "lag {lag}: r = {r}, want {want}, 5 sd = {}",
@@ -1121,17 +1120,25 @@ mod tests {
 
     #[test]
     fn dryden_periodogram_matches_the_psd() {
-        // Welch: 1953 segments of 1024 points (Hann window, no overlap), the periodogram at
-        // w = V/L x {0.25, 1, 4} averaged over the segments. Each segment's value is ~ exponential
-        // about the mean (relative sd 1), so the average has relative sd 1/sqrt(1953) = 2.3 %;
-        // the bound is 5 sd = 11 %. The sampled process's spectrum differs from the continuous
-        // PSD by aliasing and the window's leakage, both under 1 % here (V dt / L = 0.1, the
-        // frequencies far below Nyquist, the window's main lobe 0.06 of the corner).
+        // Welch: 7812 segments of 1024 points (8 million samples, Hann window, no overlap); at
+        // each of w0 = V/L x {0.25, 1, 4} the ratio periodogram / PSD is averaged over the
+        // segments and over the seven DFT bins w0 + {-6, ..., 6 by 2} bins (every other bin:
+        // Hann's neighbours overlap, every second one barely). One segment's ratio at one bin is
+        // ~ exponential (relative sd 1), so the average has relative sd 1/sqrt(7 x 7812) = 0.43 %
+        // (0.5 % at the lowest frequency, where bins below 2 are left out); the bound is
+        // 5 sd plus the known bias of comparing the sampled process with the continuous PSD
+        // (aliasing: the sampled AR(1) has the spectrum (dt/pi) sigma^2 (1 - phi^2) /
+        // (1 - 2 phi cos(w dt) + phi^2), 0.09 %, 0.17 % and 1.4 % above the MIL-F-8785C form at
+        // the three frequencies; Hann leakage on this smooth spectrum is below 0.1 %).
         let g = dryden();
         let dt = 0.01;
         let seg = 1024usize;
-        let k_segs = 1953usize;
-        let x = g.velocity_series(dt, seg * k_segs, &mut stream(617, 2, stream_id("test.dryden")));
+        let k_segs = 7812usize;
+        let x = g.velocity_series(
+            dt,
+            seg * k_segs,
+            &mut stream(617, 2, stream_id("test.dryden")),
+        );
         let window: Vec<f64> = (0..seg)
             .map(|i| {
                 let s = (std::f64::consts::PI * i as f64 / seg as f64).sin();
@@ -1140,29 +1147,49 @@ mod tests {
             .collect();
         let u: f64 = window.iter().map(|w| w * w).sum::<f64>();
         let corner = 1.0 / g.correlation_time_s();
+        let bin_w = 2.0 * std::f64::consts::PI / (dt * seg as f64);
+        let phi = g.phi(dt);
         for factor in [0.25, 1.0, 4.0] {
-            // Round to a DFT bin of the segment so the estimate is at an exact frequency.
-            let bin = (factor * corner * dt * seg as f64 / (2.0 * std::f64::consts::PI)).round();
-            let w = 2.0 * std::f64::consts::PI * bin / (dt * seg as f64);
-            let (cos, sin): (Vec<f64>, Vec<f64>) = (0..seg)
-                .map(|i| {
-                    let a = w * i as f64 * dt;
-                    (a.cos() * window[i], a.sin() * window[i])
-                })
-                .unzip();
-            let mut acc = 0.0;
-            for s in x.chunks_exact(seg) {
-                let re: f64 = s.iter().zip(&cos).map(|(a, b)| a * b).sum();
-                let im: f64 = s.iter().zip(&sin).map(|(a, b)| a * b).sum();
-                acc += re * re + im * im;
+            let centre = (factor * corner / bin_w).round() as i64;
+            let bins: Vec<i64> = [-6, -4, -2, 0, 2, 4, 6]
+                .iter()
+                .map(|o| centre + o)
+                .filter(|&b| b >= 2)
+                .collect();
+            let mut ratio = 0.0;
+            let mut worst_alias: f64 = 0.0;
+            for &bin in &bins {
+                let w = bin as f64 * bin_w;
+                let (cos, sin): (Vec<f64>, Vec<f64>) = (0..seg)
+                    .map(|i| {
+                        let a = w * i as f64 * dt;
+                        (a.cos() * window[i], a.sin() * window[i])
+                    })
+                    .unzip();
+                let mut acc = 0.0;
+                for s in x.chunks_exact(seg) {
+                    let re: f64 = s.iter().zip(&cos).map(|(a, b)| a * b).sum();
+                    let im: f64 = s.iter().zip(&sin).map(|(a, b)| a * b).sum();
+                    acc += re * re + im * im;
+                }
+                // One-sided density in rad/s: |X|^2 dt / (pi U), U = sum of the window squared.
+                let est = acc / k_segs as f64 * dt / (std::f64::consts::PI * u);
+                ratio += est / g.psd(w);
+                let sampled = dt / std::f64::consts::PI * g.sigma_m_s.powi(2) * (1.0 - phi * phi)
+                    / (1.0 - 2.0 * phi * (w * dt).cos() + phi * phi);
+                worst_alias = worst_alias.max((sampled / g.psd(w) - 1.0).abs());
             }
-            // One-sided density in rad/s: |X|^2 dt / (pi U) with U = sum w^2.
-            let est = acc / k_segs as f64 * dt / (std::f64::consts::PI * u);
-            let want = g.psd(w);
-            let rel = (est - want) / want;
+            let n = bins.len() as f64;
+            let rel = ratio / n - 1.0;
+            let bound = 5.0 / (n * k_segs as f64).sqrt() + worst_alias;
+            eprintln!(
+                "w0 = {} rad/s: periodogram / PSD - 1 = {rel:.5} (bound {bound:.5})",
+                factor * corner
+            );
             assert!(
-                rel.abs() < 5.0 / (k_segs as f64).sqrt(),
-                "w = {w}: {est} vs {want} ({rel})"
+                rel.abs() < bound,
+                "w0 = {} rad/s: periodogram / PSD - 1 = {rel} (bound {bound})",
+                factor * corner
             );
         }
     }
@@ -1198,7 +1225,10 @@ mod tests {
         // Against a central difference of the drag on the relative velocity -W at W = V.
         let f = |w: f64| DragForm::Signed.accel(c, -w);
         let fd = (f(6.0 + 1e-6) - f(6.0 - 1e-6)) / 2e-6;
-        assert!((fd - g.accel_gain(DragForm::Signed, c)).abs() < 1e-7, "{fd}");
+        assert!(
+            (fd - g.accel_gain(DragForm::Signed, c)).abs() < 1e-7,
+            "{fd}"
+        );
     }
 
     #[test]
