@@ -267,8 +267,8 @@ impl StageSeries {
     fn piece(&self, t_s: f64) -> (usize, f64) {
         let x = t_s / (0.5 * self.step_s);
         let last = self.values.len() - 1;
-        // `!(x > 0)` also catches a NaN time: the first value, never a NaN index.
-        if !(x > 0.0) {
+        // A NaN time gives the first value, never a NaN index.
+        if x.is_nan() || x <= 0.0 {
             return (0, 0.0);
         }
         if x >= last as f64 {
@@ -291,7 +291,7 @@ impl StageSeries {
     pub fn slope(&self, t_s: f64) -> f64 {
         let x = t_s / (0.5 * self.step_s);
         let last = self.values.len() - 1;
-        if !(x >= 0.0) || x >= last as f64 {
+        if x.is_nan() || x < 0.0 || x >= last as f64 {
             return 0.0;
         }
         let j = (x.floor() as usize).min(last - 1);

@@ -821,7 +821,7 @@ impl UncertaintyParams {
             })
             .sum();
         let g_lo = g_offset_lo - g_amp;
-        if !(g_lo > 0.0) {
+        if g_lo.is_nan() || g_lo <= 0.0 {
             let key = quantities
                 .iter()
                 .find(|q| {
@@ -845,13 +845,14 @@ impl UncertaintyParams {
                 c.non_negative(&format!("{f}.sigma_m_s"), g.sigma_m_s)?;
                 c.positive(&format!("{f}.length_m"), g.length_m)?;
                 c.positive(&format!("{f}.airspeed_m_s"), g.airspeed_m_s)?;
-                if !g.correlation_time_s().is_finite() || !(g.correlation_time_s() > 0.0) {
+                let tc = g.correlation_time_s();
+                if !tc.is_finite() || tc <= 0.0 {
                     return Err(c.fail(
                         &format!("{f}.length_m"),
                         shown(g.length_m),
                         format!(
                             "gives a correlation time length_m / airspeed_m_s = {} s; it must be finite and > 0",
-                            shown(g.correlation_time_s())
+                            shown(tc)
                         ),
                     ));
                 }

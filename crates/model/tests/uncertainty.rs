@@ -110,11 +110,11 @@ fn sample_k_is_the_same_whatever_was_drawn_before() {
     // In reverse order, from another clone, in another thread.
     let s2 = s.clone();
     let threaded = std::thread::spawn(move || {
-        (0..=7)
-            .rev()
-            .map(|k| s2.sample(k, 617).unwrap())
-            .last()
-            .unwrap()
+        let mut last = None;
+        for k in (0..=7).rev() {
+            last = Some(s2.sample(k, 617).unwrap());
+        }
+        last.unwrap()
     })
     .join()
     .unwrap();
@@ -130,7 +130,7 @@ fn a_quantity_draws_the_same_whatever_else_the_file_lists() {
     let full = load_scenario("unknown-delay").unwrap();
     let only_delay = load(&with_uncertainty(serde_json::json!({
         "quantities": {
-            "disturbance.components[1].sines[0].phase_rad": {"uniform": [0.0, 6.283185307179586]},
+            "disturbance.components[1].sines[0].phase_rad": {"uniform": [0.0, std::f64::consts::TAU]},
             "plant.delay_s": {"uniform": [0.05, 0.2]}
         }
     })))
