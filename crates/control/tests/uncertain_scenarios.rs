@@ -84,6 +84,10 @@ fn a_samples_cost_depends_only_on_seed_index_and_gains() {
         .unwrap();
     for i in 0..specs.len() {
         let a = cost(&alone, i);
+        eprintln!(
+            "sample 5 of seed 617 (tau = {} s): controller {i} fitness {a}",
+            alone.plant.delay_s
+        );
         assert!(a.is_finite(), "controller {i}: {a}");
         assert_eq!(a.to_bits(), cost(&later, i).to_bits());
         assert_eq!(a.to_bits(), cost(&threaded, i).to_bits());

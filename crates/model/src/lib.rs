@@ -7,7 +7,10 @@
 //! * [`drag`]: UAV drag of eq. (4) (`"signed"` `-c v|v|`, default, or `"literal"` `-c v^2`) and the
 //!   cable drag of Remark 1.
 //! * [`signal`]: `offset + sum of sines` signals and their one-off tabulation on the RK4 grid.
-//! * [`scenario`]: the simulation scenario schema (below).
+//! * [`scenario`]: the simulation scenario schema (below); [`scenario::Scenario::sample`] draws
+//!   a realisation of a scenario with an `uncertainty` section.
+//! * [`uncertainty`]: that section: distributions over scenario numbers, the Dryden gust
+//!   (MIL-F-8785C), the keyed random streams (common random numbers).
 //! * [`statics`]: Section 2 (eqs. (1)-(2), Figures 2-4); [`figures`] draws them.
 //! * [`fixtures`]: the one loader for everything under `fixtures/`.
 //! * [`paper`]: the numbers the paper prints, for comparison.
@@ -43,6 +46,12 @@
 //! | `tuning.guub_penalty_weight` | - | >= 0 (0: off) |
 //! | `guub.mu1`, `guub.mu2`, `guub.eta`, `guub.t_max_s` | -, -, -, s | finite; `eta`, `t_max` > 0 |
 //! | `guub.tau_hat_s` (optional) | s | in `[tau, tau_max]`; absent means `tau_max` |
+//! | `uncertainty` (optional) | - | absent: nominal. Present: the fields above are nominal values; [`scenario::Scenario::sample`] draws realisations ([`uncertainty`]) |
+//! | `uncertainty.samples` (optional) | - | realisations `M` for a robust evaluation, in `[1, 1e6]` |
+//! | `uncertainty.quantities` | - | map path -> distribution; paths `plant.delay_s`, `plant.mass_kg`, `plant.drag_coefficient`, `initial.x0_m`, `coupling.offset`, `coupling.sines[J].amplitude`, `disturbance.components[I].offset`, `disturbance.components[I].sines[J].{amplitude,phase_rad}` (`J` = `*`: each sine on its own); each path once |
+//! | distribution | unit of its field | `{"uniform": [lo, hi]}`, `{"normal": {mean, sd, lo, hi}}` (truncated), `{"list": [..]}` (<= 1024); finite, `lo <= hi`, `sd >= 0`, `lo <= mean <= hi`, contains the nominal value |
+//! | range checks | - | delay in `[time.step_s, tau_max]` (and `<= guub.tau_hat_s` if given); mass, drag coefficient `> 0`; `min offset - sum max|amplitude| > 0` for the coupling (Assumption 5 on every draw) |
+//! | `uncertainty.gust.dryden.{sigma_m_s, length_m, airspeed_m_s}` (optional) | m/s, m, m/s | Dryden longitudinal gust: `sigma >= 0`, `L > 0`, `V > 0`; added as the disturbance component `gust`, `2 c V u_g` |
 //!
 //! # Invariants
 //! This crate knows nothing of controllers, integrators or optimisers: it holds constants,

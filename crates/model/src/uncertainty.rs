@@ -1075,6 +1075,11 @@ mod tests {
         let phi = g.phi(dt);
         let rel_sd = (2.0 * (1.0 + phi * phi) / (n as f64 * (1.0 - phi * phi))).sqrt();
         let s2 = g.sigma_m_s.powi(2);
+        eprintln!(
+            "variance / sigma^2 - 1 = {:.5} (bound {:.5}); mean {mean:.5} m/s",
+            var / s2 - 1.0,
+            5.0 * rel_sd
+        );
         assert!(
             ((var - s2) / s2).abs() < 5.0 * rel_sd,
             "var {var} vs {s2} (5 sd = {})",
@@ -1111,6 +1116,10 @@ mod tests {
             let var = ((1.0 + phi * phi) * (1.0 - p2k) / (1.0 - phi * phi)
                 - 2.0 * lag as f64 * p2k)
                 / n as f64;
+            eprintln!(
+                "lag {lag}: r = {r:.5}, exp(-V lag / L) = {want:.5}, 5 sd = {:.5}",
+                5.0 * var.sqrt()
+            );
             assert!(
                 (r - want).abs() < 5.0 * var.sqrt(),
                 "lag {lag}: r = {r}, want {want}, 5 sd = {}",

@@ -215,6 +215,7 @@ fn the_realised_gust_has_the_dryden_variance_across_samples() {
     let bound = 5.0 * (2.0 / m as f64).sqrt();
     for (x, at) in [(&a, "t = 0"), (&b, "t = 1 s")] {
         let rel = var(x) / want - 1.0;
+        eprintln!("{at}: variance / (2 c V sigma)^2 - 1 = {rel:.4} (bound {bound:.4})");
         assert!(
             rel.abs() < bound,
             "{at}: variance off by {rel} (bound {bound})"
@@ -224,6 +225,7 @@ fn the_realised_gust_has_the_dryden_variance_across_samples() {
     let r =
         a.iter().zip(&b).map(|(x, y)| x * y).sum::<f64>() / m as f64 / (var(&a) * var(&b)).sqrt();
     let r_bound = 5.0 * (1.0 - r_want * r_want) / (m as f64).sqrt();
+    eprintln!("corr(t = 0, t = 1 s) = {r:.4}, exp(-V / L) = {r_want:.4} (bound {r_bound:.4})");
     assert!((r - r_want).abs() < r_bound, "corr {r} vs {r_want}");
 }
 
