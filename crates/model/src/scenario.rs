@@ -536,7 +536,7 @@ impl ScenarioParams {
 
         // uncertainty, against the nominal values just checked
         let uncertainty = match &self.uncertainty {
-            Some(u) => Some(u.check(&c, &self, step, tau_max)?),
+            Some(u) => Some(u.check(&c, &self, step, n_steps, tau_max)?),
             None => None,
         };
 

@@ -35,6 +35,11 @@ pub const MAX_LIST_VALUES: usize = 1024;
 /// The largest `uncertainty.samples` a file may ask for.
 pub const MAX_SAMPLES: u64 = 1_000_000;
 
+/// The most steps a scenario with a gust may have: the realised gust is a table of `2 N + 1`
+/// values (16 bytes a step; 256 MiB at this limit, which is above what the evaluator's memory
+/// budget lets a plant tabulate anyway), allocated by [`crate::scenario::Scenario::sample`].
+pub const MAX_GUST_STEPS: usize = 1 << 24;
+
 /// Name of the disturbance component a realised Dryden gust is added as.
 pub const GUST_COMPONENT: &str = "gust";
 
@@ -666,6 +671,7 @@ impl UncertaintyParams {
         c: &Checker,
         p: &ScenarioParams,
         step: f64,
+        n_steps: usize,
         tau_max: f64,
     ) -> Result<Uncertainty, ValidationError> {
         if let Some(m) = self.samples
@@ -853,6 +859,15 @@ impl UncertaintyParams {
                         format!(
                             "gives a correlation time length_m / airspeed_m_s = {} s; it must be finite and > 0",
                             shown(tc)
+                        ),
+                    ));
+                }
+                if n_steps > MAX_GUST_STEPS {
+                    return Err(c.fail(
+                        "uncertainty.gust",
+                        format!("{n_steps} steps"),
+                        format!(
+                            "needs a table of 2 N + 1 points; time.horizon_s / time.step_s must be at most {MAX_GUST_STEPS} steps with a gust"
                         ),
                     ));
                 }

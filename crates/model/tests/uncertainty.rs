@@ -414,6 +414,21 @@ fn bad_sections_are_refused_naming_the_field_and_the_value() {
 }
 
 #[test]
+fn a_gust_on_a_horizon_past_its_table_limit_is_refused_before_allocating() {
+    let mut v = with_uncertainty(serde_json::json!({
+        "gust": {"dryden": {"sigma_m_s": 1.0, "length_m": 100.0, "airspeed_m_s": 6.0}}
+    }));
+    // 2^24 + 1 steps of 1 ms.
+    v["time"]["horizon_s"] = serde_json::json!(16_777.217);
+    v["guub"]["t_max_s"] = serde_json::json!(16_777.217);
+    let err = load(&v).unwrap_err();
+    assert_eq!(err.field(), Some("uncertainty.gust"), "{err}");
+    assert!(err.to_string().contains("16777217 steps"), "{err}");
+    v["time"]["horizon_s"] = serde_json::json!(16_777.216);
+    assert!(load(&v).is_ok());
+}
+
+#[test]
 fn a_gust_needs_its_component_name_free() {
     let mut v = with_uncertainty(serde_json::json!({
         "gust": {"dryden": {"sigma_m_s": 1.0, "length_m": 100.0, "airspeed_m_s": 6.0}}
