@@ -563,12 +563,14 @@ impl Distribution {
     /// `[0, 1)` (53 bits); normal: the inverse CDF at a uniform point of `[Phi(a), Phi(b)]`,
     /// `a = (lo - mean) / sd`, `b = (hi - mean) / sd`, clamped to `[lo, hi]` against rounding
     /// (one uniform per draw, monotone in it); list: an index uniform on `0..len` (unbiased).
-    /// Point distributions (`lo == hi`, `sd == 0`, one value) return their point exactly.
+    /// Point distributions (`lo == hi`, `sd == 0`, one value) return their point exactly. An
+    /// unchecked distribution never panics (an empty list draws NaN, which `check` refuses).
     pub fn draw<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
         match self {
             Distribution::Uniform([lo, hi]) => {
                 let r: f64 = rng.random();
-                (lo + (hi - lo) * r).clamp(*lo, *hi)
+                // max/min, not clamp: no panic even on an unchecked `lo > hi`.
+                (lo + (hi - lo) * r).max(*lo).min(*hi)
             }
             Distribution::Normal(n) => {
                 let r: f64 = rng.random();
@@ -585,6 +587,7 @@ impl Distribution {
                     x.clamp(n.lo, n.hi)
                 }
             }
+            Distribution::List(v) if v.is_empty() => f64::NAN,
             Distribution::List(v) => v[rng.random_range(0..v.len())],
         }
     }
