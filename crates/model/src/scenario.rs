@@ -580,8 +580,9 @@ impl Scenario {
     /// scenario whatever else was drawn before (common random numbers); a nominal scenario
     /// returns itself.
     ///
-    /// Errors cannot occur for a scenario that passed [`ScenarioParams::check`] (its ranges were
-    /// checked to keep every realisation valid); should one occur, it names the sample.
+    /// The ranges were checked to keep every realisation valid, so the only error left is an
+    /// overflow (a gust table past `f64` for a mass near 0); its message names the sample and
+    /// the seed.
     pub fn sample(&self, index: u64, seed: u64) -> Result<Scenario, ValidationError> {
         let Some(unc) = &self.uncertainty else {
             return Ok(self.clone());
@@ -593,7 +594,7 @@ impl Scenario {
                 name: GUST_COMPONENT.to_owned(),
                 description: format!(
                     "Dryden longitudinal gust (MIL-F-8785C), sigma = {} m/s, L = {} m, V = {} m/s, \
-                     times the drag slope 2 c V = {} 1/s; sample {index} of seed {seed}",
+                     times the drag slope -f'(-V) = {} 1/s at the mean wind V; sample {index} of seed {seed}",
                     shown(g.sigma_m_s),
                     shown(g.length_m),
                     shown(g.airspeed_m_s),
