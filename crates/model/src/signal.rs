@@ -411,4 +411,40 @@ mod tests {
         assert_eq!(tab.get(n, 1), None);
         assert_eq!(tab.get(0, 3), None);
     }
+
+    #[test]
+    fn stage_series_interpolates_holds_and_adds() {
+        // h = 0.1 s: points 0.05 s apart.
+        let a = StageSeries::new(0.1, vec![0.0, 1.0, 3.0]).unwrap();
+        assert_eq!(a.value(0.0), 0.0);
+        assert_eq!(a.value(0.05), 1.0);
+        // Linear between points: 1 + 0.4 * (3 - 1), to rounding of t / (h / 2).
+        assert!((a.value(0.07) - 1.8).abs() < 1e-12);
+        // Held before 0, after the last point, and at a NaN time.
+        assert_eq!(a.value(-1.0), 0.0);
+        assert_eq!(a.value(5.0), 3.0);
+        assert_eq!(a.value(f64::NAN), 0.0);
+        assert!((a.slope(0.07) - 40.0).abs() < 1e-9);
+        assert_eq!(a.slope(5.0), 0.0);
+        assert_eq!((a.min(), a.max()), (0.0, 3.0));
+        assert!(StageSeries::new(0.1, vec![]).is_none());
+        assert!(StageSeries::new(0.0, vec![1.0]).is_none());
+        // Same grid: point by point; another grid: the other read at this grid's points.
+        let b = StageSeries::new(0.1, vec![1.0, 1.0, 1.0]).unwrap();
+        assert_eq!(a.plus(&b).as_slice(), &[1.0, 2.0, 4.0]);
+        let c = StageSeries::new(0.2, vec![0.0, 2.0]).unwrap();
+        let sum = a.plus(&c);
+        assert_eq!(sum.step_s(), 0.1);
+        assert!((sum.as_slice()[1] - (1.0 + 1.0)).abs() < 1e-12);
+        // A signal with a table: value, bounds and tabulation include it.
+        let s = Signal {
+            offset: 2.0,
+            sines: Vec::new(),
+            table: Some(a.clone()),
+        };
+        assert_eq!(s.value(0.05), 3.0);
+        assert_eq!((s.lower_bound(), s.upper_bound()), (2.0, 5.0));
+        assert_eq!(s.tabulate(0.1, 1).as_slice(), &[2.0, 3.0, 5.0]);
+        assert!((s.derivative(0.07) - 40.0).abs() < 1e-9);
+    }
 }
