@@ -26,6 +26,9 @@ enum Command {
     Simulate(cmd::simulate::Args),
     /// Section 3.3 and the exact linear answer: GUUB conditions (14)-(17), roots, delay margin.
     Stability(cmd::stability::Args),
+    /// Monte Carlo of one controller over the scenario's uncertainty: failure probability,
+    /// quantiles, the worst sample.
+    Robustness(cmd::robustness::Args),
     /// Section 4 on your scenario: tune RTDC or RC (HHO, DE, PSO, random search), with the
     /// winner's linear stability.
     Tune(cmd::tune::Args),
@@ -38,6 +41,7 @@ fn main() -> ExitCode {
         Command::Simulate(args) => cmd::simulate::run(args),
         Command::Stability(args) => cmd::stability::run(args),
         Command::Tune(args) => cmd::tune::run(args),
+        Command::Robustness(args) => cmd::robustness::run(args),
     });
     cmd::finish(result.and_then(|()| cmd::flush_stdout()))
 }

@@ -290,8 +290,9 @@ impl Target {
         }
     }
 
-    /// The nominal value in `p` (the indices were checked against `p`).
-    fn get(&self, p: &ScenarioParams) -> f64 {
+    /// The value in `p` (the nominal value in a file, the drawn one in a realisation; the
+    /// indices were checked against the same scenario, so a realisation of it has them too).
+    pub fn value(&self, p: &ScenarioParams) -> f64 {
         match *self {
             Target::DelayS => p.plant.delay_s,
             Target::MassKg => p.plant.mass_kg,
@@ -755,7 +756,7 @@ impl UncertaintyParams {
                         format!("sets {path}, which {:?} sets already", other.key),
                     ));
                 }
-                let nominal = target.get(p);
+                let nominal = target.value(p);
                 if nominal < lo || nominal > hi {
                     return Err(c.fail(
                         &field,

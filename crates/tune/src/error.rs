@@ -18,6 +18,9 @@ pub enum TuneError {
     /// A fixture could not be read.
     #[error(transparent)]
     Fixture(#[from] tautline_model::error::FixtureError),
+    /// A scenario (or a realisation of its uncertainty) failed its check.
+    #[error(transparent)]
+    Scenario(#[from] tautline_model::error::ValidationError),
     /// A figure or file could not be written.
     #[error("writing {path}: {message}")]
     Write {

@@ -16,6 +16,7 @@ pub mod figures;
 pub mod objective;
 pub mod report;
 pub mod reproduce;
+pub mod robust;
 pub mod run;
 pub mod summary;
 

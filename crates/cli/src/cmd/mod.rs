@@ -1,6 +1,7 @@
 //! Subcommands, one module each, plus the error type that maps failures to exit codes.
 
 pub mod output;
+pub mod robustness;
 pub mod simulate;
 pub mod stability;
 pub mod statics;

@@ -39,6 +39,13 @@ pub struct Args {
     /// Sampled-data controller with this period in s (zero-order hold; a whole number of steps).
     #[arg(long, value_name = "PERIOD", allow_hyphen_values = true)]
     pub sampled: Option<f64>,
+    /// Run sample K of the scenario's `uncertainty` section instead of its nominal values (the
+    /// replay of a `tautline robustness` sample).
+    #[arg(long, value_name = "K")]
+    pub sample: Option<u64>,
+    /// The seed of --sample (default: the scenario's `tuning.seed`).
+    #[arg(long, value_name = "S", requires = "sample")]
+    pub seed: Option<u64>,
     /// Write trajectory.csv and figure7/8/9.svg into this directory.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
@@ -83,6 +90,22 @@ pub fn run(args: Args) -> CmdResult {
     }
     // Display only: the fixture error already names the file, field and value.
     let scenario = fixtures::load_scenario(&args.scenario).map_err(|e| bad(anyhow!("{e}")))?;
+    let scenario = match args.sample {
+        None => scenario,
+        Some(k) => {
+            let seed = args.seed.unwrap_or(scenario.tuning.seed);
+            if scenario.uncertainty().is_none() {
+                return Err(bad(anyhow!(
+                    "--sample {k}: scenario {} has no uncertainty section to draw from",
+                    scenario.name
+                )));
+            }
+            scenario
+                .sample(k, seed)
+                .with_context(|| format!("--sample {k} --seed {seed}"))
+                .map_err(CmdError::BadInput)?
+        }
+    };
     let options = EvalOptions {
         sampling_period_s: args.sampled,
         x0_m: args.x0,

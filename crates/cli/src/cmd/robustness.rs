@@ -1,0 +1,226 @@
+//! `tautline robustness`: Monte Carlo of one controller on the nonlinear loop over the scenario's
+//! `uncertainty` section ([`tautline_tune::robust`]): the failure probability with its 95 % Wilson
+//! interval, quantiles of the outcomes, the worst sample with a command that replays it.
+
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::PathBuf;
+
+use anyhow::{Context as _, anyhow};
+use tautline_control::ControllerKind;
+use tautline_model::fixtures;
+use tautline_model::format::significant;
+use tautline_tune::robust::{MAX_SAMPLES, MaybeInfinite, Quantiles, monte_carlo, summarise};
+
+use super::{CmdError, CmdResult, output};
+
+/// The most threads `--threads` may ask for.
+const MAX_THREADS: usize = 1024;
+
+/// Options of `tautline robustness`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Scenario name in fixtures/scenarios (e.g. unknown-delay) or a path to a JSON file; its
+    /// `uncertainty` section is what is sampled.
+    #[arg(long, value_name = "NAME|FILE")]
+    pub scenario: String,
+    /// Controller: rtdc or rc.
+    #[arg(long, value_name = "rtdc|rc")]
+    pub controller: String,
+    /// Gains, comma separated: rtdc alpha,beta,gamma,k; rc kp,ki,kd,k1,k2.
+    #[arg(long, value_name = "A,B,C,...", allow_hyphen_values = true)]
+    pub params: String,
+    /// Samples.
+    #[arg(long, value_name = "N", default_value_t = 10_000)]
+    pub samples: u64,
+    /// Seed of the draws (default: the scenario's `tuning.seed`).
+    #[arg(long, value_name = "S")]
+    pub seed: Option<u64>,
+    /// Worker threads (default: every core; the result does not depend on it).
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// Print one JSON object to stdout instead of a text summary.
+    #[arg(long)]
+    pub json: bool,
+    /// Write samples.csv (one row per sample: drawn values and outcomes) into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+fn bad(e: impl Into<anyhow::Error>) -> CmdError {
+    CmdError::BadInput(e.into())
+}
+
+fn failed(e: impl Into<anyhow::Error>) -> CmdError {
+    CmdError::Failed(e.into())
+}
+
+/// `p50 / p90 / p99 / max` of a quantile set, `-` when there is none, `never` for an infinite one.
+fn quantile_text(q: &Option<Quantiles>, digits: usize) -> String {
+    let v = |x: MaybeInfinite| {
+        if x.0.is_finite() {
+            significant(x.0, digits)
+        } else {
+            "never".to_owned()
+        }
+    };
+    match q {
+        None => "-".to_owned(),
+        Some(q) => format!("{} / {} / {} / {}", v(q.p50), v(q.p90), v(q.p99), v(q.max)),
+    }
+}
+
+/// Runs the Monte Carlo. All inputs are read and validated before anything runs or is written.
+pub fn run(args: Args) -> CmdResult {
+    let kind = ControllerKind::parse(&args.controller).map_err(bad)?;
+    let spec = kind.parse_params(&args.params).map_err(bad)?;
+    let sc = fixtures::load_scenario(&args.scenario).map_err(bad)?;
+    if sc.uncertainty().is_none() {
+        return Err(bad(anyhow!(
+            "scenario {}: no uncertainty section (every sample would be the nominal run; \
+             `tautline simulate` gives it)",
+            sc.name
+        )));
+    }
+    if args.samples == 0 || args.samples > MAX_SAMPLES {
+        return Err(bad(anyhow!(
+            "--samples {}: between 1 and {MAX_SAMPLES}",
+            args.samples
+        )));
+    }
+    let threads = match args.threads {
+        Some(0) => return Err(bad(anyhow!("--threads 0: at least 1"))),
+        Some(n) if n > MAX_THREADS => {
+            return Err(bad(anyhow!("--threads {n}: at most {MAX_THREADS}")));
+        }
+        Some(n) => n,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    if let Some(dir) = &args.out {
+        output::check_out_dir(dir)?;
+    }
+    let seed = args.seed.unwrap_or(sc.tuning.seed);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("starting the worker threads")
+        .map_err(failed)?;
+    let results = pool
+        .install(|| monte_carlo(&sc, &spec, args.samples, seed))
+        .context("Monte Carlo")
+        .map_err(failed)?;
+    let replay = |k: u64| {
+        format!(
+            "tautline simulate --scenario {} --controller {} --params {} --sample {k} --seed {seed}",
+            args.scenario,
+            kind.name(),
+            args.params
+        )
+    };
+    let report = summarise(&results, seed, replay);
+
+    let mut written = Vec::new();
+    if let Some(dir) = &args.out {
+        let staging = output::Staging::new(dir)?;
+        let path = staging.path().join("samples.csv");
+        let names: Vec<String> = results
+            .first()
+            .map(|r| r.values.keys().cloned().collect())
+            .unwrap_or_default();
+        let mut text = String::from("index");
+        for n in &names {
+            let _ = write!(text, ",{n}");
+        }
+        text.push_str(
+            ",outcome,fitness,t_error_s,peak_tension_n,time_slack_s,time_at_limit_s,\
+             steady_state_max_abs_error_m,settling_time_0p1_s\n",
+        );
+        let opt = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
+        for r in &results {
+            let m = &r.metrics;
+            let _ = write!(text, "{}", r.index);
+            for n in &names {
+                let _ = write!(text, ",{}", r.values.get(n).copied().unwrap_or(f64::NAN));
+            }
+            let _ = writeln!(
+                text,
+                ",{},{},{},{},{},{},{},{}",
+                serde_json::to_value(m.outcome)
+                    .ok()
+                    .and_then(|v| v.as_str().map(str::to_owned))
+                    .unwrap_or_default(),
+                m.fitness,
+                opt(m.t_error_s),
+                m.peak_tension_n,
+                m.time_slack_s,
+                m.time_at_limit_s,
+                opt(m.steady_state_max_abs_error_m),
+                opt(m.settling_time_0p1_s)
+            );
+        }
+        std::fs::write(&path, text)
+            .with_context(|| format!("writing {}", path.display()))
+            .map_err(failed)?;
+        written = staging.commit(&[path])?;
+    }
+
+    let mut out = std::io::stdout().lock();
+    let io = |e: std::io::Error| CmdError::Failed(anyhow!(e).context("writing to stdout"));
+    if args.json {
+        let text = serde_json::to_string_pretty(&report)
+            .context("serialising the report")
+            .map_err(failed)?;
+        writeln!(out, "{text}").map_err(io)?;
+        return Ok(());
+    }
+    let [lo, hi] = report.failure_ci95;
+    let lines = [
+        format!(
+            "{} on {}: {} samples of seed {}",
+            spec.short_label(),
+            sc.name,
+            report.samples,
+            seed
+        ),
+        format!(
+            "  failure probability {} (95 % Wilson interval {} - {})",
+            significant(report.failure_probability, 4),
+            significant(lo, 4),
+            significant(hi, 4)
+        ),
+        "  quantiles p50 / p90 / p99 / max:".to_owned(),
+        format!(
+            "    fitness          {}",
+            quantile_text(&report.fitness_quantiles, 4)
+        ),
+        format!(
+            "    peak tension N   {}",
+            quantile_text(&report.peak_tension_n_quantiles, 4)
+        ),
+        format!(
+            "    settling 0.1 m s {}",
+            quantile_text(&report.settle_time_s_quantiles, 4)
+        ),
+        format!(
+            "    failure time s   {}",
+            quantile_text(&report.failure_time_s_quantiles, 4)
+        ),
+    ];
+    for l in lines {
+        writeln!(out, "{l}").map_err(io)?;
+    }
+    if let Some(w) = &report.worst_sample {
+        writeln!(
+            out,
+            "  worst sample {} (fitness {}); replay: {}",
+            w.index,
+            significant(w.fitness, 6),
+            w.command
+        )
+        .map_err(io)?;
+    }
+    for p in &written {
+        writeln!(out, "wrote {}", p.display()).map_err(io)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,226 @@
+//! `tautline robustness`: the JSON contract, the known answer (a degenerate uncertainty is the
+//! nominal run), determinism across threads, the replay command of the worst sample, and the
+//! refusals.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn tautline() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_tautline"))
+}
+
+fn run(args: &[&str]) -> Output {
+    tautline().args(args).output().expect("tautline runs")
+}
+
+fn json(args: &[&str]) -> Value {
+    let o = run(args);
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    serde_json::from_slice(&o.stdout).expect("one JSON object")
+}
+
+fn fixture(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures")
+        .join(rel)
+}
+
+const RC: &str = "1,0.3,1,2,0.01";
+
+/// `table2` with an uncertainty section whose every range is the nominal point.
+fn degenerate(dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(fixture("scenarios/table2.json")).unwrap();
+    let mut v: Value = serde_json::from_str(&text).unwrap();
+    v["uncertainty"] = serde_json::json!({
+        "quantities": {
+            "plant.delay_s": { "uniform": [0.5, 0.5] },
+            "plant.mass_kg": { "list": [1.4] },
+            "initial.x0_m": { "normal": { "mean": 1.0, "sd": 0.0, "lo": 1.0, "hi": 1.0 } }
+        }
+    });
+    let p = dir.join("degenerate.json");
+    std::fs::write(&p, serde_json::to_string_pretty(&v).unwrap()).unwrap();
+    p
+}
+
+#[test]
+fn a_degenerate_uncertainty_gives_exactly_the_nominal_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = degenerate(dir.path());
+    let sc = sc.to_str().unwrap();
+    let nominal = json(&[
+        "simulate",
+        "--scenario",
+        "table2",
+        "--controller",
+        "rc",
+        "--params",
+        RC,
+        "--json",
+    ]);
+    let mc = json(&[
+        "robustness",
+        "--scenario",
+        sc,
+        "--controller",
+        "rc",
+        "--params",
+        RC,
+        "--samples",
+        "5",
+        "--json",
+    ]);
+    let fit = nominal["fitness"].as_f64().unwrap();
+    for q in ["p50", "p90", "p99", "max"] {
+        assert_eq!(mc["fitness_quantiles"][q].as_f64(), Some(fit), "{q}");
+        assert_eq!(
+            mc["peak_tension_n_quantiles"][q], nominal["peak_tension_n"],
+            "{q}"
+        );
+    }
+    assert_eq!(mc["failure_probability"].as_f64(), Some(0.0));
+    // Every drawn value is the nominal one.
+    let values = &mc["worst_sample"]["values"];
+    assert_eq!(values["plant.delay_s"].as_f64(), Some(0.5));
+    assert_eq!(values["plant.mass_kg"].as_f64(), Some(1.4));
+    assert_eq!(values["initial.x0_m"].as_f64(), Some(1.0));
+}
+
+#[test]
+fn contract_keys_threads_and_the_replay_of_the_worst_sample() {
+    let args = |threads: &'static str| {
+        vec![
+            "robustness",
+            "--scenario",
+            "unknown-delay",
+            "--controller",
+            "rc",
+            "--params",
+            RC,
+            "--samples",
+            "24",
+            "--threads",
+            threads,
+            "--json",
+        ]
+    };
+    let one = json(&args("1"));
+    let two = json(&args("2"));
+    assert_eq!(one, two, "the thread count changes nothing");
+    for key in [
+        "samples",
+        "seed",
+        "failure_probability",
+        "failure_ci95",
+        "fitness_quantiles",
+        "peak_tension_n_quantiles",
+        "settle_time_s_quantiles",
+        "worst_sample",
+    ] {
+        assert!(one.get(key).is_some(), "{key} missing");
+    }
+    assert_eq!(one["samples"].as_u64(), Some(24));
+    assert_eq!(one["seed"].as_u64(), Some(617), "the scenario's seed");
+    let ci = one["failure_ci95"].as_array().unwrap();
+    let p = one["failure_probability"].as_f64().unwrap();
+    assert!(ci[0].as_f64().unwrap() <= p && p <= ci[1].as_f64().unwrap());
+    for k in ["index", "values", "command"] {
+        assert!(one["worst_sample"].get(k).is_some(), "worst_sample.{k}");
+    }
+    // The replay command runs that sample alone and gives its fitness.
+    let cmd = one["worst_sample"]["command"].as_str().unwrap();
+    let mut words: Vec<&str> = cmd.split_whitespace().collect();
+    assert_eq!(words.remove(0), "tautline");
+    words.push("--json");
+    let replay = json(&words);
+    assert_eq!(replay["fitness"], one["worst_sample"]["fitness"]);
+    assert_eq!(
+        replay["fitness"], one["fitness_quantiles"]["max"],
+        "the worst sample has the largest fitness"
+    );
+}
+
+#[test]
+fn out_writes_one_row_per_sample() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("mc");
+    let o = run(&[
+        "robustness",
+        "--scenario",
+        "unknown-delay",
+        "--controller",
+        "rc",
+        "--params",
+        RC,
+        "--samples",
+        "6",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("samples.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head = lines.next().unwrap();
+    assert!(
+        head.starts_with("index,") && head.contains("plant.delay_s"),
+        "{head}"
+    );
+    assert_eq!(lines.count(), 6);
+}
+
+#[test]
+fn bad_input_is_exit_2_naming_it() {
+    let base = ["robustness", "--controller", "rc", "--params", RC];
+    let cases: [(&[&str], &str); 4] = [
+        (&["--scenario", "table2"], "no uncertainty section"),
+        (
+            &["--scenario", "unknown-delay", "--samples", "0"],
+            "--samples 0",
+        ),
+        (
+            &["--scenario", "unknown-delay", "--threads", "0"],
+            "--threads 0",
+        ),
+        (&["--scenario", "no-such-file"], "no-such-file"),
+    ];
+    for (extra, expect) in cases {
+        let mut args = base.to_vec();
+        args.extend_from_slice(extra);
+        let o = run(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {err}");
+        assert!(err.contains(expect), "{extra:?}: {expect:?} not in {err}");
+    }
+    // simulate --sample on a nominal scenario, and --seed without --sample.
+    let o = run(&[
+        "simulate",
+        "--scenario",
+        "table2",
+        "--controller",
+        "rc",
+        "--params",
+        RC,
+        "--sample",
+        "3",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--sample 3"));
+    let o = run(&[
+        "simulate",
+        "--scenario",
+        "table2",
+        "--controller",
+        "rc",
+        "--params",
+        RC,
+        "--seed",
+        "3",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+}

@@ -1,0 +1,314 @@
+//! Monte Carlo of one controller on the nonlinear loop over a scenario's uncertainty: sample `k`
+//! of seed `s` is [`Scenario::sample`]`(k, s)` (common random numbers: the same numbers for every
+//! controller and thread count), simulated with its own cable limits, anti-windup and early stop
+//! at the error bound, and summarised as a failure probability with its 95 % Wilson interval and
+//! quantiles of the outcomes.
+//!
+//! Each sample is a realised scenario with its own tables and (continuous, off-grid) delay, so it
+//! runs through the scalar driver ([`Evaluator::metrics`]); samples are spread over the rayon
+//! pool, and results are collected in sample order, so they do not depend on the thread count.
+
+use std::collections::BTreeMap;
+
+use rayon::prelude::*;
+use serde::{Serialize, Serializer};
+use tautline_control::{ControllerSpec, EvalOptions, Evaluator, Metrics};
+use tautline_model::scenario::Scenario;
+
+use crate::error::TuneError;
+
+/// The largest sample count a Monte Carlo run takes (each sample allocates its own tables).
+pub const MAX_SAMPLES: u64 = 10_000_000;
+
+/// The normal quantile of 97.5 %: the 95 % two-sided interval's `z`.
+const Z95: f64 = 1.959_963_984_540_054;
+
+/// The Wilson score interval for `failures` out of `n` Bernoulli trials at 95 % (Wilson 1927):
+/// `(p + z^2/2n -+ z sqrt(p (1 - p)/n + z^2/4n^2)) / (1 + z^2/n)` with `p = failures / n`. Unlike
+/// the normal approximation it stays inside `[0, 1]` and is not empty at `p = 0` or `p = 1`.
+/// `[0, 1]` for `n = 0`.
+pub fn wilson_ci95(failures: u64, n: u64) -> [f64; 2] {
+    if n == 0 {
+        return [0.0, 1.0];
+    }
+    let nf = n as f64;
+    let p = failures.min(n) as f64 / nf;
+    let z2 = Z95 * Z95;
+    let denom = 1.0 + z2 / nf;
+    let centre = p + z2 / (2.0 * nf);
+    let half = Z95 * (p * (1.0 - p) / nf + z2 / (4.0 * nf * nf)).sqrt();
+    [
+        ((centre - half) / denom).max(0.0),
+        ((centre + half) / denom).min(1.0),
+    ]
+}
+
+/// A quantile that may be infinite (a run that never settles counts as infinitely late):
+/// serialised as `null` when it is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MaybeInfinite(pub f64);
+
+impl Serialize for MaybeInfinite {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        if self.0.is_finite() {
+            s.serialize_f64(self.0)
+        } else {
+            s.serialize_none()
+        }
+    }
+}
+
+/// The 50 %, 90 % and 99 % quantiles and the largest value of a sample.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Quantiles {
+    /// Median.
+    pub p50: MaybeInfinite,
+    /// 90 %.
+    pub p90: MaybeInfinite,
+    /// 99 %.
+    pub p99: MaybeInfinite,
+    /// Largest.
+    pub max: MaybeInfinite,
+}
+
+/// The quantiles of `values` by the nearest-rank rule (the `p`-quantile is the smallest value with
+/// at least a fraction `p` of the values at or below it: `sorted[ceil(p n) - 1]`); `None` when
+/// `values` is empty or holds a NaN.
+pub fn quantiles(values: &[f64]) -> Option<Quantiles> {
+    if values.is_empty() || values.iter().any(|v| v.is_nan()) {
+        return None;
+    }
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    let at = |p: f64| {
+        let rank = ((p * n as f64).ceil() as usize).clamp(1, n);
+        MaybeInfinite(v[rank - 1])
+    };
+    Some(Quantiles {
+        p50: at(0.5),
+        p90: at(0.9),
+        p99: at(0.99),
+        max: MaybeInfinite(v[n - 1]),
+    })
+}
+
+/// One sample's drawn values and outcome.
+#[derive(Debug, Clone, Serialize)]
+pub struct SampleResult {
+    /// The sample index `k`.
+    pub index: u64,
+    /// The drawn value of each uncertain quantity, by its path in the scenario file.
+    pub values: BTreeMap<String, f64>,
+    /// The run's metrics (keys of `tautline simulate --json`).
+    pub metrics: Metrics,
+}
+
+impl SampleResult {
+    /// True when the run left the error bound (or diverged).
+    pub fn failed(&self) -> bool {
+        self.metrics.t_error_s.is_some()
+    }
+}
+
+/// The worst sample and how to replay it.
+#[derive(Debug, Clone, Serialize)]
+pub struct WorstSample {
+    /// Its index.
+    pub index: u64,
+    /// Its drawn values.
+    pub values: BTreeMap<String, f64>,
+    /// Its fitness.
+    pub fitness: f64,
+    /// A command that replays it.
+    pub command: String,
+}
+
+/// The summary of a Monte Carlo run (the keys of `tautline robustness --json`).
+#[derive(Debug, Clone, Serialize)]
+pub struct MonteCarloReport {
+    /// Samples simulated.
+    pub samples: u64,
+    /// The seed.
+    pub seed: u64,
+    /// Fraction of samples that left the error bound.
+    pub failure_probability: f64,
+    /// Its 95 % Wilson interval.
+    pub failure_ci95: [f64; 2],
+    /// The failure times (s) of the failed samples; `None` when none failed.
+    pub failure_time_s_quantiles: Option<Quantiles>,
+    /// The fitness.
+    pub fitness_quantiles: Option<Quantiles>,
+    /// The peak commanded tension (N).
+    pub peak_tension_n_quantiles: Option<Quantiles>,
+    /// Time with the cable slack (s).
+    pub time_slack_s_quantiles: Option<Quantiles>,
+    /// Time at the tension limit (s).
+    pub time_at_limit_s_quantiles: Option<Quantiles>,
+    /// Largest `|e|` over the second half of the horizon (m; a run that did not complete counts
+    /// as infinite).
+    pub second_half_max_abs_error_m_quantiles: Option<Quantiles>,
+    /// Settling time to 0.1 m (s; a run that never settles counts as infinitely late).
+    pub settle_time_s_quantiles: Option<Quantiles>,
+    /// The sample of largest fitness (the first of equal ones).
+    pub worst_sample: Option<WorstSample>,
+}
+
+/// The drawn value of every uncertain quantity of `scenario` in its realisation `realised`.
+fn drawn(scenario: &Scenario, realised: &Scenario) -> BTreeMap<String, f64> {
+    scenario
+        .uncertainty()
+        .map(|u| {
+            u.quantities()
+                .iter()
+                .map(|q| (q.target.path(), q.target.value(realised.params())))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// Simulates samples `0..samples` of seed `seed` of `scenario` with the controller `spec` and
+/// returns every sample's result in index order. A scenario without uncertainty gives `samples`
+/// copies of the nominal run.
+///
+/// # Errors
+/// A realisation that fails its check (only an overflow can), an evaluator that cannot be built
+/// for a sample, or `samples` above [`MAX_SAMPLES`].
+pub fn monte_carlo(
+    scenario: &Scenario,
+    spec: &ControllerSpec,
+    samples: u64,
+    seed: u64,
+) -> Result<Vec<SampleResult>, TuneError> {
+    if samples > MAX_SAMPLES {
+        return Err(TuneError::BadSetting {
+            field: "samples",
+            value: samples.to_string(),
+            requirement: "must be at most 10000000",
+        });
+    }
+    (0..samples)
+        .into_par_iter()
+        .map(|k| {
+            let realised = scenario.sample(k, seed)?;
+            let ev = Evaluator::new(&realised, EvalOptions::default())?;
+            let mut ws = ev.workspace();
+            Ok(SampleResult {
+                index: k,
+                values: drawn(scenario, &realised),
+                metrics: ev.metrics(&mut ws, spec),
+            })
+        })
+        .collect()
+}
+
+/// The summary of `results` (from [`monte_carlo`] with `seed`); `replay(k)` is the command that
+/// replays sample `k`.
+pub fn summarise(
+    results: &[SampleResult],
+    seed: u64,
+    replay: impl Fn(u64) -> String,
+) -> MonteCarloReport {
+    let n = results.len() as u64;
+    let failures = results.iter().filter(|r| r.failed()).count() as u64;
+    let of =
+        |f: &dyn Fn(&SampleResult) -> f64| quantiles(&results.iter().map(f).collect::<Vec<_>>());
+    let fail_times: Vec<f64> = results.iter().filter_map(|r| r.metrics.t_error_s).collect();
+    let worst = results
+        .iter()
+        .fold(None::<&SampleResult>, |w, r| match w {
+            Some(w) if w.metrics.fitness >= r.metrics.fitness => Some(w),
+            _ => Some(r),
+        })
+        .map(|r| WorstSample {
+            index: r.index,
+            values: r.values.clone(),
+            fitness: r.metrics.fitness,
+            command: replay(r.index),
+        });
+    MonteCarloReport {
+        samples: n,
+        seed,
+        failure_probability: if n == 0 {
+            0.0
+        } else {
+            failures as f64 / n as f64
+        },
+        failure_ci95: wilson_ci95(failures, n),
+        failure_time_s_quantiles: quantiles(&fail_times),
+        fitness_quantiles: of(&|r| r.metrics.fitness),
+        peak_tension_n_quantiles: of(&|r| r.metrics.peak_tension_n),
+        time_slack_s_quantiles: of(&|r| r.metrics.time_slack_s),
+        time_at_limit_s_quantiles: of(&|r| r.metrics.time_at_limit_s),
+        second_half_max_abs_error_m_quantiles: of(&|r| {
+            r.metrics
+                .steady_state_max_abs_error_m
+                .unwrap_or(f64::INFINITY)
+        }),
+        settle_time_s_quantiles: of(&|r| r.metrics.settling_time_0p1_s.unwrap_or(f64::INFINITY)),
+        worst_sample: worst,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wilson_interval_known_values() {
+        // 0 of 10: [0, 0.2775] (Wilson's closed form: z^2 / (n + z^2) at p = 0).
+        let [lo, hi] = wilson_ci95(0, 10);
+        assert_eq!(lo, 0.0);
+        let z2 = Z95 * Z95;
+        assert!((hi - z2 / (10.0 + z2)).abs() < 1e-15, "{hi}");
+        // Symmetric: k of n against n - k of n.
+        let [a, b] = wilson_ci95(3, 20);
+        let [c, d] = wilson_ci95(17, 20);
+        assert!((a - (1.0 - d)).abs() < 1e-15 && (b - (1.0 - c)).abs() < 1e-15);
+        // 50 of 100: 0.5 -+ 0.0962 (to 4 digits).
+        let [lo, hi] = wilson_ci95(50, 100);
+        assert!(
+            (lo - 0.4038).abs() < 1e-4 && (hi - 0.5962).abs() < 1e-4,
+            "{lo} {hi}"
+        );
+        assert_eq!(wilson_ci95(0, 0), [0.0, 1.0]);
+    }
+
+    /// Coverage on a Bernoulli simulation: over many experiments of n trials with a known p, the
+    /// interval holds p in close to 95 % of them (Wilson's coverage at n = 100, p = 0.1 is about
+    /// 95.4 %; 2000 experiments give a standard error of 0.5 %, so [93 %, 97.5 %] is a wide band).
+    #[test]
+    fn wilson_interval_covers_the_true_probability() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha20Rng::seed_from_u64(17);
+        let (n, p, runs) = (100u64, 0.1, 2000);
+        let mut covered = 0;
+        for _ in 0..runs {
+            let k = (0..n).filter(|_| rng.random::<f64>() < p).count() as u64;
+            let [lo, hi] = wilson_ci95(k, n);
+            if lo <= p && p <= hi {
+                covered += 1;
+            }
+        }
+        let c = covered as f64 / runs as f64;
+        assert!((0.93..=0.975).contains(&c), "coverage {c}");
+    }
+
+    #[test]
+    fn nearest_rank_quantiles() {
+        let v: Vec<f64> = (1..=100).map(f64::from).collect();
+        let q = quantiles(&v).unwrap();
+        assert_eq!(
+            (q.p50.0, q.p90.0, q.p99.0, q.max.0),
+            (50.0, 90.0, 99.0, 100.0)
+        );
+        let q = quantiles(&[3.0, f64::INFINITY, 1.0]).unwrap();
+        assert_eq!(q.p50.0, 3.0);
+        assert_eq!(
+            serde_json::to_value(q.max).unwrap(),
+            serde_json::Value::Null
+        );
+        assert!(quantiles(&[]).is_none());
+        assert!(quantiles(&[1.0, f64::NAN]).is_none());
+    }
+}
