@@ -66,8 +66,9 @@ pub(crate) fn clamp<L: Lanes>(s: L, c: &LawConsts<L>, u: L::V) -> L::V {
 /// The anti-windup freeze: `du` with its outward part removed at a bound, `min(du, 0)` where
 /// `u >= hi` and `max(., 0)` where `u <= lo` (conditional integration).
 ///
-/// With [`Scalar`] this is exactly `if (u >= hi && du > 0) || (u <= lo && du < 0) { 0 } else { du }`,
-/// NaN and signed zeros included. Where a blend is slow ([`Lanes::BLEND_IS_SLOW`]) it is written
+/// On one lane ([`Scalar`], and the kernel's scalar lanes) it is that branch,
+/// `if (u >= hi && du > 0) || (u <= lo && du < 0) { 0 } else { du }`, which the select form
+/// equals bit for bit on [`Scalar`], NaN and signed zeros included (`lanes::tests`). Where a blend is slow ([`Lanes::BLEND_IS_SLOW`]) it is written
 /// with masks ([`freeze_masked`]); the two forms give the same bits for every non-NaN `du`
 /// (`lanes::tests::both_freezes_give_the_same_bits`). A NaN `du` (which no run reaches: gains are
 /// at most 1e12 and states at most 1e9 at a step's start, so no stage overflows) stays NaN with
@@ -76,6 +77,14 @@ pub(crate) fn clamp<L: Lanes>(s: L, c: &LawConsts<L>, u: L::V) -> L::V {
 /// same step with the same fitness.
 #[inline(always)]
 pub(crate) fn freeze<L: Lanes>(s: L, c: &LawConsts<L>, u: L::V, du: L::V) -> L::V {
+    if L::LANES == 1 {
+        // One lane: the branch itself (well predicted: a bound is rarely active), which is what
+        // the select form computes, NaN and signed zeros included, in fewer instructions.
+        let (u, du) = (L::get(&u, 0), L::get(&du, 0));
+        let (lo, hi) = (L::get(&c.lo, 0), L::get(&c.hi, 0));
+        let frozen = (u >= hi && du > 0.0) || (u <= lo && du < 0.0);
+        return s.splat_f64s(if frozen { 0.0 } else { du });
+    }
     if L::BLEND_IS_SLOW {
         freeze_masked(s, c, u, du)
     } else {
