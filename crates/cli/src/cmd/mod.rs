@@ -21,6 +21,32 @@ pub enum CmdError {
 /// Result of a subcommand.
 pub type CmdResult = Result<(), CmdError>;
 
+/// The most threads `--threads` may ask for.
+pub const MAX_THREADS: usize = 1024;
+
+/// The rayon pool of `--threads` (default: every core): 0 or more than [`MAX_THREADS`] is bad
+/// input naming the value. Results never depend on the count.
+pub fn worker_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, CmdError> {
+    let n = match threads {
+        Some(0) => {
+            return Err(CmdError::BadInput(anyhow::anyhow!(
+                "--threads 0: at least 1"
+            )));
+        }
+        Some(n) if n > MAX_THREADS => {
+            return Err(CmdError::BadInput(anyhow::anyhow!(
+                "--threads {n}: at most {MAX_THREADS}"
+            )));
+        }
+        Some(n) => n,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build()
+        .map_err(|e| CmdError::Failed(anyhow::anyhow!(e).context("starting the worker threads")))
+}
+
 /// Flushes stdout: an error (a closed pipe, a full disk) is a failure, exit code 1.
 pub fn flush_stdout() -> CmdResult {
     use std::io::Write as _;

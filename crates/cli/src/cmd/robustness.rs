@@ -14,9 +14,6 @@ use tautline_tune::robust::{MAX_SAMPLES, MaybeInfinite, Quantiles, monte_carlo, 
 
 use super::{CmdError, CmdResult, output};
 
-/// The most threads `--threads` may ask for.
-const MAX_THREADS: usize = 1024;
-
 /// Options of `tautline robustness`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -88,23 +85,11 @@ pub fn run(args: Args) -> CmdResult {
             args.samples
         )));
     }
-    let threads = match args.threads {
-        Some(0) => return Err(bad(anyhow!("--threads 0: at least 1"))),
-        Some(n) if n > MAX_THREADS => {
-            return Err(bad(anyhow!("--threads {n}: at most {MAX_THREADS}")));
-        }
-        Some(n) => n,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
     if let Some(dir) = &args.out {
         output::check_out_dir(dir)?;
     }
     let seed = args.seed.unwrap_or(sc.tuning.seed);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .context("starting the worker threads")
-        .map_err(failed)?;
+    let pool = super::worker_pool(args.threads)?;
     let results = pool
         .install(|| monte_carlo(&sc, &spec, args.samples, seed))
         .context("Monte Carlo")

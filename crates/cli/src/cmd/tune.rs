@@ -22,9 +22,6 @@ use tautline_tune::{Optimizer, StabilityConstraint, TuningConfig, tune};
 
 use super::{CmdError, CmdResult, output};
 
-/// The most threads `--threads` may ask for.
-const MAX_THREADS: usize = 1024;
-
 /// Collocation nodes of the stability constraint (as in `cargo xtask reproduce`).
 const CONSTRAINT_NODES: usize = 8;
 
@@ -127,14 +124,6 @@ pub fn run(args: Args) -> CmdResult {
     if iterations < 1 {
         return Err(bad(anyhow!("--iterations {iterations}: at least 1")));
     }
-    let threads = match args.threads {
-        Some(0) => return Err(bad(anyhow!("--threads 0: at least 1"))),
-        Some(n) if n > MAX_THREADS => {
-            return Err(bad(anyhow!("--threads {n}: at most {MAX_THREADS}")));
-        }
-        Some(n) => n,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
     if let Some(dir) = &args.out {
         output::check_out_dir(dir)?;
     }
@@ -151,11 +140,7 @@ pub fn run(args: Args) -> CmdResult {
         parallelism: Parallelism::Rayon,
         lanes: LaneWidth::Auto,
     };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .context("starting the worker threads")
-        .map_err(failed)?;
+    let pool = super::worker_pool(args.threads)?;
     let bar = if args.json || !std::io::stderr().is_terminal() {
         ProgressBar::hidden()
     } else {
