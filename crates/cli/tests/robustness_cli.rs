@@ -172,6 +172,32 @@ fn out_writes_one_row_per_sample() {
         "{head}"
     );
     assert_eq!(lines.count(), 6);
+    for f in [
+        "fitness_cdf.svg",
+        "fitness_cdf.csv",
+        "peak_tension_hist.svg",
+        "peak_tension_hist.csv",
+        "fitness_vs_delay.svg",
+        "fitness_vs_delay.csv",
+    ] {
+        assert!(out.join(f).is_file(), "{f} not written");
+    }
+    // The CDF ends at 1 over the 6 samples; the histogram counts every sample once.
+    let cdf = std::fs::read_to_string(out.join("fitness_cdf.csv")).unwrap();
+    assert_eq!(cdf.lines().count(), 1 + 6);
+    assert!(cdf.lines().last().unwrap().ends_with(",1"), "{cdf}");
+    let hist = std::fs::read_to_string(out.join("peak_tension_hist.csv")).unwrap();
+    let total: u64 = hist
+        .lines()
+        .skip(1)
+        .map(|l| l.rsplit(',').next().unwrap().parse::<u64>().unwrap())
+        .sum();
+    assert_eq!(total, 6);
+    let svg = std::fs::read_to_string(out.join("fitness_cdf.svg")).unwrap();
+    assert!(
+        svg.starts_with("<svg") && svg.contains("6 samples"),
+        "the CDF's legend"
+    );
 }
 
 #[test]

@@ -17,6 +17,7 @@ pub mod objective;
 pub mod report;
 pub mod reproduce;
 pub mod robust;
+pub mod robust_figures;
 pub mod run;
 pub mod summary;
 

@@ -11,6 +11,7 @@ use tautline_control::ControllerKind;
 use tautline_model::fixtures;
 use tautline_model::format::significant;
 use tautline_tune::robust::{MAX_SAMPLES, MaybeInfinite, Quantiles, monte_carlo, summarise};
+use tautline_tune::robust_figures::monte_carlo_figures;
 
 use super::{CmdError, CmdResult, output};
 
@@ -39,7 +40,8 @@ pub struct Args {
     /// Print one JSON object to stdout instead of a text summary.
     #[arg(long)]
     pub json: bool,
-    /// Write samples.csv (one row per sample: drawn values and outcomes) into this directory.
+    /// Write samples.csv (one row per sample: drawn values and outcomes) and the figures
+    /// fitness_cdf.svg, peak_tension_hist.svg and fitness_vs_delay.svg (each with its CSV).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
 }
@@ -146,7 +148,10 @@ pub fn run(args: Args) -> CmdResult {
         std::fs::write(&path, text)
             .with_context(|| format!("writing {}", path.display()))
             .map_err(failed)?;
-        written = staging.commit(&[path])?;
+        let mut files = vec![path];
+        let title = format!("{} on {}", spec.short_label(), sc.name);
+        files.extend(monte_carlo_figures(staging.path(), &title, &results).map_err(failed)?);
+        written = staging.commit(&files)?;
     }
 
     let mut out = std::io::stdout().lock();
