@@ -80,7 +80,8 @@ fn the_certificate_has_exactly_the_contract_keys() {
 }
 
 #[test]
-fn the_winners_are_not_certified_over_the_issue_box_and_the_margin_defaults_to_the_scenarios() {
+fn the_winners_are_not_certified_over_the_unknown_delay_box_and_the_margin_defaults_to_the_scenarios()
+ {
     for (controller, params) in [("rc", RC_WINNER), ("rtdc", RTDC_WINNER)] {
         let v = json(controller, params, &["--delay-range", "0.05,0.2"]);
         let c = &v["certificate"];

@@ -126,6 +126,26 @@ fn contract_keys_threads_and_the_replay_of_the_worst_sample() {
         assert!(one.get(key).is_some(), "{key} missing");
     }
     assert_eq!(one["samples"].as_u64(), Some(24));
+    for q in [
+        "fitness_quantiles",
+        "peak_tension_n_quantiles",
+        "settle_time_s_quantiles",
+    ] {
+        let keys: Vec<&str> = one[q]
+            .as_object()
+            .unwrap()
+            .keys()
+            .map(String::as_str)
+            .collect();
+        assert_eq!(keys, ["max", "p50", "p90", "p99"], "{q}");
+    }
+    // Under unknown-delay's gusts some samples never settle to 0.1 m: infinitely late, `null`.
+    assert!(
+        one["settle_time_s_quantiles"]["max"].is_null(),
+        "{}",
+        one["settle_time_s_quantiles"]
+    );
+    assert_eq!(one["failure_ci95"].as_array().unwrap().len(), 2);
     assert_eq!(one["seed"].as_u64(), Some(617), "the scenario's seed");
     let ci = one["failure_ci95"].as_array().unwrap();
     let p = one["failure_probability"].as_f64().unwrap();

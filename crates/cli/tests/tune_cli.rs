@@ -114,12 +114,20 @@ fn out_writes_the_result_and_the_convergence_figure() {
 
 #[test]
 fn bad_input_is_exit_2_naming_the_flag_and_value() {
-    let cases: [(&[&str], &[&str]); 7] = [
+    let cases: [(&[&str], &[&str]); 9] = [
         (&["--optimizer", "anneal"], &["--optimizer", "anneal"]),
         (&["--objective", "median"], &["--objective", "median"]),
         (
             &["--objective", "mean"],
-            &["--objective", "mean", "Monte Carlo"],
+            &["--objective", "mean", "tautline robustness"],
+        ),
+        (
+            &["--optimizer", "de", "--population", "3"],
+            &["--population 3", "de needs 4"],
+        ),
+        (
+            &["--iterations", "1000000000000000"],
+            &["--iterations 1000000000000000"],
         ),
         (&["--samples", "16"], &["--samples 16", "nominal"]),
         (&["--population", "1"], &["--population 1"]),

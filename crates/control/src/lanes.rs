@@ -1275,6 +1275,51 @@ mod tests {
         }
     }
 
+    /// On [`Scalar`] the masked and the select forms are the branch itself, bit for bit, for
+    /// every `du` (NaN and signed zeros included) and every `u` at, inside or beyond a bound.
+    #[test]
+    fn scalar_freezes_agree_with_the_branch_on_nan_and_signed_zeros() {
+        let s = Scalar;
+        let dus = [
+            -1.0,
+            -0.0,
+            0.0,
+            1.0,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        for (lo, hi) in [(-2.0, 0.0), (-2.0, -0.0), (-1.0, 1.0)] {
+            let c = LawConsts::new(s, lo, hi, 0.0);
+            for u in [
+                lo - 1.0,
+                lo,
+                -0.0,
+                0.0,
+                0.5 * (lo + hi),
+                hi,
+                hi + 1.0,
+                f64::NAN,
+            ] {
+                for du in dus {
+                    let branch = if (u >= hi && du > 0.0) || (u <= lo && du < 0.0) {
+                        0.0
+                    } else {
+                        du
+                    };
+                    let what = format!("bounds ({lo}, {hi}), u {u}, du {du}");
+                    for got in [
+                        law::freeze_masked(s, &c, u, du),
+                        law::freeze_select(s, &c, u, du),
+                        law::freeze(s, &c, u, du),
+                    ] {
+                        assert_eq!(got.to_bits(), branch.to_bits(), "{what}");
+                    }
+                }
+            }
+        }
+    }
+
     #[test]
     fn both_freezes_give_the_same_bits() {
         freezes_agree(Scalar, true);

@@ -68,7 +68,7 @@ pub(crate) fn clamp<L: Lanes>(s: L, c: &LawConsts<L>, u: L::V) -> L::V {
 ///
 /// On one lane ([`Scalar`], and the kernel's scalar lanes) it is that branch,
 /// `if (u >= hi && du > 0) || (u <= lo && du < 0) { 0 } else { du }`, which the select form
-/// equals bit for bit on [`Scalar`], NaN and signed zeros included (`lanes::tests`). Where a blend is slow ([`Lanes::BLEND_IS_SLOW`]) it is written
+/// equals bit for bit on [`Scalar`], NaN and signed zeros included (`lanes::tests::scalar_freezes_agree_with_the_branch_on_nan_and_signed_zeros`). Where a blend is slow ([`Lanes::BLEND_IS_SLOW`]) it is written
 /// with masks ([`freeze_masked`]); the two forms give the same bits for every non-NaN `du`
 /// (`lanes::tests::both_freezes_give_the_same_bits`). A NaN `du` (which no run reaches: gains are
 /// at most 1e12 and states at most 1e9 at a step's start, so no stage overflows) stays NaN with
@@ -182,7 +182,10 @@ pub(crate) fn rtdc_slow_rate<L: Lanes>(
     window_rate: L::V,
 ) -> L::V {
     let e = error(s, c, x);
-    // ((-v') - alpha v) + beta e is beta e - (v' + alpha v), bit for bit.
+    // ((-v') - alpha v) + beta e is beta e - (v' + alpha v), bit for bit except the sign of a
+    // zero: when v' + alpha v is 0 and beta e is -0 (e = -0, or beta = 0 with e < 0), the first
+    // gives +0 and this -0; a zero rate's sign does not reach any output (the goldens and
+    // `reproduce --check` are unchanged).
     let dm = s.sub_f64s(
         s.sub_f64s(
             s.mul_f64s(g.beta, e),

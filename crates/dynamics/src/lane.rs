@@ -239,25 +239,39 @@ mod tests {
         }
     }
 
+    /// Each formula sums in the documented order, bit for bit. The operands are chosen so that
+    /// another association gives other bits (checked in the test), so a reordering fails it.
     #[test]
-    fn stage_formulas_match_their_expanded_forms() {
+    fn stage_formulas_sum_in_their_order() {
         let s = Scalar;
-        let (y, h) = (0.3, 0.01);
-        let k = [1.0, -2.0, 0.25, 4.0];
-        let want = y + h / 6.0 * (k[0] + 2.0 * (k[1] + k[2]) + k[3]);
-        assert_eq!(rk4_update(s, y, h / 6.0, 2.0, k).to_bits(), want.to_bits());
-        assert_eq!(etd_half(s, 0.9 * y, 0.004, 3.0), 0.9 * y + 0.004 * 3.0);
-        assert_eq!(
-            etd_end(s, 0.5, 0.004, 2.0, 3.0, 1.0),
-            0.5 + 0.004 * (2.0 * 3.0 - 1.0)
+        let third = 1.0 / 3.0;
+        let (y, s6) = (0.3, 1.0);
+        let k = [5.0 / 9.0, -1.1, 1.3, 0.1];
+        let want: f64 = y + s6 * ((k[0] + 2.0 * (k[1] + k[2])) + k[3]);
+        let other: f64 = y + s6 * (k[0] + (2.0 * (k[1] + k[2]) + k[3]));
+        assert_ne!(
+            want.to_bits(),
+            other.to_bits(),
+            "the operands must tell the orders apart"
         );
-        let u = etd_update(s, 0.1, [0.2, 0.3, 0.4], [1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(rk4_update(s, y, s6, 2.0, k).to_bits(), want.to_bits());
+        let half: f64 = 0.9 * y + 0.004 * third;
+        assert_eq!(etd_half(s, 0.9 * y, 0.004, third).to_bits(), half.to_bits());
+        let end: f64 = 0.5 + 0.004 * (2.0 * third - 0.1);
         assert_eq!(
-            u.to_bits(),
-            (0.1f64 + 0.2 * 1.0 + 0.3 * (2.0 + 3.0) + 0.4 * 4.0).to_bits()
+            etd_end(s, 0.5, 0.004, 2.0, third, 0.1).to_bits(),
+            end.to_bits()
         );
-        let w = [0.5, 0.5, 0.125, -0.125];
-        let r = hermite(s, &w, 1.0, 3.0, 2.0, 2.0);
-        assert_eq!(r, (0.5 + 1.5) + (0.25 - 0.25));
+        let (f, n) = ([0.2, 0.3, third], [0.1, 1e-16, 0.7, -1.3]);
+        let want_u: f64 = ((0.1 + f[0] * n[0]) + f[1] * (n[1] + n[2])) + f[2] * n[3];
+        let other_u: f64 = 0.1 + (f[0] * n[0] + (f[1] * (n[1] + n[2]) + f[2] * n[3]));
+        assert_ne!(want_u.to_bits(), other_u.to_bits());
+        assert_eq!(etd_update(s, 0.1, f, n).to_bits(), want_u.to_bits());
+        let w = [third, 0.1, 0.1, 1e-16];
+        let (ua, ub, da, db) = (0.7, 0.9, 0.6, 2.0 / 7.0);
+        let want_r: f64 = (w[0] * ua + w[1] * ub) + (w[2] * da + w[3] * db);
+        let other_r: f64 = ((w[0] * ua + w[1] * ub) + w[2] * da) + w[3] * db;
+        assert_ne!(want_r.to_bits(), other_r.to_bits());
+        assert_eq!(hermite(s, &w, ua, ub, da, db).to_bits(), want_r.to_bits());
     }
 }

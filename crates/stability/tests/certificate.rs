@@ -187,7 +187,7 @@ fn the_cable_20m_winners_reference_margins() {
             assert!(r.evidence.witness.unwrap().root[0] > 0.0);
         }
     }
-    // Over the box [0.05, 0.2] s neither is certified, with a witness at 0.2 s.
+    // Over the unknown-delay box [0.05, 0.2] s neither is certified, with a witness at 0.2 s.
     for c in [LoopGains::Rtdc(rtdc_winner()), LoopGains::Rc(rc_winner())] {
         let r = certify(&lp(c), &region([0.05, 0.2], [1.0, 1.0], 0.1), &o).unwrap();
         assert!(!r.certificate.certified);

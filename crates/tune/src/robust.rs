@@ -17,8 +17,9 @@ use tautline_model::scenario::Scenario;
 
 use crate::error::TuneError;
 
-/// The largest sample count a Monte Carlo run takes (each sample allocates its own tables).
-pub const MAX_SAMPLES: u64 = 10_000_000;
+/// The largest sample count a Monte Carlo run takes: every sample's result is kept (about 1 KB
+/// with its drawn values) and written out, so 100,000 samples hold about 100 MB.
+pub const MAX_SAMPLES: u64 = 100_000;
 
 /// The normal quantile of 97.5 %: the 95 % two-sided interval's `z`.
 const Z95: f64 = 1.959_963_984_540_054;
@@ -37,10 +38,18 @@ pub fn wilson_ci95(failures: u64, n: u64) -> [f64; 2] {
     let denom = 1.0 + z2 / nf;
     let centre = p + z2 / (2.0 * nf);
     let half = Z95 * (p * (1.0 - p) / nf + z2 / (4.0 * nf * nf)).sqrt();
-    [
-        ((centre - half) / denom).max(0.0),
-        ((centre + half) / denom).min(1.0),
-    ]
+    // At p = 0 (p = 1) the lower (upper) end is 0 (1) exactly; the formula rounds it to a few ulps.
+    let lo = if failures == 0 {
+        0.0
+    } else {
+        ((centre - half) / denom).max(0.0)
+    };
+    let hi = if failures >= n {
+        1.0
+    } else {
+        ((centre + half) / denom).min(1.0)
+    };
+    [lo, hi]
 }
 
 /// A quantile that may be infinite (a run that never settles counts as infinitely late):
@@ -184,7 +193,7 @@ pub fn monte_carlo(
         return Err(TuneError::BadSetting {
             field: "samples",
             value: samples.to_string(),
-            requirement: "must be at most 10000000",
+            requirement: "must be at most 100000",
         });
     }
     (0..samples)
@@ -272,6 +281,13 @@ mod tests {
             "{lo} {hi}"
         );
         assert_eq!(wilson_ci95(0, 0), [0.0, 1.0]);
+        // The ends are exact at p = 0 and p = 1 for every n (the formula alone rounds them).
+        for n in [1, 3, 10, 24, 999, 10_000, 12_345] {
+            assert_eq!(wilson_ci95(0, n)[0], 0.0, "n = {n}");
+            assert_eq!(wilson_ci95(n, n)[1], 1.0, "n = {n}");
+            let [lo, hi] = wilson_ci95(n / 3, n);
+            assert!(0.0 <= lo && lo <= hi && hi <= 1.0, "n = {n}");
+        }
     }
 
     /// Coverage on a Bernoulli simulation: over many experiments of n trials with a known p, the

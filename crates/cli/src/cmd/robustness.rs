@@ -54,6 +54,20 @@ fn failed(e: impl Into<anyhow::Error>) -> CmdError {
     CmdError::Failed(e.into())
 }
 
+/// `text` as one POSIX shell word: as it is when it holds only characters no shell treats
+/// specially, else in single quotes (a `'` inside written `'\''`).
+fn shell_word(text: &str) -> String {
+    let plain = !text.is_empty()
+        && text
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "_./,:=+-@%".contains(c));
+    if plain {
+        text.to_owned()
+    } else {
+        format!("'{}'", text.replace('\'', "'\\''"))
+    }
+}
+
 /// `p50 / p90 / p99 / max` of a quantile set, `-` when there is none, `never` for an infinite one.
 fn quantile_text(q: &Option<Quantiles>, digits: usize) -> String {
     let v = |x: MaybeInfinite| {
@@ -99,9 +113,9 @@ pub fn run(args: Args) -> CmdResult {
     let replay = |k: u64| {
         format!(
             "tautline simulate --scenario {} --controller {} --params {} --sample {k} --seed {seed}",
-            args.scenario,
+            shell_word(&args.scenario),
             kind.name(),
-            args.params
+            shell_word(&args.params)
         )
     };
     let report = summarise(&results, seed, replay);
@@ -213,4 +227,21 @@ pub fn run(args: Args) -> CmdResult {
         writeln!(out, "wrote {}", p.display()).map_err(io)?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::shell_word;
+
+    #[test]
+    fn shell_words_are_quoted_only_when_needed() {
+        assert_eq!(shell_word("unknown-delay"), "unknown-delay");
+        assert_eq!(shell_word("1,0.3,-1e-3,2"), "1,0.3,-1e-3,2");
+        assert_eq!(
+            shell_word("my scenarios/a b.json"),
+            "'my scenarios/a b.json'"
+        );
+        assert_eq!(shell_word("it's"), "'it'\\''s'");
+        assert_eq!(shell_word(""), "''");
+    }
 }

@@ -3,7 +3,9 @@
 //! scenario's penalty weight and stability constraint, then the winner's linear stability.
 //!
 //! Objectives: `nominal` (the scenario as written). The robust objectives over sampled scenarios
-//! (`mean`, `worst`, `cvar:A`) are refused with a message until the Monte Carlo evaluator exists.
+//! (`mean`, `worst`, `cvar:A`) are refused with a message: tuning over samples needs an evaluator
+//! of candidate x sample pairs, which does not exist yet (`tautline robustness` evaluates one
+//! controller over the samples).
 
 use std::io::{IsTerminal as _, Write as _};
 use std::path::PathBuf;
@@ -18,12 +20,15 @@ use tautline_model::format::significant;
 use tautline_stability::{RootOptions, analyse};
 use tautline_tune::figures::convergence_figure;
 use tautline_tune::objective::linear_loop;
-use tautline_tune::{Optimizer, StabilityConstraint, TuningConfig, tune};
+use tautline_tune::{Optimizer, StabilityConstraint, TuneError, TuningConfig, tune};
 
 use super::{CmdError, CmdResult, output};
 
 /// Collocation nodes of the stability constraint (as in `cargo xtask reproduce`).
 const CONSTRAINT_NODES: usize = 8;
+
+/// The largest `--population` and `--iterations` (the run's records grow with both).
+const MAX_SCALE: usize = 1_000_000;
 
 /// Options of `tautline tune`.
 #[derive(Debug, clap::Args)]
@@ -43,8 +48,9 @@ pub struct Args {
     /// Iterations (default: the scenario's `tuning.iterations`).
     #[arg(long, value_name = "T")]
     pub iterations: Option<usize>,
-    /// Objective: nominal (the scenario as written; the robust objectives mean, worst and
-    /// cvar:A need the scenario's uncertainty and are not available yet).
+    /// Objective: nominal (the scenario as written; tuning over the scenario's uncertainty with
+    /// mean, worst or cvar:A is not available yet; `tautline robustness` evaluates a controller
+    /// over it).
     #[arg(long, value_name = "nominal", default_value = "nominal")]
     pub objective: String,
     /// Samples of a robust objective.
@@ -92,9 +98,10 @@ fn check_objective(text: &str, samples: Option<usize>) -> Result<(), CmdError> {
     let robust = t == "mean" || t == "worst" || t.starts_with("cvar:");
     if robust {
         return Err(bad(anyhow!(
-            "--objective {text:?}: the robust objectives (mean, worst, cvar:A) need the Monte \
-             Carlo evaluator over the scenario's uncertainty, which this version does not have; \
-             use --objective nominal"
+            "--objective {text:?}: tuning over the scenario's uncertainty (mean, worst, cvar:A) \
+             needs an evaluator of candidate x sample pairs, which this version does not have; \
+             use --objective nominal, and `tautline robustness` to evaluate the winner over the \
+             samples"
         )));
     }
     if t != "nominal" {
@@ -118,11 +125,19 @@ pub fn run(args: Args) -> CmdResult {
     let sc = fixtures::load_scenario(&args.scenario).map_err(bad)?;
     let population = args.population.unwrap_or(sc.tuning.population);
     let iterations = args.iterations.unwrap_or(sc.tuning.iterations);
-    if population < 2 {
-        return Err(bad(anyhow!("--population {population}: at least 2")));
+    // The optimisers' own minimum populations (DE/rand/1 draws three others than the target).
+    let min_population = match optimizer {
+        Optimizer::De => 4,
+        _ => 2,
+    };
+    if !(min_population..=MAX_SCALE).contains(&population) {
+        return Err(bad(anyhow!(
+            "--population {population}: {} needs {min_population} to {MAX_SCALE}",
+            optimizer.name()
+        )));
     }
-    if iterations < 1 {
-        return Err(bad(anyhow!("--iterations {iterations}: at least 1")));
+    if !(1..=MAX_SCALE).contains(&iterations) {
+        return Err(bad(anyhow!("--iterations {iterations}: 1 to {MAX_SCALE}")));
     }
     if let Some(dir) = &args.out {
         output::check_out_dir(dir)?;
@@ -163,7 +178,14 @@ pub fn run(args: Args) -> CmdResult {
         })
     });
     bar.finish_and_clear();
-    let r = result.context("tuning").map_err(failed)?;
+    // Settings the optimiser refuses are the user's input, named with the flags that set them.
+    let r = result.map_err(|e| match e {
+        TuneError::Optimizer(_) | TuneError::BadSetting { .. } => bad(anyhow!(e).context(format!(
+            "--optimizer {} --population {population} --iterations {iterations}",
+            optimizer.name()
+        ))),
+        other => failed(anyhow!(other).context("tuning")),
+    })?;
 
     // The winner: its fitness and its nominal linear stability.
     let spec = kind.spec(&r.best_position).map_err(failed)?;
