@@ -649,7 +649,10 @@ impl Uncertainty {
         let mut out = p.clone();
         out.uncertainty = None;
         for q in &self.quantities {
-            let v = q.distribution.draw(&mut stream(seed, index, q.stream));
+            let mut v = q.distribution.draw(&mut stream(seed, index, q.stream));
+            if q.target == Target::DelayS {
+                v = snap_delay(&q.distribution, v, out.time.step_s);
+            }
             q.target.set(&mut out, v);
         }
         let gust = self.gust.map(|g| {
@@ -663,6 +666,34 @@ impl Uncertainty {
         });
         (out, gust)
     }
+}
+
+/// A drawn plant delay moved to the step grid (the lane kernel simulates whole-step delays): the
+/// nearest multiple `k h` of the step inside the distribution's support, or the draw itself when it
+/// is on the grid already (within the grid tolerance of `dynamics`, 1e-9 steps), when the
+/// distribution is a list (explicit values are kept) or when its support is one point (nothing is
+/// drawn). Validation ensures a continuous support holds a multiple of the step. The draw `r`
+/// stays uniform, so a uniform delay on `[lo, hi]` becomes the uniform law on the grid points
+/// of `(lo - h/2, hi + h/2)` clipped to `[lo, hi]` (the end points carry half weight when they
+/// are multiples of `h`).
+pub fn snap_delay(dist: &Distribution, v: f64, step_s: f64) -> f64 {
+    let (lo, hi) = dist.support();
+    if matches!(dist, Distribution::List(_)) || lo == hi || !v.is_finite() {
+        return v;
+    }
+    let r = v / step_s;
+    let k = r.round();
+    if (r - k).abs() <= 1e-9 * k.abs().max(1.0) {
+        return v;
+    }
+    let mut t = k * step_s;
+    if t > hi {
+        t = (k - 1.0) * step_s;
+    }
+    if t < lo {
+        t = (k + 1.0) * step_s;
+    }
+    t
 }
 
 impl UncertaintyParams {
@@ -775,6 +806,23 @@ impl UncertaintyParams {
                                 format!("lo = {}", shown(lo)),
                                 format!(
                                     "must be at least one step, time.step_s = {step} s (a longer step cannot resolve the delay)"
+                                ),
+                            ));
+                        }
+                        let on_grid = |t: f64| {
+                            let r = t / step;
+                            (r - r.round()).abs() <= 1e-9 * r.round().abs().max(1.0)
+                        };
+                        let first = (lo / step).ceil() * step;
+                        if !matches!(dist, Distribution::List(_))
+                            && lo < hi
+                            && !(on_grid(lo) || on_grid(hi) || first <= hi)
+                        {
+                            return Err(c.fail(
+                                &field,
+                                format!("[{}, {}]", shown(lo), shown(hi)),
+                                format!(
+                                    "must contain a multiple of time.step_s = {step} s (drawn delays are moved to the step grid)"
                                 ),
                             ));
                         }
@@ -968,6 +1016,27 @@ mod tests {
         ] {
             assert_eq!(parse_key(&t.path()), Some(Pattern::Fixed(t)));
         }
+    }
+
+    #[test]
+    fn drawn_delays_move_to_the_nearest_step_inside_the_support() {
+        let h = 0.001;
+        let u = Distribution::Uniform([0.05, 0.2]);
+        // Nearest multiple; values on the grid are kept bit for bit.
+        assert_eq!(snap_delay(&u, 0.1234, h), 123.0 * h);
+        assert_eq!(snap_delay(&u, 0.1236, h), 124.0 * h);
+        assert_eq!(snap_delay(&u, 0.1, h), 0.1);
+        // The nearest multiple outside the support is replaced by the next one inside.
+        let narrow = Distribution::Uniform([0.1002, 0.1018]);
+        assert_eq!(snap_delay(&narrow, 0.1003, h), 101.0 * h);
+        assert_eq!(snap_delay(&narrow, 0.1017, h), 101.0 * h);
+        // Lists and points are not drawn from a continuum: kept.
+        assert_eq!(
+            snap_delay(&Distribution::List(vec![0.1004]), 0.1004, h),
+            0.1004
+        );
+        let point = Distribution::Uniform([0.1004, 0.1004]);
+        assert_eq!(snap_delay(&point, 0.1004, h), 0.1004);
     }
 
     #[test]

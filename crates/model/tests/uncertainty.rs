@@ -93,9 +93,15 @@ fn the_unknown_delay_fixture_realises_inside_its_ranges() {
         assert!(tab.as_slice().iter().all(|v| v.is_finite()));
         delays.push(r.plant.delay_s);
     }
-    // Sixteen draws of a continuous distribution: all different.
+    // Drawn delays are on the step grid (whole milliseconds here: the lane kernel's delays),
+    // and sixteen draws over 151 grid points are not all equal.
+    for d in &delays {
+        let k = (d / 0.001).round();
+        assert_eq!(*d, k * 0.001, "{d} is not a multiple of the step");
+    }
     delays.sort_by(f64::total_cmp);
-    assert!(delays.windows(2).all(|w| w[0] < w[1]), "{delays:?}");
+    delays.dedup();
+    assert!(delays.len() > 8, "{delays:?}");
 }
 
 #[test]
@@ -312,6 +318,28 @@ fn bad_sections_are_refused_naming_the_field_and_the_value() {
         q("plant.delay_s", json!({"uniform": [0.0005, 0.2]})),
         "uncertainty.quantities.plant.delay_s",
         "lo = 0.0005 must be at least one step",
+    );
+    // A delay range strictly between two steps: drawn delays are moved to the grid.
+    let mut off = params("cable-20m");
+    off["plant"]["delay_s"] = json!(0.1004);
+    off["uncertainty"] = q("plant.delay_s", json!({"uniform": [0.1002, 0.1008]}));
+    let err = load(&off).unwrap_err();
+    assert_eq!(err.field(), Some("uncertainty.quantities.plant.delay_s"));
+    assert!(
+        err.to_string()
+            .contains("[0.1002, 0.1008] must contain a multiple of time.step_s"),
+        "{err}"
+    );
+    // A point off the grid is kept (nothing is drawn), as is a list.
+    off["uncertainty"] = q("plant.delay_s", json!({"uniform": [0.1004, 0.1004]}));
+    assert_eq!(
+        load(&off).unwrap().sample(3, 1).unwrap().plant.delay_s,
+        0.1004
+    );
+    off["uncertainty"] = q("plant.delay_s", json!({"list": [0.1004]}));
+    assert_eq!(
+        load(&off).unwrap().sample(3, 1).unwrap().plant.delay_s,
+        0.1004
     );
     refused(
         q("coupling.offset", json!({"uniform": [0.1, 1.1]})),

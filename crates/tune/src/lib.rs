@@ -18,9 +18,10 @@ pub mod report;
 pub mod reproduce;
 pub mod robust;
 pub mod robust_figures;
+pub mod robust_tuning;
 pub mod run;
 pub mod summary;
 
 pub use error::TuneError;
 pub use objective::{CostParts, StabilityConstraint, TuningObjective, sum_cap};
-pub use run::{IterationRow, Optimizer, TuningConfig, TuningResult, tune};
+pub use run::{IterationRow, Optimizer, TuningConfig, TuningResult, tune, tune_robust};

@@ -271,41 +271,14 @@ impl<'a> TuningObjective<'a> {
             .spec(x)
             .ok()
             .and_then(|spec| linear_loop(self.evaluator.scenario(), &spec).ok());
-        let abscissa = || {
-            lp.as_ref()
-                .and_then(|lp| spectral_abscissa(lp, &root_options(c)).ok())
-        };
-        // The argument-principle count decides the constraint in microseconds, and bisection
-        // on it measures the violation (to CONSTRAINT_TOL); the collocation roots are the
-        // fallback where a count is inconclusive.
-        let sigma = -c.min_decay_rate_1_s;
-        // A line through a root of the delay-free part (sigma = 0: the double root at s = 0)
-        // is inconclusive; no root right of a line a hair to its left certifies it too.
-        let count = lp.as_ref().and_then(|lp| {
-            roots_right_of(lp, sigma)
-                .or_else(|| roots_right_of(lp, sigma - 1e-9 * (1.0 + sigma.abs())))
-        });
-        match (count, lp.as_ref()) {
-            (Some(0), _) => Excess::Certified,
-            (Some(_), Some(_)) if !measure => Excess::Measured(0.0),
-            // The count saw a root right of the line: violated, by the measured amount.
-            (Some(_), Some(lp)) => Excess::Measured(
-                abscissa_by_count(lp, sigma, CONSTRAINT_TOL)
-                    .map(|a| (a - sigma).max(0.0))
-                    // A counted root violates whatever the collocation says (as with
-                    // `measure = false`).
-                    .or_else(|| abscissa().map(|a| (a - sigma).max(0.0)))
-                    .unwrap_or(f64::INFINITY),
-            ),
-            _ => Excess::Measured(abscissa().map_or(f64::INFINITY, |a| a - sigma)),
-        }
+        excess_of(lp.as_ref(), c, measure)
     }
 
     /// The cost of a violated constraint with excess `excess >= 0`: after every feasible
     /// candidate and every failed run; less violation is better, so the search can climb back
     /// into the feasible set.
     fn violation_cost(&self, excess: f64) -> f64 {
-        self.j_max + 1.0 + excess.min(1e6)
+        violation_cost(self.j_max, excess)
     }
 
     /// `parts_from_fitness` with what planning already computed (`pre`: the GUUB part and the
@@ -462,54 +435,7 @@ impl<'a> TuningObjective<'a> {
             }
         }
         let (valid, caps): (Vec<ControllerSpec>, Vec<f64>) = sim.into_iter().unzip();
-        let mut fit = vec![f64::NAN; valid.len()];
-        let mut done = vec![false; valid.len()];
-        // A batch too small to share (an in-place HHO dive is one candidate) stays on this thread.
-        let shared = par == Parallelism::Rayon && valid.len() > 8;
-        match shared {
-            _ if valid.is_empty() => {}
-            false => {
-                let mut ws = self.evaluator.workspace();
-                if self
-                    .evaluator
-                    .fitness_batch_capped(&mut ws, &valid, &caps, &mut fit, self.lanes)
-                    .is_ok()
-                {
-                    done.fill(true);
-                }
-            }
-            true => {
-                // One queue for the whole batch, drained by every thread of the pool: a
-                // thread whose lanes run short takes the next candidate, so the batch ends
-                // within about one simulation of its last candidate.
-                let queue = BatchQueue::new(&valid);
-                let parts = rayon::broadcast(|_| {
-                    let mut ws = self.evaluator.workspace();
-                    let mut mine = Vec::new();
-                    // An error comes before any claim (an unavailable width, checked by
-                    // `with_lanes` already): the candidates are then left to the fallback.
-                    let _ = self.evaluator.fitness_batch_shared(
-                        &mut ws, &valid, &caps, &queue, self.lanes, &mut mine,
-                    );
-                    mine
-                });
-                for (j, f) in parts.into_iter().flatten() {
-                    fit[j] = f;
-                    done[j] = true;
-                }
-            }
-        }
-        // The scalar driver gives the same values, should a batch have failed.
-        if done.iter().any(|d| !d) {
-            let mut ws = self.evaluator.workspace();
-            for (k, d) in done.iter().enumerate() {
-                if !d {
-                    fit[k] = self
-                        .evaluator
-                        .fitness_capped_of(&mut ws, &valid[k], caps[k]);
-                }
-            }
-        }
+        let fit = simulate(self.evaluator, &valid, &caps, par, self.lanes);
         // Where each simulated fitness goes.
         let mut slot = vec![usize::MAX; specs.len()];
         let mut next = 0;
@@ -544,6 +470,101 @@ impl<'a> TuningObjective<'a> {
     }
 }
 
+/// What the constraint's count (and, when `measure`, its bisection) finds for the linear loop
+/// `lp` (`None`: the candidate has no valid linear loop, which violates by an infinite excess).
+pub(crate) fn excess_of(lp: Option<&LinearLoop>, c: &StabilityConstraint, measure: bool) -> Excess {
+    let abscissa = || lp.and_then(|lp| spectral_abscissa(lp, &root_options(c)).ok());
+    // The argument-principle count decides the constraint in microseconds, and bisection on it
+    // measures the violation (to CONSTRAINT_TOL); the collocation roots are the fallback where a
+    // count is inconclusive.
+    let sigma = -c.min_decay_rate_1_s;
+    // A line through a root of the delay-free part (sigma = 0: the double root at s = 0) is
+    // inconclusive; no root right of a line a hair to its left certifies it too.
+    let count = lp.and_then(|lp| {
+        roots_right_of(lp, sigma).or_else(|| roots_right_of(lp, sigma - 1e-9 * (1.0 + sigma.abs())))
+    });
+    match (count, lp) {
+        (Some(0), _) => Excess::Certified,
+        (Some(_), Some(_)) if !measure => Excess::Measured(0.0),
+        // The count saw a root right of the line: violated, by the measured amount.
+        (Some(_), Some(lp)) => Excess::Measured(
+            abscissa_by_count(lp, sigma, CONSTRAINT_TOL)
+                .map(|a| (a - sigma).max(0.0))
+                // A counted root violates whatever the collocation says (as with
+                // `measure = false`).
+                .or_else(|| abscissa().map(|a| (a - sigma).max(0.0)))
+                .unwrap_or(f64::INFINITY),
+        ),
+        _ => Excess::Measured(abscissa().map_or(f64::INFINITY, |a| a - sigma)),
+    }
+}
+
+/// The cost of a violated constraint with excess `excess >= 0` in a scenario whose fitness is
+/// at most `j_max`: after every feasible candidate and every failed run; less violation is
+/// better, so the search can climb back into the feasible set.
+pub(crate) fn violation_cost(j_max: f64, excess: f64) -> f64 {
+    j_max + 1.0 + excess.min(1e6)
+}
+
+/// The capped fitness of every candidate of `valid` on `evaluator` (see
+/// [`Evaluator::fitness_capped_of`]): in SIMD lanes, one [`BatchQueue`] drained by every thread
+/// of the rayon pool when `par` is `Rayon` and the batch is worth sharing, on this thread
+/// otherwise; the scalar driver for any candidate a batch did not finish. The values do not
+/// depend on `par` or `lanes`.
+pub(crate) fn simulate(
+    evaluator: &Evaluator,
+    valid: &[ControllerSpec],
+    caps: &[f64],
+    par: Parallelism,
+    lanes: LaneWidth,
+) -> Vec<f64> {
+    let mut fit = vec![f64::NAN; valid.len()];
+    let mut done = vec![false; valid.len()];
+    // A batch too small to share (an in-place HHO dive is one candidate) stays on this thread.
+    let shared = par == Parallelism::Rayon && valid.len() > 8;
+    match shared {
+        _ if valid.is_empty() => {}
+        false => {
+            let mut ws = evaluator.workspace();
+            if evaluator
+                .fitness_batch_capped(&mut ws, valid, caps, &mut fit, lanes)
+                .is_ok()
+            {
+                done.fill(true);
+            }
+        }
+        true => {
+            // One queue for the whole batch, drained by every thread of the pool: a
+            // thread whose lanes run short takes the next candidate, so the batch ends
+            // within about one simulation of its last candidate.
+            let queue = BatchQueue::new(valid);
+            let parts = rayon::broadcast(|_| {
+                let mut ws = evaluator.workspace();
+                let mut mine = Vec::new();
+                // An error comes before any claim (an unavailable width, checked by
+                // `with_lanes` already): the candidates are then left to the fallback.
+                let _ =
+                    evaluator.fitness_batch_shared(&mut ws, valid, caps, &queue, lanes, &mut mine);
+                mine
+            });
+            for (j, f) in parts.into_iter().flatten() {
+                fit[j] = f;
+                done[j] = true;
+            }
+        }
+    }
+    // The scalar driver gives the same values, should a batch have failed.
+    if done.iter().any(|d| !d) {
+        let mut ws = evaluator.workspace();
+        for (k, d) in done.iter().enumerate() {
+            if !d {
+                fit[k] = evaluator.fitness_capped_of(&mut ws, &valid[k], caps[k]);
+            }
+        }
+    }
+    fit
+}
+
 /// How one candidate of a bulk call is evaluated.
 #[derive(Debug, Clone, Copy)]
 enum Plan {
@@ -571,7 +592,7 @@ struct GuubPart {
 
 /// What the stability constraint's count and measurement found for a candidate.
 #[derive(Debug, Clone, Copy)]
-enum Excess {
+pub(crate) enum Excess {
     /// No root right of the line `Re s = -min_decay_rate`: the constraint holds.
     Certified,
     /// The excess `abscissa + min_decay_rate` (violated when `>= 0`; a lower bound 0 where a

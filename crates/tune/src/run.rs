@@ -10,10 +10,11 @@ use tautline_hho::de::{De, DeParams};
 use tautline_hho::hho::{Hho, HhoOptions, HhoParams};
 use tautline_hho::pso::{Pso, PsoParams};
 use tautline_hho::random_search::{RandomSearch, RandomSearchParams};
-use tautline_hho::{Executor, IterState, Parallelism, Solver};
+use tautline_hho::{Executor, IterState, Objective, Parallelism, Solver};
 
 use crate::TuneError;
 use crate::objective::{StabilityConstraint, TuningObjective};
+use crate::robust_tuning::{Aggregate, RobustConstraint, RobustObjective, uncertainty_box};
 
 /// The optimiser of a tuning run.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -117,8 +118,8 @@ pub struct TuningResult {
 /// The iterations of Table 2.
 pub const TABLE2_ITERATIONS: [usize; 3] = [1, 50, 100];
 
-fn drive<S: Solver>(
-    obj: &TuningObjective<'_>,
+fn drive<O: Objective, S: Solver>(
+    obj: &O,
     solver: S,
     cfg: &TuningConfig,
     on_iter: &mut dyn FnMut(&IterState<'_>),
@@ -152,11 +153,54 @@ pub fn tune(
 ) -> Result<TuningResult, TuneError> {
     let obj = TuningObjective::new(evaluator, cfg.controller, cfg.guub_weight, cfg.stability)?
         .with_lanes(cfg.lanes)?;
+    tune_objective(&obj, cfg, on_iter)
+}
+
+/// Runs one tuning of `cfg.controller` over the realisations `samples` of `nominal`'s scenario
+/// with `aggregate` (see [`crate::robust_tuning`]); the robust constraint is `cfg.stability` over
+/// the scenario's uncertainty box, when it is on. `cfg.guub_weight` must be 0 (the GUUB penalty
+/// is a nominal notion).
+///
+/// # Errors
+/// As [`tune`], and a non-zero GUUB weight.
+pub fn tune_robust(
+    nominal: &Evaluator,
+    samples: &[Evaluator],
+    aggregate: Aggregate,
+    cfg: &TuningConfig,
+    on_iter: &mut dyn FnMut(&IterState<'_>),
+) -> Result<TuningResult, TuneError> {
+    if cfg.guub_weight != 0.0 {
+        return Err(TuneError::BadSetting {
+            field: "guub_penalty_weight",
+            value: cfg.guub_weight.to_string(),
+            requirement: "must be 0 for a robust objective (the GUUB penalty is nominal)",
+        });
+    }
+    let sc = nominal.scenario();
+    let constraint = cfg.stability.map(|c| {
+        RobustConstraint::new(
+            c,
+            uncertainty_box(sc, c.min_decay_rate_1_s),
+            sc.controller_knowledge.tau_max_s,
+        )
+    });
+    let obj = RobustObjective::new(nominal, samples, cfg.controller, aggregate, constraint)?
+        .with_lanes(cfg.lanes)?;
+    tune_objective(&obj, cfg, on_iter)
+}
+
+/// Runs the optimiser of `cfg` on any objective over the controller's gains.
+fn tune_objective<O: Objective>(
+    obj: &O,
+    cfg: &TuningConfig,
+    on_iter: &mut dyn FnMut(&IterState<'_>),
+) -> Result<TuningResult, TuneError> {
     let t0 = Instant::now();
     let (n, t, seed) = (cfg.population, cfg.iterations, cfg.seed);
     let (report, history) = match cfg.optimizer {
         Optimizer::Hho => drive(
-            &obj,
+            obj,
             Hho::new(HhoParams::new(n, t).seed(seed).check()?),
             cfg,
             on_iter,
@@ -166,22 +210,22 @@ pub fn tune(
                 .seed(seed)
                 .options(HhoOptions::authors_code())
                 .check()?;
-            drive(&obj, Hho::new(p), cfg, on_iter)?
+            drive(obj, Hho::new(p), cfg, on_iter)?
         }
         Optimizer::De => drive(
-            &obj,
+            obj,
             De::new(DeParams::new(n, t).seed(seed).check()?),
             cfg,
             on_iter,
         )?,
         Optimizer::Pso => drive(
-            &obj,
+            obj,
             Pso::new(PsoParams::new(n, t).seed(seed).check()?),
             cfg,
             on_iter,
         )?,
         Optimizer::RandomSearch => drive(
-            &obj,
+            obj,
             RandomSearch::new(RandomSearchParams::new(n, t).seed(seed).check()?),
             cfg,
             on_iter,

@@ -1,0 +1,521 @@
+//! Tuning over a scenario's uncertainty: the fitness of a candidate aggregated over a fixed set of
+//! `M` realisations (samples `0..M` of one seed: common random numbers, so every candidate meets
+//! the same draws), with a robust stability constraint over the scenario's box of plant delays and
+//! frozen couplings (`docs/math.md`, chapter 10).
+//!
+//! * **Aggregates** ([`Aggregate`]): `mean` (the samples' fitness summed in sample order, over
+//!   `M`), `worst` (the largest), `cvar:ALPHA` (the mean of the `ceil(ALPHA M)` largest: the
+//!   empirical upper-tail conditional value at risk; `cvar:1` is the mean up to summation order).
+//! * **Lanes:** each sample is a realised scenario with its delay on the step grid, so one
+//!   [`Evaluator`] per sample simulates the candidates of a bulk call in SIMD lanes, exactly as
+//!   the nominal objective does; a candidate x sample pair is one lane.
+//! * **Early stopping:** every fitness is `>= 0`, so the aggregate of the samples simulated so far
+//!   with the others at 0 ([`Aggregate::bound`]) is a lower bound of the cost; once it is worse
+//!   than the optimiser's limit the candidate's remaining samples are skipped, and each sample's
+//!   run is capped ([`Aggregate::cap`]) so it stops once its fitness sum alone makes the bound
+//!   worse than the limit. For `cvar` the cap uses the `n - 1` largest values so far (the new
+//!   value can only enter the tail). Costs within the limit are exact.
+//! * **Constraint** ([`RobustConstraint`]): the scenario's stability margin must hold at every
+//!   point of a grid over the box (3 delays x 2 couplings: its corners and the middle delay),
+//!   each decided by the argument-principle count in microseconds. It is a sampled necessary
+//!   condition of the certificate, cheap enough for every candidate; the winner is then certified
+//!   over the whole box by `tautline_stability::certificate::certify` and the verdict reported.
+//!   A candidate that breaks it costs `J_max + 1 + excess`, after every run that keeps it, and is
+//!   not simulated.
+
+use rayon::prelude::*;
+use tautline_control::{ControllerKind, ControllerSpec, EvalOptions, Evaluator, LaneWidth};
+use tautline_hho::{Bounds, Objective, Parallelism, better};
+use tautline_model::scenario::Scenario;
+use tautline_model::uncertainty::Target;
+use tautline_stability::{CertificateBox, LinearLoop, LoopDelays};
+
+use crate::TuneError;
+use crate::objective::{
+    Excess, StabilityConstraint, TuningObjective, excess_of, loop_gains, simulate, violation_cost,
+};
+
+/// How the samples' fitness values make one cost.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Aggregate {
+    /// The mean over the `M` samples.
+    Mean,
+    /// The largest value.
+    Worst,
+    /// The mean of the `ceil(alpha M)` largest values, `0 < alpha <= 1`.
+    Cvar {
+        /// The tail fraction.
+        alpha: f64,
+    },
+}
+
+/// A tuning objective: the scenario as written, or an aggregate over its uncertainty.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ObjectiveKind {
+    /// The nominal scenario's fitness (the paper's objective).
+    Nominal,
+    /// An aggregate over samples of the scenario's uncertainty.
+    Robust(Aggregate),
+}
+
+impl ObjectiveKind {
+    /// Parses `nominal`, `mean`, `worst` or `cvar:ALPHA` (`0 < ALPHA <= 1`).
+    ///
+    /// # Errors
+    /// [`TuneError::BadSetting`] naming `objective` and the text.
+    pub fn parse(text: &str) -> Result<Self, TuneError> {
+        let t = text.trim();
+        let bad = |requirement| TuneError::BadSetting {
+            field: "objective",
+            value: format!("{text:?}"),
+            requirement,
+        };
+        match t {
+            "nominal" => Ok(Self::Nominal),
+            "mean" => Ok(Self::Robust(Aggregate::Mean)),
+            "worst" => Ok(Self::Robust(Aggregate::Worst)),
+            _ => match t.strip_prefix("cvar:") {
+                Some(a) => {
+                    let alpha: f64 = a
+                        .trim()
+                        .parse()
+                        .map_err(|_| bad("must be cvar:ALPHA with ALPHA a number in (0, 1]"))?;
+                    if alpha > 0.0 && alpha <= 1.0 {
+                        Ok(Self::Robust(Aggregate::Cvar { alpha }))
+                    } else {
+                        Err(bad("must be cvar:ALPHA with 0 < ALPHA <= 1"))
+                    }
+                }
+                None => Err(bad("must be one of nominal, mean, worst, cvar:ALPHA")),
+            },
+        }
+    }
+
+    /// The name as parsed (`cvar:0.2`).
+    pub fn name(self) -> String {
+        match self {
+            Self::Nominal => "nominal".to_owned(),
+            Self::Robust(a) => a.name(),
+        }
+    }
+}
+
+impl Aggregate {
+    /// The name (`mean`, `worst`, `cvar:ALPHA`).
+    pub fn name(self) -> String {
+        match self {
+            Aggregate::Mean => "mean".to_owned(),
+            Aggregate::Worst => "worst".to_owned(),
+            Aggregate::Cvar { alpha } => format!("cvar:{alpha}"),
+        }
+    }
+
+    /// The number of largest values averaged over `m` samples (`m` for the mean, 1 for the
+    /// worst, `ceil(alpha m)` for CVaR).
+    pub fn tail(self, m: usize) -> usize {
+        match self {
+            Aggregate::Mean => m,
+            Aggregate::Worst => 1,
+            Aggregate::Cvar { alpha } => ((alpha * m as f64).ceil() as usize).clamp(1, m.max(1)),
+        }
+    }
+
+    /// The aggregate of `known` (the first samples' fitness values, each `>= 0`) with the other
+    /// `m - known.len()` samples at 0: a lower bound of the cost, and the cost itself once
+    /// `known.len() == m`. A NaN anywhere gives `+inf`.
+    pub fn bound(self, known: &[f64], m: usize) -> f64 {
+        if known.iter().any(|f| f.is_nan()) {
+            return f64::INFINITY;
+        }
+        match self {
+            Aggregate::Mean => known.iter().sum::<f64>() / m as f64,
+            Aggregate::Worst => known.iter().copied().fold(0.0, f64::max),
+            Aggregate::Cvar { .. } => {
+                let n = self.tail(m);
+                let mut v = known.to_vec();
+                v.sort_by(|a, b| b.total_cmp(a));
+                v.iter().take(n).sum::<f64>() / n as f64
+            }
+        }
+    }
+
+    /// A fitness cap for the next sample: any fitness above it makes [`Aggregate::bound`] worse
+    /// than `limit` (so the run may stop there), and every fitness at or below the exact
+    /// threshold is below it (the cap sits a few ulps above the threshold, never below).
+    pub fn cap(self, known: &[f64], m: usize, limit: f64) -> f64 {
+        if !limit.is_finite() {
+            return f64::INFINITY;
+        }
+        let slack = |a: f64, b: f64| 8.0 * f64::EPSILON * (a.abs() + b.abs()) + f64::MIN_POSITIVE;
+        match self {
+            Aggregate::Worst => limit,
+            Aggregate::Mean => {
+                let whole = limit * m as f64;
+                let s: f64 = known.iter().sum();
+                whole - s + slack(whole, s)
+            }
+            Aggregate::Cvar { .. } => {
+                let n = self.tail(m);
+                let mut v = known.to_vec();
+                v.sort_by(|a, b| b.total_cmp(a));
+                let rest: f64 = v.iter().take(n - 1).sum();
+                let whole = limit * n as f64;
+                whole - rest + slack(whole, rest)
+            }
+        }
+    }
+}
+
+/// The scenario's box of plant delays and frozen couplings: the supports of its uncertain delay
+/// and of `g = offset + sum of amplitude sin(..)` (offset and amplitudes at their extreme draws),
+/// or the nominal values where they are not uncertain; `margin` as given.
+pub fn uncertainty_box(scenario: &Scenario, margin: f64) -> CertificateBox {
+    let unc = scenario.uncertainty();
+    let support = |t: Target, nominal: f64| {
+        unc.and_then(|u| u.quantity(t))
+            .map_or((nominal, nominal), |q| q.distribution.support())
+    };
+    let tau = support(Target::DelayS, scenario.plant.delay_s);
+    let off = support(Target::CouplingOffset, scenario.coupling.offset);
+    let amp: f64 = scenario
+        .coupling
+        .sines
+        .iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let (lo, hi) = support(Target::CouplingAmplitude { sine: k }, s.amplitude);
+            lo.abs().max(hi.abs())
+        })
+        .sum();
+    CertificateBox {
+        tau_s: [tau.0, tau.1],
+        g: [off.0 - amp, off.1 + amp],
+        margin,
+    }
+}
+
+/// The robust stability constraint: the margin at every point of a grid over the box.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobustConstraint {
+    /// The margin and the collocation fallback's nodes.
+    pub constraint: StabilityConstraint,
+    /// The box.
+    pub region: CertificateBox,
+    /// The controller's delay bound (s).
+    pub tau_max_s: f64,
+    /// The grid's delays (s).
+    pub taus: Vec<f64>,
+    /// The grid's couplings.
+    pub gs: Vec<f64>,
+}
+
+impl RobustConstraint {
+    /// The constraint `constraint` over `region`: delays `{lo, (lo + hi)/2, hi}` and couplings
+    /// `{lo, hi}` (each reduced to one point on a degenerate side).
+    pub fn new(constraint: StabilityConstraint, region: CertificateBox, tau_max_s: f64) -> Self {
+        let [tl, th] = region.tau_s;
+        let [gl, gh] = region.g;
+        let mut taus = vec![tl, 0.5 * (tl + th), th];
+        taus.dedup();
+        let mut gs = vec![gl, gh];
+        gs.dedup();
+        Self {
+            constraint,
+            region,
+            tau_max_s,
+            taus,
+            gs,
+        }
+    }
+
+    /// What the grid finds for `spec`: [`Excess::Certified`] when every point keeps the margin,
+    /// else the largest measured excess (0 when `measure` is false).
+    pub(crate) fn excess(&self, spec: &ControllerSpec, measure: bool) -> Excess {
+        let gains = loop_gains(spec);
+        let mut worst: Option<f64> = None;
+        for &tau in &self.taus {
+            for &g in &self.gs {
+                let lp = LinearLoop::new(
+                    gains,
+                    LoopDelays {
+                        tau_s: tau,
+                        tau_max_s: self.tau_max_s,
+                    },
+                    g,
+                )
+                .ok();
+                if let Excess::Measured(e) = excess_of(lp.as_ref(), &self.constraint, measure)
+                    && e >= 0.0
+                {
+                    if !measure {
+                        return Excess::Measured(0.0);
+                    }
+                    worst = Some(worst.map_or(e, |w: f64| w.max(e)));
+                }
+            }
+        }
+        worst.map_or(Excess::Certified, Excess::Measured)
+    }
+}
+
+/// The `m` realisations `0..m` of `seed` of `scenario`, each with its evaluator.
+///
+/// # Errors
+/// A realisation that fails its check or an evaluator that cannot be built.
+pub fn sample_evaluators(
+    scenario: &Scenario,
+    m: usize,
+    seed: u64,
+) -> Result<Vec<Evaluator>, TuneError> {
+    (0..m as u64)
+        .into_par_iter()
+        .map(|k| {
+            let s = scenario.sample(k, seed)?;
+            Ok(Evaluator::new(&s, EvalOptions::default())?)
+        })
+        .collect()
+}
+
+/// The robust tuning problem of one controller: the search box of the nominal scenario, the
+/// aggregate over the samples' evaluators, the robust constraint. `Sync`; every cost is a pure
+/// function of the candidate (and, under a limit, of the limit), whatever `par` or the lanes.
+#[derive(Debug)]
+pub struct RobustObjective<'a> {
+    base: TuningObjective<'a>,
+    samples: &'a [Evaluator],
+    aggregate: Aggregate,
+    constraint: Option<RobustConstraint>,
+    j_max: f64,
+    lanes: LaneWidth,
+}
+
+impl<'a> RobustObjective<'a> {
+    /// Tuning `kind` over `samples` (realisations of `nominal`'s scenario, at least one) with
+    /// `aggregate`; the search box and `J_max` are the nominal scenario's.
+    ///
+    /// # Errors
+    /// No samples, or a setting the nominal objective refuses.
+    pub fn new(
+        nominal: &'a Evaluator,
+        samples: &'a [Evaluator],
+        kind: ControllerKind,
+        aggregate: Aggregate,
+        constraint: Option<RobustConstraint>,
+    ) -> Result<Self, TuneError> {
+        if samples.is_empty() {
+            return Err(TuneError::BadSetting {
+                field: "samples",
+                value: "0".to_owned(),
+                requirement: "must be at least 1 for a robust objective",
+            });
+        }
+        Ok(Self {
+            base: TuningObjective::new(nominal, kind, 0.0, None)?,
+            samples,
+            aggregate,
+            constraint,
+            j_max: nominal.scenario().fitness.j_max,
+            lanes: LaneWidth::Auto,
+        })
+    }
+
+    /// The SIMD width of the simulations (checked here; costs do not depend on it).
+    pub fn with_lanes(mut self, lanes: LaneWidth) -> Result<Self, TuneError> {
+        lanes.lanes()?;
+        self.lanes = lanes;
+        self.base = self.base.with_lanes(lanes)?;
+        Ok(self)
+    }
+
+    /// The aggregate.
+    pub fn aggregate(&self) -> Aggregate {
+        self.aggregate
+    }
+
+    /// The fitness of every sample for candidate `x` (`None` when `x` is outside the controller's
+    /// domain), uncapped, in sample order.
+    pub fn sample_fitness(&self, x: &[f64]) -> Option<Vec<f64>> {
+        let spec = self.base.kind().spec(x).ok()?;
+        Some(
+            self.samples
+                .iter()
+                .map(|ev| {
+                    simulate(
+                        ev,
+                        &[spec],
+                        &[f64::INFINITY],
+                        Parallelism::Sequential,
+                        self.lanes,
+                    )[0]
+                })
+                .collect(),
+        )
+    }
+
+    fn bulk(&self, xs: &[f64], limits: Option<&[f64]>, out: &mut [f64], par: Parallelism) {
+        let d = self.dim();
+        let m = self.samples.len();
+        let limit_of = |k: usize| limits.map_or(f64::INFINITY, |l| l[k]);
+        let kind = self.base.kind();
+        // Per candidate: `Some(spec)` while it is still simulated, its cost in `out` otherwise.
+        let decide = |(k, (x, o)): (usize, (&[f64], &mut f64))| -> Option<ControllerSpec> {
+            let Ok(spec) = kind.spec(x) else {
+                *o = f64::INFINITY;
+                return None;
+            };
+            let Some(c) = &self.constraint else {
+                return Some(spec);
+            };
+            let limit = limit_of(k);
+            // Measure a violation only where its cost could be within the limit.
+            let measure = !better(limit, violation_cost(self.j_max, 0.0));
+            match c.excess(&spec, measure) {
+                Excess::Certified => Some(spec),
+                Excess::Measured(e) => {
+                    *o = violation_cost(self.j_max, e.max(0.0));
+                    None
+                }
+            }
+        };
+        let specs: Vec<Option<ControllerSpec>> = match par {
+            Parallelism::Rayon => xs
+                .par_chunks_exact(d)
+                .zip(out.par_iter_mut())
+                .enumerate()
+                .map(decide)
+                .collect(),
+            Parallelism::Sequential => xs
+                .chunks_exact(d)
+                .zip(out.iter_mut())
+                .enumerate()
+                .map(decide)
+                .collect(),
+        };
+        let mut alive: Vec<usize> = (0..specs.len()).filter(|&k| specs[k].is_some()).collect();
+        let mut known: Vec<Vec<f64>> = vec![Vec::new(); specs.len()];
+        for ev in self.samples {
+            if alive.is_empty() {
+                break;
+            }
+            let batch: Vec<ControllerSpec> = alive.iter().filter_map(|&k| specs[k]).collect();
+            let caps: Vec<f64> = alive
+                .iter()
+                .map(|&k| self.aggregate.cap(&known[k], m, limit_of(k)))
+                .collect();
+            let fit = simulate(ev, &batch, &caps, par, self.lanes);
+            let mut still = Vec::with_capacity(alive.len());
+            for (&k, f) in alive.iter().zip(fit) {
+                known[k].push(f);
+                let b = self.aggregate.bound(&known[k], m);
+                if better(limit_of(k), b) {
+                    // Worse than the limit whatever the other samples give.
+                    out[k] = b;
+                } else {
+                    still.push(k);
+                }
+            }
+            alive = still;
+        }
+        for k in alive {
+            out[k] = self.aggregate.bound(&known[k], m);
+        }
+    }
+}
+
+impl Objective for RobustObjective<'_> {
+    fn bounds(&self) -> &Bounds {
+        self.base.bounds()
+    }
+
+    fn cost(&self, x: &[f64]) -> f64 {
+        let mut out = [0.0];
+        self.bulk(x, None, &mut out, Parallelism::Sequential);
+        out[0]
+    }
+
+    /// Every candidate x sample pair in lanes, sample after sample (see the module docs).
+    fn cost_bulk(&self, xs: &[f64], out: &mut [f64], par: Parallelism) {
+        self.bulk(xs, None, out, par);
+    }
+
+    /// `cost_bulk` with early stopping under the limits (module docs); costs within the limits
+    /// are exact.
+    fn cost_bulk_below(&self, xs: &[f64], limits: &[f64], out: &mut [f64], par: Parallelism) {
+        self.bulk(xs, Some(limits), out, par);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn objectives_parse_and_bad_ones_name_the_text() {
+        assert_eq!(
+            ObjectiveKind::parse("nominal").unwrap(),
+            ObjectiveKind::Nominal
+        );
+        assert_eq!(
+            ObjectiveKind::parse("cvar:0.25").unwrap(),
+            ObjectiveKind::Robust(Aggregate::Cvar { alpha: 0.25 })
+        );
+        assert_eq!(
+            ObjectiveKind::parse("cvar:0.25").unwrap().name(),
+            "cvar:0.25"
+        );
+        for bad in ["cvar:0", "cvar:1.5", "cvar:x", "median", "cvar:"] {
+            let e = ObjectiveKind::parse(bad).unwrap_err().to_string();
+            assert!(e.starts_with("objective = \""), "{e}");
+            assert!(e.contains(bad), "{e}");
+        }
+    }
+
+    #[test]
+    fn aggregates_of_known_values() {
+        let f = [3.0, 1.0, 4.0, 1.0, 5.0];
+        assert_eq!(Aggregate::Mean.bound(&f, 5), 14.0 / 5.0);
+        assert_eq!(Aggregate::Worst.bound(&f, 5), 5.0);
+        // ceil(0.4 * 5) = 2 largest: (5 + 4) / 2.
+        assert_eq!(Aggregate::Cvar { alpha: 0.4 }.bound(&f, 5), 4.5);
+        assert_eq!(Aggregate::Cvar { alpha: 1e-9 }.tail(5), 1);
+        // With samples missing (at 0): lower bounds.
+        assert_eq!(Aggregate::Mean.bound(&f[..2], 5), 4.0 / 5.0);
+        assert_eq!(Aggregate::Cvar { alpha: 0.6 }.bound(&f[..1], 5), 1.0);
+        assert_eq!(Aggregate::Mean.bound(&[1.0, f64::NAN], 5), f64::INFINITY);
+    }
+
+    /// The cap's promise, checked on random values: a fitness just above it makes the bound
+    /// worse than the limit (the bound is monotone, so every larger one does too, and every
+    /// fitness that keeps the bound within the limit is at or below the cap).
+    #[test]
+    fn caps_separate_the_fitness_that_stays_within_the_limit() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for agg in [
+            Aggregate::Mean,
+            Aggregate::Worst,
+            Aggregate::Cvar { alpha: 0.3 },
+        ] {
+            for _ in 0..2000 {
+                let m = rng.random_range(1..12usize);
+                let k = rng.random_range(0..m);
+                let known: Vec<f64> = (0..k).map(|_| rng.random_range(0.0..50.0)).collect();
+                let limit = rng.random_range(0.0..60.0);
+                if better(limit, agg.bound(&known, m)) {
+                    continue;
+                }
+                let cap = agg.cap(&known, m, limit);
+                let with = |f: f64| {
+                    let mut v = known.clone();
+                    v.push(f);
+                    agg.bound(&v, m)
+                };
+                let above = f64::from_bits(cap.to_bits() + 1);
+                assert!(
+                    better(limit, with(above)),
+                    "{agg:?} {known:?} {limit} {cap}"
+                );
+            }
+        }
+    }
+}
