@@ -114,12 +114,13 @@ fn out_writes_the_result_and_the_convergence_figure() {
 
 #[test]
 fn bad_input_is_exit_2_naming_the_flag_and_value() {
-    let cases: [(&[&str], &[&str]); 9] = [
+    let cases: [(&[&str], &[&str]); 10] = [
         (&["--optimizer", "anneal"], &["--optimizer", "anneal"]),
         (&["--objective", "median"], &["--objective", "median"]),
+        (&["--objective", "cvar:1.5"], &["--objective", "cvar:1.5"]),
         (
             &["--objective", "mean"],
-            &["--objective", "mean", "tautline robustness"],
+            &["--objective mean", "table2 has no uncertainty section"],
         ),
         (
             &["--optimizer", "de", "--population", "3"],
@@ -155,4 +156,88 @@ fn bad_input_is_exit_2_naming_the_flag_and_value() {
         "rc",
     ]);
     assert_eq!(o.status.code(), Some(2));
+}
+
+/// A robust objective on the unknown-delay scenario: tiny (4 samples, 8 hawks x 2 iterations,
+/// 20 Monte Carlo samples) so the debug build stays fast.
+const ROBUST: [&str; 16] = [
+    "tune",
+    "--scenario",
+    "unknown-delay",
+    "--controller",
+    "rtdc",
+    "--objective",
+    "worst",
+    "--samples",
+    "4",
+    "--population",
+    "8",
+    "--iterations",
+    "2",
+    "--mc-samples",
+    "20",
+    "--json",
+];
+
+#[test]
+fn a_robust_objective_reports_the_winner_s_robustness_whatever_the_threads() {
+    let with = |threads: &str| {
+        let mut a = ROBUST.to_vec();
+        a.extend(["--threads", threads]);
+        json(&a)
+    };
+    let v = with("1");
+    assert_eq!(v["objective"], "worst");
+    let r = &v["robustness"];
+    assert_eq!(r["samples"], 20);
+    assert_eq!(r["seed"], 617);
+    assert_eq!(r["objective_samples"], 4);
+    for k in ["failure_probability", "failure_ci95", "fitness_quantiles", "worst_sample"] {
+        assert!(!r[k].is_null(), "{k} missing in {r}");
+    }
+    for k in ["certified", "margin", "worst_abscissa", "at_tau_s", "at_g", "undecided"] {
+        assert!(r["certificate"].get(k).is_some(), "certificate.{k} missing in {r}");
+    }
+    // The same numbers as `tautline robustness` with the winner's gains and the same seed.
+    let p = &v["best_params"];
+    let params = ["alpha", "beta", "gamma", "k"]
+        .map(|k| p[k].as_f64().unwrap().to_string())
+        .join(",");
+    let mc = json(&[
+        "robustness",
+        "--scenario",
+        "unknown-delay",
+        "--controller",
+        "rtdc",
+        "--params",
+        &params,
+        "--samples",
+        "20",
+        "--json",
+    ]);
+    assert_eq!(mc["failure_probability"], r["failure_probability"]);
+    assert_eq!(mc["fitness_quantiles"], r["fitness_quantiles"]);
+    // Two threads: the same result, bit for bit (JSON numbers print every bit).
+    let mut w = with("2");
+    let mut v = v;
+    v["wall_s"] = Value::Null;
+    w["wall_s"] = Value::Null;
+    assert_eq!(v, w);
+}
+
+#[test]
+fn robust_objectives_refuse_bad_sample_counts() {
+    for (m, needle) in [("0", "--samples 0"), ("5000", "--samples 5000")] {
+        let mut a = ROBUST.to_vec();
+        a[8] = m;
+        let o = run(&a);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains(needle), "{err}");
+    }
+    let mut a = ROBUST.to_vec();
+    a[14] = "0";
+    let o = run(&a);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--mc-samples 0"));
 }

@@ -56,7 +56,7 @@ fn failed(e: impl Into<anyhow::Error>) -> CmdError {
 
 /// `text` as one POSIX shell word: as it is when it holds only characters no shell treats
 /// specially, else in single quotes (a `'` inside written `'\''`).
-fn shell_word(text: &str) -> String {
+pub(crate) fn shell_word(text: &str) -> String {
     let plain = !text.is_empty()
         && text
             .chars()

@@ -2,10 +2,11 @@
 //! for one controller): the optimiser over the scenario's search box, the paper's fitness with the
 //! scenario's penalty weight and stability constraint, then the winner's linear stability.
 //!
-//! Objectives: `nominal` (the scenario as written). The robust objectives over sampled scenarios
-//! (`mean`, `worst`, `cvar:A`) are refused with a message: tuning over samples needs an evaluator
-//! of candidate x sample pairs, which does not exist yet (`tautline robustness` evaluates one
-//! controller over the samples).
+//! Objectives: `nominal` (the scenario as written), or `mean`, `worst`, `cvar:A` of the fitness
+//! over realisations `0..M` of the scenario's uncertainty (seed `--seed`), with the scenario's
+//! stability margin on a grid of its uncertainty box (`tune::robust_tuning`). A robust winner is
+//! then certified over the whole box and evaluated by a Monte Carlo run of `--mc-samples` samples
+//! of the same seed (the samples of `tautline robustness --seed S`).
 
 use std::io::{IsTerminal as _, Write as _};
 use std::path::PathBuf;
@@ -13,15 +14,22 @@ use std::path::PathBuf;
 use anyhow::{Context as _, anyhow};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
-use tautline_control::{ControllerKind, EvalOptions, Evaluator, LaneWidth};
+use tautline_control::{ControllerKind, ControllerSpec, EvalOptions, Evaluator, LaneWidth};
 use tautline_hho::Parallelism;
 use tautline_model::fixtures;
 use tautline_model::format::significant;
+use tautline_model::scenario::Scenario;
+use tautline_stability::certificate::{CertificateOptions, certify};
 use tautline_stability::{RootOptions, analyse};
 use tautline_tune::figures::convergence_figure;
 use tautline_tune::objective::linear_loop;
-use tautline_tune::{Optimizer, StabilityConstraint, TuneError, TuningConfig, tune};
+use tautline_tune::robust::{MAX_SAMPLES, monte_carlo, summarise};
+use tautline_tune::robust_tuning::{Aggregate, ObjectiveKind, sample_evaluators, uncertainty_box};
+use tautline_tune::{
+    Optimizer, StabilityConstraint, TuneError, TuningConfig, TuningResult, tune, tune_robust,
+};
 
+use super::robustness::shell_word;
 use super::{CmdError, CmdResult, output};
 
 /// Collocation nodes of the stability constraint (as in `cargo xtask reproduce`).
@@ -48,14 +56,20 @@ pub struct Args {
     /// Iterations (default: the scenario's `tuning.iterations`).
     #[arg(long, value_name = "T")]
     pub iterations: Option<usize>,
-    /// Objective: nominal (the scenario as written; tuning over the scenario's uncertainty with
-    /// mean, worst or cvar:A is not available yet; `tautline robustness` evaluates a controller
-    /// over it).
-    #[arg(long, value_name = "nominal", default_value = "nominal")]
+    /// Objective: nominal (the scenario as written), or over the scenario's uncertainty: mean,
+    /// worst, or cvar:A (the mean of the worst ceil(A M) samples, 0 < A <= 1).
+    #[arg(
+        long,
+        value_name = "nominal|mean|worst|cvar:A",
+        default_value = "nominal"
+    )]
     pub objective: String,
-    /// Samples of a robust objective.
+    /// Samples M of a robust objective (default: the scenario's `uncertainty.samples`).
     #[arg(long, value_name = "M")]
     pub samples: Option<usize>,
+    /// Monte Carlo samples of a robust winner's robustness summary.
+    #[arg(long, value_name = "N", default_value_t = 1000)]
+    pub mc_samples: u64,
     /// Seed (default: the scenario's `tuning.seed`).
     #[arg(long, value_name = "S")]
     pub seed: Option<u64>,
@@ -92,37 +106,77 @@ fn parse_optimizer(text: &str) -> Result<Optimizer, CmdError> {
     }
 }
 
-/// `--objective`: only `nominal` runs today; the robust forms are recognised and refused.
-fn check_objective(text: &str, samples: Option<usize>) -> Result<(), CmdError> {
-    let t = text.to_ascii_lowercase();
-    let robust = t == "mean" || t == "worst" || t.starts_with("cvar:");
-    if robust {
+/// The most samples a robust objective takes (each holds an evaluator with its tables).
+const MAX_OBJECTIVE_SAMPLES: usize = 1024;
+
+/// `--objective` and `--samples` against the scenario: the aggregate and `M` of a robust
+/// objective, `None` for `nominal`.
+fn check_objective(
+    text: &str,
+    samples: Option<usize>,
+    sc: &Scenario,
+) -> Result<Option<(Aggregate, usize)>, CmdError> {
+    let kind = ObjectiveKind::parse(&text.to_ascii_lowercase()).map_err(|_| {
+        bad(anyhow!(
+            "--objective {text:?}: one of nominal, mean, worst, cvar:A with 0 < A <= 1"
+        ))
+    })?;
+    let agg = match kind {
+        ObjectiveKind::Nominal => {
+            if let Some(m) = samples {
+                return Err(bad(anyhow!(
+                    "--samples {m}: only a robust objective draws samples (the objective is nominal)"
+                )));
+            }
+            return Ok(None);
+        }
+        ObjectiveKind::Robust(a) => a,
+    };
+    let Some(unc) = sc.uncertainty() else {
         return Err(bad(anyhow!(
-            "--objective {text:?}: tuning over the scenario's uncertainty (mean, worst, cvar:A) \
-             needs an evaluator of candidate x sample pairs, which this version does not have; \
-             use --objective nominal, and `tautline robustness` to evaluate the winner over the \
-             samples"
+            "--objective {text}: scenario {} has no uncertainty section to draw samples from",
+            sc.name
+        )));
+    };
+    let m = match (samples, unc.samples()) {
+        (Some(m), _) => m,
+        (None, Some(m)) => usize::try_from(m).unwrap_or(usize::MAX),
+        (None, None) => {
+            return Err(bad(anyhow!(
+                "--objective {text}: scenario {} gives no uncertainty.samples; pass --samples M",
+                sc.name
+            )));
+        }
+    };
+    if !(1..=MAX_OBJECTIVE_SAMPLES).contains(&m) {
+        return Err(bad(anyhow!(
+            "--samples {m}: a robust objective takes 1 to {MAX_OBJECTIVE_SAMPLES} samples"
         )));
     }
-    if t != "nominal" {
-        return Err(bad(anyhow!(
-            "--objective {text:?}: one of nominal, mean, worst, cvar:A"
-        )));
-    }
-    if let Some(m) = samples {
-        return Err(bad(anyhow!(
-            "--samples {m}: only a robust objective draws samples (the objective is nominal)"
-        )));
-    }
-    Ok(())
+    Ok(Some((agg, m)))
 }
 
 /// Runs the tuning. All inputs are read and validated before anything runs or is written.
 pub fn run(args: Args) -> CmdResult {
     let kind = ControllerKind::parse(&args.controller).map_err(bad)?;
     let optimizer = parse_optimizer(&args.optimizer)?;
-    check_objective(&args.objective, args.samples)?;
     let sc = fixtures::load_scenario(&args.scenario).map_err(bad)?;
+    let robust = check_objective(&args.objective, args.samples, &sc)?;
+    if robust.is_some() && (args.mc_samples == 0 || args.mc_samples > MAX_SAMPLES) {
+        return Err(bad(anyhow!(
+            "--mc-samples {}: between 1 and {MAX_SAMPLES}",
+            args.mc_samples
+        )));
+    }
+    if robust.is_some() && sc.tuning.guub_penalty_weight != 0.0 {
+        return Err(bad(anyhow!(
+            "--objective {}: scenario {} sets tuning.guub_penalty_weight = {}; a robust \
+             objective takes no GUUB penalty (a nominal notion), so the weight must be 0",
+            args.objective,
+            sc.name,
+            sc.tuning.guub_penalty_weight
+        )));
+    }
     let population = args.population.unwrap_or(sc.tuning.population);
     let iterations = args.iterations.unwrap_or(sc.tuning.iterations);
     // The optimisers' own minimum populations (DE/rand/1 draws three others than the target).
@@ -173,9 +227,16 @@ pub fn run(args: Args) -> CmdResult {
         b
     };
     let result = pool.install(|| {
-        tune(&ev, &cfg, &mut |st| {
+        let mut on_iter = |st: &tautline_hho::IterState<'_>| {
             bar.set_position(st.iter as u64 + 1);
-        })
+        };
+        match robust {
+            None => tune(&ev, &cfg, &mut on_iter),
+            Some((agg, m)) => {
+                let samples = sample_evaluators(&sc, m, cfg.seed)?;
+                tune_robust(&ev, &samples, agg, &cfg, &mut on_iter)
+            }
+        }
     });
     bar.finish_and_clear();
     // Settings the optimiser refuses are the user's input, named with the flags that set them.
@@ -198,11 +259,23 @@ pub fn run(args: Args) -> CmdResult {
         Err(_) => (None, None),
     };
     let history: Vec<f64> = r.history.iter().map(|row| row.best_cost).collect();
-    let value = json!({
+    // A robust winner: its certificate over the uncertainty box and its Monte Carlo summary.
+    let robustness = match robust {
+        None => None,
+        Some((_, m)) => Some(
+            pool.install(|| robustness_of(&args, &sc, kind, &spec, &r, m, cfg.seed))
+                .map_err(failed)?,
+        ),
+    };
+    let objective = match robust {
+        None => "nominal".to_owned(),
+        Some((agg, _)) => agg.name(),
+    };
+    let mut value = json!({
         "scenario": sc.name,
         "controller": kind.name(),
         "optimizer": optimizer.name(),
-        "objective": "nominal",
+        "objective": objective,
         "population": population,
         "iterations": iterations,
         "seed": cfg.seed,
@@ -215,6 +288,9 @@ pub fn run(args: Args) -> CmdResult {
         "spectral_abscissa": abscissa,
         "wall_s": r.wall_s,
     });
+    if let Some((rob, _)) = &robustness {
+        value["robustness"] = rob.clone();
+    }
 
     let mut written = Vec::new();
     if let Some(dir) = &args.out {
@@ -283,8 +359,71 @@ pub fn run(args: Args) -> CmdResult {
         _ => Ok(()),
     }
     .map_err(write)?;
+    if let Some((_, text)) = &robustness {
+        write!(out, "{text}").map_err(write)?;
+    }
     for p in &written {
         writeln!(out, "wrote {}", p.display()).map_err(write)?;
     }
     Ok(())
+}
+
+/// The robustness of a robust winner: the `robustness` JSON value (the Monte Carlo summary's keys
+/// plus `objective_samples` and `certificate`) and its text lines.
+fn robustness_of(
+    args: &Args,
+    sc: &Scenario,
+    kind: ControllerKind,
+    spec: &ControllerSpec,
+    r: &TuningResult,
+    m: usize,
+    seed: u64,
+) -> anyhow::Result<(serde_json::Value, String)> {
+    let results = monte_carlo(sc, spec, args.mc_samples, seed).context("Monte Carlo")?;
+    let params: Vec<String> = r.best_position.iter().map(|v| v.to_string()).collect();
+    let params = params.join(",");
+    let replay = |k: u64| {
+        format!(
+            "tautline simulate --scenario {} --controller {} --params {} --sample {k} --seed {seed}",
+            shell_word(&args.scenario),
+            kind.name(),
+            shell_word(&params)
+        )
+    };
+    let report = summarise(&results, seed, replay);
+    let margin = sc.tuning.stability_constraint.min_decay_rate_1_s;
+    let region = uncertainty_box(sc, margin);
+    let lp = linear_loop(sc, spec)?;
+    let cert = certify(&lp, &region, &CertificateOptions::default())?;
+    let mut v = serde_json::to_value(&report)?;
+    v["objective_samples"] = json!(m);
+    v["certificate"] = serde_json::to_value(&cert.certificate)?;
+    let mut text = format!(
+        "robustness over {} samples of seed {seed}: failure probability {} (95 % interval {} to {})\n",
+        report.samples,
+        significant(report.failure_probability, 4),
+        significant(report.failure_ci95[0], 4),
+        significant(report.failure_ci95[1], 4),
+    );
+    text.push_str(&format!(
+        "certificate over tau in [{}, {}] s, g in [{}, {}], margin {} 1/s: {}\n",
+        region.tau_s[0],
+        region.tau_s[1],
+        significant(region.g[0], 4),
+        significant(region.g[1], 4),
+        margin,
+        if cert.certificate.certified {
+            "certified".to_owned()
+        } else {
+            match (cert.certificate.worst_abscissa, cert.certificate.at_tau_s) {
+                (Some(a), Some(t)) if a > -margin => format!(
+                    "not certified (abscissa {} 1/s at tau = {} s)",
+                    significant(a, 4),
+                    significant(t, 4)
+                ),
+                _ => "not certified (undecided)".to_owned(),
+            }
+        }
+    ));
+    Ok((v, text))
 }
