@@ -81,7 +81,35 @@ pub fn extract(s: &Summary) -> Value {
         "optimizers": optimizers,
         "table2_seeds": seeds,
         "penalty": penalty,
+        "robustness": robustness(s),
     })
+}
+
+/// The compared part of the unknown-delay study: each winner's gains, failure probability and
+/// interval, fitness quantiles and certificate verdict.
+fn robustness(s: &Summary) -> Value {
+    let mut out = Map::new();
+    for (scenario, per) in &s.robustness {
+        let mut pc = Map::new();
+        for (controller, objs) in per {
+            let mut po = Map::new();
+            for (objective, e) in objs {
+                po.insert(
+                    objective.clone(),
+                    json!({
+                        "best_params": e.best_params,
+                        "failure_probability": e.failure_probability,
+                        "failure_ci95": e.failure_ci95,
+                        "fitness_quantiles": e.fitness_quantiles,
+                        "certified": e.certificate.certified,
+                    }),
+                );
+            }
+            pc.insert(controller.clone(), Value::Object(po));
+        }
+        out.insert(scenario.clone(), Value::Object(pc));
+    }
+    Value::Object(out)
 }
 
 /// Writes the golden file.

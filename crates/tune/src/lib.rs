@@ -21,6 +21,7 @@ pub mod robust_figures;
 pub mod robust_tuning;
 pub mod run;
 pub mod summary;
+pub mod unknown_delay;
 
 pub use error::TuneError;
 pub use objective::{CostParts, StabilityConstraint, TuningObjective, sum_cap};

@@ -359,6 +359,15 @@ pub fn reproduce(
     )
     .map_err(|e| werr(&seeds_path, e))?;
 
+    // Under the unknown delay: the nominal winners and the robust ones.
+    let (study, unknown) =
+        crate::unknown_delay::study(cfg, &tuning, &figs, &data, &mut timings, on_event)?;
+    let mut used = unknown.params().clone();
+    used.tuning.seed = study.setup.seed;
+    let dst = inputs.join(format!("{}.json", crate::unknown_delay::SCENARIO));
+    let text = serde_json::to_string_pretty(&used).map_err(|e| werr(&dst, e))?;
+    std::fs::write(&dst, text).map_err(|e| werr(&dst, e))?;
+
     let params: Vec<&ScenarioParams> = used_scenarios.iter().collect();
     let input_rows = choices
         .resolve(&params)
@@ -377,6 +386,8 @@ pub fn reproduce(
             message: format!("the scenarios of the reproduction do not include {TABLE2_SCENARIO}"),
         })?,
         penalty,
+        robustness: study.entries,
+        robustness_setup: study.setup,
         timing: Timing {
             total_wall_s: t_all.elapsed().as_secs_f64(),
             threads: cfg.threads,

@@ -6,6 +6,8 @@ use std::collections::BTreeMap;
 use std::fmt;
 
 use serde::{Serialize, Serializer};
+
+pub use crate::unknown_delay::{RobustnessEntry, StudySetup};
 use tautline_control::{ControllerKind, LaneWidth, Metrics};
 use tautline_model::choices::{Calibration, InputRow};
 use tautline_model::statics::StaticsReport;
@@ -77,6 +79,12 @@ pub struct ReproduceConfig {
     pub table2_seeds: usize,
     /// Remark 5's penalty weights of the penalty study (scenario `table2`, RTDC).
     pub penalty_weights: Vec<f64>,
+    /// Population of the robust tunings of the unknown-delay study (paper scale; `--quick`: 8).
+    pub robust_population: usize,
+    /// Iterations of the robust tunings (paper scale; `--quick`: 3).
+    pub robust_iterations: usize,
+    /// Monte Carlo samples per winner in the unknown-delay study (`--quick`: 64).
+    pub mc_samples: u64,
 }
 
 impl ReproduceConfig {
@@ -92,6 +100,9 @@ impl ReproduceConfig {
             lanes: LaneWidth::Auto,
             table2_seeds: 8,
             penalty_weights: vec![1e-3, 1e-1],
+            robust_population: 200,
+            robust_iterations: 30,
+            mc_samples: 10_000,
         }
     }
 }
@@ -222,6 +233,11 @@ pub struct Summary {
     pub table2_seeds: SeedStudy,
     /// `"<scenario>.<controller>"` -> the same tuning with Remark 5's penalty at positive weights.
     pub penalty: BTreeMap<RunKey, Vec<PenaltyRun>>,
+    /// `"<scenario>"` -> `"<controller>"` -> `"<objective>"` -> the winner under the unknown
+    /// delay (`unknown_delay`): Monte Carlo summary, certificate, delay sweeps.
+    pub robustness: BTreeMap<String, BTreeMap<String, BTreeMap<String, RobustnessEntry>>>,
+    /// The unknown-delay study's settings.
+    pub robustness_setup: StudySetup,
     /// Timing.
     pub timing: Timing,
 }

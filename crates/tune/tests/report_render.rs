@@ -12,9 +12,38 @@ use tautline_model::statics;
 use tautline_stability::FrozenGScan;
 use tautline_tune::CostParts;
 use tautline_tune::report::render;
+use tautline_stability::CertificateBox;
+use tautline_stability::certificate::Certificate;
+use tautline_tune::robust::quantiles;
 use tautline_tune::summary::{
-    PAPER, ReproduceConfig, RunKey, RunTiming, SeedStudy, Spread, Summary, Timing, TunedEntry,
+    PAPER, ReproduceConfig, RobustnessEntry, RunKey, RunTiming, SeedStudy, Spread, StudySetup,
+    Summary, Timing, TunedEntry,
 };
+
+/// A hand-built unknown-delay entry with failure probability `p` (certified when `certified`).
+fn robust_entry(p: f64, certified: bool) -> RobustnessEntry {
+    RobustnessEntry {
+        best_params: BTreeMap::new(),
+        tuning: None,
+        samples: 1000,
+        failure_probability: p,
+        failure_ci95: [0.5 * p, 1.5 * p],
+        fitness_quantiles: quantiles(&[0.5, 1.5, 2.5]),
+        peak_tension_n_quantiles: quantiles(&[90.0, 120.0]),
+        settle_time_s_quantiles: quantiles(&[1.0, f64::INFINITY]),
+        worst_sample: None,
+        certificate: Certificate {
+            certified,
+            margin: 0.1,
+            worst_abscissa: Some(if certified { -0.3 } else { 0.02 }),
+            at_tau_s: Some(0.2),
+            at_g: Some(1.3),
+            undecided: Vec::new(),
+        },
+        fitness_vs_tau: vec![[0.1, 1.0]],
+        abscissa_vs_tau: vec![(0.0, Some(-1.0))],
+    }
+}
 
 /// The metrics of `gains` on `table2` (from the scenario's x(0) or from rest).
 fn metrics(kind: ControllerKind, gains: &[f64], from_rest: bool) -> Metrics {
@@ -157,6 +186,34 @@ fn summary(rtdc_cost: f64, rc_cost: f64) -> (Summary, Vec<ScenarioParams>) {
             ratio_spread: Spread::of(&[ratio, ratio]),
         },
         penalty: BTreeMap::new(),
+        robustness: [
+            ("cable-20m", "rtdc", "nominal", robust_entry(0.61, false)),
+            ("cable-20m", "rc", "nominal", robust_entry(0.183, false)),
+            ("unknown-delay", "rtdc", "mean", robust_entry(0.271, true)),
+            ("unknown-delay", "rc", "worst", robust_entry(0.0937, true)),
+        ]
+        .into_iter()
+        .fold(BTreeMap::new(), |mut m, (s, c, o, e)| {
+            m.entry(s.to_owned())
+                .or_insert_with(BTreeMap::new)
+                .entry(c.to_owned())
+                .or_insert_with(BTreeMap::new)
+                .insert(o.to_owned(), e);
+            m
+        }),
+        robustness_setup: StudySetup {
+            scenario: "unknown-delay".to_owned(),
+            region: CertificateBox {
+                tau_s: [0.05, 0.2],
+                g: [0.7, 1.3],
+                margin: 0.1,
+            },
+            mc_samples: 1000,
+            seed: 617,
+            objective_samples: 16,
+            population: 200,
+            iterations: 30,
+        },
         timing: Timing {
             total_wall_s: 12.5,
             threads: 2,
@@ -189,6 +246,7 @@ fn every_section_is_rendered_in_order() {
         "## The tuned loops (Figures 7-9, root plots)",
         "## Theorem 1: the GUUB conditions (14)-(17)",
         "## Is HHO the right tool? (same evaluation budget)",
+        "## Under the unknown delay",
         "## Timing",
     ];
     let mut at = 0;
@@ -215,6 +273,14 @@ fn the_hand_built_numbers_are_the_ones_printed() {
     for v in ["200", "-0.75", "-0.5", "617", "12.5"] {
         assert!(md.contains(v), "{v} not in the report");
     }
+    // Under the unknown delay: the failure probabilities, the certificate's witness, the pick.
+    for v in ["61 %", "18.3 %", "27.1 %", "9.37 %", "abscissa 0.02 1/s at tau = 0.2 s"] {
+        assert!(md.contains(v), "{v} not in the report");
+    }
+    assert!(
+        md.contains("should pick RC, tuned `unknown-delay worst`"),
+        "the pick is the least failing winner"
+    );
     // The ratio RC / RTDC of the two seeds.
     let ratio = tautline_model::format::significant(0.0456 / 0.0123, 3);
     assert!(md.contains(&ratio), "ratio {ratio} not in the report");

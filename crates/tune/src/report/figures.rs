@@ -67,6 +67,20 @@ pub(crate) fn caption(stem: &str) -> String {
                 .rsplit_once('-')
                 .map_or(scenario.to_owned(), |(sc, c)| format!("{sc}.{c}"))
         ),
+        "unknown" if scenario.starts_with("delay-fitness-vs-tau-") => format!(
+            "The {} winners on the unknown-delay plant at its nominal values, the plant delay \
+             swept up to the controller's bound tau_max: the fitness of the nonlinear loop on a \
+             log axis (a failed run sits near J_max). See which winner stays low across the \
+             whole range, and where each one starts to fail.",
+            scenario.rsplit('-').next().unwrap_or("").to_uppercase()
+        ),
+        "unknown" if scenario.starts_with("delay-abscissa-vs-tau-") => format!(
+            "The {} winners: the spectral abscissa of the linearised loop (g at its nominal \
+             offset) for plant delays up to twice tau_max. Below 0 the linear loop is stable; \
+             see where each curve crosses 0 (its delay margin) and how far below -0.1 1/s (the \
+             certificate's margin) it stays over [0.05, 0.2] s.",
+            scenario.rsplit('-').next().unwrap_or("").to_uppercase()
+        ),
         _ => format!("Figure `{stem}`."),
     }
 }
@@ -100,6 +114,8 @@ mod tests {
             "figure8-cable-20m",
             "figure9-table2",
             "roots-cable-20m-rc",
+            "unknown-delay-fitness-vs-tau-rtdc",
+            "unknown-delay-abscissa-vs-tau-rc",
         ] {
             assert!(!caption(stem).starts_with("Figure `"), "{stem}");
         }

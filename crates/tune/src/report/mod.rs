@@ -21,6 +21,7 @@ mod optimizers;
 mod statics;
 mod table2;
 mod theorem1;
+mod unknown_delay;
 
 /// The first line of every `report.md` (how `cargo xtask reproduce` knows an earlier output).
 pub const REPORT_TITLE: &str = "# tautline reproduction report";
@@ -74,6 +75,7 @@ fn render_into(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
     loops::write(o, c)?;
     theorem1::write(o, c)?;
     optimizers::write(o, c)?;
+    unknown_delay::write(o, c)?;
     timing(o, c)
 }
 
