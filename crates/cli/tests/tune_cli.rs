@@ -192,11 +192,26 @@ fn a_robust_objective_reports_the_winner_s_robustness_whatever_the_threads() {
     assert_eq!(r["samples"], 20);
     assert_eq!(r["seed"], 617);
     assert_eq!(r["objective_samples"], 4);
-    for k in ["failure_probability", "failure_ci95", "fitness_quantiles", "worst_sample"] {
+    for k in [
+        "failure_probability",
+        "failure_ci95",
+        "fitness_quantiles",
+        "worst_sample",
+    ] {
         assert!(!r[k].is_null(), "{k} missing in {r}");
     }
-    for k in ["certified", "margin", "worst_abscissa", "at_tau_s", "at_g", "undecided"] {
-        assert!(r["certificate"].get(k).is_some(), "certificate.{k} missing in {r}");
+    for k in [
+        "certified",
+        "margin",
+        "worst_abscissa",
+        "at_tau_s",
+        "at_g",
+        "undecided",
+    ] {
+        assert!(
+            r["certificate"].get(k).is_some(),
+            "certificate.{k} missing in {r}"
+        );
     }
     // The same numbers as `tautline robustness` with the winner's gains and the same seed.
     let p = &v["best_params"];

@@ -2,12 +2,21 @@
 //! and a Dryden gust drawn per sample) with the `cable-20m` RC winner, through
 //! `tune::robust::monte_carlo` on the rayon pool. Throughput is in simulated sample-steps
 //! (`Metrics::steps`), comparable per step with `fitness/batch`'s candidate-steps.
+//!
+//! `robustness/robust_batch` and `robustness/nominal_batch`: one bulk evaluation (2 threads'
+//! rayon pool, lanes) of the same 256 RC candidates around that winner, over the first 16
+//! realisations of `unknown-delay` (`RobustObjective`, `mean`, no constraint so every pair is
+//! simulated to its end or failure) and on the nominal scenario (`TuningObjective`); throughput in
+//! candidate-sample steps and candidate-steps, so the two rates compare per step.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::time::Duration;
-use tautline_control::ControllerKind;
+use tautline_control::{ControllerKind, EvalOptions, Evaluator};
+use tautline_hho::{Objective, Parallelism};
+use tautline_tune::TuningObjective;
 use tautline_tune::robust::monte_carlo;
+use tautline_tune::robust_tuning::{Aggregate, RobustObjective, sample_evaluators};
 
 /// The `cable-20m` RC winner of `fixtures/golden/reproduce-paper.json`.
 const RC: [f64; 5] = [
@@ -39,5 +48,70 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+/// 256 candidates within a factor 2 of the RC winner (a fixed LCG, so every run has the same).
+fn candidates() -> Vec<f64> {
+    let mut state = 7u64;
+    let mut xs = Vec::new();
+    for _ in 0..256 {
+        for &g in &RC {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            let r = (state >> 11) as f64 / (1u64 << 53) as f64;
+            xs.push(g * 2f64.powf(2.0 * r - 1.0));
+        }
+    }
+    xs
+}
+
+fn batches(c: &mut Criterion) {
+    let sc = tautline_model::fixtures::load_scenario("unknown-delay").expect("unknown-delay");
+    let nominal = Evaluator::new(&sc.nominal(), EvalOptions::default()).expect("evaluator");
+    let samples = sample_evaluators(&sc, 16, sc.tuning.seed).expect("samples");
+    let xs = candidates();
+    let specs: Vec<_> = xs
+        .chunks_exact(5)
+        .map(|x| ControllerKind::Rc.spec(x).expect("rc gains"))
+        .collect();
+    let steps_on = |ev: &Evaluator| -> u64 {
+        let mut ws = ev.workspace();
+        specs
+            .iter()
+            .map(|s| ev.metrics(&mut ws, s).steps as u64)
+            .sum()
+    };
+    let robust_steps: u64 = samples.iter().map(steps_on).sum();
+    let nominal_steps = steps_on(&nominal);
+    eprintln!(
+        "robustness/robust_batch: {robust_steps} candidate-sample steps; nominal_batch: {nominal_steps} candidate-steps"
+    );
+    let robust = RobustObjective::new(
+        &nominal,
+        &samples,
+        ControllerKind::Rc,
+        Aggregate::Mean,
+        None,
+    )
+    .expect("objective");
+    let nom = TuningObjective::new(&nominal, ControllerKind::Rc, 0.0, None).expect("objective");
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .expect("pool");
+    let mut out = vec![0.0; specs.len()];
+    let mut g = c.benchmark_group("robustness");
+    g.warm_up_time(Duration::from_secs(1));
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(robust_steps));
+    g.bench_function("robust_batch", |b| {
+        b.iter(|| pool.install(|| robust.cost_bulk(black_box(&xs), &mut out, Parallelism::Rayon)))
+    });
+    g.throughput(Throughput::Elements(nominal_steps));
+    g.bench_function("nominal_batch", |b| {
+        b.iter(|| pool.install(|| nom.cost_bulk(black_box(&xs), &mut out, Parallelism::Rayon)))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench, batches);
 criterion_main!(benches);

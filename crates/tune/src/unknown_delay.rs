@@ -119,6 +119,9 @@ pub struct Study {
     pub entries: BTreeMap<String, BTreeMap<String, BTreeMap<String, RobustnessEntry>>>,
 }
 
+/// A winner to evaluate: where it was tuned, its controller, objective, gains and robust run.
+type Winner = (String, ControllerKind, String, Vec<f64>, Option<RobustRun>);
+
 fn werr(path: &Path, e: impl std::fmt::Display) -> TuneError {
     TuneError::Write {
         path: path.display().to_string(),
@@ -185,9 +188,7 @@ pub fn study(
         iterations,
     };
 
-    // The winners: (tuned on, controller, objective, gains, robust run).
-    let mut winners: Vec<(String, ControllerKind, String, Vec<f64>, Option<RobustRun>)> =
-        Vec::new();
+    let mut winners: Vec<Winner> = Vec::new();
     for name in ["table2", NOMINAL_SCENARIO] {
         for kind in ControllerKind::ALL {
             if let Some(e) = tuned.get(&RunKey::new(name, kind)) {
@@ -200,7 +201,9 @@ pub fn study(
             }
         }
     }
-    on_event(Event::Stage("unknown delay: drawing the objective's samples"));
+    on_event(Event::Stage(
+        "unknown delay: drawing the objective's samples",
+    ));
     let nominal_ev = Evaluator::new(&sc.nominal(), EvalOptions::default())?;
     let samples = sample_evaluators(&sc, m, seed)?;
     for kind in ControllerKind::ALL {
@@ -428,7 +431,10 @@ fn line_figure(
     let lo = ys().fold(f64::INFINITY, f64::min);
     let hi = ys().fold(f64::NEG_INFINITY, f64::max);
     let (lo, hi) = if !lo.is_finite() {
-        (if log_y { 1e-3 } else { -1.0 }, if log_y { 1e4 } else { 1.0 })
+        (
+            if log_y { 1e-3 } else { -1.0 },
+            if log_y { 1e4 } else { 1.0 },
+        )
     } else if log_y {
         (lo * 0.5, hi * 2.0)
     } else {

@@ -9,11 +9,11 @@ use tautline_control::{ControllerKind, EvalOptions, Evaluator, LaneWidth, Metric
 use tautline_model::fixtures;
 use tautline_model::scenario::ScenarioParams;
 use tautline_model::statics;
+use tautline_stability::CertificateBox;
 use tautline_stability::FrozenGScan;
+use tautline_stability::certificate::Certificate;
 use tautline_tune::CostParts;
 use tautline_tune::report::render;
-use tautline_stability::CertificateBox;
-use tautline_stability::certificate::Certificate;
 use tautline_tune::robust::quantiles;
 use tautline_tune::summary::{
     PAPER, ReproduceConfig, RobustnessEntry, RunKey, RunTiming, SeedStudy, Spread, StudySetup,
@@ -274,7 +274,13 @@ fn the_hand_built_numbers_are_the_ones_printed() {
         assert!(md.contains(v), "{v} not in the report");
     }
     // Under the unknown delay: the failure probabilities, the certificate's witness, the pick.
-    for v in ["61 %", "18.3 %", "27.1 %", "9.37 %", "abscissa 0.02 1/s at tau = 0.2 s"] {
+    for v in [
+        "61 %",
+        "18.3 %",
+        "27.1 %",
+        "9.37 %",
+        "abscissa 0.02 1/s at tau = 0.2 s",
+    ] {
         assert!(md.contains(v), "{v} not in the report");
     }
     assert!(
