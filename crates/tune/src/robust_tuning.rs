@@ -16,7 +16,7 @@
 //!   worse than the limit. For `cvar` the cap uses the `n - 1` largest values so far (the new
 //!   value can only enter the tail). Costs within the limit are exact.
 //! * **Constraint** ([`RobustConstraint`]): the scenario's stability margin must hold at every
-//!   point of a grid over the box (3 delays x 2 couplings: its corners and the middle delay),
+//!   point of a grid over the box (3 delays x 5 couplings, the box's corners among them),
 //!   each decided by the argument-principle count in microseconds. It is a sampled necessary
 //!   condition of the certificate, cheap enough for every candidate; the winner is then certified
 //!   over the whole box by `tautline_stability::certificate::certify` and the verdict reported.
@@ -210,15 +210,27 @@ pub struct RobustConstraint {
 }
 
 impl RobustConstraint {
-    /// The constraint `constraint` over `region`: delays `{lo, (lo + hi)/2, hi}` and couplings
-    /// `{lo, hi}` (each reduced to one point on a degenerate side).
+    /// The constraint `constraint` over `region`: 3 delays `{lo, (lo + hi)/2, hi}` x 5 couplings
+    /// evenly spaced over `[lo, hi]` (each reduced to one point on a degenerate side). The
+    /// couplings are the denser side: the worst abscissa over a box sits at a delay end but often
+    /// at an interior coupling.
     pub fn new(constraint: StabilityConstraint, region: CertificateBox, tau_max_s: f64) -> Self {
-        let [tl, th] = region.tau_s;
-        let [gl, gh] = region.g;
-        let mut taus = vec![tl, 0.5 * (tl + th), th];
-        taus.dedup();
-        let mut gs = vec![gl, gh];
-        gs.dedup();
+        let even = |[lo, hi]: [f64; 2], n: usize| -> Vec<f64> {
+            if lo == hi {
+                return vec![lo];
+            }
+            (0..n)
+                .map(|k| {
+                    if k + 1 == n {
+                        hi
+                    } else {
+                        lo + (hi - lo) * k as f64 / (n - 1) as f64
+                    }
+                })
+                .collect()
+        };
+        let taus = even(region.tau_s, 3);
+        let gs = even(region.g, 5);
         Self {
             constraint,
             region,

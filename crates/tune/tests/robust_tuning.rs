@@ -66,7 +66,8 @@ fn the_box_is_the_uncertainty_s_support() {
     );
     let c = constraint(&sc);
     assert_eq!(c.taus.len(), 3);
-    assert_eq!(c.gs.len(), 2);
+    assert_eq!(c.gs.len(), 5);
+    assert_eq!((c.gs[0], c.gs[4]), (b.g[0], b.g[1]));
 }
 
 #[test]
