@@ -32,6 +32,9 @@ enum Command {
     /// Section 4 on your scenario: tune RTDC or RC (HHO, DE, PSO, random search), with the
     /// winner's linear stability.
     Tune(cmd::tune::Args),
+    /// Sweeps of tunings and Monte Carlo runs over scenario fields: plan, run a shard
+    /// (resumable), merge the shards, or write the Slurm job array.
+    Sweep(cmd::sweep::Args),
 }
 
 fn main() -> ExitCode {
@@ -42,6 +45,7 @@ fn main() -> ExitCode {
         Command::Stability(args) => cmd::stability::run(args),
         Command::Tune(args) => cmd::tune::run(args),
         Command::Robustness(args) => cmd::robustness::run(args),
+        Command::Sweep(args) => cmd::sweep::run(args),
     });
     cmd::finish(result.and_then(|()| cmd::flush_stdout()))
 }

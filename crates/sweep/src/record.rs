@@ -1,0 +1,300 @@
+//! The record of one finished cell: one line of JSON in its shard's part file (JSON Lines),
+//! self-describing:
+//!
+//! ```json
+//! {"format":"tautline-sweep-record/1","spec_hash":"<sha256 hex>","cell":12,"shard":[3,4],
+//!  "inputs":{"plant.delay_s":0.1,"controller":"rtdc",...},"results":{"best_cost":12.5,...},
+//!  "wall_s":0.82,"tool_version":"0.1.0"}
+//! ```
+//!
+//! Numbers are written in the shortest form that reads back to the same `f64` (floats always
+//! carry a `.` or an exponent, integers never do) and are read back with Rust's correctly
+//! rounded parser from the record's own text, so a merge reproduces every bit. Non-finite
+//! results are written `null`.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+use serde::Deserialize;
+use serde_json::value::RawValue;
+
+/// The `format` tag of a record.
+pub const RECORD_FORMAT: &str = "tautline-sweep-record/1";
+
+/// One input or result value.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Scalar {
+    /// No value (a result that does not exist for this cell, or was infinite).
+    Null,
+    /// A flag.
+    Bool(bool),
+    /// A whole number.
+    UInt(u64),
+    /// A float (finite).
+    Float(f64),
+    /// A name.
+    Str(String),
+}
+
+impl Scalar {
+    /// A float, `Null` when not finite.
+    pub fn float(x: f64) -> Scalar {
+        if x.is_finite() {
+            Scalar::Float(x)
+        } else {
+            Scalar::Null
+        }
+    }
+
+    /// The value as a float (numbers only).
+    pub fn as_f64(&self) -> Option<f64> {
+        match self {
+            Scalar::Float(x) => Some(*x),
+            Scalar::UInt(n) => Some(*n as f64),
+            _ => None,
+        }
+    }
+
+    /// The JSON text of the value.
+    pub fn json(&self) -> String {
+        match self {
+            Scalar::Null => "null".to_owned(),
+            Scalar::Bool(b) => b.to_string(),
+            Scalar::UInt(n) => n.to_string(),
+            Scalar::Float(x) => serde_json::to_string(x).unwrap_or_else(|_| "null".to_owned()),
+            Scalar::Str(s) => serde_json::to_string(s).unwrap_or_default(),
+        }
+    }
+
+    /// The value as text for messages and CSV (no quotes; `Null` is empty).
+    pub fn text(&self) -> String {
+        match self {
+            Scalar::Null => String::new(),
+            Scalar::Str(s) => s.clone(),
+            other => other.json(),
+        }
+    }
+
+    /// Bitwise equality (floats by their bits).
+    pub fn same(&self, other: &Scalar) -> bool {
+        match (self, other) {
+            (Scalar::Float(a), Scalar::Float(b)) => a.to_bits() == b.to_bits(),
+            (a, b) => a == b,
+        }
+    }
+
+    /// Reads a value from its JSON text (as written by [`Scalar::json`]).
+    pub fn from_json(text: &str) -> Result<Scalar, String> {
+        let t = text.trim();
+        match t {
+            "null" => return Ok(Scalar::Null),
+            "true" => return Ok(Scalar::Bool(true)),
+            "false" => return Ok(Scalar::Bool(false)),
+            _ => {}
+        }
+        if t.starts_with('"') {
+            return serde_json::from_str::<String>(t)
+                .map(Scalar::Str)
+                .map_err(|e| e.to_string());
+        }
+        if t.contains(['.', 'e', 'E']) {
+            return t
+                .parse::<f64>()
+                .map(Scalar::Float)
+                .map_err(|_| format!("{t} is not a number"));
+        }
+        t.parse::<u64>()
+            .map(Scalar::UInt)
+            .map_err(|_| format!("{t} is not a value of a record"))
+    }
+}
+
+/// A cell's record.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Record {
+    /// The spec hash.
+    pub spec_hash: String,
+    /// The cell index.
+    pub cell: u64,
+    /// The shard `[i, n]` that ran it.
+    pub shard: [u64; 2],
+    /// The cell's inputs, in the sweep's input order.
+    pub inputs: Vec<(String, Scalar)>,
+    /// Its results, by name (sorted).
+    pub results: BTreeMap<String, Scalar>,
+    /// Wall time of the cell's run (s).
+    pub wall_s: f64,
+    /// The tool version that ran it.
+    pub tool_version: String,
+}
+
+fn object(out: &mut String, pairs: &mut dyn Iterator<Item = (&String, &Scalar)>) {
+    out.push('{');
+    for (i, (k, v)) in pairs.enumerate() {
+        if i > 0 {
+            out.push(',');
+        }
+        out.push_str(&serde_json::to_string(k).unwrap_or_default());
+        out.push(':');
+        out.push_str(&v.json());
+    }
+    out.push('}');
+}
+
+impl Record {
+    /// The record as one line of JSON, ending in `\n`.
+    pub fn line(&self) -> String {
+        let mut out = String::with_capacity(512);
+        let _ = write!(
+            out,
+            "{{\"format\":\"{RECORD_FORMAT}\",\"spec_hash\":\"{}\",\"cell\":{},\"shard\":[{},{}],\"inputs\":",
+            self.spec_hash, self.cell, self.shard[0], self.shard[1]
+        );
+        object(&mut out, &mut self.inputs.iter().map(|(k, v)| (k, v)));
+        out.push_str(",\"results\":");
+        object(&mut out, &mut self.results.iter());
+        let _ = writeln!(
+            out,
+            ",\"wall_s\":{},\"tool_version\":{}}}",
+            Scalar::float(self.wall_s).json(),
+            serde_json::to_string(&self.tool_version).unwrap_or_default()
+        );
+        out
+    }
+
+    /// Parses one line (without its `\n`); `input_order` puts the inputs in the sweep's order
+    /// (names not in it follow, sorted).
+    ///
+    /// # Errors
+    /// A message saying what does not parse.
+    pub fn parse(line: &str, input_order: &[String]) -> Result<Record, String> {
+        #[derive(Deserialize)]
+        #[serde(deny_unknown_fields)]
+        struct Raw<'a> {
+            format: String,
+            spec_hash: String,
+            cell: u64,
+            shard: [u64; 2],
+            #[serde(borrow)]
+            inputs: BTreeMap<String, &'a RawValue>,
+            #[serde(borrow)]
+            results: BTreeMap<String, &'a RawValue>,
+            wall_s: Option<f64>,
+            tool_version: String,
+        }
+        let raw: Raw<'_> = serde_json::from_str(line).map_err(|e| e.to_string())?;
+        if raw.format != RECORD_FORMAT {
+            return Err(format!(
+                "format {:?}, expected {RECORD_FORMAT:?}",
+                raw.format
+            ));
+        }
+        let value = |k: &String, v: &RawValue| {
+            Scalar::from_json(v.get()).map_err(|e| format!("field {k}: {e}"))
+        };
+        let mut inputs = Vec::with_capacity(raw.inputs.len());
+        for name in input_order {
+            if let Some(v) = raw.inputs.get(name) {
+                inputs.push((name.clone(), value(name, v)?));
+            }
+        }
+        for (k, v) in &raw.inputs {
+            if !input_order.contains(k) {
+                inputs.push((k.clone(), value(k, v)?));
+            }
+        }
+        let mut results = BTreeMap::new();
+        for (k, v) in &raw.results {
+            results.insert(k.clone(), value(k, v)?);
+        }
+        Ok(Record {
+            spec_hash: raw.spec_hash,
+            cell: raw.cell,
+            shard: raw.shard,
+            inputs,
+            results,
+            wall_s: raw.wall_s.unwrap_or(f64::NAN),
+            tool_version: raw.tool_version,
+        })
+    }
+
+    /// The first input or result in which `self` and `other` differ (bitwise), if any.
+    pub fn difference(&self, other: &Record) -> Option<String> {
+        let a: BTreeMap<&String, &Scalar> = self.inputs.iter().map(|(k, v)| (k, v)).collect();
+        let b: BTreeMap<&String, &Scalar> = other.inputs.iter().map(|(k, v)| (k, v)).collect();
+        for (name, x, y) in diff(&a, &b) {
+            return Some(format!("input {name}: {x} vs {y}"));
+        }
+        let a: BTreeMap<&String, &Scalar> = self.results.iter().collect();
+        let b: BTreeMap<&String, &Scalar> = other.results.iter().collect();
+        for (name, x, y) in diff(&a, &b) {
+            return Some(format!("result {name}: {x} vs {y}"));
+        }
+        None
+    }
+}
+
+fn diff(
+    a: &BTreeMap<&String, &Scalar>,
+    b: &BTreeMap<&String, &Scalar>,
+) -> Vec<(String, String, String)> {
+    let mut out = Vec::new();
+    let show = |v: Option<&&Scalar>| v.map_or("(absent)".to_owned(), |v| v.json());
+    for k in a.keys().chain(b.keys()) {
+        let (x, y) = (a.get(k), b.get(k));
+        let same = matches!((x, y), (Some(x), Some(y)) if x.same(y));
+        if !same {
+            out.push(((*k).clone(), show(x), show(y)));
+            break;
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_record_reads_back_bit_for_bit() {
+        let r = Record {
+            spec_hash: "ab".into(),
+            cell: 7,
+            shard: [1, 3],
+            inputs: vec![
+                ("plant.delay_s".into(), Scalar::Float(0.1 + 0.2)),
+                ("controller".into(), Scalar::Str("rc \"x\"".into())),
+                ("seed".into(), Scalar::UInt(u64::MAX)),
+            ],
+            results: [
+                ("a".to_owned(), Scalar::Float(-0.0)),
+                ("b".to_owned(), Scalar::Float(1e300)),
+                ("c".to_owned(), Scalar::Float(5e-324)),
+                ("d".to_owned(), Scalar::Null),
+                ("e".to_owned(), Scalar::Bool(true)),
+                ("f".to_owned(), Scalar::Float(3.0)),
+            ]
+            .into_iter()
+            .collect(),
+            wall_s: 0.25,
+            tool_version: "0.1.0".into(),
+        };
+        let line = r.line();
+        assert!(line.ends_with("}\n") && !line[..line.len() - 1].contains('\n'));
+        let order = vec![
+            "plant.delay_s".to_owned(),
+            "controller".into(),
+            "seed".into(),
+        ];
+        let back = Record::parse(line.trim_end(), &order).unwrap();
+        assert_eq!(back.difference(&r), None);
+        assert_eq!(back.line(), line);
+        let mut other = r.clone();
+        other.results.insert(
+            "b".into(),
+            Scalar::Float(f64::from_bits(1e300f64.to_bits() + 1)),
+        );
+        assert!(r.difference(&other).unwrap().starts_with("result b:"));
+        assert!(Record::parse(&line[..line.len() / 2], &order).is_err());
+    }
+}

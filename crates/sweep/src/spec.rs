@@ -1,0 +1,912 @@
+//! The sweep spec file and its resolved form, [`Sweep`].
+//!
+//! A spec names a scenario, a job (a tuning or a Monte Carlo run, with its settings) and axes;
+//! the cells are the cartesian product of the axes' values, the first axis varying slowest
+//! (cell `k` is `k` written in the mixed radix of the axis lengths). An axis is a scenario field
+//! by its path (any numeric field, e.g. `plant.delay_s`, `disturbance.components.0.offset`) or a
+//! job setting: `controller`, `optimizer`, `objective`, `seed`, `population`, `iterations`,
+//! `samples`. Its values are a list (`values`), an inclusive evenly spaced range (`range`:
+//! `start`, `stop`, `count`) or uniform random draws (`random`: `uniform: [lo, hi]`, `count`,
+//! `seed`; ChaCha8 of the seed, `lo + (hi - lo) u` with `u` the 53-bit uniform of `rand`).
+//!
+//! The spec hash is the SHA-256 of the compact JSON of `{"scenario": S, "spec": P}` with `P` the
+//! parsed spec (defaults filled in) and `S` the base scenario file's JSON value, object keys in
+//! sorted order: the same spec over the same scenario has the same hash whatever its layout.
+
+use std::collections::{BTreeMap, HashMap};
+use std::path::{Path, PathBuf};
+
+use rand::{Rng as _, SeedableRng as _};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use sha2::Digest as _;
+use tautline_control::{ControllerKind, ControllerSpec};
+use tautline_model::fixtures;
+use tautline_model::scenario::{Scenario, ScenarioParams};
+use tautline_tune::Optimizer;
+use tautline_tune::robust::MAX_SAMPLES;
+
+use crate::error::SweepError;
+use crate::path::{check_number, set_number};
+use crate::record::Scalar;
+
+/// The largest number of cells a sweep may have.
+pub const MAX_CELLS: u64 = 10_000_000;
+
+/// The largest population or iteration count of a tuning cell (as `tautline tune`).
+pub const MAX_SCALE: usize = 1_000_000;
+
+/// A sweep spec file as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpecFile {
+    /// Short name.
+    pub name: String,
+    /// What the sweep is for.
+    #[serde(default)]
+    pub description: String,
+    /// Scenario name in `fixtures/scenarios` or a path to its JSON file (relative to the spec
+    /// file's folder).
+    pub scenario: String,
+    /// Fixed edits of the scenario applied to every cell before the axes' (path -> value).
+    #[serde(default)]
+    pub set: BTreeMap<String, f64>,
+    /// What each cell runs.
+    pub job: Job,
+    /// The axes, first varying slowest.
+    pub axes: Vec<Axis>,
+    /// Heatmaps the merge draws.
+    #[serde(default)]
+    pub heatmaps: Vec<HeatmapSpec>,
+}
+
+/// What each cell runs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Job {
+    /// A tuning (`tautline tune`).
+    Tune(TuneJob),
+    /// A Monte Carlo run over the scenario's uncertainty (`tautline robustness`).
+    Robustness(RobustnessJob),
+}
+
+/// The settings of a tuning cell (an axis of the same name overrides one).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TuneJob {
+    /// `rtdc` or `rc` (required unless a `controller` axis gives it).
+    #[serde(default)]
+    pub controller: Option<String>,
+    /// Optimiser: hho, hho-code, de, pso, random.
+    #[serde(default = "default_optimizer")]
+    pub optimizer: String,
+    /// Population (default: the scenario's `tuning.population`).
+    #[serde(default)]
+    pub population: Option<u64>,
+    /// Iterations (default: the scenario's `tuning.iterations`).
+    #[serde(default)]
+    pub iterations: Option<u64>,
+    /// Objective: only `nominal` runs.
+    #[serde(default = "default_objective")]
+    pub objective: String,
+    /// Seed (default: the scenario's `tuning.seed`).
+    #[serde(default)]
+    pub seed: Option<u64>,
+}
+
+/// The settings of a Monte Carlo cell.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobustnessJob {
+    /// `rtdc` or `rc` (required unless a `controller` axis gives it).
+    #[serde(default)]
+    pub controller: Option<String>,
+    /// The gains of each controller, comma separated as `--params` (`rtdc`:
+    /// alpha,beta,gamma,k; `rc`: kp,ki,kd,k1,k2).
+    pub params: BTreeMap<String, String>,
+    /// Samples.
+    pub samples: u64,
+    /// Seed of the draws (default: the scenario's `tuning.seed`).
+    #[serde(default)]
+    pub seed: Option<u64>,
+}
+
+fn default_optimizer() -> String {
+    "hho".to_owned()
+}
+
+fn default_objective() -> String {
+    "nominal".to_owned()
+}
+
+/// One axis: a path and exactly one of `values`, `range`, `random`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Axis {
+    /// A scenario field path or a job setting name.
+    pub path: String,
+    /// The values as a list.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub values: Option<Vec<Value>>,
+    /// An inclusive evenly spaced range.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub range: Option<RangeSpec>,
+    /// Uniform random draws.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub random: Option<RandomSpec>,
+}
+
+/// `count` values from `start` to `stop` inclusive: `start + (stop - start) i / (count - 1)`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RangeSpec {
+    /// First value.
+    pub start: f64,
+    /// Last value.
+    pub stop: f64,
+    /// How many.
+    pub count: u64,
+}
+
+/// `count` uniform draws in `[lo, hi)` from ChaCha8 of `seed`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RandomSpec {
+    /// `[lo, hi]`.
+    pub uniform: [f64; 2],
+    /// How many.
+    pub count: u64,
+    /// Seed.
+    pub seed: u64,
+}
+
+/// A heatmap of one result over two axes (one figure per combination of the other axes).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HeatmapSpec {
+    /// The axis along x.
+    pub x: String,
+    /// The axis along y.
+    pub y: String,
+    /// The result coloured (a column of `sweep.csv`, e.g. `best_fitness`).
+    pub value: String,
+}
+
+/// What an axis sets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Target {
+    /// A numeric scenario field.
+    Field,
+    /// `controller`.
+    Controller,
+    /// `optimizer`.
+    Optimizer,
+    /// `objective`.
+    Objective,
+    /// `seed`.
+    Seed,
+    /// `population`.
+    Population,
+    /// `iterations`.
+    Iterations,
+    /// `samples`.
+    Samples,
+}
+
+impl Target {
+    fn of(path: &str) -> Target {
+        match path {
+            "controller" => Target::Controller,
+            "optimizer" => Target::Optimizer,
+            "objective" => Target::Objective,
+            "seed" => Target::Seed,
+            "population" => Target::Population,
+            "iterations" => Target::Iterations,
+            "samples" => Target::Samples,
+            _ => Target::Field,
+        }
+    }
+}
+
+/// A resolved axis: its path, target and values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResolvedAxis {
+    /// The path as written.
+    pub path: String,
+    /// What it sets.
+    pub target: Target,
+    /// Its values.
+    pub values: Vec<Scalar>,
+}
+
+/// Everything one cell runs.
+#[derive(Debug, Clone)]
+pub struct CellSetup {
+    /// The cell index.
+    pub index: u64,
+    /// The edited, validated scenario.
+    pub scenario: Scenario,
+    /// The job.
+    pub job: CellJob,
+}
+
+/// A cell's job with every setting resolved.
+#[derive(Debug, Clone)]
+pub enum CellJob {
+    /// A tuning.
+    Tune {
+        /// Controller.
+        controller: ControllerKind,
+        /// Optimiser.
+        optimizer: Optimizer,
+        /// Population.
+        population: usize,
+        /// Iterations.
+        iterations: usize,
+        /// Seed.
+        seed: u64,
+    },
+    /// A Monte Carlo run.
+    Robustness {
+        /// Controller and gains.
+        spec: ControllerSpec,
+        /// Samples.
+        samples: u64,
+        /// Seed.
+        seed: u64,
+    },
+}
+
+/// A validated sweep: the spec, the base scenario's JSON value, the axes, the cells' costs.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    /// The spec.
+    pub spec: SpecFile,
+    /// Where the spec was read from (for the commands printed).
+    pub spec_path: PathBuf,
+    /// The base scenario's JSON value.
+    pub scenario: Value,
+    /// The spec hash (hex).
+    pub hash: String,
+    /// The axes.
+    pub axes: Vec<ResolvedAxis>,
+    /// Estimated cost of each cell (simulated steps).
+    pub costs: Vec<u64>,
+    base_defaults: (u64, u64, u64),
+}
+
+/// The optimiser of a name, in any case.
+pub fn parse_optimizer(text: &str) -> Option<Optimizer> {
+    match text.to_ascii_lowercase().as_str() {
+        "hho" => Some(Optimizer::Hho),
+        "hho-code" => Some(Optimizer::HhoCode),
+        "de" => Some(Optimizer::De),
+        "pso" => Some(Optimizer::Pso),
+        "random" | "random-search" => Some(Optimizer::RandomSearch),
+        _ => None,
+    }
+}
+
+fn canonical_json(v: &Value) -> String {
+    // serde_json's map keeps keys sorted (no `preserve_order`): the text is canonical.
+    serde_json::to_string(v).unwrap_or_default()
+}
+
+/// The spec hash of `spec` over `scenario` (see the module docs).
+pub fn spec_hash(spec: &SpecFile, scenario: &Value) -> String {
+    let value = serde_json::json!({
+        "spec": serde_json::to_value(spec).unwrap_or(Value::Null),
+        "scenario": scenario,
+    });
+    let digest = sha2::Sha256::digest(canonical_json(&value).as_bytes());
+    digest.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+impl Sweep {
+    /// Reads a spec file and its scenario and validates both, the axes and every cell's
+    /// settings; the cells' scenarios are checked by [`Sweep::check_cells`].
+    ///
+    /// # Errors
+    /// [`SweepError::Spec`] or [`SweepError::Scenario`] naming the field and value.
+    pub fn load(path: &Path) -> Result<Sweep, SweepError> {
+        let ctx = format!("sweep spec {}", path.display());
+        let text = std::fs::read_to_string(path).map_err(SweepError::io(path))?;
+        let spec: SpecFile =
+            fixtures::parse_json(&text, path).map_err(|source| SweepError::Scenario {
+                context: ctx.clone(),
+                source,
+            })?;
+        // The scenario: a bare name in fixtures/scenarios, or a path relative to the spec.
+        let name = &spec.scenario;
+        let is_path = name.contains('/') || name.ends_with(".json");
+        let resolved = if is_path && Path::new(name).is_relative() {
+            path.parent().unwrap_or(Path::new(".")).join(name)
+        } else {
+            fixtures::resolve_scenario(name)
+        };
+        let load_name = if is_path {
+            resolved.to_string_lossy().into_owned()
+        } else {
+            name.clone()
+        };
+        fixtures::load_scenario(&load_name).map_err(|source| SweepError::Scenario {
+            context: format!("{ctx}: field scenario = {name:?}"),
+            source,
+        })?;
+        let text = std::fs::read_to_string(&resolved).map_err(SweepError::io(&resolved))?;
+        let scenario: Value = serde_json::from_str(&text).map_err(|e| {
+            SweepError::spec(format!("scenario {}", resolved.display()), e.to_string())
+        })?;
+        Sweep::from_parts(spec, scenario, path.to_owned())
+    }
+
+    /// The sweep of `spec` over the base scenario value `scenario` (as stored in an out folder's
+    /// `sweep-spec.json`).
+    ///
+    /// # Errors
+    /// As [`Sweep::load`].
+    pub fn from_parts(
+        spec: SpecFile,
+        scenario: Value,
+        spec_path: PathBuf,
+    ) -> Result<Sweep, SweepError> {
+        let ctx = format!("sweep spec {}", spec_path.display());
+        let hash = spec_hash(&spec, &scenario);
+        let mut base = scenario.clone();
+        for (p, &x) in &spec.set {
+            set_number(&mut base, p, x)
+                .map_err(|m| SweepError::spec(format!("{ctx}: field set.{p}"), m))?;
+        }
+        let base_sc = typed(&base, &format!("{ctx}: the scenario with `set` applied"))?;
+        let base_defaults = (
+            base_sc.tuning.population as u64,
+            base_sc.tuning.iterations as u64,
+            base_sc.tuning.seed,
+        );
+        let robust = matches!(spec.job, Job::Robustness(_));
+        let mut axes = Vec::with_capacity(spec.axes.len());
+        let mut seen = Vec::<&str>::new();
+        for (i, a) in spec.axes.iter().enumerate() {
+            let actx = format!("{ctx}: axes.{i} (path {})", a.path);
+            if seen.contains(&a.path.as_str()) {
+                return Err(SweepError::spec(actx, "a second axis over the same path"));
+            }
+            seen.push(&a.path);
+            if spec.set.contains_key(&a.path) {
+                return Err(SweepError::spec(actx, "the path is also in `set`"));
+            }
+            let target = Target::of(&a.path);
+            match (target, robust) {
+                (
+                    Target::Optimizer | Target::Objective | Target::Population | Target::Iterations,
+                    true,
+                ) => {
+                    return Err(SweepError::spec(
+                        actx,
+                        "a Monte Carlo job has no such setting",
+                    ));
+                }
+                (Target::Samples, false) => {
+                    return Err(SweepError::spec(actx, "a tuning job has no such setting"));
+                }
+                _ => {}
+            }
+            if target == Target::Field {
+                check_number(&base, &a.path).map_err(|m| SweepError::spec(&actx, m))?;
+            }
+            let values = axis_values(a, target).map_err(|m| SweepError::spec(&actx, m))?;
+            if values.is_empty() {
+                return Err(SweepError::spec(actx, "no values"));
+            }
+            axes.push(ResolvedAxis {
+                path: a.path.clone(),
+                target,
+                values,
+            });
+        }
+        let mut cells: u64 = 1;
+        for a in &axes {
+            cells = cells
+                .checked_mul(a.values.len() as u64)
+                .filter(|&c| c <= MAX_CELLS)
+                .ok_or_else(|| SweepError::spec(&ctx, format!("more than {MAX_CELLS} cells")))?;
+        }
+        for (i, h) in spec.heatmaps.iter().enumerate() {
+            for (k, p) in [("x", &h.x), ("y", &h.y)] {
+                if !axes.iter().any(|a| &a.path == p) {
+                    return Err(SweepError::spec(
+                        format!("{ctx}: heatmaps.{i}.{k}"),
+                        format!("{p:?} is not an axis"),
+                    ));
+                }
+            }
+            if h.x == h.y {
+                return Err(SweepError::spec(
+                    format!("{ctx}: heatmaps.{i}"),
+                    "x and y are the same axis",
+                ));
+            }
+        }
+        let mut sweep = Sweep {
+            spec,
+            spec_path,
+            scenario,
+            hash,
+            axes,
+            costs: Vec::new(),
+            base_defaults,
+        };
+        // Every axis value alone (names the value at fault), then each cell's settings and cost.
+        // Steps per run depend only on the `time.*` fields: one typed check per distinct tuple.
+        for ai in 0..sweep.axes.len() {
+            if sweep.axes[ai].target != Target::Field {
+                continue;
+            }
+            for v in &sweep.axes[ai].values {
+                let mut value = base.clone();
+                let x = v.as_f64().unwrap_or(f64::NAN);
+                set_number(&mut value, &sweep.axes[ai].path, x)
+                    .map_err(|m| SweepError::spec(&ctx, m))?;
+                typed(
+                    &value,
+                    &format!("{ctx}: axis {} value {}", sweep.axes[ai].path, v.text()),
+                )?;
+            }
+        }
+        let time_axes: Vec<usize> = (0..sweep.axes.len())
+            .filter(|&i| sweep.axes[i].path.starts_with("time."))
+            .collect();
+        let mut steps_of: HashMap<Vec<usize>, u64> = HashMap::new();
+        let mut costs = Vec::with_capacity(cells as usize);
+        for k in 0..cells {
+            let choice = sweep.choice(k);
+            let key: Vec<usize> = time_axes.iter().map(|&i| choice[i]).collect();
+            let steps = match steps_of.get(&key) {
+                Some(&s) => s,
+                None => {
+                    let s = sweep.scenario_of(k)?.n_steps() as u64;
+                    steps_of.insert(key, s);
+                    s
+                }
+            };
+            let job = sweep.job_of(k)?;
+            let runs = match job {
+                CellJob::Tune {
+                    population,
+                    iterations,
+                    ..
+                } => population as u64 * (iterations as u64 + 1),
+                CellJob::Robustness { samples, .. } => samples,
+            };
+            costs.push(runs.saturating_mul(steps).max(1));
+        }
+        sweep.costs = costs;
+        Ok(sweep)
+    }
+
+    /// Number of cells.
+    pub fn cells(&self) -> u64 {
+        self.costs.len() as u64
+    }
+
+    /// The index of each axis's value in cell `k` (first axis slowest).
+    pub fn choice(&self, k: u64) -> Vec<usize> {
+        let mut rest = k;
+        let mut out = vec![0; self.axes.len()];
+        for (i, a) in self.axes.iter().enumerate().rev() {
+            let n = a.values.len() as u64;
+            out[i] = (rest % n) as usize;
+            rest /= n;
+        }
+        out
+    }
+
+    fn axis_value(&self, k: u64, target: Target) -> Option<&Scalar> {
+        let choice = self.choice(k);
+        self.axes
+            .iter()
+            .zip(&choice)
+            .find(|(a, _)| a.target == target)
+            .map(|(a, &c)| &a.values[c])
+    }
+
+    /// The cell's inputs: each axis's value (in axis order), then the job settings no axis sets.
+    pub fn inputs(&self, k: u64) -> Vec<(String, Scalar)> {
+        let choice = self.choice(k);
+        let mut out: Vec<(String, Scalar)> = self
+            .axes
+            .iter()
+            .zip(&choice)
+            .map(|(a, &c)| (a.path.clone(), a.values[c].clone()))
+            .collect();
+        let has = |t: Target| self.axes.iter().any(|a| a.target == t);
+        let (pop, iters, seed) = self.base_defaults;
+        match &self.spec.job {
+            Job::Tune(j) => {
+                let fixed = [
+                    (
+                        Target::Controller,
+                        "controller",
+                        j.controller.clone().map(Scalar::Str),
+                    ),
+                    (
+                        Target::Optimizer,
+                        "optimizer",
+                        Some(Scalar::Str(j.optimizer.clone())),
+                    ),
+                    (
+                        Target::Objective,
+                        "objective",
+                        Some(Scalar::Str(j.objective.clone())),
+                    ),
+                    (
+                        Target::Population,
+                        "population",
+                        Some(Scalar::UInt(j.population.unwrap_or(pop))),
+                    ),
+                    (
+                        Target::Iterations,
+                        "iterations",
+                        Some(Scalar::UInt(j.iterations.unwrap_or(iters))),
+                    ),
+                    (
+                        Target::Seed,
+                        "seed",
+                        Some(Scalar::UInt(j.seed.unwrap_or(seed))),
+                    ),
+                ];
+                for (t, name, v) in fixed {
+                    if let (false, Some(v)) = (has(t), v) {
+                        out.push((name.to_owned(), v));
+                    }
+                }
+            }
+            Job::Robustness(j) => {
+                let fixed = [
+                    (
+                        Target::Controller,
+                        "controller",
+                        j.controller.clone().map(Scalar::Str),
+                    ),
+                    (Target::Samples, "samples", Some(Scalar::UInt(j.samples))),
+                    (
+                        Target::Seed,
+                        "seed",
+                        Some(Scalar::UInt(j.seed.unwrap_or(seed))),
+                    ),
+                ];
+                for (t, name, v) in fixed {
+                    if let (false, Some(v)) = (has(t), v) {
+                        out.push((name.to_owned(), v));
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// The names of the inputs, in [`Sweep::inputs`] order.
+    pub fn input_names(&self) -> Vec<String> {
+        if self.cells() == 0 {
+            return Vec::new();
+        }
+        self.inputs(0).into_iter().map(|(n, _)| n).collect()
+    }
+
+    /// Cell `k`'s scenario: the base with `set` and the axes' field values applied, validated
+    /// through the typed loader.
+    ///
+    /// # Errors
+    /// [`SweepError::Scenario`] naming the cell and the field.
+    pub fn scenario_of(&self, k: u64) -> Result<Scenario, SweepError> {
+        let ctx = format!("sweep spec {}: cell {k}", self.spec_path.display());
+        let mut value = self.scenario.clone();
+        for (p, &x) in &self.spec.set {
+            set_number(&mut value, p, x).map_err(|m| SweepError::spec(&ctx, m))?;
+        }
+        let choice = self.choice(k);
+        for (a, &c) in self.axes.iter().zip(&choice) {
+            if a.target == Target::Field {
+                let x = a.values[c].as_f64().unwrap_or(f64::NAN);
+                set_number(&mut value, &a.path, x).map_err(|m| SweepError::spec(&ctx, m))?;
+            }
+        }
+        typed(&value, &ctx)
+    }
+
+    /// Cell `k`'s job with every setting resolved and checked.
+    ///
+    /// # Errors
+    /// [`SweepError::Spec`] naming the setting and value.
+    pub fn job_of(&self, k: u64) -> Result<CellJob, SweepError> {
+        let ctx = format!("sweep spec {}: cell {k}", self.spec_path.display());
+        let text = |t: Target, fixed: Option<&String>, name: &str| -> Result<String, SweepError> {
+            match (self.axis_value(k, t), fixed) {
+                (Some(Scalar::Str(s)), _) => Ok(s.clone()),
+                (Some(other), _) => Err(SweepError::spec(
+                    &ctx,
+                    format!("{name} {} is not a name", other.text()),
+                )),
+                (None, Some(s)) => Ok(s.clone()),
+                (None, None) => Err(SweepError::spec(
+                    &ctx,
+                    format!("no {name}: set job.{name} or add a {name} axis"),
+                )),
+            }
+        };
+        let int = |t: Target, fixed: u64| -> u64 {
+            match self.axis_value(k, t) {
+                Some(Scalar::UInt(v)) => *v,
+                _ => fixed,
+            }
+        };
+        let (pop, iters, base_seed) = self.base_defaults;
+        let controller_of = |name: String| {
+            ControllerKind::parse(&name)
+                .map_err(|e| SweepError::spec(&ctx, format!("controller {name:?}: {e}")))
+        };
+        match &self.spec.job {
+            Job::Tune(j) => {
+                let controller = controller_of(text(
+                    Target::Controller,
+                    j.controller.as_ref(),
+                    "controller",
+                )?)?;
+                let opt_name = text(Target::Optimizer, Some(&j.optimizer), "optimizer")?;
+                let optimizer = parse_optimizer(&opt_name).ok_or_else(|| {
+                    SweepError::spec(
+                        &ctx,
+                        format!("optimizer {opt_name:?}: one of hho, hho-code, de, pso, random"),
+                    )
+                })?;
+                let objective = text(Target::Objective, Some(&j.objective), "objective")?;
+                if !objective.eq_ignore_ascii_case("nominal") {
+                    return Err(SweepError::spec(
+                        &ctx,
+                        format!(
+                            "objective {objective:?}: only nominal runs (tuning over the \
+                             scenario's uncertainty needs an evaluator this version does not have)"
+                        ),
+                    ));
+                }
+                let population = int(Target::Population, j.population.unwrap_or(pop));
+                let iterations = int(Target::Iterations, j.iterations.unwrap_or(iters));
+                let min_pop = if optimizer == Optimizer::De { 4 } else { 2 };
+                if !(min_pop..=MAX_SCALE as u64).contains(&population) {
+                    return Err(SweepError::spec(
+                        &ctx,
+                        format!(
+                            "population {population}: {} needs {min_pop} to {MAX_SCALE}",
+                            optimizer.name()
+                        ),
+                    ));
+                }
+                if !(1..=MAX_SCALE as u64).contains(&iterations) {
+                    return Err(SweepError::spec(
+                        &ctx,
+                        format!("iterations {iterations}: 1 to {MAX_SCALE}"),
+                    ));
+                }
+                Ok(CellJob::Tune {
+                    controller,
+                    optimizer,
+                    population: population as usize,
+                    iterations: iterations as usize,
+                    seed: int(Target::Seed, j.seed.unwrap_or(base_seed)),
+                })
+            }
+            Job::Robustness(j) => {
+                let controller = controller_of(text(
+                    Target::Controller,
+                    j.controller.as_ref(),
+                    "controller",
+                )?)?;
+                let params = j.params.get(controller.name()).ok_or_else(|| {
+                    SweepError::spec(
+                        &ctx,
+                        format!(
+                            "job.robustness.params has no gains for {}",
+                            controller.name()
+                        ),
+                    )
+                })?;
+                let spec = controller.parse_params(params).map_err(|e| {
+                    SweepError::spec(
+                        &ctx,
+                        format!(
+                            "job.robustness.params.{} = {params:?}: {e}",
+                            controller.name()
+                        ),
+                    )
+                })?;
+                let samples = int(Target::Samples, j.samples);
+                if samples == 0 || samples > MAX_SAMPLES {
+                    return Err(SweepError::spec(
+                        &ctx,
+                        format!("samples {samples}: between 1 and {MAX_SAMPLES}"),
+                    ));
+                }
+                Ok(CellJob::Robustness {
+                    spec,
+                    samples,
+                    seed: int(Target::Seed, j.seed.unwrap_or(base_seed)),
+                })
+            }
+        }
+    }
+
+    /// Everything cell `k` runs.
+    ///
+    /// # Errors
+    /// As [`Sweep::scenario_of`] and [`Sweep::job_of`].
+    pub fn setup(&self, k: u64) -> Result<CellSetup, SweepError> {
+        let scenario = self.scenario_of(k)?;
+        let job = self.job_of(k)?;
+        if matches!(job, CellJob::Robustness { .. }) && scenario.uncertainty().is_none() {
+            return Err(SweepError::spec(
+                format!("sweep spec {}: cell {k}", self.spec_path.display()),
+                format!(
+                    "scenario {}: no uncertainty section for the Monte Carlo job to sample",
+                    scenario.name
+                ),
+            ));
+        }
+        Ok(CellSetup {
+            index: k,
+            scenario,
+            job,
+        })
+    }
+
+    /// Checks every cell's scenario and settings (so a run never stops at a bad cell half way).
+    ///
+    /// # Errors
+    /// The first cell that fails, naming it and the field.
+    pub fn check_cells(&self) -> Result<(), SweepError> {
+        for k in 0..self.cells() {
+            self.setup(k)?;
+        }
+        Ok(())
+    }
+
+    /// The sum of the cells' estimated costs (simulated steps).
+    pub fn estimated_steps(&self) -> u64 {
+        self.costs.iter().fold(0u64, |a, &c| a.saturating_add(c))
+    }
+
+    /// The resolved form stored in an out folder: the hash, the spec path, the spec and the
+    /// base scenario value.
+    pub fn resolved_json(&self) -> Value {
+        serde_json::json!({
+            "format": "tautline-sweep-spec/1",
+            "spec_hash": self.hash,
+            "spec_path": self.spec_path.to_string_lossy(),
+            "spec": serde_json::to_value(&self.spec).unwrap_or(Value::Null),
+            "scenario": self.scenario,
+        })
+    }
+
+    /// The sweep of an out folder's `sweep-spec.json` text.
+    ///
+    /// # Errors
+    /// [`SweepError::Corrupt`] when it does not parse or its hash does not match its contents.
+    pub fn from_resolved(text: &str, place: &Path) -> Result<Sweep, SweepError> {
+        let corrupt = |m: String| SweepError::Corrupt {
+            place: place.display().to_string(),
+            message: m,
+        };
+        let v: Value = serde_json::from_str(text).map_err(|e| corrupt(e.to_string()))?;
+        let spec: SpecFile =
+            serde_json::from_value(v["spec"].clone()).map_err(|e| corrupt(e.to_string()))?;
+        let path = PathBuf::from(v["spec_path"].as_str().unwrap_or("SPEC"));
+        let sweep = Sweep::from_parts(spec, v["scenario"].clone(), path)?;
+        if v["spec_hash"].as_str() != Some(sweep.hash.as_str()) {
+            return Err(corrupt(format!(
+                "spec_hash {} does not match its spec ({})",
+                v["spec_hash"], sweep.hash
+            )));
+        }
+        Ok(sweep)
+    }
+}
+
+fn typed(value: &Value, context: &str) -> Result<Scenario, SweepError> {
+    let text = serde_json::to_string(value).unwrap_or_default();
+    let params: ScenarioParams = fixtures::parse_json(&text, Path::new("(edited scenario)"))
+        .map_err(|source| SweepError::Scenario {
+            context: context.to_owned(),
+            source,
+        })?;
+    params.check().map_err(|error| SweepError::Scenario {
+        context: context.to_owned(),
+        source: tautline_model::error::FixtureError::Invalid {
+            path: PathBuf::from("(edited scenario)"),
+            error,
+        },
+    })
+}
+
+fn axis_values(a: &Axis, target: Target) -> Result<Vec<Scalar>, String> {
+    let given = [a.values.is_some(), a.range.is_some(), a.random.is_some()];
+    if given.iter().filter(|&&g| g).count() != 1 {
+        return Err("give exactly one of values, range, random".to_owned());
+    }
+    let numeric = |x: f64| -> Result<Scalar, String> {
+        if !x.is_finite() {
+            return Err(format!("value {x} is not finite"));
+        }
+        match target {
+            Target::Field => Ok(Scalar::Float(x)),
+            Target::Seed | Target::Population | Target::Iterations | Target::Samples => {
+                if x >= 0.0 && x.fract() == 0.0 && x < 1.8e19 {
+                    Ok(Scalar::UInt(x as u64))
+                } else {
+                    Err(format!("value {x} is not a whole number >= 0"))
+                }
+            }
+            _ => Err(format!("value {x}: names are expected")),
+        }
+    };
+    if let Some(values) = &a.values {
+        return values
+            .iter()
+            .map(|v| match (v, target) {
+                (Value::String(s), Target::Controller | Target::Optimizer | Target::Objective) => {
+                    Ok(Scalar::Str(s.clone()))
+                }
+                (
+                    Value::Number(n),
+                    Target::Seed | Target::Population | Target::Iterations | Target::Samples,
+                ) => n
+                    .as_u64()
+                    .map(Scalar::UInt)
+                    .ok_or_else(|| format!("value {n} is not a whole number >= 0")),
+                (Value::Number(n), _) => numeric(n.as_f64().unwrap_or(f64::NAN)),
+                (other, _) => Err(format!(
+                    "value {other} is not {}",
+                    match target {
+                        Target::Controller | Target::Optimizer | Target::Objective => "a name",
+                        _ => "a number",
+                    }
+                )),
+            })
+            .collect();
+    }
+    if let Some(r) = &a.range {
+        if r.count == 0 || r.count > MAX_CELLS {
+            return Err(format!("range.count {}: 1 to {MAX_CELLS}", r.count));
+        }
+        return (0..r.count)
+            .map(|i| {
+                let x = if r.count == 1 {
+                    r.start
+                } else if i == r.count - 1 {
+                    r.stop
+                } else {
+                    r.start + (r.stop - r.start) * i as f64 / (r.count - 1) as f64
+                };
+                numeric(x)
+            })
+            .collect();
+    }
+    if let Some(r) = &a.random {
+        let [lo, hi] = r.uniform;
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            return Err(format!("random.uniform [{lo}, {hi}]: needs finite lo < hi"));
+        }
+        if r.count == 0 || r.count > MAX_CELLS {
+            return Err(format!("random.count {}: 1 to {MAX_CELLS}", r.count));
+        }
+        if target != Target::Field {
+            return Err("random draws are for scenario fields".to_owned());
+        }
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(r.seed);
+        return (0..r.count)
+            .map(|_| {
+                let u: f64 = rng.random();
+                numeric(lo + (hi - lo) * u)
+            })
+            .collect();
+    }
+    Ok(Vec::new())
+}

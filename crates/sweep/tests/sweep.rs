@@ -1,0 +1,342 @@
+//! Shards, resume, merge and its checks on tiny sweeps (half-second horizons, populations of 4):
+//! every N merges to the bytes of a 1-shard run; a killed run resumes; cut-off, duplicated and
+//! conflicting records; missing cells; bad input.
+
+use std::path::{Path, PathBuf};
+
+use tautline_sweep::{ShardId, Sweep, SweepError, merge, partition, run_shard};
+
+const TUNE_SPEC: &str = r#"{
+  "name": "tiny-tune",
+  "scenario": "cable-20m",
+  "set": { "time.horizon_s": 0.5 },
+  "job": { "tune": { "optimizer": "hho", "population": 4, "iterations": 2, "seed": 3 } },
+  "axes": [
+    { "path": "controller", "values": ["rtdc", "rc"] },
+    { "path": "plant.delay_s", "values": [0.05, 0.1, 0.15] },
+    { "path": "disturbance.components.0.offset", "range": { "start": 5.0, "stop": 9.0, "count": 2 } }
+  ],
+  "heatmaps": [ { "x": "plant.delay_s", "y": "disturbance.components.0.offset", "value": "best_fitness" } ]
+}"#;
+
+const MC_SPEC: &str = r#"{
+  "name": "tiny-mc",
+  "scenario": "unknown-delay",
+  "set": { "time.horizon_s": 0.3, "guub.t_max_s": 0.3 },
+  "job": { "robustness": { "params": { "rtdc": "6,1.1,0,400", "rc": "18,13,10,1.3,0" }, "samples": 3 } },
+  "axes": [
+    { "path": "controller", "values": ["rtdc", "rc"] },
+    { "path": "cable.tension_max_n", "random": { "uniform": [120.0, 180.0], "count": 2, "seed": 9 } }
+  ]
+}"#;
+
+fn spec_file(dir: &Path, text: &str) -> PathBuf {
+    let p = dir.join("spec.json");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn outputs(dir: &Path) -> Vec<Vec<u8>> {
+    ["sweep.csv", "sweep.json", "sweep.parquet"]
+        .iter()
+        .map(|f| std::fs::read(dir.join(f)).unwrap())
+        .collect()
+}
+
+fn run_all(sweep: &Sweep, n: u64, out: &Path) {
+    for i in 0..n {
+        run_shard(sweep, ShardId::new(i, n).unwrap(), out, &mut |_| {}).unwrap();
+    }
+}
+
+#[test]
+fn every_shard_count_merges_to_the_one_shard_bytes() {
+    let tmp = tempfile::tempdir().unwrap();
+    for text in [TUNE_SPEC, MC_SPEC] {
+        let sweep = Sweep::load(&spec_file(tmp.path(), text)).unwrap();
+        sweep.check_cells().unwrap();
+        let one = tmp.path().join(format!("{}-1", sweep.spec.name));
+        run_all(&sweep, 1, &one);
+        let r = merge(&one).unwrap();
+        assert_eq!(r.cells, sweep.cells());
+        let reference = outputs(&one);
+        let csv = String::from_utf8(reference[0].clone()).unwrap();
+        assert_eq!(csv.lines().count() as u64, sweep.cells() + 1);
+        for n in [2, 3, 5, sweep.cells() + 3] {
+            let out = tmp.path().join(format!("{}-{n}", sweep.spec.name));
+            run_all(&sweep, n, &out);
+            merge(&out).unwrap();
+            assert_eq!(
+                outputs(&out),
+                reference,
+                "{} shards of {}",
+                n,
+                sweep.spec.name
+            );
+        }
+    }
+}
+
+#[test]
+fn the_merged_json_and_parquet_hold_every_cell_in_order() {
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+    use parquet::record::Field;
+    let tmp = tempfile::tempdir().unwrap();
+    let sweep = Sweep::load(&spec_file(tmp.path(), TUNE_SPEC)).unwrap();
+    let out = tmp.path().join("out");
+    run_all(&sweep, 2, &out);
+    let report = merge(&out).unwrap();
+    assert!(
+        report
+            .files
+            .iter()
+            .any(|f| f.extension().is_some_and(|e| e == "svg"))
+    );
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("sweep.json")).unwrap()).unwrap();
+    assert_eq!(v["spec_hash"], sweep.hash.as_str());
+    let cells = v["cells"].as_array().unwrap();
+    assert_eq!(cells.len() as u64, sweep.cells());
+    for (k, c) in cells.iter().enumerate() {
+        assert_eq!(c["cell"], k);
+        assert!(c["results"]["best_fitness"].is_f64());
+    }
+    assert_eq!(cells[7]["inputs"]["controller"], "rc");
+    assert_eq!(cells[7]["inputs"]["plant.delay_s"], 0.05);
+    assert_eq!(cells[7]["inputs"]["disturbance.components.0.offset"], 9.0);
+
+    let csv_text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let csv: Vec<&str> = csv_text.lines().collect();
+    let fit_col = csv[0].split(',').position(|c| c == "best_fitness").unwrap();
+    let f = std::fs::File::open(out.join("sweep.parquet")).unwrap();
+    let reader = SerializedFileReader::new(f).unwrap();
+    assert_eq!(
+        reader.metadata().file_metadata().num_rows() as u64,
+        sweep.cells()
+    );
+    let rows: Vec<_> = reader
+        .get_row_iter(None)
+        .unwrap()
+        .map(|r| r.unwrap())
+        .collect();
+    for (k, row) in rows.iter().enumerate() {
+        let get = |name: &str| {
+            row.get_column_iter()
+                .find(|(n, _)| n.as_str() == name)
+                .map(|(_, f)| f.clone())
+                .unwrap()
+        };
+        assert_eq!(get("cell"), Field::ULong(k as u64));
+        // From the CSV's text with Rust's correctly rounded parser (serde_json's default float
+        // parsing may miss by an ulp).
+        let json_fit: f64 = csv[k + 1].split(',').nth(fit_col).unwrap().parse().unwrap();
+        match get("best_fitness") {
+            Field::Double(x) => assert_eq!(x.to_bits(), json_fit.to_bits()),
+            other => panic!("best_fitness {other:?}"),
+        }
+        let ctl = cells[k]["inputs"]["controller"].as_str().unwrap();
+        assert_eq!(get("controller"), Field::Str(ctl.to_owned()));
+        // RTDC's gains are null in RC's rows and the reverse.
+        let alpha = get("best.alpha");
+        assert_eq!(matches!(alpha, Field::Null), ctl == "rc", "{alpha:?}");
+    }
+}
+
+fn lines(p: &Path) -> Vec<String> {
+    std::fs::read_to_string(p)
+        .unwrap()
+        .lines()
+        .map(str::to_owned)
+        .collect()
+}
+
+#[test]
+fn a_killed_run_resumes_and_a_cut_off_record_is_reported_and_ignored() {
+    let tmp = tempfile::tempdir().unwrap();
+    let sweep = Sweep::load(&spec_file(tmp.path(), TUNE_SPEC)).unwrap();
+    let full = tmp.path().join("full");
+    run_all(&sweep, 1, &full);
+    merge(&full).unwrap();
+    let reference = outputs(&full);
+    let part = full.join("part-0-of-1.jsonl");
+    let all = lines(&part);
+
+    // A run killed while writing its 6th record: 5 whole records and half a line.
+    let killed = tmp.path().join("killed");
+    std::fs::create_dir_all(&killed).unwrap();
+    std::fs::copy(full.join("sweep-spec.json"), killed.join("sweep-spec.json")).unwrap();
+    let mut text: String = all[..5].iter().map(|l| format!("{l}\n")).collect();
+    text.push_str(&all[5][..all[5].len() / 2]);
+    std::fs::write(killed.join("part-0-of-1.jsonl"), &text).unwrap();
+
+    // The merge reports the cut-off record, ignores it, and names the 7 missing cells.
+    match merge(&killed) {
+        Err(SweepError::Incomplete {
+            missing, commands, ..
+        }) => {
+            assert_eq!(missing, (5..12).collect::<Vec<u64>>());
+            assert!(commands.contains("--shard 0/1"), "{commands}");
+        }
+        other => panic!("{other:?}"),
+    }
+    // The rerun cuts the half line, skips the 5 recorded cells and runs the other 7.
+    let mut ran = Vec::new();
+    let r = run_shard(&sweep, ShardId::new(0, 1).unwrap(), &killed, &mut |rec| {
+        ran.push(rec.cell)
+    })
+    .unwrap();
+    assert_eq!((r.skipped, r.ran), (5, 7));
+    assert_eq!(ran, (5..12).collect::<Vec<u64>>());
+    let cut = r.truncated.unwrap();
+    assert!(cut.contains("part-0-of-1.jsonl:6 ("), "{cut}");
+    merge(&killed).unwrap();
+    assert_eq!(outputs(&killed), reference);
+    // A second rerun runs nothing.
+    let r = run_shard(&sweep, ShardId::new(0, 1).unwrap(), &killed, &mut |_| {}).unwrap();
+    assert_eq!((r.skipped, r.ran, r.truncated), (12, 0, None));
+
+    // A cut-off last record after complete ones: reported, ignored, the merge is the same.
+    let mut text = std::fs::read_to_string(&part).unwrap();
+    text.push_str(&all[3][..40]);
+    std::fs::write(&part, text).unwrap();
+    let r = merge(&full).unwrap();
+    assert_eq!(r.truncated.len(), 1);
+    assert!(
+        r.truncated[0].ends_with("part-0-of-1.jsonl:13"),
+        "{:?}",
+        r.truncated
+    );
+    assert_eq!(outputs(&full), reference);
+
+    // A corrupt line that is not the last is an error naming the file and line.
+    let mut l = all.clone();
+    l[2] = l[2][..30].to_owned();
+    std::fs::write(&part, l.join("\n") + "\n").unwrap();
+    match merge(&full) {
+        Err(SweepError::Corrupt { place, .. }) => assert!(place.ends_with("part-0-of-1.jsonl:3")),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn duplicates_must_agree_bit_for_bit_and_conflicts_name_both_places() {
+    let tmp = tempfile::tempdir().unwrap();
+    let sweep = Sweep::load(&spec_file(tmp.path(), TUNE_SPEC)).unwrap();
+    let out = tmp.path().join("out");
+    run_all(&sweep, 2, &out);
+    merge(&out).unwrap();
+    let reference = outputs(&out);
+    let p0 = lines(&out.join("part-0-of-2.jsonl"));
+    // The same record again in another part file: accepted, counted.
+    let extra = out.join("part-0-of-1.jsonl");
+    std::fs::write(&extra, format!("{}\n", p0[1])).unwrap();
+    let r = merge(&out).unwrap();
+    assert_eq!(r.duplicates, 1);
+    assert_eq!(outputs(&out), reference);
+    // The same cell with another best_cost: an error naming both file:line places.
+    let at = p0[1].find("\"best_cost\":").unwrap() + "\"best_cost\":".len();
+    let end = at + p0[1][at..].find(',').unwrap();
+    let changed = format!("{}1.5{}", &p0[1][..at], &p0[1][end..]);
+    assert_ne!(changed, p0[1]);
+    std::fs::write(&extra, format!("{changed}\n")).unwrap();
+    match merge(&out) {
+        Err(e @ SweepError::Conflict { .. }) => {
+            let m = e.to_string();
+            assert!(m.contains("part-0-of-1.jsonl:1"), "{m}");
+            assert!(m.contains("part-0-of-2.jsonl:2"), "{m}");
+            assert!(m.contains("best_cost"), "{m}");
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn missing_cells_are_named_with_the_commands_that_run_them() {
+    let tmp = tempfile::tempdir().unwrap();
+    let sweep = Sweep::load(&spec_file(tmp.path(), TUNE_SPEC)).unwrap();
+    let out = tmp.path().join("out");
+    for i in [0, 2] {
+        run_shard(&sweep, ShardId::new(i, 3).unwrap(), &out, &mut |_| {}).unwrap();
+    }
+    let p = partition(&sweep.costs, 3);
+    match merge(&out) {
+        Err(SweepError::Incomplete {
+            missing, commands, ..
+        }) => {
+            assert_eq!(missing, p.shards[1]);
+            assert_eq!(commands.lines().count(), 1);
+            assert!(commands.contains("--shard 1/3"), "{commands}");
+            assert!(commands.contains(&out.display().to_string()), "{commands}");
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn bad_input_names_the_value() {
+    let tmp = tempfile::tempdir().unwrap();
+    let e = ShardId::parse("4/4").unwrap_err();
+    assert!(
+        e.is_bad_input() && e.to_string().contains("shard index 4"),
+        "{e}"
+    );
+    let e = ShardId::parse("0/0").unwrap_err();
+    assert!(e.to_string().contains("N = 0"), "{e}");
+    assert!(ShardId::parse("x").is_err() && ShardId::parse("1/x").is_err());
+
+    let text = TUNE_SPEC.replace(
+        "disturbance.components.0.offset",
+        "disturbance.components.0.ofset",
+    );
+    let e = Sweep::load(&spec_file(tmp.path(), &text)).unwrap_err();
+    assert!(
+        e.is_bad_input() && e.to_string().contains("\"ofset\""),
+        "{e}"
+    );
+    let text = TUNE_SPEC.replace("\"plant.delay_s\"", "\"plant.delay_s.0\"");
+    let e = Sweep::load(&spec_file(tmp.path(), &text)).unwrap_err();
+    assert!(e.to_string().contains("plant.delay_s.0"), "{e}");
+    let text = TUNE_SPEC.replace("\"heatmaps\"", "\"heatmap\"");
+    let e = Sweep::load(&spec_file(tmp.path(), &text)).unwrap_err();
+    assert!(e.is_bad_input() && e.to_string().contains("heatmap"), "{e}");
+    // A delay above the controller's bound: the typed loader's check, naming the cell's field.
+    let text = TUNE_SPEC.replace("0.05, 0.1, 0.15", "0.05, 0.1, 0.5");
+    let e = Sweep::load(&spec_file(tmp.path(), &text)).unwrap_err();
+    assert!(e.is_bad_input() && e.to_string().contains("0.5"), "{e}");
+
+    // An out folder holding another spec's parts.
+    let sweep = Sweep::load(&spec_file(tmp.path(), TUNE_SPEC)).unwrap();
+    let out = tmp.path().join("out");
+    run_shard(&sweep, ShardId::new(0, 12).unwrap(), &out, &mut |_| {}).unwrap();
+    let other = Sweep::load(&spec_file(
+        tmp.path(),
+        &TUNE_SPEC.replace("\"seed\": 3", "\"seed\": 4"),
+    ))
+    .unwrap();
+    assert_ne!(other.hash, sweep.hash);
+    let e = run_shard(&other, ShardId::new(0, 12).unwrap(), &out, &mut |_| {}).unwrap_err();
+    assert!(e.is_bad_input(), "{e}");
+    assert!(
+        e.to_string().contains(&other.hash) && e.to_string().contains(&sweep.hash),
+        "{e}"
+    );
+    // Also when only a part file (no sweep-spec.json) is left.
+    std::fs::remove_file(out.join("sweep-spec.json")).unwrap();
+    let e = run_shard(&other, ShardId::new(0, 12).unwrap(), &out, &mut |_| {}).unwrap_err();
+    assert!(e.to_string().contains("part-0-of-12.jsonl"), "{e}");
+}
+
+#[test]
+fn the_hash_ignores_layout_and_the_cells_are_the_axes_product() {
+    let tmp = tempfile::tempdir().unwrap();
+    let a = Sweep::load(&spec_file(tmp.path(), TUNE_SPEC)).unwrap();
+    let compact: serde_json::Value = serde_json::from_str(TUNE_SPEC).unwrap();
+    let b = Sweep::load(&spec_file(tmp.path(), &compact.to_string())).unwrap();
+    assert_eq!(a.hash, b.hash);
+    assert_eq!(a.cells(), 12);
+    assert_eq!(a.choice(0), vec![0, 0, 0]);
+    assert_eq!(a.choice(11), vec![1, 2, 1]);
+    assert_eq!(a.choice(5), vec![0, 2, 1]);
+    // Estimated cost: population (iterations + 1) runs of 500 steps.
+    assert!(a.costs.iter().all(|&c| c == 4 * 3 * 500));
+}
