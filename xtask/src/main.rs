@@ -6,6 +6,7 @@ mod golden;
 mod hho_benchmarks;
 mod paths;
 mod reproduce;
+mod slurm_test;
 
 use clap::{Parser, Subcommand};
 
@@ -26,6 +27,9 @@ enum Command {
     HhoBenchmarks(hho_benchmarks::Args),
     /// Regenerate every table and figure of the paper, with a report beside the paper's numbers.
     Reproduce(reproduce::Args),
+    /// `tautline sweep` on a real one-node Slurm (installs slurm-wlm and munge when absent):
+    /// a 4-task array against a local run, then a cancelled and resubmitted task.
+    SlurmTest,
 }
 
 fn main() -> std::process::ExitCode {
@@ -33,6 +37,7 @@ fn main() -> std::process::ExitCode {
         Command::Ci => ci::run(),
         Command::HhoBenchmarks(args) => hho_benchmarks::run(args),
         Command::Reproduce(args) => reproduce::run(args),
+        Command::SlurmTest => slurm_test::run(),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -1,0 +1,88 @@
+//! `tautline sweep`: the `plan --json` contract, exit code 2 naming the value on bad input, exit
+//! code 1 naming the missing cells and the rerun command, and a merge that writes the three
+//! tables.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+const SPEC: &str = r#"{
+  "name": "cli-tiny",
+  "scenario": "cable-20m",
+  "set": { "time.horizon_s": 0.3 },
+  "job": { "tune": { "controller": "rtdc", "population": 4, "iterations": 1, "seed": 5 } },
+  "axes": [ { "path": "plant.delay_s", "values": [0.05, 0.1, 0.15] } ]
+}"#;
+
+fn tautline(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tautline"))
+        .arg("sweep")
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn write_spec(dir: &Path, text: &str) -> String {
+    let p = dir.join("spec.json");
+    std::fs::write(&p, text).unwrap();
+    p.display().to_string()
+}
+
+#[test]
+fn plan_json_has_cells_and_estimated_steps() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = write_spec(tmp.path(), SPEC);
+    let o = tautline(&["plan", &spec, "--json", "--shards", "2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["cells"], 3);
+    assert_eq!(v["estimated_steps"], 3 * 4 * 2 * 300);
+    assert_eq!(v["partition"]["cells"], serde_json::json!([2, 1]));
+}
+
+#[test]
+fn bad_input_is_exit_2_naming_the_value() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = write_spec(tmp.path(), SPEC);
+    let out = tmp.path().join("out").display().to_string();
+    for (shard, needle) in [("3/3", "shard index 3"), ("0/0", "N = 0"), ("a/2", "\"a\"")] {
+        let o = tautline(&["run", &spec, "--shard", shard, "--out", &out]);
+        assert_eq!(o.status.code(), Some(2), "{shard}: {}", stderr(&o));
+        assert!(stderr(&o).contains(needle), "{shard}: {}", stderr(&o));
+    }
+    let bad = write_spec(tmp.path(), &SPEC.replace("plant.delay_s", "plant.delay"));
+    let o = tautline(&["plan", &bad]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("plant.delay"), "{}", stderr(&o));
+    let o = tautline(&["slurm", &spec, "--shards", "0", "--out", &out]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--shards 0"), "{}", stderr(&o));
+
+    // Shard 0 of 2 runs; another spec into the same folder is refused.
+    let spec = write_spec(tmp.path(), SPEC);
+    let o = tautline(&["run", &spec, "--shard", "0/2", "--out", &out, "--threads", "1"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let other = write_spec(tmp.path(), &SPEC.replace("\"seed\": 5", "\"seed\": 6"));
+    let o = tautline(&["run", &other, "--shard", "1/2", "--out", &out]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("another spec"), "{}", stderr(&o));
+
+    // Merge of the half-done folder: exit 1 naming the missing cell and the command.
+    let o = tautline(&["merge", &out]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("1 of 3 cells have no record: 1;"), "{e}");
+    assert!(e.contains(&format!("tautline sweep run {spec} --shard 1/2 --out {out}")), "{e}");
+    // That command completes it.
+    let spec = write_spec(tmp.path(), SPEC);
+    let o = tautline(&["run", &spec, "--shard", "1/2", "--out", &out]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = tautline(&["merge", &out]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in ["sweep.csv", "sweep.json", "sweep.parquet"] {
+        assert!(Path::new(&out).join(f).is_file(), "{f}");
+    }
+}
