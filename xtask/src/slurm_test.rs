@@ -48,9 +48,14 @@ fn checked(cmd: &mut Command) -> anyhow::Result<String> {
 }
 
 fn have_slurm() -> bool {
-    ["/usr/sbin/slurmctld", "/usr/sbin/slurmd", "/usr/sbin/munged", "/usr/bin/sbatch"]
-        .iter()
-        .all(|p| Path::new(p).exists())
+    [
+        "/usr/sbin/slurmctld",
+        "/usr/sbin/slurmd",
+        "/usr/sbin/munged",
+        "/usr/bin/sbatch",
+    ]
+    .iter()
+    .all(|p| Path::new(p).exists())
 }
 
 fn install() -> anyhow::Result<()> {
@@ -128,7 +133,9 @@ fn start(dir: &Path, daemons: &mut Daemons) -> anyhow::Result<PathBuf> {
             bail!("munged started (pid {pid}) but `munge -n | unmunge` fails");
         }
     }
-    let host = checked(Command::new("hostname").arg("-s"))?.trim().to_owned();
+    let host = checked(Command::new("hostname").arg("-s"))?
+        .trim()
+        .to_owned();
     for sub in ["state", "spool", "log"] {
         std::fs::create_dir_all(dir.join(sub))?;
     }
@@ -147,17 +154,31 @@ fn start(dir: &Path, daemons: &mut Daemons) -> anyhow::Result<PathBuf> {
     );
     let conf_path = dir.join("slurm.conf");
     std::fs::write(&conf_path, conf)?;
-    checked(Command::new("slurmctld").arg("-f").arg(&conf_path).env("SLURM_CONF", &conf_path))?;
+    checked(
+        Command::new("slurmctld")
+            .arg("-f")
+            .arg(&conf_path)
+            .env("SLURM_CONF", &conf_path),
+    )?;
     let pid = read_pid(&dir.join("slurmctld.pid"), Duration::from_secs(20))?;
     daemons.pids.push(("slurmctld".into(), pid));
-    checked(Command::new("slurmd").arg("-f").arg(&conf_path).env("SLURM_CONF", &conf_path))?;
+    checked(
+        Command::new("slurmd")
+            .arg("-f")
+            .arg(&conf_path)
+            .env("SLURM_CONF", &conf_path),
+    )?;
     let pid = read_pid(&dir.join("slurmd.pid"), Duration::from_secs(20))?;
     daemons.pids.push(("slurmd".into(), pid));
     let t0 = Instant::now();
     loop {
-        let state = output(Command::new("sinfo").args(["-h", "-o", "%t"]).env("SLURM_CONF", &conf_path))
-            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_owned())
-            .unwrap_or_default();
+        let state = output(
+            Command::new("sinfo")
+                .args(["-h", "-o", "%t"])
+                .env("SLURM_CONF", &conf_path),
+        )
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_owned())
+        .unwrap_or_default();
         if state == "idle" {
             break;
         }
@@ -210,7 +231,9 @@ impl Slurm {
 fn tables(dir: &Path) -> anyhow::Result<Vec<Vec<u8>>> {
     ["sweep.csv", "sweep.json", "sweep.parquet"]
         .iter()
-        .map(|f| std::fs::read(dir.join(f)).with_context(|| format!("reading {}", dir.join(f).display())))
+        .map(|f| {
+            std::fs::read(dir.join(f)).with_context(|| format!("reading {}", dir.join(f).display()))
+        })
         .collect()
 }
 
@@ -230,19 +253,28 @@ pub fn run() -> anyhow::Result<()> {
     let root = root();
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     // The test profile: optimised (opt-level 2), the artifacts `cargo test` already built.
-    checked(
-        Command::new(&cargo)
-            .current_dir(&root)
-            .args(["build", "--profile", "test", "-p", "tautline-cli", "--bin", "tautline"]),
-    )?;
+    checked(Command::new(&cargo).current_dir(&root).args([
+        "build",
+        "--profile",
+        "test",
+        "-p",
+        "tautline-cli",
+        "--bin",
+        "tautline",
+    ]))?;
     let exe = root.join("target/debug/tautline");
     let spec = root.join(SPEC);
-    let tmp = tempfile::Builder::new().prefix("tautline-slurm-").tempdir()?;
+    let tmp = tempfile::Builder::new()
+        .prefix("tautline-slurm-")
+        .tempdir()?;
     let tmp_path = tmp.path().to_owned();
     let mut daemons = Daemons::default();
     let conf = start(&tmp_path.join("slurm"), &mut daemons)?;
     let slurm = Slurm { conf };
-    eprintln!("xtask slurm-test: slurm is up ({:.1} s)", t_all.elapsed().as_secs_f64());
+    eprintln!(
+        "xtask slurm-test: slurm is up ({:.1} s)",
+        t_all.elapsed().as_secs_f64()
+    );
     let tautline = |args: &[&str]| {
         let mut c = Command::new(&exe);
         c.args(args).env("SLURM_CONF", &slurm.conf);
@@ -254,22 +286,43 @@ pub fn run() -> anyhow::Result<()> {
     let t = Instant::now();
     let reference = tmp_path.join("local");
     let r = reference.to_string_lossy().into_owned();
-    checked(&mut tautline(&["sweep", "run", &spec_s, "--shard", "0/1", "--out", &r]))?;
+    checked(&mut tautline(&[
+        "sweep", "run", &spec_s, "--shard", "0/1", "--out", &r,
+    ]))?;
     checked(&mut tautline(&["sweep", "merge", &r]))?;
     let expected = tables(&reference)?;
-    eprintln!("xtask slurm-test: local 1-shard run and merge in {:.1} s", t.elapsed().as_secs_f64());
+    eprintln!(
+        "xtask slurm-test: local 1-shard run and merge in {:.1} s",
+        t.elapsed().as_secs_f64()
+    );
 
     // 1. The array and its dependent merge job.
     let t = Instant::now();
     let out1 = tmp_path.join("array");
     let o1 = out1.to_string_lossy().into_owned();
     let n = SHARDS.to_string();
-    let printed = checked(&mut tautline(&["sweep", "slurm", &spec_s, "--shards", &n, "--out", &o1, "--cpus-per-task", "1"]))?;
+    let printed = checked(&mut tautline(&[
+        "sweep",
+        "slurm",
+        &spec_s,
+        "--shards",
+        &n,
+        "--out",
+        &o1,
+        "--cpus-per-task",
+        "1",
+    ]))?;
     if !printed.contains("sbatch --dependency=afterok:") {
         bail!("`tautline sweep slurm` printed no dependent merge command:\n{printed}");
     }
-    let array = out1.join("sweep-array.sbatch").to_string_lossy().into_owned();
-    let merge_script = out1.join("sweep-merge.sbatch").to_string_lossy().into_owned();
+    let array = out1
+        .join("sweep-array.sbatch")
+        .to_string_lossy()
+        .into_owned();
+    let merge_script = out1
+        .join("sweep-merge.sbatch")
+        .to_string_lossy()
+        .into_owned();
     let job = slurm.sbatch(&[&array])?;
     let merge_job = slurm.sbatch(&[&format!("--dependency=afterok:{job}"), &merge_script])?;
     slurm.wait_gone(&job)?;
@@ -287,8 +340,21 @@ pub fn run() -> anyhow::Result<()> {
     let t = Instant::now();
     let out2 = tmp_path.join("cancel");
     let o2 = out2.to_string_lossy().into_owned();
-    checked(&mut tautline(&["sweep", "slurm", &spec_s, "--shards", &n, "--out", &o2, "--cpus-per-task", "1"]))?;
-    let array2 = out2.join("sweep-array.sbatch").to_string_lossy().into_owned();
+    checked(&mut tautline(&[
+        "sweep",
+        "slurm",
+        &spec_s,
+        "--shards",
+        &n,
+        "--out",
+        &o2,
+        "--cpus-per-task",
+        "1",
+    ]))?;
+    let array2 = out2
+        .join("sweep-array.sbatch")
+        .to_string_lossy()
+        .into_owned();
     let job = slurm.sbatch(&[&array2])?;
     let victim = 0u64;
     let task = format!("{job}_{victim}");
@@ -296,7 +362,9 @@ pub fn run() -> anyhow::Result<()> {
     let plan: serde_json::Value = serde_json::from_str(&checked(&mut tautline(&[
         "sweep", "plan", &spec_s, "--json", "--shards", &n,
     ]))?)?;
-    let shard_cells = plan["partition"]["cells"][victim as usize].as_u64().unwrap_or(0) as usize;
+    let shard_cells = plan["partition"]["cells"][victim as usize]
+        .as_u64()
+        .unwrap_or(0) as usize;
     let t0 = Instant::now();
     loop {
         let done = records(&part).len();
@@ -317,11 +385,16 @@ pub fn run() -> anyhow::Result<()> {
     let merge = output(&mut tautline(&["sweep", "merge", &o2]))?;
     let err = String::from_utf8_lossy(&merge.stderr).into_owned();
     if merge.status.code() != Some(1) {
-        bail!("merge after the cancel: exit {:?}, expected 1:\n{err}", merge.status.code());
+        bail!(
+            "merge after the cancel: exit {:?}, expected 1:\n{err}",
+            merge.status.code()
+        );
     }
     // The cells of shard `victim` without a record, as the merge names them.
     let mut missing: Vec<u64> = Vec::new();
-    let list_start = err.find("have no record: ").map(|i| i + "have no record: ".len());
+    let list_start = err
+        .find("have no record: ")
+        .map(|i| i + "have no record: ".len());
     if let Some(i) = list_start {
         let list = &err[i..err[i..].find(';').map_or(err.len(), |j| i + j)];
         for part in list.split(", ") {
@@ -333,7 +406,11 @@ pub fn run() -> anyhow::Result<()> {
     }
     let sweep = tautline_sweep::Sweep::load(&spec)?;
     let shard = &tautline_sweep::partition(&sweep.costs, SHARDS).shards[victim as usize];
-    let expected_missing: Vec<u64> = shard.iter().copied().filter(|c| !recorded.contains(c)).collect();
+    let expected_missing: Vec<u64> = shard
+        .iter()
+        .copied()
+        .filter(|c| !recorded.contains(c))
+        .collect();
     if missing != expected_missing || missing.is_empty() || shard.len() != shard_cells {
         bail!(
             "the merge named {missing:?} missing; shard {victim} is {shard:?} with {recorded:?} \
@@ -348,10 +425,22 @@ pub fn run() -> anyhow::Result<()> {
         "xtask slurm-test: task {task} cancelled after {} of {shard_cells} cells; merge names the other {}: {}",
         recorded.len(),
         missing.len(),
-        missing.iter().map(u64::to_string).collect::<Vec<_>>().join(",")
+        missing
+            .iter()
+            .map(u64::to_string)
+            .collect::<Vec<_>>()
+            .join(",")
     );
     let again = slurm.sbatch(&["--array", &victim.to_string(), &array2])?;
     slurm.wait_gone(&again)?;
+    let after = records(&part);
+    if after.len() != shard_cells || after[..recorded.len()] != recorded[..] {
+        bail!(
+            "after the resubmission part {} holds cells {after:?}: not the {} recorded ones then the rest, each once",
+            part.display(),
+            recorded.len()
+        );
+    }
     checked(&mut tautline(&["sweep", "merge", &o2]))?;
     if tables(&out2)? != expected {
         bail!("after resubmitting task {victim}, the merge differs from the local 1-shard run");
@@ -361,6 +450,9 @@ pub fn run() -> anyhow::Result<()> {
         t.elapsed().as_secs_f64()
     );
     drop(daemons);
-    eprintln!("xtask slurm-test: passed in {:.1} s", t_all.elapsed().as_secs_f64());
+    eprintln!(
+        "xtask slurm-test: passed in {:.1} s",
+        t_all.elapsed().as_secs_f64()
+    );
     Ok(())
 }

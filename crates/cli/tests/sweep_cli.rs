@@ -63,7 +63,16 @@ fn bad_input_is_exit_2_naming_the_value() {
 
     // Shard 0 of 2 runs; another spec into the same folder is refused.
     let spec = write_spec(tmp.path(), SPEC);
-    let o = tautline(&["run", &spec, "--shard", "0/2", "--out", &out, "--threads", "1"]);
+    let o = tautline(&[
+        "run",
+        &spec,
+        "--shard",
+        "0/2",
+        "--out",
+        &out,
+        "--threads",
+        "1",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let other = write_spec(tmp.path(), &SPEC.replace("\"seed\": 5", "\"seed\": 6"));
     let o = tautline(&["run", &other, "--shard", "1/2", "--out", &out]);
@@ -75,7 +84,12 @@ fn bad_input_is_exit_2_naming_the_value() {
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let e = stderr(&o);
     assert!(e.contains("1 of 3 cells have no record: 1;"), "{e}");
-    assert!(e.contains(&format!("tautline sweep run {spec} --shard 1/2 --out {out}")), "{e}");
+    assert!(
+        e.contains(&format!(
+            "tautline sweep run {spec} --shard 1/2 --out {out}"
+        )),
+        "{e}"
+    );
     // That command completes it.
     let spec = write_spec(tmp.path(), SPEC);
     let o = tautline(&["run", &spec, "--shard", "1/2", "--out", &out]);
