@@ -97,10 +97,11 @@ impl Drop for Daemons {
 fn read_pid(path: &Path, wait: Duration) -> anyhow::Result<u32> {
     let t0 = Instant::now();
     loop {
-        if let Ok(text) = std::fs::read_to_string(path) {
-            if let Ok(pid) = text.trim().parse() {
-                return Ok(pid);
-            }
+        if let Some(pid) = std::fs::read_to_string(path)
+            .ok()
+            .and_then(|t| t.trim().parse().ok())
+        {
+            return Ok(pid);
         }
         if t0.elapsed() > wait {
             bail!("no pid in {} after {:?}", path.display(), wait);

@@ -22,7 +22,7 @@ pub enum SweepError {
         context: String,
         /// The loader's error (names the field and value).
         #[source]
-        source: tautline_model::error::FixtureError,
+        source: Box<tautline_model::error::FixtureError>,
     },
     /// The out folder holds the parts of another spec.
     #[error(

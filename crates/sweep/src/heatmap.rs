@@ -140,7 +140,11 @@ pub fn heatmaps(
                 .margin(12)
                 .x_label_area_size(40)
                 .y_label_area_size(70)
-                .build_cartesian_2d((0..nx).into_segmented(), (0..ny).into_segmented())
+                .build_cartesian_2d(
+                    // A segmented range `0..n` holds n + 1 segments (the end's own): `0..n - 1`.
+                    (0..nx.saturating_sub(1)).into_segmented(),
+                    (0..ny.saturating_sub(1)).into_segmented(),
+                )
                 .map_err(|e| out(e.to_string()))?;
             let label = |labels: &[crate::record::Scalar], v: &SegmentValue<usize>| match v {
                 SegmentValue::CenterOf(i) => labels.get(*i).map_or(String::new(), |s| s.text()),

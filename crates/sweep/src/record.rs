@@ -222,33 +222,29 @@ impl Record {
     pub fn difference(&self, other: &Record) -> Option<String> {
         let a: BTreeMap<&String, &Scalar> = self.inputs.iter().map(|(k, v)| (k, v)).collect();
         let b: BTreeMap<&String, &Scalar> = other.inputs.iter().map(|(k, v)| (k, v)).collect();
-        for (name, x, y) in diff(&a, &b) {
+        if let Some((name, x, y)) = diff(&a, &b) {
             return Some(format!("input {name}: {x} vs {y}"));
         }
         let a: BTreeMap<&String, &Scalar> = self.results.iter().collect();
         let b: BTreeMap<&String, &Scalar> = other.results.iter().collect();
-        for (name, x, y) in diff(&a, &b) {
-            return Some(format!("result {name}: {x} vs {y}"));
-        }
-        None
+        diff(&a, &b).map(|(name, x, y)| format!("result {name}: {x} vs {y}"))
     }
 }
 
+/// The first name whose values differ: `(name, a's, b's)`.
 fn diff(
     a: &BTreeMap<&String, &Scalar>,
     b: &BTreeMap<&String, &Scalar>,
-) -> Vec<(String, String, String)> {
-    let mut out = Vec::new();
+) -> Option<(String, String, String)> {
     let show = |v: Option<&&Scalar>| v.map_or("(absent)".to_owned(), |v| v.json());
     for k in a.keys().chain(b.keys()) {
         let (x, y) = (a.get(k), b.get(k));
         let same = matches!((x, y), (Some(x), Some(y)) if x.same(y));
         if !same {
-            out.push(((*k).clone(), show(x), show(y)));
-            break;
+            return Some(((*k).clone(), show(x), show(y)));
         }
     }
-    out
+    None
 }
 
 #[cfg(test)]

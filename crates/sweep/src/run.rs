@@ -247,16 +247,14 @@ pub fn claim_out_dir(sweep: &Sweep, dir: &Path) -> Result<(), SweepError> {
     }
     for entry in std::fs::read_dir(dir).map_err(SweepError::io(dir))? {
         let p = entry.map_err(SweepError::io(dir))?.path();
-        if is_part_file(&p) {
-            if let Some(found) = first_hash(&p) {
-                if found != sweep.hash {
-                    return Err(SweepError::OtherSpec {
-                        path: p,
-                        found,
-                        expected: sweep.hash.clone(),
-                    });
-                }
-            }
+        if let Some(found) = is_part_file(&p).then(|| first_hash(&p)).flatten()
+            && found != sweep.hash
+        {
+            return Err(SweepError::OtherSpec {
+                path: p,
+                found,
+                expected: sweep.hash.clone(),
+            });
         }
     }
     if !spec_file.exists() {

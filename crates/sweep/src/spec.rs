@@ -314,7 +314,7 @@ impl Sweep {
         let spec: SpecFile =
             fixtures::parse_json(&text, path).map_err(|source| SweepError::Scenario {
                 context: ctx.clone(),
-                source,
+                source: Box::new(source),
             })?;
         // The scenario: a bare name in fixtures/scenarios, or a path relative to the spec.
         let name = &spec.scenario;
@@ -331,17 +331,19 @@ impl Sweep {
         };
         fixtures::load_scenario(&load_name).map_err(|source| SweepError::Scenario {
             context: format!("{ctx}: field scenario = {name:?}"),
-            source,
+            source: Box::new(source),
         })?;
         let text = std::fs::read_to_string(&resolved).map_err(SweepError::io(&resolved))?;
         let scenario: Value = serde_json::from_str(&text).map_err(|e| {
             SweepError::spec(format!("scenario {}", resolved.display()), e.to_string())
         })?;
-        Sweep::from_parts(spec, scenario, path.to_owned())
+        Sweep::from_parts(spec, scenario, path.to_owned(), true)
     }
 
     /// The sweep of `spec` over the base scenario value `scenario` (as stored in an out folder's
-    /// `sweep-spec.json`).
+    /// `sweep-spec.json`). With `check_values`, each numeric axis value is also checked alone
+    /// through the typed loader (naming the value at fault); a merge skips that, the run that
+    /// wrote the folder did it.
     ///
     /// # Errors
     /// As [`Sweep::load`].
@@ -349,6 +351,7 @@ impl Sweep {
         spec: SpecFile,
         scenario: Value,
         spec_path: PathBuf,
+        check_values: bool,
     ) -> Result<Sweep, SweepError> {
         let ctx = format!("sweep spec {}", spec_path.display());
         let hash = spec_hash(&spec, &scenario);
@@ -439,7 +442,7 @@ impl Sweep {
         // Every axis value alone (names the value at fault), then each cell's settings and cost.
         // Steps per run depend only on the `time.*` fields: one typed check per distinct tuple.
         for ai in 0..sweep.axes.len() {
-            if sweep.axes[ai].target != Target::Field {
+            if !check_values || sweep.axes[ai].target != Target::Field {
                 continue;
             }
             for v in &sweep.axes[ai].values {
@@ -799,7 +802,7 @@ impl Sweep {
         let spec: SpecFile =
             serde_json::from_value(v["spec"].clone()).map_err(|e| corrupt(e.to_string()))?;
         let path = PathBuf::from(v["spec_path"].as_str().unwrap_or("SPEC"));
-        let sweep = Sweep::from_parts(spec, v["scenario"].clone(), path)?;
+        let sweep = Sweep::from_parts(spec, v["scenario"].clone(), path, false)?;
         if v["spec_hash"].as_str() != Some(sweep.hash.as_str()) {
             return Err(corrupt(format!(
                 "spec_hash {} does not match its spec ({})",
@@ -815,14 +818,14 @@ fn typed(value: &Value, context: &str) -> Result<Scenario, SweepError> {
     let params: ScenarioParams = fixtures::parse_json(&text, Path::new("(edited scenario)"))
         .map_err(|source| SweepError::Scenario {
             context: context.to_owned(),
-            source,
+            source: Box::new(source),
         })?;
     params.check().map_err(|error| SweepError::Scenario {
         context: context.to_owned(),
-        source: tautline_model::error::FixtureError::Invalid {
+        source: Box::new(tautline_model::error::FixtureError::Invalid {
             path: PathBuf::from("(edited scenario)"),
             error,
-        },
+        }),
     })
 }
 

@@ -120,15 +120,16 @@ impl Table {
             }
             out.push_str("},\"results\":{");
             let mut first = true;
-            for i in 1 + self.inputs..self.columns.len() {
-                if row[i] == Scalar::Null {
+            let results = self.columns.iter().zip(row).skip(1 + self.inputs);
+            for (name, v) in results {
+                if *v == Scalar::Null {
                     continue;
                 }
                 if !first {
                     out.push(',');
                 }
                 first = false;
-                let _ = write!(out, "{}:{}", key(&self.columns[i]), row[i].json());
+                let _ = write!(out, "{}:{}", key(name), v.json());
             }
             out.push_str("}}");
         }
