@@ -396,6 +396,15 @@ impl Sweep {
             }
             if target == Target::Field {
                 check_number(&base, &a.path).map_err(|m| SweepError::spec(&actx, m))?;
+                if let Some(q) = robust.then(|| drawn_by(&scenario, &a.path)).flatten() {
+                    return Err(SweepError::spec(
+                        actx,
+                        format!(
+                            "the scenario's uncertainty section draws this field ({q:?}): \
+                             every Monte Carlo sample would overwrite the axis value"
+                        ),
+                    ));
+                }
             }
             let values = axis_values(a, target).map_err(|m| SweepError::spec(&actx, m))?;
             if values.is_empty() {
@@ -811,6 +820,24 @@ impl Sweep {
         }
         Ok(sweep)
     }
+}
+
+/// The uncertainty quantity of `scenario` (its key, e.g. `disturbance.components[0].sines[*].phase_rad`)
+/// that draws the field at `path` (`disturbance.components.0.sines.1.phase_rad`), if any.
+fn drawn_by(scenario: &Value, path: &str) -> Option<String> {
+    let quantities = scenario
+        .get("uncertainty")?
+        .get("quantities")?
+        .as_object()?;
+    let want: Vec<&str> = path.split('.').collect();
+    quantities
+        .keys()
+        .find(|key| {
+            let norm = key.replace('[', ".").replace(']', "");
+            let segs: Vec<&str> = norm.split('.').filter(|s| !s.is_empty()).collect();
+            segs.len() == want.len() && segs.iter().zip(&want).all(|(a, b)| *a == "*" || a == b)
+        })
+        .cloned()
 }
 
 fn typed(value: &Value, context: &str) -> Result<Scenario, SweepError> {

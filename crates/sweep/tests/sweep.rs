@@ -304,6 +304,20 @@ fn bad_input_names_the_value() {
     let e = Sweep::load(&spec_file(tmp.path(), &text)).unwrap_err();
     assert!(e.is_bad_input() && e.to_string().contains("0.5"), "{e}");
 
+    // A Monte Carlo axis over a field the uncertainty section draws.
+    let text = MC_SPEC.replace("cable.tension_max_n", "plant.delay_s");
+    let e = Sweep::load(&spec_file(tmp.path(), &text)).unwrap_err();
+    assert!(
+        e.is_bad_input() && e.to_string().contains("draws this field"),
+        "{e}"
+    );
+    let text = MC_SPEC.replace(
+        "cable.tension_max_n",
+        "disturbance.components.1.sines.0.phase_rad",
+    );
+    let e = Sweep::load(&spec_file(tmp.path(), &text)).unwrap_err();
+    assert!(e.to_string().contains("sines[*].phase_rad"), "{e}");
+
     // An out folder holding another spec's parts.
     let sweep = Sweep::load(&spec_file(tmp.path(), TUNE_SPEC)).unwrap();
     let out = tmp.path().join("out");
