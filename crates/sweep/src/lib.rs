@@ -4,11 +4,11 @@
 //!
 //! - [`spec`]: the sweep spec file (JSON), its validation against the scenario, the cells (the
 //!   cartesian product of the axes) and their estimated cost in simulated steps, the spec hash.
-//! - [`partition`]: the deterministic cost-balanced split of the cells into `N` shards.
+//! - [`partition`](mod@partition): the deterministic cost-balanced split of the cells into `N` shards.
 //! - [`record`]: one self-describing JSON line per finished cell.
 //! - [`run`]: runs one cell, and one shard into its part file, appending and fsyncing each record
 //!   before the next cell starts, skipping the cells a previous (killed) run recorded.
-//! - [`merge`]: checks the part files of a folder and writes `sweep.csv`, `sweep.json`,
+//! - [`merge`](mod@merge): checks the part files of a folder and writes `sweep.csv`, `sweep.json`,
 //!   `sweep.parquet` and the spec's heatmaps.
 //! - [`slurm`]: the sbatch scripts of a job array and its dependent merge.
 
