@@ -90,8 +90,29 @@ impl Drop for Daemons {
         for (name, pid) in self.pids.iter().rev() {
             eprintln!("xtask slurm-test: stopping {name} (pid {pid})");
             let _ = Command::new("kill").arg(pid.to_string()).status();
+            // Wait until it has exited (gone, or a zombie), then SIGKILL after 15 s.
+            let t0 = Instant::now();
+            while alive(*pid) {
+                if t0.elapsed() > Duration::from_secs(15) {
+                    eprintln!("xtask slurm-test: {name} (pid {pid}) ignores SIGTERM: SIGKILL");
+                    let _ = Command::new("kill").args(["-9", &pid.to_string()]).status();
+                    break;
+                }
+                std::thread::sleep(Duration::from_millis(100));
+            }
         }
     }
+}
+
+/// True while process `pid` runs (not gone, not a zombie).
+fn alive(pid: u32) -> bool {
+    std::fs::read_to_string(format!("/proc/{pid}/stat"))
+        .ok()
+        .and_then(|s| {
+            let state = s.rsplit_once(')')?.1.split_whitespace().next()?.to_owned();
+            Some(state != "Z" && state != "X")
+        })
+        .unwrap_or(false)
 }
 
 fn read_pid(path: &Path, wait: Duration) -> anyhow::Result<u32> {
