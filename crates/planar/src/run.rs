@@ -1,0 +1,800 @@
+//! Runs of the two models above (4) with the paper's controllers: the set-up (hover point from
+//! Section 2's statics at the mean wind, the cable's constants from Table 1 and the tether file),
+//! one closed-loop run with its metrics and records, and the tension-transmission bench.
+
+use serde::Serialize;
+use tautline_control::{
+    ControllerSpec, EvalOptions, Evaluator, InputLimit, Metrics, MetricsObserver, Rc, Rtdc,
+};
+use tautline_dynamics::{
+    Controller, Flow, Observer, Outcome, SampledController, Simulation, StepView, ZeroHistory,
+};
+use tautline_model::constants::GRAVITY_M_S2;
+use tautline_model::format::significant;
+use tautline_model::scenario::Scenario;
+use tautline_model::table1::Table1;
+
+use crate::cable::CableConsts;
+use crate::catenary::ChainStatics;
+use crate::error::PlanarError;
+use crate::planar::{AltitudeLoop, Channel, Hover, PlanarPlant};
+use crate::system::{CableSystem, FarEnd, Integrator, Scratch, State, UavBody, WinchEnd, Wind};
+use crate::tether::Tether;
+
+/// Which plant a run uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Model {
+    /// The design model (4) of the `control` crate (g prescribed).
+    Reduced,
+    /// Eq. (3) with a straight massless cable (g emerges).
+    Planar,
+    /// Eq. (3) on the lumped-mass elastic cable.
+    PlanarCable,
+}
+
+impl Model {
+    /// Parses `reduced`, `planar` or `planar-cable`.
+    pub fn parse(s: &str) -> Result<Self, PlanarError> {
+        match s {
+            "reduced" => Ok(Self::Reduced),
+            "planar" => Ok(Self::Planar),
+            "planar-cable" => Ok(Self::PlanarCable),
+            _ => Err(PlanarError::invalid(
+                "--model",
+                s,
+                "must be reduced, planar or planar-cable",
+            )),
+        }
+    }
+
+    /// The name as the CLI spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Reduced => "reduced",
+            Self::Planar => "planar",
+            Self::PlanarCable => "planar-cable",
+        }
+    }
+}
+
+/// The metrics a planar run adds to [`Metrics`] (the `simulate --json` contract keys).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PlanarMetrics {
+    /// Largest `|y - y_h|` over the run (m): how well Assumption 3 holds.
+    pub max_altitude_excursion_m: f64,
+    /// Largest cable tension at the winch (N).
+    pub peak_tension_winch_n: f64,
+    /// Largest cable tension at the UAV (N).
+    pub peak_tension_uav_n: f64,
+}
+
+/// One recorded node of a planar run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PlanarPoint {
+    /// Time (s).
+    pub t_s: f64,
+    /// UAV horizontal position from the winch (m).
+    pub x_m: f64,
+    /// UAV altitude (m).
+    pub y_m: f64,
+    /// Error `x_d - (x - x_h)` (m).
+    pub e_m: f64,
+    /// Horizontal velocity (m/s).
+    pub v_m_s: f64,
+    /// Commanded tension `-m u(t)` (N).
+    pub tension_cmd_n: f64,
+    /// Cable tension at the winch (N).
+    pub tension_winch_n: f64,
+    /// Cable tension at the UAV (N).
+    pub tension_uav_n: f64,
+    /// Lift (N).
+    pub lift_n: f64,
+    /// Direction cosine of the cable at the UAV, `x / r` (the emerging g).
+    pub g: f64,
+}
+
+/// A cable shape at one time.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CableShape {
+    /// Time (s).
+    pub t_s: f64,
+    /// Node positions from the winch to the UAV (m).
+    pub nodes: Vec<[f64; 2]>,
+}
+
+/// A planar run: the metrics of eq. (4)'s runs, the planar ones, and (when asked) the records.
+#[derive(Debug, Clone)]
+pub struct PlanarRun {
+    /// The controller.
+    pub spec: ControllerSpec,
+    /// The `control` crate's metrics of the x channel.
+    pub metrics: Metrics,
+    /// The planar metrics.
+    pub planar: PlanarMetrics,
+    /// Every node (empty unless recorded).
+    pub trace: Vec<PlanarPoint>,
+    /// Cable shapes at [`SHAPE_TIMES_S`] (empty unless recorded).
+    pub shapes: Vec<CableShape>,
+}
+
+/// The times (s) at which `cable.csv` holds the cable's shape (those within the horizon).
+pub const SHAPE_TIMES_S: [f64; 7] = [0.0, 0.1, 0.25, 0.5, 1.0, 2.0, 10.0];
+
+/// The cable's constants from Table 1 (linear density, diameter, drag coefficient, air density,
+/// maximum lift).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CableTable {
+    /// `mu` (kg/m).
+    pub linear_density_kg_m: f64,
+    /// `d` (m).
+    pub diameter_m: f64,
+    /// `C_LDx`.
+    pub drag_coefficient: f64,
+    /// `rho` (kg/m^3).
+    pub air_density_kg_m3: f64,
+    /// `U1_max` (N).
+    pub max_lift_n: f64,
+}
+
+impl CableTable {
+    /// From Table 1.
+    pub fn from_table1(t: &Table1) -> Self {
+        Self {
+            linear_density_kg_m: t.cable_linear_density_kg_m,
+            diameter_m: t.cable_diameter_m,
+            drag_coefficient: t.cable_drag_coefficient,
+            air_density_kg_m3: t.air_density_kg_m3,
+            max_lift_n: t.uav_max_lift_n,
+        }
+    }
+}
+
+/// A validated planar set-up: the scenario's evaluator (grid, delays, limits, metrics), the
+/// hover point, the cable.
+#[derive(Debug, Clone)]
+pub struct PlanarSetup {
+    model: Model,
+    ev: Evaluator,
+    tether: Tether,
+    table: CableTable,
+    hover: Hover,
+    /// The lumped cable's hover shape (planar-cable).
+    hover_shape: Option<ChainStatics>,
+    integrator: Integrator,
+}
+
+/// The horizontal force (N) of the mean disturbance on the UAV, `m d_mean`.
+pub fn mean_wind_force_n(scenario: &Scenario) -> f64 {
+    let d_mean: f64 = scenario.disturbance.components.iter().map(|c| c.offset).sum();
+    scenario.plant.mass_kg * d_mean
+}
+
+impl PlanarSetup {
+    /// Validates the set-up of `model` (planar or planar-cable) on `scenario`.
+    pub fn new(
+        model: Model,
+        scenario: &Scenario,
+        table: CableTable,
+        tether: Tether,
+        options: EvalOptions,
+    ) -> Result<Self, PlanarError> {
+        if model == Model::Reduced {
+            return Err(PlanarError::invalid(
+                "--model",
+                "reduced",
+                "is run by the control crate, not the planar set-up",
+            ));
+        }
+        let ev = Evaluator::new(scenario, options)
+            .map_err(|e| PlanarError::Setup(format!("scenario {}: {e}", scenario.name)))?;
+        let h_force = mean_wind_force_n(scenario);
+        if !(h_force > 0.0) {
+            return Err(PlanarError::invalid(
+                "disturbance (sum of offsets)",
+                significant(h_force / scenario.plant.mass_kg, 6),
+                "must be > 0 m/s^2: the hover point needs a mean wind towards +x",
+            ));
+        }
+        let m = scenario.plant.mass_kg;
+        let l = tether.cable_length_m;
+        let y_h = tether.hover_altitude_m;
+        let (hover, hover_shape) = match model {
+            Model::Planar | Model::Reduced => {
+                let x_h = (l * l - y_h * y_h).sqrt();
+                let theta = (y_h / l).asin();
+                let t = h_force / theta.cos();
+                (
+                    Hover {
+                        x_m: x_h,
+                        y_m: y_h,
+                        tension_n: t,
+                        cable_angle_rad: theta,
+                        lift_n: m * GRAVITY_M_S2 + t * theta.sin(),
+                    },
+                    None,
+                )
+            }
+            Model::PlanarCable => {
+                let w = table.linear_density_kg_m * GRAVITY_M_S2;
+                let shape = ChainStatics::at_altitude(
+                    y_h,
+                    h_force,
+                    tether.segments,
+                    l,
+                    w,
+                    tether.axial_stiffness_n,
+                )?;
+                let n = tether.segments;
+                let end = shape.nodes[n];
+                let v_end = shape.vertical0_n + (n - 1) as f64 * w * l / n as f64;
+                let extra = 0.5 * table.linear_density_kg_m * l / n as f64;
+                (
+                    Hover {
+                        x_m: end[0],
+                        y_m: end[1],
+                        tension_n: shape.tensions_n[n - 1],
+                        cable_angle_rad: v_end.atan2(h_force),
+                        lift_n: (m + extra) * GRAVITY_M_S2 + v_end,
+                    },
+                    Some(shape),
+                )
+            }
+        };
+        if hover.lift_n > table.max_lift_n {
+            return Err(PlanarError::invalid(
+                "tether.hover_altitude_m",
+                significant(y_h, 6),
+                format!(
+                    "with cable_length_m = {} needs {} N of lift to hover in the mean wind, above U1_max = {} N (Table 1)",
+                    significant(l, 6),
+                    significant(hover.lift_n, 5),
+                    significant(table.max_lift_n, 5)
+                ),
+            ));
+        }
+        if hover.tension_n > scenario.cable.tension_max_n {
+            return Err(PlanarError::invalid(
+                "tether.hover_altitude_m",
+                significant(y_h, 6),
+                format!(
+                    "needs a hover tension of {} N, above cable.tension_max_n = {} N",
+                    significant(hover.tension_n, 5),
+                    significant(scenario.cable.tension_max_n, 5)
+                ),
+            ));
+        }
+        if model == Model::PlanarCable {
+            let h = scenario.time.step_s;
+            for (field, v) in [
+                ("plant.delay_s", scenario.plant.delay_s),
+                ("controller_knowledge.tau_max_s", scenario.controller_knowledge.tau_max_s),
+            ] {
+                let k = (v / h).round();
+                if (k * h - v).abs() > 1e-9 * v {
+                    return Err(PlanarError::invalid(
+                        field,
+                        significant(v, 6),
+                        format!("must be a whole number of steps of time.step_s = {h} s for planar-cable"),
+                    ));
+                }
+            }
+            if options.sampling_period_s.is_some_and(|p| (p - h).abs() > 1e-12 * h) {
+                return Err(PlanarError::invalid(
+                    "--sampled",
+                    significant(options.sampling_period_s.unwrap_or(0.0), 6),
+                    "planar-cable samples its controller at every step (time.step_s) only",
+                ));
+            }
+        }
+        Ok(Self {
+            model,
+            ev,
+            tether,
+            table,
+            hover,
+            hover_shape,
+            integrator: Integrator::Rk4,
+        })
+    }
+
+    /// The same set-up with another integrator for planar-cable.
+    pub fn with_integrator(mut self, integrator: Integrator) -> Self {
+        self.integrator = integrator;
+        self
+    }
+
+    /// The hover point.
+    pub fn hover(&self) -> Hover {
+        self.hover
+    }
+
+    /// The model.
+    pub fn model(&self) -> Model {
+        self.model
+    }
+
+    /// The scenario's evaluator (grid, limits, metrics set-up).
+    pub fn evaluator(&self) -> &Evaluator {
+        &self.ev
+    }
+
+    /// The tether.
+    pub fn tether(&self) -> &Tether {
+        &self.tether
+    }
+
+    fn altitude_loop(&self) -> AltitudeLoop {
+        AltitudeLoop::with_bandwidth(self.tether.altitude_bandwidth_rad_s, self.table.max_lift_n)
+    }
+
+    /// The planar plant (eq. (3), straight cable).
+    pub fn planar_plant(&self, altitude_held: bool) -> PlanarPlant {
+        let mut alt = self.altitude_loop();
+        alt.held = altitude_held;
+        PlanarPlant::new(
+            self.ev.plant().clone(),
+            self.hover,
+            self.ev.scenario().plant.mass_kg,
+            alt,
+        )
+    }
+
+    /// The lumped cable's constants.
+    pub fn cable_consts(&self) -> CableConsts {
+        let n = self.tether.segments;
+        let l = self.tether.cable_length_m / n as f64;
+        let t = &self.table;
+        CableConsts {
+            segments: n,
+            segment_m: l,
+            axial_stiffness_n: self.tether.axial_stiffness_n,
+            axial_damping_n_s: self.tether.axial_damping_n_s,
+            node_mass_kg: t.linear_density_kg_m * l,
+            gravity_m_s2: GRAVITY_M_S2,
+            drag_kg_m: if self.tether.cable_drag {
+                0.5 * t.air_density_kg_m3 * t.drag_coefficient * t.diameter_m * l
+            } else {
+                0.0
+            },
+        }
+    }
+
+    /// The planar-cable system with the UAV at the far end.
+    pub fn cable_system(&self) -> CableSystem<2> {
+        let s = self.ev.scenario();
+        let consts = self.cable_consts();
+        let p = &s.plant;
+        CableSystem {
+            consts,
+            winch: WinchEnd::Driven {
+                mass_kg: self.tether.winch_mass_kg,
+                time_constant_s: self.tether.winch_time_constant_s,
+            },
+            far: FarEnd::Uav(UavBody {
+                mass_kg: p.mass_kg,
+                extra_mass_kg: 0.5 * consts.node_mass_kg,
+                drag_c_per_m: p.c_per_m(),
+                drag_form: p.drag_form,
+                disturbance: s.disturbance_signal(),
+                altitude: self.altitude_loop(),
+                hover_altitude_m: self.hover.y_m,
+            }),
+            wind: Wind::FromDisturbance {
+                disturbance: s.disturbance_signal(),
+                scale_m: 2.0 * p.mass_kg / (p.drag_coefficient * p.air_density_kg_m3 * p.area_m2),
+            },
+        }
+    }
+
+    /// Sub-steps per grid step of the planar-cable integrator (the stability limit with a
+    /// margin: the explicit methods need `h omega <= 2.8`; we keep 2).
+    pub fn substeps(&self, sys: &CableSystem<2>) -> usize {
+        let h = self.ev.scenario().time.step_s;
+        (h / sys.stable_step_s()).ceil().max(1.0) as usize
+    }
+
+    /// One closed-loop run of `spec`; records every node and the cable shapes when `record`.
+    pub fn run(&self, spec: &ControllerSpec, record: bool) -> Result<PlanarRun, PlanarError> {
+        let s = self.ev.scenario();
+        let h = s.time.step_s;
+        let limit = InputLimit::from_bounds(s.input_bounds_m_s2());
+        let sp = s.initial.setpoint_m;
+        match (self.model, spec) {
+            (Model::Planar, ControllerSpec::Rtdc(p)) => {
+                Ok(self.run_planar(*spec, &Rtdc::new(*p, sp, limit, h), record))
+            }
+            (Model::Planar, ControllerSpec::Rc(p)) => {
+                Ok(self.run_planar(*spec, &Rc::new(*p, sp, limit, h), record))
+            }
+            (Model::PlanarCable, ControllerSpec::Rtdc(p)) => {
+                self.run_cable(*spec, &Rtdc::new(*p, sp, limit, h), record)
+            }
+            (Model::PlanarCable, ControllerSpec::Rc(p)) => {
+                self.run_cable(*spec, &Rc::new(*p, sp, limit, h), record)
+            }
+            (Model::Reduced, _) => Err(PlanarError::invalid(
+                "--model",
+                "reduced",
+                "is run by the control crate",
+            )),
+        }
+    }
+
+    fn run_planar<C>(&self, spec: ControllerSpec, ctrl: &C, record: bool) -> PlanarRun
+    where
+        C: Controller<2, 2> + SampledController<2, 2> + Copy,
+    {
+        let plant = self.planar_plant(false);
+        let s = self.ev.scenario();
+        let y0 = self.ev.initial_state();
+        let y0 = [y0[0], y0[1], 0.0, 0.0, 0.0];
+        let mut obs = PlanarObserver {
+            metrics: MetricsObserver::new(*self.ev.metrics_setup()),
+            plant: &plant,
+            mass_kg: s.plant.mass_kg,
+            setpoint_m: s.initial.setpoint_m,
+            record,
+            step_s: s.time.step_s,
+            extra: PlanarMetrics {
+                max_altitude_excursion_m: 0.0,
+                peak_tension_winch_n: f64::NEG_INFINITY,
+                peak_tension_uav_n: f64::NEG_INFINITY,
+            },
+            trace: Vec::with_capacity(if record { s.n_steps() + 1 } else { 0 }),
+            shapes: Vec::new(),
+        };
+        let mut ws = self.ev.workspace();
+        let c = Channel(*ctrl);
+        let summary = match self.ev.simulation() {
+            Simulation::Continuous(sim) => sim.run(&mut ws, &plant, &c, y0, &ZeroHistory, &mut obs),
+            Simulation::Sampled(sim) => sim.run(&mut ws, &plant, &c, y0, &ZeroHistory, &mut obs),
+        };
+        PlanarRun {
+            spec,
+            metrics: obs.metrics.finish(summary.outcome),
+            planar: finite_peaks(obs.extra),
+            trace: obs.trace,
+            shapes: obs.shapes,
+        }
+    }
+
+    /// The cable's initial state: the lumped cable's static shape (no drag) from the winch to the
+    /// UAV's initial position, at rest, held by the winch; the altitude integral that holds the
+    /// cable's vertical pull.
+    pub fn initial_cable_state(&self, sys: &CableSystem<2>) -> Result<State<2>, PlanarError> {
+        let n = sys.segments();
+        let s = self.ev.scenario();
+        let y0 = self.ev.initial_state();
+        let end = [self.hover.x_m + y0[0], self.hover.y_m];
+        let w = self.table.linear_density_kg_m * GRAVITY_M_S2;
+        let shape = ChainStatics::through(
+            end,
+            n,
+            self.tether.cable_length_m,
+            w,
+            self.tether.axial_stiffness_n,
+        )?;
+        let mut z = State::zeros(n);
+        for i in 0..n {
+            z.pos[i] = shape.nodes[i + 1];
+        }
+        z.vel[n - 1] = [y0[1], 0.0];
+        z.winch_force_n = shape.tensions_n[0];
+        if let FarEnd::Uav(u) = &sys.far {
+            let v_end = shape.vertical0_n + (n - 1) as f64 * w * self.tether.cable_length_m / n as f64;
+            z.altitude_integral_m_s = v_end / ((u.mass_kg + u.extra_mass_kg) * u.altitude.ki);
+        }
+        let _ = s;
+        Ok(z)
+    }
+
+    fn run_cable<C>(&self, spec: ControllerSpec, ctrl: &C, record: bool) -> Result<PlanarRun, PlanarError>
+    where
+        C: SampledController<2, 2>,
+    {
+        let s = self.ev.scenario();
+        let h = s.time.step_s;
+        let n_steps = s.n_steps();
+        let m = s.plant.mass_kg;
+        let sys = self.cable_system();
+        let n = sys.segments();
+        let mut z = self.initial_cable_state(&sys)?;
+        let mut sc = Scratch::new(n);
+        let m_sub = self.substeps(&sys);
+        let dt = h / m_sub as f64;
+        let n_tau = (s.plant.delay_s / h).round() as usize;
+        let n_max = (s.controller_knowledge.tau_max_s / h).round() as usize;
+        // The held inputs u_k (m/s^2), newest last; W = h * sum of the last n_max.
+        let mut ring = vec![0.0; n_max.max(n_tau) + 1];
+        let cap = ring.len();
+        let mut w = 0.0;
+        let mut xc = ctrl.initial_state(&[self.ev.initial_state()[0], self.ev.initial_state()[1]]);
+        let mut metrics = MetricsObserver::new(*self.ev.metrics_setup());
+        let mut extra = PlanarMetrics {
+            max_altitude_excursion_m: 0.0,
+            peak_tension_winch_n: f64::NEG_INFINITY,
+            peak_tension_uav_n: f64::NEG_INFINITY,
+        };
+        let mut trace = Vec::with_capacity(if record { n_steps + 1 } else { 0 });
+        let mut shapes = Vec::new();
+        let mut next_shape = 0;
+        let mut outcome = Outcome::Completed;
+        let mut lift = 0.0;
+        let bound = 1e6;
+        for k in 0..=n_steps {
+            let t = k as f64 * h;
+            let uav = z.pos[n - 1];
+            let vel = z.vel[n - 1];
+            let y = [uav[0] - self.hover.x_m, vel[0]];
+            let u_k = ctrl.sample(t, &y, &mut xc, w, h);
+            // Ring slot of step j is j % cap.
+            ring[k % cap] = u_k;
+            let u_delayed = if k >= n_tau { ring[(k - n_tau) % cap] } else { 0.0 };
+            sys.tensions(t, &z, &mut sc);
+            let t_w = sc.tension_n[0];
+            let t_u = sc.tension_n[n - 1];
+            let alt = uav[1] - self.hover.y_m;
+            extra.max_altitude_excursion_m = extra.max_altitude_excursion_m.max(alt.abs());
+            extra.peak_tension_winch_n = extra.peak_tension_winch_n.max(t_w);
+            extra.peak_tension_uav_n = extra.peak_tension_uav_n.max(t_u);
+            if k == 0 {
+                lift = initial_lift(&sys, &z);
+            }
+            let flow = metrics.observe(&StepView {
+                n: k,
+                t,
+                y: &y,
+                xc: &xc,
+                w,
+                u_cmd: u_k,
+                u_applied: u_delayed,
+            });
+            if record {
+                let prev = if n >= 2 { z.pos[n - 2] } else { [0.0, 0.0] };
+                let dx = uav[0] - prev[0];
+                let dy = uav[1] - prev[1];
+                trace.push(PlanarPoint {
+                    t_s: t,
+                    x_m: uav[0],
+                    y_m: uav[1],
+                    e_m: s.initial.setpoint_m - y[0],
+                    v_m_s: vel[0],
+                    tension_cmd_n: -m * u_k,
+                    tension_winch_n: t_w,
+                    tension_uav_n: t_u,
+                    lift_n: lift,
+                    g: dx / dx.hypot(dy),
+                });
+                while next_shape < SHAPE_TIMES_S.len() && SHAPE_TIMES_S[next_shape] <= t + 0.5 * h {
+                    if (SHAPE_TIMES_S[next_shape] - t).abs() <= 0.5 * h {
+                        let mut nodes = Vec::with_capacity(n + 1);
+                        nodes.push([0.0, 0.0]);
+                        nodes.extend_from_slice(&z.pos);
+                        shapes.push(CableShape { t_s: t, nodes });
+                    }
+                    next_shape += 1;
+                }
+            }
+            if flow == Flow::Stop {
+                outcome = Outcome::Stopped { t_s: t };
+                break;
+            }
+            if k == n_steps {
+                break;
+            }
+            // W over [t_{k+1} - tau_max, t_{k+1}]: u_k enters, u_{k - n_max} leaves.
+            let leaving = if k >= n_max { ring[(k - n_max) % cap] } else { 0.0 };
+            let cmd_n = -m * u_delayed;
+            for j in 0..m_sub {
+                lift = sys.step(self.integrator, t + j as f64 * dt, dt, &mut z, cmd_n, &mut sc);
+            }
+            w += h * (u_k - if n_max == 0 { u_k } else { leaving });
+            let rest0 = sys.consts.segment_m + z.payout_m;
+            let finite = z.is_finite();
+            if !finite || rest0 <= 0.0 || z.pos[n - 1][0].abs() > bound || z.pos[n - 1][1].abs() > bound {
+                outcome = Outcome::Diverged {
+                    t_s: (k + 1) as f64 * h,
+                    non_finite: !finite,
+                };
+                break;
+            }
+        }
+        Ok(PlanarRun {
+            spec,
+            metrics: metrics.finish(outcome),
+            planar: finite_peaks(extra),
+            trace,
+            shapes,
+        })
+    }
+}
+
+fn initial_lift(sys: &CableSystem<2>, z: &State<2>) -> f64 {
+    match &sys.far {
+        FarEnd::Uav(u) => {
+            let p = z.pos[sys.segments() - 1];
+            let v = z.vel[sys.segments() - 1];
+            u.altitude
+                .lift(u.mass_kg + u.extra_mass_kg, p[1] - u.hover_altitude_m, v[1], z.altitude_integral_m_s)
+                .0
+        }
+        FarEnd::Fixed(_) => 0.0,
+    }
+}
+
+fn finite_peaks(mut e: PlanarMetrics) -> PlanarMetrics {
+    if !e.peak_tension_winch_n.is_finite() {
+        e.peak_tension_winch_n = 0.0;
+    }
+    if !e.peak_tension_uav_n.is_finite() {
+        e.peak_tension_uav_n = 0.0;
+    }
+    e
+}
+
+/// The observer of a planar run on the driver: the `control` crate's metrics of the x channel,
+/// the planar peaks and the records.
+struct PlanarObserver<'a> {
+    metrics: MetricsObserver,
+    plant: &'a PlanarPlant,
+    mass_kg: f64,
+    setpoint_m: f64,
+    record: bool,
+    step_s: f64,
+    extra: PlanarMetrics,
+    trace: Vec<PlanarPoint>,
+    shapes: Vec<CableShape>,
+}
+
+impl<const NC: usize> Observer<5, NC> for PlanarObserver<'_> {
+    fn observe(&mut self, v: &StepView<'_, 5, NC>) -> Flow {
+        let flow = self.metrics.observe(v);
+        // The straight massless cable: the winch end carries the command now, the UAV end the
+        // command of tau ago.
+        let t_w = -self.mass_kg * v.u_cmd;
+        let t_u = -self.mass_kg * v.u_applied;
+        let e = &mut self.extra;
+        e.max_altitude_excursion_m = e.max_altitude_excursion_m.max(v.y[2].abs());
+        e.peak_tension_winch_n = e.peak_tension_winch_n.max(t_w);
+        e.peak_tension_uav_n = e.peak_tension_uav_n.max(t_u);
+        if self.record {
+            let hv = self.plant.hover();
+            let (g, _) = self.plant.direction(v.y);
+            let (x, y) = (hv.x_m + v.y[0], hv.y_m + v.y[2]);
+            self.trace.push(PlanarPoint {
+                t_s: v.t,
+                x_m: x,
+                y_m: y,
+                e_m: self.setpoint_m - v.y[0],
+                v_m_s: v.y[1],
+                tension_cmd_n: t_w,
+                tension_winch_n: t_w,
+                tension_uav_n: t_u,
+                lift_n: self.plant.lift_n(v.y),
+                g,
+            });
+            if SHAPE_TIMES_S
+                .iter()
+                .any(|&ts| (ts - v.t).abs() <= 0.5 * self.step_s)
+            {
+                self.shapes.push(CableShape {
+                    t_s: v.t,
+                    nodes: vec![[0.0, 0.0], [x, y]],
+                });
+            }
+        }
+        flow
+    }
+}
+
+/// One length of the transmission bench (the `tautline transmission --json` contract).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TransmissionRun {
+    /// Cable length (m).
+    pub cable_length_m: f64,
+    /// Static tension at the UAV end before the step (N).
+    pub mean_tension_n: f64,
+    /// Time from the step in winch force to 10 % of the UAV-end tension's final change (s).
+    pub dead_time_s: f64,
+    /// First-order-plus-dead-time fit.
+    pub fopdt: Fopdt,
+}
+
+/// `K (1 - exp(-(t - theta) / T))` for `t > theta`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Fopdt {
+    /// Static gain `K`: final UAV-end change over the winch step.
+    pub gain: f64,
+    /// `T` (s).
+    pub time_constant_s: f64,
+    /// `theta` (s).
+    pub dead_time_s: f64,
+}
+
+/// The step of the transmission bench, as a fraction of the winch-end static tension.
+pub const TRANSMISSION_STEP_FRACTION: f64 = 0.2;
+
+/// The tension-transmission bench: the lumped cable of `tether` (its length) in still air, the
+/// UAV end clamped at the hover point of the scenario's mean wind, the winch end driven by a force
+/// that steps at `t = 0` from the static winch-end tension by
+/// [`TRANSMISSION_STEP_FRACTION`]; the UAV-end tension's response gives the dead time to 10 % and
+/// a first-order-plus-dead-time fit (two-point method of Sundaresan and Krishnaswamy, 1977: the
+/// times `t1`, `t2` at 35.3 % and 85.3 % give `T = 0.67 (t2 - t1)`, `theta = 1.3 t1 - 0.29 t2`).
+pub fn transmission(
+    scenario: &Scenario,
+    table: CableTable,
+    tether: Tether,
+) -> Result<TransmissionRun, PlanarError> {
+    let setup = PlanarSetup::new(
+        Model::PlanarCable,
+        scenario,
+        table,
+        tether,
+        EvalOptions::default(),
+    )?;
+    let shape = setup.hover_shape.clone().ok_or_else(|| PlanarError::Setup("no hover shape".into()))?;
+    let n = tether.segments;
+    let consts = setup.cable_consts();
+    let end = shape.nodes[n];
+    let sys = CableSystem {
+        consts,
+        winch: WinchEnd::Direct {
+            mass_kg: tether.winch_mass_kg,
+        },
+        far: FarEnd::Fixed(end),
+        wind: Wind::Calm,
+    };
+    let mut z = State::zeros(n);
+    for i in 0..n {
+        z.pos[i] = shape.nodes[i + 1];
+    }
+    let t0 = shape.tensions_n[0];
+    let tu0 = shape.tensions_n[n - 1];
+    let step = TRANSMISSION_STEP_FRACTION * t0;
+    let mu = table.linear_density_kg_m;
+    let transverse_s = tether.cable_length_m * (mu / tu0).sqrt();
+    let horizon = (2.0 + 6.0 * transverse_s).min(60.0);
+    let dt = sys.stable_step_s().min(1e-3) * 0.99;
+    let steps = (horizon / dt).ceil() as usize;
+    let mut sc = Scratch::new(n);
+    let mut series = Vec::with_capacity(steps + 1);
+    series.push((0.0, 0.0));
+    for k in 0..steps {
+        sys.step(Integrator::Rk4, k as f64 * dt, dt, &mut z, t0 + step, &mut sc);
+        if !z.is_finite() {
+            return Err(PlanarError::Setup(format!(
+                "the transmission run of a {} m cable diverged at t = {} s",
+                tether.cable_length_m,
+                k as f64 * dt
+            )));
+        }
+        sys.tensions((k + 1) as f64 * dt, &z, &mut sc);
+        series.push(((k + 1) as f64 * dt, sc.tension_n[n - 1] - tu0));
+    }
+    // The final change: the mean over the last quarter (the sag modes ring, lightly damped).
+    let tail = &series[series.len() * 3 / 4..];
+    let fin = tail.iter().map(|p| p.1).sum::<f64>() / tail.len() as f64;
+    let crossing = |frac: f64| -> f64 {
+        let target = frac * fin;
+        for w in series.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            if (a.1 - target) * (b.1 - target) <= 0.0 && b.1 != a.1 {
+                return a.0 + (target - a.1) / (b.1 - a.1) * (b.0 - a.0);
+            }
+        }
+        f64::NAN
+    };
+    let dead = crossing(0.1);
+    let t1 = crossing(0.353);
+    let t2 = crossing(0.853);
+    Ok(TransmissionRun {
+        cable_length_m: tether.cable_length_m,
+        mean_tension_n: tu0,
+        dead_time_s: dead,
+        fopdt: Fopdt {
+            gain: fin / step,
+            time_constant_s: 0.67 * (t2 - t1),
+            dead_time_s: (1.3 * t1 - 0.29 * t2).max(0.0),
+        },
+    })
+}

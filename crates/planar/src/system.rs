@@ -1,0 +1,483 @@
+//! The planar-cable system: the lumped-mass cable of [`crate::cable`] between a winch and a far
+//! end (the UAV, or a fixed point for the tests and the transmission bench), its state, its
+//! right-hand side, and the fixed-step integrators compared in `docs/math.md` (classic RK4 and
+//! velocity Verlet, both sub-stepped below the axial stability limit).
+//!
+//! Generic over the dimension `D` (axis 0 along the wind, axis `D - 1` vertical), so a 3-D
+//! crosswind case is a new scenario, not a rewrite.
+
+use tautline_model::constants::GRAVITY_M_S2;
+use tautline_model::drag::DragForm;
+use tautline_model::signal::Signal;
+
+use crate::cable::{CableConsts, node_load, segment, segment_energy};
+use crate::planar::AltitudeLoop;
+
+/// How the winch end (node 0, at the origin) behaves.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum WinchEnd {
+    /// The drum does not turn: segment 0 keeps its rest length.
+    Locked,
+    /// The drum (reflected mass `mass_kg`, plus half a segment) pays out `s` against the winch
+    /// force `F_w`: `m_w s'' = T_0 - F_w`; `F_w` follows the commanded tension through a
+    /// first-order actuator, `tau_w F_w' = max(T_cmd, 0) - F_w` (a winch cannot push).
+    Driven {
+        /// Reflected drum mass (kg).
+        mass_kg: f64,
+        /// Actuator time constant (s).
+        time_constant_s: f64,
+    },
+    /// As `Driven`, with the winch force equal to the command at once (the transmission bench
+    /// steps the winch force itself).
+    Direct {
+        /// Reflected drum mass (kg).
+        mass_kg: f64,
+    },
+}
+
+/// The UAV at the far end.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UavBody {
+    /// UAV mass (kg) on which the drag `f` and disturbance `d` of eq. (4) act as accelerations.
+    pub mass_kg: f64,
+    /// Half the last segment's mass, carried by the UAV node (kg).
+    pub extra_mass_kg: f64,
+    /// Drag constant `c` (1/m) and form of eq. (4), used on every axis.
+    pub drag_c_per_m: f64,
+    /// Drag form.
+    pub drag_form: DragForm,
+    /// The disturbance `d(t)` (m/s^2) on axis 0.
+    pub disturbance: Signal,
+    /// The altitude loop.
+    pub altitude: AltitudeLoop,
+    /// Hover altitude (m): the altitude loop's set-point.
+    pub hover_altitude_m: f64,
+}
+
+/// The far end (node `N`).
+#[derive(Debug, Clone, PartialEq)]
+pub enum FarEnd<const D: usize> {
+    /// Held at this point.
+    Fixed([f64; D]),
+    /// The UAV.
+    Uav(UavBody),
+}
+
+/// The wind along axis 0 that the cable nodes see.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Wind {
+    /// Still air.
+    Calm,
+    /// The wind whose drag on the UAV is the disturbance: `V = sign(d) sqrt(2 m |d| / (C rho S))`,
+    /// `scale = 2 m / (C rho S)` (m).
+    FromDisturbance {
+        /// `d(t)` (m/s^2).
+        disturbance: Signal,
+        /// `2 m / (C_Dx rho S)` (m).
+        scale_m: f64,
+    },
+}
+
+impl Wind {
+    /// Wind speed (m/s) at `t`.
+    #[inline(always)]
+    pub fn at(&self, t: f64) -> f64 {
+        match self {
+            Wind::Calm => 0.0,
+            Wind::FromDisturbance {
+                disturbance,
+                scale_m,
+            } => {
+                let d = disturbance.value(t);
+                d.signum() * (scale_m * d.abs()).sqrt()
+            }
+        }
+    }
+}
+
+/// The state: nodes `1..=N` (the far end last), the payout `s` (m) and its rate, the winch force
+/// `F_w` (N) and the altitude integral (m s). Node 0 is the winch at the origin.
+#[derive(Debug, Clone, PartialEq)]
+pub struct State<const D: usize> {
+    /// Positions of nodes `1..=N` (m).
+    pub pos: Vec<[f64; D]>,
+    /// Velocities of nodes `1..=N` (m/s).
+    pub vel: Vec<[f64; D]>,
+    /// Payout (m): segment 0's rest length is `l + s`.
+    pub payout_m: f64,
+    /// Payout rate (m/s).
+    pub payout_rate_m_s: f64,
+    /// Winch force (N).
+    pub winch_force_n: f64,
+    /// Altitude error integral (m s).
+    pub altitude_integral_m_s: f64,
+}
+
+impl<const D: usize> State<D> {
+    /// A state of `n` nodes at rest at the origin.
+    pub fn zeros(n: usize) -> Self {
+        Self {
+            pos: vec![[0.0; D]; n],
+            vel: vec![[0.0; D]; n],
+            payout_m: 0.0,
+            payout_rate_m_s: 0.0,
+            winch_force_n: 0.0,
+            altitude_integral_m_s: 0.0,
+        }
+    }
+
+    /// `self = z + a k` (no allocation).
+    #[inline(always)]
+    fn set_axpy(&mut self, z: &Self, a: f64, k: &Self) {
+        for (o, (p, q)) in self.pos.iter_mut().zip(z.pos.iter().zip(&k.pos)) {
+            for j in 0..D {
+                o[j] = p[j] + a * q[j];
+            }
+        }
+        for (o, (p, q)) in self.vel.iter_mut().zip(z.vel.iter().zip(&k.vel)) {
+            for j in 0..D {
+                o[j] = p[j] + a * q[j];
+            }
+        }
+        self.payout_m = z.payout_m + a * k.payout_m;
+        self.payout_rate_m_s = z.payout_rate_m_s + a * k.payout_rate_m_s;
+        self.winch_force_n = z.winch_force_n + a * k.winch_force_n;
+        self.altitude_integral_m_s = z.altitude_integral_m_s + a * k.altitude_integral_m_s;
+    }
+
+    /// True when every number is finite.
+    pub fn is_finite(&self) -> bool {
+        self.pos.iter().chain(&self.vel).all(|p| p.iter().all(|v| v.is_finite()))
+            && self.payout_m.is_finite()
+            && self.payout_rate_m_s.is_finite()
+            && self.winch_force_n.is_finite()
+            && self.altitude_integral_m_s.is_finite()
+    }
+}
+
+/// The integrator of the planar-cable system.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Integrator {
+    /// Classic RK4 (order 4), sub-stepped below its stability limit (default: see docs/math.md).
+    #[default]
+    Rk4,
+    /// Velocity Verlet (order 2, symplectic without drag and damping); the other states by the
+    /// explicit midpoint rule.
+    Verlet,
+}
+
+/// The cable, its two ends and the wind: everything the right-hand side reads.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CableSystem<const D: usize> {
+    /// Cable constants.
+    pub consts: CableConsts,
+    /// Winch end.
+    pub winch: WinchEnd,
+    /// Far end.
+    pub far: FarEnd<D>,
+    /// Wind on the nodes.
+    pub wind: Wind,
+}
+
+/// Per-evaluation scratch: segment tensions and unit vectors (allocated once).
+#[derive(Debug, Clone)]
+pub struct Scratch<const D: usize> {
+    /// Tension of each segment (N), from the last right-hand side evaluation.
+    pub tension_n: Vec<f64>,
+    unit: Vec<[f64; D]>,
+    k: [State<D>; 4],
+    tmp: State<D>,
+}
+
+impl<const D: usize> Scratch<D> {
+    /// Scratch for `segments` segments.
+    pub fn new(segments: usize) -> Self {
+        let z = || State::zeros(segments);
+        Self {
+            tension_n: vec![0.0; segments],
+            unit: vec![[0.0; D]; segments],
+            k: [z(), z(), z(), z()],
+            tmp: z(),
+        }
+    }
+}
+
+/// What the far-end UAV's lift was at the last evaluation (N), for the records.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Lift(pub f64);
+
+impl<const D: usize> CableSystem<D> {
+    /// Segments `N`.
+    pub fn segments(&self) -> usize {
+        self.consts.segments
+    }
+
+    fn winch_mass(&self) -> Option<f64> {
+        match self.winch {
+            WinchEnd::Locked => None,
+            WinchEnd::Driven { mass_kg, .. } | WinchEnd::Direct { mass_kg } => {
+                Some(mass_kg + 0.5 * self.consts.node_mass_kg)
+            }
+        }
+    }
+
+    /// The largest stable sub-step (s) of the explicit integrators: `h omega <= 2` and
+    /// `h lambda <= 2` combined, with `omega = 2 sqrt(EA / (l m))` the highest axial frequency and
+    /// `lambda = 4 C / (l m)` the fastest damping rate of the chain, `m` its lightest mass.
+    pub fn stable_step_s(&self) -> f64 {
+        let c = &self.consts;
+        let mut m = c.node_mass_kg;
+        if let Some(mw) = self.winch_mass() {
+            m = m.min(mw);
+        }
+        if c.segments == 1 {
+            // One segment: the lighter of its ends.
+            m = self.winch_mass().unwrap_or(f64::INFINITY);
+            if let FarEnd::Uav(u) = &self.far {
+                m = m.min(u.mass_kg + u.extra_mass_kg);
+            }
+        }
+        let k = c.axial_stiffness_n / c.segment_m;
+        let omega = 2.0 * (k / m).sqrt();
+        let lambda = 4.0 * c.axial_damping_n_s / (c.segment_m * m);
+        2.0 / omega.hypot(lambda)
+    }
+
+    /// `z' = F(t, z)` with the commanded winch tension `cmd_n` (N); fills `out` and the segment
+    /// tensions in `sc`; returns the UAV's lift (N; 0 without a UAV).
+    pub fn rhs(&self, t: f64, z: &State<D>, cmd_n: f64, sc: &mut Scratch<D>, out: &mut State<D>) -> f64 {
+        self.rhs_parts(t, z, cmd_n, &mut sc.tension_n, &mut sc.unit, out)
+    }
+
+    fn rhs_parts(
+        &self,
+        t: f64,
+        z: &State<D>,
+        cmd_n: f64,
+        tension: &mut [f64],
+        unit: &mut [[f64; D]],
+        out: &mut State<D>,
+    ) -> f64 {
+        let c = &self.consts;
+        let n = c.segments;
+        let origin = [0.0; D];
+        // Segments: 0 from the winch (rest l + s), then between the nodes.
+        for j in 0..n {
+            let (pa, va) = if j == 0 {
+                (&origin, &origin)
+            } else {
+                (&z.pos[j - 1], &z.vel[j - 1])
+            };
+            let (rest, rate) = if j == 0 {
+                (c.segment_m + z.payout_m, z.payout_rate_m_s)
+            } else {
+                (c.segment_m, 0.0)
+            };
+            let (tj, uj) = segment(c, pa, &z.pos[j], va, &z.vel[j], rest, rate);
+            tension[j] = tj;
+            unit[j] = uj;
+        }
+        let wind = self.wind.at(t);
+        // Interior nodes 1..N-1 (index i - 1).
+        let inv_m = 1.0 / c.node_mass_kg;
+        for i in 1..n {
+            let prev = if i == 1 { &origin } else { &z.pos[i - 2] };
+            let mut f = node_load(c, prev, &z.pos[i], &z.vel[i - 1], wind);
+            for k in 0..D {
+                f[k] += tension[i] * unit[i][k] - tension[i - 1] * unit[i - 1][k];
+            }
+            out.pos[i - 1] = z.vel[i - 1];
+            for k in 0..D {
+                out.vel[i - 1][k] = f[k] * inv_m;
+            }
+        }
+        // The far end.
+        let mut lift = 0.0;
+        let last = n - 1;
+        match &self.far {
+            FarEnd::Fixed(_) => {
+                out.pos[last] = [0.0; D];
+                out.vel[last] = [0.0; D];
+                out.altitude_integral_m_s = 0.0;
+            }
+            FarEnd::Uav(u) => {
+                let p = &z.pos[last];
+                let v = &z.vel[last];
+                let mass = u.mass_kg + u.extra_mass_kg;
+                let mut f = [0.0; D];
+                for k in 0..D {
+                    f[k] = u.mass_kg * u.drag_form.accel(u.drag_c_per_m, v[k])
+                        - tension[last] * unit[last][k];
+                }
+                f[0] += u.mass_kg * u.disturbance.value(t);
+                let (u1, di) = if u.altitude.held {
+                    (mass * GRAVITY_M_S2, 0.0)
+                } else {
+                    u.altitude.lift(
+                        mass,
+                        p[D - 1] - u.hover_altitude_m,
+                        v[D - 1],
+                        z.altitude_integral_m_s,
+                    )
+                };
+                lift = u1;
+                f[D - 1] += u1 - mass * GRAVITY_M_S2;
+                out.pos[last] = *v;
+                for k in 0..D {
+                    out.vel[last][k] = f[k] / mass;
+                }
+                if u.altitude.held {
+                    out.pos[last][D - 1] = 0.0;
+                    out.vel[last][D - 1] = 0.0;
+                }
+                out.altitude_integral_m_s = di;
+            }
+        }
+        // The winch.
+        match self.winch {
+            WinchEnd::Locked => {
+                out.payout_m = 0.0;
+                out.payout_rate_m_s = 0.0;
+                out.winch_force_n = 0.0;
+            }
+            WinchEnd::Driven {
+                time_constant_s, ..
+            } => {
+                let mw = self.winch_mass().unwrap_or(1.0);
+                out.payout_m = z.payout_rate_m_s;
+                out.payout_rate_m_s = (tension[0] - z.winch_force_n) / mw;
+                out.winch_force_n = (cmd_n.max(0.0) - z.winch_force_n) / time_constant_s;
+            }
+            WinchEnd::Direct { .. } => {
+                let mw = self.winch_mass().unwrap_or(1.0);
+                out.payout_m = z.payout_rate_m_s;
+                out.payout_rate_m_s = (tension[0] - cmd_n.max(0.0)) / mw;
+                out.winch_force_n = 0.0;
+            }
+        }
+        lift
+    }
+
+    /// One step of `dt` with the command held; returns the lift at the step's start.
+    pub fn step(
+        &self,
+        integrator: Integrator,
+        t: f64,
+        dt: f64,
+        z: &mut State<D>,
+        cmd_n: f64,
+        sc: &mut Scratch<D>,
+    ) -> f64 {
+        let Scratch {
+            tension_n,
+            unit,
+            k,
+            tmp,
+        } = sc;
+        let [k1, k2, k3, k4] = k;
+        match integrator {
+            Integrator::Rk4 => {
+                let lift = self.rhs_parts(t, z, cmd_n, tension_n, unit, k1);
+                tmp.set_axpy(z, 0.5 * dt, k1);
+                self.rhs_parts(t + 0.5 * dt, tmp, cmd_n, tension_n, unit, k2);
+                tmp.set_axpy(z, 0.5 * dt, k2);
+                self.rhs_parts(t + 0.5 * dt, tmp, cmd_n, tension_n, unit, k3);
+                tmp.set_axpy(z, dt, k3);
+                self.rhs_parts(t + dt, tmp, cmd_n, tension_n, unit, k4);
+                let w = dt / 6.0;
+                // z += dt/6 (k1 + 2 k2 + 2 k3 + k4), field by field.
+                for i in 0..z.pos.len() {
+                    for j in 0..D {
+                        z.pos[i][j] += w * (k1.pos[i][j] + 2.0 * (k2.pos[i][j] + k3.pos[i][j]) + k4.pos[i][j]);
+                        z.vel[i][j] += w * (k1.vel[i][j] + 2.0 * (k2.vel[i][j] + k3.vel[i][j]) + k4.vel[i][j]);
+                    }
+                }
+                let comb = |a: f64, b: f64, c: f64, d: f64| w * (a + 2.0 * (b + c) + d);
+                z.payout_m += comb(k1.payout_m, k2.payout_m, k3.payout_m, k4.payout_m);
+                z.payout_rate_m_s += comb(
+                    k1.payout_rate_m_s,
+                    k2.payout_rate_m_s,
+                    k3.payout_rate_m_s,
+                    k4.payout_rate_m_s,
+                );
+                z.winch_force_n += comb(
+                    k1.winch_force_n,
+                    k2.winch_force_n,
+                    k3.winch_force_n,
+                    k4.winch_force_n,
+                );
+                z.altitude_integral_m_s += comb(
+                    k1.altitude_integral_m_s,
+                    k2.altitude_integral_m_s,
+                    k3.altitude_integral_m_s,
+                    k4.altitude_integral_m_s,
+                );
+                lift
+            }
+            Integrator::Verlet => {
+                // Kick-drift-kick; the accelerations read the half-step velocities.
+                let lift = self.rhs_parts(t, z, cmd_n, tension_n, unit, k1);
+                for i in 0..z.pos.len() {
+                    for j in 0..D {
+                        z.vel[i][j] += 0.5 * dt * k1.vel[i][j];
+                        z.pos[i][j] += dt * z.vel[i][j];
+                    }
+                }
+                z.payout_rate_m_s += 0.5 * dt * k1.payout_rate_m_s;
+                z.payout_m += dt * z.payout_rate_m_s;
+                // Midpoint rule for the first-order states.
+                tmp.set_axpy(z, 0.0, k1);
+                tmp.winch_force_n = z.winch_force_n + 0.5 * dt * k1.winch_force_n;
+                tmp.altitude_integral_m_s = z.altitude_integral_m_s + 0.5 * dt * k1.altitude_integral_m_s;
+                self.rhs_parts(t + dt, tmp, cmd_n, tension_n, unit, k2);
+                for i in 0..z.pos.len() {
+                    for j in 0..D {
+                        z.vel[i][j] += 0.5 * dt * k2.vel[i][j];
+                    }
+                }
+                z.payout_rate_m_s += 0.5 * dt * k2.payout_rate_m_s;
+                z.winch_force_n += dt * k2.winch_force_n;
+                z.altitude_integral_m_s += dt * k2.altitude_integral_m_s;
+                lift
+            }
+        }
+    }
+
+    /// The segment tensions (N) at `z` (for records; allocates nothing).
+    pub fn tensions(&self, t: f64, z: &State<D>, sc: &mut Scratch<D>) {
+        let Scratch {
+            tension_n, unit, k, ..
+        } = sc;
+        self.rhs_parts(t, z, 0.0, tension_n, unit, &mut k[0]);
+    }
+
+    /// Mechanical energy (J) with the winch locked or held: kinetic energy of the nodes (and the
+    /// drum), gravity, and the elastic energy of the stretched segments.
+    pub fn energy(&self, z: &State<D>) -> f64 {
+        let c = &self.consts;
+        let n = c.segments;
+        let mut e = 0.0;
+        for i in 0..n {
+            let m = if i + 1 == n {
+                match &self.far {
+                    FarEnd::Fixed(_) => 0.0,
+                    FarEnd::Uav(u) => u.mass_kg + u.extra_mass_kg,
+                }
+            } else {
+                c.node_mass_kg
+            };
+            let v2: f64 = z.vel[i].iter().map(|v| v * v).sum();
+            e += 0.5 * m * v2 + m * c.gravity_m_s2 * z.pos[i][D - 1];
+        }
+        if let Some(mw) = self.winch_mass() {
+            e += 0.5 * mw * z.payout_rate_m_s * z.payout_rate_m_s;
+        }
+        let origin = [0.0; D];
+        for j in 0..n {
+            let pa = if j == 0 { &origin } else { &z.pos[j - 1] };
+            let rest = if j == 0 { c.segment_m + z.payout_m } else { c.segment_m };
+            e += segment_energy(c, pa, &z.pos[j], rest);
+        }
+        e
+    }
+}

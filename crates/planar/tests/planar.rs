@@ -1,0 +1,94 @@
+//! The planar model against the reduced model (4): with the altitude held and the cable massless
+//! and stiff (the straight cable), eq. (3)'s x channel is (4) with g = x / sqrt(x^2 + y^2).
+
+use tautline_control::{ControllerKind, EvalOptions, Evaluator, InputLimit, Rtdc};
+use tautline_dynamics::{Recorder, Simulation, ZeroHistory};
+use tautline_model::fixtures;
+use tautline_model::signal::{Signal, StageSeries};
+use tautline_planar::{CableTable, Channel, Model, PlanarSetup, default_tether_path, load_tether};
+
+fn setup(model: Model, length_m: f64) -> PlanarSetup {
+    let scenario = fixtures::load_scenario("cable-20m").unwrap();
+    let table = CableTable::from_table1(&fixtures::load_default_table1().unwrap());
+    let tether = load_tether(&default_tether_path()).unwrap().check(length_m).unwrap();
+    PlanarSetup::new(model, &scenario, table, tether, EvalOptions::default()).unwrap()
+}
+
+#[test]
+fn planar_with_the_altitude_held_is_the_reduced_model_with_the_emerging_g() {
+    let s = setup(Model::Planar, 20.0);
+    let ev = s.evaluator();
+    let scenario = ev.scenario().clone();
+    let h = scenario.time.step_s;
+    let spec = ControllerKind::Rtdc.spec(&[5.0, 1.0, 1.0, 200.0]).unwrap();
+    let p = match spec {
+        tautline_control::ControllerSpec::Rtdc(p) => p,
+        _ => unreachable!(),
+    };
+    let limit = InputLimit::from_bounds(scenario.input_bounds_m_s2());
+    let ctrl = Channel(Rtdc::new(p, scenario.initial.setpoint_m, limit, h));
+    let plant = s.planar_plant(true);
+    let y0 = ev.initial_state();
+    let mut rec = Recorder::<5, 2>::with_capacity(scenario.n_steps() + 1);
+    let Simulation::Continuous(sim) = ev.simulation() else {
+        panic!("continuous")
+    };
+    let mut ws = ev.workspace();
+    let r = sim.run(&mut ws, &plant, &ctrl, [y0[0], y0[1], 0.0, 0.0, 0.0], &ZeroHistory, &mut rec);
+    assert_eq!(r.outcome, tautline_dynamics::Outcome::Completed);
+    let hv = s.hover();
+    assert!((hv.x_m - 16.0).abs() < 1e-12 && hv.y_m == 12.0);
+    // g on the stage grid along the planar run: nodes, and the cubic Hermite midpoints.
+    let g = |x: f64| (hv.x_m + x) / (hv.x_m + x).hypot(hv.y_m);
+    let mut values = Vec::with_capacity(2 * rec.samples.len());
+    for w in rec.samples.windows(2) {
+        let (a, b) = (&w[0], &w[1]);
+        values.push(g(a.y[0]));
+        values.push(g(0.5 * (a.y[0] + b.y[0]) + h * (a.y[1] - b.y[1]) / 8.0));
+    }
+    values.push(g(rec.samples.last().unwrap().y[0]));
+    assert!(values.iter().all(|&v| v > 0.75 && v < 0.85), "g near cos(0.6435) = 0.8");
+    let mut params = scenario.params().clone();
+    params.coupling = Signal {
+        offset: 0.0,
+        sines: vec![],
+        table: Some(StageSeries::new(h, values).unwrap()),
+    };
+    let reduced = Evaluator::new(&params.check().unwrap(), EvalOptions::default()).unwrap();
+    let mut ws = reduced.workspace();
+    let tr = reduced.trajectory(&mut ws, &spec);
+    assert_eq!(tr.points.len(), rec.samples.len());
+    let worst = tr
+        .points
+        .iter()
+        .zip(&rec.samples)
+        .map(|(a, b)| (a.x_m - b.y[0]).abs().max((a.v_m_s - b.y[1]).abs()))
+        .fold(0.0, f64::max);
+    eprintln!("planar (altitude held) vs reduced with the emerging g: max deviation {worst:e}");
+    assert!(worst < 1e-6, "planar vs reduced: {worst:e}");
+    // Not a test that cannot fail: with the paper's prescribed g(t) the runs differ by far more.
+    let paper = Evaluator::new(&scenario, EvalOptions::default()).unwrap();
+    let tp = paper.trajectory(&mut paper.workspace(), &spec);
+    let apart = tp
+        .points
+        .iter()
+        .zip(&rec.samples)
+        .map(|(a, b)| (a.x_m - b.y[0]).abs())
+        .fold(0.0, f64::max);
+    assert!(apart > 1e-2, "{apart}");
+}
+
+#[test]
+fn the_planar_run_holds_its_altitude_and_reports_its_peaks() {
+    let s = setup(Model::Planar, 20.0);
+    let spec = ControllerKind::Rtdc.spec(&[5.0, 1.0, 1.0, 200.0]).unwrap();
+    let r = s.run(&spec, true).unwrap();
+    assert_eq!(r.trace.len(), s.evaluator().scenario().n_steps() + 1);
+    // Assumption 3: the 20 rad/s lift loop keeps the altitude within centimetres.
+    assert!(r.planar.max_altitude_excursion_m < 0.05, "{:?}", r.planar);
+    assert!(r.planar.max_altitude_excursion_m > 0.0);
+    assert!(r.planar.peak_tension_winch_n >= r.metrics.peak_tension_n - 1e-9);
+    assert!(r.planar.peak_tension_uav_n <= r.planar.peak_tension_winch_n + 1e-9);
+    let last = r.trace.last().unwrap();
+    assert!((last.g - last.x_m / last.x_m.hypot(last.y_m)).abs() < 1e-15);
+}
