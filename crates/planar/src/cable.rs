@@ -2,8 +2,8 @@
 //! vertical, axis 0 is the wind's): `N` segments between node 0 (the winch, at the origin) and
 //! node `N` (the far end: the UAV or a fixed point), interior nodes `1..N` of mass `mu l`.
 //!
-//! Segment `j` joins nodes `j` and `j + 1`; its rest length is `l` (segment 0: `l + s`, with `s`
-//! the cable the winch has paid out). Its tension is Kelvin-Voigt and cannot push:
+//! Segment `j` joins nodes `j` and `j + 1`; its rest length is `l = L / N` (segment 0: `l + s`,
+//! with `s` the cable the winch has paid out). Its tension is Kelvin-Voigt and cannot push:
 //!
 //! ```text
 //! eps = |p_{j+1} - p_j| / l_j - 1,   T_j = max(0, EA eps + C eps')  if eps > 0,  else 0

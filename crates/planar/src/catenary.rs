@@ -90,13 +90,14 @@ pub struct ChainStatics {
     pub vertical0_n: f64,
 }
 
-/// The end point of a chain with force `(H, V0)` in segment 0.
-fn chain_end(n: usize, l: f64, wl: f64, ea: f64, h: f64, v0: f64) -> [f64; 2] {
+/// The end point of a chain with force `(H, V0)` in segment 0 (rest length `l + extra0`).
+fn chain_end(n: usize, l: f64, extra0: f64, wl: f64, ea: f64, h: f64, v0: f64) -> [f64; 2] {
     let mut p = [0.0, 0.0];
     for j in 0..n {
         let v = v0 + j as f64 * wl;
         let t = h.hypot(v);
-        let k = l * (1.0 + t / ea) / t;
+        let rest = if j == 0 { l + extra0 } else { l };
+        let k = rest * (1.0 + t / ea) / t;
         p[0] += k * h;
         p[1] += k * v;
     }
@@ -113,6 +114,19 @@ impl ChainStatics {
         h: f64,
         v0: f64,
     ) -> Self {
+        Self::from_forces_paid_out(segments, length_m, 0.0, weight_n_m, axial_stiffness_n, h, v0)
+    }
+
+    /// As [`Self::from_forces`], with `payout_m` more cable in segment 0 (the winch's).
+    pub fn from_forces_paid_out(
+        segments: usize,
+        length_m: f64,
+        payout_m: f64,
+        weight_n_m: f64,
+        axial_stiffness_n: f64,
+        h: f64,
+        v0: f64,
+    ) -> Self {
         let l = length_m / segments as f64;
         let wl = weight_n_m * l;
         let mut nodes = Vec::with_capacity(segments + 1);
@@ -122,7 +136,8 @@ impl ChainStatics {
         for j in 0..segments {
             let v = v0 + j as f64 * wl;
             let t = h.hypot(v);
-            let k = l * (1.0 + t / axial_stiffness_n) / t;
+            let rest = if j == 0 { l + payout_m } else { l };
+            let k = rest * (1.0 + t / axial_stiffness_n) / t;
             p[0] += k * h;
             p[1] += k * v;
             nodes.push(p);
@@ -147,7 +162,7 @@ impl ChainStatics {
         let l = length_m / segments as f64;
         let wl = weight_n_m * l;
         let f = |lnh: f64, v0: f64| {
-            let p = chain_end(segments, l, wl, axial_stiffness_n, lnh.exp(), v0);
+            let p = chain_end(segments, l, 0.0, wl, axial_stiffness_n, lnh.exp(), v0);
             [p[0] - end[0], p[1] - end[1]]
         };
         let (lnh, v0) = solve2(f, initial_guess(end, length_m, weight_n_m, axial_stiffness_n))?;
@@ -158,6 +173,32 @@ impl ChainStatics {
             axial_stiffness_n,
             lnh.exp(),
             v0,
+        ))
+    }
+
+    /// The chain of `segments` segments of `length_m / segments` through `end` whose horizontal
+    /// tension is `h` (N), with the winch's payout into segment 0 that this needs: Newton on
+    /// `(payout, V0)`. Returns the chain and the payout (m).
+    pub fn through_with_tension(
+        end: [f64; 2],
+        h: f64,
+        segments: usize,
+        length_m: f64,
+        weight_n_m: f64,
+        axial_stiffness_n: f64,
+    ) -> Result<(Self, f64), PlanarError> {
+        let l = length_m / segments as f64;
+        let wl = weight_n_m * l;
+        let f = |s0: f64, v0: f64| {
+            let p = chain_end(segments, l, s0, wl, axial_stiffness_n, h, v0);
+            [p[0] - end[0], p[1] - end[1]]
+        };
+        let chord = end[0].hypot(end[1]);
+        let (_, v_guess) = initial_guess(end, length_m, weight_n_m, axial_stiffness_n);
+        let (s0, v0) = solve2(f, (chord - length_m, v_guess))?;
+        Ok((
+            Self::from_forces_paid_out(segments, length_m, s0, weight_n_m, axial_stiffness_n, h, v0),
+            s0,
         ))
     }
 
@@ -173,7 +214,7 @@ impl ChainStatics {
     ) -> Result<Self, PlanarError> {
         let l = length_m / segments as f64;
         let wl = weight_n_m * l;
-        let y = |v0: f64| chain_end(segments, l, wl, axial_stiffness_n, h, v0)[1];
+        let y = |v0: f64| chain_end(segments, l, 0.0, wl, axial_stiffness_n, h, v0)[1];
         let span = 1e3 * (h + weight_n_m * length_m) + 1.0;
         let (mut lo, mut hi) = (-span, span);
         if !(y(lo) < y_end && y(hi) > y_end) {

@@ -458,33 +458,53 @@ impl PlanarSetup {
         }
     }
 
-    /// The cable's initial state: the lumped cable's static shape (no drag) from the winch to the
-    /// UAV's initial position, at rest, held by the winch; the altitude integral that holds the
-    /// cable's vertical pull.
+    /// The cable's initial state: the UAV at its initial position, the lumped cable in its static
+    /// shape (no drag) with the hover's horizontal tension (the winch has paid out or reeled in
+    /// the difference from the hover shape), at rest, held by the winch; the altitude integral
+    /// that holds the cable's vertical pull.
     pub fn initial_cable_state(&self, sys: &CableSystem<2>) -> Result<State<2>, PlanarError> {
         let n = sys.segments();
-        let s = self.ev.scenario();
         let y0 = self.ev.initial_state();
         let end = [self.hover.x_m + y0[0], self.hover.y_m];
         let w = self.table.linear_density_kg_m * GRAVITY_M_S2;
-        let shape = ChainStatics::through(
-            end,
-            n,
-            self.tether.cable_length_m,
-            w,
-            self.tether.axial_stiffness_n,
-        )?;
+        let h_force = mean_wind_force_n(self.ev.scenario());
+        let (shape, payout) = if y0[0] == 0.0 {
+            let s = self.hover_shape.clone().ok_or_else(|| PlanarError::Setup("no hover shape".into()))?;
+            (s, 0.0)
+        } else {
+            ChainStatics::through_with_tension(
+                end,
+                h_force,
+                n,
+                self.tether.cable_length_m,
+                w,
+                self.tether.axial_stiffness_n,
+            )?
+        };
         let mut z = State::zeros(n);
         for i in 0..n {
             z.pos[i] = shape.nodes[i + 1];
         }
+        z.payout_m = payout;
+        let l = self.tether.cable_length_m / n as f64;
+        if l + payout < CableSystem::<2>::MIN_REST_FRACTION * l {
+            return Err(PlanarError::invalid(
+                "initial.x0_m",
+                significant(y0[0], 6),
+                format!(
+                    "would reel in {} m of cable, more than the winch segment's stability margin ({} m of its {} m)",
+                    significant(-payout, 4),
+                    significant((1.0 - CableSystem::<2>::MIN_REST_FRACTION) * l, 4),
+                    significant(l, 4)
+                ),
+            ));
+        }
         z.vel[n - 1] = [y0[1], 0.0];
         z.winch_force_n = shape.tensions_n[0];
         if let FarEnd::Uav(u) = &sys.far {
-            let v_end = shape.vertical0_n + (n - 1) as f64 * w * self.tether.cable_length_m / n as f64;
+            let v_end = shape.vertical0_n + (n - 1) as f64 * w * l;
             z.altitude_integral_m_s = v_end / ((u.mass_kg + u.extra_mass_kg) * u.altitude.ki);
         }
-        let _ = s;
         Ok(z)
     }
 
@@ -589,9 +609,10 @@ impl PlanarSetup {
                 lift = sys.step(self.integrator, t + j as f64 * dt, dt, &mut z, cmd_n, &mut sc);
             }
             w += h * (u_k - if n_max == 0 { u_k } else { leaving });
-            let rest0 = sys.consts.segment_m + z.payout_m;
+            let reeled = z.payout_m
+                < -(1.0 - CableSystem::<2>::MIN_REST_FRACTION) * sys.consts.segment_m;
             let finite = z.is_finite();
-            if !finite || rest0 <= 0.0 || z.pos[n - 1][0].abs() > bound || z.pos[n - 1][1].abs() > bound {
+            if !finite || reeled || z.pos[n - 1][0].abs() > bound || z.pos[n - 1][1].abs() > bound {
                 outcome = Outcome::Diverged {
                     t_s: (k + 1) as f64 * h,
                     non_finite: !finite,

@@ -96,14 +96,16 @@ impl Wind {
 }
 
 /// The state: nodes `1..=N` (the far end last), the payout `s` (m) and its rate, the winch force
-/// `F_w` (N) and the altitude integral (m s). Node 0 is the winch at the origin.
+/// `F_w` (N) and the altitude integral (m s). Node 0 is the winch at the origin. The winch pays
+/// out into segment 0 (rest length `L / N + s`), so a change at the winch travels along the cable
+/// as a wave; the paid-out cable's own mass is neglected (the node masses stay `mu L / N`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct State<const D: usize> {
     /// Positions of nodes `1..=N` (m).
     pub pos: Vec<[f64; D]>,
     /// Velocities of nodes `1..=N` (m/s).
     pub vel: Vec<[f64; D]>,
-    /// Payout (m): segment 0's rest length is `l + s`.
+    /// Payout (m): segment 0's rest length is `L / N + s`.
     pub payout_m: f64,
     /// Payout rate (m/s).
     pub payout_rate_m_s: f64,
@@ -221,9 +223,14 @@ impl<const D: usize> CableSystem<D> {
         }
     }
 
+    /// The shortest rest length of segment 0 (as a fraction of `L / N`) the sub-step of
+    /// [`Self::stable_step_s`] stays stable for; a run that reels in further ends as diverged.
+    pub const MIN_REST_FRACTION: f64 = 0.5;
+
     /// The largest stable sub-step (s) of the explicit integrators: `h omega <= 2` and
     /// `h lambda <= 2` combined, with `omega = 2 sqrt(EA / (l m))` the highest axial frequency and
-    /// `lambda = 4 C / (l m)` the fastest damping rate of the chain, `m` its lightest mass.
+    /// `lambda = 4 C / (l m)` the fastest damping rate of the chain, `m` its lightest mass and `l`
+    /// the shortest rest length a driven winch may reach ([`Self::MIN_REST_FRACTION`] of `L / N`).
     pub fn stable_step_s(&self) -> f64 {
         let c = &self.consts;
         let mut m = c.node_mass_kg;
@@ -237,9 +244,13 @@ impl<const D: usize> CableSystem<D> {
                 m = m.min(u.mass_kg + u.extra_mass_kg);
             }
         }
-        let k = c.axial_stiffness_n / c.segment_m;
+        let l = match self.winch {
+            WinchEnd::Locked => c.segment_m,
+            _ => Self::MIN_REST_FRACTION * c.segment_m,
+        };
+        let k = c.axial_stiffness_n / l;
         let omega = 2.0 * (k / m).sqrt();
-        let lambda = 4.0 * c.axial_damping_n_s / (c.segment_m * m);
+        let lambda = 4.0 * c.axial_damping_n_s / (l * m);
         2.0 / omega.hypot(lambda)
     }
 
@@ -268,6 +279,7 @@ impl<const D: usize> CableSystem<D> {
             } else {
                 (&z.pos[j - 1], &z.vel[j - 1])
             };
+            // The winch pays out into segment 0: rest length l + s.
             let (rest, rate) = if j == 0 {
                 (c.segment_m + z.payout_m, z.payout_rate_m_s)
             } else {

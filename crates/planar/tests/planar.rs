@@ -92,3 +92,46 @@ fn the_planar_run_holds_its_altitude_and_reports_its_peaks() {
     let last = r.trace.last().unwrap();
     assert!((last.g - last.x_m / last.x_m.hypot(last.y_m)).abs() < 1e-15);
 }
+
+#[test]
+fn planar_cable_runs_the_same_controller_and_its_tensions_only_pull() {
+    let s = setup(Model::PlanarCable, 20.0);
+    let spec = ControllerKind::Rtdc.spec(&[5.0, 1.0, 1.0, 200.0]).unwrap();
+    let r = s.run(&spec, true).unwrap();
+    let hv = s.hover();
+    eprintln!(
+        "planar-cable hover {hv:?}; fitness {} outcome {:?}; {:?}",
+        r.metrics.fitness, r.metrics.outcome, r.planar
+    );
+    assert!(hv.x_m < 16.0 && hv.x_m > 15.0, "the sagging cable hovers closer: {hv:?}");
+    assert!(r.trace.iter().all(|p| p.tension_uav_n >= 0.0 && p.tension_winch_n >= 0.0));
+    assert!(r.planar.max_altitude_excursion_m < 0.5, "{:?}", r.planar);
+    assert!(!r.shapes.is_empty() && r.shapes[0].nodes.len() == 21);
+    let p = setup(Model::Planar, 20.0).run(&spec, false).unwrap();
+    eprintln!("planar: fitness {} {:?}", p.metrics.fitness, p.planar);
+}
+
+#[test]
+fn transmission_dead_time_grows_with_the_cable_length() {
+    let scenario = fixtures::load_scenario("cable-20m").unwrap();
+    let table = CableTable::from_table1(&fixtures::load_default_table1().unwrap());
+    let runs: Vec<_> = [20.0, 50.0]
+        .iter()
+        .map(|&l| {
+            let tether = load_tether(&default_tether_path()).unwrap().check(l).unwrap();
+            tautline_planar::transmission(&scenario, table, tether).unwrap()
+        })
+        .collect();
+    eprintln!("{runs:?}");
+    for r in &runs {
+        let axial = r.cable_length_m * (0.0125f64 / 1e5).sqrt();
+        // The step travels as the axial wave: 10 % of the final change arrives with its front
+        // (dispersed over a few segments, and doubled on reflection at the clamped end).
+        assert!(
+            (0.8..1.2).contains(&(r.dead_time_s / axial)),
+            "{r:?} against the axial wave's {axial} s"
+        );
+        assert!((0.5..1.5).contains(&r.fopdt.gain), "{r:?}");
+    }
+    assert!(runs[1].dead_time_s > runs[0].dead_time_s);
+}
