@@ -32,6 +32,9 @@ enum Command {
     /// Section 4 on your scenario: tune RTDC or RC (HHO, DE, PSO, random search), with the
     /// winner's linear stability.
     Tune(cmd::tune::Args),
+    /// Beyond the reduced model: the winch-to-UAV tension delay of the lumped elastic cable
+    /// (dead time and first-order-plus-dead-time fit of a step in winch tension).
+    Transmission(cmd::transmission::Args),
 }
 
 fn main() -> ExitCode {
@@ -42,6 +45,7 @@ fn main() -> ExitCode {
         Command::Stability(args) => cmd::stability::run(args),
         Command::Tune(args) => cmd::tune::run(args),
         Command::Robustness(args) => cmd::robustness::run(args),
+        Command::Transmission(args) => cmd::transmission::run(args),
     });
     cmd::finish(result.and_then(|()| cmd::flush_stdout()))
 }

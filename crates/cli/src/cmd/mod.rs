@@ -5,6 +5,7 @@ pub mod robustness;
 pub mod simulate;
 pub mod stability;
 pub mod statics;
+pub mod transmission;
 pub mod tune;
 
 use std::process::ExitCode;

@@ -13,6 +13,7 @@ use tautline_control::{
 use tautline_model::error::shown;
 use tautline_model::fixtures;
 use tautline_model::format::significant;
+use tautline_planar::{Model, PlanarMetrics, PlanarSetup};
 
 use super::{CmdError, CmdResult, output};
 
@@ -52,6 +53,19 @@ pub struct Args {
     /// Print the metrics as JSON (one object for one run, {"runs": [...]} for several).
     #[arg(long)]
     pub json: bool,
+    /// The plant: reduced (eq. (4), g prescribed; the default), planar (eq. (3) with a straight
+    /// massless cable, g emerging) or planar-cable (eq. (3) on the lumped-mass elastic cable).
+    #[arg(long, value_name = "reduced|planar|planar-cable", default_value = "reduced")]
+    pub model: String,
+    /// Segments of the planar-cable's cable (default: the tether file's).
+    #[arg(long, value_name = "N")]
+    pub segments: Option<usize>,
+    /// Unstretched cable length in m for planar and planar-cable (default: Table 1's 20 m).
+    #[arg(long, value_name = "L", allow_hyphen_values = true)]
+    pub cable_length: Option<f64>,
+    /// The tether file of planar and planar-cable (default: fixtures/planar/tether.json).
+    #[arg(long, value_name = "FILE")]
+    pub tether: Option<PathBuf>,
 }
 
 /// One run as printed by `--json`: the controller, its gains, and every metric at top level.
@@ -68,6 +82,10 @@ struct RunReport<'a> {
     cable_limit: &'static str,
     #[serde(flatten)]
     metrics: Metrics,
+    /// planar and planar-cable only: `max_altitude_excursion_m`, `peak_tension_winch_n`,
+    /// `peak_tension_uav_n`.
+    #[serde(flatten)]
+    planar: Option<PlanarMetrics>,
 }
 
 fn bad(e: impl Into<anyhow::Error>) -> CmdError {
@@ -76,6 +94,25 @@ fn bad(e: impl Into<anyhow::Error>) -> CmdError {
 
 /// Runs the subcommand. Every input is read and validated before anything is simulated or written.
 pub fn run(args: Args) -> CmdResult {
+    let model = Model::parse(&args.model).map_err(bad)?;
+    if model == Model::Reduced {
+        for (flag, given) in [
+            ("--segments", args.segments.is_some()),
+            ("--cable-length", args.cable_length.is_some()),
+            ("--tether", args.tether.is_some()),
+        ] {
+            if given {
+                return Err(bad(anyhow!(
+                    "{flag} applies to --model planar or planar-cable, not reduced"
+                )));
+            }
+        }
+    }
+    if model == Model::Planar && args.segments.is_some() {
+        return Err(bad(anyhow!(
+            "--segments applies to --model planar-cable (the planar cable is straight and massless)"
+        )));
+    }
     if args.controller.len() != args.params.len() {
         return Err(bad(anyhow!(
             "got {} --controller and {} --params: give one --params list per --controller",
@@ -138,6 +175,20 @@ pub fn run(args: Args) -> CmdResult {
     if let Some(dir) = &args.out {
         output::check_out_dir(dir)?;
     }
+    let planar = match model {
+        Model::Reduced => None,
+        _ => Some(super::transmission::planar_setup(
+            model,
+            &scenario,
+            options,
+            args.tether.as_deref(),
+            args.cable_length,
+            args.segments,
+        )?),
+    };
+    if let Some(setup) = &planar {
+        return run_planar(&args, &scenario, setup, &specs, ev.is_sampled());
+    }
 
     let mut ws = ev.workspace();
     let mut written = Vec::new();
@@ -174,6 +225,7 @@ pub fn run(args: Args) -> CmdResult {
                 "unlimited"
             },
             metrics: *metrics,
+            planar: None,
         })
         .collect();
 
@@ -261,6 +313,118 @@ pub fn run(args: Args) -> CmdResult {
         for line in lines {
             writeln!(stdout, "{line}").map_err(io)?;
         }
+    }
+    for p in &written {
+        writeln!(stdout, "wrote {}", p.display()).map_err(io)?;
+    }
+    Ok(())
+}
+
+/// `--model planar|planar-cable`: the same controllers on eq. (3); the same report with the
+/// planar keys, and the planar files.
+fn run_planar(
+    args: &Args,
+    scenario: &tautline_model::scenario::Scenario,
+    setup: &PlanarSetup,
+    specs: &[ControllerSpec],
+    sampled: bool,
+) -> CmdResult {
+    let record = args.out.is_some();
+    let mut runs = Vec::with_capacity(specs.len());
+    for s in specs {
+        runs.push(
+            setup
+                .run(s, record)
+                .map_err(|e| CmdError::BadInput(anyhow!(e).context(format!("scenario {}", scenario.name))))?,
+        );
+    }
+    let mut written = Vec::new();
+    if let Some(dir) = &args.out {
+        let staging = output::Staging::new(dir)?;
+        let files = tautline_planar::figures::write_all(staging.path(), &scenario.name, setup.model(), &runs)
+            .map_err(|e| CmdError::Failed(e.into()))?;
+        written = staging.commit(&files)?;
+    }
+    let reports: Vec<RunReport<'_>> = runs
+        .iter()
+        .map(|r| RunReport {
+            scenario: &scenario.name,
+            controller: r.spec.kind().name(),
+            params: r.spec.values(),
+            param_names: r.spec.kind().param_names(),
+            model: if sampled || setup.model() == Model::PlanarCable {
+                "sampled"
+            } else {
+                "continuous"
+            },
+            sampling_period_s: if setup.model() == Model::PlanarCable {
+                Some(scenario.time.step_s)
+            } else {
+                args.sampled
+            },
+            tau_s: scenario.plant.delay_s,
+            tau_max_s: scenario.controller_knowledge.tau_max_s,
+            cable_limit: if scenario.input_bounds_m_s2().is_some() {
+                "limited"
+            } else {
+                "unlimited"
+            },
+            metrics: r.metrics,
+            planar: Some(r.planar),
+        })
+        .collect();
+    let mut stdout = std::io::stdout().lock();
+    let io = |e: std::io::Error| CmdError::Failed(anyhow!(e).context("writing to stdout"));
+    if args.json {
+        let text = if reports.len() == 1 {
+            serde_json::to_string_pretty(&reports[0])
+        } else {
+            serde_json::to_string_pretty(&serde_json::json!({ "runs": reports }))
+        }
+        .context("serialising the metrics")
+        .map_err(CmdError::Failed)?;
+        writeln!(stdout, "{text}").map_err(io)?;
+        return Ok(());
+    }
+    let hv = setup.hover();
+    let t = setup.tether();
+    writeln!(
+        stdout,
+        "{} model: hover at x = {} m, y = {} m (cable {} m{}, angle {} rad, tension {} N, lift {} N)",
+        setup.model().name(),
+        significant(hv.x_m, 5),
+        significant(hv.y_m, 5),
+        significant(t.cable_length_m, 5),
+        if setup.model() == Model::PlanarCable {
+            format!(", {} segments, EA = {} N", t.segments, significant(t.axial_stiffness_n, 4))
+        } else {
+            String::new()
+        },
+        significant(hv.cable_angle_rad, 4),
+        significant(hv.tension_n, 4),
+        significant(hv.lift_n, 4),
+    )
+    .map_err(io)?;
+    for r in &reports {
+        let m = &r.metrics;
+        let p = r.planar.unwrap_or(PlanarMetrics {
+            max_altitude_excursion_m: 0.0,
+            peak_tension_winch_n: 0.0,
+            peak_tension_uav_n: 0.0,
+        });
+        writeln!(
+            stdout,
+            "{}({}): {:?}, fitness {}, max |e| {:.4} m; altitude excursion {} m; peak tension winch {:.2} N, UAV {:.2} N",
+            r.controller,
+            r.params.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(","),
+            m.outcome,
+            significant(m.fitness, 6),
+            m.max_abs_error_m,
+            significant(p.max_altitude_excursion_m, 4),
+            p.peak_tension_winch_n,
+            p.peak_tension_uav_n,
+        )
+        .map_err(io)?;
     }
     for p in &written {
         writeln!(stdout, "wrote {}", p.display()).map_err(io)?;

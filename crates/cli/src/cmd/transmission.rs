@@ -1,0 +1,156 @@
+//! `tautline transmission`: the effective winch-to-UAV tension delay of the lumped elastic cable
+//! (a step in winch force, the UAV end clamped at the hover point): the dead time to 10 % of the
+//! step and a first-order-plus-dead-time fit, for one cable length or a comma list.
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::anyhow;
+use tautline_control::EvalOptions;
+use tautline_model::fixtures;
+use tautline_model::format::significant;
+use tautline_model::scenario::Scenario;
+use tautline_planar::{CableTable, Model, PlanarSetup, default_tether_path, load_tether};
+
+use super::{CmdError, CmdResult};
+
+/// The most lengths one `--cable-length` list may hold.
+pub const MAX_LENGTHS: usize = 100;
+
+/// Options of `tautline transmission`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Scenario name in fixtures/scenarios or a path to a JSON file (its mean wind sets the hover
+    /// tension).
+    #[arg(long, value_name = "NAME|FILE")]
+    pub scenario: String,
+    /// Cable length in m, or a comma list of lengths (default: Table 1's 20 m).
+    #[arg(long, value_name = "L[,L...]", allow_hyphen_values = true)]
+    pub cable_length: Option<String>,
+    /// Segments of the cable (default: the tether file's).
+    #[arg(long, value_name = "N")]
+    pub segments: Option<usize>,
+    /// The tether file (default: fixtures/planar/tether.json).
+    #[arg(long, value_name = "FILE")]
+    pub tether: Option<PathBuf>,
+    /// Print {"runs": [...]} as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn bad(e: impl std::fmt::Display) -> CmdError {
+    CmdError::BadInput(anyhow!("{e}"))
+}
+
+/// Table 1's cable constants and the validated tether of one length (shared with `simulate`).
+fn cable_parts(
+    tether: Option<&Path>,
+    length_m: Option<f64>,
+    segments: Option<usize>,
+) -> Result<(CableTable, tautline_planar::Tether), CmdError> {
+    let table1 = fixtures::load_default_table1().map_err(bad)?;
+    let path = tether.map_or_else(default_tether_path, Path::to_owned);
+    let mut params = load_tether(&path).map_err(bad)?;
+    if let Some(n) = segments {
+        params.segments = n;
+    }
+    let length = length_m.unwrap_or(table1.cable_max_length_m);
+    let tether = params.check(length).map_err(|e| {
+        let flag = match &e {
+            tautline_planar::PlanarError::Invalid { field, .. } if field == "tether.segments" && segments.is_some() => {
+                "--segments: "
+            }
+            tautline_planar::PlanarError::Invalid { field, .. } if field == "cable_length_m" && length_m.is_some() => {
+                "--cable-length: "
+            }
+            _ => "",
+        };
+        bad(format!("{flag}{e}"))
+    })?;
+    Ok((CableTable::from_table1(&table1), tether))
+}
+
+/// The planar set-up of `simulate --model planar|planar-cable`.
+pub fn planar_setup(
+    model: Model,
+    scenario: &Scenario,
+    options: EvalOptions,
+    tether: Option<&Path>,
+    length_m: Option<f64>,
+    segments: Option<usize>,
+) -> Result<PlanarSetup, CmdError> {
+    let (table, tether) = cable_parts(tether, length_m, segments)?;
+    PlanarSetup::new(model, scenario, table, tether, options)
+        .map_err(|e| bad(format!("scenario {}: {e}", scenario.name)))
+}
+
+/// Parses `--cable-length`: one length or a comma list, each a finite number.
+fn lengths(text: Option<&str>) -> Result<Vec<Option<f64>>, CmdError> {
+    let Some(text) = text else {
+        return Ok(vec![None]);
+    };
+    let mut out = Vec::new();
+    for part in text.split(',') {
+        let v: f64 = part.trim().parse().map_err(|_| {
+            bad(format!("--cable-length {text}: {part:?} is not a number"))
+        })?;
+        out.push(Some(v));
+    }
+    if out.len() > MAX_LENGTHS {
+        return Err(bad(format!(
+            "--cable-length: {} lengths, at most {MAX_LENGTHS}",
+            out.len()
+        )));
+    }
+    Ok(out)
+}
+
+/// Runs the subcommand: every length is validated before any is simulated.
+pub fn run(args: Args) -> CmdResult {
+    let scenario = fixtures::load_scenario(&args.scenario).map_err(bad)?;
+    let lens = lengths(args.cable_length.as_deref())?;
+    let mut parts = Vec::with_capacity(lens.len());
+    for l in &lens {
+        let (table, tether) = cable_parts(args.tether.as_deref(), *l, args.segments)?;
+        // The hover point must exist for each length (lift, tension limits): checked here.
+        PlanarSetup::new(Model::PlanarCable, &scenario, table, tether, EvalOptions::default())
+            .map_err(|e| bad(format!("--cable-length {}: {e}", significant(tether.cable_length_m, 6))))?;
+        parts.push((table, tether));
+    }
+    let mut runs = Vec::with_capacity(parts.len());
+    for (table, tether) in parts {
+        runs.push(
+            tautline_planar::transmission(&scenario, table, tether)
+                .map_err(|e| CmdError::Failed(anyhow!("{e}")))?,
+        );
+    }
+    let mut stdout = std::io::stdout().lock();
+    let io = |e: std::io::Error| CmdError::Failed(anyhow!(e).context("writing to stdout"));
+    if args.json {
+        let text = serde_json::to_string_pretty(&serde_json::json!({ "runs": runs }))
+            .map_err(|e| CmdError::Failed(e.into()))?;
+        writeln!(stdout, "{text}").map_err(io)?;
+        return Ok(());
+    }
+    writeln!(
+        stdout,
+        "winch-to-UAV tension transmission (lumped elastic cable, UAV end clamped at the hover point, step of {} % of the winch tension):",
+        tautline_planar::run::TRANSMISSION_STEP_FRACTION * 100.0
+    )
+    .map_err(io)?;
+    writeln!(stdout, "  length_m  mean_tension_n  dead_time_s  fopdt: gain  time_constant_s  dead_time_s").map_err(io)?;
+    for r in &runs {
+        writeln!(
+            stdout,
+            "  {:>8}  {:>14}  {:>11}  {:>11}  {:>15}  {:>11}",
+            significant(r.cable_length_m, 5),
+            significant(r.mean_tension_n, 5),
+            significant(r.dead_time_s, 4),
+            significant(r.fopdt.gain, 4),
+            significant(r.fopdt.time_constant_s, 4),
+            significant(r.fopdt.dead_time_s, 4)
+        )
+        .map_err(io)?;
+    }
+    Ok(())
+}
