@@ -73,7 +73,12 @@ pub fn segment<const D: usize>(
 }
 
 /// The elastic energy (J) of a segment: `EA l eps^2 / 2` for `eps > 0`, else 0.
-pub fn segment_energy<const D: usize>(c: &CableConsts, pa: &[f64; D], pb: &[f64; D], rest_m: f64) -> f64 {
+pub fn segment_energy<const D: usize>(
+    c: &CableConsts,
+    pa: &[f64; D],
+    pb: &[f64; D],
+    rest_m: f64,
+) -> f64 {
     let len = (0..D).map(|k| (pb[k] - pa[k]).powi(2)).sum::<f64>().sqrt();
     let eps = len / rest_m - 1.0;
     if eps > 0.0 {
@@ -144,12 +149,36 @@ mod tests {
     #[test]
     fn a_slack_segment_does_not_push_and_damping_never_makes_it_push() {
         let c = consts();
-        let (t, _) = segment(&c, &[0.0, 0.0], &[0.99, 0.0], &[0.0; 2], &[0.0; 2], 1.0, 0.0);
+        let (t, _) = segment(
+            &c,
+            &[0.0, 0.0],
+            &[0.99, 0.0],
+            &[0.0; 2],
+            &[0.0; 2],
+            1.0,
+            0.0,
+        );
         assert_eq!(t, 0.0);
         // Stretched but closing fast: the damping would push; the tension stops at 0.
-        let (t, _) = segment(&c, &[0.0, 0.0], &[1.0001, 0.0], &[0.0; 2], &[-100.0, 0.0], 1.0, 0.0);
+        let (t, _) = segment(
+            &c,
+            &[0.0, 0.0],
+            &[1.0001, 0.0],
+            &[0.0; 2],
+            &[-100.0, 0.0],
+            1.0,
+            0.0,
+        );
         assert_eq!(t, 0.0);
-        let (t, u) = segment(&c, &[0.0, 0.0], &[0.0, 1.001], &[0.0; 2], &[0.0; 2], 1.0, 0.0);
+        let (t, u) = segment(
+            &c,
+            &[0.0, 0.0],
+            &[0.0, 1.001],
+            &[0.0; 2],
+            &[0.0; 2],
+            1.0,
+            0.0,
+        );
         assert!((t - 100.0).abs() < 1e-9 && u == [0.0, 1.0], "{t} {u:?}");
     }
 

@@ -42,13 +42,15 @@ impl ElasticCatenary {
         let a0 = v0 / h;
         let a = (v0 + w * s) / h;
         let x = h * s / ea + (h / w) * (a.asinh() - a0.asinh());
-        let y = (v0 * s + 0.5 * w * s * s) / ea + (h / w) * ((1.0 + a * a).sqrt() - (1.0 + a0 * a0).sqrt());
+        let y = (v0 * s + 0.5 * w * s * s) / ea
+            + (h / w) * ((1.0 + a * a).sqrt() - (1.0 + a0 * a0).sqrt());
         [x, y]
     }
 
     /// The tension magnitude (N) at `s`.
     pub fn tension_n(&self, s: f64) -> f64 {
-        self.horizontal_n.hypot(self.vertical0_n + self.weight_n_m * s)
+        self.horizontal_n
+            .hypot(self.vertical0_n + self.weight_n_m * s)
     }
 
     /// The catenary from the origin to `end = (X, Y)` (X > 0) with unstretched length `L0`:
@@ -70,7 +72,11 @@ impl ElasticCatenary {
             let p = make(lnh, v0).point(length_m);
             [p[0] - end[0], p[1] - end[1]]
         };
-        solve2(f, initial_guess(end, length_m, weight_n_m, axial_stiffness_n)).map(|(a, b)| make(a, b))
+        solve2(
+            f,
+            initial_guess(end, length_m, weight_n_m, axial_stiffness_n),
+        )
+        .map(|(a, b)| make(a, b))
     }
 }
 
@@ -114,7 +120,15 @@ impl ChainStatics {
         h: f64,
         v0: f64,
     ) -> Self {
-        Self::from_forces_paid_out(segments, length_m, 0.0, weight_n_m, axial_stiffness_n, h, v0)
+        Self::from_forces_paid_out(
+            segments,
+            length_m,
+            0.0,
+            weight_n_m,
+            axial_stiffness_n,
+            h,
+            v0,
+        )
     }
 
     /// As [`Self::from_forces`], with `payout_m` more cable in segment 0 (the winch's).
@@ -165,7 +179,10 @@ impl ChainStatics {
             let p = chain_end(segments, l, 0.0, wl, axial_stiffness_n, lnh.exp(), v0);
             [p[0] - end[0], p[1] - end[1]]
         };
-        let (lnh, v0) = solve2(f, initial_guess(end, length_m, weight_n_m, axial_stiffness_n))?;
+        let (lnh, v0) = solve2(
+            f,
+            initial_guess(end, length_m, weight_n_m, axial_stiffness_n),
+        )?;
         Ok(Self::from_forces(
             segments,
             length_m,
@@ -197,7 +214,15 @@ impl ChainStatics {
         let (_, v_guess) = initial_guess(end, length_m, weight_n_m, axial_stiffness_n);
         let (s0, v0) = solve2(f, (chord - length_m, v_guess))?;
         Ok((
-            Self::from_forces_paid_out(segments, length_m, s0, weight_n_m, axial_stiffness_n, h, v0),
+            Self::from_forces_paid_out(
+                segments,
+                length_m,
+                s0,
+                weight_n_m,
+                axial_stiffness_n,
+                h,
+                v0,
+            ),
             s0,
         ))
     }
@@ -321,7 +346,10 @@ mod tests {
     fn the_closed_form_meets_its_end_and_its_derivative_is_the_tangent() {
         let c = ElasticCatenary::through([15.0, 10.0], 20.0, 0.0125 * 9.81, 1e5).unwrap();
         let p = c.point(20.0);
-        assert!((p[0] - 15.0).abs() < 1e-9 && (p[1] - 10.0).abs() < 1e-9, "{p:?}");
+        assert!(
+            (p[0] - 15.0).abs() < 1e-9 && (p[1] - 10.0).abs() < 1e-9,
+            "{p:?}"
+        );
         // |dp/ds| = 1 + T/EA (the stretch), by central differences.
         for s in [1.0, 7.0, 19.0] {
             let (a, b) = (c.point(s - 1e-5), c.point(s + 1e-5));

@@ -21,7 +21,11 @@ pub enum PlanarError {
 
 impl PlanarError {
     /// An [`PlanarError::Invalid`] for `field = value`.
-    pub fn invalid(field: &str, value: impl std::fmt::Display, requirement: impl Into<String>) -> Self {
+    pub fn invalid(
+        field: &str,
+        value: impl std::fmt::Display,
+        requirement: impl Into<String>,
+    ) -> Self {
         Self::Invalid {
             field: field.to_owned(),
             value: value.to_string(),

@@ -19,7 +19,9 @@ const MAX_POINTS: usize = 4000;
 fn range_of(values: impl Iterator<Item = f64>, min_span: f64) -> (f64, f64) {
     let (lo, hi) = values
         .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
     if !lo.is_finite() {
         return (-1.0, 1.0);
     }
@@ -46,8 +48,14 @@ fn line_chart(
     curves_in: &[Curve],
     equal_aspect: bool,
 ) -> Result<(), FigureError> {
-    let (mut xlo, mut xhi) = range_of(curves_in.iter().flat_map(|c| c.points.iter().map(|p| p.0)), 1e-3);
-    let (mut ylo, mut yhi) = range_of(curves_in.iter().flat_map(|c| c.points.iter().map(|p| p.1)), 1.0);
+    let (mut xlo, mut xhi) = range_of(
+        curves_in.iter().flat_map(|c| c.points.iter().map(|p| p.0)),
+        1e-3,
+    );
+    let (mut ylo, mut yhi) = range_of(
+        curves_in.iter().flat_map(|c| c.points.iter().map(|p| p.1)),
+        1.0,
+    );
     if equal_aspect {
         // The plot area is about 800 x 470 px: widen the shorter span.
         let (w, h) = (xhi - xlo, yhi - ylo);
@@ -86,7 +94,12 @@ fn line_chart(
         for c in curves_in {
             let style = CurveStyle::solid(&c.color, c.width);
             let stride = c.points.len().div_ceil(MAX_POINTS).max(1);
-            let pts = c.points.iter().step_by(stride).copied().chain(c.points.last().copied());
+            let pts = c
+                .points
+                .iter()
+                .step_by(stride)
+                .copied()
+                .chain(c.points.last().copied());
             curves
                 .draw(&mut chart, pts, &style)
                 .map_err(&e)?
@@ -147,7 +160,14 @@ pub fn write_all(
     for (i, r) in runs.iter().enumerate() {
         for s in &r.shapes {
             for (j, p) in s.nodes.iter().enumerate() {
-                let _ = writeln!(csv, "{i},{},{},{j},{},{}", r.spec.kind().name(), s.t_s, p[0], p[1]);
+                let _ = writeln!(
+                    csv,
+                    "{i},{},{},{j},{},{}",
+                    r.spec.kind().name(),
+                    s.t_s,
+                    p[0],
+                    p[1]
+                );
             }
         }
     }
@@ -169,7 +189,11 @@ pub fn write_all(
             .collect();
         line_chart(
             &path,
-            &format!("cable shape, {} on {scenario} ({}, run 0)", r.spec.kind().name(), model.name()),
+            &format!(
+                "cable shape, {} on {scenario} ({}, run 0)",
+                r.spec.kind().name(),
+                model.name()
+            ),
             ("x (m)", "y (m)"),
             &curves,
             true,
@@ -196,7 +220,10 @@ pub fn write_all(
     }
     line_chart(
         &path,
-        &format!("cable tension, winch vs UAV end, {scenario} ({})", model.name()),
+        &format!(
+            "cable tension, winch vs UAV end, {scenario} ({})",
+            model.name()
+        ),
         ("t (s)", "T (N)"),
         &curves,
         false,

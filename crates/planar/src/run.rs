@@ -165,7 +165,12 @@ pub struct PlanarSetup {
 
 /// The horizontal force (N) of the mean disturbance on the UAV, `m d_mean`.
 pub fn mean_wind_force_n(scenario: &Scenario) -> f64 {
-    let d_mean: f64 = scenario.disturbance.components.iter().map(|c| c.offset).sum();
+    let d_mean: f64 = scenario
+        .disturbance
+        .components
+        .iter()
+        .map(|c| c.offset)
+        .sum();
     scenario.plant.mass_kg * d_mean
 }
 
@@ -267,18 +272,26 @@ impl PlanarSetup {
             let h = scenario.time.step_s;
             for (field, v) in [
                 ("plant.delay_s", scenario.plant.delay_s),
-                ("controller_knowledge.tau_max_s", scenario.controller_knowledge.tau_max_s),
+                (
+                    "controller_knowledge.tau_max_s",
+                    scenario.controller_knowledge.tau_max_s,
+                ),
             ] {
                 let k = (v / h).round();
                 if (k * h - v).abs() > 1e-9 * v {
                     return Err(PlanarError::invalid(
                         field,
                         significant(v, 6),
-                        format!("must be a whole number of steps of time.step_s = {h} s for planar-cable"),
+                        format!(
+                            "must be a whole number of steps of time.step_s = {h} s for planar-cable"
+                        ),
                     ));
                 }
             }
-            if options.sampling_period_s.is_some_and(|p| (p - h).abs() > 1e-12 * h) {
+            if options
+                .sampling_period_s
+                .is_some_and(|p| (p - h).abs() > 1e-12 * h)
+            {
                 return Err(PlanarError::invalid(
                     "--sampled",
                     significant(options.sampling_period_s.unwrap_or(0.0), 6),
@@ -469,7 +482,10 @@ impl PlanarSetup {
         let w = self.table.linear_density_kg_m * GRAVITY_M_S2;
         let h_force = mean_wind_force_n(self.ev.scenario());
         let (shape, payout) = if y0[0] == 0.0 {
-            let s = self.hover_shape.clone().ok_or_else(|| PlanarError::Setup("no hover shape".into()))?;
+            let s = self
+                .hover_shape
+                .clone()
+                .ok_or_else(|| PlanarError::Setup("no hover shape".into()))?;
             (s, 0.0)
         } else {
             ChainStatics::through_with_tension(
@@ -508,7 +524,12 @@ impl PlanarSetup {
         Ok(z)
     }
 
-    fn run_cable<C>(&self, spec: ControllerSpec, ctrl: &C, record: bool) -> Result<PlanarRun, PlanarError>
+    fn run_cable<C>(
+        &self,
+        spec: ControllerSpec,
+        ctrl: &C,
+        record: bool,
+    ) -> Result<PlanarRun, PlanarError>
     where
         C: SampledController<2, 2>,
     {
@@ -549,7 +570,11 @@ impl PlanarSetup {
             let u_k = ctrl.sample(t, &y, &mut xc, w, h);
             // Ring slot of step j is j % cap.
             ring[k % cap] = u_k;
-            let u_delayed = if k >= n_tau { ring[(k - n_tau) % cap] } else { 0.0 };
+            let u_delayed = if k >= n_tau {
+                ring[(k - n_tau) % cap]
+            } else {
+                0.0
+            };
             sys.tensions(t, &z, &mut sc);
             let t_w = sc.tension_n[0];
             let t_u = sc.tension_n[n - 1];
@@ -603,14 +628,25 @@ impl PlanarSetup {
                 break;
             }
             // W over [t_{k+1} - tau_max, t_{k+1}]: u_k enters, u_{k - n_max} leaves.
-            let leaving = if k >= n_max { ring[(k - n_max) % cap] } else { 0.0 };
+            let leaving = if k >= n_max {
+                ring[(k - n_max) % cap]
+            } else {
+                0.0
+            };
             let cmd_n = -m * u_delayed;
             for j in 0..m_sub {
-                lift = sys.step(self.integrator, t + j as f64 * dt, dt, &mut z, cmd_n, &mut sc);
+                lift = sys.step(
+                    self.integrator,
+                    t + j as f64 * dt,
+                    dt,
+                    &mut z,
+                    cmd_n,
+                    &mut sc,
+                );
             }
             w += h * (u_k - if n_max == 0 { u_k } else { leaving });
-            let reeled = z.payout_m
-                < -(1.0 - CableSystem::<2>::MIN_REST_FRACTION) * sys.consts.segment_m;
+            let reeled =
+                z.payout_m < -(1.0 - CableSystem::<2>::MIN_REST_FRACTION) * sys.consts.segment_m;
             let finite = z.is_finite();
             if !finite || reeled || z.pos[n - 1][0].abs() > bound || z.pos[n - 1][1].abs() > bound {
                 outcome = Outcome::Diverged {
@@ -636,7 +672,12 @@ fn initial_lift(sys: &CableSystem<2>, z: &State<2>) -> f64 {
             let p = z.pos[sys.segments() - 1];
             let v = z.vel[sys.segments() - 1];
             u.altitude
-                .lift(u.mass_kg + u.extra_mass_kg, p[1] - u.hover_altitude_m, v[1], z.altitude_integral_m_s)
+                .lift(
+                    u.mass_kg + u.extra_mass_kg,
+                    p[1] - u.hover_altitude_m,
+                    v[1],
+                    z.altitude_integral_m_s,
+                )
                 .0
         }
         FarEnd::Fixed(_) => 0.0,
@@ -753,7 +794,10 @@ pub fn transmission(
         tether,
         EvalOptions::default(),
     )?;
-    let shape = setup.hover_shape.clone().ok_or_else(|| PlanarError::Setup("no hover shape".into()))?;
+    let shape = setup
+        .hover_shape
+        .clone()
+        .ok_or_else(|| PlanarError::Setup("no hover shape".into()))?;
     let n = tether.segments;
     let consts = setup.cable_consts();
     let end = shape.nodes[n];
@@ -781,7 +825,14 @@ pub fn transmission(
     let mut series = Vec::with_capacity(steps + 1);
     series.push((0.0, 0.0));
     for k in 0..steps {
-        sys.step(Integrator::Rk4, k as f64 * dt, dt, &mut z, t0 + step, &mut sc);
+        sys.step(
+            Integrator::Rk4,
+            k as f64 * dt,
+            dt,
+            &mut z,
+            t0 + step,
+            &mut sc,
+        );
         if !z.is_finite() {
             return Err(PlanarError::Setup(format!(
                 "the transmission run of a {} m cable diverged at t = {} s",

@@ -149,7 +149,10 @@ impl<const D: usize> State<D> {
 
     /// True when every number is finite.
     pub fn is_finite(&self) -> bool {
-        self.pos.iter().chain(&self.vel).all(|p| p.iter().all(|v| v.is_finite()))
+        self.pos
+            .iter()
+            .chain(&self.vel)
+            .all(|p| p.iter().all(|v| v.is_finite()))
             && self.payout_m.is_finite()
             && self.payout_rate_m_s.is_finite()
             && self.winch_force_n.is_finite()
@@ -256,7 +259,14 @@ impl<const D: usize> CableSystem<D> {
 
     /// `z' = F(t, z)` with the commanded winch tension `cmd_n` (N); fills `out` and the segment
     /// tensions in `sc`; returns the UAV's lift (N; 0 without a UAV).
-    pub fn rhs(&self, t: f64, z: &State<D>, cmd_n: f64, sc: &mut Scratch<D>, out: &mut State<D>) -> f64 {
+    pub fn rhs(
+        &self,
+        t: f64,
+        z: &State<D>,
+        cmd_n: f64,
+        sc: &mut Scratch<D>,
+        out: &mut State<D>,
+    ) -> f64 {
         self.rhs_parts(t, z, cmd_n, &mut sc.tension_n, &mut sc.unit, out)
     }
 
@@ -400,8 +410,10 @@ impl<const D: usize> CableSystem<D> {
                 // z += dt/6 (k1 + 2 k2 + 2 k3 + k4), field by field.
                 for i in 0..z.pos.len() {
                     for j in 0..D {
-                        z.pos[i][j] += w * (k1.pos[i][j] + 2.0 * (k2.pos[i][j] + k3.pos[i][j]) + k4.pos[i][j]);
-                        z.vel[i][j] += w * (k1.vel[i][j] + 2.0 * (k2.vel[i][j] + k3.vel[i][j]) + k4.vel[i][j]);
+                        z.pos[i][j] +=
+                            w * (k1.pos[i][j] + 2.0 * (k2.pos[i][j] + k3.pos[i][j]) + k4.pos[i][j]);
+                        z.vel[i][j] +=
+                            w * (k1.vel[i][j] + 2.0 * (k2.vel[i][j] + k3.vel[i][j]) + k4.vel[i][j]);
                     }
                 }
                 let comb = |a: f64, b: f64, c: f64, d: f64| w * (a + 2.0 * (b + c) + d);
@@ -440,7 +452,8 @@ impl<const D: usize> CableSystem<D> {
                 // Midpoint rule for the first-order states.
                 tmp.set_axpy(z, 0.0, k1);
                 tmp.winch_force_n = z.winch_force_n + 0.5 * dt * k1.winch_force_n;
-                tmp.altitude_integral_m_s = z.altitude_integral_m_s + 0.5 * dt * k1.altitude_integral_m_s;
+                tmp.altitude_integral_m_s =
+                    z.altitude_integral_m_s + 0.5 * dt * k1.altitude_integral_m_s;
                 self.rhs_parts(t + dt, tmp, cmd_n, tension_n, unit, k2);
                 for i in 0..z.pos.len() {
                     for j in 0..D {
@@ -487,7 +500,11 @@ impl<const D: usize> CableSystem<D> {
         let origin = [0.0; D];
         for j in 0..n {
             let pa = if j == 0 { &origin } else { &z.pos[j - 1] };
-            let rest = if j == 0 { c.segment_m + z.payout_m } else { c.segment_m };
+            let rest = if j == 0 {
+                c.segment_m + z.payout_m
+            } else {
+                c.segment_m
+            };
             e += segment_energy(c, pa, &z.pos[j], rest);
         }
         e

@@ -48,7 +48,11 @@ impl TetherParams {
             if v.is_finite() && v > 0.0 {
                 Ok(v)
             } else {
-                Err(PlanarError::invalid(field, significant(v, 6), "must be finite and > 0"))
+                Err(PlanarError::invalid(
+                    field,
+                    significant(v, 6),
+                    "must be finite and > 0",
+                ))
             }
         };
         let ea = pos("tether.axial_stiffness_n", self.axial_stiffness_n)?;
@@ -69,8 +73,13 @@ impl TetherParams {
         let tau_w = pos("tether.winch_time_constant_s", self.winch_time_constant_s)?;
         let m_w = pos("tether.winch_mass_kg", self.winch_mass_kg)?;
         let y_h = pos("tether.hover_altitude_m", self.hover_altitude_m)?;
-        let bw = pos("tether.altitude_bandwidth_rad_s", self.altitude_bandwidth_rad_s)?;
-        if !(cable_length_m.is_finite() && cable_length_m > 0.0 && cable_length_m <= MAX_CABLE_LENGTH_M)
+        let bw = pos(
+            "tether.altitude_bandwidth_rad_s",
+            self.altitude_bandwidth_rad_s,
+        )?;
+        if !(cable_length_m.is_finite()
+            && cable_length_m > 0.0
+            && cable_length_m <= MAX_CABLE_LENGTH_M)
         {
             return Err(PlanarError::invalid(
                 "cable_length_m",
@@ -182,6 +191,11 @@ mod tests {
         assert!(e.contains("hover_altitude_m = 12"), "{e}");
         let mut p = base();
         p.axial_damping_n_s = f64::NAN;
-        assert!(p.check(20.0).unwrap_err().to_string().contains("axial_damping_n_s = NaN"));
+        assert!(
+            p.check(20.0)
+                .unwrap_err()
+                .to_string()
+                .contains("axial_damping_n_s = NaN")
+        );
     }
 }

@@ -49,7 +49,10 @@ fn shape_error(n: usize, end: [f64; 2], length: f64) -> f64 {
 fn the_static_shape_converges_to_the_elastic_catenary_at_second_order() {
     // Table 1's cable between the winch and a hover point with some sag (chord 19.6 m of 20 m).
     let end = [15.5, 12.0];
-    let errs: Vec<f64> = [5, 10, 20, 40, 80].iter().map(|&n| shape_error(n, end, 20.0)).collect();
+    let errs: Vec<f64> = [5, 10, 20, 40, 80]
+        .iter()
+        .map(|&n| shape_error(n, end, 20.0))
+        .collect();
     eprintln!("max node distance from Irvine's catenary, N = 5..80: {errs:?}");
     // The rate derived in docs/math.md: each segment's direction is the catenary's tangent at a
     // point within O(l) of its midpoint, a midpoint rule: O(l^2) = O(1/N^2).
@@ -75,7 +78,12 @@ fn the_static_shape_is_at_rest_in_the_dynamic_model() {
     let mut sc = Scratch::new(n);
     let mut out = State::zeros(n);
     sys.rhs(0.0, &z, 0.0, &mut sc, &mut out);
-    let worst = out.vel.iter().flatten().map(|a| a.abs()).fold(0.0, f64::max);
+    let worst = out
+        .vel
+        .iter()
+        .flatten()
+        .map(|a| a.abs())
+        .fold(0.0, f64::max);
     // Node weight over node mass is 9.81 m/s^2: the balance holds to rounding.
     assert!(worst < 1e-8, "largest acceleration {worst:e} m/s^2");
     for (a, b) in sc.tension_n.iter().zip(&chain.tensions_n) {
@@ -107,7 +115,10 @@ fn energy_drift(integrator: Integrator, dt: f64, t_end: f64) -> f64 {
     let mut worst: f64 = 0.0;
     for k in 0..steps {
         sys.step(integrator, k as f64 * dt, dt, &mut z, 0.0, &mut sc);
-        assert!(sc.tension_n.iter().all(|&t| t > 0.0), "the chain went slack");
+        assert!(
+            sc.tension_n.iter().all(|&t| t > 0.0),
+            "the chain went slack"
+        );
         worst = worst.max((sys.energy(&z) - e0).abs());
     }
     worst
@@ -130,7 +141,9 @@ fn energy_is_conserved_to_the_integrators_order() {
             .iter()
             .map(|f| energy_drift(integrator, f * base, 0.2))
             .collect();
-        eprintln!("{integrator:?}: energy error at dt = 0.8, 0.4, 0.2 x stable step {base:e} s: {errs:?}");
+        eprintln!(
+            "{integrator:?}: energy error at dt = 0.8, 0.4, 0.2 x stable step {base:e} s: {errs:?}"
+        );
         for w in errs.windows(2) {
             let rate = (w[0] / w[1]).log2();
             assert!(
@@ -171,7 +184,10 @@ fn the_axial_wave_takes_l_sqrt_mu_over_ea() {
     }
     let arrival = arrival.expect("the wave arrived");
     eprintln!("axial: arrival {arrival:e} s, l sqrt(mu/EA) = {expected:e} s");
-    assert!((arrival / expected - 1.0).abs() < 0.02, "{arrival} vs {expected}");
+    assert!(
+        (arrival / expected - 1.0).abs() < 0.02,
+        "{arrival} vs {expected}"
+    );
 }
 
 #[test]
@@ -211,7 +227,12 @@ fn the_transverse_wave_takes_l_sqrt_mu_over_t() {
             t_best = t;
         }
     }
-    eprintln!("transverse: peak at {t_best:e} s (amplitude {best:e} m), l sqrt(mu/T) = {expected:e} s");
-    assert!((t_best / expected - 1.0).abs() < 0.02, "{t_best} vs {expected}");
+    eprintln!(
+        "transverse: peak at {t_best:e} s (amplitude {best:e} m), l sqrt(mu/T) = {expected:e} s"
+    );
+    assert!(
+        (t_best / expected - 1.0).abs() < 0.02,
+        "{t_best} vs {expected}"
+    );
     assert!(best > 0.8 * a, "the pulse kept its shape: {best}");
 }

@@ -10,7 +10,10 @@ use tautline_planar::{CableTable, Channel, Model, PlanarSetup, default_tether_pa
 fn setup(model: Model, length_m: f64) -> PlanarSetup {
     let scenario = fixtures::load_scenario("cable-20m").unwrap();
     let table = CableTable::from_table1(&fixtures::load_default_table1().unwrap());
-    let tether = load_tether(&default_tether_path()).unwrap().check(length_m).unwrap();
+    let tether = load_tether(&default_tether_path())
+        .unwrap()
+        .check(length_m)
+        .unwrap();
     PlanarSetup::new(model, &scenario, table, tether, EvalOptions::default()).unwrap()
 }
 
@@ -34,7 +37,14 @@ fn planar_with_the_altitude_held_is_the_reduced_model_with_the_emerging_g() {
         panic!("continuous")
     };
     let mut ws = ev.workspace();
-    let r = sim.run(&mut ws, &plant, &ctrl, [y0[0], y0[1], 0.0, 0.0, 0.0], &ZeroHistory, &mut rec);
+    let r = sim.run(
+        &mut ws,
+        &plant,
+        &ctrl,
+        [y0[0], y0[1], 0.0, 0.0, 0.0],
+        &ZeroHistory,
+        &mut rec,
+    );
     assert_eq!(r.outcome, tautline_dynamics::Outcome::Completed);
     let hv = s.hover();
     assert!((hv.x_m - 16.0).abs() < 1e-12 && hv.y_m == 12.0);
@@ -47,7 +57,10 @@ fn planar_with_the_altitude_held_is_the_reduced_model_with_the_emerging_g() {
         values.push(g(0.5 * (a.y[0] + b.y[0]) + h * (a.y[1] - b.y[1]) / 8.0));
     }
     values.push(g(rec.samples.last().unwrap().y[0]));
-    assert!(values.iter().all(|&v| v > 0.75 && v < 0.85), "g near cos(0.6435) = 0.8");
+    assert!(
+        values.iter().all(|&v| v > 0.75 && v < 0.85),
+        "g near cos(0.6435) = 0.8"
+    );
     let mut params = scenario.params().clone();
     params.coupling = Signal {
         offset: 0.0,
@@ -103,8 +116,15 @@ fn planar_cable_runs_the_same_controller_and_its_tensions_only_pull() {
         "planar-cable hover {hv:?}; fitness {} outcome {:?}; {:?}",
         r.metrics.fitness, r.metrics.outcome, r.planar
     );
-    assert!(hv.x_m < 16.0 && hv.x_m > 15.0, "the sagging cable hovers closer: {hv:?}");
-    assert!(r.trace.iter().all(|p| p.tension_uav_n >= 0.0 && p.tension_winch_n >= 0.0));
+    assert!(
+        hv.x_m < 16.0 && hv.x_m > 15.0,
+        "the sagging cable hovers closer: {hv:?}"
+    );
+    assert!(
+        r.trace
+            .iter()
+            .all(|p| p.tension_uav_n >= 0.0 && p.tension_winch_n >= 0.0)
+    );
     assert!(r.planar.max_altitude_excursion_m < 0.5, "{:?}", r.planar);
     assert!(!r.shapes.is_empty() && r.shapes[0].nodes.len() == 21);
     let p = setup(Model::Planar, 20.0).run(&spec, false).unwrap();
@@ -118,7 +138,10 @@ fn transmission_dead_time_grows_with_the_cable_length() {
     let runs: Vec<_> = [20.0, 50.0]
         .iter()
         .map(|&l| {
-            let tether = load_tether(&default_tether_path()).unwrap().check(l).unwrap();
+            let tether = load_tether(&default_tether_path())
+                .unwrap()
+                .check(l)
+                .unwrap();
             tautline_planar::transmission(&scenario, table, tether).unwrap()
         })
         .collect();

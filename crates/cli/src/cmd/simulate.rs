@@ -55,7 +55,11 @@ pub struct Args {
     pub json: bool,
     /// The plant: reduced (eq. (4), g prescribed; the default), planar (eq. (3) with a straight
     /// massless cable, g emerging) or planar-cable (eq. (3) on the lumped-mass elastic cable).
-    #[arg(long, value_name = "reduced|planar|planar-cable", default_value = "reduced")]
+    #[arg(
+        long,
+        value_name = "reduced|planar|planar-cable",
+        default_value = "reduced"
+    )]
     pub model: String,
     /// Segments of the planar-cable's cable (default: the tether file's).
     #[arg(long, value_name = "N")]
@@ -332,17 +336,20 @@ fn run_planar(
     let record = args.out.is_some();
     let mut runs = Vec::with_capacity(specs.len());
     for s in specs {
-        runs.push(
-            setup
-                .run(s, record)
-                .map_err(|e| CmdError::BadInput(anyhow!(e).context(format!("scenario {}", scenario.name))))?,
-        );
+        runs.push(setup.run(s, record).map_err(|e| {
+            CmdError::BadInput(anyhow!(e).context(format!("scenario {}", scenario.name)))
+        })?);
     }
     let mut written = Vec::new();
     if let Some(dir) = &args.out {
         let staging = output::Staging::new(dir)?;
-        let files = tautline_planar::figures::write_all(staging.path(), &scenario.name, setup.model(), &runs)
-            .map_err(|e| CmdError::Failed(e.into()))?;
+        let files = tautline_planar::figures::write_all(
+            staging.path(),
+            &scenario.name,
+            setup.model(),
+            &runs,
+        )
+        .map_err(|e| CmdError::Failed(e.into()))?;
         written = staging.commit(&files)?;
     }
     let reports: Vec<RunReport<'_>> = runs

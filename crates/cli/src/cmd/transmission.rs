@@ -57,10 +57,14 @@ fn cable_parts(
     let length = length_m.unwrap_or(table1.cable_max_length_m);
     let tether = params.check(length).map_err(|e| {
         let flag = match &e {
-            tautline_planar::PlanarError::Invalid { field, .. } if field == "tether.segments" && segments.is_some() => {
+            tautline_planar::PlanarError::Invalid { field, .. }
+                if field == "tether.segments" && segments.is_some() =>
+            {
                 "--segments: "
             }
-            tautline_planar::PlanarError::Invalid { field, .. } if field == "cable_length_m" && length_m.is_some() => {
+            tautline_planar::PlanarError::Invalid { field, .. }
+                if field == "cable_length_m" && length_m.is_some() =>
+            {
                 "--cable-length: "
             }
             _ => "",
@@ -91,9 +95,10 @@ fn lengths(text: Option<&str>) -> Result<Vec<Option<f64>>, CmdError> {
     };
     let mut out = Vec::new();
     for part in text.split(',') {
-        let v: f64 = part.trim().parse().map_err(|_| {
-            bad(format!("--cable-length {text}: {part:?} is not a number"))
-        })?;
+        let v: f64 = part
+            .trim()
+            .parse()
+            .map_err(|_| bad(format!("--cable-length {text}: {part:?} is not a number")))?;
         out.push(Some(v));
     }
     if out.len() > MAX_LENGTHS {
@@ -113,8 +118,19 @@ pub fn run(args: Args) -> CmdResult {
     for l in &lens {
         let (table, tether) = cable_parts(args.tether.as_deref(), *l, args.segments)?;
         // The hover point must exist for each length (lift, tension limits): checked here.
-        PlanarSetup::new(Model::PlanarCable, &scenario, table, tether, EvalOptions::default())
-            .map_err(|e| bad(format!("--cable-length {}: {e}", significant(tether.cable_length_m, 6))))?;
+        PlanarSetup::new(
+            Model::PlanarCable,
+            &scenario,
+            table,
+            tether,
+            EvalOptions::default(),
+        )
+        .map_err(|e| {
+            bad(format!(
+                "--cable-length {}: {e}",
+                significant(tether.cable_length_m, 6)
+            ))
+        })?;
         parts.push((table, tether));
     }
     let mut runs = Vec::with_capacity(parts.len());
@@ -138,7 +154,11 @@ pub fn run(args: Args) -> CmdResult {
         tautline_planar::run::TRANSMISSION_STEP_FRACTION * 100.0
     )
     .map_err(io)?;
-    writeln!(stdout, "  length_m  mean_tension_n  dead_time_s  fopdt: gain  time_constant_s  dead_time_s").map_err(io)?;
+    writeln!(
+        stdout,
+        "  length_m  mean_tension_n  dead_time_s  fopdt: gain  time_constant_s  dead_time_s"
+    )
+    .map_err(io)?;
     for r in &runs {
         writeln!(
             stdout,

@@ -1,0 +1,211 @@
+//! `tautline simulate --model planar|planar-cable` and `tautline transmission` end to end: the
+//! reduced default unchanged, the JSON contracts, the files, bad input as exit code 2.
+
+use std::collections::BTreeSet;
+use std::process::Command;
+
+fn tautline() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_tautline"))
+}
+
+const RTDC: [&str; 6] = [
+    "simulate",
+    "--scenario",
+    "cable-20m",
+    "--controller",
+    "rtdc",
+    "--params",
+];
+
+fn run(args: &[&str]) -> std::process::Output {
+    tautline().args(args).output().unwrap()
+}
+
+fn json_of(args: &[&str]) -> serde_json::Value {
+    let out = run(args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+fn keys(v: &serde_json::Value) -> BTreeSet<String> {
+    v.as_object().unwrap().keys().cloned().collect()
+}
+
+fn with<'a>(extra: &[&'a str]) -> Vec<&'a str> {
+    let mut a = RTDC.to_vec();
+    a.push("5,1,1,200");
+    a.extend_from_slice(extra);
+    a
+}
+
+#[test]
+fn reduced_stays_the_default_byte_for_byte() {
+    let a = run(&with(&["--json"]));
+    let b = run(&with(&["--json", "--model", "reduced"]));
+    assert!(a.status.success() && b.status.success());
+    assert_eq!(a.stdout, b.stdout);
+}
+
+#[test]
+fn planar_models_add_exactly_the_three_contract_keys() {
+    let reduced = keys(&json_of(&with(&["--json"])));
+    for model in ["planar", "planar-cable"] {
+        let v = json_of(&with(&["--json", "--model", model]));
+        let k = keys(&v);
+        let added: BTreeSet<String> = k.difference(&reduced).cloned().collect();
+        let want: BTreeSet<String> = [
+            "max_altitude_excursion_m",
+            "peak_tension_winch_n",
+            "peak_tension_uav_n",
+        ]
+        .map(String::from)
+        .into();
+        assert_eq!(added, want, "{model}");
+        assert!(reduced.is_subset(&k), "{model}");
+        for key in &want {
+            assert!(v[key].as_f64().unwrap() >= 0.0, "{model} {key}");
+        }
+        assert_eq!(v["outcome"], "completed", "{model}");
+    }
+}
+
+#[test]
+fn planar_cable_out_writes_trajectory_cable_and_tension_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("pc");
+    let o = run(&with(&[
+        "--model",
+        "planar-cable",
+        "--segments",
+        "8",
+        "--cable-length",
+        "25",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let traj = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    assert!(traj.starts_with(
+        "run,controller,model,t_s,x_m,y_m,e_m,v_m_s,tension_cmd_n,tension_winch_n,tension_uav_n,lift_n,g\n"
+    ));
+    assert_eq!(traj.lines().count(), 1 + 10_001);
+    let cable = std::fs::read_to_string(out.join("cable.csv")).unwrap();
+    // Seven shape times (0 to 10 s) of 9 nodes.
+    assert_eq!(cable.lines().count(), 1 + 7 * 9);
+    for f in ["cable.svg", "tension.svg"] {
+        let svg = std::fs::read_to_string(out.join(f)).unwrap();
+        assert!(svg.starts_with("<svg") && svg.contains("<path"), "{f}");
+    }
+}
+
+#[test]
+fn bad_cable_input_is_exit_2_naming_field_and_value() {
+    let dir = tempfile::tempdir().unwrap();
+    let tether = dir.path().join("tether.json");
+    let mut t: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/planar/tether.json"
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    t["axial_stiffness_n"] = serde_json::json!(-1.0);
+    std::fs::write(&tether, t.to_string()).unwrap();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            with(&["--model", "planar-cable", "--segments", "0"]),
+            "tether.segments = 0",
+        ),
+        (
+            with(&["--model", "planar", "--cable-length", "-3"]),
+            "cable_length_m = -3",
+        ),
+        (
+            with(&["--model", "planar-cable", "--cable-length", "10"]),
+            "cable_length_m = 10 is too short",
+        ),
+        (
+            with(&[
+                "--model",
+                "planar-cable",
+                "--tether",
+                tether.to_str().unwrap(),
+            ]),
+            "tether.axial_stiffness_n = -1",
+        ),
+        (with(&["--model", "bogus"]), "--model = bogus"),
+        (
+            with(&["--segments", "4"]),
+            "--segments applies to --model planar",
+        ),
+        (
+            with(&["--model", "planar", "--segments", "4"]),
+            "--segments applies to --model planar-cable",
+        ),
+        (
+            vec![
+                "transmission",
+                "--scenario",
+                "cable-20m",
+                "--cable-length",
+                "20,x",
+            ],
+            "\"x\" is not a number",
+        ),
+        (
+            vec![
+                "transmission",
+                "--scenario",
+                "cable-20m",
+                "--cable-length",
+                "30,11",
+            ],
+            "cable_length_m = 11 is too short",
+        ),
+    ];
+    for (args, want) in cases {
+        let o = run(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err}");
+        assert!(o.stdout.is_empty(), "{args:?}");
+    }
+}
+
+#[test]
+fn transmission_json_is_the_contract_for_one_length_or_a_list() {
+    let v = json_of(&[
+        "transmission",
+        "--scenario",
+        "cable-20m",
+        "--cable-length",
+        "20,40",
+        "--json",
+    ]);
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(keys(&v), ["runs".to_owned()].into());
+    assert_eq!(runs.len(), 2);
+    for (r, l) in runs.iter().zip([20.0, 40.0]) {
+        assert_eq!(
+            keys(r),
+            ["cable_length_m", "dead_time_s", "fopdt", "mean_tension_n"]
+                .map(String::from)
+                .into()
+        );
+        assert_eq!(
+            keys(&r["fopdt"]),
+            ["dead_time_s", "gain", "time_constant_s"]
+                .map(String::from)
+                .into()
+        );
+        assert_eq!(r["cable_length_m"], l);
+        assert!(r["dead_time_s"].as_f64().unwrap() > 0.0);
+    }
+    let one = json_of(&["transmission", "--scenario", "cable-20m", "--json"]);
+    assert_eq!(one["runs"][0]["cable_length_m"], 20.0);
+}
