@@ -13,6 +13,11 @@
 //! `(1/2) rho C_LDx d l |v_n| v_n` of the air's velocity relative to it, `v_n` its part normal to
 //! the local tangent `p_{i+1} - p_{i-1}` (Table 1's cable diameter and drag coefficient).
 
+#![allow(
+    clippy::needless_range_loop,
+    reason = "the node arithmetic indexes several same-length arrays over the D axes in lockstep"
+)]
+
 /// Gravity and drag constants of the cable nodes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CableConsts {

@@ -193,7 +193,7 @@ impl PlanarSetup {
         let ev = Evaluator::new(scenario, options)
             .map_err(|e| PlanarError::Setup(format!("scenario {}: {e}", scenario.name)))?;
         let h_force = mean_wind_force_n(scenario);
-        if !(h_force > 0.0) {
+        if h_force.is_nan() || h_force <= 0.0 {
             return Err(PlanarError::invalid(
                 "disturbance (sum of offsets)",
                 significant(h_force / scenario.plant.mass_kg, 6),

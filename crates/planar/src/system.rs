@@ -6,6 +6,11 @@
 //! Generic over the dimension `D` (axis 0 along the wind, axis `D - 1` vertical), so a 3-D
 //! crosswind case is a new scenario, not a rewrite.
 
+#![allow(
+    clippy::needless_range_loop,
+    reason = "the node arithmetic indexes several same-length arrays over the D axes in lockstep"
+)]
+
 use tautline_model::constants::GRAVITY_M_S2;
 use tautline_model::drag::DragForm;
 use tautline_model::signal::Signal;
