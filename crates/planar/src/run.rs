@@ -161,6 +161,7 @@ pub struct PlanarSetup {
     /// The lumped cable's hover shape (planar-cable).
     hover_shape: Option<ChainStatics>,
     integrator: Integrator,
+    substep_factor: usize,
 }
 
 /// The horizontal force (N) of the mean disturbance on the UAV, `m d_mean`.
@@ -307,12 +308,20 @@ impl PlanarSetup {
             hover,
             hover_shape,
             integrator: Integrator::Rk4,
+            substep_factor: 1,
         })
     }
 
     /// The same set-up with another integrator for planar-cable.
     pub fn with_integrator(mut self, integrator: Integrator) -> Self {
         self.integrator = integrator;
+        self
+    }
+
+    /// The same set-up with `factor` (>= 1) times the sub-steps of the stability limit (for the
+    /// integrator comparison of docs/math.md).
+    pub fn with_substep_factor(mut self, factor: usize) -> Self {
+        self.substep_factor = factor.max(1);
         self
     }
 
@@ -403,7 +412,7 @@ impl PlanarSetup {
     /// margin: the explicit methods need `h omega <= 2.8`; we keep 2).
     pub fn substeps(&self, sys: &CableSystem<2>) -> usize {
         let h = self.ev.scenario().time.step_s;
-        (h / sys.stable_step_s()).ceil().max(1.0) as usize
+        (h / sys.stable_step_s()).ceil().max(1.0) as usize * self.substep_factor
     }
 
     /// One closed-loop run of `spec`; records every node and the cable shapes when `record`.

@@ -1,0 +1,76 @@
+//! The integrator comparison of docs/math.md: planar-cable (cable-20m, RTDC 5,1,1,200, 20
+//! segments) with RK4 and velocity Verlet at 1, 2 and 4 times the sub-steps of the stability
+//! limit, against RK4 at 16 times; wall time of one 10 s run (best of 3) and the largest
+//! deviations of the UAV's x and of the UAV-end tension.
+//!
+//! `cargo run --profile bench -p tautline-planar --example integrators`
+
+use std::time::Instant;
+
+use tautline_control::{ControllerKind, EvalOptions};
+use tautline_model::fixtures;
+use tautline_planar::{
+    CableTable, Integrator, Model, PlanarRun, PlanarSetup, default_tether_path, load_tether,
+};
+
+fn main() {
+    let scenario = fixtures::load_scenario("cable-20m").expect("cable-20m");
+    let table = CableTable::from_table1(&fixtures::load_default_table1().expect("table 1"));
+    let tether = load_tether(&default_tether_path())
+        .expect("tether")
+        .check(20.0)
+        .expect("tether");
+    let base = PlanarSetup::new(
+        Model::PlanarCable,
+        &scenario,
+        table,
+        tether,
+        EvalOptions::default(),
+    )
+    .expect("set-up");
+    let spec = ControllerKind::Rtdc
+        .spec(&[5.0, 1.0, 1.0, 200.0])
+        .expect("gains");
+    let reference = base
+        .clone()
+        .with_substep_factor(16)
+        .run(&spec, true)
+        .expect("reference");
+    let dev = |r: &PlanarRun| {
+        r.trace
+            .iter()
+            .zip(&reference.trace)
+            .fold((0.0f64, 0.0f64), |(dx, dt), (a, b)| {
+                (
+                    dx.max((a.x_m - b.x_m).abs()),
+                    dt.max((a.tension_uav_n - b.tension_uav_n).abs()),
+                )
+            })
+    };
+    println!("integrator  substeps  run_ms  max_dx_m  max_dT_uav_n");
+    for integrator in [Integrator::Rk4, Integrator::Verlet] {
+        for factor in [1, 2, 4] {
+            let s = base
+                .clone()
+                .with_integrator(integrator)
+                .with_substep_factor(factor);
+            let mut best = f64::INFINITY;
+            for _ in 0..3 {
+                let t0 = Instant::now();
+                let r = s.run(&spec, false).expect("run");
+                best = best.min(t0.elapsed().as_secs_f64());
+                std::hint::black_box(r);
+            }
+            let r = s.run(&spec, true).expect("run");
+            let (dx, dt) = dev(&r);
+            println!(
+                "{:<10}  {:>8}  {:>6.1}  {:>8.2e}  {:>12.2e}",
+                format!("{integrator:?}"),
+                s.substeps(&s.cable_system()),
+                best * 1e3,
+                dx,
+                dt
+            );
+        }
+    }
+}
