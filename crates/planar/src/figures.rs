@@ -47,6 +47,7 @@ fn line_chart(
     (xd, yd): (&str, &str),
     curves_in: &[Curve],
     equal_aspect: bool,
+    legend: SeriesLabelPosition,
 ) -> Result<(), FigureError> {
     let (mut xlo, mut xhi) = range_of(
         curves_in.iter().flat_map(|c| c.points.iter().map(|p| p.0)),
@@ -108,7 +109,7 @@ fn line_chart(
         }
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
+            .position(legend)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .draw()
@@ -197,6 +198,8 @@ pub fn write_all(
             ("x (m)", "y (m)"),
             &curves,
             true,
+            // The cable rises from the lower left to the UAV at the upper right.
+            SeriesLabelPosition::UpperLeft,
         )?;
         out.push(path);
     }
@@ -227,6 +230,7 @@ pub fn write_all(
         ("t (s)", "T (N)"),
         &curves,
         false,
+        SeriesLabelPosition::LowerRight,
     )?;
     out.push(path);
     Ok(out)
