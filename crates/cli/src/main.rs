@@ -35,6 +35,9 @@ enum Command {
     /// Sweeps of tunings and Monte Carlo runs over scenario fields: plan, run a shard
     /// (resumable), merge the shards, or write the Slurm job array.
     Sweep(cmd::sweep::Args),
+    /// Beyond the reduced model: the winch-to-UAV tension delay of the lumped elastic cable
+    /// (dead time and first-order-plus-dead-time fit of a step in winch tension).
+    Transmission(cmd::transmission::Args),
 }
 
 fn main() -> ExitCode {
@@ -46,6 +49,7 @@ fn main() -> ExitCode {
         Command::Tune(args) => cmd::tune::run(args),
         Command::Robustness(args) => cmd::robustness::run(args),
         Command::Sweep(args) => cmd::sweep::run(args),
+        Command::Transmission(args) => cmd::transmission::run(args),
     });
     cmd::finish(result.and_then(|()| cmd::flush_stdout()))
 }

@@ -6,6 +6,7 @@ pub mod simulate;
 pub mod stability;
 pub mod statics;
 pub mod sweep;
+pub mod transmission;
 pub mod tune;
 
 use std::process::ExitCode;
