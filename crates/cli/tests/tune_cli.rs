@@ -255,4 +255,16 @@ fn robust_objectives_refuse_bad_sample_counts() {
     let o = run(&a);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--mc-samples 0"));
+    // With the nominal objective there is no Monte Carlo to size.
+    let o = run(&[
+        "tune",
+        "--scenario",
+        "table2",
+        "--controller",
+        "rc",
+        "--mc-samples",
+        "10",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--mc-samples 10"));
 }

@@ -693,6 +693,21 @@ pub fn snap_delay(dist: &Distribution, v: f64, step_s: f64) -> f64 {
     if t < lo {
         t = (k + 1.0) * step_s;
     }
+    // A support narrower than a step whose ends passed validation by the grid tolerance: the end
+    // on the grid (the draw itself if neither is).
+    if t < lo || t > hi {
+        let on = |x: f64| {
+            let r = x / step_s;
+            (r - r.round()).abs() <= 1e-9 * r.round().abs().max(1.0)
+        };
+        return if on(lo) {
+            lo
+        } else if on(hi) {
+            hi
+        } else {
+            v
+        };
+    }
     t
 }
 

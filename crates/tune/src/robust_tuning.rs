@@ -116,7 +116,17 @@ impl Aggregate {
         match self {
             Aggregate::Mean => m,
             Aggregate::Worst => 1,
-            Aggregate::Cvar { alpha } => ((alpha * m as f64).ceil() as usize).clamp(1, m.max(1)),
+            Aggregate::Cvar { alpha } => {
+                // `alpha m` within 1e-9 of an integer is that integer (0.07 x 100 is
+                // 7.000000000000001 in floating point).
+                let am = alpha * m as f64;
+                let n = if (am - am.round()).abs() <= 1e-9 * am.abs().max(1.0) {
+                    am.round()
+                } else {
+                    am.ceil()
+                };
+                (n as usize).clamp(1, m.max(1))
+            }
         }
     }
 
@@ -141,8 +151,15 @@ impl Aggregate {
 
     /// A fitness cap for the next sample: any fitness above it makes [`Aggregate::bound`] worse
     /// than `limit` (so the run may stop there), and every fitness at or below the exact
-    /// threshold is below it (the cap sits a few ulps above the threshold, never below).
-    pub fn cap(self, known: &[f64], m: usize, limit: f64) -> f64 {
+    /// threshold is below it (the cap sits a few ulps above the threshold, never below). A run's
+    /// partial sum is a lower bound of its fitness only below the failed-run floor `failed_from`
+    /// (a run can still fail, at a fitness down to it), so a cap at or above it is `+inf`.
+    pub fn cap(self, known: &[f64], m: usize, limit: f64, failed_from: f64) -> f64 {
+        let c = self.cap_below(known, m, limit);
+        if c >= failed_from { f64::INFINITY } else { c }
+    }
+
+    fn cap_below(self, known: &[f64], m: usize, limit: f64) -> f64 {
         if !limit.is_finite() {
             return f64::INFINITY;
         }
@@ -256,12 +273,14 @@ impl RobustConstraint {
                     g,
                 )
                 .ok();
+                // A NaN excess counts as a violation.
                 if let Excess::Measured(e) = excess_of(lp.as_ref(), &self.constraint, measure)
-                    && e >= 0.0
+                    && !(e < 0.0)
                 {
                     if !measure {
                         return Excess::Measured(0.0);
                     }
+                    let e = if e.is_nan() { f64::INFINITY } else { e };
                     worst = Some(worst.map_or(e, |w: f64| w.max(e)));
                 }
             }
@@ -298,6 +317,8 @@ pub struct RobustObjective<'a> {
     aggregate: Aggregate,
     constraint: Option<RobustConstraint>,
     j_max: f64,
+    /// The failed-run floor `J_max - K_error T_end` (>= 0, checked).
+    failed_from: f64,
     lanes: LaneWidth,
 }
 
@@ -321,12 +342,25 @@ impl<'a> RobustObjective<'a> {
                 requirement: "must be at least 1 for a robust objective",
             });
         }
+        let sc = nominal.scenario();
+        let failed_from = sc.failed_run_floor();
+        if !(failed_from >= 0.0) {
+            return Err(TuneError::BadSetting {
+                field: "fitness.j_max",
+                value: format!(
+                    "{} (with fitness.k_error = {} and time.horizon_s = {})",
+                    sc.fitness.j_max, sc.fitness.k_error, sc.time.horizon_s
+                ),
+                requirement: "must be >= k_error x horizon_s for a robust objective (its bounds need every fitness >= 0)",
+            });
+        }
         Ok(Self {
             base: TuningObjective::new(nominal, kind, 0.0, None)?,
             samples,
             aggregate,
             constraint,
-            j_max: nominal.scenario().fitness.j_max,
+            j_max: sc.fitness.j_max,
+            failed_from,
             lanes: LaneWidth::Auto,
         })
     }
@@ -412,7 +446,10 @@ impl<'a> RobustObjective<'a> {
             let batch: Vec<ControllerSpec> = alive.iter().filter_map(|&k| specs[k]).collect();
             let caps: Vec<f64> = alive
                 .iter()
-                .map(|&k| self.aggregate.cap(&known[k], m, limit_of(k)))
+                .map(|&k| {
+                    self.aggregate
+                        .cap(&known[k], m, limit_of(k), self.failed_from)
+                })
                 .collect();
             let fit = simulate(ev, &batch, &caps, par, self.lanes);
             let mut still = Vec::with_capacity(alive.len());
@@ -490,6 +527,11 @@ mod tests {
         // ceil(0.4 * 5) = 2 largest: (5 + 4) / 2.
         assert_eq!(Aggregate::Cvar { alpha: 0.4 }.bound(&f, 5), 4.5);
         assert_eq!(Aggregate::Cvar { alpha: 1e-9 }.tail(5), 1);
+        assert_eq!(Aggregate::Cvar { alpha: 0.07 }.tail(100), 7);
+        assert_eq!(Aggregate::Cvar { alpha: 0.071 }.tail(100), 8);
+        // A cap at or above the failed-run floor is dropped.
+        assert_eq!(Aggregate::Worst.cap(&[], 4, 50.0, 1100.0), 50.0);
+        assert_eq!(Aggregate::Worst.cap(&[], 4, 1100.0, 1100.0), f64::INFINITY);
         // With samples missing (at 0): lower bounds.
         assert_eq!(Aggregate::Mean.bound(&f[..2], 5), 4.0 / 5.0);
         assert_eq!(Aggregate::Cvar { alpha: 0.6 }.bound(&f[..1], 5), 1.0);
@@ -516,7 +558,7 @@ mod tests {
                 if better(limit, agg.bound(&known, m)) {
                     continue;
                 }
-                let cap = agg.cap(&known, m, limit);
+                let cap = agg.cap(&known, m, limit, f64::INFINITY);
                 let with = |f: f64| {
                     let mut v = known.clone();
                     v.push(f);

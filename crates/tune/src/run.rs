@@ -11,6 +11,7 @@ use tautline_hho::hho::{Hho, HhoOptions, HhoParams};
 use tautline_hho::pso::{Pso, PsoParams};
 use tautline_hho::random_search::{RandomSearch, RandomSearchParams};
 use tautline_hho::{Executor, IterState, Objective, Parallelism, Solver};
+use tautline_model::scenario::Scenario;
 
 use crate::TuneError;
 use crate::objective::{StabilityConstraint, TuningObjective};
@@ -156,14 +157,16 @@ pub fn tune(
     tune_objective(&obj, cfg, on_iter)
 }
 
-/// Runs one tuning of `cfg.controller` over the realisations `samples` of `nominal`'s scenario
-/// with `aggregate` (see [`crate::robust_tuning`]); the robust constraint is `cfg.stability` over
-/// the scenario's uncertainty box, when it is on. `cfg.guub_weight` must be 0 (the GUUB penalty
-/// is a nominal notion).
+/// Runs one tuning of `cfg.controller` over the realisations `samples` of `scenario` (the
+/// scenario with its `uncertainty` section; `nominal` evaluates its nominal values) with
+/// `aggregate` (see [`crate::robust_tuning`]); the robust constraint is `cfg.stability` over
+/// `scenario`'s uncertainty box, when it is on. `cfg.guub_weight` must be 0 (the GUUB penalty is
+/// a nominal notion).
 ///
 /// # Errors
 /// As [`tune`], and a non-zero GUUB weight.
 pub fn tune_robust(
+    scenario: &Scenario,
     nominal: &Evaluator,
     samples: &[Evaluator],
     aggregate: Aggregate,
@@ -177,7 +180,7 @@ pub fn tune_robust(
             requirement: "must be 0 for a robust objective (the GUUB penalty is nominal)",
         });
     }
-    let sc = nominal.scenario();
+    let sc = scenario;
     let constraint = cfg.stability.map(|c| {
         RobustConstraint::new(
             c,

@@ -222,10 +222,14 @@ pub fn study(
             };
             let label = format!("{SCENARIO}.{}.hho.{}", kind.name(), agg.name());
             on_event(Event::RunStarted(&label, iterations));
-            let r: TuningResult =
-                tune_robust(&nominal_ev, &samples, agg, &c, &mut |st: &IterState<'_>| {
-                    on_event(Event::Iteration(st.iter, st.best_cost))
-                })?;
+            let r: TuningResult = tune_robust(
+                &sc,
+                &nominal_ev,
+                &samples,
+                agg,
+                &c,
+                &mut |st: &IterState<'_>| on_event(Event::Iteration(st.iter, st.best_cost)),
+            )?;
             on_event(Event::RunFinished(&label, r.best_cost));
             timings.push(RunTiming {
                 label,

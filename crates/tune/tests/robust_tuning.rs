@@ -241,3 +241,38 @@ fn tunings_with_cut_evaluations_equal_tunings_with_exact_costs() {
     };
     assert_eq!(trace(&obj), trace(&exact));
 }
+
+/// An RTDC candidate (a robust winner found when the constraint's box was, wrongly, the nominal
+/// point) that keeps the margin 0.1 1/s at the nominal delay and coupling (abscissa -0.1047 1/s)
+/// but not at the box's corner tau = 0.2 s, g = 1.3 (abscissa +0.106 1/s): the robust constraint
+/// over the uncertainty box prices it as a violation, the box of the nominal scenario does not.
+#[test]
+fn the_constraint_covers_the_box_not_the_nominal_point() {
+    let sc = scenario();
+    let nominal = Evaluator::new(&sc.nominal(), EvalOptions::default()).unwrap();
+    let samples = sample_evaluators(&sc, 1, SEED).unwrap();
+    let x = [
+        5.727145809071639,
+        0.5900076549823149,
+        1.5917991067311519,
+        125.34957975484755,
+    ];
+    let with_box = |b: &Scenario| {
+        let c = StabilityConstraint {
+            min_decay_rate_1_s: 0.1,
+            nodes: 8,
+        };
+        let rc = RobustConstraint::new(c, uncertainty_box(b, 0.1), 0.2);
+        RobustObjective::new(
+            &nominal,
+            &samples,
+            ControllerKind::Rtdc,
+            Aggregate::Mean,
+            Some(rc),
+        )
+        .unwrap()
+        .cost(&x)
+    };
+    assert!(with_box(&sc) > sc.fitness.j_max + 1.0);
+    assert!(with_box(&sc.nominal()) < sc.fitness.j_max);
+}

@@ -67,9 +67,10 @@ pub struct Args {
     /// Samples M of a robust objective (default: the scenario's `uncertainty.samples`).
     #[arg(long, value_name = "M")]
     pub samples: Option<usize>,
-    /// Monte Carlo samples of a robust winner's robustness summary.
-    #[arg(long, value_name = "N", default_value_t = 1000)]
-    pub mc_samples: u64,
+    /// Monte Carlo samples of a robust winner's robustness summary (default 1000; only with a
+    /// robust objective).
+    #[arg(long, value_name = "N")]
+    pub mc_samples: Option<u64>,
     /// Seed (default: the scenario's `tuning.seed`).
     #[arg(long, value_name = "S")]
     pub seed: Option<u64>,
@@ -162,12 +163,19 @@ pub fn run(args: Args) -> CmdResult {
     let optimizer = parse_optimizer(&args.optimizer)?;
     let sc = fixtures::load_scenario(&args.scenario).map_err(bad)?;
     let robust = check_objective(&args.objective, args.samples, &sc)?;
-    if robust.is_some() && (args.mc_samples == 0 || args.mc_samples > MAX_SAMPLES) {
-        return Err(bad(anyhow!(
-            "--mc-samples {}: between 1 and {MAX_SAMPLES}",
-            args.mc_samples
-        )));
-    }
+    let mc_samples = match (robust, args.mc_samples) {
+        (None, Some(n)) => {
+            return Err(bad(anyhow!(
+                "--mc-samples {n}: only a robust objective's winner gets a Monte Carlo summary (the objective is nominal)"
+            )));
+        }
+        (_, Some(n)) if n == 0 || n > MAX_SAMPLES => {
+            return Err(bad(anyhow!(
+                "--mc-samples {n}: between 1 and {MAX_SAMPLES}"
+            )));
+        }
+        (_, n) => n.unwrap_or(1000),
+    };
     if robust.is_some() && sc.tuning.guub_penalty_weight != 0.0 {
         return Err(bad(anyhow!(
             "--objective {}: scenario {} sets tuning.guub_penalty_weight = {}; a robust \
@@ -234,7 +242,7 @@ pub fn run(args: Args) -> CmdResult {
             None => tune(&ev, &cfg, &mut on_iter),
             Some((agg, m)) => {
                 let samples = sample_evaluators(&sc, m, cfg.seed)?;
-                tune_robust(&ev, &samples, agg, &cfg, &mut on_iter)
+                tune_robust(&sc, &ev, &samples, agg, &cfg, &mut on_iter)
             }
         }
     });
@@ -263,7 +271,7 @@ pub fn run(args: Args) -> CmdResult {
     let robustness = match robust {
         None => None,
         Some((_, m)) => Some(
-            pool.install(|| robustness_of(&args, &sc, kind, &spec, &r, m, cfg.seed))
+            pool.install(|| robustness_of(&args, &sc, kind, &spec, &r, (m, mc_samples), cfg.seed))
                 .map_err(failed)?,
         ),
     };
@@ -376,10 +384,10 @@ fn robustness_of(
     kind: ControllerKind,
     spec: &ControllerSpec,
     r: &TuningResult,
-    m: usize,
+    (m, mc_samples): (usize, u64),
     seed: u64,
 ) -> anyhow::Result<(serde_json::Value, String)> {
-    let results = monte_carlo(sc, spec, args.mc_samples, seed).context("Monte Carlo")?;
+    let results = monte_carlo(sc, spec, mc_samples, seed).context("Monte Carlo")?;
     let params: Vec<String> = r.best_position.iter().map(|v| v.to_string()).collect();
     let params = params.join(",");
     let replay = |k: u64| {

@@ -134,22 +134,30 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
     }
     if let (Some((lr, er)), Some((lc, ec))) = (best(ControllerKind::Rtdc), best(ControllerKind::Rc))
     {
-        let (pick, pl, pe) = if er.failure_probability <= ec.failure_probability {
-            ("RTDC", &lr, er)
+        let (pick, pl, pe, other) = if er.failure_probability <= ec.failure_probability {
+            ("RTDC", &lr, er, ec)
         } else {
-            ("RC", &lc, ec)
+            ("RC", &lc, ec, er)
         };
+        // Overlapping 95 % intervals: the difference is not resolved by the samples.
+        let overlap = pe.failure_ci95[1] >= other.failure_ci95[0];
         writeln!(
             o,
             "The most robust RTDC is the `{lr}` winner ({} failures, certificate: {}); the most \
              robust RC is the `{lc}` winner ({} failures, certificate: {}). **A practitioner \
              facing this delay range should pick {pick}, tuned `{pl}`**: {} of the realisations \
-             fail, the least of all winners here.\n",
+             fail, the least of all winners here{}.\n",
             pct(er.failure_probability),
             cert(er),
             pct(ec.failure_probability),
             cert(ec),
             pct(pe.failure_probability),
+            if overlap {
+                " (the two controllers' 95 % intervals overlap: the samples do not separate them; \
+                 a tie goes to RTDC, the paper's controller)"
+            } else {
+                ""
+            },
         )?;
     }
     embed(
