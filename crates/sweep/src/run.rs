@@ -16,7 +16,8 @@ use tautline_hho::Parallelism;
 use tautline_stability::{RootOptions, analyse};
 use tautline_tune::objective::linear_loop;
 use tautline_tune::robust::{MaybeInfinite, Quantiles, monte_carlo, summarise};
-use tautline_tune::{StabilityConstraint, TuningConfig, tune};
+use tautline_tune::robust_tuning::sample_evaluators;
+use tautline_tune::{StabilityConstraint, TuningConfig, tune, tune_robust};
 
 use crate::error::SweepError;
 use crate::record::{Record, Scalar};
@@ -105,6 +106,7 @@ pub fn run_cell(setup: &CellSetup) -> Result<BTreeMap<String, Scalar>, SweepErro
             population,
             iterations,
             seed,
+            robust,
         } => {
             let ev = Evaluator::new(sc, EvalOptions::default()).map_err(|e| fail(e.to_string()))?;
             let cfg = TuningConfig {
@@ -119,7 +121,12 @@ pub fn run_cell(setup: &CellSetup) -> Result<BTreeMap<String, Scalar>, SweepErro
                 parallelism: Parallelism::Rayon,
                 lanes: LaneWidth::Auto,
             };
-            let r = tune(&ev, &cfg, &mut |_| {}).map_err(|e| fail(format!("tuning: {e}")))?;
+            let r = match robust {
+                None => tune(&ev, &cfg, &mut |_| {}),
+                Some((agg, m)) => sample_evaluators(sc, *m, *seed)
+                    .and_then(|samples| tune_robust(sc, &ev, &samples, *agg, &cfg, &mut |_| {})),
+            }
+            .map_err(|e| fail(format!("tuning: {e}")))?;
             let spec = controller
                 .spec(&r.best_position)
                 .map_err(|e| fail(e.to_string()))?;

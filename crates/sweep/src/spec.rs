@@ -25,6 +25,10 @@ use tautline_model::fixtures;
 use tautline_model::scenario::{Scenario, ScenarioParams};
 use tautline_tune::Optimizer;
 use tautline_tune::robust::MAX_SAMPLES;
+use tautline_tune::robust_tuning::{Aggregate, ObjectiveKind};
+
+/// The most samples a robust objective takes (as `tautline tune`).
+pub const MAX_OBJECTIVE_SAMPLES: u64 = 1024;
 
 use crate::error::SweepError;
 use crate::path::{check_number, set_number};
@@ -86,9 +90,13 @@ pub struct TuneJob {
     /// Iterations (default: the scenario's `tuning.iterations`).
     #[serde(default)]
     pub iterations: Option<u64>,
-    /// Objective: only `nominal` runs.
+    /// Objective: `nominal`, or over the scenario's uncertainty `mean`, `worst`, `cvar:A`
+    /// (`tautline tune --objective`).
     #[serde(default = "default_objective")]
     pub objective: String,
+    /// Samples `M` of a robust objective (required with one, unless a `samples` axis gives it).
+    #[serde(default)]
+    pub samples: Option<u64>,
     /// Seed (default: the scenario's `tuning.seed`).
     #[serde(default)]
     pub seed: Option<u64>,
@@ -243,8 +251,10 @@ pub enum CellJob {
         population: usize,
         /// Iterations.
         iterations: usize,
-        /// Seed.
+        /// Seed (of the optimiser and of a robust objective's samples).
         seed: u64,
+        /// `None`: nominal; else the aggregate and the samples `M`.
+        robust: Option<(Aggregate, usize)>,
     },
     /// A Monte Carlo run.
     Robustness {
@@ -486,8 +496,12 @@ impl Sweep {
                 CellJob::Tune {
                     population,
                     iterations,
+                    robust,
                     ..
-                } => population as u64 * (iterations as u64 + 1),
+                } => {
+                    let m = robust.map_or(1, |(_, m)| m as u64);
+                    population as u64 * (iterations as u64 + 1) * m
+                }
                 CellJob::Robustness { samples, .. } => samples,
             };
             costs.push(runs.saturating_mul(steps).max(1));
@@ -672,15 +686,41 @@ impl Sweep {
                     )
                 })?;
                 let objective = text(Target::Objective, Some(&j.objective), "objective")?;
-                if !objective.eq_ignore_ascii_case("nominal") {
-                    return Err(SweepError::spec(
-                        &ctx,
-                        format!(
-                            "objective {objective:?}: only nominal runs (tuning over the \
-                             scenario's uncertainty needs an evaluator this version does not have)"
-                        ),
-                    ));
-                }
+                let robust = match ObjectiveKind::parse(&objective.to_ascii_lowercase()) {
+                    Ok(ObjectiveKind::Nominal) => None,
+                    Ok(ObjectiveKind::Robust(a)) => {
+                        let m = match (self.axis_value(k, Target::Samples), j.samples) {
+                            (Some(_), _) | (None, Some(_)) => {
+                                int(Target::Samples, j.samples.unwrap_or(0))
+                            }
+                            (None, None) => {
+                                return Err(SweepError::spec(
+                                    &ctx,
+                                    format!(
+                                        "objective {objective:?} needs samples: set job.tune.samples or add a samples axis"
+                                    ),
+                                ));
+                            }
+                        };
+                        if !(1..=MAX_OBJECTIVE_SAMPLES).contains(&m) {
+                            return Err(SweepError::spec(
+                                &ctx,
+                                format!(
+                                    "samples {m}: a robust objective takes 1 to {MAX_OBJECTIVE_SAMPLES}"
+                                ),
+                            ));
+                        }
+                        Some((a, m as usize))
+                    }
+                    Err(_) => {
+                        return Err(SweepError::spec(
+                            &ctx,
+                            format!(
+                                "objective {objective:?}: one of nominal, mean, worst, cvar:A with 0 < A <= 1"
+                            ),
+                        ));
+                    }
+                };
                 let population = int(Target::Population, j.population.unwrap_or(pop));
                 let iterations = int(Target::Iterations, j.iterations.unwrap_or(iters));
                 let min_pop = if optimizer == Optimizer::De { 4 } else { 2 };
@@ -705,6 +745,7 @@ impl Sweep {
                     population: population as usize,
                     iterations: iterations as usize,
                     seed: int(Target::Seed, j.seed.unwrap_or(base_seed)),
+                    robust,
                 })
             }
             Job::Robustness(j) => {
@@ -754,6 +795,38 @@ impl Sweep {
     pub fn setup(&self, k: u64) -> Result<CellSetup, SweepError> {
         let scenario = self.scenario_of(k)?;
         let job = self.job_of(k)?;
+        if matches!(
+            job,
+            CellJob::Tune {
+                robust: Some(_),
+                ..
+            }
+        ) && scenario.uncertainty().is_none()
+        {
+            return Err(SweepError::spec(
+                format!("sweep spec {}: cell {k}", self.spec_path.display()),
+                format!(
+                    "scenario {}: no uncertainty section for the robust objective to sample",
+                    scenario.name
+                ),
+            ));
+        }
+        if matches!(
+            job,
+            CellJob::Tune {
+                robust: Some(_),
+                ..
+            }
+        ) && scenario.tuning.guub_penalty_weight != 0.0
+        {
+            return Err(SweepError::spec(
+                format!("sweep spec {}: cell {k}", self.spec_path.display()),
+                format!(
+                    "tuning.guub_penalty_weight = {}: a robust objective takes no GUUB penalty (it must be 0)",
+                    scenario.tuning.guub_penalty_weight
+                ),
+            ));
+        }
         if matches!(job, CellJob::Robustness { .. }) && scenario.uncertainty().is_none() {
             return Err(SweepError::spec(
                 format!("sweep spec {}: cell {k}", self.spec_path.display()),

@@ -30,6 +30,17 @@ const MC_SPEC: &str = r#"{
   ]
 }"#;
 
+/// Robust objectives as an axis (the `unknown-delay` realisations, 2 samples each).
+const ROBUST_SPEC: &str = r#"{
+  "name": "tiny-robust",
+  "scenario": "unknown-delay",
+  "set": { "time.horizon_s": 0.3, "guub.t_max_s": 0.3 },
+  "job": { "tune": { "controller": "rc", "optimizer": "hho", "population": 4, "iterations": 1, "seed": 3, "samples": 2 } },
+  "axes": [
+    { "path": "objective", "values": ["nominal", "mean", "cvar:0.5"] }
+  ]
+}"#;
+
 fn spec_file(dir: &Path, text: &str) -> PathBuf {
     let p = dir.join("spec.json");
     std::fs::write(&p, text).unwrap();
@@ -52,7 +63,7 @@ fn run_all(sweep: &Sweep, n: u64, out: &Path) {
 #[test]
 fn every_shard_count_merges_to_the_one_shard_bytes() {
     let tmp = tempfile::tempdir().unwrap();
-    for text in [TUNE_SPEC, MC_SPEC] {
+    for text in [TUNE_SPEC, MC_SPEC, ROBUST_SPEC] {
         let sweep = Sweep::load(&spec_file(tmp.path(), text)).unwrap();
         sweep.check_cells().unwrap();
         let one = tmp.path().join(format!("{}-1", sweep.spec.name));
@@ -353,4 +364,24 @@ fn the_hash_ignores_layout_and_the_cells_are_the_axes_product() {
     assert_eq!(a.choice(5), vec![0, 2, 1]);
     // Estimated cost: population (iterations + 1) runs of 500 steps.
     assert!(a.costs.iter().all(|&c| c == 4 * 3 * 500));
+}
+
+#[test]
+fn a_robust_objective_needs_samples_and_an_uncertain_scenario() {
+    let tmp = tempfile::tempdir().unwrap();
+    let no_samples = ROBUST_SPEC.replace(", \"samples\": 2", "");
+    let err = Sweep::load(&spec_file(tmp.path(), &no_samples))
+        .and_then(|s| s.check_cells())
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("objective \"mean\" needs samples"), "{err}");
+    let nominal_scenario = ROBUST_SPEC.replace("unknown-delay", "cable-20m");
+    let err = Sweep::load(&spec_file(tmp.path(), &nominal_scenario))
+        .and_then(|s| s.check_cells())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("no uncertainty section for the robust objective"),
+        "{err}"
+    );
 }
