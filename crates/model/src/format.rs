@@ -26,6 +26,21 @@ pub fn significant(v: f64, digits: usize) -> String {
     trim(format!("{v:.decimals$}"))
 }
 
+/// `text` as one POSIX shell word, for the commands tautline prints (replays, reruns, sbatch
+/// lines): as it is when it holds only characters no shell treats specially, else in single
+/// quotes (a `'` inside written `'\''`).
+pub fn shell_word(text: &str) -> String {
+    let plain = !text.is_empty()
+        && text
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "_./,:=+-@%".contains(c));
+    if plain {
+        text.to_owned()
+    } else {
+        format!("'{}'", text.replace('\'', "'\\''"))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -47,5 +62,17 @@ mod tests {
         // digits are taken in 1..=17
         assert_eq!(significant(2.25, 0), "2");
         assert_eq!(significant(0.1, 40), significant(0.1, 17));
+    }
+
+    #[test]
+    fn shell_words_are_quoted_only_when_needed() {
+        assert_eq!(shell_word("unknown-delay"), "unknown-delay");
+        assert_eq!(shell_word("1,0.3,-1e-3,2"), "1,0.3,-1e-3,2");
+        assert_eq!(
+            shell_word("my scenarios/a b.json"),
+            "'my scenarios/a b.json'"
+        );
+        assert_eq!(shell_word("it's"), "'it'\\''s'");
+        assert_eq!(shell_word(""), "''");
     }
 }

@@ -36,18 +36,7 @@ pub struct MergeReport {
     pub spec_hash: String,
 }
 
-/// `text` as one POSIX shell word.
-pub fn shell_word(text: &str) -> String {
-    let plain = !text.is_empty()
-        && text
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || "_./,:=+-@%".contains(c));
-    if plain {
-        text.to_owned()
-    } else {
-        format!("'{}'", text.replace('\'', "'\\''"))
-    }
-}
+pub use tautline_model::format::shell_word;
 
 /// `[1, 2, 3, 7]` as `1-3, 7`.
 pub fn ranges(cells: &[u64]) -> String {

@@ -275,7 +275,7 @@ impl RobustConstraint {
                 .ok();
                 // A NaN excess counts as a violation.
                 if let Excess::Measured(e) = excess_of(lp.as_ref(), &self.constraint, measure)
-                    && !(e < 0.0)
+                    && (e >= 0.0 || e.is_nan())
                 {
                     if !measure {
                         return Excess::Measured(0.0);
@@ -344,7 +344,7 @@ impl<'a> RobustObjective<'a> {
         }
         let sc = nominal.scenario();
         let failed_from = sc.failed_run_floor();
-        if !(failed_from >= 0.0) {
+        if failed_from < 0.0 || failed_from.is_nan() {
             return Err(TuneError::BadSetting {
                 field: "fitness.j_max",
                 value: format!(

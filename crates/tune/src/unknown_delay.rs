@@ -25,6 +25,7 @@ use tautline_control::{ControllerKind, ControllerSpec, EvalOptions, Evaluator};
 use tautline_hho::{IterState, Parallelism};
 use tautline_model::figures::{CurveStyle, SubPixelCurves, tick_label};
 use tautline_model::fixtures;
+use tautline_model::format::shell_word;
 use tautline_model::scenario::Scenario;
 use tautline_stability::certificate::{Certificate, CertificateOptions, certify};
 use tautline_stability::{CertificateBox, LinearLoop, LoopDelays, RootOptions, spectral_abscissa};
@@ -261,8 +262,9 @@ pub fn study(
         let params = params.join(",");
         let replay = |k: u64| {
             format!(
-                "tautline simulate --scenario {SCENARIO} --controller {} --params {params} --sample {k} --seed {seed}",
-                kind.name()
+                "tautline simulate --scenario {SCENARIO} --controller {} --params {} --sample {k} --seed {seed}",
+                kind.name(),
+                shell_word(&params)
             )
         };
         let rep: MonteCarloReport = summarise(&results, seed, replay);

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use anyhow::{Context as _, anyhow};
 use tautline_control::ControllerKind;
 use tautline_model::fixtures;
-use tautline_model::format::significant;
+use tautline_model::format::{shell_word, significant};
 use tautline_tune::robust::{MAX_SAMPLES, MaybeInfinite, Quantiles, monte_carlo, summarise};
 use tautline_tune::robust_figures::monte_carlo_figures;
 
@@ -52,20 +52,6 @@ fn bad(e: impl Into<anyhow::Error>) -> CmdError {
 
 fn failed(e: impl Into<anyhow::Error>) -> CmdError {
     CmdError::Failed(e.into())
-}
-
-/// `text` as one POSIX shell word: as it is when it holds only characters no shell treats
-/// specially, else in single quotes (a `'` inside written `'\''`).
-pub(crate) fn shell_word(text: &str) -> String {
-    let plain = !text.is_empty()
-        && text
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || "_./,:=+-@%".contains(c));
-    if plain {
-        text.to_owned()
-    } else {
-        format!("'{}'", text.replace('\'', "'\\''"))
-    }
 }
 
 /// `p50 / p90 / p99 / max` of a quantile set, `-` when there is none, `never` for an infinite one.
@@ -227,21 +213,4 @@ pub fn run(args: Args) -> CmdResult {
         writeln!(out, "wrote {}", p.display()).map_err(io)?;
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::shell_word;
-
-    #[test]
-    fn shell_words_are_quoted_only_when_needed() {
-        assert_eq!(shell_word("unknown-delay"), "unknown-delay");
-        assert_eq!(shell_word("1,0.3,-1e-3,2"), "1,0.3,-1e-3,2");
-        assert_eq!(
-            shell_word("my scenarios/a b.json"),
-            "'my scenarios/a b.json'"
-        );
-        assert_eq!(shell_word("it's"), "'it'\\''s'");
-        assert_eq!(shell_word(""), "''");
-    }
 }

@@ -17,7 +17,7 @@ use serde_json::json;
 use tautline_control::{ControllerKind, ControllerSpec, EvalOptions, Evaluator, LaneWidth};
 use tautline_hho::Parallelism;
 use tautline_model::fixtures;
-use tautline_model::format::significant;
+use tautline_model::format::{shell_word, significant};
 use tautline_model::scenario::Scenario;
 use tautline_stability::certificate::{CertificateOptions, certify};
 use tautline_stability::{RootOptions, analyse};
@@ -29,7 +29,6 @@ use tautline_tune::{
     Optimizer, StabilityConstraint, TuneError, TuningConfig, TuningResult, tune, tune_robust,
 };
 
-use super::robustness::shell_word;
 use super::{CmdError, CmdResult, output};
 
 /// Collocation nodes of the stability constraint (as in `cargo xtask reproduce`).
