@@ -9,25 +9,14 @@ use plotters::prelude::*;
 use crate::eval::{Evaluator, Trajectory};
 
 pub use tautline_model::figures::FigureError;
-use tautline_model::figures::{CurveStyle, SubPixelCurves, io_err, plot_err, tick_label};
+use tautline_model::figures::{
+    CurveStyle, SubPixelCurves, io_err, padded_range, plot_err, tick_label,
+};
 
 const SIZE: (u32, u32) = (900, 560);
 
 /// Points drawn per curve at most (the CSV keeps every node).
 const MAX_POINTS: usize = 4000;
-
-fn range_of(values: impl Iterator<Item = f64>, min_span: f64) -> (f64, f64) {
-    let (lo, hi) = values
-        .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-            (lo.min(v), hi.max(v))
-        });
-    if !lo.is_finite() {
-        return (-1.0, 1.0);
-    }
-    let pad = 0.05 * (hi - lo).max(min_span);
-    (lo - pad, hi + pad)
-}
 
 fn thin<T: Copy>(v: &[T]) -> impl Iterator<Item = T> + '_ {
     let stride = v.len().div_ceil(MAX_POINTS).max(1);
@@ -165,7 +154,7 @@ fn figure7(dir: &Path, ev: &Evaluator) -> Result<PathBuf, FigureError> {
             ts.iter().map(|&t| (t, sig.value(t))).collect(),
         ));
     }
-    let (ylo, yhi) = range_of(signals.iter().flat_map(|c| c.1.iter().map(|p| p.1)), 1.0);
+    let (ylo, yhi) = padded_range(signals.iter().flat_map(|c| c.1.iter().map(|p| p.1)), 1.0);
     let e = plot_err(&path);
     let mut svg = String::new();
     let mut curves = SubPixelCurves::new();
@@ -221,7 +210,7 @@ fn figure8(dir: &Path, ev: &Evaluator, runs: &[Trajectory]) -> Result<PathBuf, F
     let path = dir.join("figure8.svg");
     let sc = ev.scenario();
     let xd = sc.initial.setpoint_m;
-    let (ylo, yhi) = range_of(
+    let (ylo, yhi) = padded_range(
         runs.iter()
             .flat_map(|r| r.points.iter().map(move |p| xd - p.x_m)),
         0.2,
@@ -328,7 +317,7 @@ fn figure9(dir: &Path, ev: &Evaluator, runs: &[Trajectory]) -> Result<PathBuf, F
     let sc = ev.scenario();
     let m = sc.plant.mass_kg;
     let (tmin, tmax) = (sc.cable.tension_min_n, sc.cable.tension_max_n);
-    let (ylo, yhi) = range_of(
+    let (ylo, yhi) = padded_range(
         runs.iter()
             .flat_map(|r| r.points.iter().map(move |p| -m * p.u_cmd_m_s2))
             .chain([tmin, tmax]),

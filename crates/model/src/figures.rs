@@ -54,8 +54,24 @@ pub fn io_err(path: &Path) -> impl Fn(std::io::Error) -> FigureError + '_ {
     }
 }
 
-fn write_text(path: &Path, text: &str) -> Result<(), FigureError> {
+/// Writes a figure's text file (SVG or CSV) at `path`, an error naming it.
+pub fn write_text(path: &Path, text: &str) -> Result<(), FigureError> {
     std::fs::write(path, text).map_err(io_err(path))
+}
+
+/// The range of the finite `values` padded by 5 % of its span (at least `min_span`) on each side:
+/// an axis range for the figures of the other crates; `(-1, 1)` when no value is finite.
+pub fn padded_range(values: impl Iterator<Item = f64>, min_span: f64) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    if !lo.is_finite() {
+        return (-1.0, 1.0);
+    }
+    let pad = 0.05 * (hi - lo).max(min_span);
+    (lo - pad, hi + pad)
 }
 
 fn range_of(values: impl Iterator<Item = f64>) -> (f64, f64) {

@@ -9,29 +9,14 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 pub use tautline_model::figures::FigureError;
-use tautline_model::figures::{CurveStyle, SubPixelCurves, io_err, plot_err, tick_label};
+use tautline_model::figures::{
+    CurveStyle, SubPixelCurves, io_err, padded_range, plot_err, tick_label, write_text,
+};
 
 use crate::run::{Model, PlanarRun};
 
 const SIZE: (u32, u32) = (900, 560);
 const MAX_POINTS: usize = 4000;
-
-fn range_of(values: impl Iterator<Item = f64>, min_span: f64) -> (f64, f64) {
-    let (lo, hi) = values
-        .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-            (lo.min(v), hi.max(v))
-        });
-    if !lo.is_finite() {
-        return (-1.0, 1.0);
-    }
-    let pad = 0.05 * (hi - lo).max(min_span);
-    (lo - pad, hi + pad)
-}
-
-fn write_text(path: &Path, text: &str) -> Result<(), FigureError> {
-    std::fs::write(path, text).map_err(io_err(path))
-}
 
 /// One curve to draw: label, colour, width, points.
 struct Curve {
@@ -49,11 +34,11 @@ fn line_chart(
     equal_aspect: bool,
     legend: SeriesLabelPosition,
 ) -> Result<(), FigureError> {
-    let (mut xlo, mut xhi) = range_of(
+    let (mut xlo, mut xhi) = padded_range(
         curves_in.iter().flat_map(|c| c.points.iter().map(|p| p.0)),
         1e-3,
     );
-    let (mut ylo, mut yhi) = range_of(
+    let (mut ylo, mut yhi) = padded_range(
         curves_in.iter().flat_map(|c| c.points.iter().map(|p| p.1)),
         1.0,
     );
