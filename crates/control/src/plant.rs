@@ -29,12 +29,10 @@ pub struct TuavPlant {
 impl TuavPlant {
     /// Builds the plant of `scenario` (allocates the two tables).
     pub fn new(scenario: &Scenario) -> Self {
-        let h = scenario.time.step_s;
-        let n = scenario.n_steps();
         let coupling = scenario.coupling.clone();
         let disturbance = scenario.disturbance_signal();
-        let g_table = coupling.tabulate(h, n);
-        let d_table = disturbance.tabulate(h, n);
+        let g_table = scenario.tabulate(&coupling);
+        let d_table = scenario.tabulate(&disturbance);
         let gd_table = g_table
             .as_slice()
             .iter()

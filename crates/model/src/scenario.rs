@@ -7,12 +7,13 @@
 //! field below and in the crate docs.
 
 use std::ops::Deref;
+use std::sync::{Arc, OnceLock};
 
 use serde::{Deserialize, Serialize};
 
 use crate::drag::{DragForm, drag_c_per_m};
 use crate::error::{Checker, ValidationError, shown};
-use crate::signal::{Signal, Sine, StageSeries};
+use crate::signal::{Signal, SignalTable, Sine, SineBasis, StageSeries};
 use crate::uncertainty::{GUST_COMPONENT, Uncertainty, UncertaintyParams};
 
 /// The largest delay bound `controller_knowledge.tau_max_s` (s) a scenario may declare (the same
@@ -325,6 +326,19 @@ pub struct Scenario {
     params: ScenarioParams,
     n_steps: usize,
     uncertainty: Option<Uncertainty>,
+    basis: SharedBasis,
+}
+
+/// The [`SineBasis`] of an uncertain scenario (`None` for a nominal one), built on first use and
+/// shared (`Arc`) by the scenario and every realisation [`Scenario::sample`] returns. A cache
+/// only: tables are the same bits with or without it, so it takes no part in equality.
+#[derive(Debug, Clone, Default)]
+struct SharedBasis(Option<Arc<OnceLock<Option<SineBasis>>>>);
+
+impl PartialEq for SharedBasis {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 impl Deref for Scenario {
@@ -540,10 +554,12 @@ impl ScenarioParams {
             None => None,
         };
 
+        let basis = SharedBasis(uncertainty.is_some().then(Default::default));
         Ok(Scenario {
             params: self,
             n_steps,
             uncertainty,
+            basis,
         })
     }
 }
@@ -569,6 +585,7 @@ impl Scenario {
             params,
             n_steps: self.n_steps,
             uncertainty: None,
+            basis: SharedBasis(None),
         }
     }
 
@@ -605,10 +622,33 @@ impl Scenario {
                 table: StageSeries::new(params.time.step_s, values),
             });
         }
-        params.check().map_err(|mut e| {
+        let mut realised = params.check().map_err(|mut e| {
             e.context = format!("{} (sample {index} of seed {seed})", e.context);
             e
-        })
+        })?;
+        realised.basis = self.basis.clone();
+        Ok(realised)
+    }
+
+    /// `signal` tabulated on this scenario's stage grid ([`SignalTable`]). An uncertain scenario
+    /// and its realisations share one [`SineBasis`] of the nominal coupling's and disturbance's
+    /// frequencies, built on first use, so that tabulating a realisation costs no `sin` per
+    /// point; the values are the same bits as [`Signal::tabulate`]'s.
+    pub fn tabulate(&self, signal: &Signal) -> SignalTable {
+        let (h, n) = (self.time.step_s, self.n_steps);
+        let basis = self.basis.0.as_ref().and_then(|b| {
+            b.get_or_init(|| {
+                let omegas = self
+                    .coupling
+                    .sines
+                    .iter()
+                    .chain(self.disturbance.components.iter().flat_map(|c| &c.sines))
+                    .map(|s| s.omega_rad_s);
+                SineBasis::new(h, n, omegas)
+            })
+            .as_ref()
+        });
+        SignalTable::with_basis(signal, h, n, basis)
     }
 
     /// Number of integration steps `N = horizon_s / step_s`.

@@ -26,6 +26,46 @@ pub struct Sine {
     pub phase_rad: f64,
 }
 
+impl Sine {
+    /// `amplitude sin(omega t + phase)` from `s = sin(omega t)` and `c = cos(omega t)`, by angle
+    /// addition: `amplitude (s cos phase + c sin phase)`. A zero phase uses `s` alone, so a
+    /// zero-phase term is exactly `amplitude * (omega t).sin()`. The one formula of a sine's
+    /// value: [`Signal::value`] and [`SignalTable`] both use it, so a table holds the signal's
+    /// values bit for bit, whether or not it was built from a shared [`SineBasis`].
+    #[inline]
+    pub fn term(&self, s: f64, c: f64) -> f64 {
+        self.term_rotated(s, c, self.rotation())
+    }
+
+    /// `(cos phase, sin phase)`, `None` at a zero phase.
+    #[inline]
+    fn rotation(&self) -> Option<(f64, f64)> {
+        (self.phase_rad != 0.0).then(|| (self.phase_rad.cos(), self.phase_rad.sin()))
+    }
+
+    /// [`Sine::term`] with the phase's rotation computed once ([`Sine::rotation`]).
+    #[inline]
+    fn term_rotated(&self, s: f64, c: f64, rotation: Option<(f64, f64)>) -> f64 {
+        match rotation {
+            None => self.amplitude * s,
+            Some((cp, sp)) => self.amplitude * (s * cp + c * sp),
+        }
+    }
+
+    /// `amplitude omega cos(omega t + phase)` from `s = sin(omega t)` and `c = cos(omega t)`
+    /// (angle addition, as [`Sine::term`]; exactly `amplitude omega (omega t).cos()` at a zero
+    /// phase).
+    #[inline]
+    pub fn slope_term(&self, s: f64, c: f64) -> f64 {
+        let aw = self.amplitude * self.omega_rad_s;
+        if self.phase_rad == 0.0 {
+            aw * c
+        } else {
+            aw * (c * self.phase_rad.cos() - s * self.phase_rad.sin())
+        }
+    }
+}
+
 /// A signal `offset + sum_i a_i sin(omega_i t + phi_i)`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -46,7 +86,9 @@ impl Signal {
     /// one ([`StageSeries::value`]: linear between stage points).
     pub fn value(&self, t_s: f64) -> f64 {
         let v = self.sines.iter().fold(self.offset, |acc, s| {
-            acc + s.amplitude * (s.omega_rad_s * t_s + s.phase_rad).sin()
+            let wt = s.omega_rad_s * t_s;
+            let c = if s.phase_rad == 0.0 { 0.0 } else { wt.cos() };
+            acc + s.term(wt.sin(), c)
         });
         match &self.table {
             None => v,
@@ -57,7 +99,9 @@ impl Signal {
     /// Time derivative at `t_s` (the table's part is the slope of its linear piece).
     pub fn derivative(&self, t_s: f64) -> f64 {
         let dv = self.sines.iter().fold(0.0, |acc, s| {
-            acc + s.amplitude * s.omega_rad_s * (s.omega_rad_s * t_s + s.phase_rad).cos()
+            let wt = s.omega_rad_s * t_s;
+            let sn = if s.phase_rad == 0.0 { 0.0 } else { wt.sin() };
+            acc + s.slope_term(sn, wt.cos())
         });
         match &self.table {
             None => dv,
@@ -162,30 +206,49 @@ impl SignalTable {
     /// on this grid (same step, a point `i`) contributes its stored value `i` exactly; otherwise
     /// its value at `t` ([`StageSeries::value`]).
     pub fn new(signal: &Signal, step_s: f64, n_steps: usize) -> Self {
+        Self::with_basis(signal, step_s, n_steps, None)
+    }
+
+    /// [`SignalTable::new`], reading `sin(omega t)` and `cos(omega t)` from `basis` for every
+    /// sine whose frequency it holds on this grid (and computing them otherwise). The values are
+    /// the same bits with or without a basis: the basis only saves the transcendental calls when
+    /// many signals of the same frequencies and grid are tabulated (the realisations of an
+    /// uncertain scenario, whose drawn phases and amplitudes differ).
+    pub fn with_basis(
+        signal: &Signal,
+        step_s: f64,
+        n_steps: usize,
+        basis: Option<&SineBasis>,
+    ) -> Self {
         let half = 0.5 * step_s;
-        let values = match &signal.table {
-            None => (0..=2 * n_steps)
-                .map(|i| signal.value(i as f64 * half))
-                .collect(),
-            Some(tab) => {
-                let smooth = Signal {
-                    offset: signal.offset,
-                    sines: signal.sines.clone(),
-                    table: None,
-                };
-                let same_grid = tab.step_s == step_s;
-                (0..=2 * n_steps)
-                    .map(|i| {
-                        let t = i as f64 * half;
-                        let extra = match tab.values.get(i) {
-                            Some(&v) if same_grid => v,
-                            _ => tab.value(t),
-                        };
-                        smooth.value(t) + extra
-                    })
-                    .collect()
+        let mut values = vec![signal.offset; 2 * n_steps + 1];
+        let basis = basis.filter(|b| b.step_s == step_s && b.n_steps == n_steps);
+        for sine in &signal.sines {
+            let rot = sine.rotation();
+            match basis.and_then(|b| b.get(sine.omega_rad_s)) {
+                Some((sin, cos)) => {
+                    for ((v, &sn), &cn) in values.iter_mut().zip(sin).zip(cos) {
+                        *v += sine.term_rotated(sn, cn, rot);
+                    }
+                }
+                None => {
+                    for (i, v) in values.iter_mut().enumerate() {
+                        let wt = sine.omega_rad_s * (i as f64 * half);
+                        let cn = if rot.is_some() { wt.cos() } else { 0.0 };
+                        *v += sine.term_rotated(wt.sin(), cn, rot);
+                    }
+                }
             }
-        };
+        }
+        if let Some(tab) = &signal.table {
+            let same_grid = tab.step_s == step_s;
+            for (i, v) in values.iter_mut().enumerate() {
+                *v += match tab.values.get(i) {
+                    Some(&x) if same_grid => x,
+                    _ => tab.value(i as f64 * half),
+                };
+            }
+        }
         Self {
             step_s,
             n_steps,
@@ -226,6 +289,64 @@ impl SignalTable {
     /// All samples, point `i` at `t = i h / 2` (length `2 N + 1`).
     pub fn as_slice(&self) -> &[f64] {
         &self.values
+    }
+}
+
+/// The largest [`SineBasis`] built (bytes): past it a scenario tabulates its sines directly,
+/// which gives the same values.
+pub const MAX_BASIS_BYTES: usize = 64 << 20;
+
+/// `sin(omega t)` and `cos(omega t)` at every point `t = i h / 2` of a stage grid, for a set of
+/// frequencies: what the tabulation of any sine of those frequencies needs besides its amplitude
+/// and phase ([`Sine::term`]). Built once for an uncertain scenario and shared by its
+/// realisations, so tabulating a realisation costs no transcendental call per point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SineBasis {
+    step_s: f64,
+    n_steps: usize,
+    rows: Vec<(u64, Vec<f64>, Vec<f64>)>,
+}
+
+impl SineBasis {
+    /// The basis of `omegas` (rad/s; repeats kept once) on the grid of `n_steps` steps of
+    /// `step_s`; `None` when it would exceed [`MAX_BASIS_BYTES`].
+    pub fn new(step_s: f64, n_steps: usize, omegas: impl IntoIterator<Item = f64>) -> Option<Self> {
+        let mut bits: Vec<u64> = omegas.into_iter().map(f64::to_bits).collect();
+        bits.sort_unstable();
+        bits.dedup();
+        let points = n_steps.checked_mul(2)?.checked_add(1)?;
+        let bytes = points.checked_mul(16)?.checked_mul(bits.len())?;
+        if bytes > MAX_BASIS_BYTES {
+            return None;
+        }
+        let half = 0.5 * step_s;
+        let rows = bits
+            .into_iter()
+            .map(|b| {
+                let w = f64::from_bits(b);
+                let (sin, cos) = (0..points)
+                    .map(|i| {
+                        let wt = w * (i as f64 * half);
+                        (wt.sin(), wt.cos())
+                    })
+                    .unzip();
+                (b, sin, cos)
+            })
+            .collect();
+        Some(Self {
+            step_s,
+            n_steps,
+            rows,
+        })
+    }
+
+    /// The `(sin, cos)` rows of frequency `omega`, if the basis holds it.
+    fn get(&self, omega: f64) -> Option<(&[f64], &[f64])> {
+        let b = omega.to_bits();
+        self.rows
+            .iter()
+            .find(|r| r.0 == b)
+            .map(|r| (r.1.as_slice(), r.2.as_slice()))
     }
 }
 
@@ -446,5 +567,69 @@ mod tests {
         assert_eq!((s.lower_bound(), s.upper_bound()), (2.0, 5.0));
         assert_eq!(s.tabulate(0.1, 1).as_slice(), &[2.0, 3.0, 5.0]);
         assert!((s.derivative(0.07) - 40.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_basis_gives_the_same_bits_and_a_zero_phase_the_plain_sine() {
+        let sig = Signal {
+            offset: 7.0,
+            sines: vec![
+                Sine {
+                    amplitude: 1.0,
+                    omega_rad_s: 2.0,
+                    phase_rad: 1.234,
+                },
+                Sine {
+                    amplitude: 0.5,
+                    omega_rad_s: 20.0,
+                    phase_rad: 0.0,
+                },
+                Sine {
+                    amplitude: 0.3,
+                    omega_rad_s: 3.0,
+                    phase_rad: -0.5,
+                },
+            ],
+            table: StageSeries::new(0.01, (0..201).map(|i| (i as f64).sqrt()).collect()),
+        };
+        let (h, n) = (0.01, 100);
+        // The basis lacks omega = 3: that sine is computed directly, the others read.
+        let basis = SineBasis::new(h, n, [2.0, 20.0, 2.0]).unwrap();
+        let with = SignalTable::with_basis(&sig, h, n, Some(&basis));
+        let without = sig.tabulate(h, n);
+        let other_grid = SineBasis::new(h, n + 1, [2.0, 20.0]).unwrap();
+        assert_eq!(
+            SignalTable::with_basis(&sig, h, n, Some(&other_grid)),
+            without
+        );
+        assert_eq!(with, without);
+        // Point i is the smooth part's value at t_i plus the stored table value i.
+        let smooth = Signal {
+            table: None,
+            ..sig.clone()
+        };
+        for (i, &v) in with.as_slice().iter().enumerate() {
+            let expect = smooth.value(i as f64 * 0.005) + (i as f64).sqrt();
+            assert_eq!(v.to_bits(), expect.to_bits(), "point {i}");
+        }
+        // A zero phase is exactly the plain sine; a non-zero one agrees with sin(wt + phase) to
+        // rounding: the direct form rounds its argument (ulp(21.2) = 3.6e-15 at t = 9.99), so
+        // 1e-14 is a few of those ulps.
+        for t in [0.0, 0.37, 9.99] {
+            let plain = Signal {
+                offset: 0.0,
+                sines: vec![sig.sines[1]],
+                table: None,
+            };
+            assert_eq!(plain.value(t).to_bits(), (0.5 * (20.0 * t).sin()).to_bits());
+            let s0 = sig.sines[0];
+            let direct = s0.amplitude * (s0.omega_rad_s * t + s0.phase_rad).sin();
+            let wt = s0.omega_rad_s * t;
+            assert!((s0.term(wt.sin(), wt.cos()) - direct).abs() < 1e-14);
+            assert!(
+                (s0.slope_term(wt.sin(), wt.cos()) - 2.0 * (wt + s0.phase_rad).cos()).abs() < 3e-14
+            );
+        }
+        assert!(SineBasis::new(1e-9, usize::MAX / 4, [1.0]).is_none());
     }
 }

@@ -35,6 +35,14 @@ pub const MAX_LIST_VALUES: usize = 1024;
 /// The largest `uncertainty.samples` a file may ask for.
 pub const MAX_SAMPLES: u64 = 1_000_000;
 
+/// The largest Dryden gust intensity `sigma` (m/s): MIL-HDBK-1797's severe low-altitude
+/// turbulence is about 7 m/s and thunderstorm gusts reach about 30 m/s; past this bound the gust
+/// acceleration table can overflow `f64` (a realisation that could not be simulated).
+pub const MAX_GUST_SIGMA_M_S: f64 = 100.0;
+
+/// The largest airspeed `V` (m/s) of the gust model: the speed of sound at sea level.
+pub const MAX_AIRSPEED_M_S: f64 = 343.0;
+
 /// The most steps a scenario with a gust may have: the realised gust is a table of `2 N + 1`
 /// values (16 bytes a step; 256 MiB at this limit, which is above what the evaluator's memory
 /// budget lets a plant tabulate anyway), allocated by [`crate::scenario::Scenario::sample`].
@@ -918,6 +926,21 @@ impl UncertaintyParams {
                 c.non_negative(&format!("{f}.sigma_m_s"), g.sigma_m_s)?;
                 c.positive(&format!("{f}.length_m"), g.length_m)?;
                 c.positive(&format!("{f}.airspeed_m_s"), g.airspeed_m_s)?;
+                for (name, v, max) in [
+                    ("sigma_m_s", g.sigma_m_s, MAX_GUST_SIGMA_M_S),
+                    ("airspeed_m_s", g.airspeed_m_s, MAX_AIRSPEED_M_S),
+                ] {
+                    if v > max {
+                        return Err(c.fail(
+                            &format!("{f}.{name}"),
+                            shown(v),
+                            format!(
+                                "must be at most {} (a physical bound of the gust model)",
+                                shown(max)
+                            ),
+                        ));
+                    }
+                }
                 let tc = g.correlation_time_s();
                 if !tc.is_finite() || tc <= 0.0 {
                     return Err(c.fail(

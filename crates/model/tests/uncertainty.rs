@@ -403,6 +403,16 @@ fn bad_sections_are_refused_naming_the_field_and_the_value() {
         "0 must be > 0",
     );
     refused(
+        json!({"gust": {"dryden": {"sigma_m_s": 1e271, "length_m": 2.4, "airspeed_m_s": 6.0}}}),
+        "uncertainty.gust.dryden.sigma_m_s",
+        "1e271 must be at most 100 (a physical bound of the gust model)",
+    );
+    refused(
+        json!({"gust": {"dryden": {"sigma_m_s": 1.0, "length_m": 100.0, "airspeed_m_s": 400.0}}}),
+        "uncertainty.gust.dryden.airspeed_m_s",
+        "400 must be at most 343 (a physical bound of the gust model)",
+    );
+    refused(
         json!({"quantities": {
             "disturbance.components[0].sines[*].phase_rad": {"uniform": [0.0, 1.0]},
             "disturbance.components[0].sines[0].phase_rad": {"uniform": [0.0, 2.0]}

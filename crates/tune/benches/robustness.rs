@@ -4,7 +4,7 @@
 //! (`Metrics::steps`), comparable per step with `fitness/batch`'s candidate-steps.
 //!
 //! `robustness/robust_batch` and `robustness/nominal_batch`: one bulk evaluation (2 threads'
-//! rayon pool, lanes) of the same 256 RC candidates around that winner, over the first 16
+//! rayon pool, lanes) of the same 256 RC candidates around that winner, over the first 32
 //! realisations of `unknown-delay` (`RobustObjective`, `mean`, no constraint so every pair is
 //! simulated to its end or failure) and on the nominal scenario (`TuningObjective`); throughput in
 //! candidate-sample steps and candidate-steps, so the two rates compare per step.
@@ -27,6 +27,8 @@ const RC: [f64; 5] = [
     0.0,
 ];
 const SAMPLES: u64 = 64;
+/// Realisations of the robust objective (M = 32, the robust tuning setting the speed target names).
+const M: usize = 32;
 
 fn bench(c: &mut Criterion) {
     let sc = tautline_model::fixtures::load_scenario("unknown-delay").expect("unknown-delay");
@@ -67,7 +69,7 @@ fn candidates() -> Vec<f64> {
 fn batches(c: &mut Criterion) {
     let sc = tautline_model::fixtures::load_scenario("unknown-delay").expect("unknown-delay");
     let nominal = Evaluator::new(&sc.nominal(), EvalOptions::default()).expect("evaluator");
-    let samples = sample_evaluators(&sc, 16, sc.tuning.seed).expect("samples");
+    let samples = sample_evaluators(&sc, M, sc.tuning.seed).expect("samples");
     let xs = candidates();
     let specs: Vec<_> = xs
         .chunks_exact(5)
