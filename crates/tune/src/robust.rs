@@ -189,6 +189,23 @@ pub fn monte_carlo(
     samples: u64,
     seed: u64,
 ) -> Result<Vec<SampleResult>, TuneError> {
+    let mut per_spec = monte_carlo_many(scenario, std::slice::from_ref(spec), samples, seed)?;
+    Ok(per_spec.pop().unwrap_or_default())
+}
+
+/// [`monte_carlo`] of several controllers on the same samples (common random numbers): each
+/// sample is drawn and tabulated once and every controller of `specs` is run on it, so the
+/// realisation's cost is shared. Element `j` of the result is what [`monte_carlo`] returns for
+/// `specs[j]`, bit for bit.
+///
+/// # Errors
+/// As [`monte_carlo`].
+pub fn monte_carlo_many(
+    scenario: &Scenario,
+    specs: &[ControllerSpec],
+    samples: u64,
+    seed: u64,
+) -> Result<Vec<Vec<SampleResult>>, TuneError> {
     if samples > MAX_SAMPLES {
         return Err(TuneError::BadSetting {
             field: "samples",
@@ -196,19 +213,33 @@ pub fn monte_carlo(
             requirement: "must be at most 100000",
         });
     }
-    (0..samples)
+    let by_sample: Vec<Vec<SampleResult>> = (0..samples)
         .into_par_iter()
         .map(|k| {
             let realised = scenario.sample(k, seed)?;
             let ev = Evaluator::new(&realised, EvalOptions::default())?;
             let mut ws = ev.workspace();
-            Ok(SampleResult {
-                index: k,
-                values: drawn(scenario, &realised),
-                metrics: ev.metrics(&mut ws, spec),
-            })
+            let values = drawn(scenario, &realised);
+            Ok(specs
+                .iter()
+                .map(|spec| SampleResult {
+                    index: k,
+                    values: values.clone(),
+                    metrics: ev.metrics(&mut ws, spec),
+                })
+                .collect())
         })
-        .collect()
+        .collect::<Result<_, TuneError>>()?;
+    let mut per_spec: Vec<Vec<SampleResult>> = specs
+        .iter()
+        .map(|_| Vec::with_capacity(by_sample.len()))
+        .collect();
+    for row in by_sample {
+        for (out, r) in per_spec.iter_mut().zip(row) {
+            out.push(r);
+        }
+    }
+    Ok(per_spec)
 }
 
 /// The summary of `results` (from [`monte_carlo`] with `seed`); `replay(k)` is the command that
@@ -262,6 +293,31 @@ pub fn summarise(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use tautline_control::ControllerKind;
+
+    #[test]
+    fn several_controllers_on_one_set_of_samples_equal_their_own_runs() {
+        let sc = tautline_model::fixtures::load_scenario("unknown-delay").expect("scenario");
+        let specs = [
+            ControllerKind::Rc
+                .spec(&[18.5, 13.9, 10.4, 1.35, 0.0])
+                .expect("rc"),
+            ControllerKind::Rtdc
+                .spec(&[5.0, 1.0, 1.0, 200.0])
+                .expect("rtdc"),
+        ];
+        let many = monte_carlo_many(&sc, &specs, 6, 617).expect("many");
+        assert_eq!(many.len(), 2);
+        for (spec, got) in specs.iter().zip(&many) {
+            let own = monte_carlo(&sc, spec, 6, 617).expect("own");
+            assert_eq!(got.len(), 6);
+            for (a, b) in got.iter().zip(&own) {
+                assert_eq!((a.index, &a.values), (b.index, &b.values));
+                assert_eq!(a.metrics, b.metrics, "sample {}", a.index);
+                assert_eq!(a.metrics.fitness.to_bits(), b.metrics.fitness.to_bits());
+            }
+        }
+    }
 
     #[test]
     fn wilson_interval_known_values() {

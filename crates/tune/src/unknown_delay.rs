@@ -33,7 +33,7 @@ use tautline_stability::{CertificateBox, LinearLoop, LoopDelays, RootOptions, sp
 use crate::TuneError;
 use crate::objective::{StabilityConstraint, linear_loop, loop_gains};
 use crate::reproduce::Event;
-use crate::robust::{MonteCarloReport, Quantiles, WorstSample, monte_carlo, summarise};
+use crate::robust::{MonteCarloReport, Quantiles, WorstSample, monte_carlo_many, summarise};
 use crate::robust_tuning::{Aggregate, sample_evaluators, uncertainty_box};
 use crate::run::{Optimizer, TuningConfig, TuningResult, tune_robust};
 use crate::summary::{ReproduceConfig, RunKey, RunTiming, TunedEntry};
@@ -254,10 +254,20 @@ pub fn study(
 
     let mut entries: BTreeMap<String, BTreeMap<String, BTreeMap<String, RobustnessEntry>>> =
         BTreeMap::new();
-    for (tuned_on, kind, objective, x, run) in winners {
-        on_event(Event::Stage("unknown delay: Monte Carlo of a winner"));
-        let spec = kind.spec(&x)?;
-        let results = monte_carlo(&sc, &spec, mc_samples, seed)?;
+    on_event(Event::Stage(
+        "unknown delay: Monte Carlo of the winners (one set of samples)",
+    ));
+    let specs = winners
+        .iter()
+        .map(|(_, kind, _, x, _)| kind.spec(x))
+        .collect::<Result<Vec<_>, _>>()?;
+    let all_results = monte_carlo_many(&sc, &specs, mc_samples, seed)?;
+    for (((tuned_on, kind, objective, x, run), spec), results) in
+        winners.into_iter().zip(specs).zip(all_results)
+    {
+        on_event(Event::Stage(
+            "unknown delay: certificate and sweeps of a winner",
+        ));
         let params: Vec<String> = x.iter().map(|v| v.to_string()).collect();
         let params = params.join(",");
         let replay = |k: u64| {
