@@ -1,32 +1,25 @@
-//! `cargo xtask ci`: the checks of `.ci/run`, in the same order.
+//! `cargo xtask ci`: runs `.ci/run` itself, so the two can never list different checks (fmt, clippy
+//! with warnings denied, the API docs with warnings denied, the test suite, the Slurm end-to-end
+//! test).
 
 use anyhow::{Context, bail};
+use std::path::Path;
 use std::process::Command;
 
-/// Runs fmt, clippy and the tests; stops at the first failure.
+/// Runs `.ci/run` of the workspace; fails when it does.
 pub fn run() -> anyhow::Result<()> {
-    let steps: [&[&str]; 3] = [
-        &["fmt", "--all", "--", "--check"],
-        &[
-            "clippy",
-            "--workspace",
-            "--all-targets",
-            "--",
-            "-D",
-            "warnings",
-        ],
-        &["test", "--workspace"],
-    ];
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    for args in steps {
-        eprintln!("xtask ci: cargo {}", args.join(" "));
-        let status = Command::new(&cargo)
-            .args(args)
-            .status()
-            .with_context(|| format!("running cargo {}", args.join(" ")))?;
-        if !status.success() {
-            bail!("cargo {} failed with {status}", args.join(" "));
-        }
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .context("xtask's manifest directory has no parent (the workspace root)")?;
+    let script = root.join(".ci").join("run");
+    eprintln!("xtask ci: bash {}", script.display());
+    let status = Command::new("bash")
+        .arg(&script)
+        .current_dir(root)
+        .status()
+        .with_context(|| format!("running bash {}", script.display()))?;
+    if !status.success() {
+        bail!("{} failed with {status}", script.display());
     }
     Ok(())
 }

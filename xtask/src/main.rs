@@ -20,7 +20,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run the same checks as `.ci/run`: fmt --check, clippy -D warnings, the test suite.
+    /// Run `.ci/run`: fmt --check, clippy -D warnings, the API docs, the tests, the Slurm test.
     Ci,
     /// The HHO validation suite: classical benchmarks (30-D, 30 hawks, 500 iterations, 30 seeds),
     /// plain and shifted, HHO against DE, PSO and random search.
