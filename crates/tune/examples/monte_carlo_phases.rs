@@ -1,7 +1,8 @@
 //! Where a Monte Carlo sample's time goes, on one thread: drawing the realisation
 //! (`Scenario::sample`, with its Dryden gust table), building its evaluator (the signal tables of
 //! `TuavPlant`), and the closed-loop run with every metric (`Evaluator::metrics`), each in ns per
-//! simulated sample-step and per grid step. `robustness/monte_carlo`'s samples and winner:
+//! simulated sample-step and per grid step; and the Dryden gust's draws alone (its `2 N + 1`
+//! standard normals and the filter). `robustness/monte_carlo`'s samples and winner:
 //!
 //! `cargo run --profile bench -p tautline-tune --example monte_carlo_phases [-- SAMPLES]`
 //! (SAMPLES defaults to 256).
@@ -9,6 +10,7 @@
 use std::time::Instant;
 
 use tautline_control::{ControllerKind, EvalOptions, Evaluator};
+use tautline_model::uncertainty::{stream, stream_id};
 
 /// The `cable-20m` RC winner of `fixtures/golden/reproduce-paper.json` (as the bench).
 const RC: [f64; 5] = [
@@ -44,6 +46,20 @@ fn main() -> anyhow::Result<()> {
         t_eval += (t2 - t1).as_secs_f64();
         t_run += (t3 - t2).as_secs_f64();
     }
+    // The gust's draws alone: 2 N + 1 standard normals from ChaCha20 per sample, filtered.
+    let mut t_gust = 0.0;
+    if let Some(g) = sc.uncertainty().and_then(|u| u.gust()) {
+        let points = 2 * sc.n_steps() + 1;
+        let mut sink = 0.0;
+        for k in 0..n {
+            let mut rng = stream(seed, k, stream_id("bench.gust"));
+            let t0 = Instant::now();
+            let u = g.velocity_series(0.5 * sc.time.step_s, points, &mut rng);
+            t_gust += t0.elapsed().as_secs_f64();
+            sink += u[points - 1];
+        }
+        std::hint::black_box(sink);
+    }
     let per = |t: f64, d: f64| t / d * 1e9;
     let s = steps as f64;
     let grid = n as f64 * sc.n_steps() as f64;
@@ -59,8 +75,9 @@ fn main() -> anyhow::Result<()> {
         per(t_sample + t_eval + t_run, s)
     );
     println!(
-        "per grid step: sample {:.1} ns, evaluator {:.1} ns",
+        "per grid step: sample {:.1} ns (of which the gust's draws {:.1} ns), evaluator {:.1} ns",
         per(t_sample, grid),
+        per(t_gust, grid),
         per(t_eval, grid)
     );
     Ok(())
