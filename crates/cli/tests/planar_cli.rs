@@ -209,3 +209,99 @@ fn transmission_json_is_the_contract_for_one_length_or_a_list() {
     let one = json_of(&["transmission", "--scenario", "cable-20m", "--json"]);
     assert_eq!(one["runs"][0]["cable_length_m"], 20.0);
 }
+
+/// The scenario file `cable-20m` with `tether` set to `section`, written into `dir`.
+fn scenario_with_tether(dir: &std::path::Path, section: serde_json::Value) -> String {
+    let mut s: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/scenarios/cable-20m.json"
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    s["tether"] = section;
+    let p = dir.join("cable-20m-tether.json");
+    std::fs::write(&p, s.to_string()).unwrap();
+    p.to_str().unwrap().to_owned()
+}
+
+#[test]
+fn a_scenario_tether_section_equals_the_same_values_given_by_a_tether_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut t: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/planar/tether.json"
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    t["axial_stiffness_n"] = serde_json::json!(2e4);
+    t["axial_damping_n_s"] = serde_json::json!(2.0);
+    t["segments"] = serde_json::json!(10);
+    let file = dir.path().join("tether.json");
+    std::fs::write(&file, t.to_string()).unwrap();
+    let section =
+        serde_json::json!({"axial_stiffness_n": 2e4, "axial_damping_n_s": 2.0, "segments": 10});
+    let scen = scenario_with_tether(dir.path(), section);
+    let common = ["--controller", "rtdc", "--params", "5,1,1,200", "--model"];
+    let by_file = json_of(
+        &[
+            &["simulate", "--scenario", "cable-20m"][..],
+            &common,
+            &["planar-cable", "--json", "--tether", file.to_str().unwrap()],
+        ]
+        .concat(),
+    );
+    let by_section = json_of(
+        &[
+            &["simulate", "--scenario", scen.as_str()][..],
+            &common,
+            &["planar-cable", "--json"],
+        ]
+        .concat(),
+    );
+    let default = json_of(&with(&["--model", "planar-cable", "--json"]));
+    // Only the scenario's name differs (the file's is the same "cable-20m").
+    assert_eq!(by_file, by_section);
+    assert_ne!(by_file["fitness"], default["fitness"]);
+    // The section wins over a --tether file for the fields it states; the file gives the rest.
+    let mut soft = t.clone();
+    soft["axial_stiffness_n"] = serde_json::json!(5e5);
+    let soft_file = dir.path().join("soft.json");
+    std::fs::write(&soft_file, soft.to_string()).unwrap();
+    let both = json_of(
+        &[
+            &["simulate", "--scenario", scen.as_str()][..],
+            &common,
+            &[
+                "planar-cable",
+                "--json",
+                "--tether",
+                soft_file.to_str().unwrap(),
+            ],
+        ]
+        .concat(),
+    );
+    assert_eq!(both, by_section);
+    // And a bad section is exit 2 naming the field and the value, for both commands.
+    let bad = scenario_with_tether(dir.path(), serde_json::json!({"axial_stiffness_n": -2.0}));
+    for args in [
+        [
+            &["simulate", "--scenario", bad.as_str()][..],
+            &common,
+            &["planar-cable"],
+        ]
+        .concat(),
+        vec!["transmission", "--scenario", bad.as_str()],
+    ] {
+        let o = run(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains("tether.axial_stiffness_n = -2 must be > 0"),
+            "{err}"
+        );
+    }
+}

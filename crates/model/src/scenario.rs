@@ -6,6 +6,7 @@
 //! dereferences to the parameters and adds derived quantities. The schema is documented field by
 //! field below and in the crate docs.
 
+use std::collections::BTreeMap;
 use std::ops::Deref;
 
 use serde::{Deserialize, Serialize};
@@ -22,6 +23,102 @@ pub const MAX_TAU_MAX_S: f64 = 1e3;
 /// The most components `disturbance.components` may list (each with at most
 /// [`crate::signal::MAX_SINES`] sines): the signals are tabulated at every half step.
 pub const MAX_DISTURBANCE_COMPONENTS: usize = 16;
+
+/// The most segments a lumped-mass cable may have (`tether.segments`; every segment is evaluated
+/// four times per sub-step of the planar-cable model).
+pub const MAX_TETHER_SEGMENTS: usize = 2000;
+
+/// Optional `tether` section: the cable parameters of the planar models that Table 1 does not
+/// print. Every field present overrides the same field of the tether file
+/// (`fixtures/planar/tether.json`, or the file given by `--tether`); absent fields keep the file's
+/// value; command-line flags (`--segments`, `--cable-length`) override both. Ranges are checked
+/// here, with the scenario (the cross-field checks, such as the cable reaching the hover point,
+/// are the planar set-up's).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TetherSection {
+    /// Axial stiffness `EA` (N), > 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axial_stiffness_n: Option<f64>,
+    /// Kelvin-Voigt internal damping `C` in `T = EA eps + C eps'` (N s), >= 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axial_damping_n_s: Option<f64>,
+    /// Segments `N` of the lumped-mass cable, in `[1, MAX_TETHER_SEGMENTS]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub segments: Option<usize>,
+    /// Time constant of the winch's first-order force actuator (s), > 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub winch_time_constant_s: Option<f64>,
+    /// Drum and motor inertia reflected to the cable (kg), > 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub winch_mass_kg: Option<f64>,
+    /// Hover altitude above the winch (m), > 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hover_altitude_m: Option<f64>,
+    /// Bandwidth of the altitude loop (rad/s), > 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub altitude_bandwidth_rad_s: Option<f64>,
+    /// Normal aerodynamic drag on the cable nodes on or off.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cable_drag: Option<bool>,
+    /// Where each overriding number comes from, keyed by field name.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub source: BTreeMap<String, String>,
+}
+
+impl TetherSection {
+    /// The field names a `source` entry may name.
+    pub const FIELDS: [&'static str; 8] = [
+        "axial_stiffness_n",
+        "axial_damping_n_s",
+        "segments",
+        "winch_time_constant_s",
+        "winch_mass_kg",
+        "hover_altitude_m",
+        "altitude_bandwidth_rad_s",
+        "cable_drag",
+    ];
+
+    fn check(&self, c: &Checker) -> Result<(), ValidationError> {
+        let positive = [
+            ("tether.axial_stiffness_n", self.axial_stiffness_n),
+            ("tether.winch_time_constant_s", self.winch_time_constant_s),
+            ("tether.winch_mass_kg", self.winch_mass_kg),
+            ("tether.hover_altitude_m", self.hover_altitude_m),
+            (
+                "tether.altitude_bandwidth_rad_s",
+                self.altitude_bandwidth_rad_s,
+            ),
+        ];
+        for (field, v) in positive {
+            if let Some(v) = v {
+                c.positive(field, v)?;
+            }
+        }
+        if let Some(v) = self.axial_damping_n_s {
+            c.non_negative("tether.axial_damping_n_s", v)?;
+        }
+        if let Some(n) = self.segments
+            && !(1..=MAX_TETHER_SEGMENTS).contains(&n)
+        {
+            return Err(c.fail(
+                "tether.segments",
+                n,
+                format!("must be in [1, {MAX_TETHER_SEGMENTS}]"),
+            ));
+        }
+        for key in self.source.keys() {
+            if !Self::FIELDS.contains(&key.as_str()) {
+                return Err(c.fail(
+                    "tether.source",
+                    format!("{key:?}"),
+                    format!("must name a tether field ({})", Self::FIELDS.join(", ")),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
 
 /// Time grid of a simulation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -317,6 +414,11 @@ pub struct ScenarioParams {
     /// [`Scenario::sample`] draws realisations.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub uncertainty: Option<UncertaintyParams>,
+    /// Optional: the planar models' tether parameters that override the tether file field by
+    /// field ([`TetherSection`]). Absent, the tether file's values are used (and the scenario
+    /// serialises as before).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tether: Option<TetherSection>,
 }
 
 /// A validated scenario; dereferences to its [`ScenarioParams`].
@@ -532,6 +634,11 @@ impl ScenarioParams {
                     format!("must be <= controller_knowledge.tau_max_s = {tau_max}"),
                 ));
             }
+        }
+
+        // tether (the planar models' cable parameters), ranges only
+        if let Some(t) = &self.tether {
+            t.check(&c)?;
         }
 
         // uncertainty, against the nominal values just checked

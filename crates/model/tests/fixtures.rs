@@ -276,3 +276,112 @@ fn a_file_cut_short_says_where_in_words() {
         "{err}"
     );
 }
+
+#[test]
+fn bad_tether_sections_name_the_field_and_value() {
+    use serde_json::json;
+    let cases: [(&str, serde_json::Value, &str, &str); 10] = [
+        (
+            "axial_stiffness_n",
+            json!(0.0),
+            "tether.axial_stiffness_n",
+            "= 0 must be > 0",
+        ),
+        (
+            "axial_stiffness_n",
+            json!(-5.0),
+            "tether.axial_stiffness_n",
+            "= -5 must be > 0",
+        ),
+        (
+            "altitude_bandwidth_rad_s",
+            json!(0.0),
+            "tether.altitude_bandwidth_rad_s",
+            "= 0 must be > 0",
+        ),
+        (
+            "axial_damping_n_s",
+            json!(-0.5),
+            "tether.axial_damping_n_s",
+            "= -0.5 must be >= 0",
+        ),
+        (
+            "segments",
+            json!(0),
+            "tether.segments",
+            "= 0 must be in [1, 2000]",
+        ),
+        (
+            "segments",
+            json!(2001),
+            "tether.segments",
+            "= 2001 must be in [1, 2000]",
+        ),
+        (
+            "winch_time_constant_s",
+            json!(0.0),
+            "tether.winch_time_constant_s",
+            "= 0 must be > 0",
+        ),
+        (
+            "winch_mass_kg",
+            json!(-0.1),
+            "tether.winch_mass_kg",
+            "= -0.1 must be > 0",
+        ),
+        (
+            "hover_altitude_m",
+            json!(-12.0),
+            "tether.hover_altitude_m",
+            "= -12 must be > 0",
+        ),
+        (
+            "source",
+            json!({"ea": "typo"}),
+            "tether.source",
+            "= \"ea\" must name a tether field",
+        ),
+    ];
+    for (key, value, field, tail) in cases {
+        let text = edit_scenario(|v| v["tether"] = json!({ key: value }));
+        let err = scenario_error(&text);
+        assert_eq!(err.field(), Some(field), "{err}");
+        assert!(
+            err.to_string().contains(&format!("{field} {tail}")),
+            "{err}"
+        );
+    }
+    // Wrong types and unknown keys are named by the parser.
+    for (section, field) in [
+        (
+            json!({"axial_stiffness_n": "stiff"}),
+            "tether.axial_stiffness_n",
+        ),
+        (json!({"segments": -3}), "tether.segments"),
+        (json!({"ea": 1.0}), "tether"),
+    ] {
+        let err = scenario_error(&edit_scenario(|v| v["tether"] = section.clone()));
+        assert!(err.field().is_some_and(|f| f.starts_with(field)), "{err}");
+    }
+}
+
+#[test]
+fn a_tether_section_round_trips_and_its_absence_serialises_as_before() {
+    let p: ScenarioParams = load_json(&fixtures::resolve_scenario("cable-20m")).unwrap();
+    assert!(p.tether.is_none());
+    assert!(!serde_json::to_string(&p).unwrap().contains("tether"));
+    let text = edit_scenario(|v| {
+        v["tether"] = serde_json::json!({"axial_stiffness_n": 3100.0, "segments": 8,
+            "source": {"axial_stiffness_n": "a compliant tether"}})
+    });
+    let dir = tempfile::tempdir().unwrap();
+    let path = write(dir.path(), "t.json", &text);
+    let s = load_scenario(path.to_str().unwrap()).unwrap();
+    let t = s.tether.as_ref().unwrap();
+    assert_eq!(t.axial_stiffness_n, Some(3100.0));
+    assert_eq!(t.segments, Some(8));
+    assert_eq!(t.axial_damping_n_s, None);
+    let back: ScenarioParams =
+        serde_json::from_str(&serde_json::to_string(s.params()).unwrap()).unwrap();
+    assert_eq!(&back, s.params());
+}

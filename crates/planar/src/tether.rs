@@ -1,6 +1,12 @@
 //! The cable's parameters that Table 1 does not print (axial stiffness, internal damping, segment
 //! count, the winch) and the hover point, read from `fixtures/planar/tether.json` through the one
 //! typed loader and validated once.
+//!
+//! Precedence, lowest first: the tether file (`fixtures/planar/tether.json`, or the one `--tether
+//! FILE` names), then the scenario's optional `tether` section field by field
+//! ([`TetherParams::overridden_by`]), then the command-line flags `--segments` and
+//! `--cable-length`. The file is the base set of a tether; the scenario describes the experiment,
+//! so a value it states is never silently replaced by a file; a flag is the most specific choice.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -8,11 +14,12 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use tautline_model::fixtures;
 use tautline_model::format::significant;
+use tautline_model::scenario::{MAX_TETHER_SEGMENTS, Scenario, TetherSection};
 
 use crate::error::PlanarError;
 
 /// The most segments a cable may have (every segment is evaluated four times per sub-step).
-pub const MAX_SEGMENTS: usize = 2000;
+pub const MAX_SEGMENTS: usize = MAX_TETHER_SEGMENTS;
 
 /// The longest cable (m) a run may use.
 pub const MAX_CABLE_LENGTH_M: f64 = 10_000.0;
@@ -42,6 +49,51 @@ pub struct TetherParams {
 }
 
 impl TetherParams {
+    /// These parameters with every field the scenario's `tether` section states put in their
+    /// place (the section's source replaces the file's for those fields, or says that the value
+    /// comes from the scenario); `section` `None` or empty returns them unchanged.
+    pub fn overridden_by(&self, scenario_name: &str, section: Option<&TetherSection>) -> Self {
+        let mut p = self.clone();
+        let Some(t) = section else {
+            return p;
+        };
+        let mut mark = |field: &str, given: bool| {
+            if given {
+                let text = t.source.get(field).cloned().unwrap_or_else(|| {
+                    format!("scenario {scenario_name}: tether.{field} (no source given)")
+                });
+                p.source.insert(field.to_owned(), text);
+            }
+        };
+        mark("axial_stiffness_n", t.axial_stiffness_n.is_some());
+        mark("axial_damping_n_s", t.axial_damping_n_s.is_some());
+        mark("segments", t.segments.is_some());
+        mark("winch_time_constant_s", t.winch_time_constant_s.is_some());
+        mark("winch_mass_kg", t.winch_mass_kg.is_some());
+        mark("hover_altitude_m", t.hover_altitude_m.is_some());
+        mark(
+            "altitude_bandwidth_rad_s",
+            t.altitude_bandwidth_rad_s.is_some(),
+        );
+        mark("cable_drag", t.cable_drag.is_some());
+        p.axial_stiffness_n = t.axial_stiffness_n.unwrap_or(p.axial_stiffness_n);
+        p.axial_damping_n_s = t.axial_damping_n_s.unwrap_or(p.axial_damping_n_s);
+        p.segments = t.segments.unwrap_or(p.segments);
+        p.winch_time_constant_s = t.winch_time_constant_s.unwrap_or(p.winch_time_constant_s);
+        p.winch_mass_kg = t.winch_mass_kg.unwrap_or(p.winch_mass_kg);
+        p.hover_altitude_m = t.hover_altitude_m.unwrap_or(p.hover_altitude_m);
+        p.altitude_bandwidth_rad_s = t
+            .altitude_bandwidth_rad_s
+            .unwrap_or(p.altitude_bandwidth_rad_s);
+        p.cable_drag = t.cable_drag.unwrap_or(p.cable_drag);
+        p
+    }
+
+    /// [`Self::overridden_by`] with the scenario's own section.
+    pub fn for_scenario(&self, scenario: &Scenario) -> Self {
+        self.overridden_by(&scenario.name, scenario.tether.as_ref())
+    }
+
     /// Validates every field; `cable_length_m` is the unstretched length the run uses.
     pub fn check(&self, cable_length_m: f64) -> Result<Tether, PlanarError> {
         let pos = |field: &str, v: f64| -> Result<f64, PlanarError> {
@@ -147,6 +199,7 @@ pub fn load_tether(path: &Path) -> Result<TetherParams, PlanarError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use tautline_model::fixtures::load_scenario;
 
     fn base() -> TetherParams {
         load_tether(&default_tether_path()).unwrap()
@@ -196,6 +249,51 @@ mod tests {
                 .unwrap_err()
                 .to_string()
                 .contains("axial_damping_n_s = NaN")
+        );
+    }
+
+    #[test]
+    fn a_scenario_section_overrides_field_by_field() {
+        let file = base();
+        // No section: unchanged, sources included.
+        let s = load_scenario("cable-20m").unwrap();
+        assert!(s.tether.is_none());
+        assert_eq!(file.for_scenario(&s), file);
+        let section = TetherSection {
+            axial_stiffness_n: Some(3.1e3),
+            segments: Some(8),
+            cable_drag: Some(false),
+            source: BTreeMap::from([(
+                "axial_stiffness_n".to_owned(),
+                "a compliant tether".to_owned(),
+            )]),
+            ..TetherSection::default()
+        };
+        let p = file.overridden_by("x", Some(&section));
+        assert_eq!(p.axial_stiffness_n, 3.1e3);
+        assert_eq!(p.segments, 8);
+        assert!(!p.cable_drag);
+        assert_eq!(p.axial_damping_n_s, file.axial_damping_n_s);
+        assert_eq!(p.hover_altitude_m, file.hover_altitude_m);
+        assert_eq!(p.source["axial_stiffness_n"], "a compliant tether");
+        assert_eq!(
+            p.source["segments"],
+            "scenario x: tether.segments (no source given)"
+        );
+        assert_eq!(
+            p.source["axial_damping_n_s"],
+            file.source["axial_damping_n_s"]
+        );
+        // The same numbers as a tether file give the same validated tether.
+        let mut as_file = file.clone();
+        as_file.axial_stiffness_n = 3.1e3;
+        as_file.segments = 8;
+        as_file.cable_drag = false;
+        assert_eq!(p.check(20.0).unwrap(), as_file.check(20.0).unwrap());
+        // An empty section changes nothing.
+        assert_eq!(
+            file.overridden_by("x", Some(&TetherSection::default())),
+            file
         );
     }
 }

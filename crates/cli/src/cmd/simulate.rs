@@ -67,7 +67,9 @@ pub struct Args {
     /// Unstretched cable length in m for planar and planar-cable (default: Table 1's 20 m).
     #[arg(long, value_name = "L", allow_hyphen_values = true)]
     pub cable_length: Option<f64>,
-    /// The tether file of planar and planar-cable (default: fixtures/planar/tether.json).
+    /// The tether file of planar and planar-cable (default: fixtures/planar/tether.json);
+    /// the scenario's optional `tether` section overrides it field by field, --segments and
+    /// --cable-length override both.
     #[arg(long, value_name = "FILE")]
     pub tether: Option<PathBuf>,
 }

@@ -30,7 +30,9 @@ pub struct Args {
     /// Segments of the cable (default: the tether file's).
     #[arg(long, value_name = "N")]
     pub segments: Option<usize>,
-    /// The tether file (default: fixtures/planar/tether.json).
+    /// The tether file (default: fixtures/planar/tether.json);
+    /// the scenario's optional `tether` section overrides it field by field, --segments and
+    /// --cable-length override both.
     #[arg(long, value_name = "FILE")]
     pub tether: Option<PathBuf>,
     /// Print {"runs": [...]} as JSON.
@@ -43,14 +45,16 @@ fn bad(e: impl std::fmt::Display) -> CmdError {
 }
 
 /// Table 1's cable constants and the validated tether of one length (shared with `simulate`).
+/// Precedence, lowest first: the tether file, the scenario's `tether` section, the flags.
 fn cable_parts(
+    scenario: &Scenario,
     tether: Option<&Path>,
     length_m: Option<f64>,
     segments: Option<usize>,
 ) -> Result<(CableTable, tautline_planar::Tether), CmdError> {
     let table1 = fixtures::load_default_table1().map_err(bad)?;
     let path = tether.map_or_else(default_tether_path, Path::to_owned);
-    let mut params = load_tether(&path).map_err(bad)?;
+    let mut params = load_tether(&path).map_err(bad)?.for_scenario(scenario);
     if let Some(n) = segments {
         params.segments = n;
     }
@@ -66,6 +70,11 @@ fn cable_parts(
                 if field == "cable_length_m" && length_m.is_some() =>
             {
                 "--cable-length: "
+            }
+            tautline_planar::PlanarError::Invalid { field, .. }
+                if field.starts_with("tether.") && scenario.tether.is_some() =>
+            {
+                "tether file and scenario section: "
             }
             _ => "",
         };
@@ -83,7 +92,7 @@ pub fn planar_setup(
     length_m: Option<f64>,
     segments: Option<usize>,
 ) -> Result<PlanarSetup, CmdError> {
-    let (table, tether) = cable_parts(tether, length_m, segments)?;
+    let (table, tether) = cable_parts(scenario, tether, length_m, segments)?;
     PlanarSetup::new(model, scenario, table, tether, options)
         .map_err(|e| bad(format!("scenario {}: {e}", scenario.name)))
 }
@@ -116,7 +125,7 @@ pub fn run(args: Args) -> CmdResult {
     let lens = lengths(args.cable_length.as_deref())?;
     let mut parts = Vec::with_capacity(lens.len());
     for l in &lens {
-        let (table, tether) = cable_parts(args.tether.as_deref(), *l, args.segments)?;
+        let (table, tether) = cable_parts(&scenario, args.tether.as_deref(), *l, args.segments)?;
         // The hover point must exist for each length (lift, tension limits): checked here.
         PlanarSetup::new(
             Model::PlanarCable,
