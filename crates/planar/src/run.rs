@@ -18,7 +18,9 @@ use crate::cable::CableConsts;
 use crate::catenary::ChainStatics;
 use crate::error::PlanarError;
 use crate::planar::{AltitudeLoop, Channel, Hover, PlanarPlant};
-use crate::system::{CableSystem, FarEnd, Integrator, Scratch, State, UavBody, WinchEnd, Wind};
+use crate::system::{
+    CableSystem, FarEnd, Integrator, MeshBooks, MeshChange, Scratch, State, UavBody, WinchEnd, Wind,
+};
 use crate::tether::Tether;
 
 /// Which plant a run uses.
@@ -102,6 +104,53 @@ pub struct CableShape {
     pub nodes: Vec<[f64; 2]>,
 }
 
+/// A physical limit of the variable-length cable that ended a planar-cable run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MeshLimit {
+    /// The winch wound the whole cable onto the drum (one segment left, reeling in further).
+    ReeledIn,
+    /// The winch paid out beyond [`PlanarSetup::max_segments`] segments.
+    PaidOut,
+}
+
+/// The variable mesh of a planar-cable run: how the segment count moved at the winch
+/// ([`CableSystem::remesh`]) and, when the run ended at a limit of the cable, which one (the
+/// metrics' outcome is then `error-bound`, a failed run stopped early, not `diverged`, which is
+/// kept for numbers that became non-finite or left the divergence bound).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MeshReport {
+    /// Segments at the start.
+    pub segments_start: usize,
+    /// Segments at the end.
+    pub segments_end: usize,
+    /// Fewest segments during the run.
+    pub segments_min: usize,
+    /// Most segments during the run.
+    pub segments_max: usize,
+    /// Nodes wound onto the drum.
+    pub nodes_removed: usize,
+    /// Nodes paid out.
+    pub nodes_inserted: usize,
+    /// The limit that ended the run, if one did.
+    pub limit: Option<MeshLimit>,
+}
+
+impl MeshReport {
+    /// A fixed mesh of `n` segments (planar's straight cable: 1).
+    pub fn fixed(n: usize) -> Self {
+        Self {
+            segments_start: n,
+            segments_end: n,
+            segments_min: n,
+            segments_max: n,
+            nodes_removed: 0,
+            nodes_inserted: 0,
+            limit: None,
+        }
+    }
+}
+
 /// A planar run: the metrics of eq. (4)'s runs, the planar ones, and (when asked) the records.
 #[derive(Debug, Clone)]
 pub struct PlanarRun {
@@ -115,6 +164,8 @@ pub struct PlanarRun {
     pub trace: Vec<PlanarPoint>,
     /// Cable shapes at [`SHAPE_TIMES_S`] (empty unless recorded).
     pub shapes: Vec<CableShape>,
+    /// The segment count at the winch (planar: the one straight segment).
+    pub mesh: MeshReport,
 }
 
 /// The times (s) at which `cable.csv` holds the cable's shape (those within the horizon).
@@ -162,6 +213,7 @@ pub struct PlanarSetup {
     hover_shape: Option<ChainStatics>,
     integrator: Integrator,
     substep_factor: usize,
+    remesh: bool,
 }
 
 /// The horizontal force (N) of the mean disturbance on the UAV, `m d_mean`.
@@ -309,6 +361,7 @@ impl PlanarSetup {
             hover_shape,
             integrator: Integrator::Rk4,
             substep_factor: 1,
+            remesh: true,
         })
     }
 
@@ -322,6 +375,14 @@ impl PlanarSetup {
     /// integrator comparison of docs/math.md).
     pub fn with_substep_factor(mut self, factor: usize) -> Self {
         self.substep_factor = factor.max(1);
+        self
+    }
+
+    /// The same set-up with the winch re-meshing on (the default) or off. Off, the mesh is fixed
+    /// (the first version of the model): the winch segment stretches without bound on pay-out
+    /// and a run that reels it in below [`CableSystem::MIN_REST_FRACTION`] ends as diverged.
+    pub fn with_remesh(mut self, on: bool) -> Self {
+        self.remesh = on;
         self
     }
 
@@ -415,6 +476,13 @@ impl PlanarSetup {
         (h / sys.stable_step_s()).ceil().max(1.0) as usize * self.substep_factor
     }
 
+    /// The most segments a planar-cable run may pay out to: twice the tether's (at most
+    /// [`crate::tether::MAX_SEGMENTS`], at least the tether's).
+    pub fn max_segments(&self) -> usize {
+        let n = self.tether.segments;
+        (2 * n).min(crate::tether::MAX_SEGMENTS).max(n)
+    }
+
     /// One closed-loop run of `spec`; records every node and the cable shapes when `record`.
     pub fn run(&self, spec: &ControllerSpec, record: bool) -> Result<PlanarRun, PlanarError> {
         let s = self.ev.scenario();
@@ -477,6 +545,7 @@ impl PlanarSetup {
             planar: finite_peaks(obs.extra),
             trace: obs.trace,
             shapes: obs.shapes,
+            mesh: MeshReport::fixed(1),
         }
     }
 
@@ -546,10 +615,14 @@ impl PlanarSetup {
         let h = s.time.step_s;
         let n_steps = s.n_steps();
         let m = s.plant.mass_kg;
-        let sys = self.cable_system();
-        let n = sys.segments();
+        let mut sys = self.cable_system();
+        let n0 = sys.segments();
+        let cap = self.max_segments();
         let mut z = self.initial_cable_state(&sys)?;
-        let mut sc = Scratch::new(n);
+        z.reserve_nodes(cap);
+        let mut sc = Scratch::with_capacity(n0, cap);
+        let mut books = MeshBooks::default();
+        let mut mesh = MeshReport::fixed(n0);
         let m_sub = self.substeps(&sys);
         let dt = h / m_sub as f64;
         let n_tau = (s.plant.delay_s / h).round() as usize;
@@ -573,6 +646,7 @@ impl PlanarSetup {
         let bound = 1e6;
         for k in 0..=n_steps {
             let t = k as f64 * h;
+            let n = sys.segments();
             let uav = z.pos[n - 1];
             let vel = z.vel[n - 1];
             let y = [uav[0] - self.hover.x_m, vel[0]];
@@ -654,23 +728,53 @@ impl PlanarSetup {
                 );
             }
             w += h * (u_k - if n_max == 0 { u_k } else { leaving });
-            let reeled =
-                z.payout_m < -(1.0 - CableSystem::<2>::MIN_REST_FRACTION) * sys.consts.segment_m;
             let finite = z.is_finite();
-            if !finite || reeled || z.pos[n - 1][0].abs() > bound || z.pos[n - 1][1].abs() > bound {
+            if !finite || z.pos[n - 1][0].abs() > bound || z.pos[n - 1][1].abs() > bound {
                 outcome = Outcome::Diverged {
                     t_s: (k + 1) as f64 * h,
                     non_finite: !finite,
                 };
                 break;
             }
+            // The winch segment's window: wind a node on or pay one out (at most one per step:
+            // a step moves the drum by millimetres, a segment is a metre).
+            if !self.remesh {
+                if z.payout_m < -(1.0 - CableSystem::<2>::MIN_REST_FRACTION) * sys.consts.segment_m
+                {
+                    outcome = Outcome::Diverged {
+                        t_s: (k + 1) as f64 * h,
+                        non_finite: false,
+                    };
+                    break;
+                }
+                continue;
+            }
+            let limit = match sys.remesh(&mut z, &mut sc, cap, &mut books) {
+                MeshChange::ReeledIn => Some(MeshLimit::ReeledIn),
+                MeshChange::PaidOut => Some(MeshLimit::PaidOut),
+                MeshChange::None | MeshChange::Removed | MeshChange::Inserted => None,
+            };
+            let n = sys.segments();
+            mesh.segments_min = mesh.segments_min.min(n);
+            mesh.segments_max = mesh.segments_max.max(n);
+            if limit.is_some() {
+                mesh.limit = limit;
+                outcome = Outcome::Stopped {
+                    t_s: (k + 1) as f64 * h,
+                };
+                break;
+            }
         }
+        mesh.segments_end = sys.segments();
+        mesh.nodes_removed = books.removed;
+        mesh.nodes_inserted = books.inserted;
         Ok(PlanarRun {
             spec,
             metrics: metrics.finish(outcome),
             planar: finite_peaks(extra),
             trace,
             shapes,
+            mesh,
         })
     }
 }

@@ -123,9 +123,20 @@ pub struct State<const D: usize> {
 impl<const D: usize> State<D> {
     /// A state of `n` nodes at rest at the origin.
     pub fn zeros(n: usize) -> Self {
+        Self::with_capacity(n, n)
+    }
+
+    /// [`Self::zeros`] with room for `cap` nodes, so that re-meshing at the winch
+    /// ([`CableSystem::remesh`]) up to `cap` segments allocates nothing.
+    pub fn with_capacity(n: usize, cap: usize) -> Self {
+        let v = || {
+            let mut v = Vec::with_capacity(cap.max(n));
+            v.resize(n, [0.0; D]);
+            v
+        };
         Self {
-            pos: vec![[0.0; D]; n],
-            vel: vec![[0.0; D]; n],
+            pos: v(),
+            vel: v(),
             payout_m: 0.0,
             payout_rate_m_s: 0.0,
             winch_force_n: 0.0,
@@ -150,6 +161,25 @@ impl<const D: usize> State<D> {
         self.payout_rate_m_s = z.payout_rate_m_s + a * k.payout_rate_m_s;
         self.winch_force_n = z.winch_force_n + a * k.winch_force_n;
         self.altitude_integral_m_s = z.altitude_integral_m_s + a * k.altitude_integral_m_s;
+    }
+
+    /// Room for `cap` nodes in total (allocates now, not when re-meshing).
+    pub fn reserve_nodes(&mut self, cap: usize) {
+        let extra = cap.saturating_sub(self.pos.len());
+        self.pos.reserve_exact(extra);
+        self.vel.reserve_exact(extra);
+    }
+
+    /// Drops node 1 (the first after the winch; no allocation).
+    fn remove_first(&mut self) {
+        self.pos.remove(0);
+        self.vel.remove(0);
+    }
+
+    /// Inserts a node after the winch (no allocation within the capacity).
+    fn insert_first(&mut self, p: [f64; D], v: [f64; D]) {
+        self.pos.insert(0, p);
+        self.vel.insert(0, v);
     }
 
     /// True when every number is finite.
@@ -202,12 +232,78 @@ pub struct Scratch<const D: usize> {
 impl<const D: usize> Scratch<D> {
     /// Scratch for `segments` segments.
     pub fn new(segments: usize) -> Self {
-        let z = || State::zeros(segments);
+        Self::with_capacity(segments, segments)
+    }
+
+    /// Scratch for `segments` segments with room for `cap` (re-meshing allocates nothing).
+    pub fn with_capacity(segments: usize, cap: usize) -> Self {
+        let z = || State::with_capacity(segments, cap);
+        let cap = cap.max(segments);
+        let mut tension_n = Vec::with_capacity(cap);
+        tension_n.resize(segments, 0.0);
+        let mut unit = Vec::with_capacity(cap);
+        unit.resize(segments, [0.0; D]);
         Self {
-            tension_n: vec![0.0; segments],
-            unit: vec![[0.0; D]; segments],
+            tension_n,
+            unit,
             k: [z(), z(), z(), z()],
             tmp: z(),
+        }
+    }
+
+    fn remove_first(&mut self) {
+        self.tension_n.remove(0);
+        self.unit.remove(0);
+        for k in self.k.iter_mut().chain(std::iter::once(&mut self.tmp)) {
+            k.remove_first();
+        }
+    }
+
+    fn insert_first(&mut self) {
+        self.tension_n.insert(0, 0.0);
+        self.unit.insert(0, [0.0; D]);
+        for k in self.k.iter_mut().chain(std::iter::once(&mut self.tmp)) {
+            k.insert_first([0.0; D], [0.0; D]);
+        }
+    }
+}
+
+/// What [`CableSystem::remesh`] did at the winch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MeshChange {
+    /// Segment 0's rest length is within its window: nothing.
+    None,
+    /// Reel-in: node 1 was wound onto the drum, segments 0 and 1 merged.
+    Removed,
+    /// Pay-out: a node left the drum, segment 0 split.
+    Inserted,
+    /// Reel-in with one segment left: the whole cable is on the drum (the run cannot go on).
+    ReeledIn,
+    /// Pay-out beyond the segment cap: the cable would be longer than the run allows.
+    PaidOut,
+}
+
+/// The books of the re-meshing at the winch: what crossed the drum.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeshBooks<const D: usize> {
+    /// Nodes wound onto the drum.
+    pub removed: usize,
+    /// Nodes paid out from the drum.
+    pub inserted: usize,
+    /// Net cable mass wound onto the drum (kg): airborne node masses plus this is constant.
+    pub wound_mass_kg: f64,
+    /// Net momentum (kg m/s) the winch mount took from the airborne cable: the removed nodes'
+    /// momenta less the inserted nodes'; airborne momentum plus this is unchanged by a re-mesh.
+    pub mount_momentum: [f64; D],
+}
+
+impl<const D: usize> Default for MeshBooks<D> {
+    fn default() -> Self {
+        Self {
+            removed: 0,
+            inserted: 0,
+            wound_mass_kg: 0.0,
+            mount_momentum: [0.0; D],
         }
     }
 }
@@ -232,8 +328,129 @@ impl<const D: usize> CableSystem<D> {
     }
 
     /// The shortest rest length of segment 0 (as a fraction of `L / N`) the sub-step of
-    /// [`Self::stable_step_s`] stays stable for; a run that reels in further ends as diverged.
+    /// [`Self::stable_step_s`] stays stable for; a closed-loop run re-meshes there
+    /// ([`Self::remesh`]) rather than reel in further.
     pub const MIN_REST_FRACTION: f64 = 0.5;
+
+    /// Re-meshing at the winch: node 1 is wound onto the drum once segment 0's rest length
+    /// falls below this fraction of `L / N` (the same as [`Self::MIN_REST_FRACTION`], so the
+    /// sub-step of [`Self::stable_step_s`] stays stable for every mesh).
+    pub const REMOVE_BELOW: f64 = Self::MIN_REST_FRACTION;
+
+    /// Re-meshing at the winch: a node is paid out once segment 0's rest length exceeds this
+    /// fraction of `L / N`. Above 1.5 by a quarter segment so that, with [`Self::REMOVE_BELOW`],
+    /// the merged (< 1.5) and split (> 0.75) winch segments land a quarter segment inside the
+    /// window: a winch oscillating about a threshold does not add and remove a node every step.
+    pub const INSERT_ABOVE: f64 = 1.75;
+
+    /// Node removal on reel-in and insertion on pay-out at the winch (the variable-length cable
+    /// of Kamman and Huston, "Modeling of variable length towed and tethered cable systems",
+    /// J. Guidance, Control, and Dynamics 22(4), 1999: the winch element's length varies, whole
+    /// elements enter and leave at the winch). Interior nodes keep the mass `mu l`.
+    ///
+    /// * Reel-in, segment 0's rest `l + s < REMOVE_BELOW l` (and at least two segments): node 1
+    ///   (within half a segment of the drum) is wound on; segments 0 and 1 become segment 0 of
+    ///   rest `l + s + l` (the payout `s` grows by `l`, the unstretched airborne length does not
+    ///   jump). Its mass goes to the drum's books and its momentum to the winch mount's.
+    /// * Pay-out, `l + s > INSERT_ABOVE l`: a node leaves the drum on segment 0's chord where the
+    ///   new segment 1 has rest `l` and the same strain as segment 0 (tension and elastic energy
+    ///   unchanged), with the velocity interpolated between the cable leaving the drum (`s'`
+    ///   along the chord) and node 1; its mass and momentum come from the drum and the mount.
+    ///
+    /// Exact by construction: airborne mass plus `books.wound_mass_kg`, and airborne momentum
+    /// plus `books.mount_momentum`, are unchanged by a re-mesh; the unstretched airborne length
+    /// `N l + s` is continuous. Not conserved: the removed node's kinetic energy (the drum's
+    /// reflected mass `m_w` is held constant, the wound cable's inertia neglected, as is the
+    /// paid-out cable's mass between re-meshes). `max_segments` caps the pay-out.
+    pub fn remesh(
+        &mut self,
+        z: &mut State<D>,
+        sc: &mut Scratch<D>,
+        max_segments: usize,
+        books: &mut MeshBooks<D>,
+    ) -> MeshChange {
+        if matches!(self.winch, WinchEnd::Locked) {
+            return MeshChange::None;
+        }
+        let l = self.consts.segment_m;
+        let rest0 = l + z.payout_m;
+        let n = self.consts.segments;
+        if rest0 < Self::REMOVE_BELOW * l {
+            if n < 2 {
+                return MeshChange::ReeledIn;
+            }
+            let m = self.consts.node_mass_kg;
+            books.removed += 1;
+            books.wound_mass_kg += m;
+            for k in 0..D {
+                books.mount_momentum[k] += m * z.vel[0][k];
+            }
+            z.remove_first();
+            sc.remove_first();
+            z.payout_m += l;
+            self.consts.segments -= 1;
+            MeshChange::Removed
+        } else if rest0 > Self::INSERT_ABOVE * l {
+            if n + 1 > max_segments {
+                return MeshChange::PaidOut;
+            }
+            let p1 = z.pos[0];
+            let v1 = z.vel[0];
+            let len = p1.iter().map(|x| x * x).sum::<f64>().sqrt();
+            // Fraction of the chord from the drum at which the new node sits.
+            let a = (rest0 - l) / rest0;
+            let mut p = [0.0; D];
+            let mut v = [0.0; D];
+            for k in 0..D {
+                let u = if len > 0.0 { p1[k] / len } else { 0.0 };
+                p[k] = a * p1[k];
+                v[k] = (1.0 - a) * z.payout_rate_m_s * u + a * v1[k];
+            }
+            let m = self.consts.node_mass_kg;
+            books.inserted += 1;
+            books.wound_mass_kg -= m;
+            for k in 0..D {
+                books.mount_momentum[k] -= m * v[k];
+            }
+            z.insert_first(p, v);
+            sc.insert_first();
+            z.payout_m -= l;
+            self.consts.segments += 1;
+            MeshChange::Inserted
+        } else {
+            MeshChange::None
+        }
+    }
+
+    /// Mass (kg) of the airborne system's nodes `1..=N` (the UAV with its half segment).
+    pub fn airborne_mass_kg(&self) -> f64 {
+        let n = self.consts.segments;
+        let last = match &self.far {
+            FarEnd::Fixed(_) => 0.0,
+            FarEnd::Uav(u) => u.mass_kg + u.extra_mass_kg,
+        };
+        (n - 1) as f64 * self.consts.node_mass_kg + last
+    }
+
+    /// Linear momentum (kg m/s) of nodes `1..=N` at `z`.
+    pub fn airborne_momentum(&self, z: &State<D>) -> [f64; D] {
+        let n = self.consts.segments;
+        let mut p = [0.0; D];
+        for i in 0..n {
+            let m = if i + 1 == n {
+                match &self.far {
+                    FarEnd::Fixed(_) => 0.0,
+                    FarEnd::Uav(u) => u.mass_kg + u.extra_mass_kg,
+                }
+            } else {
+                self.consts.node_mass_kg
+            };
+            for k in 0..D {
+                p[k] += m * z.vel[i][k];
+            }
+        }
+        p
+    }
 
     /// The largest stable sub-step (s) of the explicit integrators: `h omega <= 2` and
     /// `h lambda <= 2` combined, with `omega = 2 sqrt(EA / (l m))` the highest axial frequency and

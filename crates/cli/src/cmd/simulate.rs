@@ -414,7 +414,7 @@ fn run_planar(
         significant(hv.lift_n, 4),
     )
     .map_err(io)?;
-    for r in &reports {
+    for (r, run) in reports.iter().zip(&runs) {
         let m = &r.metrics;
         let p = r.planar.unwrap_or(PlanarMetrics {
             max_altitude_excursion_m: 0.0,
@@ -434,6 +434,30 @@ fn run_planar(
             p.peak_tension_uav_n,
         )
         .map_err(io)?;
+        if setup.model() == Model::PlanarCable {
+            let mesh = &run.mesh;
+            writeln!(
+                stdout,
+                "  winch mesh: {} segments at the start, {} at the end ({}..{}); {} nodes wound on, {} paid out{}",
+                mesh.segments_start,
+                mesh.segments_end,
+                mesh.segments_min,
+                mesh.segments_max,
+                mesh.nodes_removed,
+                mesh.nodes_inserted,
+                match mesh.limit {
+                    None => String::new(),
+                    Some(tautline_planar::MeshLimit::ReeledIn) => {
+                        "; stopped: the whole cable was reeled in".to_owned()
+                    }
+                    Some(tautline_planar::MeshLimit::PaidOut) => format!(
+                        "; stopped: the winch paid out beyond {} segments",
+                        setup.max_segments()
+                    ),
+                }
+            )
+            .map_err(io)?;
+        }
     }
     for p in &written {
         writeln!(stdout, "wrote {}", p.display()).map_err(io)?;
