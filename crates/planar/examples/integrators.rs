@@ -1,7 +1,9 @@
 //! The integrator comparison of docs/math.md: planar-cable (cable-20m, RTDC 5,1,1,200, 20
 //! segments) with RK4 and velocity Verlet at 1, 2 and 4 times the sub-steps of the stability
-//! limit, against RK4 at 16 times; wall time of one 10 s run (best of 3) and the largest
-//! deviations of the UAV's x and of the UAV-end tension.
+//! limit, and the semi-implicit (IMEX) Euler and trapezoidal steps at 1, 2, 5, 10 and 20
+//! sub-steps per 1 ms grid step (1 and 2 are above the explicit limit), against RK4 at 16 times;
+//! wall time of one 10 s run (best of 3), the largest deviations of the UAV's x and of the
+//! UAV-end tension, and the fitness.
 //!
 //! `cargo run --profile bench -p tautline-planar --example integrators`
 
@@ -47,9 +49,19 @@ fn main() {
                 )
             })
     };
-    println!("integrator  substeps  run_ms  max_dx_m  max_dT_uav_n");
-    for integrator in [Integrator::Rk4, Integrator::Verlet] {
-        for factor in [1, 2, 4] {
+    println!(
+        "explicit stable sub-step {:.3e} s; reference RK4 x16: fitness {:.6}",
+        base.cable_system().stable_step_s(),
+        reference.metrics.fitness
+    );
+    println!("integrator     substeps  run_ms  max_dx_m  max_dT_uav_n  fitness");
+    for (integrator, factors) in [
+        (Integrator::Rk4, &[1, 2, 4][..]),
+        (Integrator::Verlet, &[1, 2, 4][..]),
+        (Integrator::ImexEuler, &[1, 2, 5, 10, 20][..]),
+        (Integrator::ImexTrapezoid, &[1, 2, 5, 10, 20][..]),
+    ] {
+        for &factor in factors {
             let s = base
                 .clone()
                 .with_integrator(integrator)
@@ -64,12 +76,13 @@ fn main() {
             let r = s.run(&spec, true).expect("run");
             let (dx, dt) = dev(&r);
             println!(
-                "{:<10}  {:>8}  {:>6.1}  {:>8.2e}  {:>12.2e}",
+                "{:<13}  {:>8}  {:>6.1}  {:>8.2e}  {:>12.2e}  {:.6}",
                 format!("{integrator:?}"),
                 s.substeps(&s.cable_system()),
                 best * 1e3,
                 dx,
-                dt
+                dt,
+                r.metrics.fitness
             );
         }
     }

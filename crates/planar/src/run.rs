@@ -372,7 +372,8 @@ impl PlanarSetup {
     }
 
     /// The same set-up with `factor` (>= 1) times the sub-steps of the stability limit (for the
-    /// integrator comparison of docs/math.md).
+    /// integrator comparison of docs/math.md); for the semi-implicit integrators, `factor`
+    /// sub-steps per grid step (1: one step of `time.step_s`).
     pub fn with_substep_factor(mut self, factor: usize) -> Self {
         self.substep_factor = factor.max(1);
         self
@@ -471,7 +472,11 @@ impl PlanarSetup {
 
     /// Sub-steps per grid step of the planar-cable integrator (the stability limit with a
     /// margin: the explicit methods need `h omega <= 2.8`; we keep 2).
+    /// The semi-implicit integrators take `factor` steps per grid step whatever the limit.
     pub fn substeps(&self, sys: &CableSystem<2>) -> usize {
+        if !self.integrator.is_explicit() {
+            return self.substep_factor;
+        }
         let h = self.ev.scenario().time.step_s;
         (h / sys.stable_step_s()).ceil().max(1.0) as usize * self.substep_factor
     }

@@ -204,6 +204,23 @@ pub enum Integrator {
     /// Velocity Verlet (order 2, symplectic without drag and damping); the other states by the
     /// explicit midpoint rule.
     Verlet,
+    /// Linearly implicit (semi-implicit) backward Euler in the segment forces, Baraff and Witkin
+    /// ("Large steps in cloth simulation", SIGGRAPH 1998): one Newton step of backward Euler with
+    /// the segments' stiffness and damping linearised at the step's start, solved by a
+    /// block-tridiagonal (Thomas) sweep in `O(N)`; gravity, drag and the UAV's forces explicit;
+    /// the winch actuator exact. Order 1, stable for any step (see [`CableSystem::step`]).
+    ImexEuler,
+    /// The same with the trapezoidal weight `theta = 1/2` (A-stable, no damping of the stiff
+    /// modes): order 2 for the linearised segment forces, order 1 in the explicit forces.
+    ImexTrapezoid,
+}
+
+impl Integrator {
+    /// True for the explicit integrators, whose sub-step is held below
+    /// [`CableSystem::stable_step_s`].
+    pub fn is_explicit(self) -> bool {
+        matches!(self, Self::Rk4 | Self::Verlet)
+    }
 }
 
 /// The cable, its two ends and the wind: everything the right-hand side reads.
@@ -227,6 +244,114 @@ pub struct Scratch<const D: usize> {
     unit: Vec<[f64; D]>,
     k: [State<D>; 4],
     tmp: State<D>,
+    imex: Tridiagonal<D>,
+}
+
+/// The block-tridiagonal system of the semi-implicit step (one `D x D` block row per node,
+/// preallocated; the winch's scalar row is eliminated first).
+#[derive(Debug, Clone)]
+struct Tridiagonal<const D: usize> {
+    /// Diagonal blocks, then their inverses after the forward sweep.
+    diag: Vec<[[f64; D]; D]>,
+    /// Block `(i, i + 1)`.
+    upper: Vec<[[f64; D]; D]>,
+    /// Block `(i + 1, i)`.
+    lower: Vec<[[f64; D]; D]>,
+    /// Right-hand side, then the velocity increments.
+    rhs: Vec<[f64; D]>,
+}
+
+impl<const D: usize> Tridiagonal<D> {
+    fn with_capacity(n: usize, cap: usize) -> Self {
+        let blocks = || {
+            let mut v = Vec::with_capacity(cap.max(n));
+            v.resize(n, [[0.0; D]; D]);
+            v
+        };
+        let mut rhs = Vec::with_capacity(cap.max(n));
+        rhs.resize(n, [0.0; D]);
+        Self {
+            diag: blocks(),
+            upper: blocks(),
+            lower: blocks(),
+            rhs,
+        }
+    }
+
+    fn remove_first(&mut self) {
+        self.diag.remove(0);
+        self.upper.remove(0);
+        self.lower.remove(0);
+        self.rhs.remove(0);
+    }
+
+    fn insert_first(&mut self) {
+        self.diag.insert(0, [[0.0; D]; D]);
+        self.upper.insert(0, [[0.0; D]; D]);
+        self.lower.insert(0, [[0.0; D]; D]);
+        self.rhs.insert(0, [0.0; D]);
+    }
+}
+
+/// `a^-1` of a small non-singular matrix (Gauss-Jordan with partial pivoting).
+#[inline(always)]
+fn inverse<const D: usize>(mut a: [[f64; D]; D]) -> [[f64; D]; D] {
+    let mut inv = [[0.0; D]; D];
+    for i in 0..D {
+        inv[i][i] = 1.0;
+    }
+    for col in 0..D {
+        let mut piv = col;
+        for r in col + 1..D {
+            if a[r][col].abs() > a[piv][col].abs() {
+                piv = r;
+            }
+        }
+        a.swap(col, piv);
+        inv.swap(col, piv);
+        let d = 1.0 / a[col][col];
+        for k in 0..D {
+            a[col][k] *= d;
+            inv[col][k] *= d;
+        }
+        for r in 0..D {
+            if r != col {
+                let f = a[r][col];
+                if f != 0.0 {
+                    for k in 0..D {
+                        a[r][k] -= f * a[col][k];
+                        inv[r][k] -= f * inv[col][k];
+                    }
+                }
+            }
+        }
+    }
+    inv
+}
+
+#[inline(always)]
+fn mat_mul<const D: usize>(a: &[[f64; D]; D], b: &[[f64; D]; D]) -> [[f64; D]; D] {
+    let mut c = [[0.0; D]; D];
+    for i in 0..D {
+        for k in 0..D {
+            let aik = a[i][k];
+            for j in 0..D {
+                c[i][j] += aik * b[k][j];
+            }
+        }
+    }
+    c
+}
+
+#[inline(always)]
+fn mat_vec<const D: usize>(a: &[[f64; D]; D], x: &[f64; D]) -> [f64; D] {
+    let mut y = [0.0; D];
+    for i in 0..D {
+        for j in 0..D {
+            y[i] += a[i][j] * x[j];
+        }
+    }
+    y
 }
 
 impl<const D: usize> Scratch<D> {
@@ -248,6 +373,7 @@ impl<const D: usize> Scratch<D> {
             unit,
             k: [z(), z(), z(), z()],
             tmp: z(),
+            imex: Tridiagonal::with_capacity(segments, cap),
         }
     }
 
@@ -257,6 +383,7 @@ impl<const D: usize> Scratch<D> {
         for k in self.k.iter_mut().chain(std::iter::once(&mut self.tmp)) {
             k.remove_first();
         }
+        self.imex.remove_first();
     }
 
     fn insert_first(&mut self) {
@@ -265,6 +392,7 @@ impl<const D: usize> Scratch<D> {
         for k in self.k.iter_mut().chain(std::iter::once(&mut self.tmp)) {
             k.insert_first([0.0; D], [0.0; D]);
         }
+        self.imex.insert_first();
     }
 }
 
@@ -617,9 +745,20 @@ impl<const D: usize> CableSystem<D> {
             unit,
             k,
             tmp,
+            imex,
         } = sc;
         let [k1, k2, k3, k4] = k;
         match integrator {
+            Integrator::ImexEuler | Integrator::ImexTrapezoid => {
+                let theta = if integrator == Integrator::ImexEuler {
+                    1.0
+                } else {
+                    0.5
+                };
+                let lift = self.rhs_parts(t, z, cmd_n, tension_n, unit, k1);
+                self.imex_update(theta, dt, z, k1, tension_n, unit, cmd_n, imex);
+                lift
+            }
             Integrator::Rk4 => {
                 let lift = self.rhs_parts(t, z, cmd_n, tension_n, unit, k1);
                 tmp.set_axpy(z, 0.5 * dt, k1);
@@ -696,6 +835,233 @@ impl<const D: usize> CableSystem<D> {
             tension_n, unit, k, ..
         } = sc;
         self.rhs_parts(t, z, 0.0, tension_n, unit, &mut k[0]);
+    }
+
+    /// The semi-implicit update of [`Integrator::ImexEuler`] (`theta = 1`) and
+    /// [`Integrator::ImexTrapezoid`] (`theta = 1/2`) from the right-hand side `a` at the step's
+    /// start (`tension`, `unit` its segments). With `M` the masses (the drum's on the payout
+    /// `s`), `f` every force at the start, and `K`, `B` the segments' stiffness and damping
+    /// matrices there (axial `EA / l_j` and `C / l_j` along the segment, plus the geometric
+    /// stiffness `T_j / |d_j|` across it; a segment shorter than its rest length adds nothing),
+    /// the velocity increment
+    /// solves
+    ///
+    /// ```text
+    /// (M + theta h B + theta^2 h^2 K) dv = h (f - theta h K v),
+    /// x += h (v + theta dv),   v += dv
+    /// ```
+    ///
+    /// one Newton step of backward Euler (`theta = 1`) or of the trapezoidal rule (`1/2`) on the
+    /// linearised segment forces. The payout enters segment 0 as a node moving along its unit
+    /// vector (`g = (-1, u_0)` over `(s, x_1)`); its scalar row is eliminated first, then the
+    /// `D x D` block rows by the Thomas sweep. The winch force is advanced exactly,
+    /// `F_w = T + (F_w - T) exp(-h / tau_w)` with the held target `T = max(T_cmd, 0)`; the
+    /// altitude integral by Euler. Nothing allocates.
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "the split borrows of the scratch, passed once per step"
+    )]
+    fn imex_update(
+        &self,
+        theta: f64,
+        h: f64,
+        z: &mut State<D>,
+        a: &State<D>,
+        tension: &[f64],
+        unit: &[[f64; D]],
+        cmd_n: f64,
+        sys: &mut Tridiagonal<D>,
+    ) {
+        let c = &self.consts;
+        let n = c.segments;
+        let last = n - 1;
+        let (far_fixed, held) = match &self.far {
+            FarEnd::Fixed(_) => (true, false),
+            FarEnd::Uav(u) => (false, u.altitude.held),
+        };
+        let mass = |i: usize| -> f64 {
+            if i == last {
+                match &self.far {
+                    FarEnd::Fixed(_) => 1.0,
+                    FarEnd::Uav(u) => u.mass_kg + u.extra_mass_kg,
+                }
+            } else {
+                c.node_mass_kg
+            }
+        };
+        let winch_m = self.winch_mass();
+        // Diagonal masses and the explicit force impulse h f.
+        for i in 0..n {
+            let m = mass(i);
+            let mut d = [[0.0; D]; D];
+            for k in 0..D {
+                d[k][k] = m;
+            }
+            sys.diag[i] = d;
+            sys.upper[i] = [[0.0; D]; D];
+            sys.lower[i] = [[0.0; D]; D];
+            for k in 0..D {
+                sys.rhs[i][k] = h * m * a.vel[i][k];
+            }
+        }
+        let (mut a_s, mut r_s) = match winch_m {
+            Some(mw) => (mw, h * mw * a.payout_rate_m_s),
+            None => (1.0, 0.0),
+        };
+        let mut coupling = [0.0; D];
+        let origin = [0.0; D];
+        let th2 = theta * theta * h * h;
+        for j in 0..n {
+            let rest = if j == 0 {
+                c.segment_m + z.payout_m
+            } else {
+                c.segment_m
+            };
+            let u = &unit[j];
+            let pa = if j == 0 { &origin } else { &z.pos[j - 1] };
+            let va = if j == 0 { &origin } else { &z.vel[j - 1] };
+            let mut len2 = 0.0;
+            let mut dv = [0.0; D];
+            for k in 0..D {
+                let d = z.pos[j][k] - pa[k];
+                len2 += d * d;
+                dv[k] = z.vel[j][k] - va[k];
+            }
+            // A stretched segment is linearised even where its damping clamps the tension to 0
+            // (the spring is engaged); a slack one adds nothing.
+            if len2 <= rest * rest {
+                continue;
+            }
+            let ka = c.axial_stiffness_n / rest;
+            let ca = c.axial_damping_n_s / rest;
+            let kg = tension[j] / len2.sqrt();
+            // The block W = theta h B + theta^2 h^2 K: axial (wa) along u, geometric (wg) across.
+            let wa = theta * h * ca + th2 * ka;
+            let wg = th2 * kg;
+            let mut w = [[0.0; D]; D];
+            for p in 0..D {
+                for q in 0..D {
+                    let uu = u[p] * u[q];
+                    w[p][q] = (wa - wg) * uu + if p == q { wg } else { 0.0 };
+                }
+            }
+            // K v: axial part on the elongation rate (with the payout for segment 0), geometric
+            // part on the transverse relative velocity.
+            let along: f64 = (0..D).map(|k| u[k] * dv[k]).sum();
+            let e = along
+                - if j == 0 && winch_m.is_some() {
+                    z.payout_rate_m_s
+                } else {
+                    0.0
+                };
+            let mut kv = [0.0; D];
+            for k in 0..D {
+                kv[k] = ka * e * u[k] + kg * (dv[k] - along * u[k]);
+            }
+            let f = theta * h * h;
+            for p in 0..D {
+                for q in 0..D {
+                    sys.diag[j][p][q] += w[p][q];
+                }
+                sys.rhs[j][p] -= f * kv[p];
+            }
+            if j >= 1 {
+                for p in 0..D {
+                    for q in 0..D {
+                        sys.diag[j - 1][p][q] += w[p][q];
+                        sys.upper[j - 1][p][q] = -w[p][q];
+                        sys.lower[j - 1][p][q] = -w[p][q];
+                    }
+                    sys.rhs[j - 1][p] += f * kv[p];
+                }
+            } else if winch_m.is_some() {
+                // g = (-1, u0): the drum's row and its coupling to node 1 (axial only).
+                a_s += wa;
+                r_s += f * ka * e;
+                for k in 0..D {
+                    coupling[k] = -wa * u[k];
+                }
+            }
+        }
+        // Constraints: a fixed far end does not move; a held altitude holds the UAV's vertical.
+        let pin = |sys: &mut Tridiagonal<D>, coupling: &mut [f64; D], comp: usize| {
+            for k in 0..D {
+                sys.diag[last][comp][k] = 0.0;
+                sys.diag[last][k][comp] = 0.0;
+                if last >= 1 {
+                    sys.lower[last - 1][comp][k] = 0.0;
+                    sys.upper[last - 1][k][comp] = 0.0;
+                }
+            }
+            sys.diag[last][comp][comp] = 1.0;
+            sys.rhs[last][comp] = 0.0;
+            if last == 0 {
+                coupling[comp] = 0.0;
+            }
+        };
+        if far_fixed {
+            for comp in 0..D {
+                pin(sys, &mut coupling, comp);
+            }
+        } else if held {
+            pin(sys, &mut coupling, D - 1);
+        }
+        // Eliminate the drum's row into node 1's, then the Thomas sweep.
+        for p in 0..D {
+            for q in 0..D {
+                sys.diag[0][p][q] -= coupling[p] * coupling[q] / a_s;
+            }
+            sys.rhs[0][p] -= coupling[p] * r_s / a_s;
+        }
+        sys.diag[0] = inverse(sys.diag[0]);
+        for i in 1..n {
+            let m = mat_mul(&sys.lower[i - 1], &sys.diag[i - 1]);
+            let mu = mat_mul(&m, &sys.upper[i - 1]);
+            let mr = mat_vec(&m, &sys.rhs[i - 1]);
+            for p in 0..D {
+                for q in 0..D {
+                    sys.diag[i][p][q] -= mu[p][q];
+                }
+                sys.rhs[i][p] -= mr[p];
+            }
+            sys.diag[i] = inverse(sys.diag[i]);
+        }
+        sys.rhs[last] = mat_vec(&sys.diag[last], &sys.rhs[last]);
+        for i in (0..last).rev() {
+            let ux = mat_vec(&sys.upper[i], &sys.rhs[i + 1]);
+            let mut r = sys.rhs[i];
+            for p in 0..D {
+                r[p] -= ux[p];
+            }
+            sys.rhs[i] = mat_vec(&sys.diag[i], &r);
+        }
+        let sigma = if winch_m.is_some() {
+            let cd: f64 = (0..D).map(|k| coupling[k] * sys.rhs[0][k]).sum();
+            (r_s - cd) / a_s
+        } else {
+            0.0
+        };
+        // The update.
+        for i in 0..n {
+            for k in 0..D {
+                let dv = sys.rhs[i][k];
+                z.pos[i][k] += h * (z.vel[i][k] + theta * dv);
+                z.vel[i][k] += dv;
+            }
+        }
+        z.payout_m += h * (z.payout_rate_m_s + theta * sigma);
+        z.payout_rate_m_s += sigma;
+        match self.winch {
+            WinchEnd::Driven {
+                time_constant_s, ..
+            } => {
+                let target = cmd_n.max(0.0);
+                z.winch_force_n =
+                    target + (z.winch_force_n - target) * (-h / time_constant_s).exp();
+            }
+            WinchEnd::Locked | WinchEnd::Direct { .. } => {}
+        }
+        z.altitude_integral_m_s += h * a.altitude_integral_m_s;
     }
 
     /// Mechanical energy (J) with the winch locked or held: kinetic energy of the nodes (and the

@@ -84,8 +84,8 @@ fn winding_a_node_on_and_paying_it_out_keep_the_books_and_the_lengths() {
         );
         // Momentum: airborne plus what the mount took, to rounding.
         let p = sys.airborne_momentum(&z);
-        for k in 0..2 {
-            let now = p[k] + books.mount_momentum[k];
+        for (k, pk) in p.iter().enumerate() {
+            let now = pk + books.mount_momentum[k];
             let was = before.0[k] + before.3[k];
             assert!(
                 (now - was).abs() < 1e-14,
