@@ -1,12 +1,16 @@
 //! `planar/cable20`: one 10 s closed-loop run of planar-cable (cable-20m, RTDC 5,1,1,200, Table
 //! 1's 20 m cable in 20 segments); `planar/cable_segments/N` the same with N segments (cost
-//! against the segment count); `planar/straight` the planar model with the straight cable.
+//! against the segment count); `planar/cable20_imex` the same as cable20 with one semi-implicit
+//! Euler step per 1 ms grid step (docs/math.md ch. 11 s.6); `planar/straight` the planar model
+//! with the straight cable.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use tautline_control::{ControllerKind, EvalOptions};
 use tautline_model::fixtures;
-use tautline_planar::{CableTable, Model, PlanarSetup, default_tether_path, load_tether};
+use tautline_planar::{
+    CableTable, Integrator, Model, PlanarSetup, default_tether_path, load_tether,
+};
 
 fn setup(model: Model, segments: usize) -> PlanarSetup {
     let scenario = fixtures::load_scenario("cable-20m").expect("cable-20m");
@@ -31,6 +35,10 @@ fn bench(c: &mut Criterion) {
             .is_none()
     );
     g.bench_function("cable20", |b| b.iter(|| s20.run(black_box(&spec), false)));
+    let imex = s20.clone().with_integrator(Integrator::ImexEuler);
+    g.bench_function("cable20_imex", |b| {
+        b.iter(|| imex.run(black_box(&spec), false))
+    });
     for n in [5, 10, 40] {
         let s = setup(Model::PlanarCable, n);
         g.bench_with_input(BenchmarkId::new("cable_segments", n), &n, |b, _| {
