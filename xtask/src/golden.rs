@@ -82,6 +82,9 @@ pub fn extract(s: &Summary) -> Value {
         "table2_seeds": seeds,
         "penalty": penalty,
         "robustness": robustness(s),
+        // Beyond the reduced model: every entry and the transmission runs (no wall times). A
+        // golden without the key (blessed before the section existed) compares nothing here.
+        "planar": serde_json::to_value(&s.planar).unwrap_or(Value::Null),
     })
 }
 

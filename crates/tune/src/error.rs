@@ -21,6 +21,9 @@ pub enum TuneError {
     /// A scenario (or a realisation of its uncertainty) failed its check.
     #[error(transparent)]
     Scenario(#[from] tautline_model::error::ValidationError),
+    /// A planar model (`tautline-planar`) could not be set up or run.
+    #[error(transparent)]
+    Planar(#[from] tautline_planar::PlanarError),
     /// A figure or file could not be written.
     #[error("writing {path}: {message}")]
     Write {

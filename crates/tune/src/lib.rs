@@ -7,6 +7,8 @@
 //!   and an optional exponential-stability constraint from the stability crate.
 //! * [`run`]: one tuning run with HHO (1000 hawks x 100 iterations in the paper), DE, PSO or random
 //!   search, recording Table 2's iterations and the per-iteration history of Figures 5-6.
+//! * [`planar_study`]: the reproduction's "Beyond the reduced model": the winners on the planar
+//!   models of `tautline-planar` and the cable's tension transmission.
 //!
 //! Invariants: this crate wires the others together and owns no physics, no integrator, no
 //! optimiser and no stability method of its own.
@@ -14,6 +16,7 @@
 mod error;
 pub mod figures;
 pub mod objective;
+pub mod planar_study;
 pub mod report;
 pub mod reproduce;
 pub mod robust;

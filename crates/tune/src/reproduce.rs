@@ -368,6 +368,16 @@ pub fn reproduce(
     let text = serde_json::to_string_pretty(&used).map_err(|e| werr(&dst, e))?;
     std::fs::write(&dst, text).map_err(|e| werr(&dst, e))?;
 
+    // Beyond the reduced model: the same winners on the planar models.
+    let planar = crate::planar_study::study(
+        &tuning,
+        &study.entries,
+        &figs,
+        &data,
+        &mut timings,
+        on_event,
+    )?;
+
     let params: Vec<&ScenarioParams> = used_scenarios.iter().collect();
     let input_rows = choices
         .resolve(&params)
@@ -388,6 +398,8 @@ pub fn reproduce(
         penalty,
         robustness: study.entries,
         robustness_setup: study.setup,
+        planar: planar.results,
+        planar_setup: Some(planar.setup),
         timing: Timing {
             total_wall_s: t_all.elapsed().as_secs_f64(),
             threads: cfg.threads,

@@ -7,6 +7,7 @@ use std::fmt;
 
 use serde::{Serialize, Serializer};
 
+pub use crate::planar_study::{PlanarResults, PlanarStudySetup};
 pub use crate::unknown_delay::{RobustnessEntry, StudySetup};
 use tautline_control::{ControllerKind, LaneWidth, Metrics};
 use tautline_model::choices::{Calibration, InputRow};
@@ -238,6 +239,12 @@ pub struct Summary {
     pub robustness: BTreeMap<String, BTreeMap<String, BTreeMap<String, RobustnessEntry>>>,
     /// The unknown-delay study's settings.
     pub robustness_setup: StudySetup,
+    /// Beyond the reduced model (`planar_study`): `"<model>"` -> `"<length_m>"` ->
+    /// `"<scenario>"` (`unknown-delay:<objective>` for the robust winners) -> `"<controller>"` ->
+    /// the winner on that model, and `transmission` (the `tautline transmission --json` runs).
+    pub planar: PlanarResults,
+    /// The planar section's settings (`None` when it was not run).
+    pub planar_setup: Option<PlanarStudySetup>,
     /// Timing.
     pub timing: Timing,
 }

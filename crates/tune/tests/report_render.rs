@@ -214,6 +214,8 @@ fn summary(rtdc_cost: f64, rc_cost: f64) -> (Summary, Vec<ScenarioParams>) {
             population: 200,
             iterations: 30,
         },
+        planar: Default::default(),
+        planar_setup: None,
         timing: Timing {
             total_wall_s: 12.5,
             threads: 2,
@@ -247,6 +249,7 @@ fn every_section_is_rendered_in_order() {
         "## Theorem 1: the GUUB conditions (14)-(17)",
         "## Is HHO the right tool? (same evaluation budget)",
         "## Under the unknown delay",
+        "## Beyond the reduced model",
         "## Timing",
     ];
     let mut at = 0;

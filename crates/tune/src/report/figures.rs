@@ -81,6 +81,14 @@ pub(crate) fn caption(stem: &str) -> String {
              certificate's margin) it stays over [0.05, 0.2] s.",
             scenario.rsplit('-').next().unwrap_or("").to_uppercase()
         ),
+        "planar" if scenario == "transmission-delay" => "The winch-to-UAV tension delay of \
+            the lumped elastic cable against its length (the UAV end clamped at the hover point, a \
+            step in winch force): the dead time to 10 % of the step (blue), the FOPDT dead time \
+            (red), the axial wave's travel time L sqrt(mu/EA) (black, short dashes), the input \
+            delay the scenarios model (magenta, long dashes) and the paper's measured lower bound \
+            at 50 m (green triangle). See whether the cable's own delay follows the axial wave and \
+            how far below the triangle it stays at 50 m: what it lacks is not the cable's."
+            .to_owned(),
         _ => format!("Figure `{stem}`."),
     }
 }
@@ -116,6 +124,7 @@ mod tests {
             "roots-cable-20m-rc",
             "unknown-delay-fitness-vs-tau-rtdc",
             "unknown-delay-abscissa-vs-tau-rc",
+            "planar-transmission-delay",
         ] {
             assert!(!caption(stem).starts_with("Figure `"), "{stem}");
         }

@@ -18,6 +18,7 @@ mod findings;
 mod inputs;
 mod loops;
 mod optimizers;
+mod planar;
 mod statics;
 mod table2;
 mod theorem1;
@@ -76,6 +77,7 @@ fn render_into(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
     theorem1::write(o, c)?;
     optimizers::write(o, c)?;
     unknown_delay::write(o, c)?;
+    planar::write(o, c)?;
     timing(o, c)
 }
 

@@ -1,0 +1,725 @@
+//! The reproduction's section "Beyond the reduced model" (`docs/math.md`, chapter 11, "In the
+//! reproduction"): the tuned winners simulated on the two models above (4) of `tautline-planar`,
+//! and the cable's tension transmission against its length.
+//!
+//! * The winners: the nominal winners of `table2` and `cable-20m` (RTDC, RC), each simulated on
+//!   its own tuning scenario, and the robust winners of `unknown-delay` (`mean`, `worst`),
+//!   simulated on that scenario's nominal realisation ([`Scenario::nominal`], the file's point
+//!   values without drawing samples; it equals `cable-20m` in every number).
+//! * Each on **planar** and **planar-cable** at the cable lengths of [`PlanarConfig`] (20 m,
+//!   Table 1, and 50 m, Section 3.1's measured cable), with the tether file's segment count:
+//!   the `control` crate's fitness of the x channel, the cable tension at the winch and at the
+//!   UAV, the altitude excursion (Assumption 3) and the cable's sag ([`sag_m`]), beside the same
+//!   winner's fitness on the reduced model (4).
+//! * The transmission bench (`run::transmission`, the `tautline transmission --json` runs) over
+//!   [`PlanarConfig::transmission_lengths_m`], and its figure against the paper's measured "more
+//!   than 0.1 s at 50 m".
+//!
+//! `summary.json`: `planar.<model>.<length_m>.<scenario>.<controller>` ([`PlanarEntry`]),
+//! `planar.transmission` (the command's `runs`) and `planar_setup` ([`PlanarStudySetup`]).
+//! The robust winners' scenario segment is `unknown-delay:<objective>` ([`scenario_segment`]).
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use rayon::prelude::*;
+use serde::Serialize;
+use tautline_control::metrics::RunEnd;
+use tautline_control::{ControllerKind, EvalOptions, Evaluator};
+use tautline_model::figures::{CurveStyle, SubPixelCurves, tick_label};
+use tautline_model::fixtures;
+use tautline_model::format::significant;
+use tautline_model::scenario::Scenario;
+use tautline_planar::{
+    CableTable, Model, PlanarSetup, TetherParams, TransmissionRun, default_tether_path,
+    load_tether, transmission,
+};
+
+use crate::TuneError;
+use crate::reproduce::Event;
+use crate::summary::{RunKey, RunTiming, TunedEntry};
+use crate::unknown_delay::RobustnessEntry;
+
+/// The models of the section, in order (their `summary.json` names).
+pub const MODELS: [Model; 2] = [Model::Planar, Model::PlanarCable];
+
+/// The scenario of the transmission bench (its mean wind sets the hover tension; `docs/math.md`
+/// ch. 11 s.4 uses the same).
+pub const TRANSMISSION_SCENARIO: &str = "cable-20m";
+
+/// The altitude excursion (m) below which Assumption 3 (the altitude is held) counts as met: the
+/// 0.1 m band the paper judges the x channel against (Section 4), i.e. the resolution at which the
+/// paper works. At the 20 m hover point (`x_h = 16 m`, `y_h = 12 m`) the emerging direction cosine
+/// `g = x / r` moves by `|dg/dy| = x y / r^3 = 0.024` per metre of altitude, so 0.1 m moves it by
+/// 0.0024 (0.3 % of `g = 0.8`), a hundredth of Assumption 5's range [0.8, 1.2].
+pub const ASSUMPTION3_THRESHOLD_M: f64 = 0.1;
+
+/// What the section runs.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PlanarConfig {
+    /// Cable lengths (m) of the closed-loop runs.
+    pub lengths_m: Vec<f64>,
+    /// Cable lengths (m) of the transmission bench.
+    pub transmission_lengths_m: Vec<f64>,
+    /// Segments of the lumped cable (`None`: the tether file's, at every length).
+    pub segments: Option<usize>,
+}
+
+impl PlanarConfig {
+    /// The reproduction's: 20 m (Table 1) and 50 m (Section 3.1); the transmission at 15, 20,
+    /// 30, ..., 100 m (ten lengths; 10 m cannot reach the tether file's 12 m hover altitude);
+    /// the tether file's segments. `--quick` runs the same (the section costs a few seconds).
+    pub fn reproduction() -> Self {
+        let mut t = vec![15.0];
+        t.extend((2..=10).map(|k| 10.0 * k as f64));
+        Self {
+            lengths_m: vec![20.0, 50.0],
+            transmission_lengths_m: t,
+            segments: None,
+        }
+    }
+}
+
+/// One winner to simulate.
+#[derive(Debug, Clone)]
+pub struct PlanarWinner {
+    /// Its scenario segment in `summary.json` (`table2`, `cable-20m`, `unknown-delay:mean`, ...).
+    pub key: String,
+    /// The scenario it is simulated on.
+    pub scenario: Scenario,
+    /// The controller.
+    pub controller: ControllerKind,
+    /// The gains, in [`ControllerKind::param_names`] order.
+    pub params: Vec<f64>,
+}
+
+/// One winner on one model at one length (`summary.json`:
+/// `planar.<model>.<length_m>.<scenario>.<controller>`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PlanarEntry {
+    /// The `control` crate's fitness of the x channel (the paper's fitness).
+    pub fitness: f64,
+    /// Largest cable tension at the winch (N).
+    pub peak_tension_winch_n: f64,
+    /// Largest cable tension at the UAV (N).
+    pub peak_tension_uav_n: f64,
+    /// Largest `|y - y_h|` (m).
+    pub max_altitude_excursion_m: f64,
+    /// Whether `max_altitude_excursion_m <= ASSUMPTION3_THRESHOLD_M`.
+    pub assumption3_met: bool,
+    /// The sag ([`sag_m`]) of the cable's shape at the start (m); 0 for planar (straight).
+    pub sag_m: f64,
+    /// The sag of the last recorded shape (m).
+    pub sag_end_m: f64,
+    /// The time of that shape (s).
+    pub sag_end_t_s: f64,
+    /// How the run ended: `completed`, `error-bound` (the error left the bound: the controller
+    /// lost the UAV) or `diverged` (a numerical stop; see the report).
+    pub outcome: RunEnd,
+    /// When the run ended early: its end (s).
+    pub t_end_s: Option<f64>,
+    /// Largest `|e|` (m).
+    pub max_abs_error_m: f64,
+    /// `|e|` at the last step simulated (m).
+    pub final_abs_error_m: f64,
+    /// The same winner's fitness on the reduced model (4) of the same scenario.
+    pub reduced_fitness: f64,
+    /// How that reduced run ended.
+    pub reduced_outcome: RunEnd,
+}
+
+/// The hover point of one model and length.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct HoverRow {
+    /// Horizontal distance of the UAV from the winch (m).
+    pub x_m: f64,
+    /// Altitude (m).
+    pub y_m: f64,
+    /// Tension at the UAV (N).
+    pub tension_n: f64,
+    /// The direction cosine `x / sqrt(x^2 + y^2)` of the chord (the emerging `g`).
+    pub g: f64,
+}
+
+/// `summary.json`'s `planar_setup`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PlanarStudySetup {
+    /// What ran.
+    pub config: PlanarConfig,
+    /// Segments of the lumped cable actually used.
+    pub segments: usize,
+    /// The tether file (path relative to `fixtures/`) and its values.
+    pub tether_file: String,
+    /// Its values (sources included).
+    pub tether: TetherParams,
+    /// Table 1's cable: linear density `mu` (kg/m).
+    pub linear_density_kg_m: f64,
+    /// Table 1's cable diameter (m).
+    pub diameter_m: f64,
+    /// Table 1's cable drag coefficient `C_LDx`.
+    pub drag_coefficient: f64,
+    /// The threshold of Assumption 3 (m).
+    pub assumption3_threshold_m: f64,
+    /// `<scenario segment>` -> the scenario file it was simulated on.
+    pub simulated_on: BTreeMap<String, String>,
+    /// `<model>` -> `<length_m>` -> `<scenario segment>` -> its hover point.
+    pub hover: BTreeMap<String, BTreeMap<String, BTreeMap<String, HoverRow>>>,
+    /// The transmission bench's scenario.
+    pub transmission_scenario: String,
+    /// The command that prints `planar.transmission`.
+    pub transmission_command: String,
+    /// Wall time of the closed-loop runs (s).
+    pub runs_wall_s: f64,
+    /// Wall time of the transmission bench (s).
+    pub transmission_wall_s: f64,
+}
+
+/// `<model>` -> `<length_m>` -> `<scenario segment>` -> `<controller>` -> entry.
+pub type PlanarEntries =
+    BTreeMap<String, BTreeMap<String, BTreeMap<String, BTreeMap<String, PlanarEntry>>>>;
+
+/// `summary.json`'s `planar`: the entries by model, and `transmission`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct PlanarResults {
+    /// `<model>` -> ... -> entry (flattened: `planar.planar...`, `planar.planar-cable...`).
+    #[serde(flatten)]
+    pub models: PlanarEntries,
+    /// The transmission bench, exactly `tautline transmission --json`'s `runs`.
+    pub transmission: Vec<TransmissionRun>,
+}
+
+impl PlanarResults {
+    /// The entry of `model` at `length_m` for `scenario` (segment) and `controller`.
+    pub fn get(
+        &self,
+        model: Model,
+        length_m: f64,
+        scenario: &str,
+        controller: ControllerKind,
+    ) -> Option<&PlanarEntry> {
+        self.models
+            .get(model.name())?
+            .get(&length_key(length_m))?
+            .get(scenario)?
+            .get(controller.name())
+    }
+}
+
+/// The section's result.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PlanarStudy {
+    /// Its settings.
+    pub setup: PlanarStudySetup,
+    /// Its numbers.
+    pub results: PlanarResults,
+}
+
+/// A cable length as a `summary.json` key: the shortest text that reads back as the same number
+/// (`20`, `50`, `12.5`).
+pub fn length_key(length_m: f64) -> String {
+    if length_m.fract() == 0.0 && length_m.abs() < 1e15 {
+        format!("{}", length_m as i64)
+    } else {
+        format!("{length_m}")
+    }
+}
+
+/// The scenario segment of a winner: the scenario's name, with `:<objective>` for a robust one
+/// (`unknown-delay:mean`).
+pub fn scenario_segment(scenario: &str, objective: Option<&str>) -> String {
+    match objective {
+        Some(o) => format!("{scenario}:{o}"),
+        None => scenario.to_owned(),
+    }
+}
+
+/// The sag of a cable shape (nodes from the winch to the UAV, m): the largest perpendicular
+/// distance of a node from the chord between the two ends (0 for a straight cable or fewer than
+/// three nodes; the distance from the first node when the ends coincide).
+pub fn sag_m(nodes: &[[f64; 2]]) -> f64 {
+    let (Some(a), Some(b)) = (nodes.first(), nodes.last()) else {
+        return 0.0;
+    };
+    let (cx, cy) = (b[0] - a[0], b[1] - a[1]);
+    let len = cx.hypot(cy);
+    nodes[1..nodes.len().saturating_sub(1).max(1)]
+        .iter()
+        .map(|p| {
+            let (dx, dy) = (p[0] - a[0], p[1] - a[1]);
+            if len > 0.0 {
+                (dx * cy - dy * cx).abs() / len
+            } else {
+                dx.hypot(dy)
+            }
+        })
+        .fold(0.0, f64::max)
+}
+
+fn werr(path: &Path, e: impl std::fmt::Display) -> TuneError {
+    TuneError::Write {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    }
+}
+
+fn gains(kind: ControllerKind, params: &BTreeMap<String, f64>) -> Vec<f64> {
+    kind.param_names()
+        .iter()
+        .map(|p| params.get(*p).copied().unwrap_or(f64::NAN))
+        .collect()
+}
+
+/// The reproduction's winners, in report order: `table2` and `cable-20m` nominal (each on its own
+/// scenario), then `unknown-delay` `mean` and `worst` (on its nominal realisation); per scenario
+/// RTDC then RC. Winners absent from `tuned` / `robust` are skipped.
+pub fn winners(
+    tuned: &BTreeMap<RunKey, TunedEntry>,
+    robust: &BTreeMap<String, BTreeMap<String, BTreeMap<String, RobustnessEntry>>>,
+) -> Result<Vec<PlanarWinner>, TuneError> {
+    let mut out = Vec::new();
+    for name in crate::reproduce::SCENARIOS {
+        let sc = fixtures::load_scenario(name)?;
+        for kind in ControllerKind::ALL {
+            if let Some(e) = tuned.get(&RunKey::new(name, kind)) {
+                out.push(PlanarWinner {
+                    key: scenario_segment(name, None),
+                    scenario: sc.clone(),
+                    controller: kind,
+                    params: gains(kind, &e.best_params),
+                });
+            }
+        }
+    }
+    let unknown = crate::unknown_delay::SCENARIO;
+    let nominal = fixtures::load_scenario(unknown)?.nominal();
+    for objective in ["mean", "worst"] {
+        for kind in ControllerKind::ALL {
+            if let Some(e) = robust
+                .get(unknown)
+                .and_then(|m| m.get(kind.name()))
+                .and_then(|m| m.get(objective))
+            {
+                out.push(PlanarWinner {
+                    key: scenario_segment(unknown, Some(objective)),
+                    scenario: nominal.clone(),
+                    controller: kind,
+                    params: gains(kind, &e.best_params),
+                });
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Table 1's cable and the tether file's parameters at `length_m` (segments overridden by
+/// `segments`).
+fn tether_at(
+    params: &TetherParams,
+    length_m: f64,
+    segments: Option<usize>,
+) -> Result<tautline_planar::Tether, TuneError> {
+    let mut p = params.clone();
+    if let Some(n) = segments {
+        p.segments = n;
+    }
+    Ok(p.check(length_m)?)
+}
+
+/// One closed-loop run of `w` on `model` at `length_m`, and the same winner on (4).
+pub fn run_one(
+    model: Model,
+    length_m: f64,
+    w: &PlanarWinner,
+    table: CableTable,
+    tether: &TetherParams,
+    segments: Option<usize>,
+) -> Result<(PlanarEntry, HoverRow), TuneError> {
+    let spec = w.controller.spec(&w.params)?;
+    let t = tether_at(tether, length_m, segments)?;
+    let setup = PlanarSetup::new(model, &w.scenario, table, t, EvalOptions::default())?;
+    let run = setup.run(&spec, true)?;
+    let ev = Evaluator::new(&w.scenario, EvalOptions::default())?;
+    let reduced = ev.metrics(&mut ev.workspace(), &spec);
+    let m = &run.metrics;
+    let p = &run.planar;
+    let first = run.shapes.first().map_or(0.0, |s| sag_m(&s.nodes));
+    let (sag_end, sag_t) = run
+        .shapes
+        .last()
+        .map_or((0.0, 0.0), |s| (sag_m(&s.nodes), s.t_s));
+    let hv = setup.hover();
+    Ok((
+        PlanarEntry {
+            fitness: m.fitness,
+            peak_tension_winch_n: p.peak_tension_winch_n,
+            peak_tension_uav_n: p.peak_tension_uav_n,
+            max_altitude_excursion_m: p.max_altitude_excursion_m,
+            assumption3_met: p.max_altitude_excursion_m <= ASSUMPTION3_THRESHOLD_M,
+            sag_m: first,
+            sag_end_m: sag_end,
+            sag_end_t_s: sag_t,
+            outcome: m.outcome,
+            t_end_s: m.t_error_s,
+            max_abs_error_m: m.max_abs_error_m,
+            final_abs_error_m: m.final_abs_error_m,
+            reduced_fitness: reduced.fitness,
+            reduced_outcome: reduced.outcome,
+        },
+        HoverRow {
+            x_m: hv.x_m,
+            y_m: hv.y_m,
+            tension_n: hv.tension_n,
+            g: hv.x_m / hv.x_m.hypot(hv.y_m),
+        },
+    ))
+}
+
+/// Runs the section for `winners` with `config`: the closed-loop runs and the transmission bench
+/// in parallel (rayon, collected in order: the result does not depend on the thread count), and
+/// the figure `planar-transmission-delay.svg` (CSV in `data`).
+pub fn run(
+    winners: &[PlanarWinner],
+    config: &PlanarConfig,
+    figs: &Path,
+    data: &Path,
+) -> Result<PlanarStudy, TuneError> {
+    let table1 = fixtures::load_default_table1()?;
+    let table = CableTable::from_table1(&table1);
+    let tether_path = default_tether_path();
+    let tether = load_tether(&tether_path)?;
+    let segments = config.segments.unwrap_or(tether.segments);
+
+    let t0 = Instant::now();
+    let jobs: Vec<(Model, f64, &PlanarWinner)> = MODELS
+        .iter()
+        .flat_map(|&m| {
+            config
+                .lengths_m
+                .iter()
+                .flat_map(move |&l| winners.iter().map(move |w| (m, l, w)))
+        })
+        .collect();
+    let done: Vec<Result<(PlanarEntry, HoverRow), TuneError>> = jobs
+        .par_iter()
+        .map(|&(m, l, w)| run_one(m, l, w, table, &tether, config.segments))
+        .collect();
+    let mut results = PlanarResults::default();
+    let mut hover: BTreeMap<String, BTreeMap<String, BTreeMap<String, HoverRow>>> =
+        BTreeMap::new();
+    for ((m, l, w), r) in jobs.iter().zip(done) {
+        let (entry, hv) = r?;
+        let lk = length_key(*l);
+        results
+            .models
+            .entry(m.name().to_owned())
+            .or_default()
+            .entry(lk.clone())
+            .or_default()
+            .entry(w.key.clone())
+            .or_default()
+            .insert(w.controller.name().to_owned(), entry);
+        hover
+            .entry(m.name().to_owned())
+            .or_default()
+            .entry(lk)
+            .or_default()
+            .insert(w.key.clone(), hv);
+    }
+    let runs_wall_s = t0.elapsed().as_secs_f64();
+
+    let t1 = Instant::now();
+    let sc = fixtures::load_scenario(TRANSMISSION_SCENARIO)?;
+    let tethers = config
+        .transmission_lengths_m
+        .iter()
+        .map(|&l| tether_at(&tether, l, config.segments))
+        .collect::<Result<Vec<_>, _>>()?;
+    results.transmission = tethers
+        .par_iter()
+        .map(|t| transmission(&sc, table, *t))
+        .collect::<Result<Vec<_>, _>>()?;
+    let transmission_wall_s = t1.elapsed().as_secs_f64();
+
+    let lengths: Vec<String> = config
+        .transmission_lengths_m
+        .iter()
+        .map(|l| length_key(*l))
+        .collect();
+    let mut command = format!(
+        "tautline transmission --scenario {TRANSMISSION_SCENARIO} --cable-length {} --json",
+        lengths.join(",")
+    );
+    if let Some(n) = config.segments {
+        let _ = write!(command, " --segments {n}");
+    }
+    let paper = fixtures::load_paper_values()?;
+    delay_figure(
+        figs,
+        data,
+        &results.transmission,
+        &tether,
+        table,
+        paper.delay_50m_cable.value,
+        sc.plant.delay_s,
+    )?;
+    let simulated_on = winners
+        .iter()
+        .map(|w| {
+            let name = if w.key.contains(':') {
+                format!("{} (nominal realisation)", w.scenario.name)
+            } else {
+                w.scenario.name.clone()
+            };
+            (w.key.clone(), name)
+        })
+        .collect();
+    let fixtures_dir = fixtures::fixtures_dir();
+    let tether_file = tether_path
+        .strip_prefix(&fixtures_dir)
+        .map_or_else(|_| tether_path.display().to_string(), |p| p.display().to_string());
+    Ok(PlanarStudy {
+        setup: PlanarStudySetup {
+            config: config.clone(),
+            segments,
+            tether_file,
+            tether,
+            linear_density_kg_m: table.linear_density_kg_m,
+            diameter_m: table.diameter_m,
+            drag_coefficient: table.drag_coefficient,
+            assumption3_threshold_m: ASSUMPTION3_THRESHOLD_M,
+            simulated_on,
+            hover,
+            transmission_scenario: TRANSMISSION_SCENARIO.to_owned(),
+            transmission_command: command,
+            runs_wall_s,
+            transmission_wall_s,
+        },
+        results,
+    })
+}
+
+/// The section as the reproduction runs it: the winners of `tuned` and `robust`, the
+/// [`PlanarConfig::reproduction`] set-up; its wall time is appended to `timings` (`planar.runs`,
+/// `planar.transmission`; `evaluations` counts the simulations).
+pub fn study(
+    tuned: &BTreeMap<RunKey, TunedEntry>,
+    robust: &BTreeMap<String, BTreeMap<String, BTreeMap<String, RobustnessEntry>>>,
+    figs: &Path,
+    data: &Path,
+    timings: &mut Vec<RunTiming>,
+    on_event: &mut dyn FnMut(Event<'_>),
+) -> Result<PlanarStudy, TuneError> {
+    on_event(Event::Stage("beyond the reduced model: planar runs"));
+    let ws = winners(tuned, robust)?;
+    let config = PlanarConfig::reproduction();
+    let st = run(&ws, &config, figs, data)?;
+    let n_runs = (MODELS.len() * config.lengths_m.len() * ws.len()) as u64;
+    let n_tr = st.results.transmission.len() as u64;
+    for (label, wall, n) in [
+        ("planar.runs", st.setup.runs_wall_s, n_runs),
+        ("planar.transmission", st.setup.transmission_wall_s, n_tr),
+    ] {
+        timings.push(RunTiming {
+            label: label.to_owned(),
+            wall_s: wall,
+            evaluations: n,
+            evals_per_s: if wall > 0.0 { n as f64 / wall } else { 0.0 },
+        });
+    }
+    Ok(st)
+}
+
+/// The stem of the transmission figure.
+pub const DELAY_FIGURE: &str = "planar-transmission-delay";
+
+/// `planar-transmission-delay.svg` and its CSV: the dead time to 10 % and the FOPDT dead time
+/// against the cable length, the axial wave's `L sqrt(mu / EA)`, the scenario's input delay as a
+/// horizontal line and the paper's measured lower bound at 50 m as a marked point.
+fn delay_figure(
+    figs: &Path,
+    data: &Path,
+    runs: &[TransmissionRun],
+    tether: &TetherParams,
+    table: CableTable,
+    paper_delay_s: f64,
+    model_delay_s: f64,
+) -> Result<Vec<PathBuf>, TuneError> {
+    let svg = figs.join(format!("{DELAY_FIGURE}.svg"));
+    let csv = data.join(format!("{DELAY_FIGURE}.csv"));
+    let wave = |l: f64| l * (table.linear_density_kg_m / tether.axial_stiffness_n).sqrt();
+    let mut text = String::from(
+        "cable_length_m,mean_tension_n,dead_time_s,fopdt_dead_time_s,fopdt_time_constant_s,fopdt_gain,axial_wave_s\n",
+    );
+    for r in runs {
+        let _ = writeln!(
+            text,
+            "{},{:e},{:e},{:e},{:e},{:e},{:e}",
+            r.cable_length_m,
+            r.mean_tension_n,
+            r.dead_time_s,
+            r.fopdt.dead_time_s,
+            r.fopdt.time_constant_s,
+            r.fopdt.gain,
+            wave(r.cable_length_m)
+        );
+    }
+    std::fs::write(&csv, text).map_err(|e| werr(&csv, e))?;
+    let x_hi = runs
+        .iter()
+        .map(|r| r.cable_length_m)
+        .fold(100.0_f64, f64::max)
+        * 1.02;
+    let y_hi = runs
+        .iter()
+        .flat_map(|r| [r.dead_time_s, r.fopdt.dead_time_s])
+        .filter(|v| v.is_finite())
+        .fold(paper_delay_s.max(model_delay_s), f64::max)
+        * 1.25;
+    let mut out = String::new();
+    let mut sub = SubPixelCurves::new();
+    {
+        let root = SVGBackend::with_string(&mut out, (900, 560)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| werr(&svg, e))?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                "Winch-to-UAV tension delay of the lumped elastic cable against its length",
+                ("sans-serif", 18),
+            )
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.0..x_hi, 0.0..y_hi)
+            .map_err(|e| werr(&svg, e))?;
+        chart
+            .configure_mesh()
+            .x_desc("cable length L (m)")
+            .y_desc("delay (s)")
+            .x_label_formatter(&tick_label)
+            .y_label_formatter(&tick_label)
+            .draw()
+            .map_err(|e| werr(&svg, e))?;
+        let curves: [(String, Vec<(f64, f64)>, CurveStyle); 4] = [
+            (
+                "cable: dead time to 10 % of a winch step".to_owned(),
+                runs.iter()
+                    .map(|r| (r.cable_length_m, r.dead_time_s))
+                    .collect(),
+                CurveStyle::solid(&BLUE, 2.0),
+            ),
+            (
+                "cable: FOPDT dead time".to_owned(),
+                runs.iter()
+                    .map(|r| (r.cable_length_m, r.fopdt.dead_time_s))
+                    .collect(),
+                CurveStyle::solid(&RED, 2.0),
+            ),
+            (
+                format!(
+                    "axial wave L sqrt(mu/EA), EA = {} N",
+                    significant(tether.axial_stiffness_n, 3)
+                ),
+                vec![(0.0, 0.0), (x_hi, wave(x_hi))],
+                CurveStyle::solid(&BLACK, 1.0).dashed(3.0, 3.0),
+            ),
+            (
+                format!(
+                    "model input delay tau = {} s (cable-20m)",
+                    significant(model_delay_s, 3)
+                ),
+                vec![(0.0, model_delay_s), (x_hi, model_delay_s)],
+                CurveStyle::solid(&MAGENTA, 1.5).dashed(8.0, 4.0),
+            ),
+        ];
+        for (l, pts, style) in &curves {
+            sub.draw(&mut chart, pts.iter().copied(), style)
+                .map_err(|e| werr(&svg, e))?
+                .label(l.clone())
+                .legend(style.legend());
+        }
+        let mark = RGBColor(0, 120, 0);
+        let font = ("sans-serif", 13)
+            .into_font()
+            .color(&mark)
+            .pos(Pos::new(HPos::Left, VPos::Bottom));
+        chart
+            .draw_series(std::iter::once(
+                EmptyElement::at((50.0, paper_delay_s))
+                    + TriangleMarker::new((0, 0), 8, mark.filled())
+                    + Text::new(
+                        format!(
+                            "paper (Section 3.1): more than {} s at 50 m",
+                            significant(paper_delay_s, 3)
+                        ),
+                        (10, -8),
+                        font,
+                    ),
+            ))
+            .map_err(|e| werr(&svg, e))?
+            .label(format!(
+                "paper's measurement: > {} s at 50 m (a lower bound)",
+                significant(paper_delay_s, 3)
+            ))
+            .legend(move |(x, y)| TriangleMarker::new((x + 10, y), 6, mark.filled()));
+        chart
+            .configure_series_labels()
+            .border_style(BLACK)
+            .background_style(WHITE.mix(0.8))
+            .position(SeriesLabelPosition::UpperLeft)
+            .draw()
+            .map_err(|e| werr(&svg, e))?;
+        root.present().map_err(|e| werr(&svg, e))?;
+    }
+    sub.write(&svg, &out).map_err(|e| werr(&svg, e))?;
+    Ok(vec![svg, csv])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_sag_is_the_largest_distance_from_the_chord() {
+        // A straight cable has none, whatever its direction.
+        assert_eq!(sag_m(&[[0.0, 0.0], [16.0, 12.0]]), 0.0);
+        assert!(sag_m(&[[0.0, 0.0], [8.0, 6.0], [16.0, 12.0]]).abs() < 1e-12);
+        // A node 1 m below the middle of a horizontal chord.
+        assert_eq!(sag_m(&[[0.0, 0.0], [5.0, -1.0], [10.0, 0.0]]), 1.0);
+        // The largest of several; the chord from (0, 0) to (3, 4) has length 5, and (4, -3) is
+        // perpendicular to it at distance 5 from the origin.
+        let s = sag_m(&[[0.0, 0.0], [0.8, 0.0], [4.0, -3.0], [3.0, 4.0]]);
+        assert!((s - 5.0).abs() < 1e-12, "{s}");
+        // A parabola y = 4 h (x/L)(x/L - 1) sampled finely: the sag tends to h.
+        let n = 200;
+        let pts: Vec<[f64; 2]> = (0..=n)
+            .map(|i| {
+                let x = i as f64 / n as f64;
+                [10.0 * x, 4.0 * 0.3 * x * (x - 1.0)]
+            })
+            .collect();
+        assert!((sag_m(&pts) - 0.3).abs() < 1e-12);
+        // Degenerate inputs.
+        assert_eq!(sag_m(&[]), 0.0);
+        assert_eq!(sag_m(&[[1.0, 2.0]]), 0.0);
+    }
+
+    #[test]
+    fn keys_are_spelled_as_the_contract_says() {
+        assert_eq!(length_key(20.0), "20");
+        assert_eq!(length_key(50.0), "50");
+        assert_eq!(length_key(12.5), "12.5");
+        assert_eq!(scenario_segment("cable-20m", None), "cable-20m");
+        assert_eq!(
+            scenario_segment("unknown-delay", Some("worst")),
+            "unknown-delay:worst"
+        );
+        assert_eq!(Model::PlanarCable.name(), "planar-cable");
+        let c = PlanarConfig::reproduction();
+        assert_eq!(c.lengths_m, vec![20.0, 50.0]);
+        assert_eq!(c.transmission_lengths_m.len(), 10);
+        assert_eq!(c.transmission_lengths_m.last(), Some(&100.0));
+    }
+}

@@ -1,0 +1,341 @@
+//! Beyond the reduced model: the tuned winners on the planar model (3) and on the lumped elastic
+//! cable, the cable's tension transmission against its length, and a verdict in numbers.
+
+use std::fmt::{self, Write as _};
+
+use tautline_control::ControllerKind;
+use tautline_control::metrics::RunEnd;
+use tautline_model::format::significant;
+use tautline_planar::Model;
+
+use super::figures::embed;
+use super::{Ctx, fit};
+use crate::planar_study::{DELAY_FIGURE, MODELS, PlanarEntry, length_key};
+
+/// The winners in reading order (scenario segment, label).
+const ROWS: [(&str, &str); 4] = [
+    ("table2", "table2 nominal"),
+    ("cable-20m", "cable-20m nominal"),
+    ("unknown-delay:mean", "unknown-delay mean"),
+    ("unknown-delay:worst", "unknown-delay worst"),
+];
+
+fn n(v: f64) -> String {
+    significant(v, 3)
+}
+
+/// A fitness with how the run ended.
+fn outcome(e: &PlanarEntry) -> String {
+    let t = e
+        .t_end_s
+        .map_or(String::new(), |t| format!(" at t = {} s", significant(t, 4)));
+    match e.outcome {
+        RunEnd::Completed => fit(e.fitness),
+        RunEnd::ErrorBound => format!("{} (left the error bound{t})", fit(e.fitness)),
+        RunEnd::Diverged => format!(
+            "{} (numerical stop{t}, last abs e = {} m)",
+            fit(e.fitness),
+            n(e.final_abs_error_m)
+        ),
+    }
+}
+
+fn excursion(e: &PlanarEntry) -> String {
+    format!(
+        "{}{}",
+        n(e.max_altitude_excursion_m),
+        if e.assumption3_met { "" } else { " (no)" }
+    )
+}
+
+fn word(o: RunEnd) -> &'static str {
+    match o {
+        RunEnd::Completed => "completed",
+        RunEnd::ErrorBound => "left the error bound",
+        RunEnd::Diverged => "stopped numerically",
+    }
+}
+
+pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
+    let s = c.s;
+    writeln!(o, "## Beyond the reduced model\n")?;
+    let Some(st) = &s.planar_setup else {
+        return writeln!(o, "Not run.\n");
+    };
+    let r = &s.planar;
+    let t = &st.tether;
+    let lengths: Vec<String> = st
+        .config
+        .lengths_m
+        .iter()
+        .map(|l| format!("{} m", length_key(*l)))
+        .collect();
+    writeln!(
+        o,
+        "Everything above simulates the reduced model (4), where the cable is a pure input delay and \
+         g(t) is prescribed. Here the same winners drive the two models of `crates/planar` \
+         (docs/math.md ch. 11) **unchanged**: *planar*, eq. (3) as physics with a straight \
+         massless cable, so g = x / sqrt(x^2 + y^2) emerges (the lift from an altitude loop, \
+         Assumption 3), and *planar-cable*, the same UAV on a lumped-mass elastic cable of {} \
+         segments (EA = {} N, internal damping {} N s; Table 1's {} kg/m, {} mm and drag \
+         coefficient {}), driven by a winch with a {} s force lag and the input delay. Cable \
+         lengths {}, hover altitude {} m, all from `fixtures/{}`. The nominal winners run on \
+         their own tuning scenario; the robust winners of `unknown-delay` on that scenario's \
+         nominal realisation (its file's point values, no samples drawn), which equals \
+         `cable-20m`. Fitness is the paper's, on the x channel; the reduced (4) column is the same \
+         winner on the same scenario. Peak tensions are the cable's own at the winch and at the \
+         UAV (planar: the command now and tau ago). Assumption 3 counts as met when the altitude \
+         excursion stays within {} m (the 0.1 m band the paper judges x against; it moves g by \
+         less than 0.3 % at 20 m), marked (no) otherwise. The sag is the largest perpendicular \
+         distance of a cable node from the winch-UAV chord, at the start shape and at the last \
+         recorded shape (planar: 0, the cable is straight). A *numerical stop* is planar-cable's \
+         `diverged` end: the reeled-in winch segment leaving the fixed mesh's limit (half a \
+         segment; docs/math.md ch. 11 s.2), a non-finite state or a position beyond 1e6 m; the \
+         run API reports the three as one outcome and does not say which, so the last |e| is \
+         printed beside it (inside the bound: the controller had not lost the UAV). *Left the error bound* is the paper's failed run.\n",
+        st.segments,
+        n(t.axial_stiffness_n),
+        n(t.axial_damping_n_s),
+        n(st.linear_density_kg_m),
+        n(1e3 * st.diameter_m),
+        n(st.drag_coefficient),
+        n(t.winch_time_constant_s),
+        lengths.join(" and "),
+        n(t.hover_altitude_m),
+        st.tether_file,
+        n(st.assumption3_threshold_m),
+    )?;
+    for &l in &st.config.lengths_m {
+        let lk = length_key(l);
+        writeln!(o, "### Cable length {lk} m\n")?;
+        writeln!(
+            o,
+            "| winner | controller | reduced (4) fitness | planar fitness | planar peak tension winch / UAV (N) | planar altitude excursion (m) | planar-cable fitness | planar-cable peak tension winch / UAV (N) | planar-cable altitude excursion (m) | sag start / end (m) |\n|---|---|---|---|---|---|---|---|---|---|"
+        )?;
+        for kind in ControllerKind::ALL {
+            for (seg, lab) in ROWS {
+                let p = r.get(Model::Planar, l, seg, kind);
+                let pc = r.get(Model::PlanarCable, l, seg, kind);
+                let Some(any) = p.or(pc) else { continue };
+                let cell = |e: Option<&PlanarEntry>, f: &dyn Fn(&PlanarEntry) -> String| {
+                    e.map_or("-".to_owned(), f)
+                };
+                writeln!(
+                    o,
+                    "| {lab} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                    kind.name().to_uppercase(),
+                    fit(any.reduced_fitness),
+                    cell(p, &outcome),
+                    cell(p, &|e| format!(
+                        "{} / {}",
+                        n(e.peak_tension_winch_n),
+                        n(e.peak_tension_uav_n)
+                    )),
+                    cell(p, &excursion),
+                    cell(pc, &outcome),
+                    cell(pc, &|e| format!(
+                        "{} / {}",
+                        n(e.peak_tension_winch_n),
+                        n(e.peak_tension_uav_n)
+                    )),
+                    cell(pc, &excursion),
+                    cell(pc, &|e| format!(
+                        "{} / {} (t = {} s)",
+                        n(e.sag_m),
+                        n(e.sag_end_m),
+                        significant(e.sag_end_t_s, 3)
+                    )),
+                )?;
+            }
+        }
+        writeln!(o)?;
+    }
+
+    // The transmission.
+    writeln!(o, "### The cable's tension transmission\n")?;
+    writeln!(
+        o,
+        "`{}` (the bench of docs/math.md ch. 11 s.4: the UAV end clamped at the hover point, a \
+         step of 20 % in winch force, no winch lag: the cable's own transmission):\n",
+        st.transmission_command
+    )?;
+    let mu = st.linear_density_kg_m;
+    let wave = |l: f64| l * (mu / t.axial_stiffness_n).sqrt();
+    writeln!(
+        o,
+        "| length (m) | mean tension (N) | dead time to 10 % (s) | FOPDT gain | T (s) | theta (s) | L sqrt(mu/EA) (s) |\n|---|---|---|---|---|---|---|"
+    )?;
+    for x in &r.transmission {
+        writeln!(
+            o,
+            "| {} | {} | {} | {} | {} | {} | {} |",
+            length_key(x.cable_length_m),
+            n(x.mean_tension_n),
+            n(x.dead_time_s),
+            n(x.fopdt.gain),
+            n(x.fopdt.time_constant_s),
+            n(x.fopdt.dead_time_s),
+            n(wave(x.cable_length_m)),
+        )?;
+    }
+    writeln!(o)?;
+    embed(o, &[DELAY_FIGURE], None)?;
+
+    // The verdict.
+    verdict(o, c)
+}
+
+fn verdict(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
+    let s = c.s;
+    let Some(st) = &s.planar_setup else {
+        return Ok(());
+    };
+    let r = &s.planar;
+    let paper = c.p.delay_50m_cable.value;
+    let tau = c
+        .scenario("cable-20m")
+        .map_or(paper, |sc| sc.plant.delay_s);
+    let at50 = r
+        .transmission
+        .iter()
+        .find(|x| (x.cable_length_m - 50.0).abs() < 1e-9);
+    let longest = r
+        .transmission
+        .iter()
+        .max_by(|a, b| a.cable_length_m.total_cmp(&b.cable_length_m));
+    writeln!(o, "**Verdict in numbers.**\n")?;
+    if let Some(x) = at50 {
+        writeln!(
+            o,
+            "* *The delay.* At 50 m the cable itself delays the tension by {} s to 10 % (FOPDT \
+             dead time {} s, time constant {} s, gain {}): {} of the paper's measured \"more than \
+             {} s\" and of the {} s input delay the scenarios give (4).{} The cable's delay is its \
+             axial wave, L sqrt(mu/EA); the paper's 0.1 s must come from the winch drive and \
+             sensing, which the models carry as the input delay and the winch lag.",
+            n(x.dead_time_s),
+            n(x.fopdt.dead_time_s),
+            n(x.fopdt.time_constant_s),
+            n(x.fopdt.gain),
+            format_args!("{} %", significant(100.0 * x.dead_time_s / paper, 2)),
+            n(paper),
+            n(tau),
+            longest.map_or(String::new(), |y| format!(
+                " Even at {} m it is {} s.",
+                length_key(y.cable_length_m),
+                n(y.dead_time_s)
+            )),
+        )?;
+    }
+    // Fitness changes of the completed runs: planar vs reduced, planar-cable vs planar.
+    for &l in &st.config.lengths_m {
+        let mut pc_vs_p: Vec<f64> = Vec::new();
+        let mut p_vs_red: Vec<f64> = Vec::new();
+        let mut tension_gap: Vec<f64> = Vec::new();
+        for kind in ControllerKind::ALL {
+            for (seg, _) in ROWS {
+                let p = r.get(Model::Planar, l, seg, kind);
+                let pc = r.get(Model::PlanarCable, l, seg, kind);
+                if let Some(p) = p.filter(|e| e.outcome == RunEnd::Completed) {
+                    if p.reduced_outcome == RunEnd::Completed {
+                        p_vs_red.push(p.fitness / p.reduced_fitness - 1.0);
+                    }
+                    if let Some(pc) = pc.filter(|e| e.outcome == RunEnd::Completed) {
+                        pc_vs_p.push(pc.fitness / p.fitness - 1.0);
+                        if pc.peak_tension_winch_n > 0.0 {
+                            tension_gap
+                                .push(pc.peak_tension_uav_n / pc.peak_tension_winch_n - 1.0);
+                        }
+                    }
+                }
+            }
+        }
+        let range = |v: &[f64]| -> String {
+            if v.is_empty() {
+                return "no pair completed".to_owned();
+            }
+            let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            format!(
+                "{} % to {} % ({} pair{})",
+                significant(100.0 * lo, 2),
+                significant(100.0 * hi, 2),
+                v.len(),
+                if v.len() == 1 { "" } else { "s" }
+            )
+        };
+        writeln!(
+            o,
+            "* *The fitness at {} m.* Planar against reduced (4): {}; planar-cable against \
+             planar: {}; the UAV-end peak tension against the winch end's on planar-cable: {} \
+             (completed runs only).",
+            length_key(l),
+            range(&p_vs_red),
+            range(&pc_vs_p),
+            range(&tension_gap),
+        )?;
+    }
+    // Who survives.
+    for kind in ControllerKind::ALL {
+        let mut parts = Vec::new();
+        for &l in &st.config.lengths_m {
+            for m in MODELS {
+                let ends: Vec<(&str, RunEnd)> = ROWS
+                    .iter()
+                    .filter_map(|(seg, lab)| r.get(m, l, seg, kind).map(|e| (*lab, e.outcome)))
+                    .collect();
+                if ends.is_empty() {
+                    continue;
+                }
+                let ok = ends.iter().filter(|e| e.1 == RunEnd::Completed).count();
+                let bad: Vec<String> = ends
+                    .iter()
+                    .filter(|e| e.1 != RunEnd::Completed)
+                    .map(|(lab, end)| format!("{lab}: {}", word(*end)))
+                    .collect();
+                parts.push(format!(
+                    "{} at {} m: {ok} of {} completed{}",
+                    m.name(),
+                    length_key(l),
+                    ends.len(),
+                    if bad.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" ({})", bad.join("; "))
+                    }
+                ));
+            }
+        }
+        if !parts.is_empty() {
+            writeln!(
+                o,
+                "* *{} on the richer models.* {}.",
+                kind.name().to_uppercase(),
+                parts.join("; ")
+            )?;
+        }
+    }
+    let a3: Vec<f64> = r
+        .models
+        .values()
+        .flat_map(|by_len| by_len.values())
+        .flat_map(|by_sc| by_sc.values())
+        .flat_map(|by_c| by_c.values())
+        .map(|e| e.max_altitude_excursion_m)
+        .collect();
+    if let Some(worst) = a3.iter().copied().reduce(f64::max) {
+        let met = a3
+            .iter()
+            .filter(|v| **v <= st.assumption3_threshold_m)
+            .count();
+        writeln!(
+            o,
+            "* *Assumption 3.* The altitude excursion is at most {} m over all {} runs; {} of them \
+             stay within {} m.",
+            n(worst),
+            a3.len(),
+            met,
+            n(st.assumption3_threshold_m)
+        )?;
+    }
+    writeln!(o)
+}
