@@ -60,6 +60,7 @@ fn quick_reproduction_writes_everything() {
         "roots-table2-rc",
         "roots-cable-20m-rtdc",
         "roots-cable-20m-rc",
+        "planar-transmission-delay",
     ] {
         let p = out.join("figures").join(format!("{fig}.svg"));
         let text =
@@ -117,6 +118,37 @@ fn quick_reproduction_writes_everything() {
         assert!(e["evaluations"].as_u64().unwrap() > 0);
     }
     assert!(s["optimizers"]["table2.rtdc"].as_array().unwrap().len() >= 3);
+    // Beyond the reduced model: planar.<model>.<length_m>.<scenario>.<controller> and the
+    // transmission runs.
+    for model in ["planar", "planar-cable"] {
+        for len in ["20", "50"] {
+            for sc in [
+                "table2",
+                "cable-20m",
+                "unknown-delay:mean",
+                "unknown-delay:worst",
+            ] {
+                for c in ["rtdc", "rc"] {
+                    let e = &s["planar"][model][len][sc][c];
+                    for k in [
+                        "fitness",
+                        "peak_tension_winch_n",
+                        "peak_tension_uav_n",
+                        "max_altitude_excursion_m",
+                        "sag_m",
+                    ] {
+                        assert!(
+                            e[k].as_f64().is_some_and(f64::is_finite),
+                            "planar.{model}.{len}.{sc}.{c}.{k} missing"
+                        );
+                    }
+                }
+            }
+        }
+    }
+    let tr = s["planar"]["transmission"].as_array().unwrap();
+    assert_eq!(tr.len(), 10);
+    assert!(tr.iter().all(|r| r["fopdt"]["dead_time_s"].is_number()));
     assert!(s["timing"]["total_wall_s"].as_f64().unwrap() > 0.0);
     assert_eq!(s["timing"]["threads"].as_u64(), Some(2));
 
@@ -281,6 +313,7 @@ fn quick_reproduction_is_deterministic_across_thread_counts() {
         }
         v
     };
+    assert_eq!(a["planar"], b["planar"], "the planar section");
     assert_eq!(
         strip(&a["optimizers"]),
         strip(&b["optimizers"]),

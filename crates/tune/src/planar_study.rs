@@ -143,6 +143,8 @@ pub struct HoverRow {
     pub tension_n: f64,
     /// The direction cosine `x / sqrt(x^2 + y^2)` of the chord (the emerging `g`).
     pub g: f64,
+    /// `|dg/dy| = x y / r^3` (1/m): how much `g` moves per metre of altitude excursion.
+    pub dg_dy_per_m: f64,
 }
 
 /// `summary.json`'s `planar_setup`.
@@ -164,6 +166,9 @@ pub struct PlanarStudySetup {
     pub drag_coefficient: f64,
     /// The threshold of Assumption 3 (m).
     pub assumption3_threshold_m: f64,
+    /// The shortest rest length of the winch segment, as a fraction of a segment, before a
+    /// planar-cable run ends `diverged` (`CableSystem::MIN_REST_FRACTION`).
+    pub min_rest_fraction: f64,
     /// `<scenario segment>` -> the scenario file it was simulated on.
     pub simulated_on: BTreeMap<String, String>,
     /// `<model>` -> `<length_m>` -> `<scenario segment>` -> its hover point.
@@ -374,6 +379,7 @@ pub fn run_one(
             y_m: hv.y_m,
             tension_n: hv.tension_n,
             g: hv.x_m / hv.x_m.hypot(hv.y_m),
+            dg_dy_per_m: hv.x_m * hv.y_m / hv.x_m.hypot(hv.y_m).powi(3),
         },
     ))
 }
@@ -408,8 +414,7 @@ pub fn run(
         .map(|&(m, l, w)| run_one(m, l, w, table, &tether, config.segments))
         .collect();
     let mut results = PlanarResults::default();
-    let mut hover: BTreeMap<String, BTreeMap<String, BTreeMap<String, HoverRow>>> =
-        BTreeMap::new();
+    let mut hover: BTreeMap<String, BTreeMap<String, BTreeMap<String, HoverRow>>> = BTreeMap::new();
     for ((m, l, w), r) in jobs.iter().zip(done) {
         let (entry, hv) = r?;
         let lk = length_key(*l);
@@ -478,9 +483,10 @@ pub fn run(
         })
         .collect();
     let fixtures_dir = fixtures::fixtures_dir();
-    let tether_file = tether_path
-        .strip_prefix(&fixtures_dir)
-        .map_or_else(|_| tether_path.display().to_string(), |p| p.display().to_string());
+    let tether_file = tether_path.strip_prefix(&fixtures_dir).map_or_else(
+        |_| tether_path.display().to_string(),
+        |p| p.display().to_string(),
+    );
     Ok(PlanarStudy {
         setup: PlanarStudySetup {
             config: config.clone(),
@@ -491,6 +497,7 @@ pub fn run(
             diameter_m: table.diameter_m,
             drag_coefficient: table.drag_coefficient,
             assumption3_threshold_m: ASSUMPTION3_THRESHOLD_M,
+            min_rest_fraction: tautline_planar::CableSystem::<2>::MIN_REST_FRACTION,
             simulated_on,
             hover,
             transmission_scenario: TRANSMISSION_SCENARIO.to_owned(),

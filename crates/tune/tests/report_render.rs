@@ -307,3 +307,50 @@ fn the_report_follows_the_summary() {
         "render is a function of its inputs"
     );
 }
+
+#[test]
+fn the_planar_section_prints_its_numbers() {
+    use tautline_planar::Model;
+    use tautline_tune::planar_study::{PlanarConfig, PlanarWinner, run};
+    let (mut s, scenarios) = summary(0.0123, 0.0456);
+    let refs: Vec<&ScenarioParams> = scenarios.iter().collect();
+    let paper = fixtures::load_paper_values().unwrap();
+    let md = render(&s, &paper, &refs);
+    assert!(md.contains("## Beyond the reduced model\n\nNot run."));
+
+    let dir = tempfile::tempdir().unwrap();
+    let w = PlanarWinner {
+        key: "cable-20m".to_owned(),
+        scenario: fixtures::load_scenario("cable-20m").unwrap(),
+        controller: ControllerKind::Rtdc,
+        params: vec![5.0, 1.0, 1.0, 200.0],
+    };
+    let config = PlanarConfig {
+        lengths_m: vec![20.0],
+        transmission_lengths_m: vec![50.0],
+        segments: Some(6),
+    };
+    let st = run(&[w], &config, dir.path(), dir.path()).unwrap();
+    s.planar = st.results;
+    s.planar_setup = Some(st.setup);
+    let md = render(&s, &paper, &refs);
+    let sig = |v: f64| tautline_model::format::significant(v, 3);
+    let e = s
+        .planar
+        .get(Model::PlanarCable, 20.0, "cable-20m", ControllerKind::Rtdc)
+        .unwrap();
+    let tr = &s.planar.transmission[0];
+    for v in [
+        sig(e.peak_tension_winch_n),
+        sig(e.sag_m),
+        sig(tr.dead_time_s),
+        sig(tr.fopdt.dead_time_s),
+        "### Cable length 20 m".to_owned(),
+        "tautline transmission --scenario cable-20m --cable-length 50 --json --segments 6"
+            .to_owned(),
+        "![planar-transmission-delay](figures/planar-transmission-delay.svg)".to_owned(),
+        "*RTDC on the richer models.*".to_owned(),
+    ] {
+        assert!(md.contains(&v), "{v} not in the report");
+    }
+}

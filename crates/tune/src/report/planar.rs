@@ -21,14 +21,15 @@ const ROWS: [(&str, &str); 4] = [
 ];
 
 fn n(v: f64) -> String {
-    significant(v, 3)
+    // + 0.0 turns a negative zero (a cable that never pulled) into 0.
+    significant(v + 0.0, 3)
 }
 
 /// A fitness with how the run ended.
 fn outcome(e: &PlanarEntry) -> String {
-    let t = e
-        .t_end_s
-        .map_or(String::new(), |t| format!(" at t = {} s", significant(t, 4)));
+    let t = e.t_end_s.map_or(String::new(), |t| {
+        format!(" at t = {} s", significant(t, 4))
+    });
     match e.outcome {
         RunEnd::Completed => fit(e.fitness),
         RunEnd::ErrorBound => format!("{} (left the error bound{t})", fit(e.fitness)),
@@ -48,12 +49,63 @@ fn excursion(e: &PlanarEntry) -> String {
     )
 }
 
+/// The largest change of the fitness (relative) from planar to planar-cable at which the pure
+/// delay of planar (the straight massless cable) counts as an adequate model of the elastic cable.
+const ADEQUATE_FITNESS_CHANGE: f64 = 0.1;
+
+/// `lo % to hi % (n pairs)`, one value when they agree.
+fn range(v: &[f64]) -> String {
+    if v.is_empty() {
+        return "no pair".to_owned();
+    }
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let (a, b) = (significant(100.0 * lo, 2), significant(100.0 * hi, 2));
+    let span = if a == b {
+        format!("{a} %")
+    } else {
+        format!("{a} % to {b} %")
+    };
+    format!(
+        "{span} ({} pair{})",
+        v.len(),
+        if v.len() == 1 { "" } else { "s" }
+    )
+}
+
 fn word(o: RunEnd) -> &'static str {
     match o {
         RunEnd::Completed => "completed",
         RunEnd::ErrorBound => "left the error bound",
         RunEnd::Diverged => "stopped numerically",
     }
+}
+
+/// How far the threshold moves the emerging g at the planar hover points, as a fraction of g.
+fn g_shift(st: &crate::planar_study::PlanarStudySetup) -> String {
+    let rows: Vec<(String, f64)> = st
+        .hover
+        .get(Model::Planar.name())
+        .into_iter()
+        .flat_map(|by_len| by_len.iter())
+        .filter_map(|(l, by_sc)| {
+            by_sc
+                .values()
+                .next()
+                .map(|h| (l.clone(), st.assumption3_threshold_m * h.dg_dy_per_m / h.g))
+        })
+        .collect();
+    if rows.is_empty() {
+        return String::new();
+    }
+    let parts: Vec<String> = rows
+        .iter()
+        .map(|(l, f)| format!("{} % at {l} m", significant(100.0 * f, 2)))
+        .collect();
+    format!(
+        "; on the straight cable it moves g = x / r by {}",
+        parts.join(", ")
+    )
 }
 
 pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
@@ -85,12 +137,13 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
          `cable-20m`. Fitness is the paper's, on the x channel; the reduced (4) column is the same \
          winner on the same scenario. Peak tensions are the cable's own at the winch and at the \
          UAV (planar: the command now and tau ago). Assumption 3 counts as met when the altitude \
-         excursion stays within {} m (the 0.1 m band the paper judges x against; it moves g by \
-         less than 0.3 % at 20 m), marked (no) otherwise. The sag is the largest perpendicular \
+         excursion stays within {} m (the 0.1 m band the paper judges x against), marked (no) \
+         otherwise{}. The sag is the largest perpendicular \
          distance of a cable node from the winch-UAV chord, at the start shape and at the last \
          recorded shape (planar: 0, the cable is straight). A *numerical stop* is planar-cable's \
-         `diverged` end: the reeled-in winch segment leaving the fixed mesh's limit (half a \
-         segment; docs/math.md ch. 11 s.2), a non-finite state or a position beyond 1e6 m; the \
+         `diverged` end: the reeled-in winch segment leaving the fixed mesh's limit (a rest \
+         length below {} of a segment; docs/math.md ch. 11 s.2), a non-finite state or a position \
+         beyond the run's divergence bound; the \
          run API reports the three as one outcome and does not say which, so the last |e| is \
          printed beside it (inside the bound: the controller had not lost the UAV). *Left the error bound* is the paper's failed run.\n",
         st.segments,
@@ -104,6 +157,8 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
         n(t.hover_altitude_m),
         st.tether_file,
         n(st.assumption3_threshold_m),
+        g_shift(st),
+        n(st.min_rest_fraction),
     )?;
     for &l in &st.config.lengths_m {
         let lk = length_key(l);
@@ -192,9 +247,7 @@ fn verdict(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
     };
     let r = &s.planar;
     let paper = c.p.delay_50m_cable.value;
-    let tau = c
-        .scenario("cable-20m")
-        .map_or(paper, |sc| sc.plant.delay_s);
+    let tau = c.scenario("cable-20m").map_or(paper, |sc| sc.plant.delay_s);
     let at50 = r
         .transmission
         .iter()
@@ -209,9 +262,7 @@ fn verdict(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
             o,
             "* *The delay.* At 50 m the cable itself delays the tension by {} s to 10 % (FOPDT \
              dead time {} s, time constant {} s, gain {}): {} of the paper's measured \"more than \
-             {} s\" and of the {} s input delay the scenarios give (4).{} The cable's delay is its \
-             axial wave, L sqrt(mu/EA); the paper's 0.1 s must come from the winch drive and \
-             sensing, which the models carry as the input delay and the winch lag.",
+             {} s\" and of the {} s input delay the scenarios give (4).{} {}",
             n(x.dead_time_s),
             n(x.fopdt.dead_time_s),
             n(x.fopdt.time_constant_s),
@@ -224,6 +275,17 @@ fn verdict(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
                 length_key(y.cable_length_m),
                 n(y.dead_time_s)
             )),
+            if x.dead_time_s < paper {
+                format!(
+                    "The cable's delay is of the order of its axial wave, L sqrt(mu/EA) = {} s at \
+                     50 m; the rest of the paper's measured delay is not the cable's (the winch \
+                     drive and sensing, which the models carry as the input delay and the winch \
+                     lag).",
+                    n(50.0 * (st.linear_density_kg_m / st.tether.axial_stiffness_n).sqrt())
+                )
+            } else {
+                "The cable alone accounts for the paper's measured delay.".to_owned()
+            },
         )?;
     }
     // Fitness changes of the completed runs: planar vs reduced, planar-cable vs planar.
@@ -231,47 +293,95 @@ fn verdict(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
         let mut pc_vs_p: Vec<f64> = Vec::new();
         let mut p_vs_red: Vec<f64> = Vec::new();
         let mut tension_gap: Vec<f64> = Vec::new();
+        let mut broken: Vec<String> = Vec::new();
+        let mut winners = 0;
         for kind in ControllerKind::ALL {
-            for (seg, _) in ROWS {
+            for (seg, lab) in ROWS {
                 let p = r.get(Model::Planar, l, seg, kind);
                 let pc = r.get(Model::PlanarCable, l, seg, kind);
-                if let Some(p) = p.filter(|e| e.outcome == RunEnd::Completed) {
-                    if p.reduced_outcome == RunEnd::Completed {
-                        p_vs_red.push(p.fitness / p.reduced_fitness - 1.0);
-                    }
-                    if let Some(pc) = pc.filter(|e| e.outcome == RunEnd::Completed) {
+                if p.is_some() || pc.is_some() {
+                    winners += 1;
+                }
+                let Some(p) = p.filter(|e| e.outcome == RunEnd::Completed) else {
+                    continue;
+                };
+                if p.reduced_outcome == RunEnd::Completed {
+                    p_vs_red.push(p.fitness / p.reduced_fitness - 1.0);
+                }
+                match pc {
+                    Some(pc) if pc.outcome == RunEnd::Completed => {
                         pc_vs_p.push(pc.fitness / p.fitness - 1.0);
                         if pc.peak_tension_winch_n > 0.0 {
-                            tension_gap
-                                .push(pc.peak_tension_uav_n / pc.peak_tension_winch_n - 1.0);
+                            tension_gap.push(pc.peak_tension_uav_n / pc.peak_tension_winch_n - 1.0);
                         }
                     }
+                    Some(pc) => broken.push(format!(
+                        "{lab} {} ({})",
+                        kind.name().to_uppercase(),
+                        word(pc.outcome)
+                    )),
+                    None => {}
                 }
             }
         }
-        let range = |v: &[f64]| -> String {
-            if v.is_empty() {
-                return "no pair completed".to_owned();
-            }
-            let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
-            let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            format!(
-                "{} % to {} % ({} pair{})",
-                significant(100.0 * lo, 2),
-                significant(100.0 * hi, 2),
-                v.len(),
-                if v.len() == 1 { "" } else { "s" }
-            )
-        };
+        let close = pc_vs_p
+            .iter()
+            .filter(|v| v.abs() <= ADEQUATE_FITNESS_CHANGE)
+            .count();
         writeln!(
             o,
-            "* *The fitness at {} m.* Planar against reduced (4): {}; planar-cable against \
-             planar: {}; the UAV-end peak tension against the winch end's on planar-cable: {} \
-             (completed runs only).",
-            length_key(l),
-            range(&p_vs_red),
+            "* *The fitness at {lk} m.* Of {winners} winners, {both} complete on both planar and \
+             planar-cable; for {close} of them planar-cable's fitness is within {pct} % of planar's \
+             (the change: {}){}. Planar against reduced (4), where both complete: {}. The \
+             UAV-end peak tension against the winch end's on planar-cable: {}.",
             range(&pc_vs_p),
+            if broken.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    "; {} complete{} on planar but not on planar-cable: {}",
+                    broken.len(),
+                    if broken.len() == 1 { "s" } else { "" },
+                    broken.join(", ")
+                )
+            },
+            range(&p_vs_red),
             range(&tension_gap),
+            lk = length_key(l),
+            both = pc_vs_p.len(),
+            pct = significant(100.0 * ADEQUATE_FITNESS_CHANGE, 2),
+        )?;
+    }
+    // Snap loads: the cable's own peaks against the break load.
+    if let Some(break_n) = c.scenario("cable-20m").map(|sc| sc.cable.break_load_n) {
+        let over: Vec<String> = r
+            .models
+            .iter()
+            .flat_map(|(m, by_len)| {
+                by_len.iter().flat_map(move |(l, by_sc)| {
+                    by_sc.iter().flat_map(move |(sc, by_c)| {
+                        by_c.iter().filter_map(move |(ctl, e)| {
+                            let peak = e.peak_tension_winch_n.max(e.peak_tension_uav_n);
+                            (peak > break_n).then(|| {
+                                format!("{m} {l} m {sc} {} ({} N)", ctl.to_uppercase(), n(peak))
+                            })
+                        })
+                    })
+                })
+            })
+            .collect();
+        writeln!(
+            o,
+            "* *Snap loads.* {} of the runs load the cable above its {} N break load{}; the \
+             reduced model (4) cannot show these: its tension is the command, clipped at the \
+             cable limit.",
+            over.len(),
+            n(break_n),
+            if over.is_empty() {
+                String::new()
+            } else {
+                format!(": {}", over.join(", "))
+            }
         )?;
     }
     // Who survives.
