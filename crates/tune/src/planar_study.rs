@@ -675,7 +675,7 @@ fn delay_figure(
             .configure_series_labels()
             .border_style(BLACK)
             .background_style(WHITE.mix(0.8))
-            .position(SeriesLabelPosition::UpperLeft)
+            .position(SeriesLabelPosition::MiddleLeft)
             .draw()
             .map_err(|e| werr(&svg, e))?;
         root.present().map_err(|e| werr(&svg, e))?;
