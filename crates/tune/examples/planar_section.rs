@@ -66,7 +66,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     let tmp = tempfile::tempdir()?;
-    let out = args.get(1).map_or_else(|| tmp.path().to_owned(), PathBuf::from);
+    let out = args
+        .get(1)
+        .map_or_else(|| tmp.path().to_owned(), PathBuf::from);
     std::fs::create_dir_all(&out)?;
     let config = PlanarConfig::reproduction();
     let st = run(&winners, &config, &out, &out)?;

@@ -540,6 +540,9 @@ pub fn study(
     Ok(st)
 }
 
+/// One curve of a figure: label, points, style.
+type Curve = (String, Vec<(f64, f64)>, CurveStyle);
+
 /// The stem of the transmission figure.
 pub const DELAY_FIGURE: &str = "planar-transmission-delay";
 
@@ -609,7 +612,7 @@ fn delay_figure(
             .y_label_formatter(&tick_label)
             .draw()
             .map_err(|e| werr(&svg, e))?;
-        let curves: [(String, Vec<(f64, f64)>, CurveStyle); 4] = [
+        let curves: [Curve; 4] = [
             (
                 "cable: dead time to 10 % of a winch step".to_owned(),
                 runs.iter()
