@@ -120,7 +120,10 @@ fn the_section_gives_the_contract_keys_and_direct_runs_bit_for_bit() {
     let ev = Evaluator::new(&sc, EvalOptions::default()).unwrap();
     let reduced = ev.fitness_of(&mut ev.workspace(), &spec);
     assert_eq!(pc.reduced_fitness.to_bits(), reduced.to_bits());
-    // The transmission is the bench's, and the same again on a second run (determinism).
+    // planar.transmission holds the bench's runs (what `tautline transmission --json` prints).
+    let bench = tautline_planar::transmission(&sc, table, tp.check(50.0).unwrap()).unwrap();
+    assert_eq!(st.results.transmission[1], bench);
+    // The same again on a second run (determinism).
     let again = run(&winners(), &config, &figs, &data).unwrap();
     assert_eq!(again.results, st.results);
 }
