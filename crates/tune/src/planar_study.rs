@@ -35,7 +35,7 @@ use tautline_model::fixtures;
 use tautline_model::format::significant;
 use tautline_model::scenario::Scenario;
 use tautline_planar::{
-    CableTable, Model, PlanarSetup, TetherParams, TransmissionRun, default_tether_path,
+    CableTable, MeshReport, Model, PlanarSetup, TetherParams, TransmissionRun, default_tether_path,
     load_tether, transmission,
 };
 
@@ -117,8 +117,9 @@ pub struct PlanarEntry {
     pub sag_end_m: f64,
     /// The time of that shape (s).
     pub sag_end_t_s: f64,
-    /// How the run ended: `completed`, `error-bound` (the error left the bound: the controller
-    /// lost the UAV) or `diverged` (a numerical stop; see the report).
+    /// How the run ended: `completed`, `error-bound` (the error left the bound, or the cable
+    /// reached a limit of its length at the winch: `mesh.limit` says which) or `diverged`
+    /// (non-finite numbers or the divergence bound).
     pub outcome: RunEnd,
     /// When the run ended early: its end (s).
     pub t_end_s: Option<f64>,
@@ -130,6 +131,9 @@ pub struct PlanarEntry {
     pub reduced_fitness: f64,
     /// How that reduced run ended.
     pub reduced_outcome: RunEnd,
+    /// The segment count at the winch over the run (`CableSystem::remesh`) and the cable's
+    /// limit that ended it, if one did (the outcome is then `error-bound`).
+    pub mesh: MeshReport,
 }
 
 /// The hover point of one model and length.
@@ -166,8 +170,8 @@ pub struct PlanarStudySetup {
     pub drag_coefficient: f64,
     /// The threshold of Assumption 3 (m).
     pub assumption3_threshold_m: f64,
-    /// The shortest rest length of the winch segment, as a fraction of a segment, before a
-    /// planar-cable run ends `diverged` (`CableSystem::MIN_REST_FRACTION`).
+    /// The rest length of the winch segment, as a fraction of a segment, below which a node is
+    /// wound onto the drum (`CableSystem::MIN_REST_FRACTION`).
     pub min_rest_fraction: f64,
     /// `<scenario segment>` -> the scenario file it was simulated on.
     pub simulated_on: BTreeMap<String, String>,
@@ -344,7 +348,7 @@ pub fn run_one(
     segments: Option<usize>,
 ) -> Result<(PlanarEntry, HoverRow), TuneError> {
     let spec = w.controller.spec(&w.params)?;
-    let t = tether_at(tether, length_m, segments)?;
+    let t = tether_at(&tether.for_scenario(&w.scenario), length_m, segments)?;
     let setup = PlanarSetup::new(model, &w.scenario, table, t, EvalOptions::default())?;
     let run = setup.run(&spec, true)?;
     let ev = Evaluator::new(&w.scenario, EvalOptions::default())?;
@@ -373,6 +377,7 @@ pub fn run_one(
             final_abs_error_m: m.final_abs_error_m,
             reduced_fitness: reduced.fitness,
             reduced_outcome: reduced.outcome,
+            mesh: run.mesh,
         },
         HoverRow {
             x_m: hv.x_m,

@@ -6,7 +6,7 @@ use std::fmt::{self, Write as _};
 use tautline_control::ControllerKind;
 use tautline_control::metrics::RunEnd;
 use tautline_model::format::significant;
-use tautline_planar::Model;
+use tautline_planar::{MeshLimit, Model};
 
 use super::figures::embed;
 use super::{Ctx, fit};
@@ -32,9 +32,20 @@ fn outcome(e: &PlanarEntry) -> String {
     });
     match e.outcome {
         RunEnd::Completed => fit(e.fitness),
-        RunEnd::ErrorBound => format!("{} (left the error bound{t})", fit(e.fitness)),
+        RunEnd::ErrorBound => match e.mesh.limit {
+            Some(limit) => format!(
+                "{} (cable {}{t}, last abs e = {} m)",
+                fit(e.fitness),
+                match limit {
+                    MeshLimit::ReeledIn => "wound in to its last segment",
+                    MeshLimit::PaidOut => "paid out to its most segments",
+                },
+                n(e.final_abs_error_m)
+            ),
+            None => format!("{} (left the error bound{t})", fit(e.fitness)),
+        },
         RunEnd::Diverged => format!(
-            "{} (numerical stop{t}, last abs e = {} m)",
+            "{} (diverged{t}, last abs e = {} m)",
             fit(e.fitness),
             n(e.final_abs_error_m)
         ),
@@ -77,7 +88,7 @@ fn word(o: RunEnd) -> &'static str {
     match o {
         RunEnd::Completed => "completed",
         RunEnd::ErrorBound => "left the error bound",
-        RunEnd::Diverged => "stopped numerically",
+        RunEnd::Diverged => "diverged",
     }
 }
 
@@ -140,12 +151,12 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
          excursion stays within {} m (the 0.1 m band the paper judges x against), marked (no) \
          otherwise{}. The sag is the largest perpendicular \
          distance of a cable node from the winch-UAV chord, at the start shape and at the last \
-         recorded shape (planar: 0, the cable is straight). A *numerical stop* is planar-cable's \
-         `diverged` end: the reeled-in winch segment leaving the fixed mesh's limit (a rest \
-         length below {} of a segment; docs/math.md ch. 11 s.2), a non-finite state or a position \
-         beyond the run's divergence bound; the \
-         run API reports the three as one outcome and does not say which, so the last |e| is \
-         printed beside it (inside the bound: the controller had not lost the UAV). *Left the error bound* is the paper's failed run.\n",
+         recorded shape (planar: 0, the cable is straight). The cable's length at the winch varies: a node is \
+         wound onto the drum when the winch segment's rest length falls below {} of a segment and \
+         paid out past 1.75 segments (docs/math.md ch. 11 s.2); a run that winds the cable in to \
+         its last segment or pays it out to twice its segments ends there as a failed run (named, \
+         with the last |e|). *Diverged* is a non-finite state or a position beyond the run's \
+         divergence bound. *Left the error bound* is the paper's failed run.\n",
         st.segments,
         n(t.axial_stiffness_n),
         n(t.axial_damping_n_s),
