@@ -553,11 +553,25 @@ impl<const D: usize> CableSystem<D> {
     /// Mass (kg) of the airborne system's nodes `1..=N` (the UAV with its half segment).
     pub fn airborne_mass_kg(&self) -> f64 {
         let n = self.consts.segments;
-        let last = match &self.far {
+        (n - 1) as f64 * self.consts.node_mass_kg + self.far_mass_kg()
+    }
+
+    /// Mass (kg) of the far end's node: the UAV with its half segment; 0 for a fixed end.
+    fn far_mass_kg(&self) -> f64 {
+        match &self.far {
             FarEnd::Fixed(_) => 0.0,
             FarEnd::Uav(u) => u.mass_kg + u.extra_mass_kg,
-        };
-        (n - 1) as f64 * self.consts.node_mass_kg + last
+        }
+    }
+
+    /// Mass (kg) of airborne node `i + 1` (`i` in `0..N`): a cable node's, or the far end's for
+    /// the last.
+    fn airborne_node_mass_kg(&self, i: usize) -> f64 {
+        if i + 1 == self.consts.segments {
+            self.far_mass_kg()
+        } else {
+            self.consts.node_mass_kg
+        }
     }
 
     /// Linear momentum (kg m/s) of nodes `1..=N` at `z`.
@@ -565,14 +579,7 @@ impl<const D: usize> CableSystem<D> {
         let n = self.consts.segments;
         let mut p = [0.0; D];
         for i in 0..n {
-            let m = if i + 1 == n {
-                match &self.far {
-                    FarEnd::Fixed(_) => 0.0,
-                    FarEnd::Uav(u) => u.mass_kg + u.extra_mass_kg,
-                }
-            } else {
-                self.consts.node_mass_kg
-            };
+            let m = self.airborne_node_mass_kg(i);
             for k in 0..D {
                 p[k] += m * z.vel[i][k];
             }
@@ -1071,14 +1078,7 @@ impl<const D: usize> CableSystem<D> {
         let n = c.segments;
         let mut e = 0.0;
         for i in 0..n {
-            let m = if i + 1 == n {
-                match &self.far {
-                    FarEnd::Fixed(_) => 0.0,
-                    FarEnd::Uav(u) => u.mass_kg + u.extra_mass_kg,
-                }
-            } else {
-                c.node_mass_kg
-            };
+            let m = self.airborne_node_mass_kg(i);
             let v2: f64 = z.vel[i].iter().map(|v| v * v).sum();
             e += 0.5 * m * v2 + m * c.gravity_m_s2 * z.pos[i][D - 1];
         }
