@@ -300,11 +300,29 @@ pub const MAX_BASIS_BYTES: usize = 64 << 20;
 /// frequencies: what the tabulation of any sine of those frequencies needs besides its amplitude
 /// and phase ([`Sine::term`]). Built once for an uncertain scenario and shared by its
 /// realisations, so tabulating a realisation costs no transcendental call per point.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Clone, PartialEq)]
 pub struct SineBasis {
     step_s: f64,
     n_steps: usize,
     rows: Vec<(u64, Vec<f64>, Vec<f64>)>,
+}
+
+impl std::fmt::Debug for SineBasis {
+    /// The grid and the frequencies, not the tables (up to [`MAX_BASIS_BYTES`] of numbers).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SineBasis")
+            .field("step_s", &self.step_s)
+            .field("n_steps", &self.n_steps)
+            .field(
+                "omegas_rad_s",
+                &self
+                    .rows
+                    .iter()
+                    .map(|r| f64::from_bits(r.0))
+                    .collect::<Vec<_>>(),
+            )
+            .finish()
+    }
 }
 
 impl SineBasis {

@@ -36,8 +36,10 @@ pub const MAX_LIST_VALUES: usize = 1024;
 pub const MAX_SAMPLES: u64 = 1_000_000;
 
 /// The largest Dryden gust intensity `sigma` (m/s): MIL-HDBK-1797's severe low-altitude
-/// turbulence is about 7 m/s and thunderstorm gusts reach about 30 m/s; past this bound the gust
-/// acceleration table can overflow `f64` (a realisation that could not be simulated).
+/// turbulence is about 7 m/s and thunderstorm gusts reach about 30 m/s. Unbounded, a checked
+/// section could realise a gust table past `f64` at an ordinary mass (a property test found
+/// `sigma = 2.9e271`); a mass near 0 can still overflow it, and that realisation's error names
+/// the sample and the seed.
 pub const MAX_GUST_SIGMA_M_S: f64 = 100.0;
 
 /// The largest airspeed `V` (m/s) of the gust model: the speed of sound at sea level.

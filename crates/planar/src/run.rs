@@ -622,10 +622,10 @@ impl PlanarSetup {
         let m = s.plant.mass_kg;
         let mut sys = self.cable_system();
         let n0 = sys.segments();
-        let cap = self.max_segments();
+        let max_segments = self.max_segments();
         let mut z = self.initial_cable_state(&sys)?;
-        z.reserve_nodes(cap);
-        let mut sc = Scratch::with_capacity(n0, cap);
+        z.reserve_nodes(max_segments);
+        let mut sc = Scratch::with_capacity(n0, max_segments);
         let mut books = MeshBooks::default();
         let mut mesh = MeshReport::fixed(n0);
         let m_sub = self.substeps(&sys);
@@ -754,7 +754,7 @@ impl PlanarSetup {
                 }
                 continue;
             }
-            let limit = match sys.remesh(&mut z, &mut sc, cap, &mut books) {
+            let limit = match sys.remesh(&mut z, &mut sc, max_segments, &mut books) {
                 MeshChange::ReeledIn => Some(MeshLimit::ReeledIn),
                 MeshChange::PaidOut => Some(MeshLimit::PaidOut),
                 MeshChange::None | MeshChange::Removed | MeshChange::Inserted => None,

@@ -162,6 +162,11 @@ pub struct PlanarStudySetup {
     pub tether_file: String,
     /// Its values (sources included).
     pub tether: TetherParams,
+    /// The simulated scenarios (the transmission's included) whose own `tether` section
+    /// overrides some of these values for their runs (`TetherParams::for_scenario`); absent from
+    /// `summary.json` when none does (no shipped scenario has one).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub tether_overridden_by: Vec<String>,
     /// Table 1's cable: linear density `mu` (kg/m).
     pub linear_density_kg_m: f64,
     /// Table 1's cable diameter (m).
@@ -443,10 +448,12 @@ pub fn run(
 
     let t1 = Instant::now();
     let sc = fixtures::load_scenario(TRANSMISSION_SCENARIO)?;
+    // As `tautline transmission`: the scenario's tether section over the file.
+    let sc_tether = tether.for_scenario(&sc);
     let tethers = config
         .transmission_lengths_m
         .iter()
-        .map(|&l| tether_at(&tether, l, config.segments))
+        .map(|&l| tether_at(&sc_tether, l, config.segments))
         .collect::<Result<Vec<_>, _>>()?;
     results.transmission = tethers
         .par_iter()
@@ -487,6 +494,15 @@ pub fn run(
             (w.key.clone(), name)
         })
         .collect();
+    let mut tether_overridden_by: Vec<String> = winners
+        .iter()
+        .map(|w| &w.scenario)
+        .chain(std::iter::once(&sc))
+        .filter(|s| s.tether.is_some())
+        .map(|s| s.name.clone())
+        .collect();
+    tether_overridden_by.sort();
+    tether_overridden_by.dedup();
     let fixtures_dir = fixtures::fixtures_dir();
     let tether_file = tether_path.strip_prefix(&fixtures_dir).map_or_else(
         |_| tether_path.display().to_string(),
@@ -498,6 +514,7 @@ pub fn run(
             segments,
             tether_file,
             tether,
+            tether_overridden_by,
             linear_density_kg_m: table.linear_density_kg_m,
             diameter_m: table.diameter_m,
             drag_coefficient: table.drag_coefficient,

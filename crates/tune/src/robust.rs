@@ -213,6 +213,9 @@ pub fn monte_carlo_many(
             requirement: "must be at most 100000",
         });
     }
+    if specs.is_empty() {
+        return Ok(Vec::new());
+    }
     let by_sample: Vec<Vec<SampleResult>> = (0..samples)
         .into_par_iter()
         .map(|k| {

@@ -142,7 +142,7 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
          Assumption 3), and *planar-cable*, the same UAV on a lumped-mass elastic cable of {} \
          segments (EA = {} N, internal damping {} N s; Table 1's {} kg/m, {} mm and drag \
          coefficient {}), driven by a winch with a {} s force lag and the input delay. Cable \
-         lengths {}, hover altitude {} m, all from `fixtures/{}`. The nominal winners run on \
+         lengths {}, hover altitude {} m, all from `fixtures/{}`{}. The nominal winners run on \
          their own tuning scenario; the robust winners of `unknown-delay` on that scenario's \
          nominal realisation (its file's point values, no samples drawn), which equals \
          `cable-20m`. Fitness is the paper's, on the x channel; the reduced (4) column is the same \
@@ -153,7 +153,7 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
          distance of a cable node from the winch-UAV chord, at the start shape and at the last \
          recorded shape (planar: 0, the cable is straight). The cable's length at the winch varies: a node is \
          wound onto the drum when the winch segment's rest length falls below {} of a segment and \
-         paid out past 1.75 segments (docs/math.md ch. 11 s.2); a run that winds the cable in to \
+         paid out past {} segments (docs/math.md ch. 11 s.2); a run that winds the cable in to \
          its last segment or pays it out to twice its segments ends there as a failed run (named, \
          with the last |e|). *Diverged* is a non-finite state or a position beyond the run's \
          divergence bound. *Left the error bound* is the paper's failed run.\n",
@@ -167,9 +167,18 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
         lengths.join(" and "),
         n(t.hover_altitude_m),
         st.tether_file,
+        if st.tether_overridden_by.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " (the runs on {} take some values from their scenario's own tether section instead)",
+                st.tether_overridden_by.join(", ")
+            )
+        },
         n(st.assumption3_threshold_m),
         g_shift(st),
         n(st.min_rest_fraction),
+        n(tautline_planar::CableSystem::<2>::INSERT_ABOVE),
     )?;
     for &l in &st.config.lengths_m {
         let lk = length_key(l);
