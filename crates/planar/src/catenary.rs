@@ -100,14 +100,30 @@ pub struct ChainStatics {
 fn chain_end(n: usize, l: f64, extra0: f64, wl: f64, ea: f64, h: f64, v0: f64) -> [f64; 2] {
     let mut p = [0.0, 0.0];
     for j in 0..n {
-        let v = v0 + j as f64 * wl;
-        let t = h.hypot(v);
-        let rest = if j == 0 { l + extra0 } else { l };
-        let k = rest * (1.0 + t / ea) / t;
-        p[0] += k * h;
-        p[1] += k * v;
+        let (d, _) = chain_segment(j, l, extra0, wl, ea, h, v0);
+        p[0] += d[0];
+        p[1] += d[1];
     }
     p
+}
+
+/// Segment `j` of a chain with force `(H, V0)` in segment 0 (rest length `l + extra0`, the others
+/// `l`; weight `wl` per node): its stretched vector `(dx, dy)` along the force and its tension.
+#[inline]
+fn chain_segment(
+    j: usize,
+    l: f64,
+    extra0: f64,
+    wl: f64,
+    ea: f64,
+    h: f64,
+    v0: f64,
+) -> ([f64; 2], f64) {
+    let v = v0 + j as f64 * wl;
+    let t = h.hypot(v);
+    let rest = if j == 0 { l + extra0 } else { l };
+    let k = rest * (1.0 + t / ea) / t;
+    ([k * h, k * v], t)
 }
 
 impl ChainStatics {
@@ -148,12 +164,9 @@ impl ChainStatics {
         let mut p = [0.0, 0.0];
         nodes.push(p);
         for j in 0..segments {
-            let v = v0 + j as f64 * wl;
-            let t = h.hypot(v);
-            let rest = if j == 0 { l + payout_m } else { l };
-            let k = rest * (1.0 + t / axial_stiffness_n) / t;
-            p[0] += k * h;
-            p[1] += k * v;
+            let (d, t) = chain_segment(j, l, payout_m, wl, axial_stiffness_n, h, v0);
+            p[0] += d[0];
+            p[1] += d[1];
             nodes.push(p);
             tensions_n.push(t);
         }
