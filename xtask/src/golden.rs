@@ -105,6 +105,10 @@ fn robustness(s: &Summary) -> Value {
                         "failure_ci95": e.failure_ci95,
                         "fitness_quantiles": e.fitness_quantiles,
                         "certified": e.certificate.certified,
+                        "oracle": e.oracle,
+                        "settled_share": e.settled_share,
+                        "delay_only": e.delay_only,
+                        "paired": e.paired,
                     }),
                 );
             }

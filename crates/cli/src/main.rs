@@ -29,6 +29,10 @@ enum Command {
     /// Monte Carlo of one controller over the scenario's uncertainty: failure probability,
     /// quantiles, the worst sample.
     Robustness(cmd::robustness::Args),
+    /// Two controllers on the same draws of the scenario's uncertainty, paired: the draws only
+    /// one of them fails (exact McNemar test), on all draws and on those the oracle proves
+    /// feasible, and the sign test of their fitness.
+    Compare(cmd::compare::Args),
     /// Section 4 on your scenario: tune RTDC or RC (HHO, DE, PSO, random search), with the
     /// winner's linear stability.
     Tune(cmd::tune::Args),
@@ -48,6 +52,7 @@ fn main() -> ExitCode {
         Command::Stability(args) => cmd::stability::run(args),
         Command::Tune(args) => cmd::tune::run(args),
         Command::Robustness(args) => cmd::robustness::run(args),
+        Command::Compare(args) => cmd::compare::run(args),
         Command::Sweep(args) => cmd::sweep::run(args),
         Command::Transmission(args) => cmd::transmission::run(args),
     });

@@ -14,6 +14,7 @@
 //! * [`metrics`]: [`FitnessOnly`] and [`MetricsObserver`] observers, [`Metrics`].
 //! * [`eval`]: [`Evaluator`], the reusable, `Sync`, allocation-free evaluator the tuner calls.
 //! * [`lanes`]: [`Evaluator::fitness_batch`], the same fitness for many candidates in SIMD lanes.
+//! * [`mod@oracle`]: the oracle bound of a realisation: can any admissible input keep the bound?
 //! * [`figures`]: Figures 7-9 (SVG) and the trajectory CSV.
 //!
 //! # Sign conventions
@@ -43,6 +44,7 @@ pub mod golden;
 pub mod lanes;
 mod law;
 pub mod metrics;
+pub mod oracle;
 pub mod params;
 pub mod plant;
 
@@ -54,6 +56,7 @@ pub use eval::{
 };
 pub use lanes::{BatchQueue, BatchStats, LaneWidth};
 pub use metrics::{FitnessConstants, FitnessOnly, Metrics, MetricsObserver, MetricsSetup, RunEnd};
+pub use oracle::{OracleOutcome, Proof, Verdict, oracle};
 pub use params::{
     ControllerKind, ControllerSpec, K2_ALGEBRAIC_S, MAX_PARAM, RcParams, RtdcParams, ValidRc,
     ValidRtdc,

@@ -81,4 +81,7 @@ pub use scenario::{Scenario, ScenarioParams};
 pub use signal::{Signal, SignalTable, Sine, StageSeries};
 pub use statics::{StaticModel, StaticsReport};
 pub use table1::Table1;
-pub use uncertainty::{Distribution, DrydenParams, Uncertainty, UncertaintyParams};
+pub use uncertainty::{
+    Distribution, DrydenParams, DrydenSpec, Gust, GustIntensity, GustMapping, Uncertainty,
+    UncertaintyParams,
+};

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use crate::drag::{DragForm, drag_c_per_m};
 use crate::error::{Checker, ValidationError, shown};
 use crate::signal::{Signal, SignalTable, Sine, SineBasis, StageSeries};
-use crate::uncertainty::{GUST_COMPONENT, Uncertainty, UncertaintyParams};
+use crate::uncertainty::{GUST_COMPONENT, GustMapping, Uncertainty, UncertaintyParams};
 
 /// The largest delay bound `controller_knowledge.tau_max_s` (s) a scenario may declare (the same
 /// limit as the GUUB conditions'): the delay line holds `tau_max / step_s` nodes.
@@ -712,17 +712,25 @@ impl Scenario {
             return Ok(self.clone());
         };
         let (mut params, gust) = unc.realise(&self.params, self.n_steps, index, seed);
-        if let (Some(values), Some(g)) = (gust, unc.gust()) {
-            let k = g.accel_gain(params.plant.drag_form, params.plant.c_per_m());
+        if let (Some(values), Some(gust)) = (gust, unc.gust_model()) {
+            let g = &gust.dryden;
+            let mapping = match gust.mapping {
+                GustMapping::Quadratic => {
+                    "the drag of the relative wind W + u_g, f(-(W + u_g)) - f(-W)".to_owned()
+                }
+                GustMapping::Linear => format!(
+                    "linearised: the drag slope -f'(-W) = {} 1/s times u_g",
+                    shown(g.accel_gain(params.plant.drag_form, params.plant.c_per_m()))
+                ),
+            };
             params.disturbance.components.push(NamedSignal {
                 name: GUST_COMPONENT.to_owned(),
                 description: format!(
-                    "Dryden longitudinal gust (MIL-F-8785C), sigma = {} m/s, L = {} m, V = {} m/s, \
-                     times the drag slope -f'(-V) = {} 1/s at the mean wind V; sample {index} of seed {seed}",
+                    "Dryden longitudinal gust (MIL-F-8785C), sigma = {} m/s, L = {} m, mean wind W = {} m/s, \
+                     as {mapping}; sample {index} of seed {seed}",
                     shown(g.sigma_m_s),
                     shown(g.length_m),
                     shown(g.airspeed_m_s),
-                    shown(k)
                 ),
                 offset: 0.0,
                 sines: Vec::new(),

@@ -160,7 +160,138 @@ impl<'de> Deserialize<'de> for Quantities {
 #[serde(rename_all = "lowercase")]
 pub enum GustParams {
     /// Dryden longitudinal turbulence, MIL-F-8785C / MIL-HDBK-1797.
-    Dryden(DrydenParams),
+    Dryden(DrydenSpec),
+}
+
+/// How the gust velocity `u_g` becomes an acceleration on the UAV at rest (`docs/math.md` ch. 9).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GustMapping {
+    /// The drag of the relative wind, kept quadratic: `f(-(W + u_g)) - f(-W)`, which is
+    /// `c [(W + u_g)|W + u_g| - W^2]` for the signed drag: the push follows the sign of the real
+    /// relative wind `W + u_g`. The default.
+    #[default]
+    Quadratic,
+    /// The drag linearised about the mean wind: `-f'(-W) u_g = 2 c W u_g` (signed drag). It turns
+    /// the push negative while the relative wind still blows downwind (at `u_g < -W/2` against
+    /// the offset `c W^2`); kept so that earlier numbers can be regenerated.
+    Linear,
+}
+
+/// The turbulence intensity of the low-altitude Dryden model (MIL-HDBK-1797 appendix A,
+/// MIL-F-8785C s.3.7.3.2): `sigma_w = 0.1 W20` with `W20` the mean wind at 20 ft.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GustIntensity {
+    /// `W20` is the scenario's mean wind `airspeed_m_s` referred from `altitude_m` to 20 ft by
+    /// MIL-F-8785C's logarithmic profile (`z0 = 0.15 ft`). The default.
+    #[default]
+    FromMeanWind,
+    /// `W20 = 15 kn` (MIL-HDBK-1797 light).
+    Light,
+    /// `W20 = 30 kn` (moderate).
+    Moderate,
+    /// `W20 = 45 kn` (severe).
+    Severe,
+}
+
+/// Metres per foot.
+const FT_M: f64 = 0.3048;
+/// Metres per second per knot.
+const KN_M_S: f64 = 1852.0 / 3600.0;
+/// Surface roughness `z0` of MIL-F-8785C's wind profile `u(h) = W20 ln(h / z0) / ln(20 / z0)`
+/// for Category C flight phases (terminal, near the ground), in ft.
+pub const PROFILE_Z0_FT: f64 = 0.15;
+/// The low-altitude Dryden model's altitude range, 10 ft to 1000 ft, in m.
+pub const LOW_ALTITUDE_RANGE_M: [f64; 2] = [10.0 * FT_M, 1000.0 * FT_M];
+
+impl GustIntensity {
+    /// `W20` (m/s) of this intensity for a mean wind `mean_wind_m_s` at `altitude_m`.
+    pub fn w20_m_s(self, mean_wind_m_s: f64, altitude_m: f64) -> f64 {
+        match self {
+            GustIntensity::FromMeanWind => {
+                let h_ft = altitude_m / FT_M;
+                mean_wind_m_s * (20.0 / PROFILE_Z0_FT).ln() / (h_ft / PROFILE_Z0_FT).ln()
+            }
+            GustIntensity::Light => 15.0 * KN_M_S,
+            GustIntensity::Moderate => 30.0 * KN_M_S,
+            GustIntensity::Severe => 45.0 * KN_M_S,
+        }
+    }
+
+    /// The name in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            GustIntensity::FromMeanWind => "from-mean-wind",
+            GustIntensity::Light => "light",
+            GustIntensity::Moderate => "moderate",
+            GustIntensity::Severe => "severe",
+        }
+    }
+}
+
+/// The low-altitude Dryden model at `altitude_m` for `W20 = w20_m_s` (MIL-HDBK-1797 appendix A,
+/// `h` in ft): `sigma_w = 0.1 W20`, `sigma_u = sigma_w / (0.177 + 0.000823 h)^0.4`,
+/// `L_u = h / (0.177 + 0.000823 h)^1.2`. Returns `(sigma_u` m/s, `L_u` m`)`.
+pub fn low_altitude_dryden(w20_m_s: f64, altitude_m: f64) -> (f64, f64) {
+    let h_ft = altitude_m / FT_M;
+    let base = 0.177 + 0.000823 * h_ft;
+    let sigma_w = 0.1 * w20_m_s;
+    (sigma_w / base.powf(0.4), h_ft / base.powf(1.2) * FT_M)
+}
+
+/// The `dryden` gust as written in a file: the mean wind `W` (required), the spectrum either
+/// given (`sigma_m_s`, `length_m`) or derived from the low-altitude model at `altitude_m`
+/// (intensity `from-mean-wind` by default, or `light` / `moderate` / `severe`), and the mapping
+/// to an acceleration (`quadratic` by default). Resolved by the section's check into a
+/// [`Gust`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DrydenSpec {
+    /// The mean wind `W` (m/s), > 0, at the hovering UAV: it carries the frozen turbulence past it
+    /// (Taylor, the filter's `V`) and the relative wind of the drag is `W + u_g`.
+    pub airspeed_m_s: f64,
+    /// Turbulence intensity `sigma_u` (m/s); absent: from the low-altitude model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma_m_s: Option<f64>,
+    /// Scale length `L_u` (m); absent: from the low-altitude model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub length_m: Option<f64>,
+    /// The altitude (m) of the low-altitude model, in [10 ft, 1000 ft]; needed when `sigma_m_s`
+    /// or `length_m` is absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub altitude_m: Option<f64>,
+    /// The intensity; only without `sigma_m_s` (default `from-mean-wind`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub intensity: Option<GustIntensity>,
+    /// The mapping to an acceleration (default `quadratic`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mapping: Option<GustMapping>,
+}
+
+/// A validated gust: its spectrum, its mapping, and where its intensity came from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gust {
+    /// The Dryden spectrum (sigma, L, and the mean wind `V = W`).
+    pub dryden: DrydenParams,
+    /// How `u_g` becomes an acceleration.
+    pub mapping: GustMapping,
+    /// The intensity and the `W20` (m/s) it was derived from, `None` when `sigma_m_s` was given.
+    pub intensity: Option<(GustIntensity, f64)>,
+}
+
+impl Gust {
+    /// The acceleration (m/s^2) of gust velocity `u_g_m_s` on the UAV at rest, for the drag form
+    /// `form` and constant `c_per_m` of the realisation: [`GustMapping::Quadratic`]
+    /// `f(-(W + u_g)) - f(-W)` (exactly 0 at `u_g = 0`), [`GustMapping::Linear`] `k u_g` with
+    /// `k = -f'(-W)`.
+    pub fn accel(&self, form: DragForm, c_per_m: f64, u_g_m_s: f64) -> f64 {
+        let w = self.dryden.airspeed_m_s;
+        match self.mapping {
+            GustMapping::Quadratic => form.accel(c_per_m, -(w + u_g_m_s)) - form.accel(c_per_m, -w),
+            GustMapping::Linear => self.dryden.accel_gain(form, c_per_m) * u_g_m_s,
+        }
+    }
 }
 
 /// Dryden longitudinal turbulence `u_g` (MIL-F-8785C section 3.7.3.2, MIL-HDBK-1797 appendix A):
@@ -172,8 +303,8 @@ pub struct DrydenParams {
     pub sigma_m_s: f64,
     /// Scale length `L_u` (m), > 0.
     pub length_m: f64,
-    /// Airspeed `V` (m/s), > 0: the mean wind past the hovering UAV, which both carries the
-    /// frozen turbulence past it (Taylor) and sets the drag linearisation `d_gust = k u_g`.
+    /// Airspeed `V` (m/s), > 0: the mean wind `W` past the hovering UAV, which both carries the
+    /// frozen turbulence past it (Taylor) and is the relative wind's mean in the drag.
     pub airspeed_m_s: f64,
 }
 
@@ -622,7 +753,7 @@ pub struct Quantity {
 pub struct Uncertainty {
     samples: Option<u64>,
     quantities: Vec<Quantity>,
-    gust: Option<DrydenParams>,
+    gust: Option<Gust>,
 }
 
 impl Uncertainty {
@@ -636,8 +767,13 @@ impl Uncertainty {
         &self.quantities
     }
 
-    /// The Dryden gust, if any.
+    /// The Dryden gust's spectrum, if any.
     pub fn gust(&self) -> Option<&DrydenParams> {
+        self.gust.as_ref().map(|g| &g.dryden)
+    }
+
+    /// The gust with its mapping and intensity, if any.
+    pub fn gust_model(&self) -> Option<&Gust> {
         self.gust.as_ref()
     }
 
@@ -666,11 +802,24 @@ impl Uncertainty {
             q.target.set(&mut out, v);
         }
         let gust = self.gust.map(|g| {
-            let k = g.accel_gain(out.plant.drag_form, out.plant.c_per_m());
+            let (form, c) = (out.plant.drag_form, out.plant.c_per_m());
             let mut rng = stream(seed, index, stream_id(GUST_STREAM));
-            let mut u = g.velocity_series(0.5 * out.time.step_s, 2 * n_steps + 1, &mut rng);
-            for x in &mut u {
-                *x *= k;
+            let mut u = g
+                .dryden
+                .velocity_series(0.5 * out.time.step_s, 2 * n_steps + 1, &mut rng);
+            match g.mapping {
+                // Bit for bit the earlier table: `k u_g` with the one gain.
+                GustMapping::Linear => {
+                    let k = g.dryden.accel_gain(form, c);
+                    for x in &mut u {
+                        *x *= k;
+                    }
+                }
+                GustMapping::Quadratic => {
+                    for x in &mut u {
+                        *x = g.accel(form, c, *x);
+                    }
+                }
             }
             u
         });
@@ -719,6 +868,98 @@ pub fn snap_delay(dist: &Distribution, v: f64, step_s: f64) -> f64 {
         };
     }
     t
+}
+
+/// The spectrum of a `dryden` section: the given `sigma_m_s` and `length_m`, or the low-altitude
+/// model's at `altitude_m` for the intensity's `W20`; every field checked and named under `f`.
+fn resolve_dryden(
+    c: &Checker,
+    f: &str,
+    spec: &DrydenSpec,
+) -> Result<DrydenParams, ValidationError> {
+    c.positive(&format!("{f}.airspeed_m_s"), spec.airspeed_m_s)?;
+    if spec.airspeed_m_s > MAX_AIRSPEED_M_S {
+        return Err(c.fail(
+            &format!("{f}.airspeed_m_s"),
+            shown(spec.airspeed_m_s),
+            format!(
+                "must be at most {} (a physical bound of the gust model)",
+                shown(MAX_AIRSPEED_M_S)
+            ),
+        ));
+    }
+    if spec.sigma_m_s.is_some()
+        && let Some(i) = spec.intensity
+    {
+        return Err(c.fail(
+            &format!("{f}.intensity"),
+            format!("{:?}", i.name()),
+            "is given with sigma_m_s; give one of them",
+        ));
+    }
+    let altitude = match spec.altitude_m {
+        Some(h) => {
+            c.positive(&format!("{f}.altitude_m"), h)?;
+            let [lo, hi] = LOW_ALTITUDE_RANGE_M;
+            if !(lo..=hi).contains(&h) {
+                return Err(c.fail(
+                    &format!("{f}.altitude_m"),
+                    shown(h),
+                    format!(
+                        "must be in [{}, {}] m (10 ft to 1000 ft, the low-altitude model's range)",
+                        shown(lo),
+                        shown(hi)
+                    ),
+                ));
+            }
+            Some(h)
+        }
+        None => None,
+    };
+    let derived = match altitude {
+        Some(h) => {
+            let i = spec.intensity.unwrap_or_default();
+            Some(low_altitude_dryden(i.w20_m_s(spec.airspeed_m_s, h), h))
+        }
+        None if spec.sigma_m_s.is_none() || spec.length_m.is_none() => {
+            let missing = if spec.sigma_m_s.is_none() {
+                "sigma_m_s"
+            } else {
+                "length_m"
+            };
+            return Err(c.fail(
+                &format!("{f}.altitude_m"),
+                "absent",
+                format!(
+                    "is needed when {missing} is absent (the low-altitude model derives it at that altitude)"
+                ),
+            ));
+        }
+        None => None,
+    };
+    let sigma = match spec.sigma_m_s {
+        Some(s) => c.non_negative(&format!("{f}.sigma_m_s"), s)?,
+        None => derived.map_or(f64::NAN, |d| d.0),
+    };
+    let length = match spec.length_m {
+        Some(l) => c.positive(&format!("{f}.length_m"), l)?,
+        None => derived.map_or(f64::NAN, |d| d.1),
+    };
+    if sigma > MAX_GUST_SIGMA_M_S {
+        return Err(c.fail(
+            &format!("{f}.sigma_m_s"),
+            shown(sigma),
+            format!(
+                "must be at most {} (a physical bound of the gust model)",
+                shown(MAX_GUST_SIGMA_M_S)
+            ),
+        ));
+    }
+    Ok(DrydenParams {
+        sigma_m_s: sigma,
+        length_m: length,
+        airspeed_m_s: spec.airspeed_m_s,
+    })
 }
 
 impl UncertaintyParams {
@@ -923,26 +1164,9 @@ impl UncertaintyParams {
 
         let gust = match self.gust {
             None => None,
-            Some(GustParams::Dryden(g)) => {
+            Some(GustParams::Dryden(spec)) => {
                 let f = "uncertainty.gust.dryden";
-                c.non_negative(&format!("{f}.sigma_m_s"), g.sigma_m_s)?;
-                c.positive(&format!("{f}.length_m"), g.length_m)?;
-                c.positive(&format!("{f}.airspeed_m_s"), g.airspeed_m_s)?;
-                for (name, v, max) in [
-                    ("sigma_m_s", g.sigma_m_s, MAX_GUST_SIGMA_M_S),
-                    ("airspeed_m_s", g.airspeed_m_s, MAX_AIRSPEED_M_S),
-                ] {
-                    if v > max {
-                        return Err(c.fail(
-                            &format!("{f}.{name}"),
-                            shown(v),
-                            format!(
-                                "must be at most {} (a physical bound of the gust model)",
-                                shown(max)
-                            ),
-                        ));
-                    }
-                }
+                let g = resolve_dryden(c, f, &spec)?;
                 let tc = g.correlation_time_s();
                 if !tc.is_finite() || tc <= 0.0 {
                     return Err(c.fail(
@@ -982,7 +1206,17 @@ impl UncertaintyParams {
                         ),
                     ));
                 }
-                Some(g)
+                Some(Gust {
+                    dryden: g,
+                    mapping: spec.mapping.unwrap_or_default(),
+                    intensity: (spec.sigma_m_s.is_none()).then(|| {
+                        let i = spec.intensity.unwrap_or_default();
+                        (
+                            i,
+                            i.w20_m_s(g.airspeed_m_s, spec.altitude_m.unwrap_or(f64::NAN)),
+                        )
+                    }),
+                })
             }
         };
 

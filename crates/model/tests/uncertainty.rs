@@ -52,10 +52,9 @@ fn the_unknown_delay_fixture_realises_inside_its_ranges() {
     // 4 scalars + one phase for each of the two components' single sine.
     assert_eq!(u.quantities().len(), 6);
     let g = u.gust().unwrap();
-    assert_eq!(
-        (g.sigma_m_s, g.length_m, g.airspeed_m_s),
-        (2.77, 116.0, 6.0)
-    );
+    // The intensity from the mean wind (see the_gust_intensity_follows_the_mean_wind_or_its_name).
+    assert_eq!(g.airspeed_m_s, 6.3258);
+    assert!((g.sigma_m_s - 0.91466).abs() < 1e-4 && (g.length_m - 116.06).abs() < 0.01);
     // The nominal scenario is cable-20m's numbers.
     let c20 = load_scenario("cable-20m").unwrap();
     assert_eq!(s.plant, c20.plant);
@@ -190,13 +189,13 @@ fn degenerate_ranges_realise_the_nominal_scenario_bit_for_bit() {
 
 #[test]
 fn the_realised_gust_has_the_dryden_variance_across_samples() {
-    // Only a gust (no other uncertainty): its acceleration is k u_g with k = 2 c V. Across
+    // Only a gust (no other uncertainty), linearised: its acceleration is k u_g with k = 2 c V. Across
     // M = 3000 independent samples, the value at a fixed stage point is N(0, (k sigma)^2)
     // (stationary start), so its sample variance has relative sd sqrt(2 / M) = 2.6 %: bound
     // 5 sd = 13 %. Two points 1 s apart are correlated by exp(-V / L) (Dryden's R(1 s) /
     // sigma^2): the sample correlation has sd (1 - r^2) / sqrt(M) = 0.002; bound 5 sd.
     let s = load(&with_uncertainty(serde_json::json!({
-        "gust": {"dryden": {"sigma_m_s": 1.2, "length_m": 30.0, "airspeed_m_s": 6.0}}
+        "gust": {"dryden": {"sigma_m_s": 1.2, "length_m": 30.0, "airspeed_m_s": 6.0, "mapping": "linear"}}
     })))
     .unwrap();
     let k = 2.0 * s.plant.c_per_m() * 6.0;
@@ -233,6 +232,190 @@ fn the_realised_gust_has_the_dryden_variance_across_samples() {
     let r_bound = 5.0 * (1.0 - r_want * r_want) / (m as f64).sqrt();
     eprintln!("corr(t = 0, t = 1 s) = {r:.4}, exp(-V / L) = {r_want:.4} (bound {r_bound:.4})");
     assert!((r - r_want).abs() < r_bound, "corr {r} vs {r_want}");
+}
+
+/// The quadratic mapping across samples: `a = c (2 W u + u^2)` for `W + u > 0` (here
+/// `W / sigma = 5`, so `W + u < 0` has probability 3e-7 and is left out of the closed forms).
+/// With `u ~ N(0, sigma^2)`: mean `c sigma^2`, variance `c^2 (4 W^2 sigma^2 + 2 sigma^4)`, and two
+/// points with gust correlation `rho` are correlated by
+/// `(4 W^2 sigma^2 rho + 2 sigma^4 rho^2) / (4 W^2 sigma^2 + 2 sigma^4)`. Bounds: 5 sd of the
+/// sample mean (`sd / sqrt(M)`), of the variance (the fourth moment of a nearly Gaussian
+/// variable: `sqrt(2 / M)` relative, widened by 1.5 for the `u^2` part's excess kurtosis) and of
+/// the correlation (`(1 - r^2) / sqrt(M)`).
+#[test]
+fn the_quadratic_gust_has_its_closed_form_moments_across_samples() {
+    let (sigma, w, l) = (1.2_f64, 6.0_f64, 30.0_f64);
+    let s = load(&with_uncertainty(serde_json::json!({
+        "gust": {"dryden": {"sigma_m_s": sigma, "length_m": l, "airspeed_m_s": w}}
+    })))
+    .unwrap();
+    let c = s.plant.c_per_m();
+    let m = 3000;
+    let (i0, i1) = (0usize, 2000usize);
+    let (mut a, mut b) = (Vec::with_capacity(m), Vec::with_capacity(m));
+    for idx in 0..m as u64 {
+        let r = s.sample(idx, 99).unwrap();
+        let tab = r
+            .disturbance
+            .component(GUST_COMPONENT)
+            .unwrap()
+            .table
+            .clone()
+            .unwrap();
+        a.push(tab.as_slice()[i0]);
+        b.push(tab.as_slice()[i1]);
+    }
+    let (s2, s4) = (sigma * sigma, sigma.powi(4));
+    let mean_want = c * s2;
+    let var_want = c * c * (4.0 * w * w * s2 + 2.0 * s4);
+    let mean = |x: &[f64]| x.iter().sum::<f64>() / x.len() as f64;
+    let var = |x: &[f64]| {
+        let mu = mean(x);
+        x.iter().map(|v| (v - mu).powi(2)).sum::<f64>() / x.len() as f64
+    };
+    for (x, at) in [(&a, "t = 0"), (&b, "t = 1 s")] {
+        let mb = 5.0 * var_want.sqrt() / (m as f64).sqrt();
+        assert!(
+            (mean(x) - mean_want).abs() < mb,
+            "{at}: mean {} vs {mean_want}",
+            mean(x)
+        );
+        let rel = var(x) / var_want - 1.0;
+        let vb = 1.5 * 5.0 * (2.0 / m as f64).sqrt();
+        eprintln!(
+            "{at}: mean {:.5} vs {mean_want:.5}; variance rel {rel:.4} (bound {vb:.4})",
+            mean(x)
+        );
+        assert!(rel.abs() < vb, "{at}: variance off by {rel}");
+    }
+    let rho = (-w / l).exp();
+    let r_want = (4.0 * w * w * s2 * rho + 2.0 * s4 * rho * rho) / (4.0 * w * w * s2 + 2.0 * s4);
+    let (ma, mb) = (mean(&a), mean(&b));
+    let cov = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (x - ma) * (y - mb))
+        .sum::<f64>()
+        / m as f64;
+    let r = cov / (var(&a) * var(&b)).sqrt();
+    let r_bound = 5.0 * (1.0 - r_want * r_want) / (m as f64).sqrt();
+    eprintln!("corr {r:.4} vs {r_want:.4} (bound {r_bound:.4})");
+    assert!((r - r_want).abs() < r_bound, "corr {r} vs {r_want}");
+}
+
+/// The quadratic push is exactly 0 without a gust, follows the sign of the relative wind, and the
+/// linear mapping is the drag slope times `u_g`; `sigma = 0` realises the nominal disturbance bit
+/// for bit.
+#[test]
+fn the_push_follows_the_relative_wind() {
+    use tautline_model::DrydenParams;
+    use tautline_model::drag::DragForm;
+    use tautline_model::uncertainty::{Gust, GustMapping};
+    let (c, w) = (0.174929, 6.3258);
+    let g = |mapping| Gust {
+        dryden: DrydenParams {
+            sigma_m_s: 1.0,
+            length_m: 116.0,
+            airspeed_m_s: w,
+        },
+        mapping,
+        intensity: None,
+    };
+    let q = g(GustMapping::Quadratic);
+    assert_eq!(q.accel(DragForm::Signed, c, 0.0), 0.0);
+    for u in [-12.0, -6.4, -6.3, -3.3, -1.0, 0.5, 4.0] {
+        let total = c * w * w + q.accel(DragForm::Signed, c, u);
+        assert_eq!(total.signum(), (w + u).signum(), "u = {u}: push {total}");
+        assert!((total - c * (w + u) * (w + u).abs()).abs() < 1e-12);
+    }
+    let lin = g(GustMapping::Linear);
+    assert_eq!(lin.accel(DragForm::Signed, c, -3.3), 2.0 * c * w * -3.3);
+    // The linear push 7 + 2 c W u turns negative where the relative wind still blows downwind.
+    assert!(c * w * w + lin.accel(DragForm::Signed, c, -3.5) < 0.0 && w - 3.5 > 0.0);
+
+    let with_gust = load(&with_uncertainty(serde_json::json!({
+        "gust": {"dryden": {"sigma_m_s": 0.0, "length_m": 30.0, "airspeed_m_s": 6.0}}
+    })))
+    .unwrap();
+    let r = with_gust.sample(3, 617).unwrap();
+    let none = with_gust.nominal();
+    let h = r.time.step_s;
+    let n = r.n_steps();
+    let d_r = SignalTable::new(&r.disturbance_signal(), h, n);
+    let d_n = SignalTable::new(&none.disturbance_signal(), h, n);
+    for (a, b) in d_r.as_slice().iter().zip(d_n.as_slice()) {
+        assert_eq!(a.to_bits(), b.to_bits());
+    }
+}
+
+/// The intensity: the low-altitude model from the mean wind by the log profile, or a named one;
+/// bad values named.
+#[test]
+fn the_gust_intensity_follows_the_mean_wind_or_its_name() {
+    use tautline_model::uncertainty::{GustIntensity, low_altitude_dryden};
+    let s = load_scenario("unknown-delay").unwrap();
+    let g = s.uncertainty().unwrap().gust_model().unwrap();
+    let (i, w20) = g.intensity.unwrap();
+    assert_eq!(i, GustIntensity::FromMeanWind);
+    // W20 = W ln(20 / 0.15) / ln(65.62 / 0.15) = 5.0899 m/s; sigma_u 0.9147 m/s, L_u 116.06 m.
+    assert!((w20 - 5.0899).abs() < 1e-4, "{w20}");
+    assert!(
+        (g.dryden.sigma_m_s - 0.91466).abs() < 1e-4,
+        "{}",
+        g.dryden.sigma_m_s
+    );
+    assert!(
+        (g.dryden.length_m - 116.06).abs() < 0.01,
+        "{}",
+        g.dryden.length_m
+    );
+    // MIL-HDBK-1797 moderate at 20 m: W20 = 30 kn gives the earlier 2.77 m/s.
+    let (sm, lm) = low_altitude_dryden(GustIntensity::Moderate.w20_m_s(6.0, 20.0), 20.0);
+    assert!(
+        (sm - 2.77).abs() < 0.01 && (lm - 116.06).abs() < 0.01,
+        "{sm} {lm}"
+    );
+    let named = load(&with_uncertainty(serde_json::json!({
+        "gust": {"dryden": {"airspeed_m_s": 6.0, "altitude_m": 20.0, "intensity": "severe"}}
+    })))
+    .unwrap();
+    let gs = named.uncertainty().unwrap().gust().unwrap().sigma_m_s;
+    assert!((gs - 1.5 * 2.77).abs() < 0.02, "{gs}");
+    for (section, field) in [
+        (
+            serde_json::json!({"gust": {"dryden": {"airspeed_m_s": 6.0, "altitude_m": 20.0, "intensity": "gale"}}}),
+            "intensity",
+        ),
+        (
+            serde_json::json!({"gust": {"dryden": {"airspeed_m_s": 6.0, "altitude_m": 20.0, "mapping": "cubic"}}}),
+            "mapping",
+        ),
+        (
+            serde_json::json!({"gust": {"dryden": {"airspeed_m_s": 0.0, "altitude_m": 20.0}}}),
+            "uncertainty.gust.dryden.airspeed_m_s",
+        ),
+        (
+            serde_json::json!({"gust": {"dryden": {"airspeed_m_s": -1.0, "altitude_m": 20.0}}}),
+            "uncertainty.gust.dryden.airspeed_m_s",
+        ),
+        (
+            serde_json::json!({"gust": {"dryden": {"airspeed_m_s": 6.0, "altitude_m": 1000.0}}}),
+            "uncertainty.gust.dryden.altitude_m",
+        ),
+        (
+            serde_json::json!({"gust": {"dryden": {"airspeed_m_s": 6.0}}}),
+            "uncertainty.gust.dryden.altitude_m",
+        ),
+        (
+            serde_json::json!({"gust": {"dryden": {"airspeed_m_s": 6.0, "sigma_m_s": 1.0, "length_m": 9.0, "intensity": "light"}}}),
+            "uncertainty.gust.dryden.intensity",
+        ),
+    ] {
+        let e = load(&with_uncertainty(section.clone()))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(field), "{section}: {e}");
+    }
 }
 
 #[test]

@@ -6,7 +6,7 @@ use proptest::prelude::*;
 use tautline_model::fixtures::load_scenario;
 use tautline_model::scenario::ScenarioParams;
 use tautline_model::uncertainty::{
-    Distribution, DrydenParams, GustParams, Quantities, TruncatedNormal, UncertaintyParams,
+    Distribution, DrydenSpec, GustParams, Quantities, TruncatedNormal, UncertaintyParams,
 };
 
 fn num() -> impl Strategy<Value = f64> {
@@ -104,10 +104,13 @@ proptest! {
         p.uncertainty = Some(UncertaintyParams {
             samples: None,
             quantities: Quantities(qs.clone()),
-            gust: gust.map(|(s, l, v)| GustParams::Dryden(DrydenParams {
-                sigma_m_s: s,
-                length_m: l,
+            gust: gust.map(|(s, l, v)| GustParams::Dryden(DrydenSpec {
+                sigma_m_s: Some(s),
+                length_m: Some(l),
                 airspeed_m_s: v,
+                altitude_m: None,
+                intensity: None,
+                mapping: None,
             })),
         });
         let Ok(s) = p.check() else { return Ok(()) };

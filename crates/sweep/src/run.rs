@@ -16,7 +16,7 @@ use tautline_hho::Parallelism;
 use tautline_stability::{RootOptions, analyse};
 use tautline_tune::objective::linear_loop;
 use tautline_tune::robust::{MaybeInfinite, Quantiles, monte_carlo, summarise};
-use tautline_tune::robust_tuning::sample_evaluators;
+use tautline_tune::robust_tuning::draw_set;
 use tautline_tune::{StabilityConstraint, TuningConfig, tune, tune_robust};
 
 use crate::error::SweepError;
@@ -107,6 +107,7 @@ pub fn run_cell(setup: &CellSetup) -> Result<BTreeMap<String, Scalar>, SweepErro
             iterations,
             seed,
             robust,
+            draws,
         } => {
             let ev = Evaluator::new(sc, EvalOptions::default()).map_err(|e| fail(e.to_string()))?;
             let cfg = TuningConfig {
@@ -123,8 +124,8 @@ pub fn run_cell(setup: &CellSetup) -> Result<BTreeMap<String, Scalar>, SweepErro
             };
             let r = match robust {
                 None => tune(&ev, &cfg, &mut |_| {}),
-                Some((agg, m)) => sample_evaluators(sc, *m, *seed)
-                    .and_then(|samples| tune_robust(sc, &ev, &samples, *agg, &cfg, &mut |_| {})),
+                Some((agg, m)) => draw_set(sc, *m, *seed, *draws)
+                    .and_then(|set| tune_robust(sc, &ev, &set.evaluators, *agg, &cfg, &mut |_| {})),
             }
             .map_err(|e| fail(format!("tuning: {e}")))?;
             let spec = controller

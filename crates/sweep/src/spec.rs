@@ -25,7 +25,7 @@ use tautline_model::fixtures;
 use tautline_model::scenario::{Scenario, ScenarioParams};
 use tautline_tune::Optimizer;
 use tautline_tune::robust::MAX_SAMPLES;
-use tautline_tune::robust_tuning::{Aggregate, ObjectiveKind};
+use tautline_tune::robust_tuning::{Aggregate, Draws, ObjectiveKind};
 
 /// The most samples a robust objective takes (as `tautline tune`).
 pub const MAX_OBJECTIVE_SAMPLES: u64 = 1024;
@@ -97,6 +97,10 @@ pub struct TuneJob {
     /// Samples `M` of a robust objective (required with one, unless a `samples` axis gives it).
     #[serde(default)]
     pub samples: Option<u64>,
+    /// Which realisations a robust objective ranks: `all` (samples `0..M`, the default) or
+    /// `feasible` (the first `M` the oracle proves survivable; `tautline tune --draws`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub draws: Option<String>,
     /// Seed (default: the scenario's `tuning.seed`).
     #[serde(default)]
     pub seed: Option<u64>,
@@ -255,6 +259,8 @@ pub enum CellJob {
         seed: u64,
         /// `None`: nominal; else the aggregate and the samples `M`.
         robust: Option<(Aggregate, usize)>,
+        /// Which realisations a robust objective ranks.
+        draws: Draws,
     },
     /// A Monte Carlo run.
     Robustness {
@@ -586,6 +592,10 @@ impl Sweep {
                         out.push((name.to_owned(), v));
                     }
                 }
+                // Only when given: a spec without it records what it always did.
+                if let Some(d) = &j.draws {
+                    out.push(("draws".to_owned(), Scalar::Str(d.clone())));
+                }
             }
             Job::Robustness(j) => {
                 let fixed = [
@@ -716,11 +726,26 @@ impl Sweep {
                         return Err(SweepError::spec(
                             &ctx,
                             format!(
-                                "objective {objective:?}: one of nominal, mean, worst, cvar:A with 0 < A <= 1"
+                                "objective {objective:?}: one of nominal, mean, worst, cvar:A with 0 < A <= 1, failures"
                             ),
                         ));
                     }
                 };
+                let draws = match &j.draws {
+                    None => Draws::All,
+                    Some(d) => Draws::parse(d).map_err(|e| {
+                        SweepError::spec(&ctx, format!("job.tune.draws {d:?}: {e}"))
+                    })?,
+                };
+                if robust.is_none() && draws != Draws::All {
+                    return Err(SweepError::spec(
+                        &ctx,
+                        format!(
+                            "job.tune.draws {:?}: only a robust objective draws samples (the objective is nominal)",
+                            draws.name()
+                        ),
+                    ));
+                }
                 let population = int(Target::Population, j.population.unwrap_or(pop));
                 let iterations = int(Target::Iterations, j.iterations.unwrap_or(iters));
                 let min_pop = if optimizer == Optimizer::De { 4 } else { 2 };
@@ -746,6 +771,7 @@ impl Sweep {
                     iterations: iterations as usize,
                     seed: int(Target::Seed, j.seed.unwrap_or(base_seed)),
                     robust,
+                    draws,
                 })
             }
             Job::Robustness(j) => {

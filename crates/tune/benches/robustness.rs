@@ -3,6 +3,9 @@
 //! `tune::robust::monte_carlo` on the rayon pool. Throughput is in simulated sample-steps
 //! (`Metrics::steps`), comparable per step with `fitness/batch`'s candidate-steps.
 //!
+//! `robustness/oracle`: the oracle bound alone (`tautline_control::oracle`) on the same 64
+//! realisations, built once; throughput in grid steps of the horizon.
+//!
 //! `robustness/robust_batch` and `robustness/nominal_batch`: one bulk evaluation (2 threads'
 //! rayon pool, lanes) of the same 256 RC candidates around that winner, over the first 32
 //! realisations of `unknown-delay` (`RobustObjective`, `mean`, no constraint so every pair is
@@ -46,6 +49,24 @@ fn bench(c: &mut Criterion) {
     g.throughput(Throughput::Elements(steps));
     g.bench_function("monte_carlo", |b| {
         b.iter(|| monte_carlo(&sc, black_box(&spec), SAMPLES, seed).map(|r| r.len()))
+    });
+    g.finish();
+
+    // The oracle alone on the same realisations (built once, outside the timing), in grid steps
+    // (the horizon's, whatever the paths stop at), so its rate compares with the Monte Carlo's.
+    let evs = sample_evaluators(&sc, SAMPLES as usize, seed).expect("samples");
+    let grid: u64 = evs.iter().map(|e| e.scenario().n_steps() as u64).sum();
+    let mut g = c.benchmark_group("robustness");
+    g.warm_up_time(Duration::from_secs(1));
+    g.sample_size(20);
+    g.throughput(Throughput::Elements(grid));
+    g.bench_function("oracle", |b| {
+        b.iter(|| {
+            use rayon::prelude::*;
+            evs.par_iter()
+                .filter_map(|ev| tautline_control::oracle(black_box(ev)))
+                .count()
+        })
     });
     g.finish();
 }

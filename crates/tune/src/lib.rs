@@ -13,6 +13,7 @@
 //! Invariants: this crate wires the others together and owns no physics, no integrator, no
 //! optimiser and no stability method of its own.
 
+pub mod baseline;
 mod error;
 pub mod figures;
 pub mod objective;

@@ -12,7 +12,7 @@ use std::collections::BTreeMap;
 
 use rayon::prelude::*;
 use serde::{Serialize, Serializer};
-use tautline_control::{ControllerSpec, EvalOptions, Evaluator, Metrics};
+use tautline_control::{ControllerSpec, EvalOptions, Evaluator, Metrics, OracleOutcome, Verdict};
 use tautline_model::scenario::Scenario;
 
 use crate::error::TuneError;
@@ -111,6 +111,9 @@ pub struct SampleResult {
     pub values: BTreeMap<String, f64>,
     /// The run's metrics (keys of `tautline simulate --json`).
     pub metrics: Metrics,
+    /// The oracle bound of the realisation ([`tautline_control::oracle()`]): could any admissible
+    /// input keep the bound? `None` for an unlimited cable.
+    pub oracle: Option<OracleOutcome>,
 }
 
 impl SampleResult {
@@ -118,6 +121,189 @@ impl SampleResult {
     pub fn failed(&self) -> bool {
         self.metrics.t_error_s.is_some()
     }
+
+    /// True when the oracle proved the realisation survivable by some admissible input.
+    pub fn feasible(&self) -> bool {
+        self.oracle.is_some_and(|o| o.verdict == Verdict::Feasible)
+    }
+}
+
+/// The oracle's verdicts over a Monte Carlo run and the controller's failures among them.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct OracleSummary {
+    /// Realisations some admissible input survives (proven by a witness path).
+    pub feasible: u64,
+    /// Realisations no admissible input survives (proven by a bounding path).
+    pub infeasible: u64,
+    /// Realisations neither was proven for.
+    pub undecided: u64,
+    /// The controller's failure probability on the feasible realisations (0 when there are none).
+    pub p_fail_feasible: f64,
+    /// Its 95 % Wilson interval.
+    pub p_fail_feasible_ci95: [f64; 2],
+    /// Failures on feasible realisations: the ones the controller, not the disturbance, caused.
+    pub controller_caused: u64,
+    /// Failures on infeasible realisations (every controller fails those).
+    pub failures_infeasible: u64,
+    /// Failures on undecided realisations.
+    pub failures_undecided: u64,
+}
+
+/// The oracle summary of `results`; `None` when no sample has an oracle verdict.
+pub fn oracle_summary(results: &[SampleResult]) -> Option<OracleSummary> {
+    let mut s = OracleSummary {
+        feasible: 0,
+        infeasible: 0,
+        undecided: 0,
+        p_fail_feasible: 0.0,
+        p_fail_feasible_ci95: [0.0, 1.0],
+        controller_caused: 0,
+        failures_infeasible: 0,
+        failures_undecided: 0,
+    };
+    let mut any = false;
+    for r in results {
+        let Some(o) = r.oracle else { continue };
+        any = true;
+        let failed = u64::from(r.failed());
+        match o.verdict {
+            Verdict::Feasible => {
+                s.feasible += 1;
+                s.controller_caused += failed;
+            }
+            Verdict::Infeasible => {
+                s.infeasible += 1;
+                s.failures_infeasible += failed;
+            }
+            Verdict::Undecided => {
+                s.undecided += 1;
+                s.failures_undecided += failed;
+            }
+        }
+    }
+    if s.feasible > 0 {
+        s.p_fail_feasible = s.controller_caused as f64 / s.feasible as f64;
+    }
+    s.p_fail_feasible_ci95 = wilson_ci95(s.controller_caused, s.feasible);
+    any.then_some(s)
+}
+
+/// A paired comparison of two controllers on the same realisations (common random numbers): the
+/// discordant draws and the exact two-sided McNemar test on them.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Paired {
+    /// Draws compared.
+    pub n: u64,
+    /// Draws only A fails.
+    pub only_a_fails: u64,
+    /// Draws only B fails.
+    pub only_b_fails: u64,
+    /// Draws both fail.
+    pub both_fail: u64,
+    /// The exact two-sided McNemar p-value: `min(1, 2 P(X <= min(b, c)))`, `X ~ Bin(b + c, 1/2)`
+    /// (1 when there is no discordant draw).
+    pub p_value: f64,
+}
+
+impl Paired {
+    /// `Some(true)` when A fails fewer draws than B at `p < alpha`, `Some(false)` when B does,
+    /// `None` when the two are not separated.
+    pub fn winner_a(&self, alpha: f64) -> Option<bool> {
+        (self.p_value < alpha && self.only_a_fails != self.only_b_fails)
+            .then_some(self.only_a_fails < self.only_b_fails)
+    }
+}
+
+/// The exact two-sided McNemar (sign test) p-value for `b` and `c` discordant pairs:
+/// `min(1, 2 sum_{i <= min(b, c)} C(b + c, i) / 2^(b + c))`, summed in log space (exact to
+/// rounding for any count).
+pub fn mcnemar_exact(b: u64, c: u64) -> f64 {
+    let n = b + c;
+    if n == 0 {
+        return 1.0;
+    }
+    let k = b.min(c);
+    // log C(n, i) by the recurrence log C(n, i + 1) = log C(n, i) + ln(n - i) - ln(i + 1).
+    let ln2n = n as f64 * std::f64::consts::LN_2;
+    let mut log_c = 0.0_f64;
+    let mut terms = Vec::with_capacity(k as usize + 1);
+    for i in 0..=k {
+        if i > 0 {
+            log_c += ((n - i + 1) as f64).ln() - (i as f64).ln();
+        }
+        terms.push(log_c - ln2n);
+    }
+    let top = terms.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let tail = top.exp() * terms.iter().map(|t| (t - top).exp()).sum::<f64>();
+    (2.0 * tail).min(1.0)
+}
+
+/// A paired sign test of the fitness of two controllers on the same draws: on how many A scores
+/// lower (better) than B and the reverse, and the exact two-sided p-value of the sign test
+/// (ties left out; the binomial of [`mcnemar_exact`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SignTest {
+    /// Draws compared.
+    pub n: u64,
+    /// Draws where A's fitness is lower.
+    pub a_better: u64,
+    /// Draws where B's fitness is lower.
+    pub b_better: u64,
+    /// Draws with equal fitness.
+    pub ties: u64,
+    /// The exact two-sided p-value.
+    pub p_value: f64,
+}
+
+/// The sign test of `a` against `b` on every draw or only the feasible ones (as [`paired`]).
+pub fn sign_test(a: &[SampleResult], b: &[SampleResult], feasible_only: bool) -> SignTest {
+    let mut t = SignTest {
+        n: 0,
+        a_better: 0,
+        b_better: 0,
+        ties: 0,
+        p_value: 1.0,
+    };
+    for (ra, rb) in a.iter().zip(b) {
+        if ra.index != rb.index || (feasible_only && !ra.feasible()) {
+            continue;
+        }
+        t.n += 1;
+        match ra.metrics.fitness.total_cmp(&rb.metrics.fitness) {
+            std::cmp::Ordering::Less => t.a_better += 1,
+            std::cmp::Ordering::Greater => t.b_better += 1,
+            std::cmp::Ordering::Equal => t.ties += 1,
+        }
+    }
+    t.p_value = mcnemar_exact(t.a_better, t.b_better);
+    t
+}
+
+/// The paired comparison of `a` and `b` (two [`monte_carlo`] runs on the same samples, in index
+/// order) on every draw, or only on the oracle's feasible ones (A's verdicts; both runs share
+/// the realisations). Draws whose indices differ are not compared.
+pub fn paired(a: &[SampleResult], b: &[SampleResult], feasible_only: bool) -> Paired {
+    let mut p = Paired {
+        n: 0,
+        only_a_fails: 0,
+        only_b_fails: 0,
+        both_fail: 0,
+        p_value: 1.0,
+    };
+    for (ra, rb) in a.iter().zip(b) {
+        if ra.index != rb.index || (feasible_only && !ra.feasible()) {
+            continue;
+        }
+        p.n += 1;
+        match (ra.failed(), rb.failed()) {
+            (true, true) => p.both_fail += 1,
+            (true, false) => p.only_a_fails += 1,
+            (false, true) => p.only_b_fails += 1,
+            (false, false) => {}
+        }
+    }
+    p.p_value = mcnemar_exact(p.only_a_fails, p.only_b_fails);
+    p
 }
 
 /// The worst sample and how to replay it.
@@ -161,6 +347,13 @@ pub struct MonteCarloReport {
     pub settle_time_s_quantiles: Option<Quantiles>,
     /// The sample of largest fitness (the first of equal ones).
     pub worst_sample: Option<WorstSample>,
+    /// Share of the samples that settled into the 0.1 m band (and stayed, completed runs only).
+    pub settled_share: f64,
+    /// Largest `|e|` over the second half of the horizon among the completed runs (m); `None`
+    /// when none completed.
+    pub completed_second_half_max_abs_error_m_quantiles: Option<Quantiles>,
+    /// The oracle's verdicts and the failures among them (`None` for an unlimited cable).
+    pub oracle: Option<OracleSummary>,
 }
 
 /// The drawn value of every uncertain quantity of `scenario` in its realisation `realised`.
@@ -223,12 +416,14 @@ pub fn monte_carlo_many(
             let ev = Evaluator::new(&realised, EvalOptions::default())?;
             let mut ws = ev.workspace();
             let values = drawn(scenario, &realised);
+            let oracle = tautline_control::oracle(&ev);
             Ok(specs
                 .iter()
                 .map(|spec| SampleResult {
                     index: k,
                     values: values.clone(),
                     metrics: ev.metrics(&mut ws, spec),
+                    oracle,
                 })
                 .collect())
         })
@@ -290,6 +485,23 @@ pub fn summarise(
         }),
         settle_time_s_quantiles: of(&|r| r.metrics.settling_time_0p1_s.unwrap_or(f64::INFINITY)),
         worst_sample: worst,
+        settled_share: if n == 0 {
+            0.0
+        } else {
+            results
+                .iter()
+                .filter(|r| r.metrics.settling_time_0p1_s.is_some())
+                .count() as f64
+                / n as f64
+        },
+        completed_second_half_max_abs_error_m_quantiles: quantiles(
+            &results
+                .iter()
+                .filter(|r| !r.failed())
+                .filter_map(|r| r.metrics.steady_state_max_abs_error_m)
+                .collect::<Vec<_>>(),
+        ),
+        oracle: oracle_summary(results),
     }
 }
 
@@ -320,6 +532,90 @@ mod tests {
                 assert_eq!(a.metrics.fitness.to_bits(), b.metrics.fitness.to_bits());
             }
         }
+    }
+
+    /// The exact McNemar p-value against its closed form: b + c = 10 discordant draws split
+    /// 1 / 9 give 2 (1 + 10) / 1024; an even split gives 1; none gives 1; symmetric in b, c.
+    #[test]
+    fn mcnemar_matches_the_binomial_closed_form() {
+        assert!((mcnemar_exact(1, 9) - 22.0 / 1024.0).abs() < 1e-15);
+        assert!((mcnemar_exact(9, 1) - 22.0 / 1024.0).abs() < 1e-15);
+        assert_eq!(mcnemar_exact(0, 0), 1.0);
+        assert_eq!(mcnemar_exact(5, 5), 1.0);
+        // 0 of 8: 2 / 256.
+        assert!((mcnemar_exact(0, 8) - 2.0 / 256.0).abs() < 1e-15);
+        // 3 of 20: 2 (C(20,0) + C(20,1) + C(20,2) + C(20,3)) / 2^20 = 2 x 1351 / 1048576.
+        assert!((mcnemar_exact(3, 17) - 2702.0 / 1_048_576.0).abs() < 1e-15);
+        // Large counts stay finite and in (0, 1]: 4000 vs 4200 (z = 2.2, p about 0.027).
+        let p = mcnemar_exact(4000, 4200);
+        assert!(p > 0.02 && p < 0.035, "{p}");
+    }
+
+    fn result(index: u64, fitness: f64, failed: bool, feasible: bool) -> SampleResult {
+        let sc = tautline_model::fixtures::load_scenario("cable-20m").unwrap();
+        let ev = Evaluator::new(&sc, EvalOptions::default()).unwrap();
+        let spec = ControllerKind::Rc
+            .spec(&[18.5, 13.9, 10.4, 1.35, 0.0])
+            .unwrap();
+        let mut metrics = ev.metrics(&mut ev.workspace(), &spec);
+        metrics.fitness = fitness;
+        metrics.t_error_s = failed.then_some(1.0);
+        SampleResult {
+            index,
+            values: BTreeMap::new(),
+            metrics,
+            oracle: Some(OracleOutcome {
+                verdict: if feasible {
+                    Verdict::Feasible
+                } else {
+                    Verdict::Infeasible
+                },
+                proof: tautline_control::Proof::None,
+                fail_by_s: None,
+            }),
+        }
+    }
+
+    /// Paired counts on hand-made draws: the discordant pairs on all and on the feasible ones.
+    #[test]
+    fn paired_counts_the_discordant_draws() {
+        // (A fails, B fails, feasible) per draw.
+        let draws = [
+            (true, true, false),
+            (true, false, true),
+            (false, true, true),
+            (false, true, true),
+            (false, false, true),
+            (true, true, true),
+            (false, true, false),
+        ];
+        let a: Vec<_> = draws
+            .iter()
+            .enumerate()
+            .map(|(k, &(fa, _, fe))| result(k as u64, if fa { 1190.0 } else { 0.1 }, fa, fe))
+            .collect();
+        let b: Vec<_> = draws
+            .iter()
+            .enumerate()
+            .map(|(k, &(_, fb, fe))| result(k as u64, if fb { 1190.0 } else { 0.2 }, fb, fe))
+            .collect();
+        let all = paired(&a, &b, false);
+        assert_eq!(
+            (all.n, all.only_a_fails, all.only_b_fails, all.both_fail),
+            (7, 1, 3, 2)
+        );
+        assert_eq!(all.p_value, mcnemar_exact(1, 3));
+        let fe = paired(&a, &b, true);
+        assert_eq!(
+            (fe.n, fe.only_a_fails, fe.only_b_fails, fe.both_fail),
+            (5, 1, 2, 1)
+        );
+        assert_eq!(fe.winner_a(0.05), None);
+        let t = sign_test(&a, &b, false);
+        assert_eq!((t.a_better, t.b_better, t.ties), (4, 1, 2));
+        let o = oracle_summary(&a).unwrap();
+        assert_eq!((o.feasible, o.infeasible, o.controller_caused), (5, 2, 2));
+        assert!((o.p_fail_feasible - 0.4).abs() < 1e-15);
     }
 
     #[test]

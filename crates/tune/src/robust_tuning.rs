@@ -47,6 +47,47 @@ pub enum Aggregate {
         /// The tail fraction.
         alpha: f64,
     },
+    /// Failures first, then fitness: `n_fail + sum_{completed} F_k / (2 M S_max)`, `S_max` the
+    /// largest fitness a completed run can score ([`FitnessScale`]). The fitness part is below
+    /// 1/2, so a candidate that fails fewer samples always wins, and a failed run costs 1 however
+    /// late it fails.
+    Failures,
+}
+
+/// What [`Aggregate::Failures`] needs of the scenario: a run failed when its fitness is at least
+/// the failed-run floor `J_max - K_error T_end`, and a completed run scores at most
+/// `S_max = K_e e_bound^2 h n (n + 1) / 2` (every node's `|e| <= e_bound`, `t_i = i h`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FitnessScale {
+    /// The failed-run floor.
+    pub failed_from: f64,
+    /// `S_max`.
+    pub completed_max: f64,
+}
+
+impl FitnessScale {
+    /// The scale of `scenario`.
+    pub fn of(scenario: &Scenario) -> Self {
+        let n = scenario.n_steps() as f64;
+        let f = &scenario.fitness;
+        Self {
+            failed_from: scenario.failed_run_floor(),
+            completed_max: f.k_e * f.e_bound_m * f.e_bound_m * scenario.time.step_s * n * (n + 1.0)
+                / 2.0,
+        }
+    }
+
+    /// One sample's share of [`Aggregate::Failures`] over `m` samples: 1 for a failed run, its
+    /// fitness over `2 m S_max` for a completed one (NaN: `+inf`).
+    fn share(self, f: f64, m: usize) -> f64 {
+        if f.is_nan() {
+            f64::INFINITY
+        } else if f >= self.failed_from {
+            1.0
+        } else {
+            f / (2.0 * m as f64 * self.completed_max)
+        }
+    }
 }
 
 /// A tuning objective: the scenario as written, or an aggregate over its uncertainty.
@@ -59,7 +100,7 @@ pub enum ObjectiveKind {
 }
 
 impl ObjectiveKind {
-    /// Parses `nominal`, `mean`, `worst` or `cvar:ALPHA` (`0 < ALPHA <= 1`).
+    /// Parses `nominal`, `mean`, `worst`, `cvar:ALPHA` (`0 < ALPHA <= 1`) or `failures`.
     ///
     /// # Errors
     /// [`TuneError::BadSetting`] naming `objective` and the text.
@@ -74,6 +115,7 @@ impl ObjectiveKind {
             "nominal" => Ok(Self::Nominal),
             "mean" => Ok(Self::Robust(Aggregate::Mean)),
             "worst" => Ok(Self::Robust(Aggregate::Worst)),
+            "failures" => Ok(Self::Robust(Aggregate::Failures)),
             _ => match t.strip_prefix("cvar:") {
                 Some(a) => {
                     let alpha: f64 = a
@@ -86,7 +128,9 @@ impl ObjectiveKind {
                         Err(bad("must be cvar:ALPHA with 0 < ALPHA <= 1"))
                     }
                 }
-                None => Err(bad("must be one of nominal, mean, worst, cvar:ALPHA")),
+                None => Err(bad(
+                    "must be one of nominal, mean, worst, cvar:ALPHA, failures",
+                )),
             },
         }
     }
@@ -107,6 +151,7 @@ impl Aggregate {
             Aggregate::Mean => "mean".to_owned(),
             Aggregate::Worst => "worst".to_owned(),
             Aggregate::Cvar { alpha } => format!("cvar:{alpha}"),
+            Aggregate::Failures => "failures".to_owned(),
         }
     }
 
@@ -114,7 +159,7 @@ impl Aggregate {
     /// worst, `ceil(alpha m)` for CVaR).
     pub fn tail(self, m: usize) -> usize {
         match self {
-            Aggregate::Mean => m,
+            Aggregate::Mean | Aggregate::Failures => m,
             Aggregate::Worst => 1,
             Aggregate::Cvar { alpha } => {
                 // `alpha m` within 1e-9 of an integer is that integer (0.07 x 100 is
@@ -132,12 +177,15 @@ impl Aggregate {
 
     /// The aggregate of `known` (the first samples' fitness values, each `>= 0`) with the other
     /// `m - known.len()` samples at 0: a lower bound of the cost, and the cost itself once
-    /// `known.len() == m`. A NaN anywhere gives `+inf`.
-    pub fn bound(self, known: &[f64], m: usize) -> f64 {
+    /// `known.len() == m`. A NaN anywhere gives `+inf`. `scale` is read by
+    /// [`Aggregate::Failures`] only.
+    pub fn bound(self, known: &[f64], m: usize, scale: FitnessScale) -> f64 {
         if known.iter().any(|f| f.is_nan()) {
             return f64::INFINITY;
         }
         match self {
+            // Every share is >= 0, so the missing samples at 0 give a lower bound.
+            Aggregate::Failures => known.iter().map(|&f| scale.share(f, m)).sum(),
             Aggregate::Mean => known.iter().sum::<f64>() / m as f64,
             Aggregate::Worst => known.iter().copied().fold(0.0, f64::max),
             Aggregate::Cvar { .. } => {
@@ -154,17 +202,42 @@ impl Aggregate {
     /// threshold is below it (the cap sits a few ulps above the threshold, never below). A run's
     /// partial sum is a lower bound of its fitness only below the failed-run floor `failed_from`
     /// (a run can still fail, at a fitness down to it), so a cap at or above it is `+inf`.
-    pub fn cap(self, known: &[f64], m: usize, limit: f64, failed_from: f64) -> f64 {
-        let c = self.cap_below(known, m, limit);
-        if c >= failed_from { f64::INFINITY } else { c }
+    ///
+    /// For [`Aggregate::Failures`] the cap is in fitness units: with `r` = `limit` less the
+    /// bound so far, a failure (share 1) is within the limit when `r >= 1`, so nothing is
+    /// capped; otherwise the run must complete below `r 2 m S_max`, and a run cut above that has
+    /// a share above `r` whether it would have completed (its fitness is at least the partial
+    /// sum) or failed (share 1).
+    pub fn cap(self, known: &[f64], m: usize, limit: f64, scale: FitnessScale) -> f64 {
+        let c = self.cap_below(known, m, limit, scale);
+        if c >= scale.failed_from {
+            f64::INFINITY
+        } else {
+            c
+        }
     }
 
-    fn cap_below(self, known: &[f64], m: usize, limit: f64) -> f64 {
+    fn cap_below(self, known: &[f64], m: usize, limit: f64, scale: FitnessScale) -> f64 {
         if !limit.is_finite() {
             return f64::INFINITY;
         }
         let slack = |a: f64, b: f64| 8.0 * f64::EPSILON * (a.abs() + b.abs()) + f64::MIN_POSITIVE;
         match self {
+            Aggregate::Failures => {
+                let b = self.bound(known, m, scale);
+                let r = limit - b;
+                if r >= 1.0 {
+                    return f64::INFINITY;
+                }
+                let unit = 2.0 * m as f64 * scale.completed_max;
+                let cap = r * unit;
+                let cap = cap + slack(cap, b * unit) + 8.0 * f64::EPSILON * unit;
+                if cap >= scale.completed_max {
+                    f64::INFINITY
+                } else {
+                    cap
+                }
+            }
             Aggregate::Worst => limit,
             Aggregate::Mean => {
                 let whole = limit * m as f64;
@@ -307,6 +380,121 @@ pub fn sample_evaluators(
         .collect()
 }
 
+/// Which realisations a robust objective is tuned on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Draws {
+    /// Samples `0..M` of the seed, whatever they are.
+    #[default]
+    All,
+    /// The first `M` samples of the seed that the oracle proves survivable by some admissible
+    /// input ([`tautline_control::oracle()`]); infeasible and undecided ones are skipped.
+    Feasible,
+}
+
+impl Draws {
+    /// Parses `all` or `feasible` (case-insensitive, blanks ignored).
+    ///
+    /// # Errors
+    /// [`TuneError::BadSetting`] naming `draws` and the text.
+    pub fn parse(text: &str) -> Result<Self, TuneError> {
+        match text.trim().to_ascii_lowercase().as_str() {
+            "all" => Ok(Self::All),
+            "feasible" => Ok(Self::Feasible),
+            _ => Err(TuneError::BadSetting {
+                field: "draws",
+                value: format!("{text:?}"),
+                requirement: "must be all or feasible",
+            }),
+        }
+    }
+
+    /// The name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::All => "all",
+            Self::Feasible => "feasible",
+        }
+    }
+}
+
+/// The realisations a robust objective is tuned on, with their sample indices.
+#[derive(Debug)]
+pub struct DrawSet {
+    /// One evaluator per realisation, in index order.
+    pub evaluators: Vec<Evaluator>,
+    /// Their sample indices.
+    pub indices: Vec<u64>,
+    /// Sample indices examined (`0..scanned`).
+    pub scanned: u64,
+}
+
+/// How far [`draw_set`] scans for feasible realisations: `16 M + 1024` indices.
+pub fn max_scan(m: usize) -> u64 {
+    16 * m as u64 + 1024
+}
+
+/// The `m` realisations of `draws` from `scenario`'s seed `seed`: samples `0..m`, or the first `m`
+/// the oracle proves feasible (scanned in index order, in parallel chunks, up to [`max_scan`]).
+///
+/// # Errors
+/// A realisation that fails its check, an evaluator that cannot be built, or fewer than `m`
+/// feasible realisations within the scan.
+pub fn draw_set(
+    scenario: &Scenario,
+    m: usize,
+    seed: u64,
+    draws: Draws,
+) -> Result<DrawSet, TuneError> {
+    if draws == Draws::All {
+        return Ok(DrawSet {
+            evaluators: sample_evaluators(scenario, m, seed)?,
+            indices: (0..m as u64).collect(),
+            scanned: m as u64,
+        });
+    }
+    let limit = max_scan(m);
+    let chunk = (m as u64).clamp(64, 1024);
+    let mut set = DrawSet {
+        evaluators: Vec::with_capacity(m),
+        indices: Vec::with_capacity(m),
+        scanned: 0,
+    };
+    let mut start = 0u64;
+    while set.evaluators.len() < m && start < limit {
+        let end = (start + chunk).min(limit);
+        let found: Vec<Option<(u64, Evaluator)>> = (start..end)
+            .into_par_iter()
+            .map(|k| {
+                let s = scenario.sample(k, seed)?;
+                let ev = Evaluator::new(&s, EvalOptions::default())?;
+                let ok = tautline_control::oracle(&ev)
+                    .is_some_and(|o| o.verdict == tautline_control::Verdict::Feasible);
+                Ok(ok.then_some((k, ev)))
+            })
+            .collect::<Result<_, TuneError>>()?;
+        for (k, ev) in found.into_iter().flatten() {
+            if set.evaluators.len() == m {
+                break;
+            }
+            set.scanned = k + 1;
+            set.indices.push(k);
+            set.evaluators.push(ev);
+        }
+        if set.evaluators.len() < m {
+            set.scanned = end;
+        }
+        start = end;
+    }
+    if set.evaluators.len() < m {
+        return Err(TuneError::BadSetting {
+            field: "samples",
+            value: m.to_string(),
+            requirement: "must be at most the feasible realisations among the first 16 M + 1024 (the oracle proves too few feasible)",
+        });
+    }
+    Ok(set)
+}
+
 /// The robust tuning problem of one controller: the search box of the nominal scenario, the
 /// aggregate over the samples' evaluators, the robust constraint. `Sync`; every cost is a pure
 /// function of the candidate (and, under a limit, of the limit), whatever `par` or the lanes.
@@ -317,8 +505,8 @@ pub struct RobustObjective<'a> {
     aggregate: Aggregate,
     constraint: Option<RobustConstraint>,
     j_max: f64,
-    /// The failed-run floor `J_max - K_error T_end` (>= 0, checked).
-    failed_from: f64,
+    /// The failed-run floor `J_max - K_error T_end` (>= 0, checked) and the completed-run bound.
+    scale: FitnessScale,
     lanes: LaneWidth,
 }
 
@@ -354,13 +542,26 @@ impl<'a> RobustObjective<'a> {
                 requirement: "must be >= k_error x horizon_s for a robust objective (its bounds need every fitness >= 0)",
             });
         }
+        let scale = FitnessScale::of(sc);
+        if aggregate == Aggregate::Failures
+            && (scale.completed_max.is_nan() || scale.completed_max >= failed_from)
+        {
+            return Err(TuneError::BadSetting {
+                field: "fitness.j_max",
+                value: format!(
+                    "{} (failed-run floor {failed_from}, completed-run bound {})",
+                    sc.fitness.j_max, scale.completed_max
+                ),
+                requirement: "must put the failed-run floor above the completed-run bound for the failures objective (a failure is told from its fitness)",
+            });
+        }
         Ok(Self {
             base: TuningObjective::new(nominal, kind, 0.0, None)?,
             samples,
             aggregate,
             constraint,
             j_max: sc.fitness.j_max,
-            failed_from,
+            scale,
             lanes: LaneWidth::Auto,
         })
     }
@@ -446,16 +647,13 @@ impl<'a> RobustObjective<'a> {
             let batch: Vec<ControllerSpec> = alive.iter().filter_map(|&k| specs[k]).collect();
             let caps: Vec<f64> = alive
                 .iter()
-                .map(|&k| {
-                    self.aggregate
-                        .cap(&known[k], m, limit_of(k), self.failed_from)
-                })
+                .map(|&k| self.aggregate.cap(&known[k], m, limit_of(k), self.scale))
                 .collect();
             let fit = simulate(ev, &batch, &caps, par, self.lanes);
             let mut still = Vec::with_capacity(alive.len());
             for (&k, f) in alive.iter().zip(fit) {
                 known[k].push(f);
-                let b = self.aggregate.bound(&known[k], m);
+                let b = self.aggregate.bound(&known[k], m, self.scale);
                 if better(limit_of(k), b) {
                     // Worse than the limit whatever the other samples give.
                     out[k] = b;
@@ -466,7 +664,7 @@ impl<'a> RobustObjective<'a> {
             alive = still;
         }
         for k in alive {
-            out[k] = self.aggregate.bound(&known[k], m);
+            out[k] = self.aggregate.bound(&known[k], m, self.scale);
         }
     }
 }
@@ -519,23 +717,31 @@ mod tests {
         }
     }
 
+    const SCALE: FitnessScale = FitnessScale {
+        failed_from: 1100.0,
+        completed_max: 1.25,
+    };
+
     #[test]
     fn aggregates_of_known_values() {
         let f = [3.0, 1.0, 4.0, 1.0, 5.0];
-        assert_eq!(Aggregate::Mean.bound(&f, 5), 14.0 / 5.0);
-        assert_eq!(Aggregate::Worst.bound(&f, 5), 5.0);
+        assert_eq!(Aggregate::Mean.bound(&f, 5, SCALE), 14.0 / 5.0);
+        assert_eq!(Aggregate::Worst.bound(&f, 5, SCALE), 5.0);
         // ceil(0.4 * 5) = 2 largest: (5 + 4) / 2.
-        assert_eq!(Aggregate::Cvar { alpha: 0.4 }.bound(&f, 5), 4.5);
+        assert_eq!(Aggregate::Cvar { alpha: 0.4 }.bound(&f, 5, SCALE), 4.5);
         assert_eq!(Aggregate::Cvar { alpha: 1e-9 }.tail(5), 1);
         assert_eq!(Aggregate::Cvar { alpha: 0.07 }.tail(100), 7);
         assert_eq!(Aggregate::Cvar { alpha: 0.071 }.tail(100), 8);
         // A cap at or above the failed-run floor is dropped.
-        assert_eq!(Aggregate::Worst.cap(&[], 4, 50.0, 1100.0), 50.0);
-        assert_eq!(Aggregate::Worst.cap(&[], 4, 1100.0, 1100.0), f64::INFINITY);
+        assert_eq!(Aggregate::Worst.cap(&[], 4, 50.0, SCALE), 50.0);
+        assert_eq!(Aggregate::Worst.cap(&[], 4, 1100.0, SCALE), f64::INFINITY);
         // With samples missing (at 0): lower bounds.
-        assert_eq!(Aggregate::Mean.bound(&f[..2], 5), 4.0 / 5.0);
-        assert_eq!(Aggregate::Cvar { alpha: 0.6 }.bound(&f[..1], 5), 1.0);
-        assert_eq!(Aggregate::Mean.bound(&[1.0, f64::NAN], 5), f64::INFINITY);
+        assert_eq!(Aggregate::Mean.bound(&f[..2], 5, SCALE), 4.0 / 5.0);
+        assert_eq!(Aggregate::Cvar { alpha: 0.6 }.bound(&f[..1], 5, SCALE), 1.0);
+        assert_eq!(
+            Aggregate::Mean.bound(&[1.0, f64::NAN], 5, SCALE),
+            f64::INFINITY
+        );
     }
 
     /// The cap's promise, checked on random values: a fitness just above it makes the bound
@@ -555,14 +761,33 @@ mod tests {
                 let k = rng.random_range(0..m);
                 let known: Vec<f64> = (0..k).map(|_| rng.random_range(0.0..50.0)).collect();
                 let limit = rng.random_range(0.0..60.0);
-                if better(limit, agg.bound(&known, m)) {
+                let inf = FitnessScale {
+                    failed_from: f64::INFINITY,
+                    completed_max: f64::INFINITY,
+                };
+                if better(limit, agg.bound(&known, m, inf)) {
                     continue;
                 }
-                let cap = agg.cap(&known, m, limit, f64::INFINITY);
+                let cap = agg.cap(
+                    &known,
+                    m,
+                    limit,
+                    FitnessScale {
+                        failed_from: f64::INFINITY,
+                        completed_max: f64::INFINITY,
+                    },
+                );
                 let with = |f: f64| {
                     let mut v = known.clone();
                     v.push(f);
-                    agg.bound(&v, m)
+                    agg.bound(
+                        &v,
+                        m,
+                        FitnessScale {
+                            failed_from: f64::INFINITY,
+                            completed_max: f64::INFINITY,
+                        },
+                    )
                 };
                 let above = f64::from_bits(cap.to_bits() + 1);
                 assert!(
@@ -571,5 +796,104 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// Failures first: one more failed sample always costs more than any fitness of completed
+    /// ones, and a failed run's share does not depend on when it failed.
+    #[test]
+    fn the_failures_aggregate_ranks_failures_first_and_ignores_when() {
+        let a = Aggregate::Failures;
+        let m = 4;
+        // One failure at t = 9 s (fitness 1110) or at t = 1 s (1190): the same cost.
+        let late = a.bound(&[0.01, 1110.0, 0.02, 0.0], m, SCALE);
+        let early = a.bound(&[0.01, 1190.0, 0.02, 0.0], m, SCALE);
+        assert_eq!(late, early);
+        // No failure but the worst completed runs possible: still below one failure.
+        let bad_completions = a.bound(&[1.25; 4], m, SCALE);
+        assert!(
+            bad_completions < 1.0 && bad_completions < late,
+            "{bad_completions}"
+        );
+        assert!((late - (1.0 + 0.03 / 10.0)).abs() < 1e-15, "{late}");
+        assert_eq!(a.tail(m), m);
+        assert_eq!(ObjectiveKind::parse("failures").unwrap().name(), "failures");
+    }
+
+    /// The failures aggregate's cap keeps the cap's promise: a completed fitness just above it
+    /// makes the bound worse than the limit, and so does a failure whenever the cap is finite.
+    #[test]
+    fn failures_caps_separate_the_runs_within_the_limit() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let a = Aggregate::Failures;
+        let mut finite = 0;
+        for _ in 0..4000 {
+            let m = rng.random_range(1..12usize);
+            let k = rng.random_range(0..m);
+            let known: Vec<f64> = (0..k)
+                .map(|_| {
+                    if rng.random_bool(0.2) {
+                        rng.random_range(1100.0..1200.0)
+                    } else {
+                        rng.random_range(0.0..1.25)
+                    }
+                })
+                .collect();
+            let limit = a.bound(&known, m, SCALE) + rng.random_range(-0.1..1.2) / (2.0 * m as f64);
+            if better(limit, a.bound(&known, m, SCALE)) {
+                continue;
+            }
+            let cap = a.cap(&known, m, limit, SCALE);
+            let with = |f: f64| {
+                let mut v = known.clone();
+                v.push(f);
+                a.bound(&v, m, SCALE)
+            };
+            if cap.is_finite() {
+                finite += 1;
+                let above = f64::from_bits(cap.to_bits() + 1);
+                assert!(better(limit, with(above)), "{known:?} {limit} {cap}");
+                assert!(better(limit, with(1100.0)), "{known:?} {limit} {cap}");
+                // Every completed fitness within the limit is at or below the cap.
+                let r = limit - a.bound(&known, m, SCALE);
+                let exact = r * 2.0 * m as f64 * SCALE.completed_max;
+                assert!(exact <= cap, "{exact} {cap}");
+            } else {
+                // Uncapped: a failure is within the limit, or every completed run is.
+                assert!(!better(limit, with(1100.0)) || !better(limit, with(1.25)));
+            }
+        }
+        assert!(finite > 1000, "{finite}");
+    }
+
+    /// `feasible` draws are the first M realisations the oracle proves feasible, in index order;
+    /// `all` draws are `0..M`.
+    #[test]
+    fn feasible_draws_skip_what_the_oracle_does_not_prove() {
+        let sc = tautline_model::fixtures::load_scenario("unknown-delay-linear").unwrap();
+        let set = draw_set(&sc, 24, 617, Draws::Feasible).unwrap();
+        assert_eq!(set.indices.len(), 24);
+        let mut want = Vec::new();
+        let mut k = 0u64;
+        while want.len() < 24 {
+            let ev = Evaluator::new(&sc.sample(k, 617).unwrap(), EvalOptions::default()).unwrap();
+            if tautline_control::oracle(&ev).unwrap().verdict == tautline_control::Verdict::Feasible
+            {
+                want.push(k);
+            }
+            k += 1;
+        }
+        assert_eq!(set.indices, want);
+        assert_eq!(set.scanned, want[23] + 1);
+        assert!(set.scanned > 24, "some draws are skipped: {}", set.scanned);
+        let all = draw_set(&sc, 5, 617, Draws::All).unwrap();
+        assert_eq!(all.indices, vec![0, 1, 2, 3, 4]);
+        assert_eq!(Draws::parse(" Feasible ").unwrap(), Draws::Feasible);
+        assert!(
+            Draws::parse("most")
+                .unwrap_err()
+                .to_string()
+                .contains("draws")
+        );
     }
 }

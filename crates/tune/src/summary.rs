@@ -86,6 +86,12 @@ pub struct ReproduceConfig {
     pub robust_iterations: usize,
     /// Monte Carlo samples per winner in the unknown-delay study (`--quick`: 64).
     pub mc_samples: u64,
+    /// Population of the failures-first tunings on feasible draws (the front; `--quick`: 8).
+    pub front_population: usize,
+    /// Their iterations (`--quick`: 3).
+    pub front_iterations: usize,
+    /// Their feasible realisations `M` (`--quick`: 16).
+    pub front_samples: usize,
 }
 
 impl ReproduceConfig {
@@ -104,6 +110,9 @@ impl ReproduceConfig {
             robust_population: 200,
             robust_iterations: 30,
             mc_samples: 10_000,
+            front_population: 150,
+            front_iterations: 25,
+            front_samples: 128,
         }
     }
 }

@@ -31,10 +31,14 @@ use tautline_stability::certificate::{Certificate, CertificateOptions, certify};
 use tautline_stability::{CertificateBox, LinearLoop, LoopDelays, RootOptions, spectral_abscissa};
 
 use crate::TuneError;
+use crate::baseline::SimcPid;
 use crate::objective::{StabilityConstraint, linear_loop, loop_gains};
 use crate::reproduce::Event;
-use crate::robust::{MonteCarloReport, Quantiles, WorstSample, monte_carlo_many, summarise};
-use crate::robust_tuning::{Aggregate, sample_evaluators, uncertainty_box};
+use crate::robust::{
+    MonteCarloReport, OracleSummary, Paired, Quantiles, SampleResult, SignTest, WorstSample,
+    monte_carlo_many, paired, sign_test, summarise, wilson_ci95,
+};
+use crate::robust_tuning::{Aggregate, Draws, draw_set, sample_evaluators, uncertainty_box};
 use crate::run::{Optimizer, TuningConfig, TuningResult, tune_robust};
 use crate::summary::{ReproduceConfig, RunKey, RunTiming, TunedEntry};
 
@@ -67,6 +71,76 @@ pub struct StudySetup {
     pub population: usize,
     /// Iterations of the robust tunings.
     pub iterations: usize,
+    /// The failures-first tunings on feasible draws, one per certified margin (the front).
+    pub front: FrontSetup,
+    /// The rule-tuned baseline (SIMC PID, run as RC).
+    pub baseline: SimcPid,
+    /// The same winners under the linearised gust of the earlier model (`unknown-delay-linear`),
+    /// for comparison.
+    pub linear_gust: Option<LinearGustLine>,
+}
+
+/// The settings of the failures-first tunings (`robustness_setup.front`).
+#[derive(Debug, Clone, Serialize)]
+pub struct FrontSetup {
+    /// The certified margins (1/s), one tuning each per controller.
+    pub margins_1_s: Vec<f64>,
+    /// Feasible realisations `M` each tuning is ranked on.
+    pub samples: usize,
+    /// How they were drawn (`feasible`: the first `M` the oracle proves survivable).
+    pub draws: &'static str,
+    /// Sample indices examined to find them (`0..scanned`).
+    pub scanned: u64,
+    /// Population.
+    pub population: usize,
+    /// Iterations.
+    pub iterations: usize,
+}
+
+/// The nominal winners under the linearised, moderate-intensity gust (`robustness_setup.linear_gust`).
+#[derive(Debug, Clone, Serialize)]
+pub struct LinearGustLine {
+    /// The scenario.
+    pub scenario: String,
+    /// Samples.
+    pub samples: u64,
+    /// `"<tuned on>.<controller>.<objective>"` -> its failures and the oracle's verdicts.
+    pub entries: BTreeMap<String, LinearGustEntry>,
+}
+
+/// One winner under the linearised gust.
+#[derive(Debug, Clone, Serialize)]
+pub struct LinearGustEntry {
+    /// Fraction of samples that failed.
+    pub failure_probability: f64,
+    /// Its 95 % Wilson interval.
+    pub failure_ci95: [f64; 2],
+    /// The oracle's verdicts and the failures among them.
+    pub oracle: Option<OracleSummary>,
+}
+
+/// A winner on the delay-only realisations: only the delay drawn, every other number nominal.
+/// The drawn delay's law is uniform on the step grid (chapter 10), so its failure probability is
+/// computed exactly, over every grid delay with its weight, not sampled.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct DelayOnly {
+    /// Grid delays enumerated.
+    pub delays: usize,
+    /// The exact failure probability over the delay's law.
+    pub failure_probability: f64,
+    /// The probability of settling into the 0.1 m band.
+    pub settled_probability: f64,
+}
+
+/// One paired comparison (`paired."<other>"` of an entry): this winner is A, the other B.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct PairedEntry {
+    /// Failures on every draw (McNemar).
+    pub all: Paired,
+    /// Failures on the oracle's feasible draws (McNemar).
+    pub feasible: Paired,
+    /// The fitness on the feasible draws (sign test).
+    pub fitness_feasible: SignTest,
 }
 
 /// A robust tuning's record.
@@ -78,6 +152,11 @@ pub struct RobustRun {
     pub evaluations: u64,
     /// Wall time (s).
     pub wall_s: f64,
+    /// On the front: the larger margin (1/s) whose tuning found this winner, when it beat the
+    /// tuning at this margin on the same draws (a winner certified at a larger margin keeps every
+    /// smaller one, so the front is the best found at each margin or above); `None` otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub found_at_margin_1_s: Option<f64>,
 }
 
 /// One winner under the unknown delay (`summary.json`:
@@ -109,7 +188,39 @@ pub struct RobustnessEntry {
     /// `[tau_s, spectral abscissa (1/s)]` of the linear loop over `[0, 2 tau_max]` (`None` where
     /// the roots could not be computed).
     pub abscissa_vs_tau: Vec<(f64, Option<f64>)>,
+    /// The oracle's verdicts on the samples and this winner's failures among them.
+    pub oracle: Option<OracleSummary>,
+    /// Share of the samples that settled into the 0.1 m band.
+    pub settled_share: f64,
+    /// Largest `|e|` over the second half of the completed runs (m).
+    pub completed_second_half_max_abs_error_m_quantiles: Option<Quantiles>,
+    /// The margin (1/s) of the certificate column: the one it was tuned for (the scenario's for
+    /// the winners tuned without one).
+    pub margin_1_s: f64,
+    /// On the delay-only realisations (`None` when the delay's law is not uniform).
+    pub delay_only: Option<DelayOnly>,
+    /// `"<tuned on>.<controller>.<objective>"` of another winner -> the paired comparison on the
+    /// same draws (this winner is A).
+    pub paired: BTreeMap<String, PairedEntry>,
 }
+
+/// The objective name of the failures-first tuning at `margin` (the scenario's margin `own`
+/// is plain `failures`).
+pub fn front_objective(margin: f64, own: f64) -> String {
+    if margin == own {
+        "failures".to_owned()
+    } else {
+        format!("failures-margin-{margin}")
+    }
+}
+
+/// The tuned-on segment of the rule-tuned baseline's key.
+pub const BASELINE_TUNED_ON: &str = "rule";
+/// Its objective segment.
+pub const BASELINE_OBJECTIVE: &str = "simc-pid";
+
+/// The certified margins of the front (1/s).
+pub const FRONT_MARGINS: [f64; 3] = [0.0, 0.05, 0.1];
 
 /// The study's result.
 #[derive(Debug, Clone, Serialize)]
@@ -120,8 +231,16 @@ pub struct Study {
     pub entries: BTreeMap<String, BTreeMap<String, BTreeMap<String, RobustnessEntry>>>,
 }
 
-/// A winner to evaluate: where it was tuned, its controller, objective, gains and robust run.
-type Winner = (String, ControllerKind, String, Vec<f64>, Option<RobustRun>);
+/// A winner to evaluate: where it was tuned, its controller, objective, gains, robust run and
+/// the margin of its certificate.
+type Winner = (
+    String,
+    ControllerKind,
+    String,
+    Vec<f64>,
+    Option<RobustRun>,
+    f64,
+);
 
 fn werr(path: &Path, e: impl std::fmt::Display) -> TuneError {
     TuneError::Write {
@@ -152,6 +271,19 @@ fn scale(cfg: &ReproduceConfig) -> (usize, usize, u64) {
     }
 }
 
+/// The failures-first tunings' scale: `(population, iterations, M)`.
+fn front_scale(cfg: &ReproduceConfig) -> (usize, usize, usize) {
+    if cfg.quick {
+        (8, 3, 16)
+    } else {
+        (
+            cfg.front_population,
+            cfg.front_iterations,
+            cfg.front_samples,
+        )
+    }
+}
+
 /// Runs the study. `tuned` holds the nominal winners (`table2.*`, `cable-20m.*`); figures and
 /// their CSVs go to `figs` and `data`; every robust tuning's timing is appended to `timings`.
 pub fn study(
@@ -179,15 +311,7 @@ pub fn study(
         .map_or(16, |m| m as usize);
     let margin = sc.tuning.stability_constraint.min_decay_rate_1_s;
     let region = uncertainty_box(&sc, margin);
-    let setup = StudySetup {
-        scenario: SCENARIO.to_owned(),
-        region,
-        mc_samples,
-        seed,
-        objective_samples: m,
-        population,
-        iterations,
-    };
+    let baseline = SimcPid::of(&sc);
 
     let mut winners: Vec<Winner> = Vec::new();
     for name in ["table2", NOMINAL_SCENARIO] {
@@ -198,7 +322,7 @@ pub fn study(
                     .iter()
                     .map(|p| e.best_params.get(*p).copied().unwrap_or(f64::NAN))
                     .collect();
-                winners.push((name.to_owned(), kind, "nominal".to_owned(), x, None));
+                winners.push((name.to_owned(), kind, "nominal".to_owned(), x, None, margin));
             }
         }
     }
@@ -207,67 +331,136 @@ pub fn study(
     ));
     let nominal_ev = Evaluator::new(&sc.nominal(), EvalOptions::default())?;
     let samples = sample_evaluators(&sc, m, seed)?;
+    let (f_pop, f_iter, f_m) = front_scale(cfg);
+    let feasible = draw_set(&sc, f_m, seed, Draws::Feasible)?;
+    let front = FrontSetup {
+        margins_1_s: FRONT_MARGINS.to_vec(),
+        samples: f_m,
+        draws: Draws::Feasible.name(),
+        scanned: feasible.scanned,
+        population: f_pop,
+        iterations: f_iter,
+    };
+    let mut robust_run = |kind: ControllerKind,
+                          agg: Aggregate,
+                          objective: &str,
+                          evaluators: &[Evaluator],
+                          (pop, iters, margin): (usize, usize, f64)|
+     -> Result<(Vec<f64>, RobustRun), TuneError> {
+        let c = TuningConfig {
+            controller: kind,
+            optimizer: Optimizer::Hho,
+            population: pop,
+            iterations: iters,
+            seed,
+            max_evals: None,
+            guub_weight: 0.0,
+            stability: StabilityConstraint::of_scenario(&sc, cfg.constraint_nodes).map(|mut s| {
+                s.min_decay_rate_1_s = margin;
+                s
+            }),
+            parallelism: Parallelism::Rayon,
+            lanes: cfg.lanes,
+        };
+        let label = format!("{SCENARIO}.{}.hho.{objective}", kind.name());
+        on_event(Event::RunStarted(&label, iters));
+        let r: TuningResult = tune_robust(
+            &sc,
+            &nominal_ev,
+            evaluators,
+            agg,
+            &c,
+            &mut |st: &IterState<'_>| on_event(Event::Iteration(st.iter, st.best_cost)),
+        )?;
+        on_event(Event::RunFinished(&label, r.best_cost));
+        timings.push(RunTiming {
+            label,
+            wall_s: r.wall_s,
+            evaluations: r.evaluations,
+            evals_per_s: r.evals_per_s,
+        });
+        Ok((
+            r.best_position.clone(),
+            RobustRun {
+                best_cost: r.best_cost,
+                evaluations: r.evaluations,
+                wall_s: r.wall_s,
+                found_at_margin_1_s: None,
+            },
+        ))
+    };
     for kind in ControllerKind::ALL {
         for agg in [Aggregate::Mean, Aggregate::Worst] {
-            let c = TuningConfig {
-                controller: kind,
-                optimizer: Optimizer::Hho,
-                population,
-                iterations,
-                seed,
-                max_evals: None,
-                guub_weight: 0.0,
-                stability: StabilityConstraint::of_scenario(&sc, cfg.constraint_nodes),
-                parallelism: Parallelism::Rayon,
-                lanes: cfg.lanes,
-            };
-            let label = format!("{SCENARIO}.{}.hho.{}", kind.name(), agg.name());
-            on_event(Event::RunStarted(&label, iterations));
-            let r: TuningResult = tune_robust(
-                &sc,
-                &nominal_ev,
-                &samples,
-                agg,
-                &c,
-                &mut |st: &IterState<'_>| on_event(Event::Iteration(st.iter, st.best_cost)),
-            )?;
-            on_event(Event::RunFinished(&label, r.best_cost));
-            timings.push(RunTiming {
-                label,
-                wall_s: r.wall_s,
-                evaluations: r.evaluations,
-                evals_per_s: r.evals_per_s,
-            });
-            winners.push((
-                SCENARIO.to_owned(),
+            let (x, run) = robust_run(
                 kind,
-                agg.name(),
-                r.best_position.clone(),
-                Some(RobustRun {
-                    best_cost: r.best_cost,
-                    evaluations: r.evaluations,
-                    wall_s: r.wall_s,
-                }),
+                agg,
+                &agg.name(),
+                &samples,
+                (population, iterations, margin),
+            )?;
+            winners.push((SCENARIO.to_owned(), kind, agg.name(), x, Some(run), margin));
+        }
+        // From the largest margin down: a winner certified at a larger margin is admissible at
+        // every smaller one, so each margin keeps the better of its own winner and the last.
+        let mut last: Option<(Vec<f64>, f64, f64)> = None;
+        for &fm in FRONT_MARGINS.iter().rev() {
+            let objective = front_objective(fm, margin);
+            let (mut x, mut run) = robust_run(
+                kind,
+                Aggregate::Failures,
+                &objective,
+                &feasible.evaluators,
+                (f_pop, f_iter, fm),
+            )?;
+            if let Some((lx, lcost, lm)) = &last
+                && tautline_hho::better(*lcost, run.best_cost)
+            {
+                x = lx.clone();
+                run.best_cost = *lcost;
+                run.found_at_margin_1_s = Some(*lm);
+            }
+            last = Some((
+                x.clone(),
+                run.best_cost,
+                run.found_at_margin_1_s.unwrap_or(fm),
             ));
+            winners.push((SCENARIO.to_owned(), kind, objective, x, Some(run), fm));
         }
     }
+    drop(feasible);
+    winners.push((
+        BASELINE_TUNED_ON.to_owned(),
+        ControllerKind::Rc,
+        BASELINE_OBJECTIVE.to_owned(),
+        baseline.rc_params.to_vec(),
+        None,
+        margin,
+    ));
 
-    let mut entries: BTreeMap<String, BTreeMap<String, BTreeMap<String, RobustnessEntry>>> =
-        BTreeMap::new();
     on_event(Event::Stage(
         "unknown delay: Monte Carlo of the winners (one set of samples)",
     ));
     let specs = winners
         .iter()
-        .map(|(_, kind, _, x, _)| kind.spec(x))
+        .map(|(_, kind, _, x, _, _)| kind.spec(x))
         .collect::<Result<Vec<_>, _>>()?;
     let all_results = monte_carlo_many(&sc, &specs, mc_samples, seed)?;
-    for (((tuned_on, kind, objective, x, run), spec), results) in
-        winners.into_iter().zip(specs).zip(all_results)
+    let keys: Vec<String> = winners
+        .iter()
+        .map(|(t, k, o, ..)| entry_key(t, k.name(), o))
+        .collect();
+    let delay_only = delay_only_all(&sc, &specs)?;
+    let linear_gust = linear_gust_line(&winners, &specs, mc_samples / 5, seed)?;
+
+    let mut entries: BTreeMap<String, BTreeMap<String, BTreeMap<String, RobustnessEntry>>> =
+        BTreeMap::new();
+    for (i, ((tuned_on, kind, objective, x, run, own_margin), spec)) in
+        winners.iter().zip(&specs).enumerate()
     {
         on_event(Event::Stage(
             "unknown delay: certificate and sweeps of a winner",
         ));
+        let results = &all_results[i];
         let params: Vec<String> = x.iter().map(|v| v.to_string()).collect();
         let params = params.join(",");
         let replay = |k: u64| {
@@ -277,17 +470,27 @@ pub fn study(
                 shell_word(&params)
             )
         };
-        let rep: MonteCarloReport = summarise(&results, seed, replay);
-        let lp = linear_loop(&sc, &spec)?;
-        let cert = certify(&lp, &region, &CertificateOptions::default())?;
+        let rep: MonteCarloReport = summarise(results, seed, replay);
+        let lp = linear_loop(&sc, spec)?;
+        let own_region = CertificateBox {
+            margin: *own_margin,
+            ..region
+        };
+        let cert = certify(&lp, &own_region, &CertificateOptions::default())?;
+        let mut paired_with = BTreeMap::new();
+        for other in comparison_keys(tuned_on, *kind, objective) {
+            if let Some(j) = keys.iter().position(|k| *k == other) {
+                paired_with.insert(other, paired_entry(results, &all_results[j]));
+            }
+        }
         let entry = RobustnessEntry {
             best_params: kind
                 .param_names()
                 .iter()
-                .zip(&x)
+                .zip(x)
                 .map(|(n, v)| (n.to_string(), *v))
                 .collect(),
-            tuning: run,
+            tuning: run.clone(),
             samples: rep.samples,
             failure_probability: rep.failure_probability,
             failure_ci95: rep.failure_ci95,
@@ -296,20 +499,186 @@ pub fn study(
             settle_time_s_quantiles: rep.settle_time_s_quantiles,
             worst_sample: rep.worst_sample,
             certificate: cert.certificate,
-            fitness_vs_tau: fitness_sweep(&sc, &spec)?,
-            abscissa_vs_tau: abscissa_sweep(&sc, &spec),
+            fitness_vs_tau: fitness_sweep(&sc, spec)?,
+            abscissa_vs_tau: abscissa_sweep(&sc, spec),
+            oracle: rep.oracle,
+            settled_share: rep.settled_share,
+            completed_second_half_max_abs_error_m_quantiles: rep
+                .completed_second_half_max_abs_error_m_quantiles,
+            margin_1_s: *own_margin,
+            delay_only: delay_only.as_ref().map(|d| d[i]),
+            paired: paired_with,
         };
         entries
-            .entry(tuned_on)
+            .entry(tuned_on.clone())
             .or_default()
             .entry(kind.name().to_owned())
             .or_default()
-            .insert(objective, entry);
+            .insert(objective.clone(), entry);
     }
+    let setup = StudySetup {
+        scenario: SCENARIO.to_owned(),
+        region,
+        mc_samples,
+        seed,
+        objective_samples: m,
+        population,
+        iterations,
+        front,
+        baseline,
+        linear_gust,
+    };
     let study = Study { setup, entries };
     on_event(Event::Stage("unknown delay: figures"));
     sweep_figures(figs, data, &study, &sc)?;
     Ok((study, sc))
+}
+
+/// The key `"<tuned on>.<controller>.<objective>"` of a winner.
+pub fn entry_key(tuned_on: &str, controller: &str, objective: &str) -> String {
+    format!("{tuned_on}.{controller}.{objective}")
+}
+
+/// The winners a winner is compared with, paired: its controller's `cable-20m` nominal winner,
+/// the rule-tuned baseline, and the other controller's winner of the same tuning.
+fn comparison_keys(tuned_on: &str, kind: ControllerKind, objective: &str) -> Vec<String> {
+    let own = entry_key(tuned_on, kind.name(), objective);
+    let mut out = vec![
+        entry_key(NOMINAL_SCENARIO, kind.name(), "nominal"),
+        entry_key(
+            BASELINE_TUNED_ON,
+            ControllerKind::Rc.name(),
+            BASELINE_OBJECTIVE,
+        ),
+    ];
+    if tuned_on != BASELINE_TUNED_ON {
+        for other in ControllerKind::ALL {
+            if other != kind {
+                out.push(entry_key(tuned_on, other.name(), objective));
+            }
+        }
+    }
+    out.retain(|k| *k != own);
+    out
+}
+
+/// A against B on the same draws: failures on all and on the feasible draws, and the fitness.
+pub fn paired_entry(a: &[SampleResult], b: &[SampleResult]) -> PairedEntry {
+    PairedEntry {
+        all: paired(a, b, false),
+        feasible: paired(a, b, true),
+        fitness_feasible: sign_test(a, b, true),
+    }
+}
+
+/// Every controller of `specs` on the delay-only realisations of `sc`: the drawn delay's grid
+/// law enumerated (uniform on `[lo, hi]` moved to the step grid, end points with half weight when
+/// on it; chapter 10), every other number nominal. `None` when the delay is not drawn uniformly.
+fn delay_only_all(
+    sc: &Scenario,
+    specs: &[ControllerSpec],
+) -> Result<Option<Vec<DelayOnly>>, TuneError> {
+    use tautline_model::uncertainty::{Distribution, Target};
+    let Some(q) = sc.uncertainty().and_then(|u| u.quantity(Target::DelayS)) else {
+        return Ok(None);
+    };
+    let Distribution::Uniform([lo, hi]) = q.distribution else {
+        return Ok(None);
+    };
+    let h = sc.time.step_s;
+    let on = |t: f64| ((t / h) - (t / h).round()).abs() <= 1e-9 * (t / h).round().max(1.0);
+    let (k_lo, k_hi) = (
+        (lo / h - 1e-9).ceil() as u64,
+        (hi / h + 1e-9).floor() as u64,
+    );
+    let grid: Vec<(f64, f64)> = (k_lo..=k_hi)
+        .map(|k| {
+            let t = k as f64 * h;
+            let end = (k == k_lo && on(lo)) || (k == k_hi && on(hi));
+            (t, if end && lo < hi { 0.5 } else { 1.0 })
+        })
+        .collect();
+    let total: f64 = grid.iter().map(|g| g.1).sum();
+    let base = sc.nominal();
+    let runs: Vec<Vec<(bool, bool)>> = {
+        use rayon::prelude::*;
+        grid.par_iter()
+            .map(|&(tau, _)| {
+                let mut p = base.params().clone();
+                p.plant.delay_s = tau;
+                let s = p.check()?;
+                let ev = Evaluator::new(&s, EvalOptions::default())?;
+                let mut ws = ev.workspace();
+                Ok(specs
+                    .iter()
+                    .map(|spec| {
+                        let m = ev.metrics(&mut ws, spec);
+                        (m.t_error_s.is_some(), m.settling_time_0p1_s.is_some())
+                    })
+                    .collect())
+            })
+            .collect::<Result<_, TuneError>>()?
+    };
+    Ok(Some(
+        (0..specs.len())
+            .map(|j| {
+                let (mut fail, mut settled) = (0.0, 0.0);
+                for ((_, w), r) in grid.iter().zip(&runs) {
+                    if r[j].0 {
+                        fail += w;
+                    }
+                    if r[j].1 {
+                        settled += w;
+                    }
+                }
+                DelayOnly {
+                    delays: grid.len(),
+                    failure_probability: fail / total,
+                    settled_probability: settled / total,
+                }
+            })
+            .collect(),
+    ))
+}
+
+/// The `cable-20m` nominal winners and the baseline under the linearised, moderate-intensity gust
+/// (`unknown-delay-linear`, `n` samples of `seed`); `None` when that scenario is absent.
+fn linear_gust_line(
+    winners: &[Winner],
+    specs: &[ControllerSpec],
+    n: u64,
+    seed: u64,
+) -> Result<Option<LinearGustLine>, TuneError> {
+    const LINEAR: &str = "unknown-delay-linear";
+    let Ok(lin) = fixtures::load_scenario(LINEAR) else {
+        return Ok(None);
+    };
+    let picked: Vec<usize> = winners
+        .iter()
+        .enumerate()
+        .filter(|(_, (t, ..))| t == NOMINAL_SCENARIO || t == BASELINE_TUNED_ON)
+        .map(|(i, _)| i)
+        .collect();
+    let sub: Vec<ControllerSpec> = picked.iter().map(|&i| specs[i]).collect();
+    let results = monte_carlo_many(&lin, &sub, n.max(1), seed)?;
+    let mut entries = BTreeMap::new();
+    for (&i, r) in picked.iter().zip(&results) {
+        let (t, k, o, ..) = &winners[i];
+        let failures = r.iter().filter(|s| s.failed()).count() as u64;
+        entries.insert(
+            entry_key(t, k.name(), o),
+            LinearGustEntry {
+                failure_probability: failures as f64 / r.len().max(1) as f64,
+                failure_ci95: wilson_ci95(failures, r.len() as u64),
+                oracle: crate::robust::oracle_summary(r),
+            },
+        );
+    }
+    Ok(Some(LinearGustLine {
+        scenario: LINEAR.to_owned(),
+        samples: n.max(1),
+        entries,
+    }))
 }
 
 /// The fitness of `spec` on `sc`'s nominal loop with the plant delay at `k tau_max / n`,

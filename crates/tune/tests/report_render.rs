@@ -13,12 +13,14 @@ use tautline_stability::CertificateBox;
 use tautline_stability::FrozenGScan;
 use tautline_stability::certificate::Certificate;
 use tautline_tune::CostParts;
+use tautline_tune::baseline::SimcPid;
 use tautline_tune::report::render;
-use tautline_tune::robust::quantiles;
+use tautline_tune::robust::{OracleSummary, Paired, SignTest, mcnemar_exact, quantiles};
 use tautline_tune::summary::{
     PAPER, ReproduceConfig, RobustnessEntry, RunKey, RunTiming, SeedStudy, Spread, StudySetup,
     Summary, Timing, TunedEntry,
 };
+use tautline_tune::unknown_delay::{DelayOnly, FrontSetup, PairedEntry};
 
 /// A hand-built unknown-delay entry with failure probability `p` (certified when `certified`).
 fn robust_entry(p: f64, certified: bool) -> RobustnessEntry {
@@ -42,7 +44,54 @@ fn robust_entry(p: f64, certified: bool) -> RobustnessEntry {
         },
         fitness_vs_tau: vec![[0.1, 1.0]],
         abscissa_vs_tau: vec![(0.0, Some(-1.0))],
+        oracle: Some(OracleSummary {
+            feasible: 990,
+            infeasible: 10,
+            undecided: 0,
+            p_fail_feasible: p,
+            p_fail_feasible_ci95: [0.5 * p, 1.5 * p],
+            controller_caused: (990.0 * p).round() as u64,
+            failures_infeasible: 10,
+            failures_undecided: 0,
+        }),
+        settled_share: 0.25,
+        completed_second_half_max_abs_error_m_quantiles: quantiles(&[0.2, 0.4]),
+        margin_1_s: 0.1,
+        delay_only: Some(DelayOnly {
+            delays: 151,
+            failure_probability: 0.5 * p,
+            settled_probability: 0.3,
+        }),
+        paired: BTreeMap::new(),
     }
+}
+
+/// The failures-first RC winner, paired against the `cable-20m` RC winner: 0 against 12 discordant
+/// feasible draws, and a fitness sign test of 700 against 290.
+fn paired_robust_entry() -> RobustnessEntry {
+    let mut e = robust_entry(0.0, true);
+    let fails = Paired {
+        n: 990,
+        only_a_fails: 0,
+        only_b_fails: 12,
+        both_fail: 0,
+        p_value: mcnemar_exact(0, 12),
+    };
+    e.paired.insert(
+        "cable-20m.rc.nominal".to_owned(),
+        PairedEntry {
+            all: fails,
+            feasible: fails,
+            fitness_feasible: SignTest {
+                n: 990,
+                a_better: 700,
+                b_better: 290,
+                ties: 0,
+                p_value: mcnemar_exact(700, 290),
+            },
+        },
+    );
+    e
 }
 
 /// The metrics of `gains` on `table2` (from the scenario's x(0) or from rest).
@@ -191,6 +240,7 @@ fn summary(rtdc_cost: f64, rc_cost: f64) -> (Summary, Vec<ScenarioParams>) {
             ("cable-20m", "rc", "nominal", robust_entry(0.183, false)),
             ("unknown-delay", "rtdc", "mean", robust_entry(0.271, true)),
             ("unknown-delay", "rc", "worst", robust_entry(0.0937, true)),
+            ("unknown-delay", "rc", "failures", paired_robust_entry()),
         ]
         .into_iter()
         .fold(BTreeMap::new(), |mut m, (s, c, o, e)| {
@@ -213,6 +263,16 @@ fn summary(rtdc_cost: f64, rc_cost: f64) -> (Summary, Vec<ScenarioParams>) {
             objective_samples: 16,
             population: 200,
             iterations: 30,
+            front: FrontSetup {
+                margins_1_s: vec![0.0, 0.05, 0.1],
+                samples: 128,
+                draws: "feasible",
+                scanned: 130,
+                population: 150,
+                iterations: 25,
+            },
+            baseline: SimcPid::from_model(1.0, 0.2),
+            linear_gust: None,
         },
         planar: Default::default(),
         planar_setup: None,
@@ -286,10 +346,22 @@ fn the_hand_built_numbers_are_the_ones_printed() {
     ] {
         assert!(md.contains(v), "{v} not in the report");
     }
+    // The oracle leads, and the verdict is the paired test's.
+    assert!(md.contains("(990 feasible)"), "the oracle's share");
     assert!(
-        md.contains("should pick RC, tuned `unknown-delay worst`"),
-        "the pick is the least failing winner"
+        md.contains(
+            "RC `unknown-delay failures` beats RC `cable-20m nominal` on failures: 0 feasible draws \
+             only RC `unknown-delay failures` fails, 12 only RC `cable-20m nominal` (p = 0.00049)"
+        ),
+        "the paired failure verdict"
     );
+    assert!(
+        md.contains("RC `unknown-delay failures` regulates better than RC `cable-20m nominal`"),
+        "the paired fitness verdict"
+    );
+    // The SIMC rule's gains and the front's row.
+    assert!(md.contains("Kp = 3.125, Ki = 0.9766, Kd = 2.5"));
+    assert!(md.contains("| RC | 0.1 | 0 % (0 %) |"), "the front");
     // The ratio RC / RTDC of the two seeds.
     let ratio = tautline_model::format::significant(0.0456 / 0.0123, 3);
     assert!(md.contains(&ratio), "ratio {ratio} not in the report");

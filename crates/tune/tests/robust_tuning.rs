@@ -12,7 +12,7 @@ use tautline_model::fixtures::load_scenario;
 use tautline_model::scenario::Scenario;
 use tautline_tune::StabilityConstraint;
 use tautline_tune::robust_tuning::{
-    Aggregate, RobustConstraint, RobustObjective, sample_evaluators, uncertainty_box,
+    Aggregate, FitnessScale, RobustConstraint, RobustObjective, sample_evaluators, uncertainty_box,
 };
 
 const M: usize = 6;
@@ -88,6 +88,7 @@ fn samples_take_the_lane_kernel_and_costs_are_the_scalar_aggregate() {
         Aggregate::Mean,
         Aggregate::Worst,
         Aggregate::Cvar { alpha: 0.34 },
+        Aggregate::Failures,
     ] {
         // Without the constraint, so every candidate is simulated.
         let obj = RobustObjective::new(&nominal, &samples, ControllerKind::Rc, agg, None).unwrap();
@@ -99,7 +100,7 @@ fn samples_take_the_lane_kernel_and_costs_are_the_scalar_aggregate() {
                     .iter()
                     .map(|ev| ev.fitness_of(&mut ev.workspace(), &spec))
                     .collect();
-                agg.bound(&f, M)
+                agg.bound(&f, M, FitnessScale::of(&sc))
             })
             .collect();
         for (par, lanes) in [
@@ -137,6 +138,7 @@ fn costs_within_the_limits_are_exact_and_the_rest_are_worse() {
         Aggregate::Mean,
         Aggregate::Worst,
         Aggregate::Cvar { alpha: 0.5 },
+        Aggregate::Failures,
     ] {
         let obj = RobustObjective::new(
             &nominal,

@@ -1,5 +1,6 @@
 //! Subcommands, one module each, plus the error type that maps failures to exit codes.
 
+pub mod compare;
 pub mod output;
 pub mod robustness;
 pub mod simulate;

@@ -120,7 +120,7 @@ pub fn run(args: Args) -> CmdResult {
         }
         text.push_str(
             ",outcome,fitness,t_error_s,peak_tension_n,time_slack_s,time_at_limit_s,\
-             steady_state_max_abs_error_m,settling_time_0p1_s\n",
+             steady_state_max_abs_error_m,settling_time_0p1_s,oracle,oracle_proof,oracle_fail_by_s\n",
         );
         let opt = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
         for r in &results {
@@ -129,9 +129,22 @@ pub fn run(args: Args) -> CmdResult {
             for n in &names {
                 let _ = write!(text, ",{}", r.values.get(n).copied().unwrap_or(f64::NAN));
             }
+            let name = |v: serde_json::Result<serde_json::Value>| {
+                v.ok()
+                    .and_then(|v| v.as_str().map(str::to_owned))
+                    .unwrap_or_default()
+            };
+            let (verdict, proof, by) = match &r.oracle {
+                Some(o) => (
+                    name(serde_json::to_value(o.verdict)),
+                    name(serde_json::to_value(o.proof)),
+                    opt(o.fail_by_s),
+                ),
+                None => (String::new(), String::new(), String::new()),
+            };
             let _ = writeln!(
                 text,
-                ",{},{},{},{},{},{},{},{}",
+                ",{},{},{},{},{},{},{},{},{verdict},{proof},{by}",
                 serde_json::to_value(m.outcome)
                     .ok()
                     .and_then(|v| v.as_str().map(str::to_owned))
@@ -179,6 +192,24 @@ pub fn run(args: Args) -> CmdResult {
             significant(hi, 4)
         ),
         "  quantiles p50 / p90 / p99 / max:".to_owned(),
+        match &report.oracle {
+            Some(o) => format!(
+                "  oracle: {} feasible, {} infeasible, {} undecided; failure probability on the feasible {} \
+                 (95 % Wilson interval {} - {}), {} caused by the controller",
+                o.feasible,
+                o.infeasible,
+                o.undecided,
+                significant(o.p_fail_feasible, 4),
+                significant(o.p_fail_feasible_ci95[0], 4),
+                significant(o.p_fail_feasible_ci95[1], 4),
+                o.controller_caused
+            ),
+            None => "  oracle: not computed (an unlimited cable admits any input)".to_owned(),
+        },
+        format!(
+            "  settled to 0.1 m: {} of the samples",
+            significant(report.settled_share, 4)
+        ),
         format!(
             "    fitness          {}",
             quantile_text(&report.fitness_quantiles, 4)

@@ -24,7 +24,7 @@ use tautline_stability::{RootOptions, analyse};
 use tautline_tune::figures::convergence_figure;
 use tautline_tune::objective::linear_loop;
 use tautline_tune::robust::{MAX_SAMPLES, monte_carlo, summarise};
-use tautline_tune::robust_tuning::{Aggregate, ObjectiveKind, sample_evaluators, uncertainty_box};
+use tautline_tune::robust_tuning::{Aggregate, Draws, ObjectiveKind, draw_set, uncertainty_box};
 use tautline_tune::{
     Optimizer, StabilityConstraint, TuneError, TuningConfig, TuningResult, tune, tune_robust,
 };
@@ -56,13 +56,19 @@ pub struct Args {
     #[arg(long, value_name = "T")]
     pub iterations: Option<usize>,
     /// Objective: nominal (the scenario as written), or over the scenario's uncertainty: mean,
-    /// worst, or cvar:A (the mean of the worst ceil(A M) samples, 0 < A <= 1).
+    /// worst, cvar:A (the mean of the worst ceil(A M) samples, 0 < A <= 1), or failures (the
+    /// samples failed first, then the fitness of the completed ones; a failure costs the same
+    /// however late it comes).
     #[arg(
         long,
-        value_name = "nominal|mean|worst|cvar:A",
+        value_name = "nominal|mean|worst|cvar:A|failures",
         default_value = "nominal"
     )]
     pub objective: String,
+    /// Which realisations a robust objective is tuned on: all (samples 0..M) or feasible (the
+    /// first M the oracle proves survivable by some admissible input; the others skipped).
+    #[arg(long, value_name = "all|feasible", default_value = "all")]
+    pub draws: String,
     /// Samples M of a robust objective (default: the scenario's `uncertainty.samples`).
     #[arg(long, value_name = "M")]
     pub samples: Option<usize>,
@@ -118,7 +124,7 @@ fn check_objective(
 ) -> Result<Option<(Aggregate, usize)>, CmdError> {
     let kind = ObjectiveKind::parse(&text.to_ascii_lowercase()).map_err(|_| {
         bad(anyhow!(
-            "--objective {text:?}: one of nominal, mean, worst, cvar:A with 0 < A <= 1"
+            "--objective {text:?}: one of nominal, mean, worst, cvar:A with 0 < A <= 1, failures"
         ))
     })?;
     let agg = match kind {
@@ -162,6 +168,14 @@ pub fn run(args: Args) -> CmdResult {
     let optimizer = parse_optimizer(&args.optimizer)?;
     let sc = fixtures::load_scenario(&args.scenario).map_err(bad)?;
     let robust = check_objective(&args.objective, args.samples, &sc)?;
+    let draws =
+        Draws::parse(&args.draws).map_err(|e| bad(anyhow!("--draws {:?}: {e}", args.draws)))?;
+    if robust.is_none() && draws != Draws::All {
+        return Err(bad(anyhow!(
+            "--draws {}: only a robust objective draws samples (the objective is nominal)",
+            args.draws
+        )));
+    }
     let mc_samples = match (robust, args.mc_samples) {
         (None, Some(n)) => {
             return Err(bad(anyhow!(
@@ -240,8 +254,8 @@ pub fn run(args: Args) -> CmdResult {
         match robust {
             None => tune(&ev, &cfg, &mut on_iter),
             Some((agg, m)) => {
-                let samples = sample_evaluators(&sc, m, cfg.seed)?;
-                tune_robust(&sc, &ev, &samples, agg, &cfg, &mut on_iter)
+                let set = draw_set(&sc, m, cfg.seed, draws)?;
+                tune_robust(&sc, &ev, &set.evaluators, agg, &cfg, &mut on_iter)
             }
         }
     });

@@ -71,6 +71,9 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
     if let Some(t) = penalty(c) {
         item(o, t)?;
     }
+    for t in super::unknown_delay::findings(c) {
+        item(o, t)?;
+    }
     writeln!(o)
 }
 

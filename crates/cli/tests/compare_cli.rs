@@ -1,0 +1,263 @@
+//! `tautline compare` (two controllers paired on the same draws) and the oracle's keys in
+//! `tautline robustness --json` and `samples.csv`.
+
+use std::process::{Command, Output};
+
+fn tautline() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_tautline"))
+}
+
+fn json(o: &Output) -> serde_json::Value {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).expect("json")
+}
+
+const RC: &str = "18.530155413587387,13.892182343699655,10.353577929973191,1.350455085859656,0";
+const PID: &str = "3.125,0.9765625,2.5,1,0";
+
+#[test]
+fn compare_gives_the_paired_counts_and_exact_p_values() {
+    let o = tautline()
+        .args([
+            "compare",
+            "--scenario",
+            "unknown-delay-linear",
+            "--samples",
+            "60",
+        ])
+        .args([
+            "--controller",
+            "rc",
+            "--params",
+            RC,
+            "--controller",
+            "rc",
+            "--params",
+            PID,
+        ])
+        .args(["--json", "--threads", "2"])
+        .output()
+        .unwrap();
+    let v = json(&o);
+    for k in [
+        "all",
+        "feasible",
+        "fitness_feasible",
+        "oracle",
+        "verdict_failures_feasible",
+    ] {
+        assert!(v.get(k).is_some(), "{k} missing: {v}");
+    }
+    let all = &v["all"];
+    let (b, c) = (
+        all["only_a_fails"].as_u64().unwrap(),
+        all["only_b_fails"].as_u64().unwrap(),
+    );
+    assert_eq!(all["n"].as_u64(), Some(60));
+    // The exact McNemar p-value of these counts.
+    let p = tautline_tune::robust::mcnemar_exact(b, c);
+    // (serde_json's float parser may miss the printed value by an ulp.)
+    let got = all["p_value"].as_f64().unwrap();
+    assert!((got - p).abs() <= 1e-15 * p.max(1e-300), "{got} vs {p}");
+    // The feasible draws are the oracle's.
+    assert_eq!(v["feasible"]["n"], v["oracle"]["feasible"]);
+    // A controller against itself: no discordant draw, p = 1, every fitness tied.
+    let o = tautline()
+        .args(["compare", "--scenario", "unknown-delay", "--samples", "8"])
+        .args([
+            "--controller",
+            "rc",
+            "--params",
+            RC,
+            "--controller",
+            "RC",
+            "--params",
+            RC,
+        ])
+        .arg("--json")
+        .output()
+        .unwrap();
+    let v = json(&o);
+    assert_eq!(v["all"]["only_a_fails"], 0);
+    assert_eq!(v["all"]["p_value"].as_f64(), Some(1.0));
+    assert_eq!(v["fitness_feasible"]["ties"], v["fitness_feasible"]["n"]);
+}
+
+#[test]
+fn compare_refuses_bad_input_naming_it() {
+    let cases: [(&[&str], &str); 4] = [
+        (&["--controller", "rc", "--params", RC], "exactly two"),
+        (
+            &[
+                "--controller",
+                "rc",
+                "--params",
+                RC,
+                "--controller",
+                "rc",
+                "--params",
+                RC,
+                "--alpha",
+                "1.5",
+            ],
+            "--alpha 1.5",
+        ),
+        (
+            &[
+                "--controller",
+                "rc",
+                "--params",
+                RC,
+                "--controller",
+                "rc",
+                "--params",
+                RC,
+                "--samples",
+                "0",
+            ],
+            "--samples 0",
+        ),
+        (
+            &[
+                "--controller",
+                "rc",
+                "--params",
+                RC,
+                "--controller",
+                "pid",
+                "--params",
+                RC,
+            ],
+            "pid",
+        ),
+    ];
+    for (extra, want) in cases {
+        let o = tautline()
+            .args(["compare", "--scenario", "unknown-delay"])
+            .args(extra)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {err}");
+        assert!(err.contains(want), "{extra:?}: {want:?} not in {err}");
+    }
+    let o = tautline()
+        .args([
+            "compare",
+            "--scenario",
+            "cable-20m",
+            "--controller",
+            "rc",
+            "--params",
+            RC,
+        ])
+        .args(["--controller", "rc", "--params", RC])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no uncertainty section"));
+}
+
+#[test]
+fn robustness_reports_the_oracle_and_writes_its_columns() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("mc");
+    let o = tautline()
+        .args([
+            "robustness",
+            "--scenario",
+            "unknown-delay-linear",
+            "--samples",
+            "40",
+        ])
+        .args(["--controller", "rc", "--params", RC, "--json", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let v = json(&o);
+    let orc = &v["oracle"];
+    let (f, i, u) = (
+        orc["feasible"].as_u64().unwrap(),
+        orc["infeasible"].as_u64().unwrap(),
+        orc["undecided"].as_u64().unwrap(),
+    );
+    assert_eq!(f + i + u, 40);
+    // Every infeasible draw is a failure of this controller too.
+    assert_eq!(orc["failures_infeasible"].as_u64(), Some(i));
+    assert!(v["settled_share"].as_f64().is_some());
+    let csv = std::fs::read_to_string(out.join("samples.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(
+        header.ends_with(",oracle,oracle_proof,oracle_fail_by_s"),
+        "{header}"
+    );
+    let verdicts: Vec<&str> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').rev().nth(2).unwrap())
+        .collect();
+    assert_eq!(verdicts.len(), 40);
+    assert_eq!(
+        verdicts.iter().filter(|v| **v == "infeasible").count() as u64,
+        i
+    );
+}
+
+#[test]
+fn tune_draws_are_checked() {
+    let o = tautline()
+        .args(["tune", "--scenario", "unknown-delay", "--controller", "rc"])
+        .args([
+            "--objective",
+            "failures",
+            "--draws",
+            "some",
+            "--population",
+            "4",
+            "--iterations",
+            "1",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--draws \"some\""));
+    let o = tautline()
+        .args([
+            "tune",
+            "--scenario",
+            "cable-20m",
+            "--controller",
+            "rc",
+            "--draws",
+            "feasible",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("only a robust objective"));
+    // A failures-first tuning on feasible draws runs and reports the winner's oracle summary.
+    let o = tautline()
+        .args(["tune", "--scenario", "unknown-delay", "--controller", "rc"])
+        .args([
+            "--objective",
+            "failures",
+            "--draws",
+            "feasible",
+            "--samples",
+            "4",
+        ])
+        .args([
+            "--population",
+            "6",
+            "--iterations",
+            "2",
+            "--mc-samples",
+            "8",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    let v = json(&o);
+    assert_eq!(v["objective"], "failures");
+    assert!(v["robustness"]["oracle"]["feasible"].as_u64().is_some());
+}
