@@ -385,3 +385,45 @@ fn a_robust_objective_needs_samples_and_an_uncertain_scenario() {
         "{err}"
     );
 }
+
+/// The full-scale robust tuning of the reproduction as a sweep: 6 cells, each a failures-first
+/// tuning on feasible draws at one certified margin; the same job, shrunk, runs and records.
+#[test]
+fn the_unknown_delay_front_spec_plans_and_its_job_runs_small() {
+    use tautline_sweep::spec::CellJob;
+    use tautline_tune::robust_tuning::{Aggregate, Draws};
+    let spec = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/sweeps/unknown-delay-front.json");
+    let sweep = Sweep::load(&spec).unwrap();
+    sweep.check_cells().unwrap();
+    assert_eq!(sweep.cells(), 6);
+    for k in 0..6 {
+        match sweep.job_of(k).unwrap() {
+            CellJob::Tune {
+                robust: Some((Aggregate::Failures, 128)),
+                draws: Draws::Feasible,
+                population: 1000,
+                iterations: 100,
+                ..
+            } => {}
+            other => panic!("cell {k}: {other:?}"),
+        }
+    }
+    // The same job at a tiny scale through a shard run: a record with the winner.
+    let tmp = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(&spec)
+        .unwrap()
+        .replace("\"population\": 1000", "\"population\": 4")
+        .replace("\"iterations\": 100", "\"iterations\": 1")
+        .replace("\"samples\": 128", "\"samples\": 2")
+        .replace("\"values\": [0.0, 0.05, 0.1]", "\"values\": [0.1]")
+        .replace("\"values\": [\"rtdc\", \"rc\"]", "\"values\": [\"rc\"]")
+        .replace("\"scenario\": \"unknown-delay\",", "\"scenario\": \"unknown-delay\", \"set\": { \"time.horizon_s\": 0.3, \"guub.t_max_s\": 0.3 },");
+    let small = Sweep::load(&spec_file(tmp.path(), &text)).unwrap();
+    assert_eq!(small.cells(), 1);
+    let out = tmp.path().join("out");
+    run_all(&small, 1, &out);
+    let rec = lines(&out.join("part-0-of-1.jsonl"));
+    assert_eq!(rec.len(), 1);
+    assert!(rec[0].contains("\"draws\":\"feasible\""), "{}", rec[0]);
+    assert!(rec[0].contains("best_cost"), "{}", rec[0]);
+}
