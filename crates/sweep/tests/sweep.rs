@@ -392,7 +392,8 @@ fn a_robust_objective_needs_samples_and_an_uncertain_scenario() {
 fn the_unknown_delay_front_spec_plans_and_its_job_runs_small() {
     use tautline_sweep::spec::CellJob;
     use tautline_tune::robust_tuning::{Aggregate, Draws};
-    let spec = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/sweeps/unknown-delay-front.json");
+    let spec = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures/sweeps/unknown-delay-front.json");
     let sweep = Sweep::load(&spec).unwrap();
     sweep.check_cells().unwrap();
     assert_eq!(sweep.cells(), 6);

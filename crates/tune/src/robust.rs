@@ -255,6 +255,18 @@ pub struct SignTest {
     pub p_value: f64,
 }
 
+/// The draws `a` and `b` share (the same index), all or only the feasible ones (A's verdicts;
+/// both runs share the realisations).
+fn common<'a>(
+    a: &'a [SampleResult],
+    b: &'a [SampleResult],
+    feasible_only: bool,
+) -> impl Iterator<Item = (&'a SampleResult, &'a SampleResult)> {
+    a.iter()
+        .zip(b)
+        .filter(move |(ra, rb)| ra.index == rb.index && (!feasible_only || ra.feasible()))
+}
+
 /// The sign test of `a` against `b` on every draw or only the feasible ones (as [`paired`]).
 pub fn sign_test(a: &[SampleResult], b: &[SampleResult], feasible_only: bool) -> SignTest {
     let mut t = SignTest {
@@ -264,10 +276,7 @@ pub fn sign_test(a: &[SampleResult], b: &[SampleResult], feasible_only: bool) ->
         ties: 0,
         p_value: 1.0,
     };
-    for (ra, rb) in a.iter().zip(b) {
-        if ra.index != rb.index || (feasible_only && !ra.feasible()) {
-            continue;
-        }
+    for (ra, rb) in common(a, b, feasible_only) {
         t.n += 1;
         match ra.metrics.fitness.total_cmp(&rb.metrics.fitness) {
             std::cmp::Ordering::Less => t.a_better += 1,
@@ -290,10 +299,7 @@ pub fn paired(a: &[SampleResult], b: &[SampleResult], feasible_only: bool) -> Pa
         both_fail: 0,
         p_value: 1.0,
     };
-    for (ra, rb) in a.iter().zip(b) {
-        if ra.index != rb.index || (feasible_only && !ra.feasible()) {
-            continue;
-        }
+    for (ra, rb) in common(a, b, feasible_only) {
         p.n += 1;
         match (ra.failed(), rb.failed()) {
             (true, true) => p.both_fail += 1,

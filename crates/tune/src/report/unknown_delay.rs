@@ -315,13 +315,26 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
 
 /// The paired verdicts: each controller's failures-first winners against its nominal winner, and
 /// RTDC against RC.
+/// A winner: where it was tuned, its controller, its objective.
+type Who<'a> = (&'a str, ControllerKind, &'a str);
+
+/// The paired verdict line of `a` against `b` (failures, then fitness), if both were compared.
+fn verdict_line(c: &Ctx<'_>, a: Who<'_>, b: Who<'_>) -> Option<String> {
+    let p = get(c, a.0, a.1, a.2)?
+        .paired
+        .get(&entry_key(b.0, b.1.name(), b.2))?;
+    let (na, nb) = (name(a.0, a.1, a.2), name(b.0, b.1, b.2));
+    Some(format!(
+        "{}; {}.",
+        failure_verdict(&na, &nb, p),
+        fitness_verdict(&na, &nb, p)
+    ))
+}
+
 pub(super) fn verdicts(c: &Ctx<'_>) -> Vec<String> {
     let own = c.s.robustness_setup.region.margin;
     let robust = front_objective(own, own);
     let mut out = Vec::new();
-    let pair = |a: (&str, ControllerKind, &str), b: (&str, ControllerKind, &str)| {
-        get(c, a.0, a.1, a.2).and_then(|e| e.paired.get(&entry_key(b.0, b.1.name(), b.2)))
-    };
     // Each controller's failures-first winner at each certified margin (largest first) against
     // its nominal winner; a margin whose winner was carried from a larger one repeats nothing.
     for kind in ControllerKind::ALL {
@@ -330,14 +343,11 @@ pub(super) fn verdicts(c: &Ctx<'_>) -> Vec<String> {
             let carried = get(c, "unknown-delay", kind, &ob)
                 .and_then(|e| e.tuning.as_ref())
                 .is_some_and(|r| r.found_at_margin_1_s.is_some());
-            let a = ("unknown-delay", kind, ob.as_str());
-            let b = (NOMINAL_SCENARIO, kind, "nominal");
-            if let (false, Some(p)) = (carried, pair(a, b)) {
-                let (na, nb) = (name(a.0, a.1, a.2), name(b.0, b.1, b.2));
-                out.push(format!(
-                    "{}; {}.",
-                    failure_verdict(&na, &nb, p),
-                    fitness_verdict(&na, &nb, p)
+            if !carried {
+                out.extend(verdict_line(
+                    c,
+                    ("unknown-delay", kind, &ob),
+                    (NOMINAL_SCENARIO, kind, "nominal"),
                 ));
             }
         }
@@ -346,16 +356,11 @@ pub(super) fn verdicts(c: &Ctx<'_>) -> Vec<String> {
         (NOMINAL_SCENARIO, "nominal"),
         ("unknown-delay", robust.as_str()),
     ] {
-        let a = (t, ControllerKind::Rtdc, ob);
-        let b = (t, ControllerKind::Rc, ob);
-        if let Some(p) = pair(a, b) {
-            let (na, nb) = (name(a.0, a.1, a.2), name(b.0, b.1, b.2));
-            out.push(format!(
-                "{}; {}.",
-                failure_verdict(&na, &nb, p),
-                fitness_verdict(&na, &nb, p)
-            ));
-        }
+        out.extend(verdict_line(
+            c,
+            (t, ControllerKind::Rtdc, ob),
+            (t, ControllerKind::Rc, ob),
+        ));
     }
     out
 }
@@ -364,25 +369,15 @@ pub(super) fn verdicts(c: &Ctx<'_>) -> Vec<String> {
 pub(super) fn baseline_verdicts(c: &Ctx<'_>) -> Vec<String> {
     let own = c.s.robustness_setup.region.margin;
     let robust = front_objective(own, own);
-    let mut out = Vec::new();
-    let pair = |a: (&str, ControllerKind, &str), b: (&str, ControllerKind, &str)| {
-        get(c, a.0, a.1, a.2).and_then(|e| e.paired.get(&entry_key(b.0, b.1.name(), b.2)))
-    };
     let pid = (BASELINE_TUNED_ON, ControllerKind::Rc, BASELINE_OBJECTIVE);
+    let mut out = Vec::new();
     for kind in ControllerKind::ALL {
         for (t, ob) in [
             ("table2", "nominal"),
             (NOMINAL_SCENARIO, "nominal"),
             ("unknown-delay", robust.as_str()),
         ] {
-            if let Some(p) = pair((t, kind, ob), pid) {
-                let (na, nb) = (name(t, kind, ob), name(pid.0, pid.1, pid.2));
-                out.push(format!(
-                    "{}; {}.",
-                    failure_verdict(&na, &nb, p),
-                    fitness_verdict(&na, &nb, p)
-                ));
-            }
+            out.extend(verdict_line(c, (t, kind, ob), pid));
         }
     }
     out
