@@ -568,3 +568,54 @@ fn an_open_or_nearly_open_loop_is_refused_with_its_known_roots() {
         assert!(a.abs() < 1e-3, "{p}: abscissa {a}");
     }
 }
+
+/// Enum flags follow the README's rule (case-insensitive, blanks around ignored): `--model`
+/// and `--optimizer` too, as `--controller` and `--lanes` do.
+#[test]
+fn model_and_optimizer_flags_are_case_insensitive() {
+    let o = tautline()
+        .args(["simulate", "--scenario", "cable-20m", "--controller", "rc"])
+        .args([
+            "--params",
+            "18.5,13.9,10.4,1.35,0",
+            "--model",
+            " PLANAR ",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    // The planar model's own key: the run was eq. (3), not the reduced loop.
+    assert!(v["max_altitude_excursion_m"].is_number(), "{v}");
+    let o = tautline()
+        .args(["tune", "--scenario", "cable-20m", "--controller", "rc"])
+        .args([
+            "--optimizer",
+            " PSO ",
+            "--population",
+            "4",
+            "--iterations",
+            "1",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["optimizer"], "pso");
+    // Anything else is still refused, naming the value.
+    let o = tautline()
+        .args([
+            "tune",
+            "--scenario",
+            "cable-20m",
+            "--controller",
+            "rc",
+            "--optimizer",
+            "ga",
+        ])
+        .output()
+        .unwrap();
+    assert_fails(&o, 2, &["--optimizer \"ga\""], "unknown optimizer");
+}

@@ -53,6 +53,36 @@ fn bad_input_is_exit_2_naming_the_value() {
         assert_eq!(o.status.code(), Some(2), "{shard}: {}", stderr(&o));
         assert!(stderr(&o).contains(needle), "{shard}: {}", stderr(&o));
     }
+    // Shard counts past the cell count (the split allocates one list per shard) are refused
+    // before anything is written, by plan, run and slurm alike.
+    for args in [
+        vec!["plan", spec.as_str(), "--shards", "1000000000"],
+        vec!["plan", spec.as_str(), "--shards", "18446744073709551615"],
+        vec![
+            "run",
+            spec.as_str(),
+            "--shard",
+            "0/1000000000000",
+            "--out",
+            out.as_str(),
+        ],
+        vec![
+            "slurm",
+            spec.as_str(),
+            "--shards",
+            "1000000000000",
+            "--out",
+            out.as_str(),
+        ],
+    ] {
+        let o = tautline(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("the shard count must be in [1, "),
+            "{args:?}: {}",
+            stderr(&o)
+        );
+    }
     let bad = write_spec(tmp.path(), &SPEC.replace("plant.delay_s", "plant.delay"));
     let o = tautline(&["plan", &bad]);
     assert_eq!(o.status.code(), Some(2));

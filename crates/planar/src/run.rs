@@ -35,9 +35,9 @@ pub enum Model {
 }
 
 impl Model {
-    /// Parses `reduced`, `planar` or `planar-cable`.
+    /// Parses `reduced`, `planar` or `planar-cable`, in any case, blanks around ignored.
     pub fn parse(s: &str) -> Result<Self, PlanarError> {
-        match s {
+        match s.trim().to_ascii_lowercase().as_str() {
             "reduced" => Ok(Self::Reduced),
             "planar" => Ok(Self::Planar),
             "planar-cable" => Ok(Self::PlanarCable),

@@ -161,6 +161,8 @@ pub fn collect(dir: &Path) -> Result<(Sweep, Vec<Record>, MergeReport), SweepErr
             1 => shard_counts.iter().next().copied().unwrap_or(1),
             _ => 1,
         };
+        // A part file named for more shards than cells cannot come from a run: name one shard.
+        let count = if count > sweep.cells() { 1 } else { count };
         let p = partition(&sweep.costs, count);
         let owner = p.shard_of(n);
         let mut shards: Vec<usize> = missing.iter().map(|&k| owner[k as usize]).collect();

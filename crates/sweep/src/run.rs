@@ -291,6 +291,7 @@ pub fn run_shard(
     progress: &mut dyn FnMut(&Record),
 ) -> Result<ShardReport, SweepError> {
     let t0 = Instant::now();
+    sweep.check_shards("--shard", shard.count)?;
     claim_out_dir(sweep, dir)?;
     let part = dir.join(part_file_name(shard.index, shard.count));
     let existed = part.exists();

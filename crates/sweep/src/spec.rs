@@ -291,18 +291,6 @@ pub struct Sweep {
     base_defaults: (u64, u64, u64),
 }
 
-/// The optimiser of a name, in any case.
-pub fn parse_optimizer(text: &str) -> Option<Optimizer> {
-    match text.to_ascii_lowercase().as_str() {
-        "hho" => Some(Optimizer::Hho),
-        "hho-code" => Some(Optimizer::HhoCode),
-        "de" => Some(Optimizer::De),
-        "pso" => Some(Optimizer::Pso),
-        "random" | "random-search" => Some(Optimizer::RandomSearch),
-        _ => None,
-    }
-}
-
 fn canonical_json(v: &Value) -> String {
     // serde_json's map keeps keys sorted (no `preserve_order`): the text is canonical.
     serde_json::to_string(v).unwrap_or_default()
@@ -521,6 +509,22 @@ impl Sweep {
         self.costs.len() as u64
     }
 
+    /// Checks a shard count `n` given by `flag`: at least 1 and at most the cell count (a shard
+    /// beyond it would run nothing, and the split allocates one list per shard).
+    ///
+    /// # Errors
+    /// [`SweepError::Spec`] naming the flag, the value and the cell count.
+    pub fn check_shards(&self, flag: &str, n: u64) -> Result<(), SweepError> {
+        let cells = self.cells();
+        if n == 0 || n > cells {
+            return Err(SweepError::spec(
+                format!("{flag} {n}"),
+                format!("the shard count must be in [1, {cells}] (the sweep's cell count)"),
+            ));
+        }
+        Ok(())
+    }
+
     /// The index of each axis's value in cell `k` (first axis slowest).
     pub fn choice(&self, k: u64) -> Vec<usize> {
         let mut rest = k;
@@ -689,7 +693,7 @@ impl Sweep {
                     "controller",
                 )?)?;
                 let opt_name = text(Target::Optimizer, Some(&j.optimizer), "optimizer")?;
-                let optimizer = parse_optimizer(&opt_name).ok_or_else(|| {
+                let optimizer = Optimizer::parse(&opt_name).ok_or_else(|| {
                     SweepError::spec(
                         &ctx,
                         format!("optimizer {opt_name:?}: one of hho, hho-code, de, pso, random"),

@@ -73,7 +73,17 @@ fn every_shard_count_merges_to_the_one_shard_bytes() {
         let reference = outputs(&one);
         let csv = String::from_utf8(reference[0].clone()).unwrap();
         assert_eq!(csv.lines().count() as u64, sweep.cells() + 1);
-        for n in [2, 3, 5, sweep.cells() + 3] {
+        // Up to one shard per cell; more would run nothing and is refused, naming the count.
+        let e = run_shard(
+            &sweep,
+            ShardId::new(0, sweep.cells() + 1).unwrap(),
+            &one,
+            &mut |_| {},
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("must be in [1, "), "{e}");
+        for n in [2, 3, 5, sweep.cells()] {
             let out = tmp.path().join(format!("{}-{n}", sweep.spec.name));
             run_all(&sweep, n, &out);
             merge(&out).unwrap();

@@ -37,6 +37,19 @@ pub enum Optimizer {
 }
 
 impl Optimizer {
+    /// Parses `hho`, `hho-code`, `de`, `pso`, `random` or `random-search`, in any case, blanks
+    /// around ignored (the command lines' rule for enum values); `None` for anything else.
+    pub fn parse(text: &str) -> Option<Self> {
+        match text.trim().to_ascii_lowercase().as_str() {
+            "hho" => Some(Optimizer::Hho),
+            "hho-code" => Some(Optimizer::HhoCode),
+            "de" => Some(Optimizer::De),
+            "pso" => Some(Optimizer::Pso),
+            "random" | "random-search" => Some(Optimizer::RandomSearch),
+            _ => None,
+        }
+    }
+
     /// A short name (`hho`, `hho-code`, `de`, `pso`, `random-search`).
     pub fn name(self) -> &'static str {
         match self {

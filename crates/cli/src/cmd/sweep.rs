@@ -144,6 +144,7 @@ pub fn run(args: Args) -> CmdResult {
                 }
             }
             let sweep = load(&spec)?;
+            sweep.check_shards("--shards", shards).map_err(of)?;
             let out = absolute(&out)?;
             tautline_sweep::run::claim_out_dir(&sweep, &out).map_err(of)?;
             let logs = out.join("logs");
@@ -193,6 +194,9 @@ fn plan(spec: &Path, shards: Option<u64>, as_json: bool) -> CmdResult {
         return Err(bad(anyhow!("--shards 0: at least 1")));
     }
     let sweep = load(spec)?;
+    if let Some(s) = shards {
+        sweep.check_shards("--shards", s).map_err(of)?;
+    }
     let n = sweep.cells();
     let sample: Vec<serde_json::Value> = (0..n.min(5))
         .chain(if n > 5 { vec![n - 1] } else { vec![] })

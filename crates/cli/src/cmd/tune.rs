@@ -98,18 +98,13 @@ fn failed(e: impl Into<anyhow::Error>) -> CmdError {
     CmdError::Failed(e.into())
 }
 
-/// `--optimizer`, in any case.
+/// `--optimizer`, in any case, blanks around ignored.
 fn parse_optimizer(text: &str) -> Result<Optimizer, CmdError> {
-    match text.to_ascii_lowercase().as_str() {
-        "hho" => Ok(Optimizer::Hho),
-        "hho-code" => Ok(Optimizer::HhoCode),
-        "de" => Ok(Optimizer::De),
-        "pso" => Ok(Optimizer::Pso),
-        "random" | "random-search" => Ok(Optimizer::RandomSearch),
-        _ => Err(bad(anyhow!(
+    Optimizer::parse(text).ok_or_else(|| {
+        bad(anyhow!(
             "--optimizer {text:?}: one of hho, hho-code, de, pso, random"
-        ))),
-    }
+        ))
+    })
 }
 
 /// The most samples a robust objective takes (each holds an evaluator with its tables).
