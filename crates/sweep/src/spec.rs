@@ -371,6 +371,31 @@ impl Sweep {
             base_sc.tuning.seed,
         );
         let robust = matches!(spec.job, Job::Robustness(_));
+        // A job whose cells draw realisations of the scenario's uncertainty: a Monte Carlo, or a
+        // tuning with a robust objective (fixed, or a value of an objective axis).
+        let not_nominal = |o: &str| o.trim().to_ascii_lowercase() != "nominal";
+        let draws_samples = robust
+            || matches!(&spec.job, Job::Tune(j) if not_nominal(&j.objective))
+            || spec.axes.iter().any(|a| {
+                a.path == "objective"
+                    && a.values
+                        .iter()
+                        .flatten()
+                        .any(|v| v.as_str().is_some_and(not_nominal))
+            });
+        if draws_samples {
+            for p in spec.set.keys() {
+                if let Some(q) = drawn_by(&scenario, p) {
+                    return Err(SweepError::spec(
+                        format!("{ctx}: field set.{p}"),
+                        format!(
+                            "the scenario's uncertainty section draws this field ({q:?}): \
+                             every sample would overwrite the value set"
+                        ),
+                    ));
+                }
+            }
+        }
         let mut axes = Vec::with_capacity(spec.axes.len());
         let mut seen = Vec::<&str>::new();
         for (i, a) in spec.axes.iter().enumerate() {
@@ -400,12 +425,15 @@ impl Sweep {
             }
             if target == Target::Field {
                 check_number(&base, &a.path).map_err(|m| SweepError::spec(&actx, m))?;
-                if let Some(q) = robust.then(|| drawn_by(&scenario, &a.path)).flatten() {
+                if let Some(q) = draws_samples
+                    .then(|| drawn_by(&scenario, &a.path))
+                    .flatten()
+                {
                     return Err(SweepError::spec(
                         actx,
                         format!(
                             "the scenario's uncertainty section draws this field ({q:?}): \
-                             every Monte Carlo sample would overwrite the axis value"
+                             every sample would overwrite the axis value"
                         ),
                     ));
                 }

@@ -83,7 +83,12 @@ fn every_shard_count_merges_to_the_one_shard_bytes() {
         .unwrap_err()
         .to_string();
         assert!(e.contains("must be in [1, "), "{e}");
-        for n in [2, 3, 5, sweep.cells()] {
+        let counts: Vec<u64> = [2, 3, 5]
+            .into_iter()
+            .filter(|&n| n < sweep.cells())
+            .chain([sweep.cells()])
+            .collect();
+        for n in counts {
             let out = tmp.path().join(format!("{}-{n}", sweep.spec.name));
             run_all(&sweep, n, &out);
             merge(&out).unwrap();
@@ -437,4 +442,36 @@ fn the_unknown_delay_front_spec_plans_and_its_job_runs_small() {
     assert_eq!(rec.len(), 1);
     assert!(rec[0].contains("\"draws\":\"feasible\""), "{}", rec[0]);
     assert!(rec[0].contains("best_cost"), "{}", rec[0]);
+}
+
+/// A field the scenario's uncertainty draws cannot be set or swept in a job that draws samples:
+/// every sample would overwrite it, and the results would not depend on the value. Refused at
+/// load, naming the field and the uncertainty key; a nominal tuning may still sweep it.
+#[test]
+fn fields_the_uncertainty_draws_are_refused_where_samples_overwrite_them() {
+    let tmp = tempfile::tempdir().unwrap();
+    let set_drawn = MC_SPEC.replace(
+        "\"set\": { \"time.horizon_s\": 0.3,",
+        "\"set\": { \"plant.delay_s\": 0.1, \"time.horizon_s\": 0.3,",
+    );
+    let e = Sweep::load(&spec_file(tmp.path(), &set_drawn))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("set.plant.delay_s") && e.contains("\"plant.delay_s\""),
+        "{e}"
+    );
+    let robust_axis = ROBUST_SPEC.replace(
+        "{ \"path\": \"objective\", \"values\": [\"nominal\", \"mean\", \"cvar:0.5\"] }",
+        "{ \"path\": \"objective\", \"values\": [\"nominal\", \"mean\"] }, { \"path\": \"plant.mass_kg\", \"values\": [1.3, 1.5] }",
+    );
+    let e = Sweep::load(&spec_file(tmp.path(), &robust_axis))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("plant.mass_kg") && e.contains("every sample would overwrite"),
+        "{e}"
+    );
+    let nominal_axis = robust_axis.replace("[\"nominal\", \"mean\"]", "[\"nominal\"]");
+    Sweep::load(&spec_file(tmp.path(), &nominal_axis)).unwrap();
 }
