@@ -373,7 +373,7 @@ impl Sweep {
         let robust = matches!(spec.job, Job::Robustness(_));
         // A job whose cells draw realisations of the scenario's uncertainty: a Monte Carlo, or a
         // tuning with a robust objective (fixed, or a value of an objective axis).
-        let not_nominal = |o: &str| o.trim().to_ascii_lowercase() != "nominal";
+        let not_nominal = |o: &str| !o.trim().eq_ignore_ascii_case("nominal");
         let draws_samples = robust
             || matches!(&spec.job, Job::Tune(j) if not_nominal(&j.objective))
             || spec.axes.iter().any(|a| {
