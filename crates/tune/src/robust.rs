@@ -446,6 +446,60 @@ pub fn monte_carlo_many(
     Ok(per_spec)
 }
 
+/// `samples.csv` of `tautline robustness --out`: one row per sample, the drawn values by their
+/// paths (the first sample's names), the outcome and metrics, and the oracle's verdict, proof and
+/// bounding time (empty where there is none).
+pub fn samples_csv(results: &[SampleResult]) -> String {
+    use std::fmt::Write as _;
+    let names: Vec<String> = results
+        .first()
+        .map(|r| r.values.keys().cloned().collect())
+        .unwrap_or_default();
+    let mut text = String::from("index");
+    for n in &names {
+        let _ = write!(text, ",{n}");
+    }
+    text.push_str(
+        ",outcome,fitness,t_error_s,peak_tension_n,time_slack_s,time_at_limit_s,\
+         steady_state_max_abs_error_m,settling_time_0p1_s,oracle,oracle_proof,oracle_fail_by_s\n",
+    );
+    let opt = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
+    // The serde name of an enum value (`completed`, `feasible`, `ceiling-hold`).
+    let name = |v: serde_json::Result<serde_json::Value>| {
+        v.ok()
+            .and_then(|v| v.as_str().map(str::to_owned))
+            .unwrap_or_default()
+    };
+    for r in results {
+        let m = &r.metrics;
+        let _ = write!(text, "{}", r.index);
+        for n in &names {
+            let _ = write!(text, ",{}", r.values.get(n).copied().unwrap_or(f64::NAN));
+        }
+        let (verdict, proof, by) = match &r.oracle {
+            Some(o) => (
+                name(serde_json::to_value(o.verdict)),
+                name(serde_json::to_value(o.proof)),
+                opt(o.fail_by_s),
+            ),
+            None => (String::new(), String::new(), String::new()),
+        };
+        let _ = writeln!(
+            text,
+            ",{},{},{},{},{},{},{},{},{verdict},{proof},{by}",
+            name(serde_json::to_value(m.outcome)),
+            m.fitness,
+            opt(m.t_error_s),
+            m.peak_tension_n,
+            m.time_slack_s,
+            m.time_at_limit_s,
+            opt(m.steady_state_max_abs_error_m),
+            opt(m.settling_time_0p1_s)
+        );
+    }
+    text
+}
+
 /// The summary of `results` (from [`monte_carlo`] with `seed`); `replay(k)` is the command that
 /// replays sample `k`.
 pub fn summarise(

@@ -2,7 +2,6 @@
 //! `uncertainty` section ([`tautline_tune::robust`]): the failure probability with its 95 % Wilson
 //! interval, quantiles of the outcomes, the worst sample with a command that replays it.
 
-use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::PathBuf;
 
@@ -10,7 +9,9 @@ use anyhow::{Context as _, anyhow};
 use tautline_control::ControllerKind;
 use tautline_model::fixtures;
 use tautline_model::format::{shell_word, significant};
-use tautline_tune::robust::{MAX_SAMPLES, MaybeInfinite, Quantiles, monte_carlo, summarise};
+use tautline_tune::robust::{
+    MAX_SAMPLES, MaybeInfinite, Quantiles, monte_carlo, samples_csv, summarise,
+};
 use tautline_tune::robust_figures::monte_carlo_figures;
 
 use super::{CmdError, CmdResult, output};
@@ -110,54 +111,7 @@ pub fn run(args: Args) -> CmdResult {
     if let Some(dir) = &args.out {
         let staging = output::Staging::new(dir)?;
         let path = staging.path().join("samples.csv");
-        let names: Vec<String> = results
-            .first()
-            .map(|r| r.values.keys().cloned().collect())
-            .unwrap_or_default();
-        let mut text = String::from("index");
-        for n in &names {
-            let _ = write!(text, ",{n}");
-        }
-        text.push_str(
-            ",outcome,fitness,t_error_s,peak_tension_n,time_slack_s,time_at_limit_s,\
-             steady_state_max_abs_error_m,settling_time_0p1_s,oracle,oracle_proof,oracle_fail_by_s\n",
-        );
-        let opt = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
-        for r in &results {
-            let m = &r.metrics;
-            let _ = write!(text, "{}", r.index);
-            for n in &names {
-                let _ = write!(text, ",{}", r.values.get(n).copied().unwrap_or(f64::NAN));
-            }
-            let name = |v: serde_json::Result<serde_json::Value>| {
-                v.ok()
-                    .and_then(|v| v.as_str().map(str::to_owned))
-                    .unwrap_or_default()
-            };
-            let (verdict, proof, by) = match &r.oracle {
-                Some(o) => (
-                    name(serde_json::to_value(o.verdict)),
-                    name(serde_json::to_value(o.proof)),
-                    opt(o.fail_by_s),
-                ),
-                None => (String::new(), String::new(), String::new()),
-            };
-            let _ = writeln!(
-                text,
-                ",{},{},{},{},{},{},{},{},{verdict},{proof},{by}",
-                serde_json::to_value(m.outcome)
-                    .ok()
-                    .and_then(|v| v.as_str().map(str::to_owned))
-                    .unwrap_or_default(),
-                m.fitness,
-                opt(m.t_error_s),
-                m.peak_tension_n,
-                m.time_slack_s,
-                m.time_at_limit_s,
-                opt(m.steady_state_max_abs_error_m),
-                opt(m.settling_time_0p1_s)
-            );
-        }
+        let text = samples_csv(&results);
         std::fs::write(&path, text)
             .with_context(|| format!("writing {}", path.display()))
             .map_err(failed)?;
