@@ -371,31 +371,7 @@ impl Sweep {
             base_sc.tuning.seed,
         );
         let robust = matches!(spec.job, Job::Robustness(_));
-        // A job whose cells draw realisations of the scenario's uncertainty: a Monte Carlo, or a
-        // tuning with a robust objective (fixed, or a value of an objective axis).
-        let not_nominal = |o: &str| !o.trim().eq_ignore_ascii_case("nominal");
-        let draws_samples = robust
-            || matches!(&spec.job, Job::Tune(j) if not_nominal(&j.objective))
-            || spec.axes.iter().any(|a| {
-                a.path == "objective"
-                    && a.values
-                        .iter()
-                        .flatten()
-                        .any(|v| v.as_str().is_some_and(not_nominal))
-            });
-        if draws_samples {
-            for p in spec.set.keys() {
-                if let Some(q) = drawn_by(&scenario, p) {
-                    return Err(SweepError::spec(
-                        format!("{ctx}: field set.{p}"),
-                        format!(
-                            "the scenario's uncertainty section draws this field ({q:?}): \
-                             every sample would overwrite the value set"
-                        ),
-                    ));
-                }
-            }
-        }
+        let draws_samples = draws_samples(&spec, &scenario, &ctx)?;
         let mut axes = Vec::with_capacity(spec.axes.len());
         let mut seen = Vec::<&str>::new();
         for (i, a) in spec.axes.iter().enumerate() {
@@ -955,6 +931,36 @@ impl Sweep {
 
 /// The uncertainty quantity of `scenario` (its key, e.g. `disturbance.components[0].sines[*].phase_rad`)
 /// that draws the field at `path` (`disturbance.components.0.sines.1.phase_rad`), if any.
+/// Whether the cells of `spec` draw realisations of the scenario's uncertainty (a Monte Carlo, or
+/// a tuning with a robust objective, fixed or a value of an objective axis); if they do, a `set`
+/// edit of a field the uncertainty draws is refused: every sample would overwrite it.
+fn draws_samples(spec: &SpecFile, scenario: &Value, ctx: &str) -> Result<bool, SweepError> {
+    let not_nominal = |o: &str| !o.trim().eq_ignore_ascii_case("nominal");
+    let draws = matches!(spec.job, Job::Robustness(_))
+        || matches!(&spec.job, Job::Tune(j) if not_nominal(&j.objective))
+        || spec.axes.iter().any(|a| {
+            a.path == "objective"
+                && a.values
+                    .iter()
+                    .flatten()
+                    .any(|v| v.as_str().is_some_and(not_nominal))
+        });
+    if draws {
+        for p in spec.set.keys() {
+            if let Some(q) = drawn_by(scenario, p) {
+                return Err(SweepError::spec(
+                    format!("{ctx}: field set.{p}"),
+                    format!(
+                        "the scenario's uncertainty section draws this field ({q:?}): \
+                         every sample would overwrite the value set"
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(draws)
+}
+
 fn drawn_by(scenario: &Value, path: &str) -> Option<String> {
     let quantities = scenario
         .get("uncertainty")?
