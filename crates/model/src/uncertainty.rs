@@ -962,6 +962,74 @@ fn resolve_dryden(
     })
 }
 
+/// The `gust` field validated against the nominal scenario `p` of `n_steps` steps: the spectrum
+/// resolved ([`resolve_dryden`]), its correlation time finite, room for its table and its
+/// disturbance component; fields named `uncertainty.gust...`.
+fn check_gust(
+    c: &Checker,
+    gust: Option<GustParams>,
+    p: &ScenarioParams,
+    n_steps: usize,
+) -> Result<Option<Gust>, ValidationError> {
+    Ok(match gust {
+        None => None,
+        Some(GustParams::Dryden(spec)) => {
+            let f = "uncertainty.gust.dryden";
+            let g = resolve_dryden(c, f, &spec)?;
+            let tc = g.correlation_time_s();
+            if !tc.is_finite() || tc <= 0.0 {
+                return Err(c.fail(
+                    &format!("{f}.length_m"),
+                    shown(g.length_m),
+                    format!(
+                        "gives a correlation time length_m / airspeed_m_s = {} s; it must be finite and > 0",
+                        shown(tc)
+                    ),
+                ));
+            }
+            if n_steps > MAX_GUST_STEPS {
+                return Err(c.fail(
+                    "uncertainty.gust",
+                    format!("{n_steps} steps"),
+                    format!(
+                        "needs a table of 2 N + 1 points; time.horizon_s / time.step_s must be at most {MAX_GUST_STEPS} steps with a gust"
+                    ),
+                ));
+            }
+            if p.disturbance.components.len() >= MAX_DISTURBANCE_COMPONENTS {
+                return Err(c.fail(
+                    "uncertainty.gust",
+                    format!("{} components", p.disturbance.components.len()),
+                    format!(
+                        "needs room for its own component: disturbance.components must have at most {} with a gust",
+                        MAX_DISTURBANCE_COMPONENTS - 1
+                    ),
+                ));
+            }
+            if p.disturbance.component(GUST_COMPONENT).is_some() {
+                return Err(c.fail(
+                    "uncertainty.gust",
+                    format!("{GUST_COMPONENT:?}"),
+                    format!(
+                        "is added as the component {GUST_COMPONENT:?}; no other component may have that name"
+                    ),
+                ));
+            }
+            Some(Gust {
+                dryden: g,
+                mapping: spec.mapping.unwrap_or_default(),
+                intensity: (spec.sigma_m_s.is_none()).then(|| {
+                    let i = spec.intensity.unwrap_or_default();
+                    (
+                        i,
+                        i.w20_m_s(g.airspeed_m_s, spec.altitude_m.unwrap_or(f64::NAN)),
+                    )
+                }),
+            })
+        }
+    })
+}
+
 impl UncertaintyParams {
     /// Validates the section against the nominal scenario `p` (itself already checked: `step` is
     /// `time.step_s`, `tau_max` is `controller_knowledge.tau_max_s`). Fields are named
@@ -1162,63 +1230,7 @@ impl UncertaintyParams {
             ));
         }
 
-        let gust = match self.gust {
-            None => None,
-            Some(GustParams::Dryden(spec)) => {
-                let f = "uncertainty.gust.dryden";
-                let g = resolve_dryden(c, f, &spec)?;
-                let tc = g.correlation_time_s();
-                if !tc.is_finite() || tc <= 0.0 {
-                    return Err(c.fail(
-                        &format!("{f}.length_m"),
-                        shown(g.length_m),
-                        format!(
-                            "gives a correlation time length_m / airspeed_m_s = {} s; it must be finite and > 0",
-                            shown(tc)
-                        ),
-                    ));
-                }
-                if n_steps > MAX_GUST_STEPS {
-                    return Err(c.fail(
-                        "uncertainty.gust",
-                        format!("{n_steps} steps"),
-                        format!(
-                            "needs a table of 2 N + 1 points; time.horizon_s / time.step_s must be at most {MAX_GUST_STEPS} steps with a gust"
-                        ),
-                    ));
-                }
-                if p.disturbance.components.len() >= MAX_DISTURBANCE_COMPONENTS {
-                    return Err(c.fail(
-                        "uncertainty.gust",
-                        format!("{} components", p.disturbance.components.len()),
-                        format!(
-                            "needs room for its own component: disturbance.components must have at most {} with a gust",
-                            MAX_DISTURBANCE_COMPONENTS - 1
-                        ),
-                    ));
-                }
-                if p.disturbance.component(GUST_COMPONENT).is_some() {
-                    return Err(c.fail(
-                        "uncertainty.gust",
-                        format!("{GUST_COMPONENT:?}"),
-                        format!(
-                            "is added as the component {GUST_COMPONENT:?}; no other component may have that name"
-                        ),
-                    ));
-                }
-                Some(Gust {
-                    dryden: g,
-                    mapping: spec.mapping.unwrap_or_default(),
-                    intensity: (spec.sigma_m_s.is_none()).then(|| {
-                        let i = spec.intensity.unwrap_or_default();
-                        (
-                            i,
-                            i.w20_m_s(g.airspeed_m_s, spec.altitude_m.unwrap_or(f64::NAN)),
-                        )
-                    }),
-                })
-            }
-        };
+        let gust = check_gust(c, self.gust, p, n_steps)?;
 
         // Distinct streams (a 64-bit hash collision between two paths would correlate them).
         let mut ids: Vec<u64> = quantities.iter().map(|q| q.stream).collect();

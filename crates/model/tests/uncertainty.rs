@@ -187,6 +187,19 @@ fn degenerate_ranges_realise_the_nominal_scenario_bit_for_bit() {
     }
 }
 
+/// The realised gust's acceleration at t = 0 and t = 1 s (stage points 0 and 2000, h / 2 = 0.5 ms
+/// apart) in samples `0..m` of seed 99.
+fn gust_at_0_and_1_s(s: &Scenario, m: usize) -> (Vec<f64>, Vec<f64>) {
+    (0..m as u64)
+        .map(|idx| {
+            let r = s.sample(idx, 99).unwrap();
+            let d = r.disturbance.component(GUST_COMPONENT).unwrap();
+            let tab = d.table.as_ref().unwrap().as_slice();
+            (tab[0], tab[2000])
+        })
+        .unzip()
+}
+
 #[test]
 fn the_realised_gust_has_the_dryden_variance_across_samples() {
     // Only a gust (no other uncertainty), linearised: its acceleration is k u_g with k = 2 c V. Across
@@ -201,21 +214,7 @@ fn the_realised_gust_has_the_dryden_variance_across_samples() {
     let k = 2.0 * s.plant.c_per_m() * 6.0;
     let want = (k * 1.2_f64).powi(2);
     let m = 3000;
-    let (i0, i1) = (0usize, 2000usize); // t = 0 and t = 1 s (points are h / 2 = 0.5 ms apart)
-    let mut a = Vec::with_capacity(m);
-    let mut b = Vec::with_capacity(m);
-    for idx in 0..m as u64 {
-        let r = s.sample(idx, 99).unwrap();
-        let tab = r
-            .disturbance
-            .component(GUST_COMPONENT)
-            .unwrap()
-            .table
-            .clone();
-        let tab = tab.unwrap();
-        a.push(tab.as_slice()[i0]);
-        b.push(tab.as_slice()[i1]);
-    }
+    let (a, b) = gust_at_0_and_1_s(&s, m);
     let var = |x: &[f64]| x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64;
     let bound = 5.0 * (2.0 / m as f64).sqrt();
     for (x, at) in [(&a, "t = 0"), (&b, "t = 1 s")] {
@@ -251,20 +250,7 @@ fn the_quadratic_gust_has_its_closed_form_moments_across_samples() {
     .unwrap();
     let c = s.plant.c_per_m();
     let m = 3000;
-    let (i0, i1) = (0usize, 2000usize);
-    let (mut a, mut b) = (Vec::with_capacity(m), Vec::with_capacity(m));
-    for idx in 0..m as u64 {
-        let r = s.sample(idx, 99).unwrap();
-        let tab = r
-            .disturbance
-            .component(GUST_COMPONENT)
-            .unwrap()
-            .table
-            .clone()
-            .unwrap();
-        a.push(tab.as_slice()[i0]);
-        b.push(tab.as_slice()[i1]);
-    }
+    let (a, b) = gust_at_0_and_1_s(&s, m);
     let (s2, s4) = (sigma * sigma, sigma.powi(4));
     let mean_want = c * s2;
     let var_want = c * c * (4.0 * w * w * s2 + 2.0 * s4);

@@ -107,6 +107,17 @@ fn parse_optimizer(text: &str) -> Result<Optimizer, CmdError> {
     })
 }
 
+/// `--draws`: `all` or `feasible`, and only with a robust objective.
+fn check_draws(text: &str, robust: bool) -> Result<Draws, CmdError> {
+    let draws = Draws::parse(text).map_err(|e| bad(anyhow!("--draws {text:?}: {e}")))?;
+    if !robust && draws != Draws::All {
+        return Err(bad(anyhow!(
+            "--draws {text}: only a robust objective draws samples (the objective is nominal)"
+        )));
+    }
+    Ok(draws)
+}
+
 /// The most samples a robust objective takes (each holds an evaluator with its tables).
 const MAX_OBJECTIVE_SAMPLES: usize = 1024;
 
@@ -163,14 +174,7 @@ pub fn run(args: Args) -> CmdResult {
     let optimizer = parse_optimizer(&args.optimizer)?;
     let sc = fixtures::load_scenario(&args.scenario).map_err(bad)?;
     let robust = check_objective(&args.objective, args.samples, &sc)?;
-    let draws =
-        Draws::parse(&args.draws).map_err(|e| bad(anyhow!("--draws {:?}: {e}", args.draws)))?;
-    if robust.is_none() && draws != Draws::All {
-        return Err(bad(anyhow!(
-            "--draws {}: only a robust objective draws samples (the objective is nominal)",
-            args.draws
-        )));
-    }
+    let draws = check_draws(&args.draws, robust.is_some())?;
     let mc_samples = match (robust, args.mc_samples) {
         (None, Some(n)) => {
             return Err(bad(anyhow!(
