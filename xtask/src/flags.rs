@@ -50,9 +50,7 @@ pub fn parse_seed(text: &str) -> Result<u64, String> {
 /// `--lanes`: a known width that this CPU has, in any case (`AVX2` is `avx2`, as every enum value
 /// of the command lines).
 pub fn parse_lanes(text: &str) -> Result<LaneWidth, String> {
-    LaneWidth::parse(text)
-        .and_then(|w| w.resolved().map(|_| w))
-        .map_err(|e| e.to_string())
+    LaneWidth::parse_available(text).map_err(|e| e.to_string())
 }
 
 #[cfg(test)]

@@ -113,6 +113,15 @@ fn contract_keys_threads_and_the_replay_of_the_worst_sample() {
     let one = json(&args("1"));
     let two = json(&args("2"));
     assert_eq!(one, two, "the thread count changes nothing");
+    // Nor the lane width (every width this CPU has).
+    for lanes in ["scalar", "avx2", "avx512"] {
+        if tautline_control::LaneWidth::parse_available(lanes).is_err() {
+            continue;
+        }
+        let mut a = args("2");
+        a.extend(["--lanes", lanes]);
+        assert_eq!(json(&a), one, "--lanes {lanes} changes nothing");
+    }
     for key in [
         "samples",
         "seed",
@@ -223,8 +232,12 @@ fn out_writes_one_row_per_sample() {
 #[test]
 fn bad_input_is_exit_2_naming_it() {
     let base = ["robustness", "--controller", "rc", "--params", RC];
-    let cases: [(&[&str], &str); 4] = [
+    let cases: [(&[&str], &str); 5] = [
         (&["--scenario", "table2"], "no uncertainty section"),
+        (
+            &["--scenario", "unknown-delay", "--lanes", "avx3"],
+            "unknown lane width \"avx3\"",
+        ),
         (
             &["--scenario", "unknown-delay", "--samples", "0"],
             "--samples 0",

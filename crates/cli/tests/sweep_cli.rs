@@ -130,3 +130,57 @@ fn bad_input_is_exit_2_naming_the_value() {
         assert!(Path::new(&out).join(f).is_file(), "{f}");
     }
 }
+
+/// `run --out` and `slurm --out` onto a file or a dangling link: exit 2 naming the path (as every
+/// other subcommand's `--out`), and the file is left as it was.
+#[test]
+fn out_onto_a_file_or_a_dangling_link_is_exit_2_naming_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = write_spec(tmp.path(), SPEC);
+    let file = tmp.path().join("a-file");
+    std::fs::write(&file, "mine\n").unwrap();
+    let link = tmp.path().join("dangling");
+    std::os::unix::fs::symlink(tmp.path().join("nowhere"), &link).unwrap();
+    for target in [&file, &link] {
+        let t = target.display().to_string();
+        for args in [
+            vec!["run", spec.as_str(), "--shard", "0/1", "--out", t.as_str()],
+            vec!["slurm", spec.as_str(), "--shards", "1", "--out", t.as_str()],
+        ] {
+            let o = tautline(&args);
+            assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+            assert!(stderr(&o).contains(&t), "{args:?}: {}", stderr(&o));
+        }
+    }
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "mine\n");
+    assert!(!tmp.path().join("nowhere").exists());
+}
+
+/// A folder no sweep claimed, holding a user's file named like a part: `sweep run` refuses it
+/// (exit 2 naming the file) and leaves the file as it was, instead of taking its line for a
+/// cut-off record and emptying it. A folder the sweep claimed resumes as before.
+#[test]
+fn a_part_file_the_sweep_did_not_write_is_left_alone() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = write_spec(tmp.path(), SPEC);
+    let out = tmp.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    let mine = out.join("part-0-of-1.jsonl");
+    std::fs::write(&mine, "my own notes, one line").unwrap();
+    let o_dir = out.display().to_string();
+    let o = tautline(&["run", &spec, "--shard", "0/1", "--out", &o_dir]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("part-0-of-1.jsonl"), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read_to_string(&mine).unwrap(),
+        "my own notes, one line"
+    );
+    // Its own folder: runs, and a second run resumes (exit 0, nothing lost).
+    let own = tmp.path().join("own").display().to_string();
+    for _ in 0..2 {
+        let o = tautline(&["run", &spec, "--shard", "0/1", "--out", &own]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    }
+    let text = std::fs::read_to_string(tmp.path().join("own/part-0-of-1.jsonl")).unwrap();
+    assert_eq!(text.lines().count(), 3, "{text}");
+}

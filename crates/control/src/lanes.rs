@@ -41,7 +41,8 @@
 //! (`K2 < K2_ALGEBRAIC_S`, where the law is `u = clamp(K1 (Kd e' + Kp e + Ki I))`) each get their
 //! own instance of the kernel.
 
-mod group;
+pub(crate) mod group;
+pub(crate) mod samples;
 
 use core::sync::atomic::{AtomicUsize, Ordering};
 
@@ -49,14 +50,14 @@ use group::{One, Two};
 use pulp::{Simd, WithSimd};
 use serde::{Deserialize, Serialize};
 use tautline_dynamics::lane::{self, Lanes, Scalar};
-use tautline_dynamics::{EtdCoefficients, LanePlan, Workspace};
+use tautline_dynamics::{EtdCoefficients, LanePlan, Outcome, Workspace};
 use tautline_model::drag::DragForm;
 
 use crate::controllers::{Rc, Rtdc};
 use crate::error::ControlError;
 use crate::eval::Evaluator;
 use crate::law::{self, LawConsts, RcLaw, RtdcLaw};
-use crate::metrics::FitnessConstants;
+use crate::metrics::{FitnessConstants, Metrics, MetricsObserver, MetricsSetup};
 use crate::params::ControllerSpec;
 use crate::plant::InputLimit;
 
@@ -88,6 +89,14 @@ impl LaneWidth {
                 name: text.to_string(),
             }),
         }
+    }
+
+    /// [`LaneWidth::parse`], refusing a width this CPU lacks: the `--lanes` flag of the command
+    /// lines.
+    pub fn parse_available(text: &str) -> Result<Self, ControlError> {
+        let w = Self::parse(text)?;
+        w.resolved()?;
+        Ok(w)
     }
 
     /// The name `parse` accepts.
@@ -125,7 +134,7 @@ impl LaneWidth {
         })
     }
 
-    fn resolve(self) -> Result<Resolved, ControlError> {
+    pub(crate) fn resolve(self) -> Result<Resolved, ControlError> {
         #[cfg(target_arch = "x86_64")]
         {
             use pulp::x86::{V3, V4};
@@ -154,7 +163,7 @@ impl LaneWidth {
 }
 
 #[derive(Clone, Copy)]
-enum Resolved {
+pub(crate) enum Resolved {
     Scalar,
     #[cfg(target_arch = "x86_64")]
     V3(pulp::x86::V3),
@@ -196,6 +205,8 @@ struct Shared<'a> {
     setpoint_m: f64,
     y0: [f64; 2],
     fit: FitnessConstants,
+    /// The horizon (s) as the metrics read it.
+    horizon_s: f64,
 }
 
 impl Shared<'_> {
@@ -490,12 +501,30 @@ fn output<S: Lanes, L: LaneLaw>(
 }
 
 /// Where a kernel run takes its candidates and hands in their fitness.
-trait Feed<L> {
+trait Feed<'s, L> {
+    /// True for a feed of realisations (each candidate its own [`samples::Scene`], its
+    /// [`Metrics`] handed in through `put_metrics`); false for candidates on the kernel's shared
+    /// scenario, whose fitness is handed in through `put`. A constant: the kernel's code for the
+    /// other kind is compiled out.
+    const SAMPLES: bool = false;
     /// The next candidate of this kernel: its index, its law and its fitness cap (see
     /// [`Evaluator::fitness_capped_of`]); `None` ends the run once the lanes drain.
     fn next(&mut self) -> Option<(usize, L, f64)>;
     /// The fitness of candidate `j`.
     fn put(&mut self, j: usize, fitness: f64);
+    /// Candidate `j` fails at `t = 0` (scored `fitness` without a simulation).
+    fn put_failed_at_start(&mut self, j: usize, fitness: f64) {
+        self.put(j, fitness);
+    }
+    /// The realisation of candidate `j` (feeds of realisations only).
+    fn scene(&self, j: usize) -> Option<samples::Scene<'s>> {
+        let _ = j;
+        None
+    }
+    /// The metrics of candidate `j` (feeds of realisations only).
+    fn put_metrics(&mut self, j: usize, m: Metrics) {
+        let _ = (j, m);
+    }
 }
 
 /// Candidates claimed from a [`BatchQueue`] while they take law `L`; the first one that takes
@@ -511,7 +540,7 @@ struct ClaimFeed<'a, P: FnMut(usize, f64)> {
     put: P,
 }
 
-impl<L: LaneLaw, P: FnMut(usize, f64)> Feed<L> for ClaimFeed<'_, P> {
+impl<L: LaneLaw, P: FnMut(usize, f64)> Feed<'_, L> for ClaimFeed<'_, P> {
     fn next(&mut self) -> Option<(usize, L, f64)> {
         let j = self.pending.take().or_else(|| self.queue.claim())?;
         match L::from_spec(&self.specs[j], self.setpoint_m, self.limit, self.h_s) {
@@ -528,7 +557,7 @@ impl<L: LaneLaw, P: FnMut(usize, f64)> Feed<L> for ClaimFeed<'_, P> {
 }
 
 /// One lane-batched run over the candidates of `feed`.
-struct Kernel<'a, L: LaneLaw, F: Feed<L>> {
+struct Kernel<'a, L: LaneLaw, F: Feed<'a, L>> {
     shared: Shared<'a>,
     feed: &'a mut F,
     _law: core::marker::PhantomData<L>,
@@ -633,7 +662,7 @@ struct Pair<K>(K);
 /// The kernel on four one-lane vectors side by side (no SIMD: 4 candidates in flight).
 struct Quad<K>(K);
 
-impl<L: LaneLaw, F: Feed<L>> WithSimd for Single<Kernel<'_, L, F>> {
+impl<'a, L: LaneLaw, F: Feed<'a, L>> WithSimd for Single<Kernel<'a, L, F>> {
     type Output = BatchStats;
     #[inline(always)]
     fn with_simd<S: Simd>(self, s: S) -> BatchStats {
@@ -641,7 +670,7 @@ impl<L: LaneLaw, F: Feed<L>> WithSimd for Single<Kernel<'_, L, F>> {
     }
 }
 
-impl<L: LaneLaw, F: Feed<L>> WithSimd for Pair<Kernel<'_, L, F>> {
+impl<'a, L: LaneLaw, F: Feed<'a, L>> WithSimd for Pair<Kernel<'a, L, F>> {
     type Output = BatchStats;
     #[inline(always)]
     fn with_simd<S: Simd>(self, s: S) -> BatchStats {
@@ -649,7 +678,7 @@ impl<L: LaneLaw, F: Feed<L>> WithSimd for Pair<Kernel<'_, L, F>> {
     }
 }
 
-impl<L: LaneLaw, F: Feed<L>> WithSimd for Quad<Kernel<'_, L, F>> {
+impl<'a, L: LaneLaw, F: Feed<'a, L>> WithSimd for Quad<Kernel<'a, L, F>> {
     type Output = BatchStats;
     #[inline(always)]
     fn with_simd<S: Simd>(self, s: S) -> BatchStats {
@@ -657,7 +686,7 @@ impl<L: LaneLaw, F: Feed<L>> WithSimd for Quad<Kernel<'_, L, F>> {
     }
 }
 
-impl<L: LaneLaw, F: Feed<L>> Kernel<'_, L, F> {
+impl<'a, L: LaneLaw, F: Feed<'a, L>> Kernel<'a, L, F> {
     #[inline(always)]
     fn body<S: Lanes>(self, s: S) -> BatchStats {
         const { assert!(S::LANES <= MAX_LANES) };
@@ -670,7 +699,7 @@ impl<L: LaneLaw, F: Feed<L>> Kernel<'_, L, F> {
         let (rt, rm) = (p.tau_steps, p.tau_max_steps);
         let last = p.n_steps - 1;
         let z = s.splat_f64s(0.0);
-        let c = LawConsts::new(s, shared.lo, shared.hi, shared.setpoint_m);
+        let mut c = LawConsts::new(s, shared.lo, shared.hi, shared.setpoint_m);
         let plain = EtdCoefficients::plain(h);
         let (q0, f1_0, f2x2_0, f3_0) = (
             s.splat_f64s(plain.q),
@@ -680,9 +709,9 @@ impl<L: LaneLaw, F: Feed<L>> Kernel<'_, L, F> {
         );
         let hh = 0.5 * h;
         let (hv, hhv, s6) = (s.splat_f64s(h), s.splat_f64s(hh), s.splat_f64s(h / 6.0));
-        let neg_c = s.splat_f64s(shared.neg_c);
+        let mut neg_c = s.splat_f64s(shared.neg_c);
         let mw = p.mid_weights.map(|x| s.splat_f64s(x));
-        let (nh_t, nh_m) = (s.splat_f64s(rt as f64), s.splat_f64s(rm as f64));
+        let (mut nh_t, nh_m) = (s.splat_f64s(rt as f64), s.splat_f64s(rm as f64));
         let n_end = s.splat_f64s(p.n_steps as f64);
         let qb = s.splat_f64s(p.divergence_bound);
         let eb = s.splat_f64s(shared.fit.e_bound_m);
@@ -711,7 +740,6 @@ impl<L: LaneLaw, F: Feed<L>> Kernel<'_, L, F> {
         let (mut ud0, mut um0, mut sum, mut nf, mut active) = (z, z, z, z, z);
         let (mut g0, mut d0) = (z, z);
         let mut capv = z;
-        let gd0 = shared.gd[0];
         let mut start = [0usize; MAX_LANES];
         let mut cand = [usize::MAX; MAX_LANES];
         let mut stats = BatchStats {
@@ -725,6 +753,13 @@ impl<L: LaneLaw, F: Feed<L>> Kernel<'_, L, F> {
             .all(|v| v.is_finite() && v.abs() <= p.divergence_bound);
         let e0 = shared.setpoint_m - y0[0];
         let fails0 = e0.is_nan() || e0.abs() > fit.e_bound_m;
+        // A feed of realisations: each lane's own table, plant delay, metrics setup and
+        // accumulators (unused, and compiled out, for a feed of candidates).
+        let mut tabs: [&[[f64; 2]]; MAX_LANES] = [shared.gd; MAX_LANES];
+        let mut rt_l = [rt; MAX_LANES];
+        let mut setups: [Option<MetricsSetup>; MAX_LANES] = [None; MAX_LANES];
+        let mut acc = samples::Acc::<S>::new(z);
+        let acc_c = samples::AccConsts::new(s, h, shared.horizon_s);
 
         // Puts the next candidate that needs a simulation into `lane` at global step `g`; marks the
         // lane idle when none is left. Candidates failing at t = 0 are scored on the spot.
@@ -734,12 +769,45 @@ impl<L: LaneLaw, F: Feed<L>> Kernel<'_, L, F> {
                 let g = $g;
                 let mut placed = false;
                 while let Some((j, law, cap)) = feed.next() {
-                    let u0 = law.output0(&shared);
+                    let scene = if F::SAMPLES { feed.scene(j) } else { None };
+                    let (sh, y0_ok, fails0) = match &scene {
+                        Some(sc) => {
+                            let e0 = shared.setpoint_m - sc.y0[0];
+                            (
+                                Shared {
+                                    gd: sc.gd,
+                                    neg_c: sc.neg_c,
+                                    lo: sc.lo,
+                                    hi: sc.hi,
+                                    y0: sc.y0,
+                                    ..shared
+                                },
+                                sc.y0
+                                    .iter()
+                                    .all(|v| v.is_finite() && v.abs() <= p.divergence_bound),
+                                e0.is_nan() || e0.abs() > fit.e_bound_m,
+                            )
+                        }
+                        None => (shared, y0_ok, fails0 || F::SAMPLES),
+                    };
+                    let y0 = sh.y0;
+                    let u0 = law.output0(&sh);
                     let init_ok = y0_ok && u0.is_finite() && u0.abs() <= p.divergence_bound;
                     if !init_ok || fails0 {
-                        feed.put(j, fit.failed(0.0));
+                        feed.put_failed_at_start(j, fit.failed(0.0));
                         stats.failed_at_start += 1;
                         continue;
+                    }
+                    if let Some(sc) = &scene {
+                        S::set(&mut c.lo, l, sc.lo);
+                        S::set(&mut c.hi, l, sc.hi);
+                        S::set(&mut neg_c, l, sc.neg_c);
+                        S::set(&mut nh_t, l, sc.tau_steps as f64);
+                        tabs[l] = sc.gd;
+                        rt_l[l] = sc.tau_steps;
+                        setups[l] = Some(sc.setup);
+                        let o = samples::observer_at_start(sc.setup, y0, u0);
+                        acc.set(l, &o.parts(), &sc.setup);
                     }
                     let kc = law.constants();
                     for (m, kv) in k.iter_mut().enumerate().take(L::N) {
@@ -770,8 +838,8 @@ impl<L: LaneLaw, F: Feed<L>> Kernel<'_, L, F> {
                     S::set(&mut um0, l, 0.0);
                     S::set(&mut sum, l, 0.0);
                     S::set(&mut nf, l, 0.0);
-                    S::set(&mut g0, l, gd0[0]);
-                    S::set(&mut d0, l, gd0[1]);
+                    S::set(&mut g0, l, sh.gd[0][0]);
+                    S::set(&mut d0, l, sh.gd[0][1]);
                     S::set(&mut active, l, 1.0);
                     S::set(&mut capv, l, if cap.is_nan() { f64::INFINITY } else { cap });
                     if L::FILTER {
@@ -829,7 +897,8 @@ impl<L: LaneLaw, F: Feed<L>> Kernel<'_, L, F> {
             // end), gathered per lane.
             for l in 0..lanes {
                 let n = g.wrapping_sub(start[l]).min(last);
-                let row = &shared.gd[2 * n + 1..2 * n + 3];
+                let tab = if F::SAMPLES { tabs[l] } else { shared.gd };
+                let row = &tab[2 * n + 1..2 * n + 3];
                 stage[0][l] = row[0][0];
                 stage[1][l] = row[0][1];
                 stage[2][l] = row[1][0];
@@ -876,9 +945,21 @@ impl<L: LaneLaw, F: Feed<L>> Kernel<'_, L, F> {
 
             // Delayed reads at the middle (Hermite) and the end (node) of the step; zero before
             // the lane's own t = 0 (for a filter law the delay line holds those zeros).
-            let mid_t = umid[g.wrapping_sub(rt) & mask];
+            let (mid_t, node_t) = if F::SAMPLES {
+                // Each realisation its own plant delay: the reads gathered lane by lane.
+                let (mut a, mut b) = ([0.0; MAX_LANES], [0.0; MAX_LANES]);
+                for l in 0..lanes {
+                    a[l] = S::get(&umid[g.wrapping_sub(rt_l[l]) & mask], l);
+                    b[l] = S::get(&ub[(g + 1).wrapping_sub(rt_l[l]) & mask], l);
+                }
+                (S::load(&a[..lanes]), S::load(&b[..lanes]))
+            } else {
+                (
+                    umid[g.wrapping_sub(rt) & mask],
+                    ub[(g + 1).wrapping_sub(rt) & mask],
+                )
+            };
             let mid_m = umid[g.wrapping_sub(rm) & mask];
-            let node_t = ub[(g + 1).wrapping_sub(rt) & mask];
             let node_m = ub[(g + 1).wrapping_sub(rm) & mask];
             let (udm, umm, ude, ume) = if L::FILTER {
                 (mid_t, mid_m, node_t, node_m)
@@ -965,6 +1046,10 @@ impl<L: LaneLaw, F: Feed<L>> Kernel<'_, L, F> {
             let e_bad = s.not_m64s(s.less_than_or_equal_f64s(ae, eb));
             let t1 = s.mul_f64s(nf1, hv);
             sum = law::fitness_add(s, sum, ke, t1, e);
+            if F::SAMPLES {
+                let clean = s.not_m64s(s.or_m64s(quick_bad, e_bad));
+                acc.step(s, &acc_c, clean, nf1, t1, e, ae, u_out, sum);
+            }
             nf = nf1;
             (g0, d0) = (g1, d1);
             let done = s.equal_f64s(nf1, n_end);
@@ -997,18 +1082,51 @@ impl<L: LaneLaw, F: Feed<L>> Kernel<'_, L, F> {
                     let el = shared.setpoint_m - vals[0];
                     let failed = diverged || el.is_nan() || el.abs() > fit.e_bound_m;
                     let completed = S::get(&nf1, l) == p.n_steps as f64;
-                    let capped = S::get(&sum, l) > S::get(&capv, l);
-                    if !(failed || completed || capped) {
-                        continue;
-                    }
-                    feed.put(
-                        cand[l],
-                        if failed {
-                            fit.failed(t1l)
+                    if let Some(setup) = setups[l].filter(|_| F::SAMPLES) {
+                        // The kernel's `quick_bad` and `e_bad`, for this lane.
+                        let clean = S::get(&quick, l) <= p.divergence_bound
+                            && S::get(&ae, l) <= fit.e_bound_m;
+                        if clean && !completed {
+                            continue;
+                        }
+                        let mut o = MetricsObserver::from_parts(setup, acc.get(l));
+                        let outcome = if diverged {
+                            Outcome::Diverged {
+                                t_s: t1l,
+                                non_finite: true,
+                            }
+                        } else if !clean
+                            && samples::observe(
+                                &mut o,
+                                S::get(&nf1, l) as usize,
+                                t1l,
+                                [vals[0], vals[1]],
+                                vals[5],
+                            )
+                        {
+                            Outcome::Stopped { t_s: t1l }
+                        } else if completed {
+                            Outcome::Completed
                         } else {
-                            S::get(&sum, l)
-                        },
-                    );
+                            // Only the quick test tripped: the node is observed, the run goes on.
+                            acc.set(l, &o.parts(), &setup);
+                            continue;
+                        };
+                        feed.put_metrics(cand[l], o.finish(outcome));
+                    } else {
+                        let capped = S::get(&sum, l) > S::get(&capv, l);
+                        if !(failed || completed || capped) {
+                            continue;
+                        }
+                        feed.put(
+                            cand[l],
+                            if failed {
+                                fit.failed(t1l)
+                            } else {
+                                S::get(&sum, l)
+                            },
+                        );
+                    }
                     stats.candidate_steps += (g - start[l]) as u64;
                     refill!(l, g);
                     if cand[l] == usize::MAX {
@@ -1172,6 +1290,7 @@ impl Evaluator {
             setpoint_m: self.metrics_setup().setpoint_m,
             y0: self.initial_state(),
             fit: self.metrics_setup().fitness,
+            horizon_s: self.metrics_setup().horizon_s,
         };
         let mut pending = queue.claim();
         while let Some(j) = pending {
@@ -1204,10 +1323,10 @@ impl Evaluator {
 }
 
 /// One kernel run of law `L` over `feed`.
-fn run_kernel<L: LaneLaw, F: Feed<L>>(
+fn run_kernel<'a, L: LaneLaw, F: Feed<'a, L>>(
     resolved: Resolved,
-    shared: Shared<'_>,
-    feed: &mut F,
+    shared: Shared<'a>,
+    feed: &'a mut F,
 ) -> BatchStats {
     let kernel = Kernel::<L, F> {
         shared,

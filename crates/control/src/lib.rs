@@ -54,9 +54,10 @@ pub use eval::{
     EvalOptions, Evaluator, MEMORY_BUDGET_BYTES, TracePoint, TraceRecorder, Trajectory,
     check_memory_budget,
 };
+pub use lanes::samples::metrics_of_samples;
 pub use lanes::{BatchQueue, BatchStats, LaneWidth};
 pub use metrics::{FitnessConstants, FitnessOnly, Metrics, MetricsObserver, MetricsSetup, RunEnd};
-pub use oracle::{OracleOutcome, Proof, Verdict, oracle};
+pub use oracle::{OracleOutcome, Proof, Verdict, oracle, oracles};
 pub use params::{
     ControllerKind, ControllerSpec, K2_ALGEBRAIC_S, MAX_PARAM, RcParams, RtdcParams, ValidRc,
     ValidRtdc,

@@ -239,7 +239,81 @@ pub struct Metrics {
     pub steps: usize,
 }
 
+/// A [`MetricsObserver`]'s accumulators, as the lane kernel carries them per lane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct ObserverParts {
+    pub(crate) sum: f64,
+    pub(crate) last_n: usize,
+    pub(crate) prev_te2: f64,
+    pub(crate) prev_ae: f64,
+    pub(crate) itse: f64,
+    pub(crate) iae: f64,
+    pub(crate) max_ae: f64,
+    pub(crate) final_e: f64,
+    pub(crate) last_violation: [Option<usize>; 3],
+    pub(crate) max_since: [f64; 3],
+    pub(crate) half_max: Option<f64>,
+    pub(crate) t_peak: f64,
+    pub(crate) t_min: f64,
+    pub(crate) t_sum: f64,
+    pub(crate) nodes: usize,
+    pub(crate) slack: usize,
+    pub(crate) at_limit: usize,
+}
+
 impl MetricsObserver {
+    /// The observer holding `p` (a run's accumulators, no failure recorded yet).
+    pub(crate) fn from_parts(s: MetricsSetup, p: ObserverParts) -> Self {
+        let mut o = Self::new(s);
+        o.fit.sum = p.sum;
+        o.last_n = p.last_n;
+        o.prev_te2 = p.prev_te2;
+        o.prev_ae = p.prev_ae;
+        o.itse = p.itse;
+        o.iae = p.iae;
+        o.max_ae = p.max_ae;
+        o.final_e = p.final_e;
+        for (b, (lv, ms)) in o
+            .bands
+            .iter_mut()
+            .zip(p.last_violation.iter().zip(p.max_since))
+        {
+            b.last_violation = *lv;
+            b.max_since = ms;
+        }
+        o.half_max = p.half_max;
+        o.t_peak = p.t_peak;
+        o.t_min = p.t_min;
+        o.t_sum = p.t_sum;
+        o.nodes = p.nodes;
+        o.slack = p.slack;
+        o.at_limit = p.at_limit;
+        o
+    }
+
+    /// The accumulators (see [`MetricsObserver::from_parts`]).
+    pub(crate) fn parts(&self) -> ObserverParts {
+        ObserverParts {
+            sum: self.fit.sum,
+            last_n: self.last_n,
+            prev_te2: self.prev_te2,
+            prev_ae: self.prev_ae,
+            itse: self.itse,
+            iae: self.iae,
+            max_ae: self.max_ae,
+            final_e: self.final_e,
+            last_violation: self.bands.map(|b| b.last_violation),
+            max_since: self.bands.map(|b| b.max_since),
+            half_max: self.half_max,
+            t_peak: self.t_peak,
+            t_min: self.t_min,
+            t_sum: self.t_sum,
+            nodes: self.nodes,
+            slack: self.slack,
+            at_limit: self.at_limit,
+        }
+    }
+
     /// A fresh accumulator.
     pub fn new(s: MetricsSetup) -> Self {
         Self {
@@ -356,8 +430,14 @@ impl<const NP: usize, const NC: usize> Observer<NP, NC> for MetricsObserver {
             self.itse += 0.5 * h * (self.prev_te2 + te2);
             self.iae += 0.5 * h * (self.prev_ae + ae);
             let tension = -self.s.mass_kg * v.u_cmd;
-            self.t_peak = self.t_peak.max(tension);
-            self.t_min = self.t_min.min(tension);
+            // Compare and keep (not `f64::max`, whose result for two zeros is unspecified): the
+            // lane kernel's select does the same, bit for bit.
+            if tension > self.t_peak {
+                self.t_peak = tension;
+            }
+            if tension < self.t_min {
+                self.t_min = tension;
+            }
             self.t_sum += tension;
             self.nodes += 1;
             let tol = 1e-9 * self.s.tension_max_n.abs().max(1.0);

@@ -2,6 +2,9 @@
 //! width this CPU has: same arithmetic in the same order, so the values are equal bit for bit
 //! (identity, not merely agreement to 1e-12 relative).
 
+mod common;
+
+use common::widths;
 use tautline_control::{ControllerKind, ControllerSpec, EvalOptions, Evaluator, LaneWidth};
 use tautline_model::fixtures::load_scenario;
 
@@ -63,18 +66,6 @@ fn candidates(kind: ControllerKind, n: usize) -> Vec<ControllerSpec> {
         out.push(kind.spec(&v).unwrap());
     }
     out
-}
-
-fn widths() -> Vec<LaneWidth> {
-    [
-        LaneWidth::Scalar,
-        LaneWidth::Avx2,
-        LaneWidth::Avx512,
-        LaneWidth::Auto,
-    ]
-    .into_iter()
-    .filter(|w| w.lanes().is_ok())
-    .collect()
 }
 
 #[test]

@@ -96,3 +96,14 @@ fn a_samples_cost_depends_only_on_seed_index_and_gains() {
     let other = s.sample(6, 617).unwrap();
     assert_ne!(cost(&alone, 0).to_bits(), cost(&other, 0).to_bits());
 }
+
+/// The scenario check's bound on the initial state is the evaluator's divergence bound: a file
+/// that passes the check builds an evaluator.
+#[test]
+fn the_initial_state_bound_is_the_divergence_bound() {
+    let spec = tautline_dynamics::SimSpec::new(1e-3, 1.0, 0.1, 0.2);
+    assert_eq!(
+        tautline_model::scenario::INITIAL_STATE_BOUND,
+        spec.divergence_bound
+    );
+}

@@ -36,6 +36,8 @@ pub trait Lanes: Copy {
     fn sub_f64s(self, a: Self::V, b: Self::V) -> Self::V;
     /// `a * b` (never fused).
     fn mul_f64s(self, a: Self::V, b: Self::V) -> Self::V;
+    /// `a / b` (IEEE, correctly rounded: the same bits in every lane as the scalar `/`).
+    fn div_f64s(self, a: Self::V, b: Self::V) -> Self::V;
     /// `min(a, b)` (see the module docs for NaN and signed zeros).
     fn min_f64s(self, a: Self::V, b: Self::V) -> Self::V;
     /// `max(a, b)` (see the module docs for NaN and signed zeros).
@@ -95,6 +97,10 @@ impl Lanes for Scalar {
     #[inline(always)]
     fn mul_f64s(self, a: f64, b: f64) -> f64 {
         a * b
+    }
+    #[inline(always)]
+    fn div_f64s(self, a: f64, b: f64) -> f64 {
+        a / b
     }
     #[inline(always)]
     fn min_f64s(self, a: f64, b: f64) -> f64 {

@@ -17,6 +17,11 @@ use crate::error::{Checker, ValidationError, shown};
 use crate::signal::{Signal, SignalTable, Sine, SineBasis, StageSeries};
 use crate::uncertainty::{GUST_COMPONENT, GustMapping, Uncertainty, UncertaintyParams};
 
+/// The largest initial position or velocity (m, m/s) a scenario may start from: the divergence
+/// bound of the simulation (`tautline_dynamics::SimSpec`'s default, 1e9; `control` tests that
+/// they agree). A drawn `initial.x0_m` range is held to it too.
+pub const INITIAL_STATE_BOUND: f64 = 1e9;
+
 /// The largest delay bound `controller_knowledge.tau_max_s` (s) a scenario may declare (the same
 /// limit as the GUUB conditions'): the delay line holds `tau_max / step_s` nodes.
 pub const MAX_TAU_MAX_S: f64 = 1e3;
@@ -564,9 +569,24 @@ impl ScenarioParams {
             }
         }
 
-        // initial state
-        c.finite("initial.x0_m", self.initial.x0_m)?;
-        c.finite("initial.v0_m_s", self.initial.v0_m_s)?;
+        // initial state, inside the simulation's divergence bound (a state past it has diverged
+        // before the first step)
+        for (field, v) in [
+            ("initial.x0_m", self.initial.x0_m),
+            ("initial.v0_m_s", self.initial.v0_m_s),
+        ] {
+            c.finite(field, v)?;
+            if v.abs() > INITIAL_STATE_BOUND {
+                return Err(c.fail(
+                    field,
+                    shown(v),
+                    format!(
+                        "must be within +-{} (the simulation's divergence bound: a state past it has diverged at t = 0)",
+                        shown(INITIAL_STATE_BOUND)
+                    ),
+                ));
+            }
+        }
         c.finite("initial.setpoint_m", self.initial.setpoint_m)?;
 
         // controller knowledge
@@ -727,10 +747,11 @@ impl Scenario {
                 name: GUST_COMPONENT.to_owned(),
                 description: format!(
                     "Dryden longitudinal gust (MIL-F-8785C), sigma = {} m/s, L = {} m, mean wind W = {} m/s, \
-                     as {mapping}; sample {index} of seed {seed}",
+                     drawn every {} s, as {mapping}; sample {index} of seed {seed}",
                     shown(g.sigma_m_s),
                     shown(g.length_m),
                     shown(g.airspeed_m_s),
+                    shown(gust.knot_stride as f64 * 0.5 * params.time.step_s),
                 ),
                 offset: 0.0,
                 sines: Vec::new(),

@@ -226,6 +226,12 @@ impl SignalTable {
         for sine in &signal.sines {
             let rot = sine.rotation();
             match basis.and_then(|b| b.get(sine.omega_rad_s)) {
+                // `term_rotated` with its rotation matched once, outside the loop.
+                Some((sin, _)) if rot.is_none() => {
+                    for (v, &sn) in values.iter_mut().zip(sin) {
+                        *v += sine.term_rotated(sn, 0.0, None);
+                    }
+                }
                 Some((sin, cos)) => {
                     for ((v, &sn), &cn) in values.iter_mut().zip(sin).zip(cos) {
                         *v += sine.term_rotated(sn, cn, rot);
@@ -242,6 +248,17 @@ impl SignalTable {
         }
         if let Some(tab) = &signal.table {
             let same_grid = tab.step_s == step_s;
+            if same_grid && tab.values.len() >= values.len() {
+                // Every point stored: added as the loop below would, without its branch.
+                for (v, &x) in values.iter_mut().zip(tab.values.iter()) {
+                    *v += x;
+                }
+                return Self {
+                    step_s,
+                    n_steps,
+                    values,
+                };
+            }
             for (i, v) in values.iter_mut().enumerate() {
                 *v += match tab.values.get(i) {
                     Some(&x) if same_grid => x,

@@ -27,7 +27,7 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use crate::drag::DragForm;
 use crate::error::{Checker, ValidationError, shown};
-use crate::scenario::{MAX_DISTURBANCE_COMPONENTS, ScenarioParams};
+use crate::scenario::{INITIAL_STATE_BOUND, MAX_DISTURBANCE_COMPONENTS, ScenarioParams};
 
 /// The most values a `list` distribution may hold.
 pub const MAX_LIST_VALUES: usize = 1024;
@@ -267,7 +267,22 @@ pub struct DrydenSpec {
     /// The mapping to an acceleration (default `quadratic`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mapping: Option<GustMapping>,
+    /// The spacing (s) of the gust velocity's draws: the exact AR(1) of the spectrum at this
+    /// spacing, interpolated linearly onto the stage grid; a whole number of half-steps
+    /// `time.step_s / 2`, at most the horizon (the half-step itself draws the exact process on
+    /// the stage grid, no interpolation). Absent: the most whole half-steps within
+    /// [`DEFAULT_GUST_KNOT_STEP_S`] and the horizon, at least one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub knot_step_s: Option<f64>,
 }
+
+/// The default spacing of the gust velocity's draws (s): 10 ms. Against the exact process on
+/// the stage grid, linear interpolation between exact draws `Delta` apart (correlation time
+/// `T = L / V`) loses `(1 - phi) / 3` of the variance on average (`phi = exp(-Delta / T)`), has
+/// an rms error `sigma sqrt(Delta / (2 T))` at mid-interval, and shapes the spectrum by
+/// `sinc^4(omega Delta / 2)`: for `unknown-delay` (`T = 18 s`) 1.8e-4, 1.7 % of sigma, and 0.66 %
+/// low at 20 rad/s (0.04 % at 5 rad/s), for 1/20 of the normals (docs/math.md ch. 9).
+pub const DEFAULT_GUST_KNOT_STEP_S: f64 = 0.01;
 
 /// A validated gust: its spectrum, its mapping, and where its intensity came from.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -278,6 +293,9 @@ pub struct Gust {
     pub mapping: GustMapping,
     /// The intensity and the `W20` (m/s) it was derived from, `None` when `sigma_m_s` was given.
     pub intensity: Option<(GustIntensity, f64)>,
+    /// Stage points (half-steps) between the exact draws, >= 1 (1: the exact process on the
+    /// stage grid).
+    pub knot_stride: usize,
 }
 
 impl Gust {
@@ -356,6 +374,38 @@ impl DrydenParams {
             let w: f64 = rng.sample(StandardNormal);
             x = phi * x + drive * w;
             out.push(x);
+        }
+        out
+    }
+
+    /// `n` values of the gust velocity `u_g` (m/s), `dt_s` apart, drawn exactly every `stride`
+    /// values and interpolated linearly between: the draws are [`DrydenParams::velocity_series`]
+    /// at `stride dt_s` (so the knots are the exact process at that spacing), value `j stride + r`
+    /// is `x_j + (r / stride) (x_{j+1} - x_j)`. `stride = 1` is `velocity_series` itself, bit for
+    /// bit. The error against the exact process at `dt_s`: [`DEFAULT_GUST_KNOT_STEP_S`].
+    pub fn interpolated_series<R: Rng + ?Sized>(
+        &self,
+        dt_s: f64,
+        stride: usize,
+        n: usize,
+        rng: &mut R,
+    ) -> Vec<f64> {
+        let stride = stride.max(1);
+        if stride == 1 || n == 0 {
+            return self.velocity_series(dt_s, n, rng);
+        }
+        let knots = self.velocity_series(stride as f64 * dt_s, (n - 1).div_ceil(stride) + 1, rng);
+        let k = stride as f64;
+        let weights: Vec<f64> = (0..stride).map(|r| r as f64 / k).collect();
+        let mut out = Vec::with_capacity(n);
+        for (j, pair) in knots.windows(2).enumerate() {
+            let (a, b) = (pair[0], pair[1]);
+            let take = stride.min(n - j * stride);
+            out.push(a);
+            out.extend(weights[1..take].iter().map(|&w| a + w * (b - a)));
+        }
+        if out.len() < n {
+            out.push(knots[knots.len() - 1]);
         }
         out
     }
@@ -804,9 +854,12 @@ impl Uncertainty {
         let gust = self.gust.map(|g| {
             let (form, c) = (out.plant.drag_form, out.plant.c_per_m());
             let mut rng = stream(seed, index, stream_id(GUST_STREAM));
-            let mut u = g
-                .dryden
-                .velocity_series(0.5 * out.time.step_s, 2 * n_steps + 1, &mut rng);
+            let mut u = g.dryden.interpolated_series(
+                0.5 * out.time.step_s,
+                g.knot_stride,
+                2 * n_steps + 1,
+                &mut rng,
+            );
             match g.mapping {
                 // Bit for bit the earlier table: `k u_g` with the one gain.
                 GustMapping::Linear => {
@@ -816,8 +869,20 @@ impl Uncertainty {
                     }
                 }
                 GustMapping::Quadratic => {
-                    for x in &mut u {
-                        *x = g.accel(form, c, *x);
+                    // Gust::accel with the mean wind's drag computed once (the same value).
+                    let w = g.dryden.airspeed_m_s;
+                    let base = form.accel(c, -w);
+                    match form {
+                        DragForm::Signed => {
+                            for x in &mut u {
+                                *x = DragForm::Signed.accel(c, -(w + *x)) - base;
+                            }
+                        }
+                        DragForm::Literal => {
+                            for x in &mut u {
+                                *x = DragForm::Literal.accel(c, -(w + *x)) - base;
+                            }
+                        }
                     }
                 }
             }
@@ -962,6 +1027,46 @@ fn resolve_dryden(
     })
 }
 
+/// `knot_step_s` as a whole number of stage points (half-steps) of `p`'s grid, within the horizon.
+fn knot_stride(
+    c: &Checker,
+    f: &str,
+    spec: &DrydenSpec,
+    p: &ScenarioParams,
+) -> Result<usize, ValidationError> {
+    let field = format!("{f}.knot_step_s");
+    let half = 0.5 * p.time.step_s;
+    let Some(d) = spec.knot_step_s else {
+        // Absent: the most whole half-steps within the default spacing and the horizon, at
+        // least one (a grid whose half-step exceeds 10 ms draws on the stage grid itself).
+        let within = DEFAULT_GUST_KNOT_STEP_S.min(p.time.horizon_s);
+        return Ok(((within / half * (1.0 + 1e-9)).floor() as usize).max(1));
+    };
+    c.positive(&field, d)?;
+    let k = (d / half).round();
+    if (d / half - k).abs() > 1e-9 * k.max(1.0) || k < 1.0 {
+        return Err(c.fail(
+            &field,
+            shown(d),
+            format!(
+                "must be a whole number of half-steps time.step_s / 2 = {} s",
+                shown(half)
+            ),
+        ));
+    }
+    if d > p.time.horizon_s {
+        return Err(c.fail(
+            &field,
+            shown(d),
+            format!(
+                "must be at most time.horizon_s = {}",
+                shown(p.time.horizon_s)
+            ),
+        ));
+    }
+    Ok(k as usize)
+}
+
 /// The `gust` field validated against the nominal scenario `p` of `n_steps` steps: the spectrum
 /// resolved ([`resolve_dryden`]), its correlation time finite, room for its table and its
 /// disturbance component; fields named `uncertainty.gust...`.
@@ -1015,8 +1120,10 @@ fn check_gust(
                     ),
                 ));
             }
+            let knot_stride = knot_stride(c, f, &spec, p)?;
             Some(Gust {
                 dryden: g,
+                knot_stride,
                 mapping: spec.mapping.unwrap_or_default(),
                 intensity: (spec.sigma_m_s.is_none()).then(|| {
                     let i = spec.intensity.unwrap_or_default();
@@ -1182,6 +1289,16 @@ impl UncertaintyParams {
                     }
                     Target::MassKg | Target::DragCoefficient if lo <= 0.0 => {
                         return Err(c.fail(&field, format!("lo = {}", shown(lo)), "must be > 0"));
+                    }
+                    Target::X0M if lo < -INITIAL_STATE_BOUND || hi > INITIAL_STATE_BOUND => {
+                        return Err(c.fail(
+                            &field,
+                            format!("[{}, {}]", shown(lo), shown(hi)),
+                            format!(
+                                "must be within +-{} (the simulation's divergence bound: a draw past it has diverged at t = 0)",
+                                shown(INITIAL_STATE_BOUND)
+                            ),
+                        ));
                     }
                     _ => {}
                 }
@@ -1502,6 +1619,44 @@ mod tests {
         }
     }
 
+    /// The Welch estimate (Hann window, segments of `seg` points of `x` sampled `dt` apart, no
+    /// overlap) of the one-sided density in rad/s at `w`: `|X|^2 dt / (pi U)` averaged over the
+    /// segments, `U` the sum of the window squared.
+    fn welch_density(x: &[f64], dt: f64, seg: usize, w: f64) -> f64 {
+        let window: Vec<f64> = (0..seg)
+            .map(|i| {
+                let s = (std::f64::consts::PI * i as f64 / seg as f64).sin();
+                s * s
+            })
+            .collect();
+        let u: f64 = window.iter().map(|w| w * w).sum::<f64>();
+        let (cos, sin): (Vec<f64>, Vec<f64>) = (0..seg)
+            .map(|i| {
+                let a = w * i as f64 * dt;
+                (a.cos() * window[i], a.sin() * window[i])
+            })
+            .unzip();
+        let mut acc = 0.0;
+        let mut k_segs = 0usize;
+        for s in x.chunks_exact(seg) {
+            let re: f64 = s.iter().zip(&cos).map(|(a, b)| a * b).sum();
+            let im: f64 = s.iter().zip(&sin).map(|(a, b)| a * b).sum();
+            acc += re * re + im * im;
+            k_segs += 1;
+        }
+        acc / k_segs as f64 * dt / (std::f64::consts::PI * u)
+    }
+
+    /// The DFT bins `centre + {-6, ..., 6 by 2}` at or above 2 (Hann's neighbours overlap, every
+    /// second one barely).
+    fn welch_bins(centre: i64) -> Vec<i64> {
+        [-6, -4, -2, 0, 2, 4, 6]
+            .iter()
+            .map(|o| centre + o)
+            .filter(|&b| b >= 2)
+            .collect()
+    }
+
     #[test]
     fn dryden_periodogram_matches_the_psd() {
         // Welch: 7812 segments of 1024 points (8 million samples, Hann window, no overlap); at
@@ -1523,41 +1678,17 @@ mod tests {
             seg * k_segs,
             &mut stream(617, 2, stream_id("test.dryden")),
         );
-        let window: Vec<f64> = (0..seg)
-            .map(|i| {
-                let s = (std::f64::consts::PI * i as f64 / seg as f64).sin();
-                s * s
-            })
-            .collect();
-        let u: f64 = window.iter().map(|w| w * w).sum::<f64>();
         let corner = 1.0 / g.correlation_time_s();
         let bin_w = 2.0 * std::f64::consts::PI / (dt * seg as f64);
         let phi = g.phi(dt);
         for factor in [0.25, 1.0, 4.0] {
             let centre = (factor * corner / bin_w).round() as i64;
-            let bins: Vec<i64> = [-6, -4, -2, 0, 2, 4, 6]
-                .iter()
-                .map(|o| centre + o)
-                .filter(|&b| b >= 2)
-                .collect();
+            let bins = welch_bins(centre);
             let mut ratio = 0.0;
             let mut worst_alias: f64 = 0.0;
             for &bin in &bins {
                 let w = bin as f64 * bin_w;
-                let (cos, sin): (Vec<f64>, Vec<f64>) = (0..seg)
-                    .map(|i| {
-                        let a = w * i as f64 * dt;
-                        (a.cos() * window[i], a.sin() * window[i])
-                    })
-                    .unzip();
-                let mut acc = 0.0;
-                for s in x.chunks_exact(seg) {
-                    let re: f64 = s.iter().zip(&cos).map(|(a, b)| a * b).sum();
-                    let im: f64 = s.iter().zip(&sin).map(|(a, b)| a * b).sum();
-                    acc += re * re + im * im;
-                }
-                // One-sided density in rad/s: |X|^2 dt / (pi U), U = sum of the window squared.
-                let est = acc / k_segs as f64 * dt / (std::f64::consts::PI * u);
+                let est = welch_density(&x, dt, seg, w);
                 ratio += est / g.psd(w);
                 let sampled = dt / std::f64::consts::PI * g.sigma_m_s.powi(2) * (1.0 - phi * phi)
                     / (1.0 - 2.0 * phi * (w * dt).cos() + phi * phi);
@@ -1622,5 +1753,176 @@ mod tests {
         assert_ne!(draw(1, 7, 3), draw(1, 8, 3));
         assert_ne!(draw(1, 7, 3), draw(2, 7, 3));
         assert_ne!(draw(1, 7, 3), draw(1, 7, 4));
+    }
+
+    /// The interpolated gust (`interpolated_series`): stride 1 is the exact series bit for bit,
+    /// and the knots of a larger stride are the exact series at the knot spacing.
+    #[test]
+    fn interpolated_knots_are_the_exact_draws() {
+        let g = dryden();
+        let rng = || stream(617, 5, stream_id("test.knots"));
+        let exact = g.velocity_series(0.001, 1001, &mut rng());
+        let one = g.interpolated_series(0.001, 1, 1001, &mut rng());
+        assert!(
+            exact
+                .iter()
+                .zip(&one)
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+        );
+        let knots = g.velocity_series(0.02, 51, &mut rng());
+        let lin = g.interpolated_series(0.001, 20, 1001, &mut rng());
+        assert_eq!(lin.len(), 1001);
+        for (j, k) in knots.iter().enumerate() {
+            assert_eq!(lin[20 * j].to_bits(), k.to_bits(), "knot {j}");
+        }
+        // Between knots: on the chord.
+        let (a, b) = (knots[3], knots[4]);
+        assert!((lin[65] - (a + 0.25 * (b - a))).abs() <= 1e-15 * (a.abs() + b.abs()));
+        // A length that ends between knots draws the knot past it.
+        assert_eq!(
+            g.interpolated_series(0.001, 20, 1010, &mut rng()).len(),
+            1010
+        );
+    }
+
+    /// The interpolation's error against the exact process: the exact series at 1 ms (a
+    /// correlation time of 0.1 s), its every 10th value taken as the knots (10 ms apart,
+    /// `phi = exp(-0.1)`), and the chord between them. At mid-interval the error is the Ornstein-
+    /// Uhlenbeck bridge's spread, `sigma^2 (1 - phi) / (1 + phi)` (the knots' own values are
+    /// exact), plus the chord's offset from the bridge's mean, `a = 1 / (2 cosh(Delta / 2T))`
+    /// instead of 1/2 on each knot: `2 (1 + phi) (a - 1/2)^2 sigma^2`. Measured over 200,000
+    /// intervals (independent given the knots): relative sd `sqrt(2 / N)` = 0.32 %, bound 5 sd.
+    #[test]
+    fn interpolation_error_is_the_bridge_spread() {
+        let g = dryden();
+        let (dt, k, intervals) = (0.001, 10usize, 200_000usize);
+        let x = g.velocity_series(
+            dt,
+            k * intervals + 1,
+            &mut stream(617, 6, stream_id("test.bridge")),
+        );
+        let mut sq = 0.0;
+        for j in 0..intervals {
+            let (a, b) = (x[j * k], x[(j + 1) * k]);
+            let mid = a + 0.5 * (b - a);
+            sq += (x[j * k + k / 2] - mid).powi(2);
+        }
+        let mse = sq / intervals as f64;
+        let big_delta = k as f64 * dt;
+        let t = g.correlation_time_s();
+        let phi = (-big_delta / t).exp();
+        let a = 0.5 / (big_delta / (2.0 * t)).cosh();
+        let s2 = g.sigma_m_s.powi(2);
+        let want = s2 * ((1.0 - phi) / (1.0 + phi) + 2.0 * (1.0 + phi) * (a - 0.5).powi(2));
+        let rel = mse / want - 1.0;
+        let bound = 5.0 * (2.0 / intervals as f64).sqrt();
+        eprintln!("mid-interval error: mse / bridge - 1 = {rel:.5} (bound {bound:.5})");
+        assert!(
+            rel.abs() < bound,
+            "mse / bridge - 1 = {rel} (bound {bound})"
+        );
+        // The small-Delta form quoted in the docs: sigma^2 Delta / (2 T), within 5 % here.
+        assert!((want / (s2 * big_delta / (2.0 * t)) - 1.0).abs() < 0.05);
+    }
+
+    /// The interpolated process's variance and autocorrelation, averaged over the position
+    /// within an interval (`s = r / k`): the chord `(1 - s) x_0 + s x_1` has variance
+    /// `sigma^2 ((1 - s)^2 + s^2 + 2 s (1 - s) phi)` and, at a lag of `m` knots,
+    /// `cov = sigma^2 ((1 - s)^2 phi^m + s^2 phi^m + s (1 - s) (phi^(m-1) + phi^(m+1)))`. A
+    /// coarse spacing (50 ms against a 0.1 s correlation time, `phi = 0.61`) makes the variance's
+    /// loss 13 %, so the test tells the model from noise: 200,000 knots give the AR(1) sample
+    /// variance a relative sd of 0.46 % (Bartlett), the bound 5 sd; the autocorrelations within
+    /// 0.02 (5 sd of a sample autocorrelation of this length).
+    #[test]
+    fn interpolated_variance_and_autocorrelation_follow_the_chord() {
+        let g = dryden();
+        let (dt, k, knots) = (0.0025, 20usize, 200_000usize);
+        let n = k * knots;
+        let x = g.interpolated_series(dt, k, n, &mut stream(617, 7, stream_id("test.chord")));
+        let phi = g.phi(k as f64 * dt);
+        let s2 = g.sigma_m_s.powi(2);
+        let avg =
+            |f: &dyn Fn(f64) -> f64| (0..k).map(|r| f(r as f64 / k as f64)).sum::<f64>() / k as f64;
+        let var_want = s2 * avg(&|s| (1.0 - s).powi(2) + s * s + 2.0 * s * (1.0 - s) * phi);
+        let var = x.iter().map(|v| v * v).sum::<f64>() / n as f64;
+        let rel_sd = (2.0 * (1.0 + phi * phi) / (knots as f64 * (1.0 - phi * phi))).sqrt();
+        let rel = var / var_want - 1.0;
+        eprintln!(
+            "variance: {:.5} of sigma^2 (chord model {:.5}); measured / model - 1 = {rel:.5}",
+            var / s2,
+            var_want / s2
+        );
+        assert!(rel.abs() < 5.0 * rel_sd, "{rel} vs {}", 5.0 * rel_sd);
+        assert!(var_want / s2 < 0.9, "the loss is large enough to be seen");
+        for m in [1usize, 2, 4] {
+            let lag = m * k;
+            let cov = x[..n - lag]
+                .iter()
+                .zip(&x[lag..])
+                .map(|(a, b)| a * b)
+                .sum::<f64>()
+                / (n - lag) as f64;
+            let pm = phi.powi(m as i32);
+            let want = s2
+                * avg(&|s| {
+                    ((1.0 - s).powi(2) + s * s) * pm
+                        + s * (1.0 - s) * (phi.powi(m as i32 - 1) + phi.powi(m as i32 + 1))
+                });
+            let (r, r_want) = (cov / var, want / var_want);
+            eprintln!("lag {m} knots: autocorrelation {r:.4} (chord model {r_want:.4})");
+            assert!((r - r_want).abs() < 0.02, "lag {m}: {r} vs {r_want}");
+        }
+    }
+
+    /// The interpolated process's spectrum: the knots' AR(1) spectrum at their spacing `Delta`
+    /// times the chord's transfer `(sin(k psi / 2) / (k sin(psi / 2)))^4` (`psi = omega dt`; the
+    /// fine sequence is the knots upsampled by `k` through a triangle of half-width `k`), against
+    /// a Welch periodogram (Hann, 1024-point segments, 3906 of them) at the corner and twice and
+    /// four times it, where the transfer is 0.96, 0.85 and 0.50: the same 5-sd bound as the exact
+    /// process's test (up to 7 bins, bins below 2 left out: relative sd 0.6-0.8 %), plus 0.5 % for
+    /// leakage.
+    #[test]
+    fn interpolated_periodogram_matches_the_chord_spectrum() {
+        let g = dryden();
+        let (dt, k) = (0.0025, 20usize);
+        let seg = 1024usize;
+        let k_segs = 3906usize;
+        let x = g.interpolated_series(
+            dt,
+            k,
+            seg * k_segs,
+            &mut stream(617, 8, stream_id("test.chord")),
+        );
+        let big_delta = k as f64 * dt;
+        let phi = g.phi(big_delta);
+        let corner = 1.0 / g.correlation_time_s();
+        let bin_w = 2.0 * std::f64::consts::PI / (dt * seg as f64);
+        for factor in [1.0, 2.0, 4.0] {
+            let centre = (factor * corner / bin_w).round() as i64;
+            let mut ratio = 0.0;
+            let bins = welch_bins(centre);
+            for &b in &bins {
+                let w = b as f64 * bin_w;
+                let est = welch_density(&x, dt, seg, w);
+                let knots =
+                    big_delta / std::f64::consts::PI * g.sigma_m_s.powi(2) * (1.0 - phi * phi)
+                        / (1.0 - 2.0 * phi * (w * big_delta).cos() + phi * phi);
+                let psi = w * dt;
+                let transfer =
+                    ((k as f64 * psi / 2.0).sin() / (k as f64 * (psi / 2.0).sin())).powi(4);
+                ratio += est / (knots * transfer);
+            }
+            let rel = ratio / bins.len() as f64 - 1.0;
+            let bound = 5.0 / (bins.len() as f64 * k_segs as f64).sqrt() + 0.005;
+            eprintln!(
+                "w0 = {} rad/s: periodogram / chord spectrum - 1 = {rel:.5} (bound {bound:.5})",
+                factor * corner
+            );
+            assert!(
+                rel.abs() < bound,
+                "w0 = {}: {rel} (bound {bound})",
+                factor * corner
+            );
+        }
     }
 }

@@ -306,6 +306,7 @@ fn the_push_follows_the_relative_wind() {
         },
         mapping,
         intensity: None,
+        knot_stride: 1,
     };
     let q = g(GustMapping::Quadratic);
     assert_eq!(q.accel(DragForm::Signed, c, 0.0), 0.0);
@@ -643,4 +644,84 @@ fn a_gust_needs_its_component_name_free() {
     v["disturbance"]["components"][1]["name"] = serde_json::json!("gust");
     let err = load(&v).unwrap_err();
     assert_eq!(err.field(), Some("uncertainty.gust"), "{err}");
+}
+
+/// The gust's knot spacing: absent, the most whole half-steps within 10 ms (and the horizon), at
+/// least one, so every grid that was valid stays valid; given, a whole number of half-steps
+/// within the horizon, else exit-2 material naming the field and the value.
+#[test]
+fn the_knot_spacing_defaults_to_the_grid_and_is_checked_when_given() {
+    let gust = |knot: Option<f64>| {
+        let mut d = serde_json::json!({"airspeed_m_s": 6.0, "sigma_m_s": 1.0, "length_m": 100.0});
+        if let Some(k) = knot {
+            d["knot_step_s"] = serde_json::json!(k);
+        }
+        serde_json::json!({"gust": {"dryden": d}})
+    };
+    let stride = |v: &serde_json::Value| {
+        load(v)
+            .unwrap()
+            .uncertainty()
+            .unwrap()
+            .gust_model()
+            .unwrap()
+            .knot_stride
+    };
+    // cable-20m's 1 ms step: 20 half-steps in 10 ms.
+    assert_eq!(stride(&with_uncertainty(gust(None))), 20);
+    assert_eq!(stride(&with_uncertainty(gust(Some(0.0005)))), 1);
+    assert_eq!(stride(&with_uncertainty(gust(Some(0.05)))), 100);
+    // Steps the default does not divide, or coarser than it: still valid, a whole stride.
+    for (step, delay, tau_max, want) in [
+        (0.003, 0.099, 0.198, 6usize),
+        (0.0015, 0.099, 0.198, 13),
+        (0.05, 0.1, 0.2, 1),
+    ] {
+        let mut v = with_uncertainty(gust(None));
+        v["time"]["step_s"] = serde_json::json!(step);
+        v["time"]["horizon_s"] = serde_json::json!(9.0);
+        v["plant"]["delay_s"] = serde_json::json!(delay);
+        v["controller_knowledge"]["tau_max_s"] = serde_json::json!(tau_max);
+        assert_eq!(stride(&v), want, "step {step}");
+    }
+    for bad in [0.0007, 0.0, -0.01, 11.0] {
+        let e = load(&with_uncertainty(gust(Some(bad))))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("uncertainty.gust.dryden.knot_step_s"),
+            "{bad}: {e}"
+        );
+    }
+}
+
+/// The initial state against the simulation's divergence bound, when the file is checked: a
+/// nominal `initial.x0_m` or `v0_m_s` past 1e9, or a drawn `initial.x0_m` range reaching past it,
+/// is refused naming the field and the value (no command starts and fails later).
+#[test]
+fn the_initial_state_is_held_to_the_divergence_bound_at_the_check() {
+    use tautline_model::scenario::INITIAL_STATE_BOUND;
+    assert_eq!(INITIAL_STATE_BOUND, 1e9);
+    for (field, v) in [("x0_m", 2e9), ("v0_m_s", -1.5e9)] {
+        let mut p = params("cable-20m");
+        p["initial"][field] = serde_json::json!(v);
+        let e = load(&p).unwrap_err().to_string();
+        assert!(
+            e.contains(&format!("initial.{field}")) && e.contains("1000000000"),
+            "{e}"
+        );
+    }
+    let drawn = |lo: f64, hi: f64| {
+        load(&with_uncertainty(serde_json::json!({
+            "quantities": { "initial.x0_m": {"uniform": [lo, hi]} }
+        })))
+    };
+    assert!(drawn(-1e9, 1e9).is_ok());
+    for (lo, hi) in [(0.0, 2e9), (-3e9, 1.0)] {
+        let e = drawn(lo, hi).unwrap_err().to_string();
+        assert!(
+            e.contains("initial.x0_m") && e.contains("1000000000"),
+            "[{lo}, {hi}]: {e}"
+        );
+    }
 }

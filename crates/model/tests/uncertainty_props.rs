@@ -111,6 +111,7 @@ proptest! {
                 altitude_m: None,
                 intensity: None,
                 mapping: None,
+                knot_step_s: None,
             })),
         });
         let Ok(s) = p.check() else { return Ok(()) };

@@ -36,6 +36,15 @@ pub enum SweepError {
         /// This spec's hash.
         expected: String,
     },
+    /// The out folder holds a part file no sweep claimed (no spec file beside it): the sweep
+    /// would take it for its own and cut it.
+    #[error(
+        "{path} is not a sweep's part file (the folder has no spec file of a sweep): use another --out folder, or remove it"
+    )]
+    NotOurs {
+        /// The file.
+        path: PathBuf,
+    },
     /// A file could not be read or written.
     #[error("{path}: {source}")]
     Io {
@@ -105,7 +114,10 @@ impl SweepError {
     pub fn is_bad_input(&self) -> bool {
         matches!(
             self,
-            SweepError::Spec { .. } | SweepError::Scenario { .. } | SweepError::OtherSpec { .. }
+            SweepError::Spec { .. }
+                | SweepError::Scenario { .. }
+                | SweepError::OtherSpec { .. }
+                | SweepError::NotOurs { .. }
         )
     }
 

@@ -241,7 +241,8 @@ fn first_hash(path: &Path) -> Option<String> {
 pub fn claim_out_dir(sweep: &Sweep, dir: &Path) -> Result<(), SweepError> {
     std::fs::create_dir_all(dir).map_err(SweepError::io(dir))?;
     let spec_file = dir.join(SPEC_FILE);
-    if spec_file.exists() {
+    let claimed = spec_file.exists();
+    if claimed {
         let text = std::fs::read_to_string(&spec_file).map_err(SweepError::io(&spec_file))?;
         let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
         let found = v["spec_hash"].as_str().unwrap_or("(none)").to_owned();
@@ -255,6 +256,11 @@ pub fn claim_out_dir(sweep: &Sweep, dir: &Path) -> Result<(), SweepError> {
     }
     for entry in std::fs::read_dir(dir).map_err(SweepError::io(dir))? {
         let p = entry.map_err(SweepError::io(dir))?.path();
+        // A folder no sweep claimed: a non-empty part file there is somebody else's (a sweep
+        // writes its spec file before its first part).
+        if !claimed && is_part_file(&p) && std::fs::metadata(&p).is_ok_and(|m| m.len() > 0) {
+            return Err(SweepError::NotOurs { path: p });
+        }
         if let Some(found) = is_part_file(&p).then(|| first_hash(&p)).flatten()
             && found != sweep.hash
         {
@@ -265,11 +271,48 @@ pub fn claim_out_dir(sweep: &Sweep, dir: &Path) -> Result<(), SweepError> {
             });
         }
     }
-    if !spec_file.exists() {
+    if !claimed {
         let text = serde_json::to_string_pretty(&sweep.resolved_json()).unwrap_or_default();
-        write_atomic(&spec_file, text.as_bytes())?;
+        claim_spec_file(sweep, &spec_file, text.as_bytes())?;
     }
     Ok(())
+}
+
+/// Writes the spec file only if none exists, atomically: the text goes to a temporary file that
+/// is then hard-linked to the spec file's name, which fails if another run claimed the folder
+/// first. Then the other run's hash decides: the same spec shares the folder, another is
+/// [`SweepError::OtherSpec`]. Two runs of different specs started in one empty folder cannot both
+/// claim it.
+fn claim_spec_file(sweep: &Sweep, spec_file: &Path, text: &[u8]) -> Result<(), SweepError> {
+    let dir = spec_file.parent().unwrap_or(Path::new("."));
+    // Unique per claim, so that two claims of one process (threads) never share it.
+    static CLAIMS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = CLAIMS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let tmp = dir.join(format!(".sweep-spec.json.claim-{}-{n}", std::process::id()));
+    let written = std::fs::File::create(&tmp)
+        .and_then(|mut f| f.write_all(text).and_then(|()| f.sync_all()))
+        .map_err(SweepError::io(&tmp));
+    let linked = written.and_then(|()| match std::fs::hard_link(&tmp, spec_file) {
+        Ok(()) => Ok(true),
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => Ok(false),
+        Err(e) => Err(SweepError::io(spec_file)(e)),
+    });
+    let _ = std::fs::remove_file(&tmp);
+    if linked? {
+        return fsync_dir(dir);
+    }
+    let other = std::fs::read_to_string(spec_file).map_err(SweepError::io(spec_file))?;
+    let v: serde_json::Value = serde_json::from_str(&other).unwrap_or_default();
+    let found = v["spec_hash"].as_str().unwrap_or("(none)").to_owned();
+    if found == sweep.hash {
+        Ok(())
+    } else {
+        Err(SweepError::OtherSpec {
+            path: spec_file.to_path_buf(),
+            found,
+            expected: sweep.hash.clone(),
+        })
+    }
 }
 
 /// True for a `part-I-of-N.jsonl` file name.

@@ -394,8 +394,13 @@ impl Sweep {
                         "a Monte Carlo job has no such setting",
                     ));
                 }
-                (Target::Samples, false) => {
-                    return Err(SweepError::spec(actx, "a tuning job has no such setting"));
+                // A tuning job draws samples only with a robust objective (fixed, or a value of
+                // an objective axis); with the nominal one the axis would change nothing.
+                (Target::Samples, false) if !draws_samples => {
+                    return Err(SweepError::spec(
+                        actx,
+                        "a tuning job with the nominal objective draws no samples: give job.tune.objective a robust value (mean, worst, cvar:A, failures) or add one to an objective axis",
+                    ));
                 }
                 _ => {}
             }
@@ -929,8 +934,6 @@ impl Sweep {
     }
 }
 
-/// The uncertainty quantity of `scenario` (its key, e.g. `disturbance.components[0].sines[*].phase_rad`)
-/// that draws the field at `path` (`disturbance.components.0.sines.1.phase_rad`), if any.
 /// Whether the cells of `spec` draw realisations of the scenario's uncertainty (a Monte Carlo, or
 /// a tuning with a robust objective, fixed or a value of an objective axis); if they do, a `set`
 /// edit of a field the uncertainty draws is refused: every sample would overwrite it.
@@ -961,6 +964,8 @@ fn draws_samples(spec: &SpecFile, scenario: &Value, ctx: &str) -> Result<bool, S
     Ok(draws)
 }
 
+/// The uncertainty quantity of `scenario` (its key, e.g. `disturbance.components[0].sines[*].phase_rad`)
+/// that draws the field at `path` (`disturbance.components.0.sines.1.phase_rad`), if any.
 fn drawn_by(scenario: &Value, path: &str) -> Option<String> {
     let quantities = scenario
         .get("uncertainty")?

@@ -475,3 +475,72 @@ fn fields_the_uncertainty_draws_are_refused_where_samples_overwrite_them() {
     let nominal_axis = robust_axis.replace("[\"nominal\", \"mean\"]", "[\"nominal\"]");
     Sweep::load(&spec_file(tmp.path(), &nominal_axis)).unwrap();
 }
+
+/// Two runs of different specs claiming one empty folder at the same moment: exactly one claims
+/// it, the other gets `OtherSpec` (the spec file is created exclusively), 40 times over; two
+/// runs of the same spec share it.
+#[test]
+fn one_empty_folder_is_claimed_by_one_spec() {
+    use tautline_sweep::run::claim_out_dir;
+    let tmp = tempfile::tempdir().unwrap();
+    let a = Sweep::load(&spec_file(tmp.path(), TUNE_SPEC)).unwrap();
+    let other = TUNE_SPEC.replace("\"seed\": 3", "\"seed\": 4");
+    let b_dir = tmp.path().join("b");
+    std::fs::create_dir(&b_dir).unwrap();
+    let b = Sweep::load(&spec_file(&b_dir, &other)).unwrap();
+    assert_ne!(a.hash, b.hash);
+    for k in 0..40 {
+        let out = tmp.path().join(format!("out-{k}"));
+        let (ra, rb) = std::thread::scope(|s| {
+            let ha = s.spawn(|| claim_out_dir(&a, &out));
+            let hb = s.spawn(|| claim_out_dir(&b, &out));
+            (ha.join().unwrap(), hb.join().unwrap())
+        });
+        let oks = [ra.is_ok(), rb.is_ok()].iter().filter(|o| **o).count();
+        assert_eq!(oks, 1, "round {k}: {ra:?} {rb:?}");
+        for r in [ra, rb] {
+            if let Err(e) = r {
+                assert!(matches!(e, SweepError::OtherSpec { .. }), "round {k}: {e}");
+            }
+        }
+        let same = std::thread::scope(|s| {
+            let h1 = s.spawn(|| claim_out_dir(&a, &tmp.path().join(format!("same-{k}"))));
+            let h2 = s.spawn(|| claim_out_dir(&a, &tmp.path().join(format!("same-{k}"))));
+            (h1.join().unwrap(), h2.join().unwrap())
+        });
+        assert!(same.0.is_ok() && same.1.is_ok(), "round {k}: {same:?}");
+    }
+}
+
+/// A `samples` axis on a tuning job: planned and run with each cell's M when the objective is
+/// robust (as the README and `TuneJob` say), refused naming the reason when it is nominal (the
+/// axis would change nothing).
+#[test]
+fn a_samples_axis_on_a_robust_tuning_job_sets_each_cells_m() {
+    use tautline_sweep::spec::CellJob;
+    let tmp = tempfile::tempdir().unwrap();
+    let text = r#"{
+      "name": "tiny-m",
+      "scenario": "unknown-delay",
+      "set": { "time.horizon_s": 0.3, "guub.t_max_s": 0.3 },
+      "job": { "tune": { "controller": "rc", "population": 4, "iterations": 1, "seed": 3, "objective": "mean" } },
+      "axes": [ { "path": "samples", "values": [2, 3] } ]
+    }"#;
+    let sweep = Sweep::load(&spec_file(tmp.path(), text)).unwrap();
+    sweep.check_cells().unwrap();
+    for (k, m) in [(0, 2), (1, 3)] {
+        match sweep.job_of(k).unwrap() {
+            CellJob::Tune {
+                robust: Some((_, got)),
+                ..
+            } => assert_eq!(got, m, "cell {k}"),
+            other => panic!("cell {k}: {other:?}"),
+        }
+    }
+    let nominal = text.replace(", \"objective\": \"mean\"", "");
+    let err = Sweep::load(&spec_file(tmp.path(), &nominal))
+        .and_then(|s| s.check_cells())
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("nominal objective draws no samples"), "{err}");
+}

@@ -3,8 +3,13 @@
 //! `tune::robust::monte_carlo` on the rayon pool. Throughput is in simulated sample-steps
 //! (`Metrics::steps`), comparable per step with `fitness/batch`'s candidate-steps.
 //!
-//! `robustness/oracle`: the oracle bound alone (`tautline_control::oracle`) on the same 64
-//! realisations, built once; throughput in grid steps of the horizon.
+//! `robustness/metrics_lanes`: the same 64 realisations (built once) simulated with every metric
+//! through `tautline_control::metrics_of_samples` on one thread; throughput in grid steps, to
+//! compare with `fitness/lanes_avx512` (the tuner's kernel alone, one thread).
+//!
+//! `robustness/oracle`: the oracle bound alone (`tautline_control::oracles`, in chunks of 8 as
+//! the Monte Carlo's chunks run it) on the same 64 realisations, built once; throughput in grid
+//! steps of the horizon.
 //!
 //! `robustness/robust_batch` and `robustness/nominal_batch`: one bulk evaluation (2 threads'
 //! rayon pool, lanes) of the same 256 RC candidates around that winner, over the first 32
@@ -15,7 +20,7 @@
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::time::Duration;
-use tautline_control::{ControllerKind, EvalOptions, Evaluator};
+use tautline_control::{ControllerKind, EvalOptions, Evaluator, LaneWidth};
 use tautline_hho::{Objective, Parallelism};
 use tautline_tune::TuningObjective;
 use tautline_tune::robust::monte_carlo;
@@ -60,12 +65,21 @@ fn bench(c: &mut Criterion) {
     g.warm_up_time(Duration::from_secs(1));
     g.sample_size(20);
     g.throughput(Throughput::Elements(grid));
+    // The realisations' simulations alone, in lanes, on one thread (built once): the kernel's
+    // per-step cost with every metric, comparable with `fitness/lanes_avx512`.
+    g.bench_function("metrics_lanes", |b| {
+        b.iter(|| {
+            tautline_control::metrics_of_samples(&evs, black_box(&spec), LaneWidth::Auto)
+                .map(|(m, _)| m.len())
+        })
+    });
     g.bench_function("oracle", |b| {
         b.iter(|| {
             use rayon::prelude::*;
-            evs.par_iter()
-                .filter_map(|ev| tautline_control::oracle(black_box(ev)))
-                .count()
+            // As the Monte Carlo runs it: realisations side by side in lanes, in chunks.
+            evs.par_chunks(8)
+                .map(|c| tautline_control::oracles(black_box(c)).len())
+                .sum::<usize>()
         })
     });
     g.finish();

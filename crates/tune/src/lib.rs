@@ -29,4 +29,6 @@ pub mod unknown_delay;
 
 pub use error::TuneError;
 pub use objective::{CostParts, StabilityConstraint, TuningObjective, sum_cap};
-pub use run::{IterationRow, Optimizer, TuningConfig, TuningResult, tune, tune_robust};
+pub use run::{
+    IterationRow, Optimizer, TuningConfig, TuningResult, robust_cost, tune, tune_robust,
+};

@@ -12,7 +12,10 @@ use std::collections::BTreeMap;
 
 use rayon::prelude::*;
 use serde::{Serialize, Serializer};
-use tautline_control::{ControllerSpec, EvalOptions, Evaluator, Metrics, OracleOutcome, Verdict};
+use tautline_control::{
+    ControllerSpec, EvalOptions, Evaluator, LaneWidth, Metrics, OracleOutcome, Verdict,
+    metrics_of_samples,
+};
 use tautline_model::scenario::Scenario;
 
 use crate::error::TuneError;
@@ -377,7 +380,8 @@ fn drawn(scenario: &Scenario, realised: &Scenario) -> BTreeMap<String, f64> {
 
 /// Simulates samples `0..samples` of seed `seed` of `scenario` with the controller `spec` and
 /// returns every sample's result in index order. A scenario without uncertainty gives `samples`
-/// copies of the nominal run.
+/// copies of the nominal run. The realisations run side by side in the lanes the machine has
+/// ([`monte_carlo_with`] chooses the width; the results do not depend on it).
 ///
 /// # Errors
 /// A realisation that fails its check (only an overflow can), an evaluator that cannot be built
@@ -388,7 +392,22 @@ pub fn monte_carlo(
     samples: u64,
     seed: u64,
 ) -> Result<Vec<SampleResult>, TuneError> {
-    let mut per_spec = monte_carlo_many(scenario, std::slice::from_ref(spec), samples, seed)?;
+    monte_carlo_with(scenario, spec, samples, seed, LaneWidth::Auto)
+}
+
+/// [`monte_carlo`] with the lane width of the simulations: equal, bit for bit, at every width.
+///
+/// # Errors
+/// As [`monte_carlo`], and a width this machine cannot run.
+pub fn monte_carlo_with(
+    scenario: &Scenario,
+    spec: &ControllerSpec,
+    samples: u64,
+    seed: u64,
+    lanes: LaneWidth,
+) -> Result<Vec<SampleResult>, TuneError> {
+    let mut per_spec =
+        monte_carlo_many_with(scenario, std::slice::from_ref(spec), samples, seed, lanes)?;
     Ok(per_spec.pop().unwrap_or_default())
 }
 
@@ -405,6 +424,34 @@ pub fn monte_carlo_many(
     samples: u64,
     seed: u64,
 ) -> Result<Vec<Vec<SampleResult>>, TuneError> {
+    monte_carlo_many_with(scenario, specs, samples, seed, LaneWidth::Auto)
+}
+
+/// The most realisations drawn, tabulated and simulated together (one thread's unit of work):
+/// enough to keep eight lanes busy with little idle time at the chunk's end, few enough that
+/// their tables (320 kB each on a 10 s horizon at 1 ms) stay small.
+pub const MONTE_CARLO_CHUNK: u64 = 64;
+
+/// The chunk for `samples` realisations on the current rayon pool: at most
+/// [`MONTE_CARLO_CHUNK`], small enough that every thread gets four chunks, at least one lane
+/// round (8). The results do not depend on it.
+fn chunk_len(samples: u64) -> u64 {
+    let threads = rayon::current_num_threads().max(1) as u64;
+    samples.div_ceil(4 * threads).clamp(8, MONTE_CARLO_CHUNK)
+}
+
+/// [`monte_carlo_many`] with the lane width of the simulations: equal, bit for bit, at every
+/// width and thread count (each sample's result depends only on the sample).
+///
+/// # Errors
+/// As [`monte_carlo`], and a width this machine cannot run.
+pub fn monte_carlo_many_with(
+    scenario: &Scenario,
+    specs: &[ControllerSpec],
+    samples: u64,
+    seed: u64,
+    lanes: LaneWidth,
+) -> Result<Vec<Vec<SampleResult>>, TuneError> {
     if samples > MAX_SAMPLES {
         return Err(TuneError::BadSetting {
             field: "samples",
@@ -412,35 +459,49 @@ pub fn monte_carlo_many(
             requirement: "must be at most 100000",
         });
     }
+    lanes.lanes()?;
     if specs.is_empty() {
         return Ok(Vec::new());
     }
-    let by_sample: Vec<Vec<SampleResult>> = (0..samples)
+    let chunk = chunk_len(samples);
+    let chunks: Vec<Vec<Vec<SampleResult>>> = (0..samples.div_ceil(chunk))
         .into_par_iter()
-        .map(|k| {
-            let realised = scenario.sample(k, seed)?;
-            let ev = Evaluator::new(&realised, EvalOptions::default())?;
-            let mut ws = ev.workspace();
-            let values = drawn(scenario, &realised);
-            let oracle = tautline_control::oracle(&ev);
-            Ok(specs
+        .map(|c| {
+            let ks = c * chunk..(samples.min((c + 1) * chunk));
+            let mut evs = Vec::with_capacity(ks.clone().count());
+            let mut drawn_values = Vec::with_capacity(evs.capacity());
+            for k in ks.clone() {
+                let realised = scenario.sample(k, seed)?;
+                drawn_values.push(drawn(scenario, &realised));
+                evs.push(Evaluator::new(&realised, EvalOptions::default())?);
+            }
+            let oracles = tautline_control::oracles(&evs);
+            specs
                 .iter()
-                .map(|spec| SampleResult {
-                    index: k,
-                    values: values.clone(),
-                    metrics: ev.metrics(&mut ws, spec),
-                    oracle,
+                .map(|spec| {
+                    let (metrics, _) = metrics_of_samples(&evs, spec, lanes)?;
+                    Ok(ks
+                        .clone()
+                        .zip(metrics)
+                        .zip(drawn_values.iter().zip(&oracles))
+                        .map(|((index, metrics), (values, oracle))| SampleResult {
+                            index,
+                            values: values.clone(),
+                            metrics,
+                            oracle: *oracle,
+                        })
+                        .collect())
                 })
-                .collect())
+                .collect::<Result<Vec<Vec<SampleResult>>, TuneError>>()
         })
         .collect::<Result<_, TuneError>>()?;
     let mut per_spec: Vec<Vec<SampleResult>> = specs
         .iter()
-        .map(|_| Vec::with_capacity(by_sample.len()))
+        .map(|_| Vec::with_capacity(samples as usize))
         .collect();
-    for row in by_sample {
-        for (out, r) in per_spec.iter_mut().zip(row) {
-            out.push(r);
+    for chunk in chunks {
+        for (out, rs) in per_spec.iter_mut().zip(chunk) {
+            out.extend(rs);
         }
     }
     Ok(per_spec)

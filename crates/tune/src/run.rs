@@ -186,6 +186,36 @@ pub fn tune_robust(
     cfg: &TuningConfig,
     on_iter: &mut dyn FnMut(&IterState<'_>),
 ) -> Result<TuningResult, TuneError> {
+    let obj = robust_objective(scenario, nominal, samples, aggregate, cfg)?;
+    tune_objective(&obj, cfg, on_iter)
+}
+
+/// The cost `tune_robust` with these settings gives the gains `x` (one evaluation of the same
+/// objective: its aggregate over `samples`, its certificate's penalty): how a winner tuned
+/// elsewhere ranks in that tuning.
+///
+/// # Errors
+/// As `tune_robust`'s settings.
+pub fn robust_cost(
+    scenario: &Scenario,
+    nominal: &Evaluator,
+    samples: &[Evaluator],
+    aggregate: Aggregate,
+    cfg: &TuningConfig,
+    x: &[f64],
+) -> Result<f64, TuneError> {
+    let obj = robust_objective(scenario, nominal, samples, aggregate, cfg)?;
+    Ok(obj.cost(x))
+}
+
+/// The objective of a robust tuning.
+fn robust_objective<'a>(
+    sc: &Scenario,
+    nominal: &'a Evaluator,
+    samples: &'a [Evaluator],
+    aggregate: Aggregate,
+    cfg: &TuningConfig,
+) -> Result<RobustObjective<'a>, TuneError> {
     if cfg.guub_weight != 0.0 {
         return Err(TuneError::BadSetting {
             field: "guub_penalty_weight",
@@ -193,7 +223,6 @@ pub fn tune_robust(
             requirement: "must be 0 for a robust objective (the GUUB penalty is nominal)",
         });
     }
-    let sc = scenario;
     let constraint = cfg.stability.map(|c| {
         RobustConstraint::new(
             c,
@@ -201,9 +230,8 @@ pub fn tune_robust(
             sc.controller_knowledge.tau_max_s,
         )
     });
-    let obj = RobustObjective::new(nominal, samples, cfg.controller, aggregate, constraint)?
-        .with_lanes(cfg.lanes)?;
-    tune_objective(&obj, cfg, on_iter)
+    RobustObjective::new(nominal, samples, cfg.controller, aggregate, constraint)?
+        .with_lanes(cfg.lanes)
 }
 
 /// Runs the optimiser of `cfg` on any objective over the controller's gains.

@@ -39,7 +39,7 @@ use crate::robust::{
     monte_carlo_many, paired, sign_test, summarise, wilson_ci95,
 };
 use crate::robust_tuning::{Aggregate, Draws, draw_set, sample_evaluators, uncertainty_box};
-use crate::run::{Optimizer, TuningConfig, TuningResult, tune_robust};
+use crate::run::{Optimizer, TuningConfig, TuningResult, robust_cost, tune_robust};
 use crate::summary::{ReproduceConfig, RunKey, RunTiming, TunedEntry};
 
 /// The scenario of the study.
@@ -157,6 +157,11 @@ pub struct RobustRun {
     /// smaller one, so the front is the best found at each margin or above); `None` otherwise.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub found_at_margin_1_s: Option<f64>,
+    /// On the front: the objective of the tuning that found this winner when it is not this
+    /// margin's failures-first tuning (`mean` or `worst`, tuned at the scenario's own margin
+    /// and ranked here by the same failures-first cost); `None` otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub found_by_objective: Option<String>,
 }
 
 /// One winner under the unknown delay (`summary.json`:
@@ -341,13 +346,8 @@ pub fn study(
         population: f_pop,
         iterations: f_iter,
     };
-    let mut robust_run = |kind: ControllerKind,
-                          agg: Aggregate,
-                          objective: &str,
-                          evaluators: &[Evaluator],
-                          (pop, iters, margin): (usize, usize, f64)|
-     -> Result<(Vec<f64>, RobustRun), TuneError> {
-        let c = TuningConfig {
+    let tuning_config =
+        |kind: ControllerKind, (pop, iters, margin): (usize, usize, f64)| TuningConfig {
             controller: kind,
             optimizer: Optimizer::Hho,
             population: pop,
@@ -362,6 +362,14 @@ pub fn study(
             parallelism: Parallelism::Rayon,
             lanes: cfg.lanes,
         };
+    let mut robust_run = |kind: ControllerKind,
+                          agg: Aggregate,
+                          objective: &str,
+                          evaluators: &[Evaluator],
+                          scale: (usize, usize, f64)|
+     -> Result<(Vec<f64>, RobustRun), TuneError> {
+        let c = tuning_config(kind, scale);
+        let iters = c.iterations;
         let label = format!("{SCENARIO}.{}.hho.{objective}", kind.name());
         on_event(Event::RunStarted(&label, iters));
         let r: TuningResult = tune_robust(
@@ -386,6 +394,7 @@ pub fn study(
                 evaluations: r.evaluations,
                 wall_s: r.wall_s,
                 found_at_margin_1_s: None,
+                found_by_objective: None,
             },
         ))
     };
@@ -401,8 +410,29 @@ pub fn study(
             winners.push((SCENARIO.to_owned(), kind, agg.name(), x, Some(run), margin));
         }
         // From the largest margin down: a winner certified at a larger margin is admissible at
-        // every smaller one, so each margin keeps the better of its own winner and the last.
-        let mut last: Option<(Vec<f64>, f64, f64)> = None;
+        // every smaller one, so each margin keeps the better of its own winner and the last. The
+        // largest starts from the mean and worst winners (tuned at the scenario's own margin),
+        // ranked by the same failures-first cost on the same feasible draws.
+        let top = FRONT_MARGINS[FRONT_MARGINS.len() - 1];
+        let mut last: Option<(Vec<f64>, f64, f64, Option<String>)> = None;
+        if top <= margin {
+            for (_, _, objective, x, _, _) in &winners[winners.len() - 2..] {
+                let cost = robust_cost(
+                    &sc,
+                    &nominal_ev,
+                    &feasible.evaluators,
+                    Aggregate::Failures,
+                    &tuning_config(kind, (f_pop, f_iter, top)),
+                    x,
+                )?;
+                if last
+                    .as_ref()
+                    .is_none_or(|l| tautline_hho::better(cost, l.1))
+                {
+                    last = Some((x.clone(), cost, margin, Some(objective.clone())));
+                }
+            }
+        }
         for &fm in FRONT_MARGINS.iter().rev() {
             let objective = front_objective(fm, margin);
             let (mut x, mut run) = robust_run(
@@ -412,17 +442,19 @@ pub fn study(
                 &feasible.evaluators,
                 (f_pop, f_iter, fm),
             )?;
-            if let Some((lx, lcost, lm)) = &last
+            if let Some((lx, lcost, lm, lby)) = &last
                 && tautline_hho::better(*lcost, run.best_cost)
             {
                 x = lx.clone();
                 run.best_cost = *lcost;
                 run.found_at_margin_1_s = Some(*lm);
+                run.found_by_objective.clone_from(lby);
             }
             last = Some((
                 x.clone(),
                 run.best_cost,
                 run.found_at_margin_1_s.unwrap_or(fm),
+                run.found_by_objective.clone(),
             ));
             winners.push((SCENARIO.to_owned(), kind, objective, x, Some(run), fm));
         }

@@ -6,11 +6,11 @@ use std::io::Write as _;
 use std::path::PathBuf;
 
 use anyhow::{Context as _, anyhow};
-use tautline_control::ControllerKind;
+use tautline_control::{ControllerKind, LaneWidth};
 use tautline_model::fixtures;
 use tautline_model::format::{shell_word, significant};
 use tautline_tune::robust::{
-    MAX_SAMPLES, MaybeInfinite, Quantiles, monte_carlo, samples_csv, summarise,
+    MAX_SAMPLES, MaybeInfinite, Quantiles, monte_carlo_with, samples_csv, summarise,
 };
 use tautline_tune::robust_figures::monte_carlo_figures;
 
@@ -38,6 +38,11 @@ pub struct Args {
     /// Worker threads (default: every core; the result does not depend on it).
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
+    /// SIMD width of the simulations: auto, scalar, avx2 or avx512 (the results do not depend
+    /// on it; a width this CPU lacks is refused).
+    #[arg(long, value_name = "auto|scalar|avx2|avx512", default_value = "auto",
+          value_parser = |t: &str| LaneWidth::parse_available(t).map_err(|e| e.to_string()))]
+    pub lanes: LaneWidth,
     /// Print one JSON object to stdout instead of a text summary.
     #[arg(long)]
     pub json: bool,
@@ -94,7 +99,7 @@ pub fn run(args: Args) -> CmdResult {
     let seed = args.seed.unwrap_or(sc.tuning.seed);
     let pool = super::worker_pool(args.threads)?;
     let results = pool
-        .install(|| monte_carlo(&sc, &spec, args.samples, seed))
+        .install(|| monte_carlo_with(&sc, &spec, args.samples, seed, args.lanes))
         .context("Monte Carlo")
         .map_err(failed)?;
     let replay = |k: u64| {

@@ -145,6 +145,7 @@ pub fn run(args: Args) -> CmdResult {
             }
             let sweep = load(&spec)?;
             sweep.check_shards("--shards", shards).map_err(of)?;
+            super::output::check_out_dir(&out)?;
             let out = absolute(&out)?;
             tautline_sweep::run::claim_out_dir(&sweep, &out).map_err(of)?;
             let logs = out.join("logs");
@@ -278,6 +279,8 @@ fn plan(spec: &Path, shards: Option<u64>, as_json: bool) -> CmdResult {
 fn run_shard(spec: &Path, shard: &str, out: &Path, threads: Option<usize>) -> CmdResult {
     let id = ShardId::parse(shard).map_err(of)?;
     let sweep = load(spec)?;
+    // A file or a dangling link is refused up front, naming the path, as every `--out` is.
+    super::output::check_out_dir(out)?;
     let pool = super::worker_pool(threads)?;
     let mut done = 0usize;
     let report = pool

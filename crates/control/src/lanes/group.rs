@@ -13,11 +13,11 @@ use tautline_dynamics::lane::Lanes;
 
 /// One vector of `S`.
 #[derive(Clone, Copy)]
-pub(super) struct One<S>(pub S);
+pub(crate) struct One<S>(pub S);
 
 /// Two vectors of `S`, interleaved operation by operation.
 #[derive(Clone, Copy)]
-pub(super) struct Two<S>(pub S);
+pub(crate) struct Two<S>(pub S);
 
 macro_rules! forward {
     ($($bin:ident),*; $($cmp:ident),*; $($mop:ident),*) => {
@@ -141,7 +141,7 @@ macro_rules! forward {
     };
 }
 
-forward!(add_f64s, sub_f64s, mul_f64s, min_f64s, max_f64s;
+forward!(add_f64s, sub_f64s, mul_f64s, div_f64s, min_f64s, max_f64s;
     equal_f64s, greater_than_f64s, greater_than_or_equal_f64s, less_than_f64s,
     less_than_or_equal_f64s;
     and_m64s, or_m64s);

@@ -5,7 +5,7 @@
     reason = "shared test helpers: each test binary uses a part"
 )]
 
-use tautline_control::{ControllerKind, ControllerSpec, EvalOptions, Evaluator};
+use tautline_control::{ControllerKind, ControllerSpec, EvalOptions, Evaluator, LaneWidth};
 use tautline_model::scenario::{Scenario, ScenarioParams, TensionLimit};
 
 pub fn table2() -> Scenario {
@@ -46,4 +46,17 @@ pub fn max_dx(a: &tautline_control::Trajectory, b: &tautline_control::Trajectory
         .zip(&b.points)
         .map(|(p, q)| (p.x_m - q.x_m).abs())
         .fold(0.0, f64::max)
+}
+
+/// Every lane width this CPU runs.
+pub fn widths() -> Vec<LaneWidth> {
+    [
+        LaneWidth::Scalar,
+        LaneWidth::Avx2,
+        LaneWidth::Avx512,
+        LaneWidth::Auto,
+    ]
+    .into_iter()
+    .filter(|w| w.lanes().is_ok())
+    .collect()
 }

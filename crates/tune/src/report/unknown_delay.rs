@@ -198,8 +198,8 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
     writeln!(
         o,
         "The winners: the nominal ones (`table2`, `cable-20m`: the paper's procedure on the \
-         nominal plant); `mean` and `worst` over the first {} realisations (all of them, as tuned \
-         before the oracle existed) at {} hawks x {} iterations with the margin {} 1/s required \
+         nominal plant); `mean` and `worst` over the first {} realisations (all of them, whether \
+         the oracle proves them feasible or not) at {} hawks x {} iterations with the margin {} 1/s required \
          on a grid of the box; `failures` over the first {} realisations the oracle proves \
          feasible (indices 0 to {} examined), ranked by failures first and then by the fitness of \
          the completed runs (a failure costs the same however late it comes), at {} hawks x {} \
@@ -342,7 +342,7 @@ pub(super) fn verdicts(c: &Ctx<'_>) -> Vec<String> {
             let ob = front_objective(m, own);
             let carried = get(c, "unknown-delay", kind, &ob)
                 .and_then(|e| e.tuning.as_ref())
-                .is_some_and(|r| r.found_at_margin_1_s.is_some());
+                .is_some_and(|r| r.found_at_margin_1_s.is_some() && r.found_by_objective.is_none());
             if !carried {
                 out.extend(verdict_line(
                     c,
@@ -390,7 +390,8 @@ fn front(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
         o,
         "**What the certificate costs** (the front: the best failures-first winner certified at \
          each margin or above, tuned on the same feasible draws; a winner certified at a larger \
-         margin keeps every smaller one, so each margin's tuning is compared with the last):\n"
+         margin keeps every smaller one, so each margin's tuning is compared with the last, and \
+         the largest with the `mean` and `worst` winners, ranked by the same cost):\n"
     )?;
     writeln!(
         o,
@@ -402,11 +403,12 @@ fn front(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
             let Some(e) = get(c, "unknown-delay", kind, &ob) else {
                 continue;
             };
-            let found = e
-                .tuning
-                .as_ref()
-                .and_then(|r| r.found_at_margin_1_s)
-                .unwrap_or(m);
+            let run = e.tuning.as_ref();
+            let found_at = run.and_then(|r| r.found_at_margin_1_s).unwrap_or(m);
+            let found = match run.and_then(|r| r.found_by_objective.as_deref()) {
+                Some(by) => format!("{found_at} (`{by}`)"),
+                None => found_at.to_string(),
+            };
             writeln!(
                 o,
                 "| {} | {} | {} ({}) | {} | {} | {} | {} |",
@@ -464,6 +466,7 @@ pub(super) fn findings(c: &Ctx<'_>) -> Vec<String> {
             ));
         }
     }
+    out.extend(certificate_cost(c));
     // The robust-against-nominal and RTDC-against-RC verdicts; the baselines' are in the section.
     let v = verdicts(c);
     if !v.is_empty() {
@@ -474,6 +477,56 @@ pub(super) fn findings(c: &Ctx<'_>) -> Vec<String> {
         ));
     }
     out
+}
+
+/// The front read against the nominal winner, per controller: what a certified margin costs on
+/// the feasible draws, and whether the nominal winner itself holds a certificate.
+fn certificate_cost(c: &Ctx<'_>) -> Vec<String> {
+    let own = c.s.robustness_setup.region.margin;
+    let mut parts = Vec::new();
+    for kind in ControllerKind::ALL {
+        let Some(nom) = get(c, NOMINAL_SCENARIO, kind, "nominal") else {
+            continue;
+        };
+        let p = |e: &RobustnessEntry| e.oracle.map_or("-".to_owned(), |o| pct(o.p_fail_feasible));
+        let front: Vec<String> = FRONT_MARGINS
+            .iter()
+            .filter_map(|&m| {
+                get(c, "unknown-delay", kind, &front_objective(m, own))
+                    .map(|e| format!("{} at {m} 1/s", p(e)))
+            })
+            .collect();
+        if front.is_empty() {
+            continue;
+        }
+        let cert_c = &nom.certificate;
+        let unstable = match (cert_c.worst_abscissa, cert_c.at_tau_s) {
+            (Some(a), Some(t)) if !cert_c.certified && a > 0.0 => format!(
+                ", its linear loop unstable at tau = {} s (abscissa +{} 1/s), so its record \
+                 rests on the horizon ending before the instability grows",
+                significant(t, 3),
+                significant(a, 3),
+            ),
+            _ => String::new(),
+        };
+        parts.push(format!(
+            "{} `cable-20m nominal` fails {} of the feasible draws ({}{unstable}); the best \
+             certified winners found fail {}",
+            kind.name().to_uppercase(),
+            p(nom),
+            cert(nom),
+            front.join(", ")
+        ));
+    }
+    if parts.is_empty() {
+        return Vec::new();
+    }
+    vec![format!(
+        "**What the certificate costs:** {}. A certified winner can beat a nominal one only where \
+         the nominal one fails feasible draws: one that fails none is a floor no winner can go \
+         below.",
+        parts.join("; ")
+    )]
 }
 
 fn finite(v: f64) -> Option<f64> {

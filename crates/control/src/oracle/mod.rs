@@ -17,11 +17,20 @@
 //!   stays inside the bound it proves **feasible**; once it rests at the ceiling and the hold at
 //!   rest, `U = -d/g`, is admissible for the rest of the horizon, it is feasible from there on
 //!   without integrating further;
+//! * where the paths disagree, a backward **dynamic-programming** pass for the band's viability
+//!   kernel (`oracle::dp`) decides: feasible by a witness path of its policy, infeasible when the kernel
+//!   excludes the initial state on two grids;
 //! * otherwise **undecided**: never a guess.
 //!
 //! The paths are integrated by RK4 on the scenario's grid with the plant's stage tables, the input
 //! held over each step; a verdict needs a margin of [`PROOF_TOLERANCE_M`] over the bound, far above
-//! the integration error. Nothing here allocates; a path costs one RK4 step per grid step.
+//! the integration error. The paths allocate nothing and cost one RK4 step per grid step; the DP
+//! pass allocates its tables and runs only on the draws the paths leave undecided.
+
+mod dp;
+mod lanes;
+
+pub use lanes::oracles;
 
 use serde::Serialize;
 
@@ -74,6 +83,11 @@ pub enum Proof {
     SlackUpwind,
     /// The full-pull path left the bound downwind.
     PullDownwind,
+    /// The DP pass's policy, integrated on the grid, kept the bound (a witness path).
+    DpWitness,
+    /// The DP pass's viability kernel excludes the initial state on two grids (converged on its
+    /// grid; no bounding time).
+    DpKernel,
     /// The initial state is outside the bound.
     InitialState,
     /// Nothing proved either verdict.
@@ -87,8 +101,9 @@ pub struct OracleOutcome {
     pub verdict: Verdict,
     /// What decided it.
     pub proof: Proof,
-    /// For an infeasible realisation, the time (s) by which every admissible input has left the
-    /// bound (the bounding path's first node outside); `None` otherwise.
+    /// For an infeasible realisation proven by a bounding path, the time (s) by which every
+    /// admissible input has left the bound (its first node outside); `None` otherwise (feasible,
+    /// undecided, or infeasible by the DP's kernel).
     pub fail_by_s: Option<f64>,
 }
 
@@ -105,11 +120,103 @@ struct Setup<'a> {
     hi: f64,
     x_lo: f64,
     x_hi: f64,
+    /// The error bound (m): `x_hi - x_d`.
+    e_bound: f64,
     y0: [f64; 2],
     ev: &'a Evaluator,
 }
 
-impl Setup<'_> {
+/// What the ceiling reads of the stage table, in one pass.
+struct StageScan {
+    /// The least braking deceleration at full pull over the horizon, drag left out (it only
+    /// helps while moving downwind): `A = min (g |lo| - d)`.
+    brake: f64,
+    /// The last stage point where the hold at rest, `U = -d/g`, is not admissible with
+    /// [`HOLD_SPARE_M_S2`] to spare.
+    last_bad_stage: Option<usize>,
+}
+
+impl<'a> Setup<'a> {
+    /// The stage table's scan (eight independent lanes of minima, so the pass vectorises; the
+    /// minimum of exact values does not depend on their order).
+    fn scan(&self) -> StageScan {
+        const W: usize = 8;
+        let (lo, hi) = (self.lo, self.hi);
+        // Both tests evaluated (`|`, not `||`): no branch, so the pass vectorises.
+        let bad =
+            |g: f64, d: f64| (d < -g * hi + HOLD_SPARE_M_S2) | (d > -g * lo - HOLD_SPARE_M_S2);
+        let mut mins = [f64::INFINITY; W];
+        let mut last_bad_stage = None;
+        let chunks = self.gd.chunks_exact(W);
+        let tail = chunks.remainder();
+        for (ci, chunk) in chunks.enumerate() {
+            let chunk: &[[f64; 2]; W] = chunk.try_into().unwrap_or(&[[0.0; 2]; W]);
+            let mut flags = [false; W];
+            for k in 0..W {
+                let [g, d] = chunk[k];
+                let b = -g * lo - d;
+                mins[k] = if b < mins[k] { b } else { mins[k] };
+                flags[k] = bad(g, d);
+            }
+            if flags.iter().fold(false, |a, &f| a | f)
+                && let Some(k) = flags.iter().rposition(|&f| f)
+            {
+                last_bad_stage = Some(ci * W + k);
+            }
+        }
+        let base = self.gd.len() - tail.len();
+        for (k, &[g, d]) in tail.iter().enumerate() {
+            let b = -g * lo - d;
+            if b < mins[0] {
+                mins[0] = b;
+            }
+            if bad(g, d) {
+                last_bad_stage = Some(base + k);
+            }
+        }
+        let brake = mins
+            .iter()
+            .fold(f64::INFINITY, |a, &b| if b < a { b } else { a });
+        StageScan {
+            brake,
+            last_bad_stage,
+        }
+    }
+
+    /// The realisation `ev` simulates, `None` for an unlimited cable or a sampled-data evaluator.
+    fn new(ev: &'a Evaluator) -> Option<Self> {
+        let limit = ev.limit();
+        if !limit.lo().is_finite() || !limit.hi().is_finite() || ev.is_sampled() {
+            return None;
+        }
+        let ms = ev.metrics_setup();
+        let h = ms.step_s;
+        let gd = ev.plant().stage_table();
+        let n_steps = gd.len().saturating_sub(1) / 2;
+        let r = ev.scenario().plant.delay_s / h;
+        let on_grid = (r - r.round()).abs() <= 1e-9 * r.round().max(1.0);
+        let (n_before, straddle) = if on_grid {
+            (r.round() as usize, false)
+        } else {
+            (r.floor() as usize, true)
+        };
+        let e_b = ms.fitness.e_bound_m;
+        Some(Setup {
+            gd,
+            h,
+            n_steps,
+            n_before: n_before.min(n_steps),
+            straddle,
+            lo: limit.lo(),
+            hi: limit.hi(),
+            x_lo: ms.setpoint_m - e_b,
+            x_hi: ms.setpoint_m + e_b,
+            e_bound: e_b,
+            y0: ev.initial_state(),
+            ev,
+        })
+    }
+
     /// One RK4 step of eq. (4) from node `n` with the applied input held at `u`.
     #[inline(always)]
     fn step(&self, n: usize, y: [f64; 2], u: f64) -> [f64; 2] {
@@ -161,16 +268,10 @@ impl Setup<'_> {
 
     /// The ceiling path at `margin` below the downwind bound: `Ok(proof)` when it stays inside,
     /// `Err(upwind)` with the side it left by.
-    fn ceiling(&self, margin: f64, last_bad_stage: Option<usize>) -> Result<Proof, bool> {
+    fn ceiling(&self, margin: f64, scan: &StageScan) -> Result<Proof, bool> {
         let p = self.ev.plant();
         let cap = self.x_hi - margin;
-        // The least braking deceleration at full pull over the horizon, drag left out (it only
-        // helps while moving downwind): A = min (g |lo| - d).
-        let brake = self
-            .gd
-            .iter()
-            .map(|&[g, d]| -g * self.lo - d)
-            .fold(f64::INFINITY, f64::min);
+        let (brake, last_bad_stage) = (scan.brake, scan.last_bad_stage);
         let (k1, k2) = (HOLD_OMEGA_RAD_S.powi(2), 2.0 * HOLD_OMEGA_RAD_S);
         let mut y = self.y0;
         for n in 0..self.n_steps {
@@ -206,7 +307,9 @@ impl Setup<'_> {
                     } else {
                         0.0
                     };
-                    let want = (-k1 * (x - cap) - k2 * v).min(-stop_at_cap);
+                    // Compare and keep (the lanes' select; `f64::min` leaves ties of zeros open).
+                    let (pd, lim) = (-k1 * (x - cap) - k2 * v, -stop_at_cap);
+                    let want = if pd < lim { pd } else { lim };
                     ((want - p.drag_accel(v) - d) / g).clamp(self.lo, self.hi)
                 }
             };
@@ -226,62 +329,44 @@ impl Setup<'_> {
 /// state and error bound). `None` for an unlimited cable (any input is admissible, so the bound
 /// can always be kept once the input acts) or a sampled-data evaluator.
 pub fn oracle(ev: &Evaluator) -> Option<OracleOutcome> {
-    let limit = ev.limit();
-    if !limit.lo().is_finite() || !limit.hi().is_finite() || ev.is_sampled() {
-        return None;
-    }
-    let ms = ev.metrics_setup();
-    let h = ms.step_s;
-    let gd = ev.plant().stage_table();
-    let n_steps = gd.len().saturating_sub(1) / 2;
-    let tau = ev.scenario().plant.delay_s;
-    let r = tau / h;
-    let on_grid = (r - r.round()).abs() <= 1e-9 * r.round().max(1.0);
-    let (n_before, straddle) = if on_grid {
-        (r.round() as usize, false)
-    } else {
-        (r.floor() as usize, true)
-    };
-    let e_b = ms.fitness.e_bound_m;
-    let s = Setup {
-        gd,
-        h,
-        n_steps,
-        n_before: n_before.min(n_steps),
-        straddle,
-        lo: limit.lo(),
-        hi: limit.hi(),
-        x_lo: ms.setpoint_m - e_b,
-        x_hi: ms.setpoint_m + e_b,
-        y0: ev.initial_state(),
-        ev,
-    };
+    let s = Setup::new(ev)?;
+    Some(decide(&s, &s.scan(), None))
+}
+
+/// The verdict of `s` (stage table read into `scan`); `first` is the ceiling path at the first
+/// margin when it was already integrated (the lane pass), computed here otherwise.
+fn decide(s: &Setup<'_>, scan: &StageScan, first: Option<Result<Proof, bool>>) -> OracleOutcome {
+    let e_b = s.e_bound;
     let out = |verdict, proof, fail_by_s| OracleOutcome {
         verdict,
         proof,
         fail_by_s,
     };
     if !(s.x_lo..=s.x_hi).contains(&s.y0[0]) {
-        return Some(out(Verdict::Infeasible, Proof::InitialState, Some(0.0)));
+        return out(Verdict::Infeasible, Proof::InitialState, Some(0.0));
     }
-    // The last stage point where the hold at rest, U = -d/g, is not admissible with the spare.
-    let last_bad_stage = gd
-        .iter()
-        .rposition(|&[g, d]| d < -g * s.hi + HOLD_SPARE_M_S2 || d > -g * s.lo - HOLD_SPARE_M_S2);
     let mut left_upwind = false;
     let mut left_downwind = false;
-    for margin in CEILING_MARGINS_M {
-        match s.ceiling(margin.min(0.5 * e_b), last_bad_stage) {
-            Ok(proof) => return Some(out(Verdict::Feasible, proof, None)),
+    for (k, margin) in CEILING_MARGINS_M.into_iter().enumerate() {
+        let path = match first {
+            Some(r) if k == 0 => r,
+            _ => s.ceiling(margin.min(0.5 * e_b), scan),
+        };
+        match path {
+            Ok(proof) => return out(Verdict::Feasible, proof, None),
             Err(true) => left_upwind = true,
             Err(false) => left_downwind = true,
         }
     }
     if left_upwind && let Some(t) = s.bounding_path(s.hi, s.hi.max(0.0), true) {
-        return Some(out(Verdict::Infeasible, Proof::SlackUpwind, Some(t)));
+        return out(Verdict::Infeasible, Proof::SlackUpwind, Some(t));
     }
     if left_downwind && let Some(t) = s.bounding_path(s.lo, s.lo.min(0.0), false) {
-        return Some(out(Verdict::Infeasible, Proof::PullDownwind, Some(t)));
+        return out(Verdict::Infeasible, Proof::PullDownwind, Some(t));
     }
-    Some(out(Verdict::Undecided, Proof::None, None))
+    match dp::decide(s) {
+        dp::DpVerdict::Witness => out(Verdict::Feasible, Proof::DpWitness, None),
+        dp::DpVerdict::Excluded => out(Verdict::Infeasible, Proof::DpKernel, None),
+        dp::DpVerdict::Open => out(Verdict::Undecided, Proof::None, None),
+    }
 }
