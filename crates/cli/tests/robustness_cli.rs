@@ -232,8 +232,12 @@ fn out_writes_one_row_per_sample() {
 #[test]
 fn bad_input_is_exit_2_naming_it() {
     let base = ["robustness", "--controller", "rc", "--params", RC];
-    let cases: [(&[&str], &str); 5] = [
+    let cases: [(&[&str], &str); 6] = [
         (&["--scenario", "table2"], "no uncertainty section"),
+        (
+            &["--scenario", "unknown-delay", "--samples", "1000001"],
+            "--samples 1000001: between 1 and 1000000",
+        ),
         (
             &["--scenario", "unknown-delay", "--lanes", "avx3"],
             "unknown lane width \"avx3\"",

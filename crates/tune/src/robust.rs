@@ -154,6 +154,15 @@ pub struct OracleSummary {
 
 /// The oracle summary of `results`; `None` when no sample has an oracle verdict.
 pub fn oracle_summary(results: &[SampleResult]) -> Option<OracleSummary> {
+    oracle_counts(
+        results
+            .iter()
+            .map(|r| (r.oracle.map(|o| o.verdict), r.failed())),
+    )
+}
+
+/// The oracle summary of `(verdict, failed)` pairs, one a sample; `None` when none has a verdict.
+fn oracle_counts(samples: impl Iterator<Item = (Option<Verdict>, bool)>) -> Option<OracleSummary> {
     let mut s = OracleSummary {
         feasible: 0,
         infeasible: 0,
@@ -165,11 +174,11 @@ pub fn oracle_summary(results: &[SampleResult]) -> Option<OracleSummary> {
         failures_undecided: 0,
     };
     let mut any = false;
-    for r in results {
-        let Some(o) = r.oracle else { continue };
+    for (verdict, failed) in samples {
+        let Some(verdict) = verdict else { continue };
         any = true;
-        let failed = u64::from(r.failed());
-        match o.verdict {
+        let failed = u64::from(failed);
+        match verdict {
             Verdict::Feasible => {
                 s.feasible += 1;
                 s.controller_caused += failed;
@@ -460,14 +469,88 @@ pub fn monte_carlo_many_with(
         });
     }
     lanes.lanes()?;
+    run_block(scenario, specs, 0..samples, seed, lanes)
+}
+
+/// The samples [`monte_carlo_blocks`] runs and hands over at a time: enough chunks of
+/// [`MONTE_CARLO_CHUNK`] to keep every thread busy to the block's end, few enough that their
+/// records (about 1 KB each) stay a few MB.
+pub const MONTE_CARLO_BLOCK: u64 = 4096;
+
+/// The most samples [`monte_carlo_blocks`] takes: its caller keeps an [`Outcome`] a sample for the
+/// exact quantiles (about 100 bytes), so a run of this many holds about 100 MB of them.
+pub const MAX_STREAMED_SAMPLES: u64 = 1_000_000;
+
+/// [`monte_carlo_many_with`] in blocks of [`MONTE_CARLO_BLOCK`] consecutive samples, for runs too
+/// long to hold every record: `on_block(results)` receives each block in index order, element `j`
+/// of `results` being `specs[j]`'s records of the block, bit for bit what the whole run returns
+/// for those samples. Memory does not grow with the run beyond what `on_block` keeps.
+///
+/// # Errors
+/// As [`monte_carlo`] (with [`MAX_STREAMED_SAMPLES`] as the limit), and whatever `on_block`
+/// returns, which stops the run.
+pub fn monte_carlo_blocks<E: From<TuneError>>(
+    scenario: &Scenario,
+    specs: &[ControllerSpec],
+    samples: u64,
+    seed: u64,
+    lanes: LaneWidth,
+    on_block: impl FnMut(&[Vec<SampleResult>]) -> Result<(), E>,
+) -> Result<(), E> {
+    if samples > MAX_STREAMED_SAMPLES {
+        return Err(TuneError::BadSetting {
+            field: "samples",
+            value: samples.to_string(),
+            requirement: "must be at most 1000000",
+        }
+        .into());
+    }
+    lanes.lanes().map_err(TuneError::from)?;
+    in_blocks(
+        scenario,
+        specs,
+        samples,
+        seed,
+        lanes,
+        MONTE_CARLO_BLOCK,
+        on_block,
+    )
+}
+
+/// [`monte_carlo_blocks`] in blocks of `block` samples (the last one shorter).
+fn in_blocks<E: From<TuneError>>(
+    scenario: &Scenario,
+    specs: &[ControllerSpec],
+    samples: u64,
+    seed: u64,
+    lanes: LaneWidth,
+    block: u64,
+    mut on_block: impl FnMut(&[Vec<SampleResult>]) -> Result<(), E>,
+) -> Result<(), E> {
+    for start in (0..samples).step_by(block.max(1) as usize) {
+        let ks = start..samples.min(start + block.max(1));
+        on_block(&run_block(scenario, specs, ks, seed, lanes)?)?;
+    }
+    Ok(())
+}
+
+/// Samples `ks` of every controller of `specs`, spread over the rayon pool in chunks.
+fn run_block(
+    scenario: &Scenario,
+    specs: &[ControllerSpec],
+    ks: std::ops::Range<u64>,
+    seed: u64,
+    lanes: LaneWidth,
+) -> Result<Vec<Vec<SampleResult>>, TuneError> {
     if specs.is_empty() {
         return Ok(Vec::new());
     }
+    let (first, samples) = (ks.start, ks.end.saturating_sub(ks.start));
     let chunk = chunk_len(samples);
     let chunks: Vec<Vec<Vec<SampleResult>>> = (0..samples.div_ceil(chunk))
         .into_par_iter()
         .map(|c| {
-            let ks = c * chunk..(samples.min((c + 1) * chunk));
+            let ks = first + c * chunk..first + samples.min((c + 1) * chunk);
             let mut evs = Vec::with_capacity(ks.clone().count());
             let mut drawn_values = Vec::with_capacity(evs.capacity());
             for k in ks.clone() {
@@ -509,120 +592,233 @@ pub fn monte_carlo_many_with(
 
 /// `samples.csv` of `tautline robustness --out`: one row per sample, the drawn values by their
 /// paths (the first sample's names), the outcome and metrics, and the oracle's verdict, proof and
-/// bounding time (empty where there is none).
+/// bounding time (empty where there is none). The same text as [`SamplesCsv`] writes block by
+/// block.
 pub fn samples_csv(results: &[SampleResult]) -> String {
-    use std::fmt::Write as _;
-    let names: Vec<String> = results
-        .first()
-        .map(|r| r.values.keys().cloned().collect())
-        .unwrap_or_default();
-    let mut text = String::from("index");
-    for n in &names {
-        let _ = write!(text, ",{n}");
-    }
-    text.push_str(
-        ",outcome,fitness,t_error_s,peak_tension_n,time_slack_s,time_at_limit_s,\
-         steady_state_max_abs_error_m,settling_time_0p1_s,oracle,oracle_proof,oracle_fail_by_s\n",
-    );
-    let opt = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
-    // The serde name of an enum value (`completed`, `feasible`, `ceiling-hold`).
-    let name = |v: serde_json::Result<serde_json::Value>| {
-        v.ok()
-            .and_then(|v| v.as_str().map(str::to_owned))
-            .unwrap_or_default()
-    };
-    for r in results {
-        let m = &r.metrics;
-        let _ = write!(text, "{}", r.index);
-        for n in &names {
-            let _ = write!(text, ",{}", r.values.get(n).copied().unwrap_or(f64::NAN));
-        }
-        let (verdict, proof, by) = match &r.oracle {
-            Some(o) => (
-                name(serde_json::to_value(o.verdict)),
-                name(serde_json::to_value(o.proof)),
-                opt(o.fail_by_s),
-            ),
-            None => (String::new(), String::new(), String::new()),
-        };
-        let _ = writeln!(
-            text,
-            ",{},{},{},{},{},{},{},{},{verdict},{proof},{by}",
-            name(serde_json::to_value(m.outcome)),
-            m.fitness,
-            opt(m.t_error_s),
-            m.peak_tension_n,
-            m.time_slack_s,
-            m.time_at_limit_s,
-            opt(m.steady_state_max_abs_error_m),
-            opt(m.settling_time_0p1_s)
-        );
-    }
+    let mut csv = SamplesCsv::default();
+    let mut text = String::new();
+    csv.push(results, &mut text);
     text
 }
 
+/// `samples.csv` written as the blocks of a run arrive: the header before the first block's rows,
+/// the drawn values' names taken from the first sample.
+#[derive(Debug, Clone, Default)]
+pub struct SamplesCsv {
+    names: Option<Vec<String>>,
+}
+
+impl SamplesCsv {
+    /// Appends the rows of `results` to `text` (after the header, on the first call).
+    pub fn push(&mut self, results: &[SampleResult], text: &mut String) {
+        use std::fmt::Write as _;
+        let names = self.names.get_or_insert_with(|| {
+            let names: Vec<String> = results
+                .first()
+                .map(|r| r.values.keys().cloned().collect())
+                .unwrap_or_default();
+            text.push_str("index");
+            for n in &names {
+                let _ = write!(text, ",{n}");
+            }
+            text.push_str(
+                ",outcome,fitness,t_error_s,peak_tension_n,time_slack_s,time_at_limit_s,\
+                 steady_state_max_abs_error_m,settling_time_0p1_s,oracle,oracle_proof,oracle_fail_by_s\n",
+            );
+            names
+        });
+        let opt = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
+        // The serde name of an enum value (`completed`, `feasible`, `ceiling-hold`).
+        let name = |v: serde_json::Result<serde_json::Value>| {
+            v.ok()
+                .and_then(|v| v.as_str().map(str::to_owned))
+                .unwrap_or_default()
+        };
+        for r in results {
+            let m = &r.metrics;
+            let _ = write!(text, "{}", r.index);
+            for n in names.iter() {
+                let _ = write!(text, ",{}", r.values.get(n).copied().unwrap_or(f64::NAN));
+            }
+            let (verdict, proof, by) = match &r.oracle {
+                Some(o) => (
+                    name(serde_json::to_value(o.verdict)),
+                    name(serde_json::to_value(o.proof)),
+                    opt(o.fail_by_s),
+                ),
+                None => (String::new(), String::new(), String::new()),
+            };
+            let _ = writeln!(
+                text,
+                ",{},{},{},{},{},{},{},{},{verdict},{proof},{by}",
+                name(serde_json::to_value(m.outcome)),
+                m.fitness,
+                opt(m.t_error_s),
+                m.peak_tension_n,
+                m.time_slack_s,
+                m.time_at_limit_s,
+                opt(m.steady_state_max_abs_error_m),
+                opt(m.settling_time_0p1_s)
+            );
+        }
+    }
+}
+
 /// The summary of `results` (from [`monte_carlo`] with `seed`); `replay(k)` is the command that
-/// replays sample `k`.
+/// replays sample `k`. The same as pushing every result into a [`Tally`] and asking its report.
 pub fn summarise(
     results: &[SampleResult],
     seed: u64,
     replay: impl Fn(u64) -> String,
 ) -> MonteCarloReport {
-    let n = results.len() as u64;
-    let failures = results.iter().filter(|r| r.failed()).count() as u64;
-    let of =
-        |f: &dyn Fn(&SampleResult) -> f64| quantiles(&results.iter().map(f).collect::<Vec<_>>());
-    let fail_times: Vec<f64> = results.iter().filter_map(|r| r.metrics.t_error_s).collect();
-    let worst = results
-        .iter()
-        .fold(None::<&SampleResult>, |w, r| match w {
-            Some(w) if w.metrics.fitness >= r.metrics.fitness => Some(w),
-            _ => Some(r),
-        })
-        .map(|r| WorstSample {
+    let mut tally = Tally::default();
+    for r in results {
+        tally.push(r);
+    }
+    tally.report(seed, replay)
+}
+
+/// What a Monte Carlo summary and its figures keep of one sample: a few numbers (about 100 bytes)
+/// instead of the full record with its drawn values, so a run of a million samples streams its
+/// records to `samples.csv` and keeps only these.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Outcome {
+    /// The sample index `k`.
+    pub index: u64,
+    /// The fitness.
+    pub fitness: f64,
+    /// The peak commanded tension (N).
+    pub peak_tension_n: f64,
+    /// Time with the cable slack (s).
+    pub time_slack_s: f64,
+    /// Time at the tension limit (s).
+    pub time_at_limit_s: f64,
+    /// When the run left the error bound (s); `None` for a completed run.
+    pub t_error_s: Option<f64>,
+    /// Largest `|e|` over the second half of the horizon (m; `None` for a run that did not
+    /// complete).
+    pub steady_state_max_abs_error_m: Option<f64>,
+    /// Settling time to 0.1 m (s; `None` when the run never settled).
+    pub settling_time_0p1_s: Option<f64>,
+    /// The drawn input delay (s), when the delay is uncertain.
+    pub delay_s: Option<f64>,
+    /// The oracle's verdict (`None` for an unlimited cable).
+    pub verdict: Option<Verdict>,
+}
+
+/// The delay's path in the drawn values.
+pub const DELAY_PATH: &str = "plant.delay_s";
+
+impl From<&SampleResult> for Outcome {
+    fn from(r: &SampleResult) -> Self {
+        let m = &r.metrics;
+        Self {
             index: r.index,
-            values: r.values.clone(),
-            fitness: r.metrics.fitness,
-            command: replay(r.index),
-        });
-    MonteCarloReport {
-        samples: n,
-        seed,
-        failure_probability: if n == 0 {
-            0.0
-        } else {
-            failures as f64 / n as f64
-        },
-        failure_ci95: wilson_ci95(failures, n),
-        failure_time_s_quantiles: quantiles(&fail_times),
-        fitness_quantiles: of(&|r| r.metrics.fitness),
-        peak_tension_n_quantiles: of(&|r| r.metrics.peak_tension_n),
-        time_slack_s_quantiles: of(&|r| r.metrics.time_slack_s),
-        time_at_limit_s_quantiles: of(&|r| r.metrics.time_at_limit_s),
-        second_half_max_abs_error_m_quantiles: of(&|r| {
-            r.metrics
-                .steady_state_max_abs_error_m
-                .unwrap_or(f64::INFINITY)
-        }),
-        settle_time_s_quantiles: of(&|r| r.metrics.settling_time_0p1_s.unwrap_or(f64::INFINITY)),
-        worst_sample: worst,
-        settled_share: if n == 0 {
-            0.0
-        } else {
-            results
-                .iter()
-                .filter(|r| r.metrics.settling_time_0p1_s.is_some())
-                .count() as f64
-                / n as f64
-        },
-        completed_second_half_max_abs_error_m_quantiles: quantiles(
-            &results
-                .iter()
-                .filter(|r| !r.failed())
-                .filter_map(|r| r.metrics.steady_state_max_abs_error_m)
-                .collect::<Vec<_>>(),
-        ),
-        oracle: oracle_summary(results),
+            fitness: m.fitness,
+            peak_tension_n: m.peak_tension_n,
+            time_slack_s: m.time_slack_s,
+            time_at_limit_s: m.time_at_limit_s,
+            t_error_s: m.t_error_s,
+            steady_state_max_abs_error_m: m.steady_state_max_abs_error_m,
+            settling_time_0p1_s: m.settling_time_0p1_s,
+            delay_s: r.values.get(DELAY_PATH).copied(),
+            verdict: r.oracle.map(|o| o.verdict),
+        }
+    }
+}
+
+impl Outcome {
+    /// True when the run left the error bound (or diverged).
+    pub fn failed(&self) -> bool {
+        self.t_error_s.is_some()
+    }
+}
+
+/// A Monte Carlo summary built as the samples arrive: [`Tally::push`] each result (in index
+/// order) and [`Tally::report`] gives what [`summarise`] gives for them all. It keeps an
+/// [`Outcome`] a sample (the quantiles are exact, so every value is kept) and the drawn values of
+/// the worst sample only.
+#[derive(Debug, Clone, Default)]
+pub struct Tally {
+    outcomes: Vec<Outcome>,
+    worst: Option<(u64, f64, BTreeMap<String, f64>)>,
+}
+
+impl Tally {
+    /// An empty tally with room for `samples` outcomes (no reallocation on the way).
+    pub fn with_capacity(samples: usize) -> Self {
+        Self {
+            outcomes: Vec::with_capacity(samples),
+            worst: None,
+        }
+    }
+
+    /// Adds one sample's result.
+    pub fn push(&mut self, r: &SampleResult) {
+        self.outcomes.push(Outcome::from(r));
+        // The sample of largest fitness, the first of equal ones.
+        let replace = match &self.worst {
+            Some((_, f, _)) => !(*f >= r.metrics.fitness),
+            None => true,
+        };
+        if replace {
+            self.worst = Some((r.index, r.metrics.fitness, r.values.clone()));
+        }
+    }
+
+    /// The outcomes pushed so far, in push order.
+    pub fn outcomes(&self) -> &[Outcome] {
+        &self.outcomes
+    }
+
+    /// The summary of the samples pushed (drawn with `seed`); `replay(k)` is the command that
+    /// replays sample `k`.
+    pub fn report(&self, seed: u64, replay: impl Fn(u64) -> String) -> MonteCarloReport {
+        let results = &self.outcomes;
+        let n = results.len() as u64;
+        let failures = results.iter().filter(|r| r.failed()).count() as u64;
+        let of =
+            |f: &dyn Fn(&Outcome) -> f64| quantiles(&results.iter().map(f).collect::<Vec<_>>());
+        let fail_times: Vec<f64> = results.iter().filter_map(|r| r.t_error_s).collect();
+        let share = |count: usize| if n == 0 { 0.0 } else { count as f64 / n as f64 };
+        MonteCarloReport {
+            samples: n,
+            seed,
+            failure_probability: share(failures as usize),
+            failure_ci95: wilson_ci95(failures, n),
+            failure_time_s_quantiles: quantiles(&fail_times),
+            fitness_quantiles: of(&|r| r.fitness),
+            peak_tension_n_quantiles: of(&|r| r.peak_tension_n),
+            time_slack_s_quantiles: of(&|r| r.time_slack_s),
+            time_at_limit_s_quantiles: of(&|r| r.time_at_limit_s),
+            second_half_max_abs_error_m_quantiles: of(&|r| {
+                r.steady_state_max_abs_error_m.unwrap_or(f64::INFINITY)
+            }),
+            settle_time_s_quantiles: of(&|r| r.settling_time_0p1_s.unwrap_or(f64::INFINITY)),
+            worst_sample: self
+                .worst
+                .as_ref()
+                .map(|(index, fitness, values)| WorstSample {
+                    index: *index,
+                    values: values.clone(),
+                    fitness: *fitness,
+                    command: replay(*index),
+                }),
+            settled_share: share(
+                results
+                    .iter()
+                    .filter(|r| r.settling_time_0p1_s.is_some())
+                    .count(),
+            ),
+            completed_second_half_max_abs_error_m_quantiles: quantiles(
+                &results
+                    .iter()
+                    .filter(|r| !r.failed())
+                    .filter_map(|r| r.steady_state_max_abs_error_m)
+                    .collect::<Vec<_>>(),
+            ),
+            oracle: oracle_counts(results.iter().map(|r| (r.verdict, r.failed()))),
+        }
     }
 }
 
@@ -657,6 +853,80 @@ mod tests {
 
     /// The exact McNemar p-value against its closed form: b + c = 10 discordant draws split
     /// 1 / 9 give 2 (1 + 10) / 1024; an even split gives 1; none gives 1; symmetric in b, c.
+    #[test]
+    fn blocks_give_the_whole_run_and_its_summary_and_csv() {
+        let sc = tautline_model::fixtures::load_scenario("unknown-delay").expect("scenario");
+        let specs = [ControllerKind::Rc
+            .spec(&[18.53, 13.89, 10.35, 1.35, 0.0])
+            .expect("rc")];
+        let whole = monte_carlo(&sc, &specs[0], 21, 617).expect("whole");
+        // Blocks of 8: two full ones and a short one, in index order.
+        let (mut lens, mut tally, mut csv, mut text) = (
+            Vec::new(),
+            Tally::default(),
+            SamplesCsv::default(),
+            String::new(),
+        );
+        in_blocks(
+            &sc,
+            &specs,
+            21,
+            617,
+            LaneWidth::Auto,
+            8,
+            |b: &[Vec<SampleResult>]| {
+                lens.push(b[0].len());
+                b[0].iter().for_each(|r| tally.push(r));
+                csv.push(&b[0], &mut text);
+                Ok::<(), TuneError>(())
+            },
+        )
+        .expect("blocks");
+        assert_eq!(lens, [8, 8, 5]);
+        let streamed: Vec<Outcome> = tally.outcomes().to_vec();
+        let expected: Vec<Outcome> = whole.iter().map(Outcome::from).collect();
+        assert_eq!(streamed, expected);
+        assert_eq!(text, samples_csv(&whole));
+        let a = serde_json::to_string(&tally.report(617, |k| k.to_string())).unwrap();
+        let b = serde_json::to_string(&summarise(&whole, 617, |k| k.to_string())).unwrap();
+        assert_eq!(a, b);
+        // A failing consumer stops the run at its first block.
+        let mut calls = 0;
+        let e = in_blocks(
+            &sc,
+            &specs,
+            21,
+            617,
+            LaneWidth::Auto,
+            8,
+            |_: &[Vec<SampleResult>]| {
+                calls += 1;
+                Err(TuneError::BadSetting {
+                    field: "test",
+                    value: String::new(),
+                    requirement: "stop",
+                })
+            },
+        );
+        assert!(e.is_err());
+        assert_eq!(calls, 1);
+        let over = monte_carlo_blocks(
+            &sc,
+            &specs,
+            MAX_STREAMED_SAMPLES + 1,
+            617,
+            LaneWidth::Auto,
+            |_| Ok::<(), TuneError>(()),
+        );
+        assert!(matches!(
+            over,
+            Err(TuneError::BadSetting {
+                field: "samples",
+                ..
+            })
+        ));
+    }
+
     #[test]
     fn mcnemar_matches_the_binomial_closed_form() {
         assert!((mcnemar_exact(1, 9) - 22.0 / 1024.0).abs() < 1e-15);

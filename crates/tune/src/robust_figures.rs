@@ -9,7 +9,7 @@ use plotters::prelude::*;
 use tautline_model::figures::{CurveStyle, SubPixelCurves, tick_label};
 
 use crate::TuneError;
-use crate::robust::SampleResult;
+use crate::robust::Outcome;
 
 fn werr(path: &Path, e: impl std::fmt::Display) -> TuneError {
     TuneError::Write {
@@ -18,11 +18,29 @@ fn werr(path: &Path, e: impl std::fmt::Display) -> TuneError {
     }
 }
 
-/// The delay's path in the drawn values.
-const DELAY: &str = "plant.delay_s";
+/// The most points a figure draws (its CSV has them all): beyond, the scatter of the fitness
+/// against the delay draws every `ceil(N / SCATTER_POINTS)`-th sample by index and the CDF every
+/// as many-th step, so a run of a million samples gives SVGs of a few MB.
+const SCATTER_POINTS: usize = 20_000;
 
 /// Bins of the peak-tension histogram.
 const BINS: usize = 40;
+
+/// Writes a CSV of `header` and `rows` (one a sample, so buffered rather than built in memory).
+fn write_csv(
+    path: &Path,
+    header: &str,
+    rows: impl Iterator<Item = String>,
+) -> Result<(), TuneError> {
+    use std::io::Write as _;
+    let file = std::fs::File::create(path).map_err(|e| werr(path, e))?;
+    let mut w = std::io::BufWriter::new(file);
+    writeln!(w, "{header}").map_err(|e| werr(path, e))?;
+    for row in rows {
+        writeln!(w, "{row}").map_err(|e| werr(path, e))?;
+    }
+    w.flush().map_err(|e| werr(path, e))
+}
 
 /// `[lo, hi]` of finite `values` with a little room, or `[0, 1]` when there are none.
 fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
@@ -44,26 +62,22 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
 pub fn monte_carlo_figures(
     dir: &Path,
     title: &str,
-    results: &[SampleResult],
+    results: &[Outcome],
 ) -> Result<Vec<PathBuf>, TuneError> {
     let mut written = Vec::new();
     written.extend(fitness_cdf(dir, title, results)?);
     written.extend(tension_histogram(dir, title, results)?);
-    if results.iter().any(|r| r.values.contains_key(DELAY)) {
+    if results.iter().any(|r| r.delay_s.is_some()) {
         written.extend(fitness_vs_delay(dir, title, results)?);
     }
     Ok(written)
 }
 
 /// The empirical CDF of the fitness, log x axis: `F(f) = #{fitness <= f} / N`.
-fn fitness_cdf(
-    dir: &Path,
-    title: &str,
-    results: &[SampleResult],
-) -> Result<Vec<PathBuf>, TuneError> {
+fn fitness_cdf(dir: &Path, title: &str, results: &[Outcome]) -> Result<Vec<PathBuf>, TuneError> {
     let svg = dir.join("fitness_cdf.svg");
     let csv = dir.join("fitness_cdf.csv");
-    let mut f: Vec<f64> = results.iter().map(|r| r.metrics.fitness).collect();
+    let mut f: Vec<f64> = results.iter().map(|r| r.fitness).collect();
     f.sort_by(f64::total_cmp);
     let n = f.len().max(1) as f64;
     let pts: Vec<(f64, f64)> = f
@@ -71,11 +85,11 @@ fn fitness_cdf(
         .enumerate()
         .map(|(i, &v)| (v, (i + 1) as f64 / n))
         .collect();
-    let mut text = String::from("fitness,cdf\n");
-    for (v, p) in &pts {
-        let _ = writeln!(text, "{v:e},{p}");
-    }
-    std::fs::write(&csv, text).map_err(|e| werr(&csv, e))?;
+    write_csv(
+        &csv,
+        "fitness,cdf",
+        pts.iter().map(|(v, p)| format!("{v:e},{p}")),
+    )?;
     let positive = || pts.iter().map(|p| p.0).filter(|v| *v > 0.0);
     let lo = positive().fold(f64::INFINITY, f64::min);
     let hi = positive().fold(0.0, f64::max);
@@ -108,9 +122,17 @@ fn fitness_cdf(
             .draw()
             .map_err(|e| werr(&svg, e))?;
         // Steps of the empirical CDF (a sample of fitness 0 sits at the left edge).
-        let mut steps = Vec::with_capacity(2 * pts.len());
+        // Beyond SCATTER_POINTS samples, every k-th step (and the last): the drawn CDF is then
+        // off by at most k / N, under a pixel.
+        let k = pts.len().div_ceil(SCATTER_POINTS).max(1);
+        let kept = pts
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| (i + 1) % k == 0 || i + 1 == pts.len())
+            .map(|(_, p)| p);
+        let mut steps = Vec::with_capacity(2 * pts.len().min(SCATTER_POINTS + 1));
         let mut prev = 0.0;
-        for &(v, p) in &pts {
+        for &(v, p) in kept {
             let x = v.max(lo);
             steps.push((x, prev));
             steps.push((x, p));
@@ -139,11 +161,11 @@ fn fitness_cdf(
 fn tension_histogram(
     dir: &Path,
     title: &str,
-    results: &[SampleResult],
+    results: &[Outcome],
 ) -> Result<Vec<PathBuf>, TuneError> {
     let svg = dir.join("peak_tension_hist.svg");
     let csv = dir.join("peak_tension_hist.csv");
-    let t: Vec<f64> = results.iter().map(|r| r.metrics.peak_tension_n).collect();
+    let t: Vec<f64> = results.iter().map(|r| r.peak_tension_n).collect();
     let (lo, hi) = range(t.iter().copied());
     let width = (hi - lo) / BINS as f64;
     let mut counts = [0u64; BINS];
@@ -193,19 +215,19 @@ fn tension_histogram(
 fn fitness_vs_delay(
     dir: &Path,
     title: &str,
-    results: &[SampleResult],
+    results: &[Outcome],
 ) -> Result<Vec<PathBuf>, TuneError> {
     let svg = dir.join("fitness_vs_delay.svg");
     let csv = dir.join("fitness_vs_delay.csv");
     let pts: Vec<(f64, f64)> = results
         .iter()
-        .filter_map(|r| r.values.get(DELAY).map(|&d| (d, r.metrics.fitness)))
+        .filter_map(|r| r.delay_s.map(|d| (d, r.fitness)))
         .collect();
-    let mut text = String::from("delay_s,fitness\n");
-    for (d, f) in &pts {
-        let _ = writeln!(text, "{d},{f:e}");
-    }
-    std::fs::write(&csv, text).map_err(|e| werr(&csv, e))?;
+    write_csv(
+        &csv,
+        "delay_s,fitness",
+        pts.iter().map(|(d, f)| format!("{d},{f:e}")),
+    )?;
     let (dlo, dhi) = range(pts.iter().map(|p| p.0));
     let positive = || pts.iter().map(|p| p.1).filter(|v| *v > 0.0);
     let flo = positive().fold(f64::INFINITY, f64::min);
@@ -240,6 +262,7 @@ fn fitness_vs_delay(
         chart
             .draw_series(
                 pts.iter()
+                    .step_by(pts.len().div_ceil(SCATTER_POINTS).max(1))
                     .map(|&(d, f)| Circle::new((d, f.max(flo)), 2, BLUE.mix(0.5).filled())),
             )
             .map_err(|e| werr(&svg, e))?;

@@ -21,6 +21,13 @@ pub enum CmdError {
     Failed(anyhow::Error),
 }
 
+/// A library job's failure that is not the user's input (checked before the job runs).
+impl From<tautline_tune::TuneError> for CmdError {
+    fn from(e: tautline_tune::TuneError) -> Self {
+        CmdError::Failed(e.into())
+    }
+}
+
 /// Result of a subcommand.
 pub type CmdResult = Result<(), CmdError>;
 

@@ -2,15 +2,17 @@
 //! `uncertainty` section ([`tautline_tune::robust`]): the failure probability with its 95 % Wilson
 //! interval, quantiles of the outcomes, the worst sample with a command that replays it.
 
-use std::io::Write as _;
-use std::path::PathBuf;
+use std::io::{IsTerminal as _, Write as _};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 use anyhow::{Context as _, anyhow};
 use tautline_control::{ControllerKind, LaneWidth};
 use tautline_model::fixtures;
 use tautline_model::format::{shell_word, significant};
 use tautline_tune::robust::{
-    MAX_SAMPLES, MaybeInfinite, Quantiles, monte_carlo_with, samples_csv, summarise,
+    MAX_STREAMED_SAMPLES, MaybeInfinite, Quantiles, SampleResult, SamplesCsv, Tally,
+    monte_carlo_blocks,
 };
 use tautline_tune::robust_figures::monte_carlo_figures;
 
@@ -29,7 +31,9 @@ pub struct Args {
     /// Gains, comma separated: rtdc alpha,beta,gamma,k; rc kp,ki,kd,k1,k2.
     #[arg(long, value_name = "A,B,C,...", allow_hyphen_values = true)]
     pub params: String,
-    /// Samples.
+    /// Samples (at most 1,000,000; they run in blocks, so memory holds about 100 bytes a
+    /// sample besides what `--out` writes; on a terminal, long runs show their progress on
+    /// stderr).
     #[arg(long, value_name = "N", default_value_t = 10_000)]
     pub samples: u64,
     /// Seed of the draws (default: the scenario's `tuning.seed`).
@@ -87,9 +91,9 @@ pub fn run(args: Args) -> CmdResult {
             sc.name
         )));
     }
-    if args.samples == 0 || args.samples > MAX_SAMPLES {
+    if args.samples == 0 || args.samples > MAX_STREAMED_SAMPLES {
         return Err(bad(anyhow!(
-            "--samples {}: between 1 and {MAX_SAMPLES}",
+            "--samples {}: between 1 and {MAX_STREAMED_SAMPLES}",
             args.samples
         )));
     }
@@ -98,10 +102,21 @@ pub fn run(args: Args) -> CmdResult {
     }
     let seed = args.seed.unwrap_or(sc.tuning.seed);
     let pool = super::worker_pool(args.threads)?;
-    let results = pool
-        .install(|| monte_carlo_with(&sc, &spec, args.samples, seed, args.lanes))
-        .context("Monte Carlo")
-        .map_err(failed)?;
+    let staging = match &args.out {
+        Some(dir) => Some(output::Staging::new(dir)?),
+        None => None,
+    };
+    let csv_path = staging.as_ref().map(|s| s.path().join("samples.csv"));
+    let tally = pool.install(|| {
+        stream(
+            &sc,
+            &spec,
+            args.samples,
+            seed,
+            args.lanes,
+            csv_path.as_deref(),
+        )
+    })?;
     let replay = |k: u64| {
         format!(
             "tautline simulate --scenario {} --controller {} --params {} --sample {k} --seed {seed}",
@@ -110,19 +125,14 @@ pub fn run(args: Args) -> CmdResult {
             shell_word(&args.params)
         )
     };
-    let report = summarise(&results, seed, replay);
+    let report = tally.report(seed, replay);
 
     let mut written = Vec::new();
-    if let Some(dir) = &args.out {
-        let staging = output::Staging::new(dir)?;
-        let path = staging.path().join("samples.csv");
-        let text = samples_csv(&results);
-        std::fs::write(&path, text)
-            .with_context(|| format!("writing {}", path.display()))
-            .map_err(failed)?;
+    if let (Some(staging), Some(path)) = (staging, csv_path) {
         let mut files = vec![path];
         let title = format!("{} on {}", spec.short_label(), sc.name);
-        files.extend(monte_carlo_figures(staging.path(), &title, &results).map_err(failed)?);
+        files
+            .extend(monte_carlo_figures(staging.path(), &title, tally.outcomes()).map_err(failed)?);
         written = staging.commit(&files)?;
     }
 
@@ -203,4 +213,107 @@ pub fn run(args: Args) -> CmdResult {
         writeln!(out, "wrote {}", p.display()).map_err(io)?;
     }
     Ok(())
+}
+
+/// Runs the Monte Carlo in blocks: each block's records go to `csv` (when given) and into the
+/// tally, then are dropped; on a terminal, stderr shows the progress.
+fn stream(
+    sc: &tautline_model::scenario::Scenario,
+    spec: &tautline_control::ControllerSpec,
+    samples: u64,
+    seed: u64,
+    lanes: LaneWidth,
+    csv: Option<&Path>,
+) -> Result<Tally, CmdError> {
+    let mut file = match csv {
+        Some(p) => Some((
+            std::io::BufWriter::new(
+                std::fs::File::create(p)
+                    .with_context(|| format!("creating {}", p.display()))
+                    .map_err(failed)?,
+            ),
+            p,
+        )),
+        None => None,
+    };
+    let mut rows = SamplesCsv::default();
+    let mut text = String::new();
+    let mut tally = Tally::with_capacity(usize::try_from(samples).unwrap_or(0));
+    let mut progress = Progress::new(samples);
+    monte_carlo_blocks(
+        sc,
+        std::slice::from_ref(spec),
+        samples,
+        seed,
+        lanes,
+        |block: &[Vec<SampleResult>]| -> Result<(), CmdError> {
+            let results = block.first().map_or(&[][..], Vec::as_slice);
+            results.iter().for_each(|r| tally.push(r));
+            if let Some((w, path)) = &mut file {
+                text.clear();
+                rows.push(results, &mut text);
+                w.write_all(text.as_bytes())
+                    .with_context(|| format!("writing {}", path.display()))
+                    .map_err(failed)?;
+            }
+            progress.advance(results.len() as u64);
+            Ok(())
+        },
+    )
+    .map_err(|e| match e {
+        CmdError::Failed(e) => CmdError::Failed(e.context("Monte Carlo")),
+        e => e,
+    })?;
+    progress.finish();
+    if let Some((mut w, path)) = file {
+        w.flush()
+            .with_context(|| format!("writing {}", path.display()))
+            .map_err(failed)?;
+    }
+    Ok(tally)
+}
+
+/// The progress line of a long run on a terminal: samples done, elapsed and remaining time,
+/// rewritten in place on stderr; nothing when stderr is not a terminal.
+struct Progress {
+    total: u64,
+    done: u64,
+    start: Instant,
+    shown: bool,
+}
+
+impl Progress {
+    fn new(total: u64) -> Self {
+        Self {
+            total,
+            done: 0,
+            start: Instant::now(),
+            shown: false,
+        }
+    }
+
+    fn advance(&mut self, samples: u64) {
+        self.done += samples;
+        let elapsed = self.start.elapsed().as_secs_f64();
+        // Only runs that last: a line for a run under a second is noise.
+        if self.done >= self.total || elapsed < 1.0 || !std::io::stderr().is_terminal() {
+            return;
+        }
+        let left = elapsed * (self.total - self.done) as f64 / self.done as f64;
+        eprint!(
+            "\r  {} / {} samples ({:.0} %), {:.0} s, about {:.0} s left   ",
+            self.done,
+            self.total,
+            100.0 * self.done as f64 / self.total as f64,
+            elapsed,
+            left
+        );
+        self.shown = true;
+    }
+
+    fn finish(&self) {
+        if self.shown {
+            eprintln!();
+        }
+    }
 }
