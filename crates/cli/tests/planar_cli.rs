@@ -305,3 +305,78 @@ fn a_scenario_tether_section_equals_the_same_values_given_by_a_tether_file() {
         );
     }
 }
+
+#[test]
+fn a_cable_too_stiff_damped_or_fine_to_integrate_is_exit_2_before_it_runs() {
+    // Each would need more than MAX_NODE_STEPS node-steps of the explicit integrator (1e300 N
+    // hung, 1e12 N s aborted on a 29.6 PB allocation): refused at once, naming the field.
+    let dir = tempfile::tempdir().unwrap();
+    let common = ["--controller", "rtdc", "--params", "5,1,1,200", "--model"];
+    for (section, field) in [
+        (
+            serde_json::json!({"axial_stiffness_n": 1e300}),
+            "tether.axial_stiffness_n = 1e300",
+        ),
+        (
+            serde_json::json!({"axial_damping_n_s": 1e12}),
+            "tether.axial_damping_n_s = 1e12",
+        ),
+        (
+            serde_json::json!({"segments": 2000}),
+            "tether.axial_damping_n_s = 5",
+        ),
+    ] {
+        let scen = scenario_with_tether(dir.path(), section);
+        for args in [
+            [
+                &["simulate", "--scenario", scen.as_str()][..],
+                &common,
+                &["planar-cable"],
+            ]
+            .concat(),
+            vec!["transmission", "--scenario", scen.as_str()],
+        ] {
+            let started = std::time::Instant::now();
+            let o = run(&args);
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+            assert!(err.contains(field), "{args:?}: {field:?} not in {err}");
+            assert!(err.contains("node-steps"), "{err}");
+            // Refused before it ran (not a timing assertion on speed: a run would take hours).
+            assert!(started.elapsed().as_secs() < 60, "{args:?}");
+        }
+    }
+}
+
+#[test]
+fn a_hover_too_slack_for_the_transmission_bench_is_exit_2_not_a_table_row() {
+    // A mean push of 2 m/s^2 (hover tension 4.8 N at 50 m): the step reels the drum in past the
+    // winch segment's window; the run returned a gain of 1.5-4.7 before.
+    let mut s: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/scenarios/cable-20m.json"
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    s["disturbance"]["components"][0]["offset"] = serde_json::json!(2.0);
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("slack.json");
+    std::fs::write(&p, s.to_string()).unwrap();
+    let o = run(&[
+        "transmission",
+        "--scenario",
+        p.to_str().unwrap(),
+        "--cable-length",
+        "50",
+        "--json",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(o.stdout.is_empty());
+    assert!(
+        err.contains("disturbance (sum of offsets) = 2") && err.contains("reels the drum in"),
+        "{err}"
+    );
+}

@@ -623,6 +623,12 @@ impl PlanarSetup {
         let mut sys = self.cable_system();
         let n0 = sys.segments();
         let max_segments = self.max_segments();
+        if self.integrator.is_explicit() {
+            let steps = (h / sys.stable_step_s()).ceil().max(1.0)
+                * self.substep_factor as f64
+                * n_steps as f64;
+            check_work(&sys, steps, max_segments, s.time.horizon_s)?;
+        }
         let mut z = self.initial_cable_state(&sys)?;
         z.reserve_nodes(max_segments);
         let mut sc = Scratch::with_capacity(n0, max_segments);
@@ -867,6 +873,60 @@ impl<const NC: usize> Observer<5, NC> for PlanarObserver<'_> {
     }
 }
 
+/// The most node-steps (segments times integrator steps) one planar-cable run or transmission
+/// bench may take: about a minute of one core at the lumped cable's 10-30 ns a node-step. A
+/// stiffer, more damped or finer cable than that is refused before it runs, naming the field.
+pub const MAX_NODE_STEPS: f64 = 2e9;
+
+/// The transmission bench's most recorded points: beyond, every `ceil(steps / N)`-th step is
+/// recorded (the tension's crossings are then read on that coarser series).
+pub const MAX_TRANSMISSION_POINTS: usize = 2_000_000;
+
+/// Refuses a run of `steps` integrator steps over `segments` segments above [`MAX_NODE_STEPS`],
+/// naming the parameter that sets the explicit step (the stiffness or the damping) or, when the
+/// step is not the reason, the segments.
+fn check_work(
+    sys: &CableSystem<2>,
+    steps: f64,
+    segments: usize,
+    horizon_s: f64,
+) -> Result<(), PlanarError> {
+    let work = steps * segments as f64;
+    if work <= MAX_NODE_STEPS {
+        return Ok(());
+    }
+    let c = &sys.consts;
+    let (omega, lambda) = sys.stable_rates();
+    let (field, value) = if segments as f64 >= steps {
+        ("tether.segments", segments.to_string())
+    } else if omega >= lambda {
+        (
+            "tether.axial_stiffness_n",
+            significant(c.axial_stiffness_n, 6),
+        )
+    } else {
+        (
+            "tether.axial_damping_n_s",
+            significant(c.axial_damping_n_s, 6),
+        )
+    };
+    Err(PlanarError::invalid(
+        field,
+        value,
+        format!(
+            "with axial_stiffness_n = {}, axial_damping_n_s = {} and {segments} segments needs {} \
+             node-steps (segments x integrator steps of at most {} s, the explicit integrator's \
+             stability limit) over {} s, more than {MAX_NODE_STEPS:e} (about a minute): lower \
+             the stiffness, the damping or the segments",
+            significant(c.axial_stiffness_n, 6),
+            significant(c.axial_damping_n_s, 6),
+            significant(work, 3),
+            significant(sys.stable_step_s(), 3),
+            significant(horizon_s, 6),
+        ),
+    ))
+}
+
 /// One length of the transmission bench (the `tautline transmission --json` contract).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct TransmissionRun {
@@ -938,10 +998,14 @@ pub fn transmission(
     let transverse_s = tether.cable_length_m * (mu / tu0).sqrt();
     let horizon = (2.0 + 6.0 * transverse_s).min(60.0);
     let dt = sys.stable_step_s().min(1e-3) * 0.99;
+    check_work(&sys, (horizon / dt).ceil(), n, horizon)?;
     let steps = (horizon / dt).ceil() as usize;
+    let stride = steps.div_ceil(MAX_TRANSMISSION_POINTS).max(1);
     let mut sc = Scratch::new(n);
-    let mut series = Vec::with_capacity(steps + 1);
+    let mut series = Vec::with_capacity(steps / stride + 2);
     series.push((0.0, 0.0));
+    // The drum may reel in at most this much before the winch segment leaves its window.
+    let reel_in_limit = (1.0 - CableSystem::<2>::MIN_REST_FRACTION) * consts.segment_m;
     for k in 0..steps {
         sys.step(
             Integrator::Rk4,
@@ -958,8 +1022,27 @@ pub fn transmission(
                 k as f64 * dt
             )));
         }
-        sys.tensions((k + 1) as f64 * dt, &z, &mut sc);
-        series.push(((k + 1) as f64 * dt, sc.tension_n[n - 1] - tu0));
+        if z.payout_m < -reel_in_limit {
+            return Err(PlanarError::invalid(
+                "disturbance (sum of offsets)",
+                significant(mean_wind_force_n(scenario) / scenario.plant.mass_kg, 6),
+                format!(
+                    "gives a hover tension of {} N at the UAV of a {} m cable, too slack for the \
+                     bench: the step reels the drum in {} m by t = {} s, past the winch \
+                     segment's window (half of its {} m), so the lumped cable no longer \
+                     represents it",
+                    significant(tu0, 4),
+                    significant(tether.cable_length_m, 6),
+                    significant(-z.payout_m, 4),
+                    significant((k + 1) as f64 * dt, 4),
+                    significant(consts.segment_m, 4)
+                ),
+            ));
+        }
+        if (k + 1) % stride == 0 || k + 1 == steps {
+            sys.tensions((k + 1) as f64 * dt, &z, &mut sc);
+            series.push(((k + 1) as f64 * dt, sc.tension_n[n - 1] - tu0));
+        }
     }
     // The final change: the mean over the last quarter (the sag modes ring, lightly damped).
     let tail = &series[series.len() * 3 / 4..];

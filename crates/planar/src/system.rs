@@ -592,6 +592,13 @@ impl<const D: usize> CableSystem<D> {
     /// `lambda = 4 C / (l m)` the fastest damping rate of the chain, `m` its lightest mass and `l`
     /// the shortest rest length a driven winch may reach ([`Self::MIN_REST_FRACTION`] of `L / N`).
     pub fn stable_step_s(&self) -> f64 {
+        let (omega, lambda) = self.stable_rates();
+        2.0 / omega.hypot(lambda)
+    }
+
+    /// The two rates (1/s) that bound [`Self::stable_step_s`]: the stiffest segment's axial
+    /// frequency `omega = 2 sqrt(k / m)` and its damping rate `lambda = 4 C / (l m)`.
+    pub fn stable_rates(&self) -> (f64, f64) {
         let c = &self.consts;
         let mut m = c.node_mass_kg;
         if let Some(mw) = self.winch_mass() {
@@ -611,7 +618,7 @@ impl<const D: usize> CableSystem<D> {
         let k = c.axial_stiffness_n / l;
         let omega = 2.0 * (k / m).sqrt();
         let lambda = 4.0 * c.axial_damping_n_s / (l * m);
-        2.0 / omega.hypot(lambda)
+        (omega, lambda)
     }
 
     /// `z' = F(t, z)` with the commanded winch tension `cmd_n` (N); fills `out` and the segment

@@ -144,9 +144,16 @@ pub fn run(args: Args) -> CmdResult {
     }
     let mut runs = Vec::with_capacity(parts.len());
     for (table, tether) in parts {
+        // A parameter the bench cannot run (too stiff a cable, too slack a hover) is the user's
+        // input: exit 2 naming it; anything else is a failure.
         runs.push(
-            tautline_planar::transmission(&scenario, table, tether)
-                .map_err(|e| CmdError::Failed(anyhow!("{e}")))?,
+            tautline_planar::transmission(&scenario, table, tether).map_err(|e| match e {
+                tautline_planar::PlanarError::Invalid { .. } => bad(format!(
+                    "--cable-length {}: {e}",
+                    significant(tether.cable_length_m, 6)
+                )),
+                e => CmdError::Failed(anyhow!("{e}")),
+            })?,
         );
     }
     let mut stdout = std::io::stdout().lock();
