@@ -951,6 +951,10 @@ pub struct Fopdt {
     pub dead_time_s: f64,
 }
 
+/// The largest UAV-end tension change of a valid transmission run, in steps: beyond, the run is
+/// refused (a cable's overshoot is about 2).
+pub const TRANSMISSION_SPIKE_LIMIT: f64 = 10.0;
+
 /// The step of the transmission bench, as a fraction of the winch-end static tension.
 pub const TRANSMISSION_STEP_FRACTION: f64 = 0.2;
 
@@ -1004,8 +1008,13 @@ pub fn transmission(
     let mut sc = Scratch::new(n);
     let mut series = Vec::with_capacity(steps / stride + 2);
     series.push((0.0, 0.0));
-    // The drum may reel in at most this much before the winch segment leaves its window.
-    let reel_in_limit = (1.0 - CableSystem::<2>::MIN_REST_FRACTION) * consts.segment_m;
+    // The drum may reel in at most this much: below a quarter of its rest length the winch
+    // segment's axial mode passes RK4's stability limit (h omega = 2 sqrt 2 at the step sized for
+    // half a segment), and the lumped chain no longer represents the cable.
+    let reel_in_limit = 0.75 * consts.segment_m;
+    // A response beyond this many steps is no cable's: the overshoot is 1.8-2.3 (quarter-wave
+    // ringing), a collapsing segment gives 1e2-1e3.
+    let spike_limit = TRANSMISSION_SPIKE_LIMIT * step;
     for k in 0..steps {
         sys.step(
             Integrator::Rk4,
@@ -1022,26 +1031,41 @@ pub fn transmission(
                 k as f64 * dt
             )));
         }
-        if z.payout_m < -reel_in_limit {
+        let t = (k + 1) as f64 * dt;
+        sys.tensions(t, &z, &mut sc);
+        let change = sc.tension_n[n - 1] - tu0;
+        let reason = if z.payout_m < -reel_in_limit {
+            Some(format!(
+                "reels the drum in {} m by t = {} s, past three quarters of the winch segment's {} m",
+                significant(-z.payout_m, 4),
+                significant(t, 4),
+                significant(consts.segment_m, 4)
+            ))
+        } else if change.abs() > spike_limit {
+            Some(format!(
+                "makes the UAV-end tension change by {} N at t = {} s, {} times the step",
+                significant(change, 4),
+                significant(t, 4),
+                significant(change / step, 3)
+            ))
+        } else {
+            None
+        };
+        if let Some(reason) = reason {
             return Err(PlanarError::invalid(
                 "disturbance (sum of offsets)",
                 significant(mean_wind_force_n(scenario) / scenario.plant.mass_kg, 6),
                 format!(
                     "gives a hover tension of {} N at the UAV of a {} m cable, too slack for the \
-                     bench: the step reels the drum in {} m by t = {} s, past the winch \
-                     segment's window (half of its {} m), so the lumped cable no longer \
-                     represents it",
+                     bench: its step of {} N {reason}, so the lumped cable no longer represents it",
                     significant(tu0, 4),
                     significant(tether.cable_length_m, 6),
-                    significant(-z.payout_m, 4),
-                    significant((k + 1) as f64 * dt, 4),
-                    significant(consts.segment_m, 4)
+                    significant(step, 4),
                 ),
             ));
         }
         if (k + 1) % stride == 0 || k + 1 == steps {
-            sys.tensions((k + 1) as f64 * dt, &z, &mut sc);
-            series.push(((k + 1) as f64 * dt, sc.tension_n[n - 1] - tu0));
+            series.push((t, change));
         }
     }
     // The final change: the mean over the last quarter (the sag modes ring, lightly damped).

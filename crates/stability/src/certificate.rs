@@ -72,7 +72,8 @@ pub struct CertificateBox {
 /// Numerical settings (not physical constants, so they have defaults).
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct CertificateOptions {
-    /// Grid points in `tau` for the sampled worst abscissa (1 when `tau_lo = tau_hi`).
+    /// Grid points in `tau` for the sampled worst abscissa (1 when `tau_lo = tau_hi`; per
+    /// decade, geometrically spaced, when the range spans more than a decade).
     pub grid_tau: usize,
     /// Grid points in `g` (1 when `g_lo = g_hi`).
     pub grid_g: usize,
@@ -118,8 +119,8 @@ pub struct Certificate {
     pub certified: bool,
     /// The decay rate certified or refused (1/s).
     pub margin: f64,
-    /// The largest spectral abscissa found over the box (1/s; sampled, not a proven maximum);
-    /// `None` when no sample could be computed.
+    /// The largest spectral abscissa found over the box (1/s; sampled, so a lower bound of the
+    /// box's worst, not a proven maximum); `None` when no sample could be computed.
     pub worst_abscissa: Option<f64>,
     /// The delay at which it was found (s).
     pub at_tau_s: Option<f64>,
@@ -756,6 +757,29 @@ fn grid(lo: f64, hi: f64, n: usize) -> Vec<f64> {
         .collect()
 }
 
+/// The delays sampled and the ratio of neighbours (0 for an even grid). A range over more than a
+/// decade (`lo > 0`, `hi > 10 lo`) is sampled geometrically, `n` points a decade: the abscissa
+/// changes fastest at the small delays, which an even grid over `[0.05, 1e6]` s would step over
+/// (its first point past 0.05 s is 125,000 s). Ranges within a decade keep the even grid.
+fn tau_grid(lo: f64, hi: f64, n: usize) -> (Vec<f64>, f64) {
+    if !(lo > 0.0 && hi > 10.0 * lo) || n < 2 {
+        return (grid(lo, hi, n), 0.0);
+    }
+    let decades = (hi / lo).log10();
+    let points = ((n - 1) as f64 * decades).ceil() as usize + 1;
+    let ratio = (hi / lo).powf(1.0 / (points - 1) as f64);
+    let taus = (0..points)
+        .map(|i| {
+            if i + 1 == points {
+                hi
+            } else {
+                lo * ratio.powi(i as i32)
+            }
+        })
+        .collect();
+    (taus, ratio)
+}
+
 /// Certifies that the loop decays at least at `region.margin` for every plant delay and frozen
 /// coupling of `region` (module docs: what is proven, what is sampled). `lp`'s own `tau` and `g0`
 /// are not used; its controller and `tau_max` are.
@@ -808,7 +832,7 @@ pub fn certify(
 
     // Sampled worst abscissa: (abscissa, tau, g, rightmost root).
     let mut samples: Vec<Sample> = Vec::new();
-    let taus = grid(t_lo, t_hi, opts.grid_tau);
+    let (taus, ratio) = tau_grid(t_lo, t_hi, opts.grid_tau);
     let gs = grid(g_lo, g_hi, opts.grid_g);
     let points: Vec<(f64, f64)> = taus
         .iter()
@@ -817,7 +841,10 @@ pub fn certify(
     sample_all(lp, &points, m, &opts.roots, &mut samples, &mut undecided);
     // Pattern search from the worst grid point: the four neighbours at a time, the best taken.
     if let Some((mut a, mut t, mut g)) = best(&samples) {
-        let mut dt = if taus.len() > 1 {
+        let mut dt = if ratio > 0.0 {
+            // Half the local spacing of the geometric grid.
+            0.5 * t * (ratio - 1.0)
+        } else if taus.len() > 1 {
             0.5 * (t_hi - t_lo) / (taus.len() - 1) as f64
         } else {
             0.0

@@ -497,3 +497,21 @@ fn what_cannot_be_decided_is_said_and_never_certified() {
     .unwrap();
     assert!(r.certificate.certified, "{r:?}");
 }
+
+#[test]
+fn the_sampled_worst_of_a_wide_range_does_not_understate_a_sub_range() {
+    // Over [0.05, 1e6] s an even 9-point grid stepped from 0.05 s to 125,000 s and reported
+    // +0.0088 at 1953 s, while [0.05, 0.2] inside it shows +2.6: a range over a decade is
+    // sampled geometrically, so the wide range's worst is at least the sub-range's.
+    let o = CertificateOptions::default();
+    let c = LoopGains::Rc(rc_winner());
+    let sub = certify(&lp(c), &region([0.05, 0.2], [1.0, 1.0], 0.0), &o).unwrap();
+    let wide = certify(&lp(c), &region([0.05, 1e6], [1.0, 1.0], 0.0), &o).unwrap();
+    let (s, w) = (
+        sub.certificate.worst_abscissa.unwrap(),
+        wide.certificate.worst_abscissa.unwrap(),
+    );
+    assert!(s > 1.0, "{s}");
+    assert!(w >= s - 1e-6, "wide {w} < sub-range {s}");
+    assert!(!wide.certificate.certified);
+}

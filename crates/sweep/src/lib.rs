@@ -26,7 +26,7 @@ pub mod table;
 pub use error::SweepError;
 pub use merge::{MergeReport, merge};
 pub use partition::{Partition, partition};
-pub use run::{ShardId, ShardReport, run_shard};
+pub use run::{ShardId, ShardReport, result_names, run_cell, run_shard};
 pub use spec::Sweep;
 
 /// The file in the out folder that holds the resolved spec (spec and scenario) and its hash.

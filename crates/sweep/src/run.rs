@@ -81,10 +81,56 @@ impl std::fmt::Display for ShardId {
 
 fn quantile_results(out: &mut BTreeMap<String, Scalar>, name: &str, q: &Option<Quantiles>) {
     let v = |x: Option<MaybeInfinite>| x.map_or(Scalar::Null, |m| Scalar::float(m.0));
-    out.insert(format!("{name}_p50"), v(q.map(|q| q.p50)));
-    out.insert(format!("{name}_p90"), v(q.map(|q| q.p90)));
-    out.insert(format!("{name}_p99"), v(q.map(|q| q.p99)));
-    out.insert(format!("{name}_max"), v(q.map(|q| q.max)));
+    let values = [
+        q.map(|q| q.p50),
+        q.map(|q| q.p90),
+        q.map(|q| q.p99),
+        q.map(|q| q.max),
+    ];
+    for (suffix, x) in QUANTILE_SUFFIXES.iter().zip(values) {
+        out.insert(format!("{name}_{suffix}"), v(x));
+    }
+}
+
+/// The quantile suffixes [`quantile_results`] writes.
+const QUANTILE_SUFFIXES: [&str; 4] = ["p50", "p90", "p99", "max"];
+
+/// The result names a cell of `job` records: exactly the keys [`run_cell`] returns for it
+/// (checked by a test), so a heatmap's `value` can be checked when the sweep is planned.
+pub fn result_names(job: &CellJob) -> Vec<String> {
+    let mut names: Vec<String> = Vec::new();
+    match job {
+        CellJob::Tune { controller, .. } => {
+            names.extend(controller.param_names().iter().map(|k| format!("best.{k}")));
+            names.extend(
+                [
+                    "best_cost",
+                    "best_fitness",
+                    "evaluations",
+                    "stable",
+                    "spectral_abscissa_1_s",
+                ]
+                .map(String::from),
+            );
+        }
+        CellJob::Robustness { .. } => {
+            names.extend(
+                [
+                    "failure_probability",
+                    "failure_ci95_lo",
+                    "failure_ci95_hi",
+                    "worst_sample",
+                    "worst_fitness",
+                ]
+                .map(String::from),
+            );
+            for q in ["fitness", "peak_tension_n", "settle_time_s"] {
+                names.extend(QUANTILE_SUFFIXES.iter().map(|s| format!("{q}_{s}")));
+            }
+        }
+    }
+    names.sort();
+    names
 }
 
 /// Runs one cell in the current rayon pool and returns its results (tuning: the best gains

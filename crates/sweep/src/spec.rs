@@ -13,7 +13,7 @@
 //! parsed spec (defaults filled in) and `S` the base scenario file's JSON value, object keys in
 //! sorted order: the same spec over the same scenario has the same hash whatever its layout.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::path::{Path, PathBuf};
 
 use rand::{Rng as _, SeedableRng as _};
@@ -180,7 +180,8 @@ pub struct HeatmapSpec {
     pub x: String,
     /// The axis along y.
     pub y: String,
-    /// The result coloured (a column of `sweep.csv`, e.g. `best_fitness`).
+    /// The result coloured (a column of `sweep.csv`, e.g. `best_fitness`): a result some cell
+    /// records ([`crate::run::result_names`]) or an input column, checked when the spec loads.
     pub value: String,
 }
 
@@ -483,6 +484,10 @@ impl Sweep {
             .collect();
         let mut steps_of: HashMap<Vec<usize>, u64> = HashMap::new();
         let mut costs = Vec::with_capacity(cells as usize);
+        // The results some cell records (a heatmap's `value` must be one): by job kind and
+        // controller, which is all the names depend on.
+        let mut result_names: BTreeSet<String> = BTreeSet::new();
+        let mut kinds_seen: BTreeSet<(bool, &'static str)> = BTreeSet::new();
         for k in 0..cells {
             let choice = sweep.choice(k);
             let key: Vec<usize> = time_axes.iter().map(|&i| choice[i]).collect();
@@ -495,6 +500,13 @@ impl Sweep {
                 }
             };
             let job = sweep.job_of(k)?;
+            let kind = match &job {
+                CellJob::Tune { controller, .. } => (true, controller.name()),
+                CellJob::Robustness { spec, .. } => (false, spec.kind().name()),
+            };
+            if kinds_seen.insert(kind) {
+                result_names.extend(crate::run::result_names(&job));
+            }
             let runs = match job {
                 CellJob::Tune {
                     population,
@@ -510,6 +522,19 @@ impl Sweep {
             costs.push(runs.saturating_mul(steps).max(1));
         }
         sweep.costs = costs;
+        let inputs = sweep.input_names();
+        for (i, h) in sweep.spec.heatmaps.iter().enumerate() {
+            if !result_names.contains(&h.value) && h.value != "cell" && !inputs.contains(&h.value) {
+                return Err(SweepError::spec(
+                    format!("{ctx}: heatmaps.{i}.value"),
+                    format!(
+                        "{:?} is not a result of this sweep's cells (results: {})",
+                        h.value,
+                        result_names.iter().cloned().collect::<Vec<_>>().join(", ")
+                    ),
+                ));
+            }
+        }
         Ok(sweep)
     }
 

@@ -544,3 +544,59 @@ fn a_samples_axis_on_a_robust_tuning_job_sets_each_cells_m() {
         .to_string();
     assert!(err.contains("nominal objective draws no samples"), "{err}");
 }
+
+#[test]
+fn a_heatmap_value_that_no_cell_records_is_refused_at_plan() {
+    // It passed plan and run and failed only at merge before.
+    let tmp = tempfile::tempdir().unwrap();
+    let text = TUNE_SPEC.replace("\"value\": \"best_fitness\"", "\"value\": \"best_fitnes\"");
+    let e = Sweep::load(&spec_file(tmp.path(), &text)).unwrap_err();
+    assert!(e.is_bad_input(), "{e}");
+    let m = e.to_string();
+    assert!(
+        m.contains("heatmaps.0.value") && m.contains("\"best_fitnes\" is not a result"),
+        "{m}"
+    );
+    // The results of both controllers are listed, and each one's gains are a valid value.
+    assert!(m.contains("best.alpha") && m.contains("best.kp"), "{m}");
+    for v in [
+        "best.kp",
+        "best.alpha",
+        "spectral_abscissa_1_s",
+        "plant.delay_s",
+    ] {
+        let text = TUNE_SPEC.replace(
+            "\"value\": \"best_fitness\"",
+            &format!("\"value\": \"{v}\""),
+        );
+        Sweep::load(&spec_file(tmp.path(), &text)).unwrap_or_else(|e| panic!("{v}: {e}"));
+    }
+    // A Monte Carlo sweep's results are its own: a tuning result is refused there.
+    let mc = MC_SPEC.replace(
+        "\n}",
+        ",\n  \"heatmaps\": [ { \"x\": \"controller\", \"y\": \"cable.tension_max_n\", \"value\": \"best_cost\" } ]\n}",
+    );
+    let e = Sweep::load(&spec_file(tmp.path(), &mc)).unwrap_err();
+    assert!(
+        e.to_string().contains("\"best_cost\" is not a result"),
+        "{e}"
+    );
+    let ok = mc.replace("best_cost", "fitness_p90");
+    Sweep::load(&spec_file(tmp.path(), &ok)).unwrap();
+}
+
+#[test]
+fn the_result_names_are_exactly_what_a_cell_records() {
+    let tmp = tempfile::tempdir().unwrap();
+    for text in [TUNE_SPEC, MC_SPEC] {
+        let sweep = Sweep::load(&spec_file(tmp.path(), text)).unwrap();
+        for k in [0, sweep.cells() - 1] {
+            let setup = sweep.setup(k).unwrap();
+            let got: Vec<String> = tautline_sweep::run_cell(&setup)
+                .unwrap()
+                .into_keys()
+                .collect();
+            assert_eq!(got, tautline_sweep::result_names(&setup.job), "cell {k}");
+        }
+    }
+}
