@@ -14,6 +14,34 @@ fn reproduce_quick(out: &Path, extra: &[&str]) -> Output {
         .expect("xtask runs")
 }
 
+/// One quick reproduction's output, made once for the tests that replace an earlier output (each
+/// works on its own copy): a reproduction is the slow part of this test binary.
+fn earlier_output() -> &'static Path {
+    static OUT: std::sync::OnceLock<tempfile::TempDir> = std::sync::OnceLock::new();
+    OUT.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let o = reproduce_quick(&dir.path().join("repro"), &[]);
+        assert!(o.status.success(), "{o:?}");
+        dir
+    })
+    .path()
+    .join("repro")
+    .leak()
+}
+
+/// A copy of the folder `src` at `dst` (files and folders; the output has no links).
+fn copy_dir(src: &Path, dst: &Path) {
+    std::fs::create_dir(dst).unwrap();
+    for e in std::fs::read_dir(src).unwrap().flatten() {
+        let to = dst.join(e.file_name());
+        if e.file_type().unwrap().is_dir() {
+            copy_dir(&e.path(), &to);
+        } else {
+            std::fs::copy(e.path(), &to).unwrap();
+        }
+    }
+}
+
 fn no_staging_left(dir: &Path) {
     for e in std::fs::read_dir(dir).unwrap().flatten() {
         let name = e.file_name().to_string_lossy().into_owned();
@@ -58,7 +86,7 @@ fn a_folder_of_other_files_is_not_replaced() {
 fn an_earlier_output_is_replaced() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("repro");
-    assert!(reproduce_quick(&out, &[]).status.success());
+    copy_dir(earlier_output(), &out);
     std::fs::write(out.join("stale.txt"), "from the first run").unwrap();
     let o = reproduce_quick(&out, &["--seed", "7"]);
     assert!(o.status.success(), "{o:?}");
@@ -183,6 +211,9 @@ fn folders_beside_out_that_are_not_ours_are_never_deleted() {
         staging_marker(4_294_967_295),
     )
     .unwrap();
+    // An earlier output in `out`, so the run takes the exchange path (a fresh `out` is the
+    // shared earlier run's own path).
+    copy_dir(earlier_output(), &out);
     let o = reproduce_quick(&out, &[]);
     assert!(o.status.success(), "{o:?}");
     for name in [".fresh.previous", ".fresh.partial-4294967295"] {
@@ -199,17 +230,17 @@ fn folders_beside_out_that_are_not_ours_are_never_deleted() {
         );
     }
     assert!(!stale.exists(), "the dead run's staging folder is removed");
-    // The second run (the exchange path) leaves the user's backup-named folder alone too.
-    let o = reproduce_quick(&out, &[]);
-    assert!(o.status.success(), "{o:?}");
-    assert!(dir.path().join(".fresh.previous/thesis.tex").is_file());
+    assert!(
+        out.join("report.md").is_file(),
+        "the new output is in place"
+    );
 }
 
 #[test]
 fn a_run_killed_between_the_two_renames_is_repaired_and_said() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("repro");
-    assert!(reproduce_quick(&out, &[]).status.success());
+    copy_dir(earlier_output(), &out);
     // The state a kill between the two renames leaves: `out` missing, the old output in the
     // backup (the fault-injection unit tests in src/reproduce.rs make it by a kill).
     let backup = dir.path().join(".repro.previous");
@@ -228,9 +259,19 @@ fn a_run_killed_between_the_two_renames_is_repaired_and_said() {
 
 #[test]
 fn enum_flag_values_are_case_insensitive() {
+    // Parsed, not run: with `--out` onto a file the command gets past the flags (a bad value is
+    // exit 2, before `--out` is looked at) and refuses the file (exit 1) before any work.
     let dir = tempfile::tempdir().unwrap();
-    let o = reproduce_quick(&dir.path().join("r"), &["--lanes", "SCALAR"]);
-    assert!(o.status.success(), "{o:?}");
+    let file = dir.path().join("notes.md");
+    std::fs::write(&file, "keep me").unwrap();
+    for lanes in ["SCALAR", " Scalar ", "AUTO"] {
+        let o = reproduce_quick(&file, &["--lanes", lanes]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{lanes:?}: {err}");
+        assert!(err.contains("notes.md"), "{lanes:?}: {err}");
+    }
+    let o = reproduce_quick(&file, &["--lanes", "SCALER"]);
+    assert_eq!(o.status.code(), Some(2), "{o:?}");
 }
 
 #[test]

@@ -4,10 +4,6 @@
 use std::path::Path;
 use std::process::Command;
 
-fn run_quick(out: &Path, threads: usize) -> serde_json::Value {
-    run_quick_with(out, threads, "auto")
-}
-
 fn run_quick_with(out: &Path, threads: usize, lanes: &str) -> serde_json::Value {
     let status = Command::new(env!("CARGO_BIN_EXE_xtask"))
         .args([
@@ -27,11 +23,44 @@ fn run_quick_with(out: &Path, threads: usize, lanes: &str) -> serde_json::Value 
     serde_json::from_str(&text).expect("summary.json parses")
 }
 
+/// One `reproduce --quick --check --threads 2` run, shared by the tests that read its outputs
+/// (files, golden check, determinism): a reproduction is the slow part of this binary. Its out
+/// folder, its summary and its stdout (a failed run panics with its stderr).
+struct Shared {
+    out: std::path::PathBuf,
+    summary: serde_json::Value,
+    stdout: String,
+    _dir: tempfile::TempDir,
+}
+
+fn shared() -> &'static Shared {
+    static RUN: std::sync::OnceLock<Shared> = std::sync::OnceLock::new();
+    RUN.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("checked");
+        let output = Command::new(env!("CARGO_BIN_EXE_xtask"))
+            .args(["reproduce", "--quick", "--check", "--threads", "2", "--out"])
+            .arg(&out)
+            .output()
+            .expect("xtask runs");
+        assert!(
+            output.status.success(),
+            "reproduce --quick --check failed:\n{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        let text = std::fs::read_to_string(out.join("summary.json")).expect("summary.json");
+        Shared {
+            summary: serde_json::from_str(&text).expect("summary.json parses"),
+            stdout: String::from_utf8_lossy(&output.stdout).into_owned(),
+            out,
+            _dir: dir,
+        }
+    })
+}
+
 #[test]
 fn quick_reproduction_writes_everything() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("repro");
-    let s = run_quick(&out, 2);
+    let (out, s) = (&shared().out, &shared().summary);
 
     for f in [
         "report.md",
@@ -72,7 +101,7 @@ fn quick_reproduction_writes_everything() {
         "data/ holds the CSVs"
     );
     // No staging folder left behind.
-    let leftovers: Vec<_> = std::fs::read_dir(dir.path())
+    let leftovers: Vec<_> = std::fs::read_dir(out.parent().unwrap())
         .unwrap()
         .filter_map(|e| e.ok())
         .filter(|e| e.file_name().to_string_lossy().contains("partial"))
@@ -284,10 +313,11 @@ fn quick_reproduction_writes_everything() {
 
 #[test]
 fn quick_reproduction_is_deterministic_across_thread_counts() {
-    // Across lane widths too: one thread at the widest width, two threads without SIMD.
+    // Across lane widths too: two threads at the widest width (the shared run), one thread
+    // without SIMD.
     let dir = tempfile::tempdir().unwrap();
-    let a = run_quick(&dir.path().join("a"), 1);
-    let b = run_quick_with(&dir.path().join("b"), 2, "scalar");
+    let a = &shared().summary;
+    let b = run_quick_with(&dir.path().join("b"), 1, "scalar");
     assert_eq!(b["timing"]["lanes"], "scalar");
     assert_eq!(b["config"]["lanes"], "scalar");
     for key in ["table2.rtdc", "table2.rc", "cable-20m.rtdc", "cable-20m.rc"] {
@@ -326,19 +356,8 @@ fn quick_reproduction_is_deterministic_across_thread_counts() {
 /// `cargo xtask reproduce --quick --bless` after a deliberate change, and say why in the commit.
 #[test]
 fn quick_reproduction_matches_the_golden_summary() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("checked");
-    let output = Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args(["reproduce", "--quick", "--check", "--out"])
-        .arg(&out)
-        .output()
-        .expect("xtask runs");
-    assert!(
-        output.status.success(),
-        "reproduce --quick --check failed:\n{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    assert!(String::from_utf8_lossy(&output.stdout).contains("matches"));
+    // The shared run is `--check`: it succeeded only if every value matched.
+    assert!(shared().stdout.contains("reproduce --check: matches"));
 }
 
 /// A bad `--lanes` is an error that names the flag and the value, before any work: exit code 2,
