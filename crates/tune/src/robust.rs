@@ -758,7 +758,11 @@ impl Tally {
         self.outcomes.push(Outcome::from(r));
         // The sample of largest fitness, the first of equal ones.
         let replace = match &self.worst {
-            Some((_, f, _)) => !(*f >= r.metrics.fitness),
+            // Not `f >= fitness`: a larger fitness, or one of them NaN (as the fold did).
+            Some((_, f, _)) => matches!(
+                f.partial_cmp(&r.metrics.fitness),
+                None | Some(std::cmp::Ordering::Less)
+            ),
             None => true,
         };
         if replace {
