@@ -226,6 +226,20 @@ fn scenario_with_tether(dir: &std::path::Path, section: serde_json::Value) -> St
     p.to_str().unwrap().to_owned()
 }
 
+/// `simulate ... --model planar-cable` (with `common`, ending in `--model`) and `transmission`,
+/// both on the scenario file `scen`.
+fn both_commands<'a>(scen: &'a str, common: &[&'a str]) -> [Vec<&'a str>; 2] {
+    [
+        [
+            &["simulate", "--scenario", scen][..],
+            common,
+            &["planar-cable"],
+        ]
+        .concat(),
+        vec!["transmission", "--scenario", scen],
+    ]
+}
+
 #[test]
 fn a_scenario_tether_section_equals_the_same_values_given_by_a_tether_file() {
     let dir = tempfile::tempdir().unwrap();
@@ -287,15 +301,7 @@ fn a_scenario_tether_section_equals_the_same_values_given_by_a_tether_file() {
     assert_eq!(both, by_section);
     // And a bad section is exit 2 naming the field and the value, for both commands.
     let bad = scenario_with_tether(dir.path(), serde_json::json!({"axial_stiffness_n": -2.0}));
-    for args in [
-        [
-            &["simulate", "--scenario", bad.as_str()][..],
-            &common,
-            &["planar-cable"],
-        ]
-        .concat(),
-        vec!["transmission", "--scenario", bad.as_str()],
-    ] {
+    for args in both_commands(&bad, &common) {
         let o = run(&args);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{err}");
@@ -327,15 +333,7 @@ fn a_cable_too_stiff_damped_or_fine_to_integrate_is_exit_2_before_it_runs() {
         ),
     ] {
         let scen = scenario_with_tether(dir.path(), section);
-        for args in [
-            [
-                &["simulate", "--scenario", scen.as_str()][..],
-                &common,
-                &["planar-cable"],
-            ]
-            .concat(),
-            vec!["transmission", "--scenario", scen.as_str()],
-        ] {
+        for args in both_commands(&scen, &common) {
             let started = std::time::Instant::now();
             let o = run(&args);
             let err = String::from_utf8_lossy(&o.stderr);
