@@ -481,6 +481,19 @@ impl PlanarSetup {
         (h / sys.stable_step_s()).ceil().max(1.0) as usize * self.substep_factor
     }
 
+    /// Refuses a planar-cable run of `sys` whose explicit integrator would take more than
+    /// [`MAX_NODE_STEPS`] (the semi-implicit ones take a fixed count a step).
+    fn check_run_work(&self, sys: &CableSystem<2>) -> Result<(), PlanarError> {
+        if !self.integrator.is_explicit() {
+            return Ok(());
+        }
+        let s = self.ev.scenario();
+        let steps = (s.time.step_s / sys.stable_step_s()).ceil().max(1.0)
+            * self.substep_factor as f64
+            * s.n_steps() as f64;
+        check_work(sys, steps, self.max_segments(), s.time.horizon_s)
+    }
+
     /// The most segments a planar-cable run may pay out to: twice the tether's (at most
     /// [`crate::tether::MAX_SEGMENTS`], at least the tether's).
     pub fn max_segments(&self) -> usize {
@@ -623,12 +636,7 @@ impl PlanarSetup {
         let mut sys = self.cable_system();
         let n0 = sys.segments();
         let max_segments = self.max_segments();
-        if self.integrator.is_explicit() {
-            let steps = (h / sys.stable_step_s()).ceil().max(1.0)
-                * self.substep_factor as f64
-                * n_steps as f64;
-            check_work(&sys, steps, max_segments, s.time.horizon_s)?;
-        }
+        self.check_run_work(&sys)?;
         let mut z = self.initial_cable_state(&sys)?;
         z.reserve_nodes(max_segments);
         let mut sc = Scratch::with_capacity(n0, max_segments);
