@@ -31,6 +31,12 @@ fn json_of(args: &[&str]) -> serde_json::Value {
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
+/// The fixture file `fixtures/<rel>` as JSON.
+fn fixture_json(rel: &str) -> serde_json::Value {
+    let path = format!("{}/../../fixtures/{rel}", env!("CARGO_MANIFEST_DIR"));
+    serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap()
+}
+
 fn keys(v: &serde_json::Value) -> BTreeSet<String> {
     v.as_object().unwrap().keys().cloned().collect()
 }
@@ -106,14 +112,7 @@ fn planar_cable_out_writes_trajectory_cable_and_tension_files() {
 fn bad_cable_input_is_exit_2_naming_field_and_value() {
     let dir = tempfile::tempdir().unwrap();
     let tether = dir.path().join("tether.json");
-    let mut t: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../fixtures/planar/tether.json"
-        ))
-        .unwrap(),
-    )
-    .unwrap();
+    let mut t: serde_json::Value = fixture_json("planar/tether.json");
     t["axial_stiffness_n"] = serde_json::json!(-1.0);
     std::fs::write(&tether, t.to_string()).unwrap();
     let cases: Vec<(Vec<&str>, &str)> = vec![
@@ -212,14 +211,7 @@ fn transmission_json_is_the_contract_for_one_length_or_a_list() {
 
 /// The scenario file `cable-20m` with `tether` set to `section`, written into `dir`.
 fn scenario_with_tether(dir: &std::path::Path, section: serde_json::Value) -> String {
-    let mut s: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../fixtures/scenarios/cable-20m.json"
-        ))
-        .unwrap(),
-    )
-    .unwrap();
+    let mut s: serde_json::Value = fixture_json("scenarios/cable-20m.json");
     s["tether"] = section;
     let p = dir.join("cable-20m-tether.json");
     std::fs::write(&p, s.to_string()).unwrap();
@@ -243,14 +235,7 @@ fn both_commands<'a>(scen: &'a str, common: &[&'a str]) -> [Vec<&'a str>; 2] {
 #[test]
 fn a_scenario_tether_section_equals_the_same_values_given_by_a_tether_file() {
     let dir = tempfile::tempdir().unwrap();
-    let mut t: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../fixtures/planar/tether.json"
-        ))
-        .unwrap(),
-    )
-    .unwrap();
+    let mut t: serde_json::Value = fixture_json("planar/tether.json");
     t["axial_stiffness_n"] = serde_json::json!(2e4);
     t["axial_damping_n_s"] = serde_json::json!(2.0);
     t["segments"] = serde_json::json!(10);
@@ -348,16 +333,9 @@ fn a_cable_too_stiff_damped_or_fine_to_integrate_is_exit_2_before_it_runs() {
 
 #[test]
 fn a_hover_too_slack_for_the_transmission_bench_is_exit_2_not_a_table_row() {
-    // A mean push of 2 m/s^2 (hover tension 4.8 N at 50 m): the step reels the drum in past the
-    // winch segment's window; the run returned a gain of 1.5-4.7 before.
-    let mut s: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../fixtures/scenarios/cable-20m.json"
-        ))
-        .unwrap(),
-    )
-    .unwrap();
+    // A mean push of 2 m/s^2 (hover tension 4.8 N at 50 m): the step reels the drum in past three
+    // quarters of the winch segment; the run returned a gain of 1.5-4.7 before.
+    let mut s: serde_json::Value = fixture_json("scenarios/cable-20m.json");
     s["disturbance"]["components"][0]["offset"] = serde_json::json!(2.0);
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("slack.json");
