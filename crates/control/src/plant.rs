@@ -5,7 +5,7 @@ use tautline_dynamics::lane::Scalar;
 use tautline_dynamics::{Plant, Stage, StageNode};
 use tautline_model::drag::DragForm;
 use tautline_model::scenario::Scenario;
-use tautline_model::signal::{Signal, SignalTable};
+use tautline_model::signal::Signal;
 
 use crate::law::{self, LawConsts};
 
@@ -20,30 +20,20 @@ pub struct TuavPlant {
     drag: DragForm,
     coupling: Signal,
     disturbance: Signal,
-    g_table: SignalTable,
-    d_table: SignalTable,
     /// `[g, d]` at stage-grid point `2 n + k`: both signals of a stage in one lookup.
     gd_table: Vec<[f64; 2]>,
 }
 
 impl TuavPlant {
-    /// Builds the plant of `scenario` (allocates the two tables).
+    /// Builds the plant of `scenario` (allocates the `[g, d]` table).
     pub fn new(scenario: &Scenario) -> Self {
         let coupling = scenario.coupling.clone();
         let disturbance = scenario.disturbance_signal();
-        let g_table = scenario.tabulate(&coupling);
-        let d_table = scenario.tabulate(&disturbance);
-        let gd_table = g_table
-            .as_slice()
-            .iter()
-            .zip(d_table.as_slice())
-            .map(|(&g, &d)| [g, d])
-            .collect();
+        // Each column the bits of `scenario.tabulate` of its signal.
+        let gd_table = scenario.tabulate_pair(&coupling, &disturbance);
         Self {
             c_per_m: scenario.plant.c_per_m(),
             drag: scenario.plant.drag_form,
-            g_table,
-            d_table,
             gd_table,
             coupling,
             disturbance,
@@ -68,8 +58,8 @@ impl TuavPlant {
     #[inline(always)]
     pub fn coupling_at(&self, stage: Stage) -> f64 {
         match stage.grid {
-            Some((n, k)) => match self.g_table.get(n, node_index(k)) {
-                Some(v) => v,
+            Some((n, k)) => match self.gd_table.get(2 * n + node_index(k)) {
+                Some(&[g, _]) => g,
                 None => self.coupling.value(stage.t),
             },
             None => self.coupling.value(stage.t),
@@ -80,8 +70,8 @@ impl TuavPlant {
     #[inline(always)]
     pub fn disturbance_at(&self, stage: Stage) -> f64 {
         match stage.grid {
-            Some((n, k)) => match self.d_table.get(n, node_index(k)) {
-                Some(v) => v,
+            Some((n, k)) => match self.gd_table.get(2 * n + node_index(k)) {
+                Some(&[_, d]) => d,
                 None => self.disturbance.value(stage.t),
             },
             None => self.disturbance.value(stage.t),

@@ -771,8 +771,20 @@ impl Scenario {
     /// frequencies, built on first use, so that tabulating a realisation costs no `sin` per
     /// point; the values are the same bits as [`Signal::tabulate`]'s.
     pub fn tabulate(&self, signal: &Signal) -> SignalTable {
+        SignalTable::with_basis(signal, self.time.step_s, self.n_steps, self.sine_basis())
+    }
+
+    /// Two signals tabulated side by side on this scenario's stage grid
+    /// ([`SignalTable::pair_with_basis`]: each column the bits of [`Scenario::tabulate`]).
+    pub fn tabulate_pair(&self, a: &Signal, b: &Signal) -> Vec<[f64; 2]> {
+        SignalTable::pair_with_basis(a, b, self.time.step_s, self.n_steps, self.sine_basis())
+    }
+
+    /// The shared [`SineBasis`] of an uncertain scenario and its realisations, built on first
+    /// use; `None` for a nominal scenario (or past [`crate::signal::MAX_BASIS_BYTES`]).
+    fn sine_basis(&self) -> Option<&SineBasis> {
         let (h, n) = (self.time.step_s, self.n_steps);
-        let basis = self.basis.0.as_ref().and_then(|b| {
+        self.basis.0.as_ref().and_then(|b| {
             b.get_or_init(|| {
                 let omegas = self
                     .coupling
@@ -783,8 +795,7 @@ impl Scenario {
                 SineBasis::new(h, n, omegas)
             })
             .as_ref()
-        });
-        SignalTable::with_basis(signal, h, n, basis)
+        })
     }
 
     /// Number of integration steps `N = horizon_s / step_s`.

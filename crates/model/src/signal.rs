@@ -168,7 +168,10 @@ impl Signal {
             c.finite(&format!("{field}.sines[{i}].omega_rad_s"), s.omega_rad_s)?;
             c.finite(&format!("{field}.sines[{i}].phase_rad"), s.phase_rad)?;
         }
+        // The whole-series test first (a reduction the compiler vectorises), the position only
+        // when it fails.
         if let Some(tab) = &self.table
+            && tab.values.iter().fold(false, |bad, v| bad | !v.is_finite())
             && let Some((i, v)) = tab.values.iter().enumerate().find(|(_, v)| !v.is_finite())
         {
             return Err(c.fail(
@@ -220,57 +223,29 @@ impl SignalTable {
         n_steps: usize,
         basis: Option<&SineBasis>,
     ) -> Self {
-        let half = 0.5 * step_s;
         let mut values = vec![signal.offset; 2 * n_steps + 1];
-        let basis = basis.filter(|b| b.step_s == step_s && b.n_steps == n_steps);
-        for sine in &signal.sines {
-            let rot = sine.rotation();
-            match basis.and_then(|b| b.get(sine.omega_rad_s)) {
-                // `term_rotated` with its rotation matched once, outside the loop.
-                Some((sin, _)) if rot.is_none() => {
-                    for (v, &sn) in values.iter_mut().zip(sin) {
-                        *v += sine.term_rotated(sn, 0.0, None);
-                    }
-                }
-                Some((sin, cos)) => {
-                    for ((v, &sn), &cn) in values.iter_mut().zip(sin).zip(cos) {
-                        *v += sine.term_rotated(sn, cn, rot);
-                    }
-                }
-                None => {
-                    for (i, v) in values.iter_mut().enumerate() {
-                        let wt = sine.omega_rad_s * (i as f64 * half);
-                        let cn = if rot.is_some() { wt.cos() } else { 0.0 };
-                        *v += sine.term_rotated(wt.sin(), cn, rot);
-                    }
-                }
-            }
-        }
-        if let Some(tab) = &signal.table {
-            let same_grid = tab.step_s == step_s;
-            if same_grid && tab.values.len() >= values.len() {
-                // Every point stored: added as the loop below would, without its branch.
-                for (v, &x) in values.iter_mut().zip(tab.values.iter()) {
-                    *v += x;
-                }
-                return Self {
-                    step_s,
-                    n_steps,
-                    values,
-                };
-            }
-            for (i, v) in values.iter_mut().enumerate() {
-                *v += match tab.values.get(i) {
-                    Some(&x) if same_grid => x,
-                    _ => tab.value(i as f64 * half),
-                };
-            }
-        }
+        add_to_column::<1, 0>(signal, step_s, basis, values.as_chunks_mut::<1>().0);
         Self {
             step_s,
             n_steps,
             values,
         }
+    }
+
+    /// Two signals tabulated side by side, `[a, b]` at every stage-grid point (the plant's `[g,
+    /// d]`): each column the same bits as [`SignalTable::with_basis`] of its signal, in one
+    /// buffer (no separate tables to interleave).
+    pub fn pair_with_basis(
+        a: &Signal,
+        b: &Signal,
+        step_s: f64,
+        n_steps: usize,
+        basis: Option<&SineBasis>,
+    ) -> Vec<[f64; 2]> {
+        let mut values = vec![[a.offset, b.offset]; 2 * n_steps + 1];
+        add_to_column::<2, 0>(a, step_s, basis, &mut values);
+        add_to_column::<2, 1>(b, step_s, basis, &mut values);
+        values
     }
 
     /// Step length `h` (s).
@@ -308,6 +283,82 @@ impl SignalTable {
         &self.values
     }
 }
+
+/// Column `C` of `values` (point `i` at `t = i h / 2`), holding `signal`'s offset, made `signal`
+/// on the stage grid of step `step_s`: the offset, plus each sine in order ([`Sine::term`], `sin`/`cos` from `basis`
+/// when it holds the frequency on this grid), plus the signal's table (its stored value `i` on
+/// the same grid, else [`StageSeries::value`]). The one tabulation of a signal:
+/// [`SignalTable::with_basis`] (one column) and [`SignalTable::pair_with_basis`] (two) use it.
+fn add_to_column<const W: usize, const C: usize>(
+    signal: &Signal,
+    step_s: f64,
+    basis: Option<&SineBasis>,
+    values: &mut [[f64; W]],
+) {
+    let half = 0.5 * step_s;
+    let n_steps = values.len().saturating_sub(1) / 2;
+    let basis = basis.filter(|b| b.step_s == step_s && b.n_steps == n_steps);
+    // Each sine's rotation and basis row once; then the points in blocks, every term added to a
+    // block while it is in the first-level cache (a point's additions keep their order).
+    let terms: Vec<_> = signal
+        .sines
+        .iter()
+        .map(|s| (s, s.rotation(), basis.and_then(|b| b.get(s.omega_rad_s))))
+        .collect();
+    let table = signal.table.as_ref().map(|tab| {
+        // Every point stored on this grid: added as stored, without the per-point branch.
+        let whole = tab.step_s == step_s && tab.values.len() >= values.len();
+        (tab, tab.step_s == step_s, whole)
+    });
+    for (b, block) in values.chunks_mut(TABULATE_BLOCK).enumerate() {
+        let first = b * TABULATE_BLOCK;
+        let from = |row: &'_ [f64]| -> usize { first.min(row.len()) };
+        for &(sine, rot, row) in &terms {
+            match row {
+                // `term_rotated` with its rotation matched once, outside the loop.
+                Some((sin, _)) if rot.is_none() => {
+                    for (v, &sn) in block.iter_mut().zip(&sin[from(sin)..]) {
+                        v[C] += sine.term_rotated(sn, 0.0, None);
+                    }
+                }
+                Some((sin, cos)) => {
+                    let pairs = sin[from(sin)..].iter().zip(&cos[from(cos)..]);
+                    for (v, (&sn, &cn)) in block.iter_mut().zip(pairs) {
+                        v[C] += sine.term_rotated(sn, cn, rot);
+                    }
+                }
+                None => {
+                    for (j, v) in block.iter_mut().enumerate() {
+                        let wt = sine.omega_rad_s * ((first + j) as f64 * half);
+                        let cn = if rot.is_some() { wt.cos() } else { 0.0 };
+                        v[C] += sine.term_rotated(wt.sin(), cn, rot);
+                    }
+                }
+            }
+        }
+        match table {
+            None => {}
+            Some((tab, _, true)) => {
+                for (v, &x) in block.iter_mut().zip(&tab.values[first..]) {
+                    v[C] += x;
+                }
+            }
+            Some((tab, same_grid, false)) => {
+                for (j, v) in block.iter_mut().enumerate() {
+                    let i = first + j;
+                    v[C] += match tab.values.get(i) {
+                        Some(&x) if same_grid => x,
+                        _ => tab.value(i as f64 * half),
+                    };
+                }
+            }
+        }
+    }
+}
+
+/// Points of a stage grid tabulated at a time by [`add_to_column`]: a block of two columns and
+/// three basis rows (what a realisation's disturbance reads) stays in a 32 KiB first-level cache.
+const TABULATE_BLOCK: usize = 512;
 
 /// The largest [`SineBasis`] built (bytes): past it a scenario tabulates its sines directly,
 /// which gives the same values.
@@ -395,7 +446,8 @@ impl SineBasis {
 #[derive(Debug, Clone, PartialEq)]
 pub struct StageSeries {
     step_s: f64,
-    values: Arc<[f64]>,
+    // `Arc<Vec<_>>`, not `Arc<[_]>`: the drawn series moves in without a copy of its values.
+    values: Arc<Vec<f64>>,
 }
 
 impl StageSeries {
@@ -404,7 +456,7 @@ impl StageSeries {
     pub fn new(step_s: f64, values: Vec<f64>) -> Option<Self> {
         (step_s.is_finite() && step_s > 0.0 && !values.is_empty()).then(|| Self {
             step_s,
-            values: values.into(),
+            values: Arc::new(values),
         })
     }
 
@@ -491,7 +543,7 @@ impl StageSeries {
             .collect();
         StageSeries {
             step_s: self.step_s,
-            values: values.into(),
+            values: Arc::new(values),
         }
     }
 }
@@ -602,6 +654,60 @@ mod tests {
         assert_eq!((s.lower_bound(), s.upper_bound()), (2.0, 5.0));
         assert_eq!(s.tabulate(0.1, 1).as_slice(), &[2.0, 3.0, 5.0]);
         assert!((s.derivative(0.07) - 40.0).abs() < 1e-9);
+    }
+
+    /// The tabulation in blocks: over several blocks (and a part-block), two columns side by
+    /// side are each the one-column table, and every point is the signal's value there, bit for
+    /// bit, with the table on the same grid (stored values), on a coarser one (interpolated) and
+    /// shorter than the grid (held).
+    #[test]
+    fn a_pair_of_columns_in_blocks_is_each_signal_point_by_point() {
+        let (h, n) = (0.002, TABULATE_BLOCK + 190);
+        let points = 2 * n + 1;
+        assert!(points > 2 * TABULATE_BLOCK && points % TABULATE_BLOCK != 0);
+        let sine = |amplitude, omega_rad_s, phase_rad| Sine {
+            amplitude,
+            omega_rad_s,
+            phase_rad,
+        };
+        let a = Signal {
+            offset: 1.0,
+            sines: vec![sine(0.2, 5.0, 0.0)],
+            table: StageSeries::new(0.004, (0..points / 2).map(|i| 0.01 * i as f64).collect()),
+        };
+        let b = Signal {
+            offset: 7.0,
+            sines: vec![
+                sine(1.0, 2.0, 0.7),
+                sine(0.5, 20.0, -2.0),
+                sine(0.1, 3.0, 0.0),
+            ],
+            table: StageSeries::new(h, (0..points).map(|i| (i as f64).sqrt()).collect()),
+        };
+        let basis = SineBasis::new(h, n, [5.0, 2.0, 20.0]).unwrap();
+        for basis in [None, Some(&basis)] {
+            let pair = SignalTable::pair_with_basis(&a, &b, h, n, basis);
+            assert_eq!(pair.len(), points);
+            for (col, sig) in [(0, &a), (1, &b)] {
+                let one = SignalTable::with_basis(sig, h, n, basis);
+                let smooth = Signal {
+                    table: None,
+                    ..sig.clone()
+                };
+                let tab = sig.table.as_ref().unwrap();
+                for (i, p) in pair.iter().enumerate() {
+                    assert_eq!(p[col].to_bits(), one.as_slice()[i].to_bits(), "{col} {i}");
+                    let t = i as f64 * 0.5 * h;
+                    let stored = if tab.step_s() == h {
+                        tab.as_slice()[i]
+                    } else {
+                        tab.value(t)
+                    };
+                    let expect = smooth.value(t) + stored;
+                    assert_eq!(p[col].to_bits(), expect.to_bits(), "column {col} point {i}");
+                }
+            }
+        }
     }
 
     #[test]

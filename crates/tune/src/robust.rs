@@ -437,9 +437,11 @@ pub fn monte_carlo_many(
 }
 
 /// The most realisations drawn, tabulated and simulated together (one thread's unit of work):
-/// enough to keep eight lanes busy with little idle time at the chunk's end, few enough that
-/// their tables (320 kB each on a 10 s horizon at 1 ms) stay small.
-pub const MONTE_CARLO_CHUNK: u64 = 64;
+/// two rounds of eight lanes, so little idle time at the chunk's end, and their `[g, d]` tables
+/// (320 kB each on a 10 s horizon at 1 ms, 5 MB in all) still in the cache when the lanes read
+/// them. Measured (docs/performance.md s.5): 16 is 8 % faster than 64 and 8 is 30 % slower
+/// (the allocator returns and refaults the tables' pages).
+pub const MONTE_CARLO_CHUNK: u64 = 16;
 
 /// The chunk for `samples` realisations on the current rayon pool: at most
 /// [`MONTE_CARLO_CHUNK`], small enough that every thread gets four chunks, at least one lane
