@@ -12,6 +12,7 @@
 //! * [`system`]: the planar-cable system (winch, nodes, UAV), its state and integrators.
 //! * [`catenary`]: the elastic catenary in closed form (Irvine) and the lumped cable's statics.
 //! * [`run`]: set-up, closed-loop runs and the tension-transmission bench.
+//! * [`response`]: readings of a step response (crossings, overshoot, ringing, a fit's error).
 //! * [`tether`]: the cable parameters Table 1 does not print (`fixtures/planar/tether.json`).
 //! * [`figures`]: cable shapes and the winch vs UAV-end tension (SVG + CSV).
 //!
@@ -23,6 +24,7 @@ pub mod catenary;
 pub mod error;
 pub mod figures;
 pub mod planar;
+pub mod response;
 pub mod run;
 pub mod system;
 pub mod tether;

@@ -18,6 +18,7 @@ use crate::cable::CableConsts;
 use crate::catenary::ChainStatics;
 use crate::error::PlanarError;
 use crate::planar::{AltitudeLoop, Channel, Hover, PlanarPlant};
+use crate::response::{self, Ringing};
 use crate::system::{
     CableSystem, FarEnd, Integrator, MeshBooks, MeshChange, Scratch, State, UavBody, WinchEnd, Wind,
 };
@@ -944,8 +945,20 @@ pub struct TransmissionRun {
     pub mean_tension_n: f64,
     /// Time from the step in winch force to 10 % of the UAV-end tension's final change (s).
     pub dead_time_s: f64,
+    /// Time from the step to 50 % of the final change (s): the delay a rig with a tension sensor
+    /// at each end reads by the half-way definition.
+    pub delay_50_s: f64,
     /// First-order-plus-dead-time fit.
     pub fopdt: Fopdt,
+    /// The overshoot and the ringing about the final change ([`crate::response::ringing`]).
+    pub ringing: Ringing,
+    /// The axial quarter-wave period `4 L sqrt(mu / EA)` (s): the period an elastic rod fixed at
+    /// one end and forced at the other by a force alone rings at.
+    pub quarter_wave_period_s: f64,
+    /// The period of the same rod's fundamental with the winch mass `M` at its forced end (s):
+    /// `2 pi L / (beta c)`, `c = sqrt(EA / mu)`, `beta tan beta = mu L / M`
+    /// ([`crate::response::loaded_rod_beta`]); the bench's ringing is this mode.
+    pub winch_loaded_period_s: f64,
 }
 
 /// `K (1 - exp(-(t - theta) / T))` for `t > theta`.
@@ -957,6 +970,11 @@ pub struct Fopdt {
     pub time_constant_s: f64,
     /// `theta` (s).
     pub dead_time_s: f64,
+    /// Root-mean-square difference between the fit and the record over the whole run, over the
+    /// final change ([`crate::response::fopdt_error`]).
+    pub rms_error: f64,
+    /// The largest absolute difference, over the final change.
+    pub max_error: f64,
 }
 
 /// The largest UAV-end tension change of a valid transmission run, in steps: beyond, the run is
@@ -1079,27 +1097,29 @@ pub fn transmission(
     // The final change: the mean over the last quarter (the sag modes ring, lightly damped).
     let tail = &series[series.len() * 3 / 4..];
     let fin = tail.iter().map(|p| p.1).sum::<f64>() / tail.len() as f64;
-    let crossing = |frac: f64| -> f64 {
-        let target = frac * fin;
-        for w in series.windows(2) {
-            let (a, b) = (w[0], w[1]);
-            if (a.1 - target) * (b.1 - target) <= 0.0 && b.1 != a.1 {
-                return a.0 + (target - a.1) / (b.1 - a.1) * (b.0 - a.0);
-            }
-        }
-        f64::NAN
-    };
+    let crossing = |frac: f64| response::crossing(&series, frac, fin);
     let dead = crossing(0.1);
     let t1 = crossing(0.353);
     let t2 = crossing(0.853);
+    let (time_constant_s, dead_time_s) = (0.67 * (t2 - t1), (1.3 * t1 - 0.29 * t2).max(0.0));
+    // The axial wave's transit time L / c, c = sqrt(EA / mu).
+    let wave_s = tether.cable_length_m * (mu / tether.axial_stiffness_n).sqrt();
+    let (rms_error, max_error) = response::fopdt_error(&series, fin, time_constant_s, dead_time_s);
     Ok(TransmissionRun {
         cable_length_m: tether.cable_length_m,
         mean_tension_n: tu0,
         dead_time_s: dead,
+        delay_50_s: crossing(0.5),
         fopdt: Fopdt {
             gain: fin / step,
-            time_constant_s: 0.67 * (t2 - t1),
-            dead_time_s: (1.3 * t1 - 0.29 * t2).max(0.0),
+            time_constant_s,
+            dead_time_s,
+            rms_error,
+            max_error,
         },
+        ringing: response::ringing(&series, step, fin),
+        quarter_wave_period_s: 4.0 * wave_s,
+        winch_loaded_period_s: 2.0 * std::f64::consts::PI * wave_s
+            / response::loaded_rod_beta(mu * tether.cable_length_m / tether.winch_mass_kg),
     })
 }

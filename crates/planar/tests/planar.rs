@@ -155,6 +155,27 @@ fn transmission_dead_time_grows_with_the_cable_length() {
             "{r:?} against the axial wave's {axial} s"
         );
         assert!((0.5..1.5).contains(&r.fopdt.gain), "{r:?}");
+        // Not a first-order lag: the far end's tension overshoots to about twice the step (the
+        // front doubles on reflection at the clamped end), falls below its start after it, and a
+        // first-order fit is off by tens of per cent of the final change.
+        let g = &r.ringing;
+        assert!((1.7..2.5).contains(&g.peak_over_step), "{r:?}");
+        assert!(g.low_after_front_over_step < 0.0, "{r:?}");
+        assert!(r.fopdt.rms_error > 0.2 && r.fopdt.max_error > 1.0, "{r:?}");
+        // Half-way comes after the 10 % front, within the front's dispersion.
+        assert!(
+            r.delay_50_s > r.dead_time_s && r.delay_50_s < 1.3 * r.dead_time_s,
+            "{r:?}"
+        );
+        // The ringing is the axial fundamental loaded by the winch mass, not the bare quarter
+        // wave: within 1 % of 2 pi L / (beta c) at 20 m, 10 % at 50 m (2.5 m segments and a
+        // sagging cable), and longer than 4 L / c at both.
+        let tol = if r.cable_length_m < 30.0 { 0.01 } else { 0.10 };
+        assert!(
+            (g.period_s / r.winch_loaded_period_s - 1.0).abs() < tol,
+            "{r:?}"
+        );
+        assert!(g.period_s > 1.05 * r.quarter_wave_period_s, "{r:?}");
     }
     assert!(runs[1].dead_time_s > runs[0].dead_time_s);
 }

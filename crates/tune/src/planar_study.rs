@@ -584,19 +584,31 @@ fn delay_figure(
     let csv = data.join(format!("{DELAY_FIGURE}.csv"));
     let wave = |l: f64| l * (table.linear_density_kg_m / tether.axial_stiffness_n).sqrt();
     let mut text = String::from(
-        "cable_length_m,mean_tension_n,dead_time_s,fopdt_dead_time_s,fopdt_time_constant_s,fopdt_gain,axial_wave_s\n",
+        "cable_length_m,mean_tension_n,dead_time_s,fopdt_dead_time_s,fopdt_time_constant_s,fopdt_gain,axial_wave_s,\
+         delay_50_s,peak_over_step,low_after_front_over_step,ringing_period_s,winch_loaded_period_s,\
+         quarter_wave_period_s,damping_ratio,fopdt_rms_error,fopdt_max_error\n",
     );
     for r in runs {
+        let g = &r.ringing;
         let _ = writeln!(
             text,
-            "{},{:e},{:e},{:e},{:e},{:e},{:e}",
+            "{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
             r.cable_length_m,
             r.mean_tension_n,
             r.dead_time_s,
             r.fopdt.dead_time_s,
             r.fopdt.time_constant_s,
             r.fopdt.gain,
-            wave(r.cable_length_m)
+            wave(r.cable_length_m),
+            r.delay_50_s,
+            g.peak_over_step,
+            g.low_after_front_over_step,
+            g.period_s,
+            r.winch_loaded_period_s,
+            r.quarter_wave_period_s,
+            g.damping_ratio,
+            r.fopdt.rms_error,
+            r.fopdt.max_error,
         );
     }
     std::fs::write(&csv, text).map_err(|e| werr(&csv, e))?;

@@ -188,5 +188,25 @@ pub fn run(args: Args) -> CmdResult {
         )
         .map_err(io)?;
     }
+    writeln!(
+        stdout,
+        "the response (not a first-order lag; the fit's error over the final change):\n  \
+         length_m  delay_50_s  peak/step  ringing_period_s  winch_loaded_period_s  damping_ratio  fopdt_rms_error"
+    )
+    .map_err(io)?;
+    for r in &runs {
+        writeln!(
+            stdout,
+            "  {:>8}  {:>10}  {:>9}  {:>16}  {:>21}  {:>13}  {:>15}",
+            significant(r.cable_length_m, 5),
+            significant(r.delay_50_s, 4),
+            significant(r.ringing.peak_over_step, 3),
+            significant(r.ringing.period_s, 4),
+            significant(r.winch_loaded_period_s, 4),
+            significant(r.ringing.damping_ratio, 3),
+            significant(r.fopdt.rms_error, 3)
+        )
+        .map_err(io)?;
+    }
     Ok(())
 }

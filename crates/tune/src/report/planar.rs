@@ -254,6 +254,67 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
         )?;
     }
     writeln!(o)?;
+    writeln!(
+        o,
+        "The response is not a first-order lag: the UAV-end tension overshoots and rings at the \
+         axial fundamental of the cable loaded by the winch mass at its driven end (period \
+         2 pi L / (beta c), beta tan beta = mu L / M; the bare quarter wave 4 L / c is the limit \
+         of a massless drum), and the FOPDT fit's error is given with it (the root-mean-square \
+         and largest difference over the whole record, as fractions of the final change). The \
+         delay to 50 % of the final change is the half-way definition a rig with a tension \
+         sensor at each end would use (docs/math.md ch. 11 s.4).\n"
+    )?;
+    writeln!(
+        o,
+        "| length (m) | delay to 50 % (s) | peak / step | least after the front / step | ringing period (s) | loaded-rod period (s) | 4 L / c (s) | damping ratio | FOPDT rms error | FOPDT max error |\n|---|---|---|---|---|---|---|---|---|---|"
+    )?;
+    for x in &r.transmission {
+        let g = &x.ringing;
+        writeln!(
+            o,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            length_key(x.cable_length_m),
+            n(x.delay_50_s),
+            n(g.peak_over_step),
+            n(g.low_after_front_over_step),
+            n(g.period_s),
+            n(x.winch_loaded_period_s),
+            n(x.quarter_wave_period_s),
+            n(g.damping_ratio),
+            format_args!("{} %", significant(100.0 * x.fopdt.rms_error, 2)),
+            format_args!("{} %", significant(100.0 * x.fopdt.max_error, 2)),
+        )?;
+    }
+    writeln!(o)?;
+    // Where the crossing period is the loaded fundamental's, and where the record is no longer
+    // one mode.
+    let one_mode = |x: &&tautline_planar::TransmissionRun| {
+        (x.ringing.period_s / x.winch_loaded_period_s - 1.0).abs() < 0.1
+    };
+    let longest_one_mode = r
+        .transmission
+        .iter()
+        .take_while(one_mode)
+        .last()
+        .map(|x| x.cable_length_m);
+    if let Some(l) = longest_one_mode {
+        writeln!(
+            o,
+            "Up to {} m the ringing period (the mean time between upward crossings of the final \
+             value over the first {} cycles) is within 10 % of the loaded rod's fundamental{}. \
+             The damping ratio is the logarithmic decrement of those cycles' peaks, NaN where they \
+             do not decay (the sag modes beat with the axial one).\n",
+            length_key(l),
+            tautline_planar::response::RINGING_CYCLES,
+            if r.transmission.iter().any(|x| x.cable_length_m > l) {
+                "; beyond, the record is no longer one mode (the crossings also count higher \
+                 modes of the longer segments and the sagging cable), and the column is not the \
+                 fundamental's period"
+            } else {
+                ""
+            }
+        )?;
+    }
     embed(o, &[DELAY_FIGURE], None)?;
 
     // The verdict.
