@@ -192,15 +192,41 @@ fn transmission_json_is_the_contract_for_one_length_or_a_list() {
     for (r, l) in runs.iter().zip([20.0, 40.0]) {
         assert_eq!(
             keys(r),
-            ["cable_length_m", "dead_time_s", "fopdt", "mean_tension_n"]
-                .map(String::from)
-                .into()
+            [
+                "cable_length_m",
+                "dead_time_s",
+                "delay_50_s",
+                "fopdt",
+                "mean_tension_n",
+                "quarter_wave_period_s",
+                "ringing",
+                "winch_loaded_period_s"
+            ]
+            .map(String::from)
+            .into()
         );
         assert_eq!(
             keys(&r["fopdt"]),
-            ["dead_time_s", "gain", "time_constant_s"]
-                .map(String::from)
-                .into()
+            [
+                "dead_time_s",
+                "gain",
+                "max_error",
+                "rms_error",
+                "time_constant_s"
+            ]
+            .map(String::from)
+            .into()
+        );
+        assert_eq!(
+            keys(&r["ringing"]),
+            [
+                "damping_ratio",
+                "low_after_front_over_step",
+                "peak_over_step",
+                "period_s"
+            ]
+            .map(String::from)
+            .into()
         );
         assert_eq!(r["cable_length_m"], l);
         assert!(r["dead_time_s"].as_f64().unwrap() > 0.0);
