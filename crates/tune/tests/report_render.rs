@@ -422,7 +422,16 @@ fn the_planar_section_prints_its_numbers() {
             .to_owned(),
         "![planar-transmission-delay](figures/planar-transmission-delay.svg)".to_owned(),
         "*RTDC on the richer models.*".to_owned(),
+        // The response's readings, and the section's conclusions among the Findings.
+        sig(tr.delay_50_s),
+        sig(tr.ringing.peak_over_step),
+        sig(tr.winch_loaded_period_s),
+        "**Beyond the reduced model, the cable's delay:** at 50 m".to_owned(),
+        "**Beyond the reduced model, the closed loop:** at 20 m 1 of 1 winners".to_owned(),
+        "makes the straight cable's g = x / L = 0.8 at 20 m".to_owned(),
     ] {
         assert!(md.contains(&v), "{v} not in the report");
     }
+    let findings = &md[..md.find("## Inputs and choices").unwrap()];
+    assert!(findings.contains("**Beyond the reduced model, the cable's delay:**"));
 }

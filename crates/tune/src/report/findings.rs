@@ -74,6 +74,9 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
     for t in super::unknown_delay::findings(c) {
         item(o, t)?;
     }
+    for t in super::planar::findings(c) {
+        item(o, t)?;
+    }
     writeln!(o)
 }
 

@@ -321,6 +321,138 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
     verdict(o, c)
 }
 
+/// What the winners do at one cable length: relative fitness changes of the completed runs
+/// (planar-cable against planar, planar against reduced (4)), the UAV-end peak tension against
+/// the winch end's on planar-cable, and the winners that complete on planar but not on
+/// planar-cable (label, controller, how the run ended).
+struct LengthSummary {
+    winners: usize,
+    pc_vs_p: Vec<f64>,
+    p_vs_red: Vec<f64>,
+    tension_gap: Vec<f64>,
+    broken: Vec<String>,
+}
+
+fn length_summary(r: &crate::planar_study::PlanarResults, l: f64) -> LengthSummary {
+    let mut out = LengthSummary {
+        winners: 0,
+        pc_vs_p: Vec::new(),
+        p_vs_red: Vec::new(),
+        tension_gap: Vec::new(),
+        broken: Vec::new(),
+    };
+    for kind in ControllerKind::ALL {
+        for (seg, lab) in ROWS {
+            let p = r.get(Model::Planar, l, seg, kind);
+            let pc = r.get(Model::PlanarCable, l, seg, kind);
+            if p.is_some() || pc.is_some() {
+                out.winners += 1;
+            }
+            let Some(p) = p.filter(|e| e.outcome == RunEnd::Completed) else {
+                continue;
+            };
+            if p.reduced_outcome == RunEnd::Completed {
+                out.p_vs_red.push(p.fitness / p.reduced_fitness - 1.0);
+            }
+            match pc {
+                Some(pc) if pc.outcome == RunEnd::Completed => {
+                    out.pc_vs_p.push(pc.fitness / p.fitness - 1.0);
+                    if pc.peak_tension_winch_n > 0.0 {
+                        out.tension_gap
+                            .push(pc.peak_tension_uav_n / pc.peak_tension_winch_n - 1.0);
+                    }
+                }
+                Some(pc) => out.broken.push(format!(
+                    "{lab} {} ({})",
+                    kind.name().to_uppercase(),
+                    word(pc.outcome)
+                )),
+                None => {}
+            }
+        }
+    }
+    out
+}
+
+/// How many of the changes are within [`ADEQUATE_FITNESS_CHANGE`].
+fn close_count(changes: &[f64]) -> usize {
+    changes
+        .iter()
+        .filter(|v| v.abs() <= ADEQUATE_FITNESS_CHANGE)
+        .count()
+}
+
+/// The section's conclusions for the Findings at the top: the cable's own delay and response,
+/// and at each length how many winners the elastic cable leaves as they were.
+pub(super) fn findings(c: &Ctx<'_>) -> Vec<String> {
+    let s = c.s;
+    let Some(st) = &s.planar_setup else {
+        return Vec::new();
+    };
+    let r = &s.planar;
+    let mut out = Vec::new();
+    let paper = c.p.delay_50m_cable.value;
+    if let Some(x) = r
+        .transmission
+        .iter()
+        .find(|x| (x.cable_length_m - 50.0).abs() < 1e-9)
+    {
+        out.push(format!(
+            "**Beyond the reduced model, the cable's delay:** at 50 m the lumped elastic cable \
+             delays the UAV-end tension by {} s to 10 % and {} s to 50 % of a winch step, {} of \
+             the paper's measured \"more than {} s\"; the response is no first-order lag (it \
+             overshoots to {} times the step and rings at the winch-loaded axial mode, period {} \
+             s; a FOPDT fit is off by {} rms of the final change), so the cable explains neither \
+             the paper's delay nor a pure lag (docs/math.md ch. 11 s.4).",
+            n(x.dead_time_s),
+            n(x.delay_50_s),
+            format_args!("{} %", significant(100.0 * x.delay_50_s / paper, 2)),
+            n(paper),
+            n(x.ringing.peak_over_step),
+            n(x.winch_loaded_period_s),
+            format_args!("{} %", significant(100.0 * x.fopdt.rms_error, 2)),
+        ));
+    }
+    let per_length: Vec<String> = st
+        .config
+        .lengths_m
+        .iter()
+        .map(|&l| {
+            let m = length_summary(r, l);
+            format!(
+                "at {} m {} of {} winners complete on both planar and planar-cable, {} within {} % \
+                 of planar's fitness (planar against (4): {}){}",
+                length_key(l),
+                m.pc_vs_p.len(),
+                m.winners,
+                close_count(&m.pc_vs_p),
+                significant(100.0 * ADEQUATE_FITNESS_CHANGE, 2),
+                range(&m.p_vs_red),
+                if m.broken.is_empty() {
+                    String::new()
+                } else {
+                    format!(
+                        ", and {} lose the UAV only on the elastic cable ({})",
+                        m.broken.len(),
+                        m.broken.join(", ")
+                    )
+                }
+            )
+        })
+        .collect();
+    if !per_length.is_empty() {
+        out.push(format!(
+            "**Beyond the reduced model, the closed loop:** {}. The planar models' fitness against \
+             (4) rests on a choice: the hover altitude of {} m makes the straight cable's g = x / L \
+             = {} at 20 m, the floor g_lo of Assumption 5 that (4)'s g(t) only touches.",
+            per_length.join("; "),
+            n(st.tether.hover_altitude_m),
+            n(((20.0f64).powi(2) - st.tether.hover_altitude_m.powi(2)).max(0.0).sqrt() / 20.0),
+        ));
+    }
+    out
+}
+
 fn verdict(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
     let s = c.s;
     let Some(st) = &s.planar_setup else {
@@ -359,10 +491,14 @@ fn verdict(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
             if x.dead_time_s < paper {
                 format!(
                     "The cable's delay is of the order of its axial wave, L sqrt(mu/EA) = {} s at \
-                     50 m; the rest of the paper's measured delay is not the cable's (the winch \
-                     drive and sensing, which the models carry as the input delay and the winch \
-                     lag).",
-                    n(50.0 * (st.linear_density_kg_m / st.tether.axial_stiffness_n).sqrt())
+                     50 m, and it overshoots to {} times the step (a FOPDT fit is off by {} rms). \
+                     The rest of the paper's sensor-to-sensor delay is not the cable's, nor the \
+                     winch drive's (upstream of both sensors): sensor lag, low-tension and sag \
+                     dynamics could carry it (docs/math.md ch. 11 s.4); the models carry it as \
+                     the input delay, a choice.",
+                    n(50.0 * (st.linear_density_kg_m / st.tether.axial_stiffness_n).sqrt()),
+                    n(x.ringing.peak_over_step),
+                    format_args!("{} %", significant(100.0 * x.fopdt.rms_error, 2)),
                 )
             } else {
                 "The cable alone accounts for the paper's measured delay.".to_owned()
@@ -371,44 +507,14 @@ fn verdict(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
     }
     // Fitness changes of the completed runs: planar vs reduced, planar-cable vs planar.
     for &l in &st.config.lengths_m {
-        let mut pc_vs_p: Vec<f64> = Vec::new();
-        let mut p_vs_red: Vec<f64> = Vec::new();
-        let mut tension_gap: Vec<f64> = Vec::new();
-        let mut broken: Vec<String> = Vec::new();
-        let mut winners = 0;
-        for kind in ControllerKind::ALL {
-            for (seg, lab) in ROWS {
-                let p = r.get(Model::Planar, l, seg, kind);
-                let pc = r.get(Model::PlanarCable, l, seg, kind);
-                if p.is_some() || pc.is_some() {
-                    winners += 1;
-                }
-                let Some(p) = p.filter(|e| e.outcome == RunEnd::Completed) else {
-                    continue;
-                };
-                if p.reduced_outcome == RunEnd::Completed {
-                    p_vs_red.push(p.fitness / p.reduced_fitness - 1.0);
-                }
-                match pc {
-                    Some(pc) if pc.outcome == RunEnd::Completed => {
-                        pc_vs_p.push(pc.fitness / p.fitness - 1.0);
-                        if pc.peak_tension_winch_n > 0.0 {
-                            tension_gap.push(pc.peak_tension_uav_n / pc.peak_tension_winch_n - 1.0);
-                        }
-                    }
-                    Some(pc) => broken.push(format!(
-                        "{lab} {} ({})",
-                        kind.name().to_uppercase(),
-                        word(pc.outcome)
-                    )),
-                    None => {}
-                }
-            }
-        }
-        let close = pc_vs_p
-            .iter()
-            .filter(|v| v.abs() <= ADEQUATE_FITNESS_CHANGE)
-            .count();
+        let LengthSummary {
+            winners,
+            pc_vs_p,
+            p_vs_red,
+            tension_gap,
+            broken,
+        } = length_summary(r, l);
+        let close = close_count(&pc_vs_p);
         writeln!(
             o,
             "* *The fitness at {lk} m.* Of {winners} winners, {both} complete on both planar and \

@@ -197,8 +197,9 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
     let f = &st.front;
     writeln!(
         o,
-        "The winners: the nominal ones (`table2`, `cable-20m`: the paper's procedure on the \
-         nominal plant); `mean` and `worst` over the first {} realisations (all of them, whether \
+        "The winners: the nominal ones (`table2`: the paper's procedure on the nominal plant; \
+         `cable-20m`: the same with a decay-rate constraint the paper does not have, so not tuned \
+         as the paper tunes); `mean` and `worst` over the first {} realisations (all of them, whether \
          the oracle proves them feasible or not) at {} hawks x {} iterations with the margin {} 1/s required \
          on a grid of the box; `failures` over the first {} realisations the oracle proves \
          feasible (indices 0 to {} examined), ranked by failures first and then by the fitness of \
