@@ -35,8 +35,8 @@ use tautline_model::fixtures;
 use tautline_model::format::significant;
 use tautline_model::scenario::Scenario;
 use tautline_planar::{
-    CableTable, MeshReport, Model, PlanarSetup, TetherParams, TransmissionRun, default_tether_path,
-    load_tether, transmission,
+    CableTable, MeshReport, Model, PlanarRun, PlanarSetup, TetherParams, TransmissionRun,
+    default_tether_path, load_tether, transmission,
 };
 
 use crate::TuneError;
@@ -190,7 +190,25 @@ pub struct PlanarStudySetup {
     pub runs_wall_s: f64,
     /// Wall time of the transmission bench (s).
     pub transmission_wall_s: f64,
+    /// The figure of planar-cable runs ([`RUNS_FIGURE`]), absent when no run was drawn.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub runs_figure: Option<RunsFigure>,
 }
+
+/// `planar_setup.runs_figure`: the planar-cable runs drawn in [`RUNS_FIGURE`]`-<L>m.svg`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunsFigure {
+    /// The figure's file stem (in `figures/`; the CSVs of the same stem in `data/`).
+    pub stem: String,
+    /// The cable length of the runs (m): the longest closed-loop length.
+    pub cable_length_m: f64,
+    /// The runs drawn (`<scenario segment> <CONTROLLER>`): those that fail there on the elastic
+    /// cable, or every winner when none fails.
+    pub runs: Vec<String>,
+}
+
+/// The stem of the figure of planar-cable runs (`-<L>m` appended).
+pub const RUNS_FIGURE: &str = "planar-cable-runs";
 
 /// `<model>` -> `<length_m>` -> `<scenario segment>` -> `<controller>` -> entry.
 pub type PlanarEntries =
@@ -351,7 +369,7 @@ pub fn run_one(
     table: CableTable,
     tether: &TetherParams,
     segments: Option<usize>,
-) -> Result<(PlanarEntry, HoverRow), TuneError> {
+) -> Result<(PlanarEntry, HoverRow, PlanarRun), TuneError> {
     let spec = w.controller.spec(&w.params)?;
     let t = tether_at(&tether.for_scenario(&w.scenario), length_m, segments)?;
     let setup = PlanarSetup::new(model, &w.scenario, table, t, EvalOptions::default())?;
@@ -391,6 +409,7 @@ pub fn run_one(
             g: hv.x_m / hv.x_m.hypot(hv.y_m),
             dg_dy_per_m: hv.x_m * hv.y_m / hv.x_m.hypot(hv.y_m).powi(3),
         },
+        run,
     ))
 }
 
@@ -419,14 +438,25 @@ pub fn run(
                 .flat_map(move |&l| winners.iter().map(move |w| (m, l, w)))
         })
         .collect();
-    let done: Vec<Result<(PlanarEntry, HoverRow), TuneError>> = jobs
+    // The runs of the figure: planar-cable at the longest length (their records kept).
+    let drawn_length = config.lengths_m.iter().copied().fold(f64::NAN, f64::max);
+    let drawn = |m: Model, l: f64| m == Model::PlanarCable && l == drawn_length;
+    let done: Vec<Result<_, TuneError>> = jobs
         .par_iter()
-        .map(|&(m, l, w)| run_one(m, l, w, table, &tether, config.segments))
+        .map(|&(m, l, w)| {
+            run_one(m, l, w, table, &tether, config.segments)
+                .map(|(e, h, r)| (e, h, drawn(m, l).then_some(r)))
+        })
         .collect();
     let mut results = PlanarResults::default();
     let mut hover: BTreeMap<String, BTreeMap<String, BTreeMap<String, HoverRow>>> = BTreeMap::new();
+    let mut kept: Vec<(String, bool, PlanarRun)> = Vec::new();
     for ((m, l, w), r) in jobs.iter().zip(done) {
-        let (entry, hv) = r?;
+        let (entry, hv, run) = r?;
+        if let Some(run) = run {
+            let label = format!("{} {}", w.key, w.controller.name().to_uppercase());
+            kept.push((label, entry.outcome != RunEnd::Completed, run));
+        }
         let lk = length_key(*l);
         results
             .models
@@ -445,6 +475,26 @@ pub fn run(
             .insert(w.key.clone(), hv);
     }
     let runs_wall_s = t0.elapsed().as_secs_f64();
+    // The failing runs, or every one when none fails.
+    let any_failed = kept.iter().any(|k| k.1);
+    let shown: Vec<(String, &PlanarRun)> = kept
+        .iter()
+        .filter(|k| k.1 || !any_failed)
+        .map(|k| (k.0.clone(), &k.2))
+        .collect();
+    let runs_figure = if shown.is_empty() {
+        None
+    } else {
+        let stem = format!("{RUNS_FIGURE}-{}m", length_key(drawn_length));
+        runs_figure(figs, data, &stem, drawn_length, &shown)?;
+        Some(RunsFigure {
+            stem,
+            cable_length_m: drawn_length,
+            runs: shown.iter().map(|r| r.0.clone()).collect(),
+        })
+    };
+    drop(shown);
+    drop(kept);
 
     let t1 = Instant::now();
     let sc = fixtures::load_scenario(TRANSMISSION_SCENARIO)?;
@@ -526,9 +576,186 @@ pub fn run(
             transmission_command: command,
             runs_wall_s,
             transmission_wall_s,
+            runs_figure,
         },
         results,
     })
+}
+
+/// The data of [`runs_figure`]: `<stem>.csv` (every run's time series) and `<stem>-shapes.csv`
+/// (every run's recorded cable shapes), in `data`.
+fn runs_data(data: &Path, stem: &str, runs: &[(String, &PlanarRun)]) -> Result<(), TuneError> {
+    let csv = data.join(format!("{stem}.csv"));
+    let shapes_csv = data.join(format!("{stem}-shapes.csv"));
+    let mut text = String::from("run,t_s,e_m,tension_winch_n,tension_uav_n\n");
+    let mut shapes = String::from("run,t_s,node,x_m,y_m\n");
+    for (label, r) in runs {
+        for p in &r.trace {
+            let _ = writeln!(
+                text,
+                "{label},{},{:e},{:e},{:e}",
+                p.t_s, p.e_m, p.tension_winch_n, p.tension_uav_n
+            );
+        }
+        for sh in &r.shapes {
+            for (j, q) in sh.nodes.iter().enumerate() {
+                let _ = writeln!(shapes, "{label},{},{j},{:e},{:e}", sh.t_s, q[0], q[1]);
+            }
+        }
+    }
+    std::fs::write(&csv, text).map_err(|e| werr(&csv, e))?;
+    std::fs::write(&shapes_csv, shapes).map_err(|e| werr(&shapes_csv, e))?;
+    Ok(())
+}
+
+/// `<stem>.svg` and its CSVs (`<stem>.csv`: time series; `<stem>-shapes.csv`: the cable's
+/// shapes): for each run, the position error, and the cable's tension at the winch (solid) and
+/// at the UAV (faint); the first run's cable shape at the recorded instants.
+fn runs_figure(
+    figs: &Path,
+    data: &Path,
+    stem: &str,
+    length_m: f64,
+    runs: &[(String, &PlanarRun)],
+) -> Result<(), TuneError> {
+    let svg = figs.join(format!("{stem}.svg"));
+    runs_data(data, stem, runs)?;
+
+    // At most this many points a curve (the records hold one per step).
+    const POINTS: usize = 3000;
+    let thin = |pts: Vec<(f64, f64)>| -> Vec<(f64, f64)> {
+        let stride = pts.len().div_ceil(POINTS).max(1);
+        let last = pts.last().copied();
+        let mut v: Vec<(f64, f64)> = pts.into_iter().step_by(stride).collect();
+        if let (Some(l), Some(&e)) = (last, v.last())
+            && e != l
+        {
+            v.push(l);
+        }
+        v
+    };
+    let span = |it: &mut dyn Iterator<Item = f64>| -> (f64, f64) {
+        let (lo, hi) = it
+            .filter(|v| v.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            });
+        if lo.is_finite() && hi > lo {
+            let pad = 0.05 * (hi - lo);
+            (lo - pad, hi + pad)
+        } else if lo.is_finite() {
+            (lo - 1.0, lo + 1.0)
+        } else {
+            (0.0, 1.0)
+        }
+    };
+    let t_hi = runs
+        .iter()
+        .flat_map(|r| r.1.trace.last().map(|p| p.t_s))
+        .fold(1e-3, f64::max);
+    let all = |f: fn(&tautline_planar::PlanarPoint) -> f64| {
+        runs.iter()
+            .flat_map(move |r| r.1.trace.iter().map(f))
+            .collect::<Vec<f64>>()
+    };
+    let e_range = span(&mut all(|p| p.e_m).into_iter());
+    let t_range = span(
+        &mut all(|p| p.tension_winch_n)
+            .into_iter()
+            .chain(all(|p| p.tension_uav_n))
+            .chain([0.0]),
+    );
+    let first = runs[0].1;
+    let xs = span(
+        &mut first
+            .shapes
+            .iter()
+            .flat_map(|s| s.nodes.iter().map(|q| q[0])),
+    );
+    let ys = span(
+        &mut first
+            .shapes
+            .iter()
+            .flat_map(|s| s.nodes.iter().map(|q| q[1])),
+    );
+
+    let len = length_key(length_m);
+    let mut errors = Vec::new();
+    let mut tensions = Vec::new();
+    for (i, (label, r)) in runs.iter().enumerate() {
+        let c = Palette99::pick(i).to_rgba();
+        let series = |f: fn(&tautline_planar::PlanarPoint) -> f64| {
+            thin(r.trace.iter().map(|p| (p.t_s, f(p))).collect())
+        };
+        errors.push((
+            Some(label.clone()),
+            series(|p| p.e_m),
+            CurveStyle::solid(&c, 1.5),
+        ));
+        tensions.push((
+            Some(format!("{label}: winch")),
+            series(|p| p.tension_winch_n),
+            CurveStyle::solid(&c, 1.5),
+        ));
+        tensions.push((
+            None,
+            series(|p| p.tension_uav_n),
+            CurveStyle::solid(&c.mix(0.4), 1.0),
+        ));
+    }
+    let shape_curves: Vec<PanelCurve> = first
+        .shapes
+        .iter()
+        .enumerate()
+        .map(|(k, sh)| {
+            (
+                Some(format!("t = {} s", significant(sh.t_s, 3))),
+                sh.nodes.iter().map(|q| (q[0], q[1])).collect(),
+                CurveStyle::solid(&Palette99::pick(k).to_rgba(), 1.5),
+            )
+        })
+        .collect();
+    let mut out = String::new();
+    let mut sub = SubPixelCurves::new();
+    {
+        let root = SVGBackend::with_string(&mut out, (1000, 1250)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| werr(&svg, e))?;
+        let panels = root.split_evenly((3, 1));
+        let e = |e: &dyn std::fmt::Display| werr(&svg, e);
+        panel(
+            &panels[0],
+            &mut sub,
+            &format!("planar-cable runs at {len} m: position error"),
+            ("t (s)", "e (m)"),
+            ((0.0, t_hi), e_range),
+            &errors,
+            SeriesLabelPosition::UpperRight,
+        )
+        .map_err(|x| e(&x))?;
+        panel(
+            &panels[1],
+            &mut sub,
+            "cable tension: winch end (solid), UAV end (faint)",
+            ("t (s)", "T (N)"),
+            ((0.0, t_hi), t_range),
+            &tensions,
+            SeriesLabelPosition::UpperRight,
+        )
+        .map_err(|x| e(&x))?;
+        panel(
+            &panels[2],
+            &mut sub,
+            &format!("cable shape of {}", runs[0].0),
+            ("x (m)", "y (m)"),
+            (xs, ys),
+            &shape_curves,
+            SeriesLabelPosition::UpperLeft,
+        )
+        .map_err(|x| e(&x))?;
+        root.present().map_err(|x| e(&x))?;
+    }
+    sub.write(&svg, &out).map_err(|e| werr(&svg, e))?;
+    Ok(())
 }
 
 /// The section as the reproduction runs it: the winners of `tuned` and `robust`, the
@@ -719,6 +946,53 @@ fn delay_figure(
     }
     sub.write(&svg, &out).map_err(|e| werr(&svg, e))?;
     Ok(vec![svg, csv])
+}
+
+/// A curve of a panel: its legend label (none: no legend entry), points and style.
+type PanelCurve = (Option<String>, Vec<(f64, f64)>, CurveStyle);
+
+/// One panel of [`runs_figure`]: axes over `((x_lo, x_hi), (y_lo, y_hi))`, the curves, the legend.
+fn panel(
+    area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    sub: &mut SubPixelCurves,
+    caption: &str,
+    (xd, yd): (&str, &str),
+    ((x0, x1), (y0, y1)): ((f64, f64), (f64, f64)),
+    curves: &[PanelCurve],
+    legend: SeriesLabelPosition,
+) -> Result<(), String> {
+    let err = |e: &dyn std::fmt::Debug| format!("{e:?}");
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", 18))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|e| err(&e))?;
+    chart
+        .configure_mesh()
+        .x_desc(xd)
+        .y_desc(yd)
+        .x_label_formatter(&tick_label)
+        .y_label_formatter(&tick_label)
+        .draw()
+        .map_err(|e| err(&e))?;
+    for (label, pts, style) in curves {
+        let drawn = sub
+            .draw(&mut chart, pts.iter().copied(), style)
+            .map_err(|e| err(&e))?;
+        if let Some(l) = label {
+            drawn.label(l.clone()).legend(style.legend());
+        }
+    }
+    chart
+        .configure_series_labels()
+        .border_style(BLACK)
+        .background_style(WHITE.mix(0.8))
+        .position(legend)
+        .draw()
+        .map_err(|e| err(&e))?;
+    Ok(())
 }
 
 #[cfg(test)]

@@ -432,6 +432,31 @@ fn the_planar_section_prints_its_numbers() {
     ] {
         assert!(md.contains(&v), "{v} not in the report");
     }
+    // The figure of the planar-cable runs at the longest length: the one run, written and
+    // embedded, its data beside.
+    let f = s
+        .planar_setup
+        .as_ref()
+        .unwrap()
+        .runs_figure
+        .as_ref()
+        .unwrap();
+    assert_eq!(
+        (f.stem.as_str(), f.cable_length_m, f.runs.clone()),
+        (
+            "planar-cable-runs-20m",
+            20.0,
+            vec!["cable-20m RTDC".to_owned()]
+        )
+    );
+    assert!(md.contains("![planar-cable-runs-20m](figures/planar-cable-runs-20m.svg)"));
+    for file in [
+        "planar-cable-runs-20m.svg",
+        "planar-cable-runs-20m.csv",
+        "planar-cable-runs-20m-shapes.csv",
+    ] {
+        assert!(dir.path().join(file).is_file(), "{file} not written");
+    }
     let findings = &md[..md.find("## Inputs and choices").unwrap()];
     assert!(findings.contains("**Beyond the reduced model, the cable's delay:**"));
 }

@@ -89,6 +89,17 @@ pub(crate) fn caption(stem: &str) -> String {
             at 50 m (green triangle). See whether the cable's own delay follows the axial wave and \
             how far below the triangle it stays at 50 m: what it lacks is not the cable's."
             .to_owned(),
+        "planar" if scenario.starts_with("cable-runs-") => format!(
+            "The winners run on the lumped elastic cable at {} (those that fail there, or every \
+             winner when none fails): the position error (top), the cable's tension at the winch \
+             (solid) and at the UAV (faint) (middle), and the first run's cable shape at the \
+             recorded instants (bottom). See when each run leaves the error bound, whether the \
+             two ends' tensions part before it, and how far the cable sags.",
+            scenario
+                .strip_prefix("cable-runs-")
+                .and_then(|l| l.strip_suffix('m'))
+                .map_or("its length".to_owned(), |l| format!("{l} m"))
+        ),
         _ => format!("Figure `{stem}`."),
     }
 }
@@ -113,6 +124,7 @@ mod tests {
     #[test]
     fn every_reproduced_figure_has_its_own_caption() {
         for stem in [
+            "planar-cable-runs-50m",
             "figure2",
             "figure3",
             "figure4",

@@ -226,6 +226,25 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
         writeln!(o)?;
     }
 
+    // The runs on the elastic cable.
+    if let Some(f) = &st.runs_figure {
+        writeln!(
+            o,
+            "### The runs on the elastic cable at {} m\n\n{}: {} (time series in `data/{}.csv`, \
+             shapes in `data/{}-shapes.csv`).\n",
+            length_key(f.cable_length_m),
+            if f.runs.len() == 1 {
+                "The run drawn"
+            } else {
+                "The runs drawn"
+            },
+            f.runs.join(", "),
+            f.stem,
+            f.stem,
+        )?;
+        embed(o, &[f.stem.as_str()], None)?;
+    }
+
     // The transmission.
     writeln!(o, "### The cable's tension transmission\n")?;
     writeln!(
