@@ -99,8 +99,11 @@ pub fn collect(dir: &Path) -> Result<(Sweep, Vec<Record>, MergeReport), SweepErr
             let parsed = Record::parse(line, &names);
             let rec = match (end, parsed) {
                 (Some(_), Ok(r)) => r,
-                (_, Err(message)) if !is_last => {
-                    return Err(SweepError::Corrupt { place, message });
+                (_, Err(e)) if !is_last || e.edited => {
+                    return Err(SweepError::Corrupt {
+                        place,
+                        message: e.message,
+                    });
                 }
                 _ => {
                     report.truncated.push(place);

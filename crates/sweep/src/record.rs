@@ -2,10 +2,15 @@
 //! self-describing:
 //!
 //! ```json
-//! {"format":"tautline-sweep-record/1","spec_hash":"<sha256 hex>","cell":12,"shard":[3,4],
+//! {"format":"tautline-sweep-record/2","spec_hash":"<sha256 hex>","cell":12,"shard":[3,4],
 //!  "inputs":{"plant.delay_s":0.1,"controller":"rtdc",...},"results":{"best_cost":12.5,...},
-//!  "wall_s":0.82,"tool_version":"0.1.0"}
+//!  "wall_s":0.82,"tool_version":"0.1.0","check":"<sha256 hex>"}
 //! ```
+//!
+//! `check` is the SHA-256 of the line's text before `,"check":` (everything from the `{`): a
+//! record edited after it was written (a result number changed, still valid JSON) fails its
+//! check, and a merge or a resume refuses it, naming the file and line. Records of format
+//! `tautline-sweep-record/1` (earlier versions) carry no check and are read as they are.
 //!
 //! Numbers are written in the shortest form that reads back to the same `f64` (floats always
 //! carry a `.` or an exponent, integers never do) and are read back with Rust's correctly
@@ -19,7 +24,43 @@ use serde::Deserialize;
 use serde_json::value::RawValue;
 
 /// The `format` tag of a record.
-pub const RECORD_FORMAT: &str = "tautline-sweep-record/1";
+pub const RECORD_FORMAT: &str = "tautline-sweep-record/2";
+
+/// The `format` tag of the records of earlier versions, without a `check`.
+pub const RECORD_FORMAT_UNCHECKED: &str = "tautline-sweep-record/1";
+
+/// The text between a record's checked part and its checksum.
+const CHECK_KEY: &str = ",\"check\":\"";
+
+/// Why a line is not a record.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordError {
+    /// What does not parse or check.
+    pub message: String,
+    /// The line is a whole record that fails its checksum (an edit), not a cut-off one: a
+    /// resume or a merge refuses it even as a file's last line.
+    pub edited: bool,
+}
+
+impl RecordError {
+    fn cut(message: String) -> Self {
+        Self {
+            message,
+            edited: false,
+        }
+    }
+}
+
+/// The lowercase hex SHA-256 of `text`.
+fn sha256_hex(text: &str) -> String {
+    use sha2::Digest as _;
+    sha2::Sha256::digest(text.as_bytes())
+        .iter()
+        .fold(String::with_capacity(64), |mut s, b| {
+            let _ = write!(s, "{b:02x}");
+            s
+        })
+}
 
 /// One input or result value.
 #[derive(Debug, Clone, PartialEq)]
@@ -153,12 +194,14 @@ impl Record {
         object(&mut out, &mut self.inputs.iter().map(|(k, v)| (k, v)));
         out.push_str(",\"results\":");
         object(&mut out, &mut self.results.iter());
-        let _ = writeln!(
+        let _ = write!(
             out,
-            ",\"wall_s\":{},\"tool_version\":{}}}",
+            ",\"wall_s\":{},\"tool_version\":{}",
             Scalar::float(self.wall_s).json(),
             serde_json::to_string(&self.tool_version).unwrap_or_default()
         );
+        let check = sha256_hex(&out);
+        let _ = writeln!(out, "{CHECK_KEY}{check}\"}}");
         out
     }
 
@@ -166,8 +209,35 @@ impl Record {
     /// (names not in it follow, sorted).
     ///
     /// # Errors
-    /// A message saying what does not parse.
-    pub fn parse(line: &str, input_order: &[String]) -> Result<Record, String> {
+    /// What does not parse, or that the record fails its checksum ([`RecordError::edited`]).
+    pub fn parse(line: &str, input_order: &[String]) -> Result<Record, RecordError> {
+        let record = Self::parse_fields(line, input_order).map_err(RecordError::cut)?;
+        let format = if line.contains(CHECK_KEY) {
+            RECORD_FORMAT
+        } else {
+            RECORD_FORMAT_UNCHECKED
+        };
+        if format == RECORD_FORMAT {
+            // The last `,"check":"` starts the checksum (a string value cannot hold an
+            // unescaped quote, so the key cannot occur inside one).
+            let at = line.rfind(CHECK_KEY).unwrap_or(0);
+            let stored = line[at + CHECK_KEY.len()..].trim_end_matches("\"}");
+            let actual = sha256_hex(&line[..at]);
+            if stored != actual {
+                return Err(RecordError {
+                    message: format!(
+                        "the record of cell {} fails its checksum (check {stored}, its text gives \
+                         {actual}): it was edited after it was written",
+                        record.cell
+                    ),
+                    edited: true,
+                });
+            }
+        }
+        Ok(record)
+    }
+
+    fn parse_fields(line: &str, input_order: &[String]) -> Result<Record, String> {
         #[derive(Deserialize)]
         #[serde(deny_unknown_fields)]
         struct Raw<'a> {
@@ -181,13 +251,22 @@ impl Record {
             results: BTreeMap<String, &'a RawValue>,
             wall_s: Option<f64>,
             tool_version: String,
+            check: Option<String>,
         }
         let raw: Raw<'_> = serde_json::from_str(line).map_err(|e| e.to_string())?;
-        if raw.format != RECORD_FORMAT {
-            return Err(format!(
-                "format {:?}, expected {RECORD_FORMAT:?}",
-                raw.format
-            ));
+        match (raw.format.as_str(), &raw.check) {
+            (RECORD_FORMAT, Some(_)) | (RECORD_FORMAT_UNCHECKED, None) => {}
+            (RECORD_FORMAT, None) => {
+                return Err(format!("format {RECORD_FORMAT:?} without its check"));
+            }
+            (RECORD_FORMAT_UNCHECKED, Some(_)) => {
+                return Err(format!("format {RECORD_FORMAT_UNCHECKED:?} has no check"));
+            }
+            (f, _) => {
+                return Err(format!(
+                    "format {f:?}, expected {RECORD_FORMAT:?} (or {RECORD_FORMAT_UNCHECKED:?})"
+                ));
+            }
         }
         let value = |k: &String, v: &RawValue| {
             Scalar::from_json(v.get()).map_err(|e| format!("field {k}: {e}"))
@@ -291,6 +370,54 @@ mod tests {
             Scalar::Float(f64::from_bits(1e300f64.to_bits() + 1)),
         );
         assert!(r.difference(&other).unwrap().starts_with("result b:"));
-        assert!(Record::parse(&line[..line.len() / 2], &order).is_err());
+        let cut = Record::parse(&line[..line.len() / 2], &order).unwrap_err();
+        assert!(!cut.edited, "{cut:?}");
+        // The record ends in its check: the SHA-256 of the text before it.
+        let at = line.rfind(",\"check\":\"").unwrap();
+        assert_eq!(&line[at + 10..line.len() - 3], sha256_hex(&line[..at]));
+    }
+
+    fn sample() -> (Record, Vec<String>) {
+        let r = Record {
+            spec_hash: "ab".into(),
+            cell: 3,
+            shard: [0, 1],
+            inputs: vec![("plant.delay_s".into(), Scalar::Float(0.1))],
+            results: [("best_cost".to_owned(), Scalar::Float(12.5))]
+                .into_iter()
+                .collect(),
+            wall_s: 0.5,
+            tool_version: "0.1.0".into(),
+        };
+        (r, vec!["plant.delay_s".to_owned()])
+    }
+
+    #[test]
+    fn an_edited_record_fails_its_check_and_is_not_taken_for_a_cut_one() {
+        let (r, order) = sample();
+        let line = r.line();
+        // A result number changed, the line still valid JSON of the same shape.
+        let edited = line.replace("\"best_cost\":12.5", "\"best_cost\":12.4");
+        assert_ne!(edited, line);
+        let e = Record::parse(edited.trim_end(), &order).unwrap_err();
+        assert!(
+            e.edited && e.message.contains("fails its checksum"),
+            "{e:?}"
+        );
+        // So is an edited input, the spec hash, or the check itself.
+        for (from, to) in [
+            ("0.1", "0.2"),
+            ("\"ab\"", "\"ac\""),
+            ("\"check\":\"", "\"check\":\"0"),
+        ] {
+            let e = Record::parse(line.replacen(from, to, 1).trim_end(), &order).unwrap_err();
+            assert!(e.edited, "{from} -> {to}: {e:?}");
+        }
+        // Without its check a format-2 record is refused; a format-1 record (no check) is read.
+        let at = line.rfind(",\"check\":\"").unwrap();
+        let stripped = format!("{}}}", &line[..at]);
+        assert!(Record::parse(&stripped, &order).is_err());
+        let old = stripped.replace(RECORD_FORMAT, RECORD_FORMAT_UNCHECKED);
+        assert_eq!(Record::parse(&old, &order).unwrap().difference(&r), None);
     }
 }

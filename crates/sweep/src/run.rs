@@ -421,10 +421,10 @@ pub fn run_shard(
                 keep = e + 1;
                 offset = e + 1;
             }
-            (_, Err(msg)) if !is_last => {
+            (_, Err(e)) if !is_last || e.edited => {
                 return Err(SweepError::Corrupt {
                     place: format!("{}:{line_no}", part.display()),
-                    message: msg,
+                    message: e.message,
                 });
             }
             _ => {

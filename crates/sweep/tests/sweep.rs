@@ -259,12 +259,29 @@ fn duplicates_must_agree_bit_for_bit_and_conflicts_name_both_places() {
     let r = merge(&out).unwrap();
     assert_eq!(r.duplicates, 1);
     assert_eq!(outputs(&out), reference);
-    // The same cell with another best_cost: an error naming both file:line places.
+    // The same cell with another best_cost, edited by hand: the record fails its checksum, and
+    // the merge refuses it, naming its place, though it is the file's last line.
     let at = p0[1].find("\"best_cost\":").unwrap() + "\"best_cost\":".len();
     let end = at + p0[1][at..].find(',').unwrap();
     let changed = format!("{}1.5{}", &p0[1][..at], &p0[1][end..]);
     assert_ne!(changed, p0[1]);
     std::fs::write(&extra, format!("{changed}\n")).unwrap();
+    match merge(&out) {
+        Err(e @ SweepError::Corrupt { .. }) => {
+            let m = e.to_string();
+            assert!(m.contains("part-0-of-1.jsonl:1"), "{m}");
+            assert!(m.contains("fails its checksum"), "{m}");
+        }
+        other => panic!("{other:?}"),
+    }
+    // Written as a record (another run's bits for the same cell, checked): an error naming
+    // both file:line places.
+    let mut other = tautline_sweep::record::Record::parse(&p0[1], &sweep.input_names()).unwrap();
+    other.results.insert(
+        "best_cost".to_owned(),
+        tautline_sweep::record::Scalar::Float(1.5),
+    );
+    std::fs::write(&extra, other.line()).unwrap();
     match merge(&out) {
         Err(e @ SweepError::Conflict { .. }) => {
             let m = e.to_string();
