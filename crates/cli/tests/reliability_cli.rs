@@ -110,7 +110,7 @@ fn a_time_grid_over_the_memory_budget_is_refused_with_steps_and_bytes() {
             horizon,
         );
     }
-    // 1e7 steps fit the tables (640 MB) but not the trajectories --out would record.
+    // 1e7 steps fit the tables (480 MB) but not the trajectories --out would record.
     let p = scenario_with(dir.path(), "ten-million", |t| {
         t.replace("\"horizon_s\": 10.0", "\"horizon_s\": 10000.0")
     });
@@ -124,6 +124,80 @@ fn a_time_grid_over_the_memory_budget_is_refused_with_steps_and_bytes() {
         .unwrap();
     assert_fails(&o, 2, &["with --out", "has 10000000 steps"], "--out");
     assert!(!out.exists());
+}
+
+/// `unknown-delay.json` with the horizon `horizon` (s), written into `dir`.
+fn uncertain_with_horizon(dir: &Path, horizon: &str) -> PathBuf {
+    let good = std::fs::read_to_string(fixture("scenarios/unknown-delay.json")).unwrap();
+    let text = good.replace("\"horizon_s\": 10.0", &format!("\"horizon_s\": {horizon}"));
+    assert_ne!(text, good);
+    let p = dir.join(format!("unknown-delay-{horizon}.json"));
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// The memory budget is the command's: realisations held at once by parallel threads or by a
+/// robust objective's samples count together, refused before anything runs (they aborted on
+/// an allocation), and a count that fits runs.
+#[test]
+fn realisations_held_at_once_share_one_memory_budget_per_command() {
+    let dir = tempfile::tempdir().unwrap();
+    // 10,000 s: 1e7 steps, 458 MiB of tables a realisation, two fit; 16 threads hold 16.
+    let long = uncertain_with_horizon(dir.path(), "10000.0");
+    let out = dir.path().join("mc");
+    let o = tautline()
+        .args(["robustness", "--scenario"])
+        .arg(&long)
+        .args(["--controller", "rc", "--params", "18.53,13.89,10.35,1.35,0"])
+        .args(["--samples", "64", "--threads", "16", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_fails(
+        &o,
+        2,
+        &[
+            "the Monte Carlo's 16 threads",
+            "10000000 steps",
+            "at most 2 fit",
+            "--threads",
+        ],
+        "robustness --threads 16",
+    );
+    assert!(o.stdout.is_empty() && !out.exists());
+    // 100 s: 1e5 steps, 223 realisations fit; a robust tuning over 1024 holds 1024.
+    let h100 = uncertain_with_horizon(dir.path(), "100.0");
+    let tune = |samples: &str| {
+        tautline()
+            .args(["tune", "--scenario"])
+            .arg(&h100)
+            .args([
+                "--controller",
+                "rc",
+                "--objective",
+                "mean",
+                "--samples",
+                samples,
+            ])
+            .args(["--population", "4", "--iterations", "1", "--json"])
+            .output()
+            .unwrap()
+    };
+    let o = tune("1024");
+    assert_fails(
+        &o,
+        2,
+        &[
+            "--samples 1024 holds 1024",
+            "100000 steps",
+            "at most 223 fit",
+            "budget",
+        ],
+        "tune --samples 1024",
+    );
+    assert!(o.stdout.is_empty());
+    let o = tune("8");
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
 }
 
 #[test]

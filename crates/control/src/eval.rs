@@ -14,15 +14,26 @@ use crate::metrics::{FitnessConstants, FitnessOnly, Metrics, MetricsObserver, Me
 use crate::params::{ControllerKind, ControllerSpec};
 use crate::plant::{InputLimit, TuavPlant};
 
-/// The memory budget (bytes) of the per-step tables of one evaluator: the tabulated signals
-/// ([`TABLE_BYTES_PER_STEP`]) and, where a trajectory is recorded, its nodes and their CSV text
-/// ([`TRACE_BYTES_PER_STEP`] per run). 1 GiB: about 16 million steps of tables (4.6 hours at the
-/// paper's 1 ms step), or 4.5 million steps with one recorded trajectory.
+/// The memory budget (bytes) of the per-step tables of one command: the tabulated signals of
+/// every evaluator it holds at once ([`TABLE_BYTES_PER_STEP`] each) and, where a trajectory is
+/// recorded, its nodes and their CSV text ([`TRACE_BYTES_PER_STEP`] per run). 1 GiB: about 22
+/// million steps of one evaluator's tables (6.2 hours at the paper's 1 ms step), or 4.6 million
+/// steps with one recorded trajectory. A command that holds many evaluators (the Monte Carlo's
+/// threads, a robust objective's `M` realisations) divides it among them
+/// ([`evaluators_within_budget`]).
 pub const MEMORY_BUDGET_BYTES: u64 = 1 << 30;
 
-/// Bytes per step of the signal tables of [`TuavPlant`]: `g` and `d` at two stage points per step
-/// (two `f64` tables) and the interleaved `[g, d]` table (8 `f64` in all).
-pub const TABLE_BYTES_PER_STEP: u64 = 8 * 8;
+/// Bytes per step of one evaluator's signal tables: the `[g, d]` table of [`TuavPlant`] at two
+/// stage points per step (4 `f64`), and the stage series of a realised gust that its disturbance
+/// carries (2 `f64`; none for a nominal scenario, counted anyway).
+pub const TABLE_BYTES_PER_STEP: u64 = 6 * 8;
+
+/// How many evaluators of `steps` steps fit in [`MEMORY_BUDGET_BYTES`] together (0 when not one
+/// does).
+pub fn evaluators_within_budget(steps: usize) -> u64 {
+    let per = (steps as u128 + 1).saturating_mul(u128::from(TABLE_BYTES_PER_STEP));
+    u64::try_from(u128::from(MEMORY_BUDGET_BYTES) / per.max(1)).unwrap_or(u64::MAX)
+}
 
 /// Bytes per step of one recorded trajectory: its [`TracePoint`] (48 bytes) and, for
 /// `trajectory.csv`, about 160 bytes of text.
@@ -334,9 +345,18 @@ mod tests {
 
     #[test]
     fn the_memory_budget_counts_tables_and_traces_without_overflow() {
-        // 10 s at 1 ms: 10,001 nodes of 64 bytes, plus 208 per recorded run.
-        assert_eq!(check_memory_budget(10_000, 0), Ok(10_001 * 64));
-        assert_eq!(check_memory_budget(10_000, 2), Ok(10_001 * (64 + 2 * 208)));
+        // 10 s at 1 ms: 10,001 nodes of 48 bytes, plus 208 per recorded run.
+        assert_eq!(check_memory_budget(10_000, 0), Ok(10_001 * 48));
+        assert_eq!(check_memory_budget(10_000, 2), Ok(10_001 * (48 + 2 * 208)));
+        // 2,236 evaluators of 10 s fit in 1 GiB together; one of 22.4 million steps, none of more.
+        assert_eq!(
+            evaluators_within_budget(10_000),
+            (1u64 << 30) / (10_001 * 48)
+        );
+        let one = (MEMORY_BUDGET_BYTES / TABLE_BYTES_PER_STEP) as usize - 1;
+        assert_eq!(evaluators_within_budget(one), 1);
+        assert_eq!(evaluators_within_budget(one + 1), 0);
+        assert_eq!(evaluators_within_budget(usize::MAX), 0);
         let most = (MEMORY_BUDGET_BYTES / TABLE_BYTES_PER_STEP) as usize - 1;
         assert!(check_memory_budget(most, 0).is_ok());
         for (steps, traces) in [(most + 1, 0), (most, 1), (usize::MAX, usize::MAX)] {

@@ -52,7 +52,7 @@ pub use controllers::{LoopController, Rc, Rtdc, decay_step, exact_rate_weight};
 pub use error::ControlError;
 pub use eval::{
     EvalOptions, Evaluator, MEMORY_BUDGET_BYTES, TracePoint, TraceRecorder, Trajectory,
-    check_memory_budget,
+    check_memory_budget, evaluators_within_budget,
 };
 pub use lanes::samples::metrics_of_samples;
 pub use lanes::{BatchQueue, BatchStats, LaneWidth};

@@ -32,6 +32,30 @@ pub enum TuneError {
         /// What failed.
         message: String,
     },
+    /// A command would hold more evaluators' tables at once than the memory budget allows
+    /// ([`tautline_control::MEMORY_BUDGET_BYTES`], per command).
+    #[error(
+        "{what} hold{s} {count} realisations' tables at once, {steps} steps each (time.horizon_s / \
+         time.step_s), {mib:.0} MiB in all, more than the budget of {budget_mib:.0} MiB per \
+         command; at most {fit} fit: {remedy}",
+        s = if what.ends_with('s') { "" } else { "s" },
+        mib = *bytes as f64 / 1048576.0,
+        budget_mib = tautline_control::MEMORY_BUDGET_BYTES as f64 / 1048576.0
+    )]
+    MemoryBudget {
+        /// What holds them (`--threads 16`, `--samples 1024`).
+        what: String,
+        /// How many.
+        count: u64,
+        /// Steps of each.
+        steps: usize,
+        /// The bytes they need (saturating).
+        bytes: u64,
+        /// How many fit.
+        fit: u64,
+        /// What to change.
+        remedy: &'static str,
+    },
     /// A setting is out of range.
     #[error("{field} = {value} {requirement}")]
     BadSetting {

@@ -14,7 +14,7 @@ use rayon::prelude::*;
 use serde::{Serialize, Serializer};
 use tautline_control::{
     ControllerSpec, EvalOptions, Evaluator, LaneWidth, Metrics, OracleOutcome, Verdict,
-    metrics_of_samples,
+    evaluators_within_budget, metrics_of_samples,
 };
 use tautline_model::scenario::Scenario;
 
@@ -443,12 +443,63 @@ pub fn monte_carlo_many(
 /// (the allocator returns and refaults the tables' pages).
 pub const MONTE_CARLO_CHUNK: u64 = 16;
 
-/// The chunk for `samples` realisations on the current rayon pool: at most
+/// The chunk for `samples` realisations of `steps` steps on the current rayon pool: at most
 /// [`MONTE_CARLO_CHUNK`], small enough that every thread gets four chunks, at least one lane
-/// round (8). The results do not depend on it.
-fn chunk_len(samples: u64) -> u64 {
+/// round (8), and few enough that every thread's chunk fits the memory budget together
+/// ([`tautline_control::MEMORY_BUDGET_BYTES`], per command: [`check_held`] has made sure one
+/// realisation a thread does). The results do not depend on it.
+fn chunk_len(samples: u64, steps: usize) -> u64 {
     let threads = rayon::current_num_threads().max(1) as u64;
-    samples.div_ceil(4 * threads).clamp(8, MONTE_CARLO_CHUNK)
+    let fit = (evaluators_within_budget(steps) / threads).max(1);
+    samples
+        .div_ceil(4 * threads)
+        .clamp(8, MONTE_CARLO_CHUNK)
+        .min(fit)
+}
+
+/// Refuses a Monte Carlo of `samples` realisations of `scenario` on the current rayon pool whose
+/// threads cannot each hold one realisation within the memory budget per command (the chunks
+/// shrink to fit the rest); every Monte Carlo checks it before it draws, and a command calls it
+/// before it writes anything.
+///
+/// # Errors
+/// [`TuneError::MemoryBudget`] naming the threads.
+pub fn check_monte_carlo_memory(scenario: &Scenario, samples: u64) -> Result<(), TuneError> {
+    let threads = rayon::current_num_threads().max(1) as u64;
+    check_held(
+        scenario,
+        threads.min(samples.max(1)),
+        || format!("the Monte Carlo's {threads} threads"),
+        "use fewer --threads or a shorter horizon",
+    )
+}
+
+/// Refuses, before anything runs, a command that would hold `count` realisations' tables of
+/// `scenario` at once beyond the memory budget per command
+/// ([`tautline_control::MEMORY_BUDGET_BYTES`]): [`TuneError::MemoryBudget`] naming `what` holds
+/// them and `remedy`.
+pub fn check_held(
+    scenario: &Scenario,
+    count: u64,
+    what: impl FnOnce() -> String,
+    remedy: &'static str,
+) -> Result<(), TuneError> {
+    let steps = scenario.n_steps();
+    let fit = evaluators_within_budget(steps);
+    if count <= fit {
+        return Ok(());
+    }
+    let bytes = (steps as u128 + 1)
+        .saturating_mul(u128::from(tautline_control::eval::TABLE_BYTES_PER_STEP))
+        .saturating_mul(u128::from(count));
+    Err(TuneError::MemoryBudget {
+        what: what(),
+        count,
+        steps,
+        bytes: u64::try_from(bytes).unwrap_or(u64::MAX),
+        fit,
+        remedy,
+    })
 }
 
 /// [`monte_carlo_many`] with the lane width of the simulations: equal, bit for bit, at every
@@ -548,7 +599,8 @@ fn run_block(
         return Ok(Vec::new());
     }
     let (first, samples) = (ks.start, ks.end.saturating_sub(ks.start));
-    let chunk = chunk_len(samples);
+    check_monte_carlo_memory(scenario, samples)?;
+    let chunk = chunk_len(samples, scenario.n_steps());
     let chunks: Vec<Vec<Vec<SampleResult>>> = (0..samples.div_ceil(chunk))
         .into_par_iter()
         .map(|c| {

@@ -445,6 +445,15 @@ pub fn draw_set(
     seed: u64,
     draws: Draws,
 ) -> Result<DrawSet, TuneError> {
+    // The `m` held, and while scanning for feasible ones at least one more a thread.
+    let threads = rayon::current_num_threads().max(1) as u64;
+    let in_flight = if draws == Draws::All { 0 } else { threads };
+    crate::robust::check_held(
+        scenario,
+        m as u64 + in_flight,
+        || format!("--samples {m}"),
+        "use fewer samples or a shorter horizon",
+    )?;
     if draws == Draws::All {
         return Ok(DrawSet {
             evaluators: sample_evaluators(scenario, m, seed)?,
@@ -453,7 +462,10 @@ pub fn draw_set(
         });
     }
     let limit = max_scan(m);
-    let chunk = (m as u64).clamp(64, 1024);
+    // A chunk's evaluators are held beside the `m` found: the chunk fits what the budget leaves.
+    let room =
+        tautline_control::evaluators_within_budget(scenario.n_steps()).saturating_sub(m as u64);
+    let chunk = (m as u64).clamp(64, 1024).min(room.max(1));
     let mut set = DrawSet {
         evaluators: Vec::with_capacity(m),
         indices: Vec::with_capacity(m),

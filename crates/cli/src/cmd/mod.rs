@@ -21,10 +21,15 @@ pub enum CmdError {
     Failed(anyhow::Error),
 }
 
-/// A library job's failure that is not the user's input (checked before the job runs).
+/// A library job's failure that is not the user's input (checked before the job runs), except
+/// a run the memory budget refuses before it starts (too many threads or samples for the
+/// horizon): bad input, exit 2.
 impl From<tautline_tune::TuneError> for CmdError {
     fn from(e: tautline_tune::TuneError) -> Self {
-        CmdError::Failed(e.into())
+        match e {
+            tautline_tune::TuneError::MemoryBudget { .. } => CmdError::BadInput(e.into()),
+            e => CmdError::Failed(e.into()),
+        }
     }
 }
 

@@ -102,6 +102,7 @@ pub fn run(args: Args) -> CmdResult {
     }
     let seed = args.seed.unwrap_or(sc.tuning.seed);
     let pool = super::worker_pool(args.threads)?;
+    pool.install(|| tautline_tune::robust::check_monte_carlo_memory(&sc, args.samples))?;
     let staging = match &args.out {
         Some(dir) => Some(output::Staging::new(dir)?),
         None => None,

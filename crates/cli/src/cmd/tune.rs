@@ -265,6 +265,7 @@ pub fn run(args: Args) -> CmdResult {
             "--optimizer {} --population {population} --iterations {iterations}",
             optimizer.name()
         ))),
+        e @ TuneError::MemoryBudget { .. } => bad(anyhow!(e)),
         other => failed(anyhow!(other).context("tuning")),
     })?;
 
