@@ -204,6 +204,7 @@ pub fn collect(dir: &Path) -> Result<(Sweep, Vec<Record>, MergeReport), SweepErr
 /// # Errors
 /// As [`collect`], and [`SweepError::Output`] when a file cannot be written.
 pub fn merge(dir: &Path) -> Result<MergeReport, SweepError> {
+    crate::run::remove_stale_temporaries(dir);
     let (sweep, records, mut report) = collect(dir)?;
     let table = crate::table::Table::new(&sweep, &records);
     let csv = dir.join("sweep.csv");

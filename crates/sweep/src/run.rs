@@ -250,7 +250,44 @@ fn fsync_dir(dir: &Path) -> Result<(), SweepError> {
         .map_err(SweepError::io(dir))
 }
 
-/// Writes `text` to `path` through a temporary file in the same folder, fsynced and renamed.
+/// The pid a temporary file of a sweep names, if `name` is one: `.<file>.tmp-<pid>`
+/// ([`write_atomic`]) or `.sweep-spec.json.claim-<pid>-<n>` (the spec file's claim).
+fn temporary_pid(name: &str) -> Option<u32> {
+    if !name.starts_with('.') {
+        return None;
+    }
+    if let Some((_, pid)) = name.rsplit_once(".tmp-") {
+        return pid.parse().ok();
+    }
+    let rest = name.strip_prefix(".sweep-spec.json.claim-")?;
+    rest.split_once('-')?.0.parse().ok()
+}
+
+/// Removes the temporary files in `dir` that a killed sweep process left (those of
+/// [`temporary_pid`] whose process is gone; Linux: no `/proc/<pid>`, and without `/proc`
+/// nothing is removed). Files of running processes and every other file are left alone.
+pub(crate) fn remove_stale_temporaries(dir: &Path) {
+    let proc_fs = Path::new("/proc");
+    if !proc_fs.is_dir() {
+        return;
+    }
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if let Some(pid) = temporary_pid(&name)
+            && pid != std::process::id()
+            && !proc_fs.join(pid.to_string()).exists()
+            && e.file_type().is_ok_and(|t| t.is_file())
+        {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
+}
+
+/// Writes `text` to `path` through a temporary file in the same folder, fsynced and renamed (the
+/// temporary file removed if the write fails).
 pub(crate) fn write_atomic(path: &Path, text: &[u8]) -> Result<(), SweepError> {
     let dir = path.parent().unwrap_or(Path::new("."));
     let name = path
@@ -258,11 +295,14 @@ pub(crate) fn write_atomic(path: &Path, text: &[u8]) -> Result<(), SweepError> {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    let mut f = std::fs::File::create(&tmp).map_err(SweepError::io(&tmp))?;
-    f.write_all(text)
-        .and_then(|()| f.sync_all())
-        .map_err(SweepError::io(&tmp))?;
-    std::fs::rename(&tmp, path).map_err(SweepError::io(path))?;
+    let written = std::fs::File::create(&tmp)
+        .and_then(|mut f| f.write_all(text).and_then(|()| f.sync_all()))
+        .map_err(SweepError::io(&tmp))
+        .and_then(|()| std::fs::rename(&tmp, path).map_err(SweepError::io(path)));
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written?;
     fsync_dir(dir)
 }
 
@@ -286,6 +326,7 @@ fn first_hash(path: &Path) -> Option<String> {
 /// [`SweepError::OtherSpec`] naming the file and both hashes; I/O errors.
 pub fn claim_out_dir(sweep: &Sweep, dir: &Path) -> Result<(), SweepError> {
     std::fs::create_dir_all(dir).map_err(SweepError::io(dir))?;
+    remove_stale_temporaries(dir);
     let spec_file = dir.join(SPEC_FILE);
     let claimed = spec_file.exists();
     if claimed {

@@ -617,3 +617,42 @@ fn the_result_names_are_exactly_what_a_cell_records() {
         }
     }
 }
+
+/// The temporary files a killed sweep leaves (`.<file>.tmp-<pid>` of an atomic write,
+/// `.sweep-spec.json.claim-<pid>-<n>` of the folder's claim) are removed by the next run or
+/// merge into the folder when their process is gone; a running process's and every other file
+/// stay.
+#[test]
+fn a_killed_runs_temporary_files_are_removed_by_the_next_run_and_merge() {
+    let tmp = tempfile::tempdir().unwrap();
+    let sweep = Sweep::load(&spec_file(tmp.path(), TUNE_SPEC)).unwrap();
+    let out = tmp.path().join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    // Above any pid_max (at most 2^22 on Linux): no such process.
+    let gone = 4_000_000_000u32;
+    let stale = [
+        format!(".sweep-spec.json.tmp-{gone}"),
+        format!(".sweep-spec.json.claim-{gone}-0"),
+        format!(".sweep.csv.tmp-{gone}"),
+    ];
+    let kept = [
+        format!(".other.json.tmp-{}", std::process::id()),
+        ".notes.tmp-draft".to_owned(),
+        format!("sweep-spec.json.tmp-{gone}"),
+    ];
+    for f in stale.iter().chain(&kept) {
+        std::fs::write(out.join(f), "x").unwrap();
+    }
+    run_shard(&sweep, ShardId::new(0, 1).unwrap(), &out, &mut |_| {}).unwrap();
+    for f in &stale {
+        assert!(!out.join(f).exists(), "{f} left by the run");
+    }
+    for f in &kept {
+        assert!(out.join(f).exists(), "{f} removed");
+    }
+    let late = format!(".sweep.parquet.tmp-{gone}");
+    std::fs::write(out.join(&late), "x").unwrap();
+    merge(&out).unwrap();
+    assert!(!out.join(&late).exists(), "{late} left by the merge");
+    assert!(out.join(&kept[0]).exists());
+}
