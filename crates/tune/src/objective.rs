@@ -506,6 +506,10 @@ pub(crate) fn violation_cost(j_max: f64, excess: f64) -> f64 {
     j_max + 1.0 + excess.min(1e6)
 }
 
+/// The candidates one worker of a shared batch keeps in flight: the widest lane group (two
+/// 4-lane AVX2 vectors, one 8-lane AVX-512 vector).
+const CANDIDATES_PER_WORKER: usize = 8;
+
 /// The capped fitness of every candidate of `valid` on `evaluator` (see
 /// [`Evaluator::fitness_capped_of`]): in SIMD lanes, one [`BatchQueue`] drained by every thread
 /// of the rayon pool when `par` is `Rayon` and the batch is worth sharing, on this thread
@@ -534,19 +538,28 @@ pub(crate) fn simulate(
             }
         }
         true => {
-            // One queue for the whole batch, drained by every thread of the pool: a
-            // thread whose lanes run short takes the next candidate, so the batch ends
-            // within about one simulation of its last candidate.
+            // One queue for the whole batch, drained by as many workers as the pool has
+            // threads, but no more than the batch fills (a worker keeps up to
+            // `CANDIDATES_PER_WORKER` candidates in flight): a worker whose lanes run short takes
+            // the next candidate, so the batch ends within about one simulation of its last
+            // candidate, and a pool far larger than the batch (`--threads 1024`) does not set up
+            // a workspace on every thread for every batch.
             let queue = BatchQueue::new(valid);
-            let parts = rayon::broadcast(|_| {
-                let mut ws = evaluator.workspace();
-                let mut mine = Vec::new();
-                // An error comes before any claim (an unavailable width, checked by
-                // `with_lanes` already): the candidates are then left to the fallback.
-                let _ =
-                    evaluator.fitness_batch_shared(&mut ws, valid, caps, &queue, lanes, &mut mine);
-                mine
-            });
+            let workers = rayon::current_num_threads()
+                .min(valid.len().div_ceil(CANDIDATES_PER_WORKER))
+                .max(1);
+            let parts: Vec<Vec<(usize, f64)>> = (0..workers)
+                .into_par_iter()
+                .map(|_| {
+                    let mut ws = evaluator.workspace();
+                    let mut mine = Vec::new();
+                    // An error comes before any claim (an unavailable width, checked by
+                    // `with_lanes` already): the candidates are then left to the fallback.
+                    let _ = evaluator
+                        .fitness_batch_shared(&mut ws, valid, caps, &queue, lanes, &mut mine);
+                    mine
+                })
+                .collect();
             for (j, f) in parts.into_iter().flatten() {
                 fit[j] = f;
                 done[j] = true;
