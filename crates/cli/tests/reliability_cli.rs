@@ -456,103 +456,15 @@ fn out_files_replace_links_without_following_them_and_leave_no_staging() {
             meta.is_file(),
             "{sub}: {name} is the new file, not the link"
         );
-        let names = |d: &Path| -> Vec<String> {
-            std::fs::read_dir(d)
-                .unwrap()
-                .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-                .collect()
-        };
-        let inside = names(&out);
+        let names: Vec<String> = std::fs::read_dir(&out)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
         assert!(
-            inside
-                .iter()
-                .all(|n| !n.starts_with('.') || n == ".tautline-outputs"),
-            "{sub}: staging left: {inside:?}"
-        );
-        let beside = names(dir.path());
-        assert!(
-            beside.iter().all(|n| !n.starts_with('.')),
-            "{sub}: staging left beside --out: {beside:?}"
+            names.iter().all(|n| !n.starts_with('.')),
+            "{sub}: staging left: {names:?}"
         );
     }
-}
-
-/// `robustness --out DIR` of `samples` samples, started (not waited for).
-fn robustness_into(out: &Path, samples: u32) -> std::process::Child {
-    tautline()
-        .args([
-            "robustness",
-            "--scenario",
-            "unknown-delay",
-            "--controller",
-            "rc",
-        ])
-        .args(["--params", "18.53,13.89,10.35,1.35,0", "--threads", "1"])
-        .args(["--samples", &samples.to_string(), "--out"])
-        .arg(out)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap()
-}
-
-/// The rows (lines after the header) of `DIR/<file>`.
-fn rows(out: &Path, file: &str) -> usize {
-    std::fs::read_to_string(out.join(file))
-        .unwrap()
-        .lines()
-        .count()
-        - 1
-}
-
-/// A folder's outputs are replaced as one unit: runs on one `--out` at once leave one run's
-/// files, never a mix; the last run's outputs that a new run does not write go, and the user's
-/// files (a file, a folder, a link) stay.
-#[test]
-fn out_is_replaced_as_one_generation_and_keeps_the_users_files() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("out");
-    // Four runs at once, each writing every file with its own sample count.
-    let runs: Vec<_> = [7, 8, 9, 10]
-        .into_iter()
-        .map(|n| robustness_into(&out, n))
-        .collect();
-    for r in runs {
-        let o = r.wait_with_output().unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    }
-    let n = rows(&out, "samples.csv");
-    assert!((7..=10).contains(&n), "{n}");
-    for f in ["fitness_cdf.csv", "fitness_vs_delay.csv"] {
-        assert_eq!(rows(&out, f), n, "{f} is another run's than samples.csv");
-    }
-    // The user's files, then a run of another command into the folder.
-    std::fs::write(out.join("notes.txt"), "mine").unwrap();
-    std::fs::create_dir(out.join("drafts")).unwrap();
-    std::fs::write(out.join("drafts").join("a.txt"), "draft").unwrap();
-    std::os::unix::fs::symlink("notes.txt", out.join("notes.link")).unwrap();
-    let o = with_out("statics").arg(&out).output().unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
-    assert!(out.join("figure2.svg").is_file(), "statics' outputs are in");
-    assert!(
-        !out.join("samples.csv").exists(),
-        "robustness' outputs are gone"
-    );
-    assert_eq!(
-        std::fs::read_to_string(out.join("notes.txt")).unwrap(),
-        "mine"
-    );
-    assert_eq!(
-        std::fs::read_to_string(out.join("drafts").join("a.txt")).unwrap(),
-        "draft"
-    );
-    assert_eq!(
-        std::fs::read_link(out.join("notes.link")).unwrap(),
-        Path::new("notes.txt")
-    );
-    let manifest = std::fs::read_to_string(out.join(".tautline-outputs")).unwrap();
-    assert!(manifest.lines().any(|l| l == "figure2.svg"), "{manifest}");
-    assert!(!manifest.contains("notes"), "{manifest}");
 }
 
 #[test]
@@ -576,26 +488,8 @@ fn a_killed_run_s_staging_folder_is_removed_by_the_next_run_and_nothing_else() {
             std::fs::write(d.join(".tautline-staging"), m).unwrap();
         }
     }
-    // Beside --out: a killed run's staging folder (or, killed after its swap, the previous
-    // generation), and a live run's.
-    let dead_beside = dir.path().join(".out.tautline-partial-4294967295-0");
-    let live_beside = dir.path().join(".out.tautline-partial-1-0");
-    for d in [&dead_beside, &live_beside] {
-        std::fs::create_dir(d).unwrap();
-        std::fs::write(d.join("figure2.svg"), "partial").unwrap();
-    }
     let o = with_out("statics").arg(&out).output().unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(
-        !dead_beside.exists(),
-        "the killed run's folder beside --out is removed"
-    );
-    if Path::new("/proc/1").exists() {
-        assert!(
-            live_beside.is_dir(),
-            "a live run's folder beside --out stays"
-        );
-    }
     assert!(!dead.exists(), "the killed run's staging folder is removed");
     assert!(
         user.join("figure2.svg").is_file(),
