@@ -475,26 +475,7 @@ pub fn run(
             .insert(w.key.clone(), hv);
     }
     let runs_wall_s = t0.elapsed().as_secs_f64();
-    // The failing runs, or every one when none fails.
-    let any_failed = kept.iter().any(|k| k.1);
-    let shown: Vec<(String, &PlanarRun)> = kept
-        .iter()
-        .filter(|k| k.1 || !any_failed)
-        .map(|k| (k.0.clone(), &k.2))
-        .collect();
-    let runs_figure = if shown.is_empty() {
-        None
-    } else {
-        let stem = format!("{RUNS_FIGURE}-{}m", length_key(drawn_length));
-        runs_figure(figs, data, &stem, drawn_length, &shown)?;
-        Some(RunsFigure {
-            stem,
-            cable_length_m: drawn_length,
-            runs: shown.iter().map(|r| r.0.clone()).collect(),
-        })
-    };
-    drop(shown);
-    drop(kept);
+    let runs_figure = draw_runs(figs, data, drawn_length, kept)?;
 
     let t1 = Instant::now();
     let sc = fixtures::load_scenario(TRANSMISSION_SCENARIO)?;
@@ -580,6 +561,32 @@ pub fn run(
         },
         results,
     })
+}
+
+/// The figure of the planar-cable runs at `length_m` (`kept`: label, failed, run): the runs that
+/// failed, or every one when none did; `None` without runs.
+fn draw_runs(
+    figs: &Path,
+    data: &Path,
+    length_m: f64,
+    kept: Vec<(String, bool, PlanarRun)>,
+) -> Result<Option<RunsFigure>, TuneError> {
+    let any_failed = kept.iter().any(|k| k.1);
+    let shown: Vec<(String, &PlanarRun)> = kept
+        .iter()
+        .filter(|k| k.1 || !any_failed)
+        .map(|k| (k.0.clone(), &k.2))
+        .collect();
+    if shown.is_empty() {
+        return Ok(None);
+    }
+    let stem = format!("{RUNS_FIGURE}-{}m", length_key(length_m));
+    runs_figure(figs, data, &stem, length_m, &shown)?;
+    Ok(Some(RunsFigure {
+        stem,
+        cable_length_m: length_m,
+        runs: shown.iter().map(|r| r.0.clone()).collect(),
+    }))
 }
 
 /// The data of [`runs_figure`]: `<stem>.csv` (every run's time series) and `<stem>-shapes.csv`
