@@ -200,7 +200,9 @@ fn transmission_json_is_the_contract_for_one_length_or_a_list() {
                 "mean_tension_n",
                 "quarter_wave_period_s",
                 "ringing",
-                "winch_loaded_period_s"
+                "uav_force_n",
+                "winch_loaded_period_s",
+                "xcorr_delay_s"
             ]
             .map(String::from)
             .into()

@@ -94,6 +94,8 @@ pub struct ChainStatics {
     pub horizontal_n: f64,
     /// Vertical force in segment 0, `V0` (N).
     pub vertical0_n: f64,
+    /// Weight of an interior node, `w l` (N).
+    pub node_weight_n: f64,
 }
 
 /// The end point of a chain with force `(H, V0)` in segment 0 (rest length `l + extra0`).
@@ -175,7 +177,25 @@ impl ChainStatics {
             tensions_n,
             horizontal_n: h,
             vertical0_n: v0,
+            node_weight_n: wl,
         }
+    }
+
+    /// The force the chain exerts on its far end (N): the last segment's pull plus the weight of
+    /// the half segment the end carries, `|(H, V0 + (N - 1) w l + w l / 2)|`. It converges to the
+    /// continuous cable's end tension `T(L)` at second order in `1/N` (a midpoint rule), where the
+    /// last segment's own tension, `T` near `s = L - l/2`, converges at first order.
+    pub fn far_end_force_n(&self) -> f64 {
+        let n = self.tensions_n.len();
+        let v = self.vertical0_n + (n as f64 - 0.5) * self.node_weight_n;
+        self.horizontal_n.hypot(v)
+    }
+
+    /// The force the chain exerts on its near end (the winch, N): `|(H, V0 - w l / 2)|`, second
+    /// order as [`Self::far_end_force_n`].
+    pub fn near_end_force_n(&self) -> f64 {
+        self.horizontal_n
+            .hypot(self.vertical0_n - 0.5 * self.node_weight_n)
     }
 
     /// The chain from the origin to `end` (X > 0).

@@ -146,6 +146,79 @@ pub fn loaded_rod_beta(ratio: f64) -> f64 {
     0.5 * (lo + hi)
 }
 
+/// A band-limited test input: the multisine `sum_k cos(2 pi k f0 t + phi_k) / K` over the
+/// harmonics `k = k_lo..=k_hi` of `f0`, with Schroeder's phases `phi_k = -pi k (k - 1) / K`
+/// (a low crest factor; M. R. Schroeder, "Synthesis of low-peak-factor signals and binary
+/// sequences with low autocorrelation", IEEE Trans. Inf. Theory 16(1), 1970), faded in over
+/// `ramp_s` by a raised cosine. Its magnitude never exceeds 1; it repeats every `1 / f0`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Multisine {
+    /// Fundamental `f0` (Hz).
+    pub f0_hz: f64,
+    /// Lowest harmonic.
+    pub k_lo: usize,
+    /// Highest harmonic.
+    pub k_hi: usize,
+    /// Fade-in time (s).
+    pub ramp_s: f64,
+}
+
+impl Multisine {
+    /// The value at `t` (s), in `[-1, 1]`.
+    pub fn value(&self, t: f64) -> f64 {
+        let kk = (self.k_hi + 1 - self.k_lo) as f64;
+        let mut sum = 0.0;
+        for k in self.k_lo..=self.k_hi {
+            let kf = k as f64;
+            let phase = -std::f64::consts::PI * kf * (kf - 1.0) / kk;
+            sum += (2.0 * std::f64::consts::PI * kf * self.f0_hz * t + phase).cos();
+        }
+        let fade = if t >= self.ramp_s {
+            1.0
+        } else {
+            0.5 * (1.0 - (std::f64::consts::PI * t.max(0.0) / self.ramp_s).cos())
+        };
+        fade * sum / kk
+    }
+}
+
+/// The lag (s) at which the cross-correlation `R(l) = sum_i x_i y_(i+l)` of the mean-removed
+/// records peaks, for lags `-max_lag..=max_lag` samples of `dt_s`, refined by the parabola through
+/// the peak and its neighbours: the delay a rig with sensors at both ends reads from `x` (the
+/// near end) to `y` (the far end). `y` holds `max_lag` samples more than `x` at each side:
+/// `y[j]` is at the time of `x[j - max_lag]`, so every lag sums over all of `x`. NaN when the
+/// records are too short, constant or not finite, or the peak is at an end of the lag range.
+pub fn xcorr_lag(x: &[f64], y: &[f64], dt_s: f64, max_lag: usize) -> f64 {
+    if x.len() < 2 || y.len() != x.len() + 2 * max_lag {
+        return f64::NAN;
+    }
+    let mean = |a: &[f64]| a.iter().sum::<f64>() / a.len() as f64;
+    let (mx, my) = (mean(x), mean(y));
+    let r: Vec<f64> = (0..=2 * max_lag)
+        .map(|o| {
+            x.iter()
+                .zip(&y[o..o + x.len()])
+                .map(|(a, b)| (a - mx) * (b - my))
+                .sum::<f64>()
+        })
+        .collect();
+    let Some((best, _)) = r
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.is_finite())
+        .max_by(|a, b| a.1.total_cmp(b.1))
+    else {
+        return f64::NAN;
+    };
+    if best == 0 || best == 2 * max_lag || r[best] <= 0.0 {
+        return f64::NAN;
+    }
+    let (a, b, c) = (r[best - 1], r[best], r[best + 1]);
+    let den = a - 2.0 * b + c;
+    let frac = if den < 0.0 { 0.5 * (a - c) / den } else { 0.0 };
+    (best as f64 - max_lag as f64 + frac) * dt_s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -233,5 +306,59 @@ mod tests {
         let ring = second_order(0.05, 2.0 * PI / 0.028, 1e-5, 0.5);
         let (rms, max) = fopdt_error(&ring, 1.0, 0.003, 0.002);
         assert!(rms > 0.1 && max > 0.5, "{rms} {max}");
+    }
+
+    #[test]
+    fn the_multisine_is_bounded_periodic_and_faded_in() {
+        let m = Multisine {
+            f0_hz: 0.2,
+            k_lo: 1,
+            k_hi: 25,
+            ramp_s: 1.0,
+        };
+        let peak = (0..50_000)
+            .map(|j| m.value(j as f64 * 1e-4).abs())
+            .fold(0.0, f64::max);
+        assert!(peak <= 1.0 && peak > 0.2, "peak {peak}");
+        assert_eq!(m.value(0.0), 0.0);
+        for t in [1.3, 2.71, 4.0] {
+            assert!(
+                (m.value(t) - m.value(t + 5.0)).abs() < 1e-12,
+                "period at {t}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_cross_correlation_recovers_a_known_fractional_delay() {
+        // y is x delayed by 7.3 samples of 0.25 ms (1.825 ms): the band-limited multisine
+        // evaluated at shifted times, so the delay is exact.
+        let m = Multisine {
+            f0_hz: 0.2,
+            k_lo: 1,
+            k_hi: 25,
+            ramp_s: 1.0,
+        };
+        let (dt, lag, max_lag, n) = (2.5e-4, 7.3, 400, 20_000);
+        // From t = 10 s, past the fade-in.
+        let at = |j: f64| m.value(10.0 + j * dt);
+        let x: Vec<f64> = (0..n).map(|j| at(j as f64)).collect();
+        let y: Vec<f64> = (0..n + 2 * max_lag)
+            .map(|j| at(j as f64 - max_lag as f64 - lag))
+            .collect();
+        let got = xcorr_lag(&x, &y, dt, max_lag);
+        // The parabola's bias on a 5 Hz band sampled at 4 kHz is far below a sample.
+        assert!(
+            (got - lag * dt).abs() < 0.02 * dt,
+            "got {got}, want {}",
+            lag * dt
+        );
+        // A negative delay is read as one, and bad records give NaN.
+        let y_ahead: Vec<f64> = (0..n + 2 * max_lag)
+            .map(|j| at(j as f64 - max_lag as f64 + 3.0))
+            .collect();
+        assert!((xcorr_lag(&x, &y_ahead, dt, max_lag) + 3.0 * dt).abs() < 0.02 * dt);
+        assert!(xcorr_lag(&x, &y[1..], dt, max_lag).is_nan());
+        assert!(xcorr_lag(&vec![1.0; n], &vec![1.0; n + 2 * max_lag], dt, max_lag).is_nan());
     }
 }

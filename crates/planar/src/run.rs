@@ -18,7 +18,7 @@ use crate::cable::CableConsts;
 use crate::catenary::ChainStatics;
 use crate::error::PlanarError;
 use crate::planar::{AltitudeLoop, Channel, Hover, PlanarPlant};
-use crate::response::{self, Ringing};
+use crate::response::{self, Multisine, Ringing};
 use crate::system::{
     CableSystem, FarEnd, Integrator, MeshBooks, MeshChange, Scratch, State, UavBody, WinchEnd, Wind,
 };
@@ -941,13 +941,22 @@ fn check_work(
 pub struct TransmissionRun {
     /// Cable length (m).
     pub cable_length_m: f64,
-    /// Static tension at the UAV end before the step (N).
+    /// Static tension of the last segment before the step (N): the lumped cable's tension near
+    /// `s = L - l/2`, first order in `1/N` (the key is kept for scripts; see `uav_force_n`).
     pub mean_tension_n: f64,
+    /// The static force the cable exerts on the UAV end before the step (N): the last segment's
+    /// pull plus the half segment the end carries ([`ChainStatics::far_end_force_n`]), the
+    /// continuous cable's end tension to second order in `1/N`.
+    pub uav_force_n: f64,
     /// Time from the step in winch force to 10 % of the UAV-end tension's final change (s).
     pub dead_time_s: f64,
     /// Time from the step to 50 % of the final change (s): the delay a rig with a tension sensor
     /// at each end reads by the half-way definition.
     pub delay_50_s: f64,
+    /// The lag at which the cross-correlation of the winch-end and UAV-end tensions peaks under
+    /// the band-limited winch input [`TRANSMISSION_XCORR_INPUT`] (s): the delay a rig reads by
+    /// correlating its two sensors ([`crate::response::xcorr_lag`]).
+    pub xcorr_delay_s: f64,
     /// First-order-plus-dead-time fit.
     pub fopdt: Fopdt,
     /// The overshoot and the ringing about the final change ([`crate::response::ringing`]).
@@ -983,6 +992,27 @@ pub const TRANSMISSION_SPIKE_LIMIT: f64 = 10.0;
 
 /// The step of the transmission bench, as a fraction of the winch-end static tension.
 pub const TRANSMISSION_STEP_FRACTION: f64 = 0.2;
+
+/// The band-limited winch input of the transmission bench's correlation run: 0.2-5 Hz (the
+/// harmonics 1-25 of 0.2 Hz, a period of 5 s), faded in over 1 s; a winch drive's band, below
+/// the cable's axial ringing (12-26 Hz at 20-50 m).
+pub const TRANSMISSION_XCORR_INPUT: Multisine = Multisine {
+    f0_hz: 0.2,
+    k_lo: 1,
+    k_hi: 25,
+    ramp_s: 1.0,
+};
+
+/// The correlation run's input amplitude, as a fraction of the winch-end static tension.
+pub const TRANSMISSION_XCORR_FRACTION: f64 = 0.05;
+
+/// The correlation run: settle for this long after the start (s), then record one period of the
+/// input (5 s) at [`TRANSMISSION_XCORR_SAMPLE_S`], with lags up to 0.5 s either side.
+const TRANSMISSION_XCORR_SETTLE_S: f64 = 3.0;
+const TRANSMISSION_XCORR_RECORD_S: f64 = 5.0;
+const TRANSMISSION_XCORR_MAX_LAG_S: f64 = 0.5;
+/// The correlation run's sampling interval (s), at least one integration step.
+pub const TRANSMISSION_XCORR_SAMPLE_S: f64 = 2.5e-4;
 
 /// The tension-transmission bench: the lumped cable of `tether` (its length) in still air, the
 /// UAV end clamped at the hover point of the scenario's mean wind, the winch end driven by a force
@@ -1094,6 +1124,11 @@ pub fn transmission(
             series.push((t, change));
         }
     }
+    let mut zx = State::zeros(n);
+    for i in 0..n {
+        zx.pos[i] = shape.nodes[i + 1];
+    }
+    let xcorr_delay_s = xcorr_run(&sys, zx, t0, dt, reel_in_limit)?;
     // The final change: the mean over the last quarter (the sag modes ring, lightly damped).
     let tail = &series[series.len() * 3 / 4..];
     let fin = tail.iter().map(|p| p.1).sum::<f64>() / tail.len() as f64;
@@ -1108,8 +1143,10 @@ pub fn transmission(
     Ok(TransmissionRun {
         cable_length_m: tether.cable_length_m,
         mean_tension_n: tu0,
+        uav_force_n: shape.far_end_force_n(),
         dead_time_s: dead,
         delay_50_s: crossing(0.5),
+        xcorr_delay_s,
         fopdt: Fopdt {
             gain: fin / step,
             time_constant_s,
@@ -1122,4 +1159,72 @@ pub fn transmission(
         winch_loaded_period_s: 2.0 * std::f64::consts::PI * wave_s
             / response::loaded_rod_beta(mu * tether.cable_length_m / tether.winch_mass_kg),
     })
+}
+
+/// The transmission bench's correlation run from the static state `z` (winch-end tension `t0`):
+/// the winch force `t0 (1 + a m(t))` with `m` = [`TRANSMISSION_XCORR_INPUT`] and
+/// `a` = [`TRANSMISSION_XCORR_FRACTION`], both ends' tensions recorded after the settling time,
+/// and the lag of their cross-correlation's peak (s).
+fn xcorr_run(
+    sys: &CableSystem<2>,
+    mut z: State<2>,
+    t0: f64,
+    dt: f64,
+    reel_in_limit: f64,
+) -> Result<f64, PlanarError> {
+    let n = sys.segments();
+    let stride = ((TRANSMISSION_XCORR_SAMPLE_S / dt).round() as usize).max(1);
+    let ts = stride as f64 * dt;
+    let max_lag = (TRANSMISSION_XCORR_MAX_LAG_S / ts).round() as usize;
+    let len = (TRANSMISSION_XCORR_RECORD_S / ts).round() as usize;
+    // y (the UAV end) runs max_lag samples either side of x (the winch end).
+    let y_from = ((TRANSMISSION_XCORR_SETTLE_S / ts).round() as usize).max(max_lag);
+    let x_from = y_from + max_lag;
+    let samples = x_from + len + max_lag;
+    check_work(
+        sys,
+        (samples * stride) as f64,
+        n,
+        (samples * stride) as f64 * dt,
+    )?;
+    let mut sc = Scratch::new(n);
+    let (mut x, mut y) = (
+        Vec::with_capacity(len),
+        Vec::with_capacity(len + 2 * max_lag),
+    );
+    let amp = TRANSMISSION_XCORR_FRACTION * t0;
+    for k in 0..samples * stride {
+        let t = k as f64 * dt;
+        sys.step(
+            Integrator::Rk4,
+            t,
+            dt,
+            &mut z,
+            t0 + amp * TRANSMISSION_XCORR_INPUT.value(t),
+            &mut sc,
+        );
+        if !z.is_finite() || z.payout_m < -reel_in_limit {
+            return Err(PlanarError::Setup(format!(
+                "the transmission bench's correlation run of a {} m cable {} at t = {} s",
+                significant(sys.consts.segment_m * n as f64, 6),
+                if z.is_finite() {
+                    "reeled the drum in past three quarters of the winch segment"
+                } else {
+                    "diverged"
+                },
+                significant(t, 4)
+            )));
+        }
+        if (k + 1) % stride == 0 {
+            let j = (k + 1) / stride;
+            sys.tensions((k + 1) as f64 * dt, &z, &mut sc);
+            if (x_from..x_from + len).contains(&j) {
+                x.push(sc.tension_n[0]);
+            }
+            if (y_from..y_from + len + 2 * max_lag).contains(&j) {
+                y.push(sc.tension_n[n - 1]);
+            }
+        }
+    }
+    Ok(response::xcorr_lag(&x, &y, ts, max_lag))
 }

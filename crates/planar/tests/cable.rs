@@ -64,6 +64,47 @@ fn the_static_shape_converges_to_the_elastic_catenary_at_second_order() {
 }
 
 #[test]
+fn the_end_forces_converge_at_second_order_the_last_segments_tension_at_first() {
+    // The same hover-like chord: the chain's end forces against Irvine's tension at s = 0 and L.
+    let (end, length) = ([15.5, 12.0], 20.0);
+    let cat = ElasticCatenary::through(end, length, MU * G0, EA).unwrap();
+    let (t0, tl) = (cat.tension_n(0.0), cat.tension_n(length));
+    let ns = [10, 20, 40, 80];
+    let errs: Vec<[f64; 3]> = ns
+        .iter()
+        .map(|&n| {
+            let chain = ChainStatics::through(end, n, length, MU * G0, EA).unwrap();
+            [
+                (chain.far_end_force_n() - tl).abs() / tl,
+                (chain.near_end_force_n() - t0).abs() / t0,
+                (chain.tensions_n[n - 1] - tl).abs() / tl,
+            ]
+        })
+        .collect();
+    eprintln!("relative errors [far end force, near end force, last segment tension]: {errs:?}");
+    for w in errs.windows(2) {
+        let rate = |k: usize| (w[0][k] / w[1][k]).log2();
+        for (k, what) in [(0, "far end force"), (1, "near end force")] {
+            assert!(
+                (1.8..2.2).contains(&rate(k)),
+                "{what}: rate {} from {errs:?}",
+                rate(k)
+            );
+        }
+        assert!(
+            (0.9..1.1).contains(&rate(2)),
+            "last segment: rate {} from {errs:?}",
+            rate(2)
+        );
+    }
+    // At 20 segments the end force is over ten times closer than the last segment's tension.
+    assert!(
+        errs[1][0] < 1e-3 && 10.0 * errs[1][0] < errs[1][2],
+        "{errs:?}"
+    );
+}
+
+#[test]
 fn the_static_shape_is_at_rest_in_the_dynamic_model() {
     let end = [15.5, 12.0];
     let n = 20;

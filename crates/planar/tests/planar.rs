@@ -176,6 +176,19 @@ fn transmission_dead_time_grows_with_the_cable_length() {
             "{r:?}"
         );
         assert!(g.period_s > 1.05 * r.quarter_wave_period_s, "{r:?}");
+        // Under the winch's band (0.2-5 Hz, below the 12-26 Hz ringing) the cable moves as one
+        // standing wave: the two ends' tensions are nearly in phase, and the correlation reads a
+        // fraction of a millisecond, not the front's transit.
+        assert!(
+            r.xcorr_delay_s.is_finite() && r.xcorr_delay_s.abs() < 0.05 * r.dead_time_s,
+            "{r:?}"
+        );
+        // The force on the UAV carries the half segment at the end: above the last segment's
+        // tension, by less than 1 % at 20 segments.
+        assert!(
+            r.uav_force_n > r.mean_tension_n && r.uav_force_n < 1.01 * r.mean_tension_n,
+            "{r:?}"
+        );
     }
     assert!(runs[1].dead_time_s > runs[0].dead_time_s);
 }

@@ -820,13 +820,13 @@ fn delay_figure(
     let mut text = String::from(
         "cable_length_m,mean_tension_n,dead_time_s,fopdt_dead_time_s,fopdt_time_constant_s,fopdt_gain,axial_wave_s,\
          delay_50_s,peak_over_step,low_after_front_over_step,ringing_period_s,winch_loaded_period_s,\
-         quarter_wave_period_s,damping_ratio,fopdt_rms_error,fopdt_max_error\n",
+         quarter_wave_period_s,damping_ratio,fopdt_rms_error,fopdt_max_error,uav_force_n,xcorr_delay_s\n",
     );
     for r in runs {
         let g = &r.ringing;
         let _ = writeln!(
             text,
-            "{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
+            "{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
             r.cable_length_m,
             r.mean_tension_n,
             r.dead_time_s,
@@ -843,6 +843,8 @@ fn delay_figure(
             g.damping_ratio,
             r.fopdt.rms_error,
             r.fopdt.max_error,
+            r.uav_force_n,
+            r.xcorr_delay_s,
         );
     }
     std::fs::write(&csv, text).map_err(|e| werr(&csv, e))?;

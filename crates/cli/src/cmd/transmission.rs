@@ -172,14 +172,15 @@ pub fn run(args: Args) -> CmdResult {
     .map_err(io)?;
     writeln!(
         stdout,
-        "  length_m  mean_tension_n  dead_time_s  fopdt: gain  time_constant_s  dead_time_s"
+        "  length_m  uav_force_n  mean_tension_n  dead_time_s  fopdt: gain  time_constant_s  dead_time_s"
     )
     .map_err(io)?;
     for r in &runs {
         writeln!(
             stdout,
-            "  {:>8}  {:>14}  {:>11}  {:>11}  {:>15}  {:>11}",
+            "  {:>8}  {:>11}  {:>14}  {:>11}  {:>11}  {:>15}  {:>11}",
             significant(r.cable_length_m, 5),
+            significant(r.uav_force_n, 5),
             significant(r.mean_tension_n, 5),
             significant(r.dead_time_s, 4),
             significant(r.fopdt.gain, 4),
@@ -191,15 +192,16 @@ pub fn run(args: Args) -> CmdResult {
     writeln!(
         stdout,
         "the response (not a first-order lag; the fit's error over the final change):\n  \
-         length_m  delay_50_s  peak/step  ringing_period_s  winch_loaded_period_s  damping_ratio  fopdt_rms_error"
+         length_m  delay_50_s  xcorr_delay_s  peak/step  ringing_period_s  winch_loaded_period_s  damping_ratio  fopdt_rms_error"
     )
     .map_err(io)?;
     for r in &runs {
         writeln!(
             stdout,
-            "  {:>8}  {:>10}  {:>9}  {:>16}  {:>21}  {:>13}  {:>15}",
+            "  {:>8}  {:>10}  {:>13}  {:>9}  {:>16}  {:>21}  {:>13}  {:>15}",
             significant(r.cable_length_m, 5),
             significant(r.delay_50_s, 4),
+            significant(r.xcorr_delay_s, 4),
             significant(r.ringing.peak_over_step, 3),
             significant(r.ringing.period_s, 4),
             significant(r.winch_loaded_period_s, 4),

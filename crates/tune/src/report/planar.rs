@@ -257,13 +257,14 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
     let wave = |l: f64| l * (mu / t.axial_stiffness_n).sqrt();
     writeln!(
         o,
-        "| length (m) | mean tension (N) | dead time to 10 % (s) | FOPDT gain | T (s) | theta (s) | L sqrt(mu/EA) (s) |\n|---|---|---|---|---|---|---|"
+        "| length (m) | force on the UAV (N) | last segment's tension (N) | dead time to 10 % (s) | FOPDT gain | T (s) | theta (s) | L sqrt(mu/EA) (s) |\n|---|---|---|---|---|---|---|---|"
     )?;
     for x in &r.transmission {
         writeln!(
             o,
-            "| {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
             length_key(x.cable_length_m),
+            n(x.uav_force_n),
             n(x.mean_tension_n),
             n(x.dead_time_s),
             n(x.fopdt.gain),
@@ -272,6 +273,19 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
             n(wave(x.cable_length_m)),
         )?;
     }
+    let low: Vec<String> = r
+        .transmission
+        .iter()
+        .map(|x| format!("{} %", n(100.0 * (1.0 - x.mean_tension_n / x.uav_force_n))))
+        .collect();
+    writeln!(
+        o,
+        "\nThe force on the UAV is the last segment's pull plus the weight of the half segment \
+         the UAV carries: the continuous cable's end tension to second order in 1/N. The last \
+         segment's own tension is the tension near s = L - l/2, first order, here {} below it \
+         (docs/math.md ch. 11 s.4).",
+        low.join(" / ")
+    )?;
     writeln!(o)?;
     writeln!(
         o,
@@ -281,19 +295,24 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
          of a massless drum), and the FOPDT fit's error is given with it (the root-mean-square \
          and largest difference over the whole record, as fractions of the final change). The \
          delay to 50 % of the final change is the half-way definition a rig with a tension \
-         sensor at each end would use (docs/math.md ch. 11 s.4).\n"
+         sensor at each end would use on a step; the cross-correlation delay is the lag at which \
+         the two ends' tensions correlate best under a band-limited winch force (0.2-5 Hz, 5 % \
+         of the winch tension): below the ringing the cable moves as one standing wave, the two \
+         ends nearly in phase, so it reads a fraction of a millisecond, not the front's transit \
+         (docs/math.md ch. 11 s.4).\n"
     )?;
     writeln!(
         o,
-        "| length (m) | delay to 50 % (s) | peak / step | least after the front / step | ringing period (s) | loaded-rod period (s) | 4 L / c (s) | damping ratio | FOPDT rms error | FOPDT max error |\n|---|---|---|---|---|---|---|---|---|---|"
+        "| length (m) | delay to 50 % (s) | cross-correlation delay, 0.2-5 Hz (s) | peak / step | least after the front / step | ringing period (s) | loaded-rod period (s) | 4 L / c (s) | damping ratio | FOPDT rms error | FOPDT max error |\n|---|---|---|---|---|---|---|---|---|---|---|"
     )?;
     for x in &r.transmission {
         let g = &x.ringing;
         writeln!(
             o,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             length_key(x.cable_length_m),
             n(x.delay_50_s),
+            n(x.xcorr_delay_s),
             n(g.peak_over_step),
             n(g.low_after_front_over_step),
             n(g.period_s),
