@@ -572,12 +572,23 @@ impl PlanarSetup {
     /// shape (no drag) with the hover's horizontal tension (the winch has paid out or reeled in
     /// the difference from the hover shape), at rest, held by the winch; the altitude integral
     /// that holds the cable's vertical pull.
-    pub fn initial_cable_state(&self, sys: &CableSystem<2>) -> Result<State<2>, PlanarError> {
+    pub fn initial_cable_state(&self, sys: &mut CableSystem<2>) -> Result<State<2>, PlanarError> {
         let n = sys.segments();
         let y0 = self.ev.initial_state();
         let end = [self.hover.x_m + y0[0], self.hover.y_m];
         let w = self.table.linear_density_kg_m * GRAVITY_M_S2;
         let h_force = mean_wind_force_n(self.ev.scenario());
+        let l = self.tether.cable_length_m / n as f64;
+        let through = |segments: usize| {
+            ChainStatics::through_with_tension(
+                end,
+                h_force,
+                segments,
+                segments as f64 * l,
+                w,
+                self.tether.axial_stiffness_n,
+            )
+        };
         let (shape, payout) = if y0[0] == 0.0 {
             let s = self
                 .hover_shape
@@ -585,21 +596,44 @@ impl PlanarSetup {
                 .ok_or_else(|| PlanarError::Setup("no hover shape".into()))?;
             (s, 0.0)
         } else {
-            ChainStatics::through_with_tension(
-                end,
-                h_force,
-                n,
-                self.tether.cable_length_m,
-                w,
-                self.tether.axial_stiffness_n,
-            )?
+            through(n)?
         };
+        // With re-meshing on, a start whose winch segment lies outside the re-mesh window
+        // `[REMOVE_BELOW, INSERT_ABOVE] l` moves into it by whole segments: the same airborne
+        // cable `N l + s` as `N' = N + round(s / l)` segments of `l`, so that no paid-out length
+        // beyond half a segment starts without its mass, and the first step does not re-mesh a
+        // shape at rest.
+        let rest = (l + payout) / l;
+        let (shape, payout, n) = if self.remesh
+            && !(CableSystem::<2>::REMOVE_BELOW..=CableSystem::<2>::INSERT_ABOVE).contains(&rest)
+        {
+            let moved = n as f64 + (payout / l).round();
+            if !(1.0..=self.max_segments() as f64).contains(&moved) {
+                return Err(PlanarError::invalid(
+                    "initial.x0_m",
+                    significant(y0[0], 6),
+                    format!(
+                        "needs {} m of cable paid out at the start, {} segments of {} m, outside \
+                         the run's 1..={} segments",
+                        significant(payout, 4),
+                        moved,
+                        significant(l, 4),
+                        self.max_segments()
+                    ),
+                ));
+            }
+            let n2 = moved as usize;
+            let (shape, payout) = through(n2)?;
+            (shape, payout, n2)
+        } else {
+            (shape, payout, n)
+        };
+        sys.consts.segments = n;
         let mut z = State::zeros(n);
         for i in 0..n {
             z.pos[i] = shape.nodes[i + 1];
         }
         z.payout_m = payout;
-        let l = self.tether.cable_length_m / n as f64;
         if l + payout < CableSystem::<2>::MIN_REST_FRACTION * l {
             return Err(PlanarError::invalid(
                 "initial.x0_m",
@@ -635,10 +669,10 @@ impl PlanarSetup {
         let n_steps = s.n_steps();
         let m = s.plant.mass_kg;
         let mut sys = self.cable_system();
-        let n0 = sys.segments();
         let max_segments = self.max_segments();
         self.check_run_work(&sys)?;
-        let mut z = self.initial_cable_state(&sys)?;
+        let mut z = self.initial_cable_state(&mut sys)?;
+        let n0 = sys.segments();
         z.reserve_nodes(max_segments);
         let mut sc = Scratch::with_capacity(n0, max_segments);
         let mut books = MeshBooks::default();

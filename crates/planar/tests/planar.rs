@@ -126,7 +126,10 @@ fn planar_cable_runs_the_same_controller_and_its_tensions_only_pull() {
             .all(|p| p.tension_uav_n >= 0.0 && p.tension_winch_n >= 0.0)
     );
     assert!(r.planar.max_altitude_excursion_m < 0.5, "{:?}", r.planar);
-    assert!(!r.shapes.is_empty() && r.shapes[0].nodes.len() == 21);
+    // The 1 m initial offset starts the 20 m cable as 21 segments (its winch segment in the
+    // re-mesh window): the first shape has the winch and 21 nodes.
+    assert_eq!(r.mesh.segments_start, 21);
+    assert!(!r.shapes.is_empty() && r.shapes[0].nodes.len() == 22);
     let p = setup(Model::Planar, 20.0).run(&spec, false).unwrap();
     eprintln!("planar: fitness {} {:?}", p.metrics.fitness, p.planar);
 }

@@ -218,3 +218,57 @@ fn the_mesh_limits_are_outcomes_not_crashes() {
         "\"reeled-in\""
     );
 }
+
+#[test]
+fn a_start_outside_the_winch_window_moves_into_it_by_whole_segments() {
+    // `cable-20m` starts the UAV 1 m downwind of its hover point: at 20 m the hover's tension
+    // needs 0.81 m more cable, which in one winch segment would rest at 1.81 segments, above
+    // the re-mesh window's 1.75. The start is the same airborne cable as 21 segments.
+    let scenario = fixtures::load_scenario("cable-20m").unwrap();
+    let table = CableTable::from_table1(&fixtures::load_default_table1().unwrap());
+    let tether = load_tether(&default_tether_path())
+        .unwrap()
+        .check(20.0)
+        .unwrap();
+    let setup = PlanarSetup::new(
+        Model::PlanarCable,
+        &scenario,
+        table,
+        tether,
+        EvalOptions::default(),
+    )
+    .unwrap();
+    let l = 1.0;
+    let mut sys = setup.cable_system();
+    let z = setup.initial_cable_state(&mut sys).unwrap();
+    assert_eq!(sys.segments(), 21);
+    let rest = (l + z.payout_m) / l;
+    let window = CableSystem::<2>::REMOVE_BELOW..=CableSystem::<2>::INSERT_ABOVE;
+    assert!(window.contains(&rest), "winch segment at {rest} segments");
+    // Without re-meshing the start keeps its 20 segments and the long winch segment.
+    let fixed = setup.clone().with_remesh(false);
+    let mut sys20 = fixed.cable_system();
+    let z20 = fixed.initial_cable_state(&mut sys20).unwrap();
+    assert_eq!(sys20.segments(), 20);
+    let rest20 = (l + z20.payout_m) / l;
+    assert!((1.79..1.83).contains(&rest20), "{rest20}");
+    // The same airborne cable within 1 mm (the payout's statics differ by the moved node's
+    // weight), and the same UAV position.
+    let airborne = |n: usize, s: f64| n as f64 * l + s;
+    assert!((airborne(21, z.payout_m) - airborne(20, z20.payout_m)).abs() < 1e-3);
+    for k in 0..2 {
+        assert!(
+            (z.pos[20][k] - z20.pos[19][k]).abs() < 1e-9,
+            "UAV at {:?}",
+            z.pos[20]
+        );
+    }
+    // The run starts with 21 segments and completes as before.
+    let spec = ControllerKind::Rtdc.spec(&[5.0, 1.0, 1.0, 200.0]).unwrap();
+    let r = setup.run(&spec, false).unwrap();
+    assert_eq!(r.mesh.segments_start, 21);
+    assert_eq!(
+        r.metrics.outcome,
+        tautline_control::metrics::RunEnd::Completed
+    );
+}
