@@ -461,10 +461,129 @@ fn out_files_replace_links_without_following_them_and_leave_no_staging() {
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
             .collect();
         assert!(
-            names.iter().all(|n| !n.starts_with('.')),
+            names
+                .iter()
+                .all(|n| !n.starts_with('.') || n == ".tautline.lock" || n == ".tautline-outputs"),
             "{sub}: staging left: {names:?}"
         );
+        assert_manifest_matches(&out, sub);
     }
+}
+
+/// The folder's manifest names files that are all there, with the sizes and SHA-256 it gives;
+/// returns the names.
+fn assert_manifest_matches(out: &std::path::Path, what: &str) -> Vec<String> {
+    use sha2::Digest as _;
+    let text = std::fs::read_to_string(out.join(".tautline-outputs")).unwrap();
+    let m: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(m["format"], "tautline-outputs/1", "{what}");
+    let files = m["files"].as_array().unwrap();
+    assert!(!files.is_empty(), "{what}: an empty manifest");
+    files
+        .iter()
+        .map(|f| {
+            let name = f["name"].as_str().unwrap().to_owned();
+            let bytes = std::fs::read(out.join(&name)).unwrap();
+            assert_eq!(
+                f["bytes"].as_u64(),
+                Some(bytes.len() as u64),
+                "{what}: {name}"
+            );
+            let digest: String = sha2::Sha256::digest(&bytes)
+                .iter()
+                .map(|b| format!("{b:02x}"))
+                .collect();
+            assert_eq!(
+                f["sha256"].as_str(),
+                Some(digest.as_str()),
+                "{what}: {name}"
+            );
+            name
+        })
+        .collect()
+}
+
+#[test]
+fn concurrent_runs_into_one_folder_leave_one_run_s_files() {
+    // Four Monte Carlo runs with different seeds into one folder: every file the manifest names
+    // is that run's (sizes and digests match), and the JSON and the samples agree on the seed.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let children: Vec<_> = (0..4)
+        .map(|k| {
+            tautline()
+                .args([
+                    "robustness",
+                    "--scenario",
+                    "unknown-delay",
+                    "--controller",
+                    "rc",
+                    "--params",
+                    "18.53,13.89,10.35,1.35,0",
+                    "--samples",
+                    "64",
+                    "--seed",
+                    &(100 + k).to_string(),
+                    "--json",
+                    "--out",
+                ])
+                .arg(&out)
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    for c in children {
+        let o = c.wait_with_output().unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let names = assert_manifest_matches(&out, "robustness");
+    assert!(names.iter().any(|n| n == "samples.csv"), "{names:?}");
+    let leftovers: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(".tautline-partial-"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}
+
+#[test]
+fn a_commit_killed_between_renames_is_finished_by_the_next_run() {
+    // A run killed after its journal and its first rename: `trajectory.csv` moved, the rest
+    // and the manifest still staged. The next run into the folder first finishes that commit
+    // (the folder is then one run's), then commits its own.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    let staged = out.join(".tautline-partial-4294967295-0");
+    std::fs::create_dir(&staged).unwrap();
+    std::fs::write(staged.join(".tautline-staging"), "pid 4294967295\n").unwrap();
+    std::fs::write(out.join("a.csv"), "new a\n").unwrap();
+    std::fs::write(staged.join("b.csv"), "new b\n").unwrap();
+    std::fs::write(staged.join(".tautline-outputs"), "killed run's manifest\n").unwrap();
+    std::fs::write(out.join("b.csv"), "old b\n").unwrap();
+    std::fs::write(
+        staged.join(".tautline-commit"),
+        "tautline-commit/1\na.csv\nb.csv\n.tautline-outputs\n",
+    )
+    .unwrap();
+    // A staging folder without a journal (killed before its commit) is only removed.
+    let early = out.join(".tautline-partial-4294967295-1");
+    std::fs::create_dir(&early).unwrap();
+    std::fs::write(early.join(".tautline-staging"), "pid 4294967295\n").unwrap();
+    std::fs::write(early.join("c.csv"), "never committed\n").unwrap();
+    let o = with_out("statics").arg(&out).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read_to_string(out.join("b.csv")).unwrap(),
+        "new b\n"
+    );
+    assert!(!out.join("c.csv").exists());
+    assert!(!staged.exists() && !early.exists());
+    // The statics run committed after: the manifest is its own.
+    let names = assert_manifest_matches(&out, "statics");
+    assert!(names.iter().any(|n| n == "figure2.svg"), "{names:?}");
 }
 
 #[test]

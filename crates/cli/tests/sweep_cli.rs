@@ -129,6 +129,26 @@ fn bad_input_is_exit_2_naming_the_value() {
     for f in ["sweep.csv", "sweep.json", "sweep.parquet"] {
         assert!(Path::new(&out).join(f).is_file(), "{f}");
     }
+    // The merged files replace the folder's as one unit: the manifest names exactly them, and no
+    // staging folder is left.
+    let m: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(Path::new(&out).join(".tautline-outputs")).unwrap(),
+    )
+    .unwrap();
+    let mut names: Vec<&str> = m["files"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["name"].as_str().unwrap())
+        .collect();
+    names.sort_unstable();
+    assert_eq!(names, ["sweep.csv", "sweep.json", "sweep.parquet"]);
+    assert!(std::fs::read_dir(&out).unwrap().all(|e| {
+        !e.unwrap()
+            .file_name()
+            .to_string_lossy()
+            .starts_with(".tautline-partial-")
+    }));
 }
 
 /// `run --out` and `slurm --out` onto a file or a dangling link: exit 2 naming the path (as every

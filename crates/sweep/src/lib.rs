@@ -24,7 +24,7 @@ pub mod spec;
 pub mod table;
 
 pub use error::SweepError;
-pub use merge::{MergeReport, merge};
+pub use merge::{MergeReport, merge, merge_into};
 pub use partition::{Partition, partition};
 pub use run::{ShardId, ShardReport, result_names, run_cell, run_shard};
 pub use spec::Sweep;

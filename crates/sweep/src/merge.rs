@@ -204,14 +204,23 @@ pub fn collect(dir: &Path) -> Result<(Sweep, Vec<Record>, MergeReport), SweepErr
 /// # Errors
 /// As [`collect`], and [`SweepError::Output`] when a file cannot be written.
 pub fn merge(dir: &Path) -> Result<MergeReport, SweepError> {
+    merge_into(dir, dir)
+}
+
+/// As [`merge`], with the outputs written into `into` (a staging folder, which the caller moves
+/// into `dir` as one unit) rather than `dir`; `report.files` are the paths in `into`.
+///
+/// # Errors
+/// As [`merge`].
+pub fn merge_into(dir: &Path, into: &Path) -> Result<MergeReport, SweepError> {
     crate::run::remove_stale_temporaries(dir);
     let (sweep, records, mut report) = collect(dir)?;
     let table = crate::table::Table::new(&sweep, &records);
-    let csv = dir.join("sweep.csv");
+    let csv = into.join("sweep.csv");
     write_atomic(&csv, table.csv().as_bytes())?;
-    let json = dir.join("sweep.json");
+    let json = into.join("sweep.json");
     write_atomic(&json, table.json(&sweep.hash).as_bytes())?;
-    let pq = dir.join("sweep.parquet");
+    let pq = into.join("sweep.parquet");
     let bytes = table.parquet().map_err(|message| SweepError::Output {
         path: pq.clone(),
         message,
@@ -221,7 +230,7 @@ pub fn merge(dir: &Path) -> Result<MergeReport, SweepError> {
     for h in &sweep.spec.heatmaps {
         report
             .files
-            .extend(crate::heatmap::heatmaps(dir, &sweep, &table, h)?);
+            .extend(crate::heatmap::heatmaps(into, &sweep, &table, h)?);
     }
     Ok(report)
 }

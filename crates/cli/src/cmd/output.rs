@@ -9,6 +9,14 @@
 //!   (a full disk, a permission) leaves the earlier files as they were and removes the staging
 //!   folder; a staging folder left by a killed run (its marker names a process that is gone) is
 //!   removed by the next run into the same `--out`.
+//! - A run's files replace the folder's as one unit ([`Staging::commit`]): under an exclusive
+//!   `flock` on `DIR/.tautline.lock` (Linux), the staging folder first gets a journal naming its
+//!   files, then they are renamed into place and, last, the manifest `DIR/.tautline-outputs`
+//!   (the run's files with their sizes and SHA-256). Concurrent runs into one folder commit one
+//!   after the other, never interleaved; a run killed between two renames leaves its journal,
+//!   and the next run into the folder finishes the renames (roll-forward) before anything else.
+//!   A reader that takes a shared lock on `.tautline.lock` sees one run's files; the manifest
+//!   says which files are the last run's (a file it does not list is an earlier run's).
 //! - stdout closed (not merely a closed pipe, which the writes report) is a failure (exit 1),
 //!   found before anything runs: the writes would succeed into `/dev/null` and the output be
 //!   lost ([`check_stdout_open`]).
@@ -45,9 +53,83 @@ const PREFIX: &str = ".tautline-partial-";
 /// The file in a staging folder that records the pid of the process that made it.
 const MARKER: &str = ".tautline-staging";
 
+/// The file in a staging folder that names, once a commit starts, the files it moves (one
+/// relative path a line after the header), the manifest last.
+const JOURNAL: &str = ".tautline-commit";
+
+/// The header of a journal.
+const JOURNAL_HEADER: &str = "tautline-commit/1";
+
+/// The lock file of an `--out` folder: a commit holds an exclusive `flock` on it.
+pub const LOCK: &str = ".tautline.lock";
+
+/// The manifest of an `--out` folder: the files of the last complete commit.
+pub const MANIFEST: &str = ".tautline-outputs";
+
+/// The format tag of a manifest.
+const MANIFEST_FORMAT: &str = "tautline-outputs/1";
+
+/// An exclusive lock on `DIR/.tautline.lock`, held until dropped (Linux `flock`; elsewhere a
+/// no-op). The lock file is opened without following a link and never written.
+struct FolderLock {
+    _file: std::fs::File,
+}
+
+impl FolderLock {
+    fn take(dir: &Path) -> Result<Self, CmdError> {
+        let path = dir.join(LOCK);
+        let mut opts = std::fs::OpenOptions::new();
+        opts.read(true).write(true).create(true).truncate(false);
+        #[cfg(target_os = "linux")]
+        {
+            use std::os::unix::fs::OpenOptionsExt as _;
+            opts.custom_flags(rustix::fs::OFlags::NOFOLLOW.bits() as i32);
+        }
+        let file = opts
+            .open(&path)
+            .with_context(|| format!("opening the lock {}", path.display()))
+            .map_err(CmdError::Failed)?;
+        // A file system without locks (some network mounts) is not a reason to fail the run:
+        // the commit goes on unlocked, and says so.
+        #[cfg(target_os = "linux")]
+        if let Err(e) = rustix::fs::flock(&file, rustix::fs::FlockOperation::LockExclusive) {
+            eprintln!(
+                "warning: cannot lock {} ({e}): concurrent runs into this folder may mix their files",
+                path.display()
+            );
+        }
+        Ok(Self { _file: file })
+    }
+}
+
+/// Finishes the commit a killed run began in `staging` (its journal present): every listed
+/// file still in the staging folder is renamed onto its place in `dir`, in the journal's order
+/// (the manifest last). Names that are not plain relative paths are skipped. Runs under the
+/// folder's lock.
+fn roll_forward(dir: &Path, staging: &Path) {
+    let Ok(text) = std::fs::read_to_string(staging.join(JOURNAL)) else {
+        return;
+    };
+    let mut lines = text.lines();
+    if lines.next() != Some(JOURNAL_HEADER) {
+        return;
+    }
+    for name in lines {
+        let rel = Path::new(name);
+        let plain = !name.is_empty()
+            && rel
+                .components()
+                .all(|c| matches!(c, std::path::Component::Normal(_)));
+        if plain && staging.join(rel).is_file() {
+            let _ = std::fs::rename(staging.join(rel), dir.join(rel));
+        }
+    }
+}
+
 /// Removes the staging folders in `dir` left by runs that were killed: folders (not links) named
 /// [`PREFIX`]... whose [`MARKER`] names a process that is gone (Linux: no `/proc/<pid>`; without
-/// `/proc` nothing is removed). Anything else of that name is left alone.
+/// `/proc` nothing is removed), after finishing the commit one had begun ([`roll_forward`]).
+/// Anything else of that name is left alone. The caller holds the folder's lock.
 fn sweep(dir: &Path) {
     let proc_fs = Path::new("/proc");
     if !proc_fs.is_dir() {
@@ -70,6 +152,7 @@ fn sweep(dir: &Path) {
             && pid != std::process::id()
             && !proc_fs.join(pid.to_string()).exists()
         {
+            roll_forward(dir, &path);
             let _ = std::fs::remove_dir_all(&path);
         }
     }
@@ -92,7 +175,10 @@ impl Staging {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("creating {}", dir.display()))
             .map_err(CmdError::Failed)?;
-        sweep(dir);
+        {
+            let _lock = FolderLock::take(dir)?;
+            sweep(dir);
+        }
         let pid = std::process::id();
         for n in 0..100u32 {
             let path = dir.join(format!("{PREFIX}{pid}-{n}"));
@@ -127,10 +213,12 @@ impl Staging {
         &self.path
     }
 
-    /// Renames every written file (paths inside the staging folder, as the writers return them)
-    /// onto its place in `--out` and removes the staging folder. Returns the final paths.
+    /// Replaces the folder's outputs with every written file (paths inside the staging folder, as
+    /// the writers return them) as one unit: under the folder's lock, a journal, the renames, and
+    /// the manifest last (see the module's docs); then removes the staging folder. Returns the
+    /// final paths (the manifest not among them).
     pub fn commit(mut self, written: &[PathBuf]) -> Result<Vec<PathBuf>, CmdError> {
-        let mut out = Vec::with_capacity(written.len());
+        let mut rels = Vec::with_capacity(written.len() + 1);
         for p in written {
             let rel = p.strip_prefix(&self.path).map_err(|_| {
                 CmdError::Failed(anyhow!(
@@ -138,18 +226,77 @@ impl Staging {
                     p.display()
                 ))
             })?;
-            let dest = self.dir.join(rel);
-            std::fs::rename(p, &dest)
-                .with_context(|| format!("moving {} to {}", p.display(), dest.display()))
+            let name = rel.to_str().filter(|n| !n.contains('\n')).ok_or_else(|| {
+                CmdError::Failed(anyhow!("{} is not a plain file name", rel.display()))
+            })?;
+            rels.push(name.to_owned());
+        }
+        let manifest = manifest(&self.path, &rels)?;
+        let staged = self.path.join(MANIFEST);
+        std::fs::write(&staged, manifest)
+            .with_context(|| format!("writing {}", staged.display()))
+            .map_err(CmdError::Failed)?;
+        rels.push(MANIFEST.to_owned());
+        let _lock = FolderLock::take(&self.dir)?;
+        // The journal appears whole (written beside, then renamed): a run killed from here on
+        // is finished by the next one.
+        let journal = format!("{JOURNAL_HEADER}\n{}\n", rels.join("\n"));
+        let tmp = self.path.join(format!("{JOURNAL}.tmp"));
+        std::fs::write(&tmp, journal)
+            .and_then(|()| std::fs::rename(&tmp, self.path.join(JOURNAL)))
+            .with_context(|| format!("writing the journal in {}", self.path.display()))
+            .map_err(CmdError::Failed)?;
+        let mut out = Vec::with_capacity(rels.len());
+        for rel in &rels {
+            let (from, dest) = (self.path.join(rel), self.dir.join(rel));
+            std::fs::rename(&from, &dest)
+                .with_context(|| format!("moving {} to {}", from.display(), dest.display()))
                 .map_err(CmdError::Failed)?;
             out.push(dest);
         }
+        out.pop();
         self.done = true;
         std::fs::remove_dir_all(&self.path)
             .with_context(|| format!("removing {}", self.path.display()))
             .map_err(CmdError::Failed)?;
         Ok(out)
     }
+}
+
+/// The manifest of the staged files `rels` (relative to `staging`): JSON with the format tag,
+/// the writing process and each file's size and SHA-256.
+fn manifest(staging: &Path, rels: &[String]) -> Result<String, CmdError> {
+    use sha2::Digest as _;
+    let mut files = Vec::with_capacity(rels.len());
+    for rel in rels {
+        let path = staging.join(rel);
+        let mut f = std::fs::File::open(&path)
+            .with_context(|| format!("reading {}", path.display()))
+            .map_err(CmdError::Failed)?;
+        let mut h = sha2::Sha256::new();
+        let (mut buf, mut bytes) = (vec![0u8; 1 << 16], 0u64);
+        loop {
+            let k = match std::io::Read::read(&mut f, &mut buf) {
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                r => r
+                    .with_context(|| format!("reading {}", path.display()))
+                    .map_err(CmdError::Failed)?,
+            };
+            if k == 0 {
+                break;
+            }
+            h.update(&buf[..k]);
+            bytes += k as u64;
+        }
+        let digest: String = h.finalize().iter().map(|b| format!("{b:02x}")).collect();
+        files.push(serde_json::json!({ "name": rel, "bytes": bytes, "sha256": digest }));
+    }
+    let m = serde_json::json!({
+        "format": MANIFEST_FORMAT,
+        "pid": std::process::id(),
+        "files": files,
+    });
+    Ok(format!("{m:#}\n"))
 }
 
 impl Drop for Staging {

@@ -317,11 +317,22 @@ fn run_shard(spec: &Path, shard: &str, out: &Path, threads: Option<usize>) -> Cm
 
 fn merge(dir: &Path) -> CmdResult {
     let t0 = std::time::Instant::now();
-    let report = match tautline_sweep::merge(dir) {
+    // The merged files replace the folder's earlier ones as one unit (`output::Staging`); a
+    // folder that does not exist is the library's error to name.
+    let staging = if dir.is_dir() {
+        Some(super::output::Staging::new(dir)?)
+    } else {
+        None
+    };
+    let into = staging.as_ref().map_or(dir, |s| s.path());
+    let mut report = match tautline_sweep::merge_into(dir, into) {
         Ok(r) => r,
         Err(e @ SweepError::Incomplete { .. }) => return Err(CmdError::Failed(anyhow!(e))),
         Err(e) => return Err(of(e)),
     };
+    if let Some(staging) = staging {
+        report.files = staging.commit(&report.files)?;
+    }
     for t in &report.truncated {
         eprintln!("warning: {t}: a cut-off last record, ignored (not merged)");
     }
