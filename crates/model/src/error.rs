@@ -201,14 +201,15 @@ impl Checker {
         lohi: [f64; 2],
     ) -> Result<[f64; 2], ValidationError> {
         let [lo, hi] = lohi;
-        let text = format!("[{}, {}]", shown(lo), shown(hi));
+        // The value's text only when it is reported.
+        let text = || format!("[{}, {}]", shown(lo), shown(hi));
         if !lo.is_finite() || !hi.is_finite() {
-            return Err(self.fail(field, text, "must have finite bounds"));
+            return Err(self.fail(field, text(), "must have finite bounds"));
         }
         if lo < hi {
             Ok(lohi)
         } else {
-            Err(self.fail(field, text, "must satisfy lo < hi"))
+            Err(self.fail(field, text(), "must satisfy lo < hi"))
         }
     }
 

@@ -65,43 +65,55 @@ fn lookup_mut<'v>(value: &'v mut Value, path: &str) -> Result<&'v mut Value, Str
         return Err("an empty path".to_owned());
     }
     let mut here = value;
-    let mut walked = String::new();
+    // The messages' texts are built only on failure (a sweep edits every cell's scenario).
+    let mut walked = 0usize;
     for seg in path.split('.') {
-        let at = if walked.is_empty() {
-            "the scenario".to_owned()
-        } else {
-            walked.clone()
+        let at = || match walked {
+            0 => "the scenario".to_owned(),
+            n => path[..n].to_owned(),
         };
         here = match here {
             Value::Object(map) => {
-                let keys: Vec<String> = map.keys().cloned().collect();
-                map.get_mut(seg).ok_or_else(|| {
-                    format!(
-                        "path {path} matches nothing: {at} has no field {seg:?} (its fields: {})",
+                if !map.contains_key(seg) {
+                    let keys: Vec<&str> = map.keys().map(String::as_str).collect();
+                    return Err(format!(
+                        "path {path} matches nothing: {} has no field {seg:?} (its fields: {})",
+                        at(),
                         keys.join(", ")
-                    )
-                })?
+                    ));
+                }
+                map.get_mut(seg)
+                    .ok_or_else(|| format!("path {path} matches nothing at {seg:?}"))?
             }
             Value::Array(items) => {
                 let len = items.len();
                 let i: usize = seg.parse().map_err(|_| {
-                    format!("path {path} matches nothing: {at} is a list, {seg:?} is not an index")
+                    format!(
+                        "path {path} matches nothing: {} is a list, {seg:?} is not an index",
+                        at()
+                    )
                 })?;
                 items.get_mut(i).ok_or_else(|| {
-                    format!("path {path} matches nothing: {at} has {len} entries, no index {i}")
+                    format!(
+                        "path {path} matches nothing: {} has {len} entries, no index {i}",
+                        at()
+                    )
                 })?
             }
             other => {
                 return Err(format!(
-                    "path {path} matches nothing: {at} is {}, it has no field {seg:?}",
+                    "path {path} matches nothing: {} is {}, it has no field {seg:?}",
+                    at(),
                     kind_of(other)
                 ));
             }
         };
-        if !walked.is_empty() {
-            walked.push('.');
-        }
-        walked.push_str(seg);
+        // The walked prefix: this segment and the dot before it.
+        walked += if walked == 0 {
+            seg.len()
+        } else {
+            seg.len() + 1
+        };
     }
     Ok(here)
 }

@@ -487,6 +487,8 @@ pub fn run_shard(
     }
     let p = crate::partition(&sweep.costs, shard.count);
     let mine = &p.shards[shard.index as usize];
+    // This shard's cells, all checked before the first runs (the other shards check theirs).
+    sweep.check_cells_in(mine)?;
     let mut report = ShardReport {
         part: part.clone(),
         cells: mine.len() as u64,

@@ -912,10 +912,25 @@ impl Sweep {
     /// # Errors
     /// The first cell that fails, naming it and the field.
     pub fn check_cells(&self) -> Result<(), SweepError> {
-        for k in 0..self.cells() {
-            self.setup(k)?;
+        let all: Vec<u64> = (0..self.cells()).collect();
+        self.check_cells_in(&all)
+    }
+
+    /// Checks the scenario and settings of each cell of `cells`, in the current rayon pool; the
+    /// error is the first failing cell's in `cells` order, whatever the thread count.
+    ///
+    /// # Errors
+    /// As [`Sweep::check_cells`].
+    pub fn check_cells_in(&self, cells: &[u64]) -> Result<(), SweepError> {
+        use rayon::prelude::*;
+        match cells
+            .par_iter()
+            .filter_map(|&k| self.setup(k).err())
+            .find_first(|_| true)
+        {
+            Some(e) => Err(e),
+            None => Ok(()),
         }
-        Ok(())
     }
 
     /// The sum of the cells' estimated costs (simulated steps).
@@ -1008,12 +1023,20 @@ fn drawn_by(scenario: &Value, path: &str) -> Option<String> {
 }
 
 fn typed(value: &Value, context: &str) -> Result<Scenario, SweepError> {
-    let text = serde_json::to_string(value).unwrap_or_default();
-    let params: ScenarioParams = fixtures::parse_json(&text, Path::new("(edited scenario)"))
-        .map_err(|source| SweepError::Scenario {
-            context: context.to_owned(),
-            source: Box::new(source),
-        })?;
+    // Straight from the value (no text round trip, no path tracking); a value that does not
+    // deserialize goes through the fixtures' parser, whose error names the field.
+    let params = match ScenarioParams::deserialize(value) {
+        Ok(p) => p,
+        Err(_) => {
+            let text = serde_json::to_string(value).unwrap_or_default();
+            fixtures::parse_json::<ScenarioParams>(&text, Path::new("(edited scenario)")).map_err(
+                |source| SweepError::Scenario {
+                    context: context.to_owned(),
+                    source: Box::new(source),
+                },
+            )?
+        }
+    };
     params.check().map_err(|error| SweepError::Scenario {
         context: context.to_owned(),
         source: Box::new(tautline_model::error::FixtureError::Invalid {

@@ -656,3 +656,39 @@ fn a_killed_runs_temporary_files_are_removed_by_the_next_run_and_merge() {
     assert!(!out.join(&late).exists(), "{late} left by the merge");
     assert!(out.join(&kept[0]).exists());
 }
+
+#[test]
+fn the_cell_check_names_the_first_bad_cell_whatever_the_thread_count() {
+    // Each value passes alone; the cells whose delay exceeds tau_max fail: 4, 5, 7, 8.
+    let spec = r#"{
+      "name": "bad-cells",
+      "scenario": "cable-20m",
+      "job": { "tune": { "controller": "rtdc", "population": 4, "iterations": 1 } },
+      "axes": [
+        { "path": "plant.delay_s", "values": [0.05, 0.15, 0.18] },
+        { "path": "controller_knowledge.tau_max_s", "values": [0.2, 0.1, 0.12] }
+      ]
+    }"#;
+    let tmp = tempfile::tempdir().unwrap();
+    let sweep = Sweep::load(&spec_file(tmp.path(), spec)).unwrap();
+    for threads in [1, 3] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let err = pool
+            .install(|| sweep.check_cells())
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("cell 4"), "{threads} threads: {err}");
+        let err = pool
+            .install(|| sweep.check_cells_in(&[8, 0, 7]))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("cell 8"), "{threads} threads: {err}");
+        assert!(
+            pool.install(|| sweep.check_cells_in(&[0, 1, 2, 3, 6]))
+                .is_ok()
+        );
+    }
+}

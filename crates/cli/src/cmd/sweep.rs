@@ -96,12 +96,17 @@ fn io(e: std::io::Error) -> CmdError {
 }
 
 fn load(spec: &Path) -> Result<Sweep, CmdError> {
-    let sweep = Sweep::load(spec).map_err(|e| match e {
-        SweepError::Io { .. } => bad(anyhow!(e)),
-        other => of(other),
-    })?;
+    let sweep = load_unchecked(spec)?;
     sweep.check_cells().map_err(of)?;
     Ok(sweep)
+}
+
+/// The spec loaded and its settings checked, its cells not yet.
+fn load_unchecked(spec: &Path) -> Result<Sweep, CmdError> {
+    Sweep::load(spec).map_err(|e| match e {
+        SweepError::Io { .. } => bad(anyhow!(e)),
+        other => of(other),
+    })
 }
 
 fn absolute(p: &Path) -> Result<PathBuf, CmdError> {
@@ -278,7 +283,9 @@ fn plan(spec: &Path, shards: Option<u64>, as_json: bool) -> CmdResult {
 
 fn run_shard(spec: &Path, shard: &str, out: &Path, threads: Option<usize>) -> CmdResult {
     let id = ShardId::parse(shard).map_err(of)?;
-    let sweep = load(spec)?;
+    // The shard checks its own cells before it runs any (`tautline_sweep::run_shard`), not the
+    // whole sweep's: `plan` checks them all once.
+    let sweep = load_unchecked(spec)?;
     // A file or a dangling link is refused up front, naming the path, as every `--out` is.
     super::output::check_out_dir(out)?;
     let pool = super::worker_pool(threads)?;
