@@ -13,6 +13,7 @@
 //!   (MIL-F-8785C), the keyed random streams (common random numbers).
 //! * [`statics`]: Section 2 (eqs. (1)-(2), Figures 2-4); [`figures`] draws them.
 //! * [`fixtures`]: the one loader for everything under `fixtures/`.
+//! * [`field_path`]: the one grammar of a path to a scenario field (uncertainty keys, sweep axes).
 //! * [`paper`]: the numbers the paper prints, for comparison.
 //! * [`choices`]: the constants the paper does not print, each with its origin.
 //!
@@ -63,6 +64,7 @@ pub mod choices;
 pub mod constants;
 pub mod drag;
 pub mod error;
+pub mod field_path;
 pub mod figures;
 pub mod fixtures;
 pub mod format;

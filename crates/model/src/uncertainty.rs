@@ -545,48 +545,49 @@ enum Pattern {
     DisturbancePhase(usize, Sel),
 }
 
-/// `"[12]rest"` -> `(Some(12), "rest")`; `"[*]rest"` -> `(None, "rest")`.
-fn bracket(s: &str) -> Option<(Sel, &str)> {
-    let s = s.strip_prefix('[')?;
-    let end = s.find(']')?;
-    let (inner, rest) = (&s[..end], &s[end + 1..]);
-    let sel = if inner == "*" {
-        Sel::All
-    } else if !inner.is_empty() && inner.bytes().all(|b| b.is_ascii_digit()) && inner.len() <= 9 {
-        Sel::One(inner.parse().ok()?)
-    } else {
-        return None;
-    };
-    Some((sel, rest))
-}
-
+/// The pattern a key names ([`crate::field_path::FieldPath`]: `disturbance.components[0].offset`
+/// and `disturbance.components.0.offset` are one key), `None` for a field no quantity may draw.
 fn parse_key(key: &str) -> Option<Pattern> {
-    let fixed = match key {
-        "plant.delay_s" => Some(Target::DelayS),
-        "plant.mass_kg" => Some(Target::MassKg),
-        "plant.drag_coefficient" => Some(Target::DragCoefficient),
-        "initial.x0_m" => Some(Target::X0M),
-        "coupling.offset" => Some(Target::CouplingOffset),
-        _ => None,
+    use crate::field_path::{FieldPath, Segment};
+    let path = FieldPath::parse(key).ok()?;
+    let sel = |s: &Segment| match s {
+        Segment::Index(i) => Some(Sel::One(*i)),
+        Segment::All => Some(Sel::All),
+        Segment::Key(_) => None,
     };
-    if let Some(t) = fixed {
-        return Some(Pattern::Fixed(t));
-    }
-    if let Some(rest) = key.strip_prefix("coupling.sines") {
-        let (sel, rest) = bracket(rest)?;
-        return (rest == ".amplitude").then_some(Pattern::CouplingAmplitude(sel));
-    }
-    let rest = key.strip_prefix("disturbance.components")?;
-    let (Sel::One(i), rest) = bracket(rest)? else {
-        return None;
-    };
-    if rest == ".offset" {
-        return Some(Pattern::Fixed(Target::DisturbanceOffset { component: i }));
-    }
-    let (sel, rest) = bracket(rest.strip_prefix(".sines")?)?;
-    match rest {
-        ".amplitude" => Some(Pattern::DisturbanceAmplitude(i, sel)),
-        ".phase_rad" => Some(Pattern::DisturbancePhase(i, sel)),
+    let keys: Vec<Option<&str>> = path
+        .segments()
+        .iter()
+        .map(|s| match s {
+            Segment::Key(k) => Some(k.as_str()),
+            _ => None,
+        })
+        .collect();
+    let seg = path.segments();
+    match keys.as_slice() {
+        [Some("plant"), Some("delay_s")] => Some(Pattern::Fixed(Target::DelayS)),
+        [Some("plant"), Some("mass_kg")] => Some(Pattern::Fixed(Target::MassKg)),
+        [Some("plant"), Some("drag_coefficient")] => Some(Pattern::Fixed(Target::DragCoefficient)),
+        [Some("initial"), Some("x0_m")] => Some(Pattern::Fixed(Target::X0M)),
+        [Some("coupling"), Some("offset")] => Some(Pattern::Fixed(Target::CouplingOffset)),
+        [Some("coupling"), Some("sines"), None, Some("amplitude")] => {
+            Some(Pattern::CouplingAmplitude(sel(&seg[2])?))
+        }
+        [Some("disturbance"), Some("components"), None, rest @ ..] => {
+            let Some(Sel::One(i)) = sel(&seg[2]) else {
+                return None;
+            };
+            match rest {
+                [Some("offset")] => Some(Pattern::Fixed(Target::DisturbanceOffset { component: i })),
+                [Some("sines"), None, Some("amplitude")] => {
+                    Some(Pattern::DisturbanceAmplitude(i, sel(&seg[4])?))
+                }
+                [Some("sines"), None, Some("phase_rad")] => {
+                    Some(Pattern::DisturbancePhase(i, sel(&seg[4])?))
+                }
+                _ => None,
+            }
+        }
         _ => None,
     }
 }
@@ -1395,6 +1396,18 @@ mod tests {
             parse_key("disturbance.components[1].offset"),
             Some(Pattern::Fixed(Target::DisturbanceOffset { component: 1 }))
         );
+        // The sweep axes' spelling names the same quantities (one field-path grammar).
+        for (dots, brackets) in [
+            (
+                "disturbance.components.3.sines.*.phase_rad",
+                "disturbance.components[3].sines[*].phase_rad",
+            ),
+            ("coupling.sines.0.amplitude", "coupling.sines[0].amplitude"),
+            ("disturbance.components.1.offset", "disturbance.components[1].offset"),
+        ] {
+            assert_eq!(parse_key(dots), parse_key(brackets), "{dots}");
+            assert!(parse_key(dots).is_some(), "{dots}");
+        }
         for bad in [
             "plant.area_m2",
             "coupling.sines[0].omega_rad_s",

@@ -1,8 +1,10 @@
-//! Edits of a scenario's JSON value by a field path such as `plant.delay_s` or
-//! `disturbance.components.0.offset` (object keys and array indices joined by dots). The edited
+//! Edits of a scenario's JSON value by a field path such as `plant.delay_s`,
+//! `disturbance.components.0.offset` or `disturbance.components[0].offset` (the one grammar of
+//! [`tautline_model::field_path::FieldPath`]). The edited
 //! value is then re-validated through the typed loader, so an edit can never bypass a check.
 
 use serde_json::Value;
+use tautline_model::field_path::{FieldPath, Segment};
 
 /// Sets the number at `path` in `value` to `x`. The field must exist and hold a number (or
 /// `null`, an optional number); a field that holds an integer takes `x` as an integer when `x`
@@ -64,55 +66,56 @@ fn lookup_mut<'v>(value: &'v mut Value, path: &str) -> Result<&'v mut Value, Str
     if path.is_empty() {
         return Err("an empty path".to_owned());
     }
+    let fp = FieldPath::parse(path)?;
     let mut here = value;
     // The messages' texts are built only on failure (a sweep edits every cell's scenario).
-    let mut walked = 0usize;
-    for seg in path.split('.') {
-        let at = || match walked {
+    for (n, seg) in fp.segments().iter().enumerate() {
+        let at = || match n {
             0 => "the scenario".to_owned(),
-            n => path[..n].to_owned(),
+            n => fp.prefix_text(n).to_owned(),
         };
-        here = match here {
-            Value::Object(map) => {
-                if !map.contains_key(seg) {
+        here = match (here, seg) {
+            (_, Segment::All) => {
+                return Err(format!(
+                    "path {path}: * names every entry of a list, a sweep sets one field"
+                ));
+            }
+            (Value::Object(map), seg) => {
+                let key = seg.key_text();
+                if !map.contains_key(&key) {
                     let keys: Vec<&str> = map.keys().map(String::as_str).collect();
                     return Err(format!(
-                        "path {path} matches nothing: {} has no field {seg:?} (its fields: {})",
+                        "path {path} matches nothing: {} has no field {key:?} (its fields: {})",
                         at(),
                         keys.join(", ")
                     ));
                 }
-                map.get_mut(seg)
-                    .ok_or_else(|| format!("path {path} matches nothing at {seg:?}"))?
+                map.get_mut(&key)
+                    .ok_or_else(|| format!("path {path} matches nothing at {key:?}"))?
             }
-            Value::Array(items) => {
+            (Value::Array(items), Segment::Index(i)) => {
                 let len = items.len();
-                let i: usize = seg.parse().map_err(|_| {
-                    format!(
-                        "path {path} matches nothing: {} is a list, {seg:?} is not an index",
-                        at()
-                    )
-                })?;
-                items.get_mut(i).ok_or_else(|| {
+                items.get_mut(*i).ok_or_else(|| {
                     format!(
                         "path {path} matches nothing: {} has {len} entries, no index {i}",
                         at()
                     )
                 })?
             }
-            other => {
+            (Value::Array(_), Segment::Key(k)) => {
                 return Err(format!(
-                    "path {path} matches nothing: {} is {}, it has no field {seg:?}",
-                    at(),
-                    kind_of(other)
+                    "path {path} matches nothing: {} is a list, {k:?} is not an index",
+                    at()
                 ));
             }
-        };
-        // The walked prefix: this segment and the dot before it.
-        walked += if walked == 0 {
-            seg.len()
-        } else {
-            seg.len() + 1
+            (other, seg) => {
+                return Err(format!(
+                    "path {path} matches nothing: {} is {}, it has no field {:?}",
+                    at(),
+                    kind_of(other),
+                    seg.key_text()
+                ));
+            }
         };
     }
     Ok(here)

@@ -19,6 +19,7 @@ use std::path::{Path, PathBuf};
 use rand::{Rng as _, SeedableRng as _};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
+use tautline_model::field_path::FieldPath;
 use sha2::Digest as _;
 use tautline_control::{ControllerKind, ControllerSpec};
 use tautline_model::fixtures;
@@ -1011,14 +1012,10 @@ fn drawn_by(scenario: &Value, path: &str) -> Option<String> {
         .get("uncertainty")?
         .get("quantities")?
         .as_object()?;
-    let want: Vec<&str> = path.split('.').collect();
+    let want = FieldPath::parse(path).ok()?;
     quantities
         .keys()
-        .find(|key| {
-            let norm = key.replace('[', ".").replace(']', "");
-            let segs: Vec<&str> = norm.split('.').filter(|s| !s.is_empty()).collect();
-            segs.len() == want.len() && segs.iter().zip(&want).all(|(a, b)| *a == "*" || a == b)
-        })
+        .find(|key| FieldPath::parse(key).is_ok_and(|k| k.covers(&want)))
         .cloned()
 }
 
