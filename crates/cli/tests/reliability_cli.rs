@@ -591,8 +591,9 @@ fn a_killed_run_s_staging_folder_is_removed_by_the_next_run_and_nothing_else() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     std::fs::create_dir(&out).unwrap();
-    // Left by a run that was killed (its pid is gone), by one still running (pid 1), and a
-    // user's folder of such a name without the marker.
+    // Left by a run that was killed (its marker unlocked), by one still running (its marker
+    // locked: here by this test, as a live run holds it, whatever its pid or pid namespace), and
+    // a user's folder of such a name without the marker.
     let dead = out.join(".tautline-partial-4294967295-0");
     let live = out.join(".tautline-partial-1-0");
     let user = out.join(".tautline-partial-mine");
@@ -607,6 +608,8 @@ fn a_killed_run_s_staging_folder_is_removed_by_the_next_run_and_nothing_else() {
             std::fs::write(d.join(".tautline-staging"), m).unwrap();
         }
     }
+    let held = std::fs::File::open(live.join(".tautline-staging")).unwrap();
+    rustix::fs::flock(&held, rustix::fs::FlockOperation::LockExclusive).unwrap();
     let o = with_out("statics").arg(&out).output().unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(!dead.exists(), "the killed run's staging folder is removed");
@@ -614,12 +617,65 @@ fn a_killed_run_s_staging_folder_is_removed_by_the_next_run_and_nothing_else() {
         user.join("figure2.svg").is_file(),
         "the user's folder stays"
     );
-    if Path::new("/proc/1").exists() {
-        assert!(
-            live.join("figure2.svg").is_file(),
-            "a live run's folder stays"
-        );
-    }
+    assert!(
+        live.join("figure2.svg").is_file(),
+        "a live run's folder stays"
+    );
+    // Its run ends (the lock is released): the next run removes it.
+    drop(held);
+    let o = with_out("statics").arg(&out).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!live.exists(), "an abandoned staging folder is removed");
+}
+
+#[test]
+fn a_journal_moves_only_plain_files_of_the_staging_folder() {
+    // A planted journal naming a path through a link, a parent, an absolute path and a link
+    // inside the staging folder: none of them moves; the plain file does.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let elsewhere = dir.path().join("elsewhere");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::create_dir_all(&elsewhere).unwrap();
+    std::fs::write(elsewhere.join("secret"), "secret").unwrap();
+    let staged = out.join(".tautline-partial-4294967295-0");
+    std::fs::create_dir(&staged).unwrap();
+    std::fs::write(staged.join(".tautline-staging"), "pid 4294967295\n").unwrap();
+    std::os::unix::fs::symlink(&elsewhere, staged.join("loot")).unwrap();
+    std::os::unix::fs::symlink(elsewhere.join("secret"), staged.join("link.csv")).unwrap();
+    std::fs::write(staged.join("plain.csv"), "plain\n").unwrap();
+    std::fs::write(
+        staged.join(".tautline-commit"),
+        "tautline-commit/1\nloot/secret\n../x\n/etc/passwd\nlink.csv\nplain.csv\n",
+    )
+    .unwrap();
+    let o = with_out("statics").arg(&out).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read_to_string(out.join("plain.csv")).unwrap(),
+        "plain\n"
+    );
+    assert!(!out.join("link.csv").exists() && !out.join("loot").exists());
+    assert_eq!(
+        std::fs::read_to_string(elsewhere.join("secret")).unwrap(),
+        "secret"
+    );
+}
+
+#[test]
+fn a_folder_in_the_way_of_a_file_fails_before_anything_moves() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    std::fs::create_dir_all(out.join("figure3.svg")).unwrap();
+    std::fs::write(out.join("figure2.svg"), "old").unwrap();
+    let o = with_out("statics").arg(&out).output().unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("is a folder"), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read_to_string(out.join("figure2.svg")).unwrap(),
+        "old"
+    );
+    assert!(!out.join(".tautline-outputs").exists());
 }
 
 #[test]

@@ -87,9 +87,7 @@ impl FieldPath {
                     return Err(bad("a ']' followed by neither '.' nor '['"));
                 }
                 _ => {
-                    let end = text[i..]
-                        .find(['.', '['])
-                        .map_or(text.len(), |k| i + k);
+                    let end = text[i..].find(['.', '[']).map_or(text.len(), |k| i + k);
                     let seg = &text[i..end];
                     if seg.contains(']') {
                         return Err(bad("a ']' without its '['"));
@@ -184,7 +182,10 @@ mod tests {
         let a = p("disturbance.components[0].sines[1].phase_rad");
         let b = p("disturbance.components.0.sines.1.phase_rad");
         assert_eq!(a.segments(), b.segments());
-        assert_eq!(a.to_string(), "disturbance.components[0].sines[1].phase_rad");
+        assert_eq!(
+            a.to_string(),
+            "disturbance.components[0].sines[1].phase_rad"
+        );
         assert_eq!(b.to_string(), a.to_string());
         assert_eq!(
             a.segments(),
@@ -240,7 +241,10 @@ mod tests {
             ("[0].a", "before any key"),
         ] {
             let e = FieldPath::parse(text).unwrap_err();
-            assert!(e.contains(why) && e.contains(&format!("{text:?}")), "{text}: {e}");
+            assert!(
+                e.contains(why) && e.contains(&format!("{text:?}")),
+                "{text}: {e}"
+            );
         }
         // Ten digits in a dot segment are a key (no scenario list is that long).
         assert_eq!(

@@ -578,7 +578,9 @@ fn parse_key(key: &str) -> Option<Pattern> {
                 return None;
             };
             match rest {
-                [Some("offset")] => Some(Pattern::Fixed(Target::DisturbanceOffset { component: i })),
+                [Some("offset")] => {
+                    Some(Pattern::Fixed(Target::DisturbanceOffset { component: i }))
+                }
                 [Some("sines"), None, Some("amplitude")] => {
                     Some(Pattern::DisturbanceAmplitude(i, sel(&seg[4])?))
                 }
@@ -1403,7 +1405,10 @@ mod tests {
                 "disturbance.components[3].sines[*].phase_rad",
             ),
             ("coupling.sines.0.amplitude", "coupling.sines[0].amplitude"),
-            ("disturbance.components.1.offset", "disturbance.components[1].offset"),
+            (
+                "disturbance.components.1.offset",
+                "disturbance.components[1].offset",
+            ),
         ] {
             assert_eq!(parse_key(dots), parse_key(brackets), "{dots}");
             assert!(parse_key(dots).is_some(), "{dots}");

@@ -5,18 +5,20 @@
 //! - Files are never written in place: the library writers write into a fresh staging folder
 //!   `DIR/.tautline-partial-<pid>-<n>` (created exclusively, so nothing in it is a link), and each
 //!   finished file is then renamed onto `DIR/<name>`. A rename replaces the directory entry: a
-//!   link already at `DIR/<name>` is replaced by the file, its target is never written. A failure
-//!   (a full disk, a permission) leaves the earlier files as they were and removes the staging
-//!   folder; a staging folder left by a killed run (its marker names a process that is gone) is
-//!   removed by the next run into the same `--out`.
+//!   link already at `DIR/<name>` is replaced by the file, its target is never written. A run
+//!   holds an `flock` on its staging folder's marker for its whole life (Linux); a staging folder
+//!   of this user whose marker no one holds is abandoned, and the next run into `DIR` removes it
+//!   (whatever pid namespace either run is in).
 //! - A run's files replace the folder's as one unit ([`Staging::commit`]): under an exclusive
-//!   `flock` on `DIR/.tautline.lock` (Linux), the staging folder first gets a journal naming its
-//!   files, then they are renamed into place and, last, the manifest `DIR/.tautline-outputs`
-//!   (the run's files with their sizes and SHA-256). Concurrent runs into one folder commit one
-//!   after the other, never interleaved; a run killed between two renames leaves its journal,
-//!   and the next run into the folder finishes the renames (roll-forward) before anything else.
-//!   A reader that takes a shared lock on `.tautline.lock` sees one run's files; the manifest
-//!   says which files are the last run's (a file it does not list is an earlier run's).
+//!   `flock` on `DIR/.tautline.lock` (opened read-only, so any user who may write `DIR` may take
+//!   it), abandoned commits are finished first, a folder in the way of one of the run's files
+//!   fails the commit before anything moves, the staging folder gets a journal naming its files,
+//!   they are renamed into place and, last, the manifest `DIR/.tautline-outputs` (the run's files
+//!   with their sizes and SHA-256). Concurrent runs into one folder commit one after the other,
+//!   never interleaved. A run killed (or failing) between two renames leaves its journal; the
+//!   next run into the folder finishes those renames (only plain files of the staging folder,
+//!   by plain names) before anything else. Until then the manifest is the previous run's, and
+//!   the files whose digests do not match it are the interrupted run's.
 //! - stdout closed (not merely a closed pipe, which the writes report) is a failure (exit 1),
 //!   found before anything runs: the writes would succeed into `/dev/null` and the output be
 //!   lost ([`check_stdout_open`]).
@@ -69,28 +71,46 @@ pub const MANIFEST: &str = ".tautline-outputs";
 /// The format tag of a manifest.
 const MANIFEST_FORMAT: &str = "tautline-outputs/1";
 
-/// An exclusive lock on `DIR/.tautline.lock`, held until dropped (Linux `flock`; elsewhere a
-/// no-op). The lock file is opened without following a link and never written.
-struct FolderLock {
+/// An exclusive `flock` on a file, held until dropped (Linux; elsewhere a no-op).
+#[derive(Debug)]
+struct Flock {
     _file: std::fs::File,
 }
 
-impl FolderLock {
-    fn take(dir: &Path) -> Result<Self, CmdError> {
-        let path = dir.join(LOCK);
+/// Opens `path` read-only without following a link, creating it (empty) if it does not exist:
+/// a lock file another user made readable is still lockable (`flock` needs no write access).
+fn open_lockable(path: &Path) -> std::io::Result<std::fs::File> {
+    let open = |create: bool| {
         let mut opts = std::fs::OpenOptions::new();
-        opts.read(true).write(true).create(true).truncate(false);
+        if create {
+            opts.write(true).create_new(true);
+        } else {
+            opts.read(true);
+        }
         #[cfg(target_os = "linux")]
         {
             use std::os::unix::fs::OpenOptionsExt as _;
             opts.custom_flags(rustix::fs::OFlags::NOFOLLOW.bits() as i32);
         }
-        let file = opts
-            .open(&path)
+        opts.open(path)
+    };
+    match open(false) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => match open(true) {
+            Ok(_) => open(false),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => open(false),
+            Err(e) => Err(e),
+        },
+        r => r,
+    }
+}
+
+impl Flock {
+    /// Blocks until the lock on `path` is ours. A file system without locks (some network
+    /// mounts) is not a reason to fail the run: it goes on unlocked, and says so.
+    fn take(path: &Path) -> Result<Self, CmdError> {
+        let file = open_lockable(path)
             .with_context(|| format!("opening the lock {}", path.display()))
             .map_err(CmdError::Failed)?;
-        // A file system without locks (some network mounts) is not a reason to fail the run:
-        // the commit goes on unlocked, and says so.
         #[cfg(target_os = "linux")]
         if let Err(e) = rustix::fs::flock(&file, rustix::fs::FlockOperation::LockExclusive) {
             eprintln!(
@@ -100,11 +120,36 @@ impl FolderLock {
         }
         Ok(Self { _file: file })
     }
+
+    /// The lock on `path` if no one holds it (Linux), `None` when another open file holds it or
+    /// it cannot be opened. Elsewhere always `None`: nothing is taken for abandoned.
+    fn try_take(path: &Path) -> Option<Self> {
+        let file = open_lockable(path).ok()?;
+        #[cfg(target_os = "linux")]
+        {
+            rustix::fs::flock(&file, rustix::fs::FlockOperation::NonBlockingLockExclusive).ok()?;
+            Some(Self { _file: file })
+        }
+        #[cfg(not(target_os = "linux"))]
+        {
+            let _ = file;
+            None
+        }
+    }
 }
 
-/// Finishes the commit a killed run began in `staging` (its journal present): every listed
-/// file still in the staging folder is renamed onto its place in `dir`, in the journal's order
-/// (the manifest last). Names that are not plain relative paths are skipped. Runs under the
+/// A name a journal may list: one plain component (no separator, not `.` or `..`).
+fn plain_name(name: &str) -> bool {
+    let mut parts = Path::new(name).components();
+    matches!(
+        (parts.next(), parts.next()),
+        (Some(std::path::Component::Normal(n)), None) if n == std::ffi::OsStr::new(name)
+    )
+}
+
+/// Finishes the commit an abandoned run began in `staging` (its journal present): every listed
+/// file still in the staging folder (a regular file, not a link) is renamed onto its place in
+/// `dir`, in the journal's order (the manifest last). Only plain names are taken. Runs under the
 /// folder's lock.
 fn roll_forward(dir: &Path, staging: &Path) {
     let Ok(text) = std::fs::read_to_string(staging.join(JOURNAL)) else {
@@ -114,44 +159,46 @@ fn roll_forward(dir: &Path, staging: &Path) {
     if lines.next() != Some(JOURNAL_HEADER) {
         return;
     }
-    for name in lines {
-        let rel = Path::new(name);
-        let plain = !name.is_empty()
-            && rel
-                .components()
-                .all(|c| matches!(c, std::path::Component::Normal(_)));
-        if plain && staging.join(rel).is_file() {
-            let _ = std::fs::rename(staging.join(rel), dir.join(rel));
+    for name in lines.filter(|n| plain_name(n)) {
+        let from = staging.join(name);
+        if std::fs::symlink_metadata(&from).is_ok_and(|m| m.is_file()) {
+            let _ = std::fs::rename(from, dir.join(name));
         }
     }
 }
 
-/// Removes the staging folders in `dir` left by runs that were killed: folders (not links) named
-/// [`PREFIX`]... whose [`MARKER`] names a process that is gone (Linux: no `/proc/<pid>`; without
-/// `/proc` nothing is removed), after finishing the commit one had begun ([`roll_forward`]).
-/// Anything else of that name is left alone. The caller holds the folder's lock.
-fn sweep(dir: &Path) {
-    let proc_fs = Path::new("/proc");
-    if !proc_fs.is_dir() {
-        return;
+/// Whether `path` belongs to this process's effective user (Linux; elsewhere `true`).
+fn owned_by_us(meta: &std::fs::Metadata) -> bool {
+    #[cfg(target_os = "linux")]
+    {
+        use std::os::unix::fs::MetadataExt as _;
+        meta.uid() == rustix::process::geteuid().as_raw()
     }
+    #[cfg(not(target_os = "linux"))]
+    {
+        let _ = meta;
+        true
+    }
+}
+
+/// Finishes or removes the staging folders in `dir` that their runs abandoned: folders (not
+/// links) named [`PREFIX`]..., owned by this user, whose [`MARKER`] no live run holds locked
+/// (a run holds its marker's `flock` for its whole life, in any pid namespace). A journal in
+/// one is rolled forward ([`roll_forward`]) before the folder is removed. Anything else of that
+/// name is left alone. The caller holds the folder's lock.
+fn sweep(dir: &Path) {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return;
     };
     for e in entries.flatten() {
         let path = e.path();
         let ours = e.file_name().to_string_lossy().starts_with(PREFIX)
-            && e.file_type().is_ok_and(|t| t.is_dir());
-        if !ours {
+            && std::fs::symlink_metadata(&path).is_ok_and(|m| m.is_dir() && owned_by_us(&m));
+        let marker = path.join(MARKER);
+        if !ours || !std::fs::symlink_metadata(&marker).is_ok_and(|m| m.is_file()) {
             continue;
         }
-        let pid = std::fs::read_to_string(path.join(MARKER))
-            .ok()
-            .and_then(|t| t.trim().strip_prefix("pid ")?.parse::<u32>().ok());
-        if let Some(pid) = pid
-            && pid != std::process::id()
-            && !proc_fs.join(pid.to_string()).exists()
-        {
+        if let Some(_abandoned) = Flock::try_take(&marker) {
             roll_forward(dir, &path);
             let _ = std::fs::remove_dir_all(&path);
         }
@@ -165,18 +212,20 @@ pub struct Staging {
     dir: PathBuf,
     path: PathBuf,
     done: bool,
+    /// The `flock` on the marker, held while the run lives: what tells other runs it is alive.
+    _alive: Option<Flock>,
 }
 
 impl Staging {
-    /// Creates `dir` (if needed) and a fresh staging folder in it, marked with this process's
-    /// pid; first removes the staging folders of earlier runs that were killed ([`sweep`]).
+    /// Creates `dir` (if needed) and a fresh staging folder in it, its marker locked for this
+    /// run's life; first finishes or removes the staging folders of abandoned runs ([`sweep`]).
     pub fn new(dir: &Path) -> Result<Self, CmdError> {
         check_out_dir(dir)?;
         std::fs::create_dir_all(dir)
             .with_context(|| format!("creating {}", dir.display()))
             .map_err(CmdError::Failed)?;
         {
-            let _lock = FolderLock::take(dir)?;
+            let _lock = Flock::take(&dir.join(LOCK))?;
             sweep(dir);
         }
         let pid = std::process::id();
@@ -184,14 +233,17 @@ impl Staging {
             let path = dir.join(format!("{PREFIX}{pid}-{n}"));
             match std::fs::create_dir(&path) {
                 Ok(()) => {
-                    let staging = Self {
+                    let mut staging = Self {
                         dir: dir.to_path_buf(),
                         path,
                         done: false,
+                        _alive: None,
                     };
-                    std::fs::write(staging.path.join(MARKER), format!("pid {pid}\n"))
+                    let marker = staging.path.join(MARKER);
+                    std::fs::write(&marker, format!("pid {pid}\n"))
                         .with_context(|| format!("writing {}", staging.path.display()))
                         .map_err(CmdError::Failed)?;
+                    staging._alive = Some(Flock::take(&marker)?);
                     return Ok(staging);
                 }
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
@@ -213,22 +265,26 @@ impl Staging {
         &self.path
     }
 
-    /// Replaces the folder's outputs with every written file (paths inside the staging folder, as
-    /// the writers return them) as one unit: under the folder's lock, a journal, the renames, and
-    /// the manifest last (see the module's docs); then removes the staging folder. Returns the
-    /// final paths (the manifest not among them).
+    /// Replaces the folder's outputs with every written file (paths inside the staging folder,
+    /// as the writers return them, each a plain file name) as one unit: under the folder's lock,
+    /// abandoned commits first finished ([`sweep`]), then a journal, the renames, and the
+    /// manifest last (see the module's docs); then removes the staging folder. Returns the final
+    /// paths (the manifest not among them). A rename that fails leaves the staging folder and
+    /// its journal for the next run into the folder to finish.
     pub fn commit(mut self, written: &[PathBuf]) -> Result<Vec<PathBuf>, CmdError> {
         let mut rels = Vec::with_capacity(written.len() + 1);
         for p in written {
-            let rel = p.strip_prefix(&self.path).map_err(|_| {
-                CmdError::Failed(anyhow!(
-                    "{} was written outside the staging folder",
-                    p.display()
-                ))
-            })?;
-            let name = rel.to_str().filter(|n| !n.contains('\n')).ok_or_else(|| {
-                CmdError::Failed(anyhow!("{} is not a plain file name", rel.display()))
-            })?;
+            let name = p
+                .strip_prefix(&self.path)
+                .ok()
+                .and_then(|r| r.to_str())
+                .filter(|n| plain_name(n) && !n.contains('\n'))
+                .ok_or_else(|| {
+                    CmdError::Failed(anyhow!(
+                        "{} is not a file name in the staging folder",
+                        p.display()
+                    ))
+                })?;
             rels.push(name.to_owned());
         }
         let manifest = manifest(&self.path, &rels)?;
@@ -237,9 +293,20 @@ impl Staging {
             .with_context(|| format!("writing {}", staged.display()))
             .map_err(CmdError::Failed)?;
         rels.push(MANIFEST.to_owned());
-        let _lock = FolderLock::take(&self.dir)?;
-        // The journal appears whole (written beside, then renamed): a run killed from here on
-        // is finished by the next one.
+        let _lock = Flock::take(&self.dir.join(LOCK))?;
+        sweep(&self.dir);
+        // A folder where a file of this run should go: refused before anything moves.
+        if let Some(rel) = rels
+            .iter()
+            .find(|r| std::fs::symlink_metadata(self.dir.join(r)).is_ok_and(|m| m.is_dir()))
+        {
+            return Err(CmdError::Failed(anyhow!(
+                "{} is a folder: the run's {rel} cannot replace it (nothing was moved)",
+                self.dir.join(rel).display()
+            )));
+        }
+        // The journal appears whole (written beside, then renamed): a run abandoned from here
+        // on is finished by the next one.
         let journal = format!("{JOURNAL_HEADER}\n{}\n", rels.join("\n"));
         let tmp = self.path.join(format!("{JOURNAL}.tmp"));
         std::fs::write(&tmp, journal)
@@ -247,11 +314,20 @@ impl Staging {
             .with_context(|| format!("writing the journal in {}", self.path.display()))
             .map_err(CmdError::Failed)?;
         let mut out = Vec::with_capacity(rels.len());
-        for rel in &rels {
+        for (k, rel) in rels.iter().enumerate() {
             let (from, dest) = (self.path.join(rel), self.dir.join(rel));
-            std::fs::rename(&from, &dest)
-                .with_context(|| format!("moving {} to {}", from.display(), dest.display()))
-                .map_err(CmdError::Failed)?;
+            if let Err(e) = std::fs::rename(&from, &dest) {
+                // Kept, journal and all, for the next run to finish.
+                self.done = true;
+                return Err(CmdError::Failed(anyhow!(e).context(format!(
+                    "moving {} to {} ({k} of the run's {} files moved; the next run into {} \
+                     finishes the rest)",
+                    from.display(),
+                    dest.display(),
+                    rels.len(),
+                    self.dir.display()
+                ))));
+            }
             out.push(dest);
         }
         out.pop();
