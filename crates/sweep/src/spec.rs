@@ -375,16 +375,21 @@ impl Sweep {
         let robust = matches!(spec.job, Job::Robustness(_));
         let draws_samples = draws_samples(&spec, &scenario, &ctx)?;
         let mut axes = Vec::with_capacity(spec.axes.len());
-        let mut seen = Vec::<&str>::new();
+        // Paths compared in one spelling (`components.0` and `components[0]` are one field).
+        let canonical =
+            |p: &str| FieldPath::parse(p).map_or_else(|_| p.to_owned(), |f| f.to_string());
+        let set_paths: Vec<String> = spec.set.keys().map(|p| canonical(p)).collect();
+        let mut seen = Vec::<String>::new();
         for (i, a) in spec.axes.iter().enumerate() {
             let actx = format!("{ctx}: axes.{i} (path {})", a.path);
-            if seen.contains(&a.path.as_str()) {
+            let path = canonical(&a.path);
+            if seen.contains(&path) {
                 return Err(SweepError::spec(actx, "a second axis over the same path"));
             }
-            seen.push(&a.path);
-            if spec.set.contains_key(&a.path) {
+            if set_paths.contains(&path) {
                 return Err(SweepError::spec(actx, "the path is also in `set`"));
             }
+            seen.push(path);
             let target = Target::of(&a.path);
             match (target, robust) {
                 (

@@ -692,3 +692,43 @@ fn the_cell_check_names_the_first_bad_cell_whatever_the_thread_count() {
         );
     }
 }
+
+#[test]
+fn both_spellings_of_a_path_are_one_field_for_the_spec_checks() {
+    let tmp = tempfile::tempdir().unwrap();
+    let base = r#"{
+      "name": "spellings",
+      "scenario": "cable-20m",
+      SET
+      "job": { "tune": { "controller": "rtdc", "population": 4, "iterations": 1 } },
+      "axes": [ AXES ]
+    }"#;
+    let with = |set: &str, axes: &str| base.replace("SET", set).replace("AXES", axes);
+    // The bracket spelling edits the field the dot spelling does.
+    let ok = with(
+        "",
+        r#"{ "path": "disturbance.components[0].offset", "values": [3.0, 5.0] }"#,
+    );
+    let sweep = Sweep::load(&spec_file(tmp.path(), &ok)).unwrap();
+    sweep.check_cells().unwrap();
+    let sc = sweep.scenario_of(1).unwrap();
+    assert_eq!(sc.params().disturbance.components[0].offset, 5.0);
+    // Two axes, or an axis and a `set` edit, over one field in two spellings: refused.
+    let two = with(
+        "",
+        r#"{ "path": "disturbance.components[0].offset", "values": [3.0] },
+           { "path": "disturbance.components.0.offset", "values": [4.0] }"#,
+    );
+    let err = Sweep::load(&spec_file(tmp.path(), &two))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("a second axis over the same path"), "{err}");
+    let set = with(
+        r#""set": { "disturbance.components.0.offset": 3.0 },"#,
+        r#"{ "path": "disturbance.components[0].offset", "values": [4.0] }"#,
+    );
+    let err = Sweep::load(&spec_file(tmp.path(), &set))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("also in `set`"), "{err}");
+}
