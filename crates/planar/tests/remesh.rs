@@ -43,6 +43,24 @@ fn reel_system() -> (CableSystem<2>, State<2>) {
     (sys, z)
 }
 
+/// `cable-20m` on the planar-cable model with a cable of `length_m`.
+fn cable_20m_at(length_m: f64) -> PlanarSetup {
+    let scenario = fixtures::load_scenario("cable-20m").unwrap();
+    let table = CableTable::from_table1(&fixtures::load_default_table1().unwrap());
+    let tether = load_tether(&default_tether_path())
+        .unwrap()
+        .check(length_m)
+        .unwrap();
+    PlanarSetup::new(
+        Model::PlanarCable,
+        &scenario,
+        table,
+        tether,
+        EvalOptions::default(),
+    )
+    .unwrap()
+}
+
 /// Tension of every segment at `z`.
 fn tensions(sys: &CableSystem<2>, z: &State<2>, sc: &mut Scratch<2>) -> Vec<f64> {
     sys.tensions(0.0, z, sc);
@@ -147,20 +165,7 @@ fn winding_a_node_on_and_paying_it_out_keep_the_books_and_the_lengths() {
 fn a_closed_loop_run_that_reels_in_past_a_segment_completes() {
     // 50 m, RTDC 5,1,1,200: the fixed mesh of the first version ended this run as diverged at
     // the winch segment's margin.
-    let scenario = fixtures::load_scenario("cable-20m").unwrap();
-    let table = CableTable::from_table1(&fixtures::load_default_table1().unwrap());
-    let tether = load_tether(&default_tether_path())
-        .unwrap()
-        .check(50.0)
-        .unwrap();
-    let setup = PlanarSetup::new(
-        Model::PlanarCable,
-        &scenario,
-        table,
-        tether,
-        EvalOptions::default(),
-    )
-    .unwrap();
+    let setup = cable_20m_at(50.0);
     let spec = ControllerKind::Rtdc.spec(&[5.0, 1.0, 1.0, 200.0]).unwrap();
     let r = setup.run(&spec, false).unwrap();
     assert_eq!(
@@ -224,20 +229,7 @@ fn a_start_outside_the_winch_window_moves_into_it_by_whole_segments() {
     // `cable-20m` starts the UAV 1 m downwind of its hover point: at 20 m the hover's tension
     // needs 0.81 m more cable, which in one winch segment would rest at 1.81 segments, above
     // the re-mesh window's 1.75. The start is the same airborne cable as 21 segments.
-    let scenario = fixtures::load_scenario("cable-20m").unwrap();
-    let table = CableTable::from_table1(&fixtures::load_default_table1().unwrap());
-    let tether = load_tether(&default_tether_path())
-        .unwrap()
-        .check(20.0)
-        .unwrap();
-    let setup = PlanarSetup::new(
-        Model::PlanarCable,
-        &scenario,
-        table,
-        tether,
-        EvalOptions::default(),
-    )
-    .unwrap();
+    let setup = cable_20m_at(20.0);
     let l = 1.0;
     let mut sys = setup.cable_system();
     let z = setup.initial_cable_state(&mut sys).unwrap();
