@@ -372,70 +372,8 @@ impl Sweep {
             base_sc.tuning.iterations as u64,
             base_sc.tuning.seed,
         );
-        let robust = matches!(spec.job, Job::Robustness(_));
         let draws_samples = draws_samples(&spec, &scenario, &ctx)?;
-        let mut axes = Vec::with_capacity(spec.axes.len());
-        // Paths compared in one spelling (`components.0` and `components[0]` are one field).
-        let canonical =
-            |p: &str| FieldPath::parse(p).map_or_else(|_| p.to_owned(), |f| f.to_string());
-        let set_paths: Vec<String> = spec.set.keys().map(|p| canonical(p)).collect();
-        let mut seen = Vec::<String>::new();
-        for (i, a) in spec.axes.iter().enumerate() {
-            let actx = format!("{ctx}: axes.{i} (path {})", a.path);
-            let path = canonical(&a.path);
-            if seen.contains(&path) {
-                return Err(SweepError::spec(actx, "a second axis over the same path"));
-            }
-            if set_paths.contains(&path) {
-                return Err(SweepError::spec(actx, "the path is also in `set`"));
-            }
-            seen.push(path);
-            let target = Target::of(&a.path);
-            match (target, robust) {
-                (
-                    Target::Optimizer | Target::Objective | Target::Population | Target::Iterations,
-                    true,
-                ) => {
-                    return Err(SweepError::spec(
-                        actx,
-                        "a Monte Carlo job has no such setting",
-                    ));
-                }
-                // A tuning job draws samples only with a robust objective (fixed, or a value of
-                // an objective axis); with the nominal one the axis would change nothing.
-                (Target::Samples, false) if !draws_samples => {
-                    return Err(SweepError::spec(
-                        actx,
-                        "a tuning job with the nominal objective draws no samples: give job.tune.objective a robust value (mean, worst, cvar:A, failures) or add one to an objective axis",
-                    ));
-                }
-                _ => {}
-            }
-            if target == Target::Field {
-                check_number(&base, &a.path).map_err(|m| SweepError::spec(&actx, m))?;
-                if let Some(q) = draws_samples
-                    .then(|| drawn_by(&scenario, &a.path))
-                    .flatten()
-                {
-                    return Err(SweepError::spec(
-                        actx,
-                        format!(
-                            "the scenario's uncertainty section draws this field ({q:?}): \
-                             every sample would overwrite the axis value"
-                        ),
-                    ));
-                }
-            }
-            let values = axis_values(a, target).map_err(|m| SweepError::spec(&actx, m))?;
-            if values.is_empty() {
-                return Err(SweepError::spec(actx, "no values"));
-            }
-            axes.push(ResolvedAxis {
-                path: a.path.clone(),
-                target,
-                values,
-            });
-        }
+        let axes = resolve_axes(&spec, &base, &scenario, &ctx, draws_samples)?;
         let mut cells: u64 = 1;
         for a in &axes {
             cells = cells
@@ -978,6 +916,78 @@ impl Sweep {
         }
         Ok(sweep)
     }
+}
+
+/// The spec's axes resolved and checked against the scenario `base` (`set` applied): no path
+/// twice (in either spelling) or also in `set`, no job setting the job does not have, a field
+/// that holds a number and that the uncertainty section does not draw, at least one value.
+fn resolve_axes(
+    spec: &SpecFile,
+    base: &Value,
+    scenario: &Value,
+    ctx: &str,
+    draws_samples: bool,
+) -> Result<Vec<ResolvedAxis>, SweepError> {
+    let robust = matches!(spec.job, Job::Robustness(_));
+    let mut axes = Vec::with_capacity(spec.axes.len());
+    // Paths compared in one spelling (`components.0` and `components[0]` are one field).
+    let canonical = |p: &str| FieldPath::parse(p).map_or_else(|_| p.to_owned(), |f| f.to_string());
+    let set_paths: Vec<String> = spec.set.keys().map(|p| canonical(p)).collect();
+    let mut seen = Vec::<String>::new();
+    for (i, a) in spec.axes.iter().enumerate() {
+        let actx = format!("{ctx}: axes.{i} (path {})", a.path);
+        let path = canonical(&a.path);
+        if seen.contains(&path) {
+            return Err(SweepError::spec(actx, "a second axis over the same path"));
+        }
+        if set_paths.contains(&path) {
+            return Err(SweepError::spec(actx, "the path is also in `set`"));
+        }
+        seen.push(path);
+        let target = Target::of(&a.path);
+        match (target, robust) {
+            (
+                Target::Optimizer | Target::Objective | Target::Population | Target::Iterations,
+                true,
+            ) => {
+                return Err(SweepError::spec(
+                    actx,
+                    "a Monte Carlo job has no such setting",
+                ));
+            }
+            // A tuning job draws samples only with a robust objective (fixed, or a value of
+            // an objective axis); with the nominal one the axis would change nothing.
+            (Target::Samples, false) if !draws_samples => {
+                return Err(SweepError::spec(
+                    actx,
+                    "a tuning job with the nominal objective draws no samples: give job.tune.objective a robust value (mean, worst, cvar:A, failures) or add one to an objective axis",
+                ));
+            }
+            _ => {}
+        }
+        if target == Target::Field {
+            check_number(base, &a.path).map_err(|m| SweepError::spec(&actx, m))?;
+            if let Some(q) = draws_samples.then(|| drawn_by(scenario, &a.path)).flatten() {
+                return Err(SweepError::spec(
+                    actx,
+                    format!(
+                        "the scenario's uncertainty section draws this field ({q:?}): \
+                         every sample would overwrite the axis value"
+                    ),
+                ));
+            }
+        }
+        let values = axis_values(a, target).map_err(|m| SweepError::spec(&actx, m))?;
+        if values.is_empty() {
+            return Err(SweepError::spec(actx, "no values"));
+        }
+        axes.push(ResolvedAxis {
+            path: a.path.clone(),
+            target,
+            values,
+        });
+    }
+    Ok(axes)
 }
 
 /// Whether the cells of `spec` draw realisations of the scenario's uncertainty (a Monte Carlo, or
