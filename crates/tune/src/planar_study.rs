@@ -802,21 +802,8 @@ type Curve = (String, Vec<(f64, f64)>, CurveStyle);
 /// The stem of the transmission figure.
 pub const DELAY_FIGURE: &str = "planar-transmission-delay";
 
-/// `planar-transmission-delay.svg` and its CSV: the dead time to 10 % and the FOPDT dead time
-/// against the cable length, the axial wave's `L sqrt(mu / EA)`, the scenario's input delay as a
-/// horizontal line and the paper's measured lower bound at 50 m as a marked point.
-fn delay_figure(
-    figs: &Path,
-    data: &Path,
-    runs: &[TransmissionRun],
-    tether: &TetherParams,
-    table: CableTable,
-    paper_delay_s: f64,
-    model_delay_s: f64,
-) -> Result<Vec<PathBuf>, TuneError> {
-    let svg = figs.join(format!("{DELAY_FIGURE}.svg"));
-    let csv = data.join(format!("{DELAY_FIGURE}.csv"));
-    let wave = |l: f64| l * (table.linear_density_kg_m / tether.axial_stiffness_n).sqrt();
+/// The transmission figure's data: one row per length, every reading of the bench.
+fn transmission_csv(runs: &[TransmissionRun], wave: impl Fn(f64) -> f64) -> String {
     let mut text = String::from(
         "cable_length_m,mean_tension_n,dead_time_s,fopdt_dead_time_s,fopdt_time_constant_s,fopdt_gain,axial_wave_s,\
          delay_50_s,peak_over_step,low_after_front_over_step,ringing_period_s,winch_loaded_period_s,\
@@ -847,7 +834,25 @@ fn delay_figure(
             r.xcorr_delay_s,
         );
     }
-    std::fs::write(&csv, text).map_err(|e| werr(&csv, e))?;
+    text
+}
+
+/// `planar-transmission-delay.svg` and its CSV: the dead time to 10 % and the FOPDT dead time
+/// against the cable length, the axial wave's `L sqrt(mu / EA)`, the scenario's input delay as a
+/// horizontal line and the paper's measured lower bound at 50 m as a marked point.
+fn delay_figure(
+    figs: &Path,
+    data: &Path,
+    runs: &[TransmissionRun],
+    tether: &TetherParams,
+    table: CableTable,
+    paper_delay_s: f64,
+    model_delay_s: f64,
+) -> Result<Vec<PathBuf>, TuneError> {
+    let svg = figs.join(format!("{DELAY_FIGURE}.svg"));
+    let csv = data.join(format!("{DELAY_FIGURE}.csv"));
+    let wave = |l: f64| l * (table.linear_density_kg_m / tether.axial_stiffness_n).sqrt();
+    std::fs::write(&csv, transmission_csv(runs, wave)).map_err(|e| werr(&csv, e))?;
     let x_hi = runs
         .iter()
         .map(|r| r.cable_length_m)
