@@ -302,15 +302,21 @@ fn sweep_staging(parent: &Path, prefix: &str) {
 /// Runs the reproduction.
 pub fn run(args: Args) -> anyhow::Result<()> {
     // clap has checked the flags (bad values exit with code 2 before this runs).
-    let threads = match args.threads {
+    let requested = match args.threads {
         Some(n) => usize::try_from(n).context("--threads does not fit the platform's usize")?,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        None => tautline_tune::pool::cores(),
     };
+    let cores = tautline_tune::pool::cores();
+    if let Some(note) = tautline_tune::pool::capped_note(requested, cores) {
+        eprintln!("reproduce: {note}");
+    }
+    let threads = tautline_tune::pool::pool_threads(requested, cores);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .context("building the thread pool")?;
     let mut cfg = ReproduceConfig::new(args.quick, threads);
+    cfg.threads_requested = requested;
     cfg.seed = args.seed;
     cfg.lanes = args.lanes;
 

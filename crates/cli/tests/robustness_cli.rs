@@ -113,6 +113,19 @@ fn contract_keys_threads_and_the_replay_of_the_worst_sample() {
     let one = json(&args("1"));
     let two = json(&args("2"));
     assert_eq!(one, two, "the thread count changes nothing");
+    // A pool beyond the cap runs at the cap (64 threads on fewer than 8 cores), and says so.
+    let o = run(&args("1024"));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let many: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(many, one, "1024 threads change nothing");
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let err = String::from_utf8_lossy(&o.stderr);
+    if cores < 8 {
+        assert!(
+            err.contains("--threads 1024: running 64 worker threads"),
+            "{err}"
+        );
+    }
     // Nor the lane width (every width this CPU has).
     for lanes in ["scalar", "avx2", "avx512"] {
         if tautline_control::LaneWidth::parse_available(lanes).is_err() {

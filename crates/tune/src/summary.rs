@@ -70,6 +70,9 @@ pub struct ReproduceConfig {
     pub seed: Option<u64>,
     /// Rayon threads in use (recorded; the caller builds the pool).
     pub threads: usize,
+    /// The threads `--threads` asked for: more than [`Self::threads`] when the pool runs at
+    /// [`crate::pool::oversubscription_cap`].
+    pub threads_requested: usize,
     /// The comparison optimisers, run at the HHO run's evaluation budget.
     pub compare: Vec<Optimizer>,
     /// Collocation nodes of the tuner's stability constraint.
@@ -102,6 +105,7 @@ impl ReproduceConfig {
             quick,
             seed: None,
             threads,
+            threads_requested: threads,
             compare: vec![Optimizer::HhoCode, Optimizer::De, Optimizer::Pso],
             constraint_nodes: 8,
             lanes: LaneWidth::Auto,

@@ -40,7 +40,8 @@ pub type CmdResult = Result<(), CmdError>;
 pub const MAX_THREADS: usize = 1024;
 
 /// The rayon pool of `--threads` (default: every core): 0 or more than [`MAX_THREADS`] is bad
-/// input naming the value. Results never depend on the count.
+/// input naming the value; a request beyond [`tautline_tune::pool::oversubscription_cap`] runs
+/// at the cap, said on stderr. Results never depend on the count.
 pub fn worker_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, CmdError> {
     let n = match threads {
         Some(0) => {
@@ -54,10 +55,14 @@ pub fn worker_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, CmdError
             )));
         }
         Some(n) => n,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        None => tautline_tune::pool::cores(),
     };
+    let cores = tautline_tune::pool::cores();
+    if let Some(note) = tautline_tune::pool::capped_note(n, cores) {
+        eprintln!("tautline: {note}");
+    }
     rayon::ThreadPoolBuilder::new()
-        .num_threads(n)
+        .num_threads(tautline_tune::pool::pool_threads(n, cores))
         .build()
         .map_err(|e| CmdError::Failed(anyhow::anyhow!(e).context("starting the worker threads")))
 }
