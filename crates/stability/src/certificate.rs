@@ -4,10 +4,11 @@
 //! held) and every frozen coupling `g in [g_lo, g_hi]`, every characteristic root of the
 //! linearised loop has `Re s < -margin`, so the loop decays at least at the rate `margin`.
 //!
-//! With `g` frozen, the characteristic function of [`crate::loops`] is affine in `g`:
+//! With `g` frozen, the characteristic function of [`crate::loops`] (its [`QuasiPolynomial`],
+//! the only form read here: nothing in this module knows a controller) is affine in `g`:
 //!
 //! ```text
-//! chi(s; tau, g) = P(s) + g e^{-s tau} N(s)
+//! chi(s; tau, g) = P(s) + g e^{-s tau} N(s),   P = P0 + e^{-s tau_max} Pw
 //! RTDC: P = s^3 (s + gamma + K) + K gamma s^2 (1 - e^{-s tau_max}),  N = K (s^2 + alpha s + beta)
 //! RC:   P = s^3 (K2 s + 1),                                          N = K1 (Kd s^2 + Kp s + Ki)
 //! ```
@@ -49,7 +50,7 @@ use crate::complex::C64;
 use crate::count::abscissa_by_count;
 use crate::dde::RootOptions;
 use crate::error::StabilityError;
-use crate::loops::{LinearLoop, LoopDelays, LoopGains, RcGains, RtdcGains};
+use crate::loops::{LinearLoop, LoopDelays, QuasiPolynomial, powers};
 
 /// A root within this distance (1/s) of the line `Re s = -margin` cannot be placed on either side
 /// of it: the precision to which Newton-confirmed roots are trusted here.
@@ -189,11 +190,11 @@ struct Bounds {
     dn: f64,
 }
 
-/// The split `chi = P + g e^{-s tau} N` of one loop (its `tau` and `g0` ignored).
+/// The split `chi = P + g e^{-s tau} N` of one loop (its `tau` and `g0` ignored), with
+/// `P = P0 + e^{-s tau_max} Pw` of its [`QuasiPolynomial`].
 #[derive(Clone, Copy, Debug)]
 struct Split {
-    controller: LoopGains,
-    tau_max: f64,
+    qp: QuasiPolynomial,
 }
 
 /// Values at one `s`: `P`, `N`, and the sums of the moduli of their terms.
@@ -208,44 +209,17 @@ struct Values {
 impl Split {
     fn new(lp: &LinearLoop) -> Self {
         Self {
-            controller: lp.controller,
-            tau_max: lp.delays.tau_max_s,
+            qp: lp.quasi_polynomial(),
         }
     }
 
     fn values(&self, s: C64) -> Values {
-        let s2 = s * s;
-        let s3 = s2 * s;
-        match self.controller {
-            LoopGains::Rtdc(RtdcGains {
-                alpha,
-                beta,
-                gamma,
-                k,
-            }) => {
-                let c = gamma + k;
-                let em = (-s * self.tau_max).exp();
-                let kg = k * gamma;
-                let t = [s3 * s, s3 * c, s2 * kg, -(s2 * em) * kg];
-                let p = t[0] + t[1] + t[2] + t[3];
-                let nt = [s2 * k, s * (k * alpha), C64::real(k * beta)];
-                Values {
-                    p,
-                    n: nt[0] + nt[1] + nt[2],
-                    p_scale: t.iter().map(|z| z.abs()).sum(),
-                    n_scale: nt.iter().map(|z| z.abs()).sum(),
-                }
-            }
-            LoopGains::Rc(RcGains { kp, ki, kd, k1, k2 }) => {
-                let t = [s3 * s * k2, s3];
-                let nt = [s2 * (k1 * kd), s * (k1 * kp), C64::real(k1 * ki)];
-                Values {
-                    p: t[0] + t[1],
-                    n: nt[0] + nt[1] + nt[2],
-                    p_scale: t.iter().map(|z| z.abs()).sum(),
-                    n_scale: nt.iter().map(|z| z.abs()).sum(),
-                }
-            }
+        let ([p, n], [p_scale, n_scale]) = self.qp.parts(&powers(s), s);
+        Values {
+            p,
+            n,
+            p_scale,
+            n_scale,
         }
     }
 
@@ -253,77 +227,52 @@ impl Split {
     /// `|e^{-s tau_max}| <= e^{margin tau_max}`), inflated against rounding.
     fn bounds(&self, r: f64, margin: f64) -> Bounds {
         let up = 1.0 + ROUNDING;
-        let b = match self.controller {
-            LoopGains::Rtdc(RtdcGains {
-                alpha,
-                beta,
-                gamma,
-                k,
-            }) => {
-                let c = gamma + k;
-                let kg = k * gamma;
-                let em = (margin * self.tau_max).exp();
-                Bounds {
-                    p: r * r * r * (r + c) + kg * r * r * (1.0 + em),
-                    dp: 4.0 * r * r * r
-                        + 3.0 * c * r * r
-                        + 2.0 * kg * r * (1.0 + em)
-                        + kg * self.tau_max * r * r * em,
-                    n: k * (r * r + alpha * r + beta),
-                    dn: k * (2.0 * r + alpha),
-                }
-            }
-            LoopGains::Rc(RcGains { kp, ki, kd, k1, k2 }) => Bounds {
-                p: r * r * r * (k2 * r + 1.0),
-                dp: 4.0 * k2 * r * r * r + 3.0 * r * r,
-                n: k1 * (kd * r * r + kp * r + ki),
-                dn: k1 * (2.0 * kd * r + kp),
-            },
-        };
+        let qp = &self.qp;
+        let em = (margin * qp.tau_max_s).exp();
+        let w = qp.window.bound(r);
         Bounds {
-            p: b.p * up,
-            dp: b.dp * up,
-            n: b.n * up,
-            dn: b.dn * up,
+            p: (qp.p0.bound(r) + em * w) * up,
+            dp: (qp.p0.derivative_bound(r)
+                + em * (qp.window.derivative_bound(r) + qp.tau_max_s * w))
+                * up,
+            n: qp.n.bound(r) * up,
+            dn: qp.n.derivative_bound(r) * up,
         }
     }
 
+    /// The window's terms bounded where `|s| <= r`, `Re s >= -margin`:
+    /// `e^{margin tau_max} sum |Pw_i| r^i`.
+    fn window_bound(&self, r: f64, margin: f64) -> f64 {
+        (margin * self.qp.tau_max_s).exp() * self.qp.window.bound(r)
+    }
+
     /// Whether `|P(s)| > g_hi e^{margin tau_hi} |N(s)|` is guaranteed on the line `Re s = -margin`
-    /// at frequency `omega` (and hence, the ratio of the two bounds being increasing, above it):
-    /// RTDC `|P| >= omega^4 - K gamma r^2 (1 + e^{margin tau_max})` (from `|s| >= omega`,
-    /// `|s + gamma + K| >= omega`), RC `|P| = |s|^3 |K2 s + 1| >= omega^3 ((1 - K2 margin)^2 +
-    /// K2^2 omega^2)^{1/2}`; `|N|` bounded with `r = margin + omega >= |s|`.
+    /// at frequency `omega`: `|P| >= |P0| - |e^{-s tau_max} Pw|` with `|P0|` bounded below by
+    /// [`QuasiPolynomial::p0_lower_bound`], the window and `|N|` bounded above with
+    /// `r = margin + omega >= |s|`. The lower bound's logarithmic rate is at least `z / omega`
+    /// (`z` roots of `P0` at 0) and the upper bounds' at most their degree over `omega`, so once
+    /// the test holds it holds for every larger `omega` when `z` is at least those degrees
+    /// ([`Split::tail_is_monotone`]).
     fn tail_holds(&self, omega: f64, margin: f64, g_e: f64) -> bool {
         let r = margin + omega;
         let up = 1.0 + ROUNDING;
-        let w3 = omega * omega * omega;
-        let (lower, upper) = match self.controller {
-            LoopGains::Rtdc(RtdcGains {
-                alpha,
-                beta,
-                gamma,
-                k,
-            }) => {
-                let em = (margin * self.tau_max).exp();
-                (
-                    w3 * omega,
-                    k * gamma * r * r * (1.0 + em) + g_e * k * (r * r + alpha * r + beta),
-                )
-            }
-            LoopGains::Rc(RcGains { kp, ki, kd, k1, k2 }) => {
-                let a = 1.0 - k2 * margin;
-                (
-                    w3 * (a * a + k2 * k2 * omega * omega).sqrt(),
-                    g_e * k1 * (kd * r * r + kp * r + ki),
-                )
-            }
-        };
+        let lower = self.qp.p0_lower_bound(-margin, omega);
+        let upper = self.window_bound(r, margin) + g_e * self.qp.n.bound(r);
         lower > upper * up * up
     }
 
+    /// Whether [`Split::tail_holds`] is monotone in `omega` (see there).
+    fn tail_is_monotone(&self) -> bool {
+        let z = self.qp.zero_roots();
+        self.qp.n.degree().unwrap_or(0) <= z && self.qp.window.degree().unwrap_or(0) <= z
+    }
+
     /// The smallest frequency (to 1e-6 relative, by bisection of a monotone test) above which
-    /// [`Split::tail_holds`]; `None` beyond `1e9` rad/s.
+    /// [`Split::tail_holds`]; `None` beyond `1e9` rad/s or when the test is not monotone.
     fn omega_bound(&self, margin: f64, g_e: f64) -> Option<f64> {
+        if !self.tail_is_monotone() {
+            return None;
+        }
         let mut hi = 1.0;
         while !self.tail_holds(hi, margin, g_e) {
             hi *= 2.0;
@@ -346,18 +295,8 @@ impl Split {
     /// Degree `d` and leading coefficient of `chi`, and the coefficients (index = power) of its
     /// delay-free polynomial part.
     fn leading(&self) -> (usize, f64, Vec<f64>) {
-        match self.controller {
-            LoopGains::Rtdc(RtdcGains { gamma, k, .. }) => {
-                (4, 1.0, vec![0.0, 0.0, k * gamma, gamma + k, 1.0])
-            }
-            LoopGains::Rc(RcGains { k2, .. }) => {
-                if k2 > 0.0 {
-                    (4, k2, vec![0.0, 0.0, 0.0, 1.0, k2])
-                } else {
-                    (3, 1.0, vec![0.0, 0.0, 0.0, 1.0])
-                }
-            }
-        }
+        let d = self.qp.degree();
+        (d, self.qp.lead, self.qp.p0.0[..=d].to_vec())
     }
 }
 
@@ -411,16 +350,7 @@ pub fn proven_roots_right_of(lp: &LinearLoop, sigma: f64) -> Option<usize> {
     let diff: Vec<f64> = (0..d)
         .map(|j| (poly[j] - lead * binomial(d, j) * (-sigma0).powi((d - j) as i32)).abs())
         .collect();
-    let delayed = |r: f64| -> f64 {
-        let b = sp.bounds(r, m);
-        let window = match sp.controller {
-            LoopGains::Rtdc(RtdcGains { gamma, k, .. }) => {
-                k * gamma * r * r * (m * sp.tau_max).exp()
-            }
-            LoopGains::Rc(_) => 0.0,
-        };
-        window + g * e * b.n
-    };
+    let delayed = |r: f64| -> f64 { sp.window_bound(r, m) + g * e * sp.bounds(r, m).n };
     let u = |r: f64| -> f64 {
         diff.iter()
             .enumerate()
@@ -634,12 +564,10 @@ fn check_box(lp: &LinearLoop, b: &CertificateBox) -> Result<(), StabilityError> 
     if !(t_hi.is_finite() && t_hi >= t_lo) {
         return bad("tau_hi", t_hi, "must be finite and >= tau_lo");
     }
-    if matches!(lp.controller, LoopGains::Rtdc(_)) && t_hi > lp.delays.tau_max_s {
-        return bad(
-            "tau_hi",
-            t_hi,
-            "RTDC is designed for tau <= tau_max (the window it knows); a larger plant delay is outside the paper's assumption",
-        );
+    if let Some((bound, why)) = lp.designed_delay_bound()
+        && t_hi > bound
+    {
+        return bad("tau_hi", t_hi, why);
     }
     let [g_lo, g_hi] = b.g;
     if !(g_lo.is_finite() && g_lo > 0.0) {

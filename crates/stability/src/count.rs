@@ -1,9 +1,10 @@
 //! Counting the characteristic roots right of a vertical line `Re s = sigma` by the argument
 //! principle: the cheap test behind the tuner's stability constraint.
 //!
-//! Split the characteristic function of [`crate::loops`] as `chi(s) = P(s) + q(s)` with `P` the
-//! delay-free part (RTDC `s^2 (s + gamma)(s + K)`, RC `s^3 (K2 s + 1)`: real roots known in closed
-//! form) and `q` the delayed terms. With `f = chi / P = 1 + q / P`, the number of roots of `chi` in
+//! Split the characteristic function of [`crate::loops`] (its [`QuasiPolynomial`]) as
+//! `chi(s) = P(s) + q(s)` with `P = P0` the delay-free part (RTDC `s^2 (s + gamma)(s + K)`, RC
+//! `s^3 (K2 s + 1)`: real roots known in closed form) and `q` the delayed terms. Nothing here
+//! knows a controller. With `f = chi / P = 1 + q / P`, the number of roots of `chi` in
 //! `Re s > sigma` is `Z(P) + W`, where `Z(P)` counts the roots of `P` there and
 //! `W = -(1/pi) Delta_{omega: 0 -> inf} arg f(sigma + i omega)` (conjugate symmetry halves the line;
 //! `f(sigma)` is real, so `W` is an integer).
@@ -11,7 +12,8 @@
 //! The sum is exact once the sampling resolves `arg f`: steps are halved until each changes the
 //! argument by at most `pi/4`, and never exceed `pi / (4 tau_max)` (the delay terms turn by at most
 //! `pi/4` per step). Beyond `omega_T`, where the bound `|q| / |P| <= 1/2` holds for every larger
-//! `omega` (from `|s - p| >= omega` for the real roots `p` of `P`, `|e^{-s tau}| = e^{-sigma tau}`),
+//! `omega` (from `|s| >= omega` for the roots of `P` at 0, `|s - p|` exact for the others,
+//! `|e^{-s tau}| = e^{-sigma tau}`),
 //! `f` stays in the disk `|f - 1| <= 1/2`, so the tail changes the argument by exactly
 //! `-Arg f(sigma + i omega_T)`. Below `omega_T` the count rests on sampling, so it is a careful
 //! heuristic, not a certificate: a change of the argument by a whole turn between two samples
@@ -21,97 +23,63 @@
 //! (`tests/count.rs`).
 
 use crate::complex::C64;
-use crate::loops::{LinearLoop, LoopGains, RcGains, RtdcGains};
+use crate::loops::{LinearLoop, QuasiPolynomial, powers};
 
 /// The largest number of samples of one count.
 const MAX_SAMPLES: usize = 200_000;
 
-/// The split `chi = P + q` of one loop.
+/// The split `chi = P + q` of one loop: `P = P0`, `q = e^{-s tau_max} Pw + g0 e^{-s tau} N` of
+/// its [`QuasiPolynomial`].
 struct Split {
     lp: LinearLoop,
-    /// Real roots of `P` (with multiplicity).
-    p_roots: Vec<f64>,
+    qp: QuasiPolynomial,
 }
 
 impl Split {
     fn new(lp: &LinearLoop) -> Self {
-        let p_roots = match lp.controller {
-            LoopGains::Rtdc(RtdcGains { gamma, k, .. }) => vec![0.0, 0.0, -gamma, -k],
-            LoopGains::Rc(RcGains { k2, .. }) => {
-                if k2 > 0.0 {
-                    vec![0.0, 0.0, 0.0, -1.0 / k2]
-                } else {
-                    vec![0.0, 0.0, 0.0]
-                }
-            }
-        };
-        Self { lp: *lp, p_roots }
+        Self {
+            lp: *lp,
+            qp: lp.quasi_polynomial(),
+        }
+    }
+
+    /// Real roots of `P` (with multiplicity).
+    fn p_roots(&self) -> &[f64] {
+        self.qp.p0_roots()
     }
 
     /// `f(s) = chi(s) / P(s)` and the logarithmic derivative `f'(s) / f(s)`.
     fn f(&self, s: C64) -> (C64, C64) {
-        let g0 = self.lp.g0;
-        let tau = self.lp.delays.tau_s;
-        let e_tau = (-s * tau).exp();
-        let s2 = s * s;
+        let qp = &self.qp;
+        let (g0, tau, tm) = (self.lp.g0, self.lp.delays.tau_s, qp.tau_max_s);
+        let pw = powers(s);
+        let e_tau = (-s * tau).exp() * g0;
         // q, q' and P'/P; f = 1 + q/P, f' = (q' - q P'/P) / P.
-        let (q, dq, p, dlog_p) = match self.lp.controller {
-            LoopGains::Rtdc(RtdcGains {
-                alpha,
-                beta,
-                gamma,
-                k,
-            }) => {
-                let tm = self.lp.delays.tau_max_s;
-                let e_max = (-s * tm).exp();
-                let poly = s2 + s * alpha + C64::real(beta);
-                let dpoly = s * 2.0 + C64::real(alpha);
-                let q = -(s2 * e_max) * (k * gamma) + e_tau * poly * (g0 * k);
-                let dq = -(e_max * (s * 2.0 - s2 * tm)) * (k * gamma)
-                    + e_tau * (dpoly - poly * tau) * (g0 * k);
-                let (sg, sk) = (s + C64::real(gamma), s + C64::real(k));
-                let p = s2 * sg * sk;
-                let dlog_p = C64::real(2.0) / s + sg.recip() + sk.recip();
-                (q, dq, p, dlog_p)
-            }
-            LoopGains::Rc(RcGains { kp, ki, kd, k1, k2 }) => {
-                let poly = s2 * kd + s * kp + C64::real(ki);
-                let dpoly = s * (2.0 * kd) + C64::real(kp);
-                let q = e_tau * poly * (g0 * k1);
-                let dq = e_tau * (dpoly - poly * tau) * (g0 * k1);
-                let lin = s * k2 + C64::ONE;
-                let p = s2 * s * lin;
-                let dlog_p = C64::real(3.0) / s + C64::real(k2) / lin;
-                (q, dq, p, dlog_p)
-            }
-        };
+        let (n, dn) = (qp.n.value(&pw), qp.n.derivative(&pw));
+        let mut q = e_tau * n;
+        let mut dq = e_tau * (dn - n * tau);
+        if qp.window.degree().is_some() {
+            let e_max = (-s * tm).exp();
+            let (w, dw) = (qp.window.value(&pw), qp.window.derivative(&pw));
+            q += e_max * w;
+            dq += e_max * (dw - w * tm);
+        }
+        let (p, dlog_p) = qp.p0_factored(s);
         let f = C64::ONE + q / p;
         let df = (dq - q * dlog_p) / p;
         (f, df / f)
     }
 
-    /// An upper bound of `|q / P|` at `sigma + i omega`, non-increasing in `omega > 0`.
+    /// An upper bound of `|q / P|` at `sigma + i omega`, non-increasing in `omega > 0`: `|q|` by
+    /// the moduli of its coefficients with `|s| <= |sigma| + omega`, `|P|` by
+    /// [`QuasiPolynomial::p0_lower_bound`].
     fn tail_bound(&self, sigma: f64, omega: f64) -> f64 {
-        let g0 = self.lp.g0;
+        let qp = &self.qp;
         let r = sigma.abs() + omega;
         let d_tau = (-sigma * self.lp.delays.tau_s).exp();
-        match self.lp.controller {
-            LoopGains::Rtdc(RtdcGains {
-                alpha,
-                beta,
-                gamma,
-                k,
-            }) => {
-                let d_max = (-sigma * self.lp.delays.tau_max_s).exp();
-                let q = k * gamma * r * r * d_max + g0 * k * d_tau * (r * r + alpha * r + beta);
-                q / omega.powi(4)
-            }
-            LoopGains::Rc(RcGains { kp, ki, kd, k1, k2 }) => {
-                let q = g0 * k1 * d_tau * (kd * r * r + kp * r + ki);
-                let lead = (k2 * omega).max(1.0 + k2 * sigma);
-                q / (omega.powi(3) * lead)
-            }
-        }
+        let d_max = (-sigma * qp.tau_max_s).exp();
+        let q = d_max * qp.window.bound(r) + self.lp.g0 * d_tau * qp.n.bound(r);
+        q / qp.p0_lower_bound(sigma, omega)
     }
 }
 
@@ -143,7 +111,7 @@ fn sweep(sp: &Split, sigma: f64) -> Option<(usize, f64)> {
         return None;
     }
     let mut z_p = 0usize;
-    for &p in &sp.p_roots {
+    for &p in sp.p_roots() {
         if (p - sigma).abs() <= 1e-9 * (1.0 + p.abs()) {
             return None;
         }

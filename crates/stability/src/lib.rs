@@ -36,7 +36,9 @@ pub use error::StabilityError;
 pub use guub::{
     ConditionMargin, FeasibilityReport, GainBox, GuubReport, GuubSettings, ValidGuubSettings,
 };
-pub use loops::{EquivalentPid, LinearLoop, LoopDelays, LoopGains, RcGains, RtdcGains};
+pub use loops::{
+    EquivalentPid, LinearLoop, LoopDelays, LoopGains, Poly, QuasiPolynomial, RcGains, RtdcGains,
+};
 pub use plot::{StabilityMap, plot_roots, plot_stability_map, stability_map};
 pub use report::{StabilityReport, analyse, spectral_abscissa};
 pub use scan::{FrozenGScan, frozen_g_scan};

@@ -17,6 +17,13 @@
 //!   for `K2 = 0`, `u` is algebraic and the state is `[e, e', I]` with the delayed PID term.
 //!   `chi(s) = s^3 (K2 s + 1) + g0 K1 e^{-s tau} (Kd s^2 + Kp s + Ki)` (`det Delta = chi / K2`, or
 //!   `chi` when `K2 = 0`).
+//!
+//! Both characteristic functions are one [`QuasiPolynomial`]:
+//! `chi(s) = P0(s) + e^{-s tau_max} Pw(s) + g e^{-s tau} N(s)`, built here
+//! ([`LinearLoop::quasi_polynomial`]) from the controller, with `P0`'s real roots in closed form
+//! (RTDC `0, 0, -gamma, -K`; RC `0, 0, 0` and `-1/K2` for `K2 > 0`). The root count
+//! ([`crate::count`]) and the certificate ([`crate::certificate`]) read only this form, so a new
+//! controller is a new arm of [`LoopGains`] and of the functions of this file.
 
 use crate::complex::C64;
 use crate::dde::LinearDde;
@@ -221,6 +228,175 @@ impl RcGains {
     }
 }
 
+/// The largest degree of the loops' polynomials (RTDC's and RC's `P0` are quartics).
+pub const MAX_DEGREE: usize = 4;
+
+/// A real polynomial `sum_i c[i] s^i` of degree at most [`MAX_DEGREE`] (coefficients by power).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Poly(pub [f64; MAX_DEGREE + 1]);
+
+/// `[1, s, s^2, s^3, s^4]`, each power the previous one times `s`.
+#[must_use]
+pub fn powers(s: C64) -> [C64; MAX_DEGREE + 1] {
+    let mut p = [C64::ONE; MAX_DEGREE + 1];
+    p[1] = s;
+    for i in 2..=MAX_DEGREE {
+        p[i] = p[i - 1] * s;
+    }
+    p
+}
+
+impl Poly {
+    /// The zero polynomial.
+    pub const ZERO: Poly = Poly([0.0; MAX_DEGREE + 1]);
+
+    /// The degree (`None` for the zero polynomial).
+    #[must_use]
+    pub fn degree(&self) -> Option<usize> {
+        self.0.iter().rposition(|&c| c != 0.0)
+    }
+
+    /// The value at `s` (its [`powers`] `pw`) and the sum of the moduli of its terms `c_i s^i`,
+    /// summed from the highest power down (zero coefficients skipped).
+    #[must_use]
+    pub fn terms(&self, pw: &[C64; MAX_DEGREE + 1]) -> (C64, f64) {
+        self.sum_terms(|i| pw[i] * self.0[i])
+    }
+
+    /// [`Poly::terms`] of `f p(s)`, each term `(s^i f) c_i`.
+    #[must_use]
+    pub fn terms_times(&self, pw: &[C64; MAX_DEGREE + 1], f: C64) -> (C64, f64) {
+        self.sum_terms(|i| (pw[i] * f) * self.0[i])
+    }
+
+    fn sum_terms(&self, term: impl Fn(usize) -> C64) -> (C64, f64) {
+        let mut v = C64::ZERO;
+        let mut scale = 0.0;
+        for i in (0..=MAX_DEGREE).rev() {
+            if self.0[i] != 0.0 {
+                let t = term(i);
+                v += t;
+                scale += t.abs();
+            }
+        }
+        (v, scale)
+    }
+
+    /// The value at `s` (its [`powers`] `pw`).
+    #[must_use]
+    pub fn value(&self, pw: &[C64; MAX_DEGREE + 1]) -> C64 {
+        self.terms(pw).0
+    }
+
+    /// The derivative's value at `s` (its [`powers`] `pw`).
+    #[must_use]
+    pub fn derivative(&self, pw: &[C64; MAX_DEGREE + 1]) -> C64 {
+        (1..=MAX_DEGREE)
+            .rev()
+            .filter(|&i| self.0[i] != 0.0)
+            .fold(C64::ZERO, |v, i| v + pw[i - 1] * (i as f64 * self.0[i]))
+    }
+
+    /// `sum_i |c_i| r^i`: a bound of `|p(s)|` where `|s| <= r`.
+    #[must_use]
+    pub fn bound(&self, r: f64) -> f64 {
+        self.0.iter().rev().fold(0.0, |acc, &c| acc * r + c.abs())
+    }
+
+    /// `sum_i i |c_i| r^(i-1)`: a bound of `|p'(s)|` where `|s| <= r`.
+    #[must_use]
+    pub fn derivative_bound(&self, r: f64) -> f64 {
+        (1..=MAX_DEGREE)
+            .rev()
+            .fold(0.0, |acc, i| acc * r + i as f64 * self.0[i].abs())
+    }
+}
+
+/// A loop's characteristic function as one retarded quasi-polynomial (module docs):
+/// `chi(s) = P0(s) + e^{-s tau_max} Pw(s) + g e^{-s tau} N(s)`, with `P0 = lead prod (s - p_i)`
+/// over its real roots `p_i <= 0`.
+///
+/// Invariants (each controller's arm of [`LinearLoop::quasi_polynomial`] keeps them): `P0` has
+/// degree [`Self::degree`] `>= 1` and only real roots, given in closed form; `N` and `Pw` have
+/// degree at most the multiplicity of `P0`'s root at 0 (what makes the certificate's tail test
+/// monotone; checked there).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct QuasiPolynomial {
+    /// `P0`: the delay-free part.
+    pub p0: Poly,
+    /// `Pw`: the part delayed by `tau_max` (RTDC's window, `-K gamma s^2`; zero for RC).
+    pub window: Poly,
+    /// `N`: the controller's numerator, delayed by the plant's `tau` and scaled by the coupling.
+    pub n: Poly,
+    /// `tau_max` (s): the window's delay.
+    pub tau_max_s: f64,
+    /// `P0`'s leading coefficient.
+    pub lead: f64,
+    roots: [f64; MAX_DEGREE],
+    n_roots: usize,
+}
+
+impl QuasiPolynomial {
+    /// `P0`'s real roots, with multiplicity (as many as its degree).
+    #[must_use]
+    pub fn p0_roots(&self) -> &[f64] {
+        &self.roots[..self.n_roots]
+    }
+
+    /// `P0`'s degree, which is `chi`'s.
+    #[must_use]
+    pub fn degree(&self) -> usize {
+        self.n_roots
+    }
+
+    /// How many of `P0`'s roots are 0.
+    #[must_use]
+    pub fn zero_roots(&self) -> usize {
+        self.p0_roots().iter().filter(|&&p| p == 0.0).count()
+    }
+
+    /// `P0(s) = lead prod (s - p_i)` and its logarithmic derivative `sum 1 / (s - p_i)`.
+    #[must_use]
+    pub fn p0_factored(&self, s: C64) -> (C64, C64) {
+        self.p0_roots()
+            .iter()
+            .fold((C64::real(self.lead), C64::ZERO), |(v, dl), &p| {
+                let d = s - C64::real(p);
+                (v * d, dl + d.recip())
+            })
+    }
+
+    /// `P(s) = P0(s) + e^{-s tau_max} Pw(s)` and `N(s)` at `s` (its [`powers`] `pw`), with the
+    /// sums of the moduli of their terms.
+    #[must_use]
+    pub fn parts(&self, pw: &[C64; MAX_DEGREE + 1], s: C64) -> ([C64; 2], [f64; 2]) {
+        let (p0, p0_scale) = self.p0.terms(pw);
+        let (p, p_scale) = if self.window.degree().is_some() {
+            let (w, w_scale) = self.window.terms_times(pw, (-s * self.tau_max_s).exp());
+            (p0 + w, p0_scale + w_scale)
+        } else {
+            (p0, p0_scale)
+        };
+        let (n, n_scale) = self.n.terms(pw);
+        ([p, n], [p_scale, n_scale])
+    }
+
+    /// `|P0(s)|` bounded below on the line `Re s = sigma` at frequency `omega > 0`:
+    /// `|lead| omega^z prod_{p_i != 0} |sigma + i omega - p_i|` (`z` roots at 0, each bounded by
+    /// `|s| >= omega`; the others exact: `((sigma - p_i)^2 + omega^2)^{1/2}`). Its logarithmic
+    /// rate in `omega` is at least `z / omega`.
+    #[must_use]
+    pub fn p0_lower_bound(&self, sigma: f64, omega: f64) -> f64 {
+        self.p0_roots().iter().fold(self.lead.abs(), |acc, &p| {
+            if p == 0.0 {
+                acc * omega
+            } else {
+                acc * (sigma - p).hypot(omega)
+            }
+        })
+    }
+}
+
 /// Validated inputs of a linear loop.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct LinearLoop {
@@ -393,47 +569,80 @@ impl LinearLoop {
         }
     }
 
-    /// The closed-loop characteristic function `chi(s)` (module docs) and a scale: the sum of the
-    /// moduli of its terms, so `|chi| / scale` is a relative residual.
+    /// The characteristic function as one [`QuasiPolynomial`] (module docs): the one place that
+    /// writes each controller's `chi`.
     #[must_use]
-    pub fn char_function(&self, s: C64) -> (C64, f64) {
-        let g0 = self.g0;
-        let e_tau = (-s * self.delays.tau_s).exp();
-        let s2 = s * s;
-        let s3 = s2 * s;
-        let terms: Vec<C64> = match self.controller {
+    pub fn quasi_polynomial(&self) -> QuasiPolynomial {
+        let mut roots = [0.0; MAX_DEGREE];
+        let (p0, window, n, lead, n_roots) = match self.controller {
             LoopGains::Rtdc(RtdcGains {
                 alpha,
                 beta,
                 gamma,
                 k,
             }) => {
-                let e_max = (-s * self.delays.tau_max_s).exp();
-                vec![
-                    s3 * s,
-                    s3 * (gamma + k),
-                    s2 * (k * gamma),
-                    -(s2 * e_max) * (k * gamma),
-                    e_tau * s2 * (g0 * k),
-                    e_tau * s * (g0 * k * alpha),
-                    e_tau * (g0 * k * beta),
-                ]
+                // s^3 (s + gamma + K) + K gamma s^2 = s^2 (s + gamma) (s + K)
+                roots[2] = -gamma;
+                roots[3] = -k;
+                (
+                    Poly([0.0, 0.0, k * gamma, gamma + k, 1.0]),
+                    Poly([0.0, 0.0, -(k * gamma), 0.0, 0.0]),
+                    Poly([k * beta, k * alpha, k, 0.0, 0.0]),
+                    1.0,
+                    4,
+                )
             }
-            LoopGains::Rc(RcGains { kp, ki, kd, k1, k2 }) => vec![
-                s3 * s * k2,
-                s3,
-                e_tau * s2 * (g0 * k1 * kd),
-                e_tau * s * (g0 * k1 * kp),
-                e_tau * (g0 * k1 * ki),
-            ],
+            LoopGains::Rc(RcGains { kp, ki, kd, k1, k2 }) => {
+                // s^3 (K2 s + 1): a quartic with the root -1/K2, a cubic for K2 = 0
+                let n_roots = if k2 > 0.0 {
+                    roots[3] = -1.0 / k2;
+                    4
+                } else {
+                    3
+                };
+                (
+                    Poly([0.0, 0.0, 0.0, 1.0, k2]),
+                    Poly::ZERO,
+                    Poly([k1 * ki, k1 * kp, k1 * kd, 0.0, 0.0]),
+                    if k2 > 0.0 { k2 } else { 1.0 },
+                    n_roots,
+                )
+            }
         };
-        let mut v = C64::ZERO;
-        let mut scale = 0.0;
-        for t in terms {
-            v += t;
-            scale += t.abs();
+        QuasiPolynomial {
+            p0,
+            window,
+            n,
+            tau_max_s: self.delays.tau_max_s,
+            lead,
+            roots,
+            n_roots,
         }
-        (v, scale)
+    }
+
+    /// The largest plant delay the controller is designed for, and why (RTDC: its window
+    /// `tau_max`), or `None`.
+    #[must_use]
+    pub fn designed_delay_bound(&self) -> Option<(f64, &'static str)> {
+        match self.controller {
+            LoopGains::Rtdc(_) => Some((
+                self.delays.tau_max_s,
+                "RTDC is designed for tau <= tau_max (the window it knows); a larger plant delay is outside the paper's assumption",
+            )),
+            LoopGains::Rc(_) => None,
+        }
+    }
+
+    /// The closed-loop characteristic function `chi(s)` (module docs) and a scale: the sum of the
+    /// moduli of its terms, so `|chi| / scale` is a relative residual.
+    #[must_use]
+    pub fn char_function(&self, s: C64) -> (C64, f64) {
+        let qp = self.quasi_polynomial();
+        let pw = powers(s);
+        let ([p, _], [p_scale, _]) = qp.parts(&pw, s);
+        let (n, n_scale) =
+            qp.n.terms_times(&pw, (-s * self.delays.tau_s).exp() * self.g0);
+        (p + n, p_scale + n_scale)
     }
 
     /// `|chi(s)| / sum |terms|`: 0 at a loop root.
@@ -476,5 +685,118 @@ impl LinearLoop {
             }
         };
         1.05 * w
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn loops() -> Vec<LinearLoop> {
+        let delays = LoopDelays {
+            tau_s: 0.13,
+            tau_max_s: 0.2,
+        };
+        [
+            LoopGains::Rtdc(RtdcGains {
+                alpha: 5.0,
+                beta: 1.0,
+                gamma: 1.5,
+                k: 200.0,
+            }),
+            LoopGains::Rc(RcGains {
+                kp: 18.53,
+                ki: 13.89,
+                kd: 10.35,
+                k1: 1.35,
+                k2: 0.4,
+            }),
+            LoopGains::Rc(RcGains {
+                kp: 2.0,
+                ki: 1.0,
+                kd: 3.0,
+                k1: 1.0,
+                k2: 0.0,
+            }),
+        ]
+        .into_iter()
+        .map(|c| LinearLoop::new(c, delays, 0.8).unwrap())
+        .collect()
+    }
+
+    /// The module docs' closed forms of `chi`, written out per controller.
+    fn chi_closed_form(lp: &LinearLoop, s: C64) -> C64 {
+        let (g0, tau, tm) = (lp.g0, lp.delays.tau_s, lp.delays.tau_max_s);
+        let (e_tau, e_max) = ((-s * tau).exp(), (-s * tm).exp());
+        let s2 = s * s;
+        let s3 = s2 * s;
+        match lp.controller {
+            LoopGains::Rtdc(RtdcGains {
+                alpha,
+                beta,
+                gamma,
+                k,
+            }) => {
+                s3 * (s + C64::real(gamma + k))
+                    + s2 * (C64::ONE - e_max) * (k * gamma)
+                    + e_tau * (s2 + s * alpha + C64::real(beta)) * (g0 * k)
+            }
+            LoopGains::Rc(RcGains { kp, ki, kd, k1, k2 }) => {
+                s3 * (s * k2 + C64::ONE) + e_tau * (s2 * kd + s * kp + C64::real(ki)) * (g0 * k1)
+            }
+        }
+    }
+
+    #[test]
+    fn the_quasi_polynomial_is_each_controller_s_chi_and_p0_is_its_factored_form() {
+        for lp in loops() {
+            let qp = lp.quasi_polynomial();
+            assert_eq!(qp.p0_roots().len(), qp.degree());
+            assert_eq!(qp.p0.degree(), Some(qp.degree()));
+            for &(re, im) in &[(-0.3, 0.7), (0.1, 4.0), (-2.0, 0.01), (1.5, -30.0)] {
+                let s = C64::new(re, im);
+                let (chi, scale) = lp.char_function(s);
+                let want = chi_closed_form(&lp, s);
+                assert!((chi - want).abs() <= 1e-13 * scale, "{lp:?} at {s:?}");
+                let pw = powers(s);
+                let (factored, dlog) = qp.p0_factored(s);
+                let p0 = qp.p0.value(&pw);
+                assert!((factored - p0).abs() <= 1e-13 * qp.p0.bound(s.abs()), "{s:?}");
+                let dp0 = qp.p0.derivative(&pw);
+                assert!((dlog * p0 - dp0).abs() <= 1e-12 * qp.p0.derivative_bound(s.abs()));
+                // The lower bound on the line through s holds.
+                assert!(qp.p0_lower_bound(re, im.abs()) <= p0.abs() * (1.0 + 1e-14));
+            }
+            for &p in qp.p0_roots() {
+                assert!(qp.p0.value(&powers(C64::real(p))).abs() <= 1e-12 * qp.p0.bound(p.abs()));
+            }
+        }
+    }
+
+    #[test]
+    fn the_window_and_the_numerator_stay_within_the_zero_roots_degree() {
+        for lp in loops() {
+            let qp = lp.quasi_polynomial();
+            let z = qp.zero_roots();
+            assert!(qp.n.degree().unwrap_or(0) <= z, "{lp:?}");
+            assert!(qp.window.degree().unwrap_or(0) <= z, "{lp:?}");
+        }
+    }
+
+    #[test]
+    fn polynomial_bounds_bound_the_value_and_the_derivative() {
+        let p = Poly([1.0, -2.0, 0.5, 0.0, -3.0]);
+        for &(re, im) in &[(0.3, 0.4), (-1.0, 2.0), (5.0, -1.0)] {
+            let s = C64::new(re, im);
+            let pw = powers(s);
+            assert!(p.value(&pw).abs() <= p.bound(s.abs()));
+            assert!(p.derivative(&pw).abs() <= p.derivative_bound(s.abs()));
+        }
+        // p'(s) = -2 + s - 12 s^3 at s = 1: -13.
+        assert_eq!(p.derivative(&powers(C64::ONE)), C64::real(-13.0));
+        assert_eq!(p.bound(1.0), 6.5);
+        assert_eq!(p.derivative_bound(1.0), 15.0);
+        assert_eq!(p.degree(), Some(4));
+        assert_eq!(Poly::ZERO.degree(), None);
     }
 }
