@@ -327,8 +327,9 @@ fn a_scenario_tether_section_equals_the_same_values_given_by_a_tether_file() {
 
 #[test]
 fn a_cable_too_stiff_damped_or_fine_to_integrate_is_exit_2_before_it_runs() {
-    // Each would need more than MAX_NODE_STEPS node-steps of the explicit integrator (1e300 N
-    // hung, 1e12 N s aborted on a 29.6 PB allocation): refused at once, naming the field.
+    // Each would need more than MAX_NODE_STEPS node-steps of the explicit integrator (unchecked,
+    // 1e300 N hangs and 1e12 N s aborts on a 29.6 PB allocation): refused at once, naming the
+    // field.
     let dir = tempfile::tempdir().unwrap();
     let common = ["--controller", "rtdc", "--params", "5,1,1,200", "--model"];
     for (section, field) in [

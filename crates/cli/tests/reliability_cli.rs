@@ -51,7 +51,7 @@ fn simulate(scenario: &Path, extra: &[&str]) -> Output {
 #[test]
 fn a_delay_bound_the_integrator_cannot_hold_is_refused_naming_the_field() {
     let dir = tempfile::tempdir().unwrap();
-    // 1e5 s aborted on an allocation, 1e15 s panicked, 1e17 s wrapped and "succeeded".
+    // Unchecked, 1e5 s would abort on an allocation, 1e15 s panic, 1e17 s wrap and "succeed".
     for tau_max in ["1e3", "1e5", "1e15", "1e17", "1e300"] {
         let p = scenario_with(dir.path(), "tau", |t| {
             t.replace("\"tau_max_s\": 1.0", &format!("\"tau_max_s\": {tau_max}"))
@@ -137,8 +137,8 @@ fn uncertain_with_horizon(dir: &Path, horizon: &str) -> PathBuf {
 }
 
 /// The memory budget is the command's: realisations held at once by parallel threads or by a
-/// robust objective's samples count together, refused before anything runs (they aborted on
-/// an allocation), and a count that fits runs.
+/// robust objective's samples count together, refused before anything runs (unchecked, they
+/// abort on an allocation), and a count that fits runs.
 #[test]
 fn realisations_held_at_once_share_one_memory_budget_per_command() {
     let dir = tempfile::tempdir().unwrap();
@@ -802,7 +802,7 @@ fn an_open_or_nearly_open_loop_is_refused_with_its_known_roots() {
             p,
         );
     }
-    // Small gains whose roots the finder resolves are answered as before, and K = 0 with a
+    // Small gains whose roots the finder resolves are answered, and K = 0 with a
     // gamma it resolves is answered: the open loop s^3 (s + 1), abscissa 0, not stable.
     for (c, p) in [
         ("rtdc", "1e-10,1e-10,1e-10,1e-10"),

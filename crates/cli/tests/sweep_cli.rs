@@ -177,8 +177,8 @@ fn out_onto_a_file_or_a_dangling_link_is_exit_2_naming_it() {
 }
 
 /// A folder no sweep claimed, holding a user's file named like a part: `sweep run` refuses it
-/// (exit 2 naming the file) and leaves the file as it was, instead of taking its line for a
-/// cut-off record and emptying it. A folder the sweep claimed resumes as before.
+/// (exit 2 naming the file) and leaves the file as it was: its line is not a cut-off record to
+/// empty. A folder the sweep claimed resumes.
 #[test]
 fn a_part_file_the_sweep_did_not_write_is_left_alone() {
     let tmp = tempfile::tempdir().unwrap();

@@ -185,7 +185,7 @@ pub(crate) fn rtdc_slow_rate<L: Lanes>(
     // ((-v') - alpha v) + beta e is beta e - (v' + alpha v), bit for bit except the sign of a
     // zero: when v' + alpha v is 0 and beta e is -0 (e = -0, or beta = 0 with e < 0), the first
     // gives +0 and this -0; a zero rate's sign does not reach any output (the goldens and
-    // `reproduce --check` are unchanged).
+    // `reproduce --check` match with either form).
     let dm = s.sub_f64s(
         s.sub_f64s(
             s.mul_f64s(g.beta, e),

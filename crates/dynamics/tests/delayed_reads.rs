@@ -72,7 +72,8 @@ fn applied_input_before_the_delay_is_the_history() {
             }
         }
     }
-    // The case that used to read u at s + h: tau = 0.3537 s, node t = 0.3535 s (n = 707).
+    // The case where clamping the node index would read u at s + h: tau = 0.3537 s, node
+    // t = 0.3535 s (n = 707), docs/math.md ch. 1.
     let sim = SimSpec::new(H, 0.5, 0.3537, 0.4)
         .check_continuous()
         .unwrap();

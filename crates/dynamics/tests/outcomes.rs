@@ -272,7 +272,8 @@ fn rate_free_states_give_the_same_numbers_as_rate_zero_decay() {
 
 #[test]
 fn a_delay_bound_the_delay_line_cannot_hold_is_refused_by_the_check() {
-    // 1e5 s aborted on the allocation, 1e15 s overflowed the capacity, 1e17 s wrapped it.
+    // Unchecked, 1e5 s would abort on the allocation, 1e15 s overflow the capacity, 1e17 s
+    // wrap it.
     for tau_max in [1e5, 1e15, 1e17, 1e300] {
         let e = SimSpec::new(1e-3, 1.0, 0.1, tau_max).check().unwrap_err();
         assert!(

@@ -53,7 +53,7 @@
 //! | distribution | unit of its field | `{"uniform": [lo, hi]}`, `{"normal": {mean, sd, lo, hi}}` (truncated), `{"list": [..]}` (<= 1024); finite, `lo <= hi`, `sd >= 0`, `lo <= mean <= hi`, contains the nominal value |
 //! | range checks | - | delay in `[time.step_s, tau_max]` (and `<= guub.tau_hat_s` if given); mass, drag coefficient `> 0`; `min offset - sum max|amplitude| > 0` for the coupling (Assumption 5 on every draw) |
 //! | `uncertainty.gust.dryden.{sigma_m_s, length_m, airspeed_m_s}` (optional) | m/s, m, m/s | Dryden longitudinal gust: `0 <= sigma <= 100`, `L > 0`, `0 < V <= 343`; added as the disturbance component `gust`, `2 c V u_g` |
-//! | `tether` (optional) | - | the planar models' cable parameters over the tether file, field by field ([`scenario::TetherSection`]): `axial_stiffness_n` (N, > 0), `axial_damping_n_s` (N s, >= 0), `segments` (`[1, 2000]`), `winch_time_constant_s` (s, > 0), `winch_mass_kg` (kg, > 0), `hover_altitude_m` (m, > 0), `altitude_bandwidth_rad_s` (rad/s, > 0), `cable_drag` (bool), `source` (field -> text); absent: the file's values, and the scenario serialises as before |
+//! | `tether` (optional) | - | the planar models' cable parameters over the tether file, field by field ([`scenario::TetherSection`]): `axial_stiffness_n` (N, > 0), `axial_damping_n_s` (N s, >= 0), `segments` (`[1, 2000]`), `winch_time_constant_s` (s, > 0), `winch_mass_kg` (kg, > 0), `hover_altitude_m` (m, > 0), `altitude_bandwidth_rad_s` (rad/s, > 0), `cable_drag` (bool), `source` (field -> text); absent: the file's values, and the scenario serialises without the section |
 //!
 //! # Invariants
 //! This crate knows nothing of controllers, integrators or optimisers: it holds constants,

@@ -422,7 +422,7 @@ pub struct ScenarioParams {
     pub uncertainty: Option<UncertaintyParams>,
     /// Optional: the planar models' tether parameters that override the tether file field by
     /// field ([`TetherSection`]). Absent, the tether file's values are used (and the scenario
-    /// serialises as before).
+    /// serialises without the section).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tether: Option<TetherSection>,
 }

@@ -174,7 +174,7 @@ pub enum GustMapping {
     Quadratic,
     /// The drag linearised about the mean wind: `-f'(-W) u_g = 2 c W u_g` (signed drag). It turns
     /// the push negative while the relative wind still blows downwind (at `u_g < -W/2` against
-    /// the offset `c W^2`); kept so that earlier numbers can be regenerated.
+    /// the offset `c W^2`); kept for comparison (the scenario `unknown-delay-linear`).
     Linear,
 }
 
@@ -864,7 +864,7 @@ impl Uncertainty {
                 &mut rng,
             );
             match g.mapping {
-                // Bit for bit the earlier table: `k u_g` with the one gain.
+                // The linearised push: `k u_g` with the one gain.
                 GustMapping::Linear => {
                     let k = g.dryden.accel_gain(form, c);
                     for x in &mut u {

@@ -356,7 +356,7 @@ fn the_gust_intensity_follows_the_mean_wind_or_its_name() {
         "{}",
         g.dryden.length_m
     );
-    // MIL-HDBK-1797 moderate at 20 m: W20 = 30 kn gives the earlier 2.77 m/s.
+    // MIL-HDBK-1797 moderate at 20 m: W20 = 30 kn gives 2.77 m/s (`unknown-delay-linear`'s).
     let (sm, lm) = low_altitude_dryden(GustIntensity::Moderate.w20_m_s(6.0, 20.0), 20.0);
     assert!(
         (sm - 2.77).abs() < 0.01 && (lm - 116.06).abs() < 0.01,

@@ -380,8 +380,8 @@ impl PlanarSetup {
         self
     }
 
-    /// The same set-up with the winch re-meshing on (the default) or off. Off, the mesh is fixed
-    /// (the first version of the model): the winch segment stretches without bound on pay-out
+    /// The same set-up with the winch re-meshing on (the default) or off. Off, the mesh is fixed:
+    /// the winch segment stretches without bound on pay-out
     /// and a run that reels it in below [`CableSystem::MIN_REST_FRACTION`] ends as diverged.
     pub fn with_remesh(mut self, on: bool) -> Self {
         self.remesh = on;

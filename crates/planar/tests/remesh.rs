@@ -255,7 +255,7 @@ fn a_start_outside_the_winch_window_moves_into_it_by_whole_segments() {
             z.pos[20]
         );
     }
-    // The run starts with 21 segments and completes as before.
+    // The run starts with 21 segments and completes.
     let spec = ControllerKind::Rtdc.spec(&[5.0, 1.0, 1.0, 200.0]).unwrap();
     let r = setup.run(&spec, false).unwrap();
     assert_eq!(r.mesh.segments_start, 21);

@@ -258,8 +258,8 @@ fn feasibility_rejects_a_bad_box() {
 /// The search is an optimiser, not a grid: at tau_max = 0.05 s the largest smallest margin of
 /// the paper's box is -0.64055 at (alpha, beta, gamma, K) = (0, 0, 2.105, 3.4525) (where the
 /// margins of (14) and (16) are equal; a 400 x 400 scan of (gamma, K) at alpha = beta = 0 gives
-/// the same), which the earlier compass search missed (-0.888). Tolerances: 1e-4 on the margin,
-/// 0.01 on gamma and K, 1e-6 on alpha and beta.
+/// the same), which a compass search along the axes alone misses (-0.888). Tolerances: 1e-4 on
+/// the margin, 0.01 on gamma and K, 1e-6 on alpha and beta.
 #[test]
 fn search_reaches_the_known_optimum_at_small_tau_max() {
     let s = paper_settings(0.05).check().unwrap();

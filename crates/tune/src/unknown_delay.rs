@@ -75,8 +75,8 @@ pub struct StudySetup {
     pub front: FrontSetup,
     /// The rule-tuned baseline (SIMC PID, run as RC).
     pub baseline: SimcPid,
-    /// The same winners under the linearised gust of the earlier model (`unknown-delay-linear`),
-    /// for comparison.
+    /// The same winners under the linearised gust (`unknown-delay-linear`: MIL "moderate" at a
+    /// 6 m/s wind), for comparison.
     pub linear_gust: Option<LinearGustLine>,
 }
 

@@ -2,7 +2,8 @@
 //! scenario's realisations. The section leads with the oracle's share of survivable draws and the
 //! failure probabilities on them; every verdict between two winners is a paired test on the same
 //! draws (McNemar on the failures, the sign test on the fitness); the front shows what the
-//! certified margin costs; one line gives the earlier, linearised gust's numbers.
+//! certified margin costs; one line gives the numbers under the linearised gust
+//! (`unknown-delay-linear`).
 
 use std::fmt::{self, Write as _};
 
