@@ -163,7 +163,7 @@ fn winding_a_node_on_and_paying_it_out_keep_the_books_and_the_lengths() {
 
 #[test]
 fn a_closed_loop_run_that_reels_in_past_a_segment_completes() {
-    // 50 m, RTDC 5,1,1,200: the fixed mesh of the first version ended this run as diverged at
+    // 50 m, RTDC 5,1,1,200: on a fixed mesh (`with_remesh(false)`) this run ends as diverged at
     // the winch segment's margin.
     let setup = cable_20m_at(50.0);
     let spec = ControllerKind::Rtdc.spec(&[5.0, 1.0, 1.0, 200.0]).unwrap();
