@@ -761,7 +761,10 @@ mod tests {
                 let pw = powers(s);
                 let (factored, dlog) = qp.p0_factored(s);
                 let p0 = qp.p0.value(&pw);
-                assert!((factored - p0).abs() <= 1e-13 * qp.p0.bound(s.abs()), "{s:?}");
+                assert!(
+                    (factored - p0).abs() <= 1e-13 * qp.p0.bound(s.abs()),
+                    "{s:?}"
+                );
                 let dp0 = qp.p0.derivative(&pw);
                 assert!((dlog * p0 - dp0).abs() <= 1e-12 * qp.p0.derivative_bound(s.abs()));
                 // The lower bound on the line through s holds.

@@ -10,7 +10,9 @@ use tautline_planar::{MeshLimit, Model};
 
 use super::figures::embed;
 use super::{Ctx, fit};
-use crate::planar_study::{DELAY_FIGURE, MODELS, PlanarEntry, length_key};
+use crate::planar_study::{
+    DELAY_FIGURE, MODELS, PlanarEntry, PlanarResults, PlanarStudySetup, length_key,
+};
 
 /// The winners in reading order (scenario segment, label).
 const ROWS: [(&str, &str); 4] = [
@@ -126,6 +128,18 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
         return writeln!(o, "Not run.\n");
     };
     let r = &s.planar;
+    intro(o, st)?;
+    for &l in &st.config.lengths_m {
+        length_table(o, r, l)?;
+    }
+    runs_figure(o, st)?;
+    transmission(o, r, st)?;
+    transmission_readings(o, r)?;
+    verdict(o, c)
+}
+
+/// The section's opening: the two models, the cable's parameters and the readings' terms.
+fn intro(o: &mut String, st: &PlanarStudySetup) -> fmt::Result {
     let t = &st.tether;
     let lengths: Vec<String> = st
         .config
@@ -180,53 +194,59 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
         n(st.min_rest_fraction),
         n(tautline_planar::CableSystem::<2>::INSERT_ABOVE),
     )?;
-    for &l in &st.config.lengths_m {
-        let lk = length_key(l);
-        writeln!(o, "### Cable length {lk} m\n")?;
-        writeln!(
-            o,
-            "| winner | controller | reduced (4) fitness | planar fitness | planar peak tension winch / UAV (N) | planar altitude excursion (m) | planar-cable fitness | planar-cable peak tension winch / UAV (N) | planar-cable altitude excursion (m) | sag start / end (m) |\n|---|---|---|---|---|---|---|---|---|---|"
-        )?;
-        for kind in ControllerKind::ALL {
-            for (seg, lab) in ROWS {
-                let p = r.get(Model::Planar, l, seg, kind);
-                let pc = r.get(Model::PlanarCable, l, seg, kind);
-                let Some(any) = p.or(pc) else { continue };
-                let cell = |e: Option<&PlanarEntry>, f: &dyn Fn(&PlanarEntry) -> String| {
-                    e.map_or("-".to_owned(), f)
-                };
-                writeln!(
-                    o,
-                    "| {lab} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-                    kind.name().to_uppercase(),
-                    fit(any.reduced_fitness),
-                    cell(p, &outcome),
-                    cell(p, &|e| format!(
-                        "{} / {}",
-                        n(e.peak_tension_winch_n),
-                        n(e.peak_tension_uav_n)
-                    )),
-                    cell(p, &excursion),
-                    cell(pc, &outcome),
-                    cell(pc, &|e| format!(
-                        "{} / {}",
-                        n(e.peak_tension_winch_n),
-                        n(e.peak_tension_uav_n)
-                    )),
-                    cell(pc, &excursion),
-                    cell(pc, &|e| format!(
-                        "{} / {} (t = {} s)",
-                        n(e.sag_m),
-                        n(e.sag_end_m),
-                        significant(e.sag_end_t_s, 3)
-                    )),
-                )?;
-            }
-        }
-        writeln!(o)?;
-    }
+    Ok(())
+}
 
-    // The runs on the elastic cable.
+/// One cable length's table: every winner on reduced (4), planar and planar-cable.
+fn length_table(o: &mut String, r: &PlanarResults, l: f64) -> fmt::Result {
+    let lk = length_key(l);
+    writeln!(o, "### Cable length {lk} m\n")?;
+    writeln!(
+        o,
+        "| winner | controller | reduced (4) fitness | planar fitness | planar peak tension winch / UAV (N) | planar altitude excursion (m) | planar-cable fitness | planar-cable peak tension winch / UAV (N) | planar-cable altitude excursion (m) | sag start / end (m) |\n|---|---|---|---|---|---|---|---|---|---|"
+    )?;
+    for kind in ControllerKind::ALL {
+        for (seg, lab) in ROWS {
+            let p = r.get(Model::Planar, l, seg, kind);
+            let pc = r.get(Model::PlanarCable, l, seg, kind);
+            let Some(any) = p.or(pc) else { continue };
+            let cell = |e: Option<&PlanarEntry>, f: &dyn Fn(&PlanarEntry) -> String| {
+                e.map_or("-".to_owned(), f)
+            };
+            writeln!(
+                o,
+                "| {lab} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                kind.name().to_uppercase(),
+                fit(any.reduced_fitness),
+                cell(p, &outcome),
+                cell(p, &|e| format!(
+                    "{} / {}",
+                    n(e.peak_tension_winch_n),
+                    n(e.peak_tension_uav_n)
+                )),
+                cell(p, &excursion),
+                cell(pc, &outcome),
+                cell(pc, &|e| format!(
+                    "{} / {}",
+                    n(e.peak_tension_winch_n),
+                    n(e.peak_tension_uav_n)
+                )),
+                cell(pc, &excursion),
+                cell(pc, &|e| format!(
+                    "{} / {} (t = {} s)",
+                    n(e.sag_m),
+                    n(e.sag_end_m),
+                    significant(e.sag_end_t_s, 3)
+                )),
+            )?;
+        }
+    }
+    writeln!(o)?;
+    Ok(())
+}
+
+/// The figure of the runs on the elastic cable, when the reproduction drew one.
+fn runs_figure(o: &mut String, st: &PlanarStudySetup) -> fmt::Result {
     if let Some(f) = &st.runs_figure {
         writeln!(
             o,
@@ -244,8 +264,12 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
         )?;
         embed(o, &[f.stem.as_str()], None)?;
     }
+    Ok(())
+}
 
-    // The transmission.
+/// The transmission bench's first table: forces, dead time and the FOPDT fit.
+fn transmission(o: &mut String, r: &PlanarResults, st: &PlanarStudySetup) -> fmt::Result {
+    let t = &st.tether;
     writeln!(o, "### The cable's tension transmission\n")?;
     writeln!(
         o,
@@ -287,6 +311,12 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
         low.join(" / ")
     )?;
     writeln!(o)?;
+    Ok(())
+}
+
+/// The transmission's response read as it is: delays, ringing and the fit's error, and its
+/// figure.
+fn transmission_readings(o: &mut String, r: &PlanarResults) -> fmt::Result {
     writeln!(
         o,
         "The response is not a first-order lag: the UAV-end tension overshoots and rings at the \
@@ -354,9 +384,7 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
         )?;
     }
     embed(o, &[DELAY_FIGURE], None)?;
-
-    // The verdict.
-    verdict(o, c)
+    Ok(())
 }
 
 /// What the winners do at one cable length: relative fitness changes of the completed runs
@@ -497,6 +525,21 @@ fn verdict(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
         return Ok(());
     };
     let r = &s.planar;
+    writeln!(o, "**Verdict in numbers.**\n")?;
+    verdict_delay(o, c, st)?;
+    for &l in &st.config.lengths_m {
+        verdict_fitness(o, r, l)?;
+    }
+    verdict_snap_loads(o, c, r)?;
+    for kind in ControllerKind::ALL {
+        verdict_survivors(o, r, st, kind)?;
+    }
+    verdict_assumption3(o, r, st)
+}
+
+/// The verdict's delay: the cable's own at 50 m against the paper's measured one.
+fn verdict_delay(o: &mut String, c: &Ctx<'_>, st: &PlanarStudySetup) -> fmt::Result {
+    let r = &c.s.planar;
     let paper = c.p.delay_50m_cable.value;
     let tau = c.scenario("cable-20m").map_or(paper, |sc| sc.plant.delay_s);
     let at50 = r
@@ -507,7 +550,6 @@ fn verdict(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
         .transmission
         .iter()
         .max_by(|a, b| a.cable_length_m.total_cmp(&b.cable_length_m));
-    writeln!(o, "**Verdict in numbers.**\n")?;
     if let Some(x) = at50 {
         writeln!(
             o,
@@ -543,41 +585,48 @@ fn verdict(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
             },
         )?;
     }
-    // Fitness changes of the completed runs: planar vs reduced, planar-cable vs planar.
-    for &l in &st.config.lengths_m {
-        let LengthSummary {
-            winners,
-            pc_vs_p,
-            p_vs_red,
-            tension_gap,
-            broken,
-        } = length_summary(r, l);
-        let close = close_count(&pc_vs_p);
-        writeln!(
-            o,
-            "* *The fitness at {lk} m.* Of {winners} winners, {both} complete on both planar and \
-             planar-cable; for {close} of them planar-cable's fitness is within {pct} % of planar's \
-             (the change: {}){}. Planar against reduced (4), where both complete: {}. The \
-             UAV-end peak tension against the winch end's on planar-cable: {}.",
-            range(&pc_vs_p),
-            if broken.is_empty() {
-                String::new()
-            } else {
-                format!(
-                    "; {} complete{} on planar but not on planar-cable: {}",
-                    broken.len(),
-                    if broken.len() == 1 { "s" } else { "" },
-                    broken.join(", ")
-                )
-            },
-            range(&p_vs_red),
-            range(&tension_gap),
-            lk = length_key(l),
-            both = pc_vs_p.len(),
-            pct = significant(100.0 * ADEQUATE_FITNESS_CHANGE, 2),
-        )?;
-    }
-    // Snap loads: the cable's own peaks against the break load.
+    Ok(())
+}
+
+/// The verdict's fitness changes at one length: planar against reduced (4), planar-cable
+/// against planar, for the completed runs.
+fn verdict_fitness(o: &mut String, r: &PlanarResults, l: f64) -> fmt::Result {
+    let LengthSummary {
+        winners,
+        pc_vs_p,
+        p_vs_red,
+        tension_gap,
+        broken,
+    } = length_summary(r, l);
+    let close = close_count(&pc_vs_p);
+    writeln!(
+        o,
+        "* *The fitness at {lk} m.* Of {winners} winners, {both} complete on both planar and \
+         planar-cable; for {close} of them planar-cable's fitness is within {pct} % of planar's \
+         (the change: {}){}. Planar against reduced (4), where both complete: {}. The \
+         UAV-end peak tension against the winch end's on planar-cable: {}.",
+        range(&pc_vs_p),
+        if broken.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "; {} complete{} on planar but not on planar-cable: {}",
+                broken.len(),
+                if broken.len() == 1 { "s" } else { "" },
+                broken.join(", ")
+            )
+        },
+        range(&p_vs_red),
+        range(&tension_gap),
+        lk = length_key(l),
+        both = pc_vs_p.len(),
+        pct = significant(100.0 * ADEQUATE_FITNESS_CHANGE, 2),
+    )?;
+    Ok(())
+}
+
+/// The verdict's snap loads: the cable's own peaks against its break load.
+fn verdict_snap_loads(o: &mut String, c: &Ctx<'_>, r: &PlanarResults) -> fmt::Result {
     if let Some(break_n) = c.scenario("cable-20m").map(|sc| sc.cable.break_load_n) {
         let over: Vec<String> = r
             .models
@@ -609,46 +658,58 @@ fn verdict(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
             }
         )?;
     }
-    // Who survives.
-    for kind in ControllerKind::ALL {
-        let mut parts = Vec::new();
-        for &l in &st.config.lengths_m {
-            for m in MODELS {
-                let ends: Vec<(&str, RunEnd)> = ROWS
-                    .iter()
-                    .filter_map(|(seg, lab)| r.get(m, l, seg, kind).map(|e| (*lab, e.outcome)))
-                    .collect();
-                if ends.is_empty() {
-                    continue;
-                }
-                let ok = ends.iter().filter(|e| e.1 == RunEnd::Completed).count();
-                let bad: Vec<String> = ends
-                    .iter()
-                    .filter(|e| e.1 != RunEnd::Completed)
-                    .map(|(lab, end)| format!("{lab}: {}", word(*end)))
-                    .collect();
-                parts.push(format!(
-                    "{} at {} m: {ok} of {} completed{}",
-                    m.name(),
-                    length_key(l),
-                    ends.len(),
-                    if bad.is_empty() {
-                        String::new()
-                    } else {
-                        format!(" ({})", bad.join("; "))
-                    }
-                ));
+    Ok(())
+}
+
+/// The verdict's survivors: which runs of one controller complete on the richer models.
+fn verdict_survivors(
+    o: &mut String,
+    r: &PlanarResults,
+    st: &PlanarStudySetup,
+    kind: ControllerKind,
+) -> fmt::Result {
+    let mut parts = Vec::new();
+    for &l in &st.config.lengths_m {
+        for m in MODELS {
+            let ends: Vec<(&str, RunEnd)> = ROWS
+                .iter()
+                .filter_map(|(seg, lab)| r.get(m, l, seg, kind).map(|e| (*lab, e.outcome)))
+                .collect();
+            if ends.is_empty() {
+                continue;
             }
-        }
-        if !parts.is_empty() {
-            writeln!(
-                o,
-                "* *{} on the richer models.* {}.",
-                kind.name().to_uppercase(),
-                parts.join("; ")
-            )?;
+            let ok = ends.iter().filter(|e| e.1 == RunEnd::Completed).count();
+            let bad: Vec<String> = ends
+                .iter()
+                .filter(|e| e.1 != RunEnd::Completed)
+                .map(|(lab, end)| format!("{lab}: {}", word(*end)))
+                .collect();
+            parts.push(format!(
+                "{} at {} m: {ok} of {} completed{}",
+                m.name(),
+                length_key(l),
+                ends.len(),
+                if bad.is_empty() {
+                    String::new()
+                } else {
+                    format!(" ({})", bad.join("; "))
+                }
+            ));
         }
     }
+    if !parts.is_empty() {
+        writeln!(
+            o,
+            "* *{} on the richer models.* {}.",
+            kind.name().to_uppercase(),
+            parts.join("; ")
+        )?;
+    }
+    Ok(())
+}
+
+/// The verdict's Assumption 3: the altitude excursions of every run.
+fn verdict_assumption3(o: &mut String, r: &PlanarResults, st: &PlanarStudySetup) -> fmt::Result {
     let a3: Vec<f64> = r
         .models
         .values()

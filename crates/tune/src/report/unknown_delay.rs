@@ -295,9 +295,9 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
         }
         writeln!(
             o,
-            "**With the earlier gust** (scenario `{}`: the drag linearised about the mean wind, \
-             moderate intensity, {} samples): {}. There most failures were the disturbance's, \
-             not the controllers'.\n",
+            "**With the gust linearised** (scenario `{}`: the drag linearised about the mean \
+             wind, moderate intensity, {} samples): {}. There most failures are the \
+             disturbance's, not the controllers'.\n",
             l.scenario,
             l.samples,
             parts.join("; ")
