@@ -13,7 +13,7 @@ use crate::de::{De, DeParams, DeStrategy};
 use crate::hho::{Hho, HhoOptions, HhoParams, LevyScale};
 use crate::pso::{Pso, PsoParams};
 use crate::random_search::{RandomSearch, RandomSearchParams};
-use crate::testfns::{Kind, TestFunction};
+use crate::testfns::{Landscape, TestFunction};
 use crate::{Error, Executor, Objective, Parallelism, RunReport, Solver};
 
 /// One solver of the suite.
@@ -59,7 +59,7 @@ pub struct SuiteConfig {
     /// Seeds `0..seeds` (paper: 30 runs).
     pub seeds: u64,
     /// Functions.
-    pub functions: Vec<Kind>,
+    pub functions: Vec<Landscape>,
     /// Run the unshifted functions.
     pub unshifted: bool,
     /// Run the shifted functions.
@@ -80,7 +80,7 @@ impl Default for SuiteConfig {
             population: 30,
             iterations: 500,
             seeds: 30,
-            functions: Kind::ALL.to_vec(),
+            functions: Landscape::ALL.to_vec(),
             unshifted: true,
             shifted: true,
             shift_seed: 2019,
@@ -120,7 +120,7 @@ pub struct SuiteRow {
     pub mean: f64,
     /// Sample standard deviation.
     pub std: f64,
-    /// Median.
+    /// Midpoint median (the mean of the two middle runs for an even count).
     pub median: f64,
     /// Best run.
     pub min: f64,
@@ -136,7 +136,7 @@ pub struct SuiteRow {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct PaperValue {
     /// Function.
-    pub function: Kind,
+    pub function: Landscape,
     /// Reported average.
     pub mean: f64,
     /// Reported standard deviation.
@@ -146,22 +146,22 @@ pub struct PaperValue {
 /// HHO paper, Table 4 (unshifted, 30 dimensions), as recalled from the paper; see the docs.
 pub const PAPER_VALUES: [PaperValue; 4] = [
     PaperValue {
-        function: Kind::Sphere,
+        function: Landscape::Sphere,
         mean: 3.95e-97,
         std: 1.72e-96,
     },
     PaperValue {
-        function: Kind::Rosenbrock,
+        function: Landscape::Rosenbrock,
         mean: 1.32e-2,
         std: 1.87e-2,
     },
     PaperValue {
-        function: Kind::Rastrigin,
+        function: Landscape::Rastrigin,
         mean: 0.0,
         std: 0.0,
     },
     PaperValue {
-        function: Kind::Ackley,
+        function: Landscape::Ackley,
         mean: 8.88e-16,
         std: 4.01e-31,
     },
@@ -270,7 +270,7 @@ pub fn run_suite(config: &SuiteConfig) -> Result<SuiteReport, Error> {
 }
 
 fn summarise(
-    kind: Kind,
+    kind: Landscape,
     shifted: bool,
     solver: String,
     mut v: Vec<f64>,
@@ -354,7 +354,7 @@ mod tests {
             population: 8,
             iterations: 10,
             seeds: 2,
-            functions: vec![Kind::Sphere],
+            functions: vec![Landscape::Sphere],
             parallelism: Parallelism::Sequential,
             ..SuiteConfig::default()
         };

@@ -46,9 +46,9 @@ impl Objective for Sphere {
     }
 }
 
-/// Which classical function.
+/// Which classical test function (the cost landscape a solver is benchmarked on).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub enum Kind {
+pub enum Landscape {
     /// F1, `sum x^2`.
     Sphere,
     /// F5, `sum 100 (x_{j+1} - x_j^2)^2 + (x_j - 1)^2`.
@@ -59,48 +59,48 @@ pub enum Kind {
     Ackley,
 }
 
-impl Kind {
+impl Landscape {
     /// All four, in table order.
-    pub const ALL: [Kind; 4] = [
-        Kind::Sphere,
-        Kind::Rosenbrock,
-        Kind::Rastrigin,
-        Kind::Ackley,
+    pub const ALL: [Landscape; 4] = [
+        Landscape::Sphere,
+        Landscape::Rosenbrock,
+        Landscape::Rastrigin,
+        Landscape::Ackley,
     ];
 
     /// Symmetric bound `b` of the box `[-b, b]^D` used in the HHO paper.
     pub fn half_width(self) -> f64 {
         match self {
-            Kind::Sphere => 100.0,
-            Kind::Rosenbrock => 30.0,
-            Kind::Rastrigin => 5.12,
-            Kind::Ackley => 32.0,
+            Landscape::Sphere => 100.0,
+            Landscape::Rosenbrock => 30.0,
+            Landscape::Rastrigin => 5.12,
+            Landscape::Ackley => 32.0,
         }
     }
 
     /// Lower-case name.
     pub fn name(self) -> &'static str {
         match self {
-            Kind::Sphere => "sphere",
-            Kind::Rosenbrock => "rosenbrock",
-            Kind::Rastrigin => "rastrigin",
-            Kind::Ackley => "ackley",
+            Landscape::Sphere => "sphere",
+            Landscape::Rosenbrock => "rosenbrock",
+            Landscape::Rastrigin => "rastrigin",
+            Landscape::Ackley => "ackley",
         }
     }
 
     /// The unshifted function value.
     pub fn eval(self, x: &[f64]) -> f64 {
         match self {
-            Kind::Sphere => x.iter().map(|v| v * v).sum(),
-            Kind::Rosenbrock => x
+            Landscape::Sphere => x.iter().map(|v| v * v).sum(),
+            Landscape::Rosenbrock => x
                 .windows(2)
                 .map(|w| 100.0 * (w[1] - w[0] * w[0]).powi(2) + (w[0] - 1.0).powi(2))
                 .sum(),
-            Kind::Rastrigin => x
+            Landscape::Rastrigin => x
                 .iter()
                 .map(|v| v * v - 10.0 * (2.0 * PI * v).cos() + 10.0)
                 .sum(),
-            Kind::Ackley => {
+            Landscape::Ackley => {
                 let n = x.len() as f64;
                 let s2 = x.iter().map(|v| v * v).sum::<f64>() / n;
                 let sc = x.iter().map(|v| (2.0 * PI * v).cos()).sum::<f64>() / n;
@@ -111,21 +111,25 @@ impl Kind {
 
     /// The unshifted minimiser coordinate (0, or 1 for Rosenbrock).
     pub fn minimiser_coord(self) -> f64 {
-        if self == Kind::Rosenbrock { 1.0 } else { 0.0 }
+        if self == Landscape::Rosenbrock {
+            1.0
+        } else {
+            0.0
+        }
     }
 }
 
 /// A classical function on its paper box, optionally shifted.
 #[derive(Debug, Clone)]
 pub struct TestFunction {
-    kind: Kind,
+    kind: Landscape,
     bounds: Bounds,
     shift: Option<Vec<f64>>,
 }
 
 impl TestFunction {
     /// The unshifted function in `dim` dimensions on its paper box.
-    pub fn new(kind: Kind, dim: usize) -> Result<Self, Error> {
+    pub fn new(kind: Landscape, dim: usize) -> Result<Self, Error> {
         let b = kind.half_width();
         Ok(Self {
             kind,
@@ -135,7 +139,7 @@ impl TestFunction {
     }
 
     /// The function shifted by `o_j = U(-0.8, 0.8) * half_width`, `o` drawn from `seed`.
-    pub fn shifted(kind: Kind, dim: usize, seed: u64) -> Result<Self, Error> {
+    pub fn shifted(kind: Landscape, dim: usize, seed: u64) -> Result<Self, Error> {
         let mut f = Self::new(kind, dim)?;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let hw = kind.half_width();
@@ -150,7 +154,7 @@ impl TestFunction {
     }
 
     /// Which function.
-    pub fn kind(&self) -> Kind {
+    pub fn kind(&self) -> Landscape {
         self.kind
     }
 
@@ -236,7 +240,7 @@ mod tests {
 
     #[test]
     fn minima_are_zero_at_minimisers() {
-        for kind in Kind::ALL {
+        for kind in Landscape::ALL {
             for f in [
                 TestFunction::new(kind, 7).unwrap(),
                 TestFunction::shifted(kind, 7, 3).unwrap(),
@@ -253,11 +257,13 @@ mod tests {
 
     #[test]
     fn known_values() {
-        assert_eq!(Kind::Sphere.eval(&[1.0, 2.0]), 5.0);
-        assert_eq!(Kind::Rosenbrock.eval(&[0.0, 0.0]), 1.0);
-        assert!((Kind::Rastrigin.eval(&[0.5]) - 20.25).abs() < 1e-12);
+        assert_eq!(Landscape::Sphere.eval(&[1.0, 2.0]), 5.0);
+        assert_eq!(Landscape::Rosenbrock.eval(&[0.0, 0.0]), 1.0);
+        assert!((Landscape::Rastrigin.eval(&[0.5]) - 20.25).abs() < 1e-12);
         // Ackley at x = (1,1): -20 e^{-0.2} - e + 20 + e = 20 (1 - e^{-0.2}).
-        assert!((Kind::Ackley.eval(&[1.0, 1.0]) - 20.0 * (1.0 - (-0.2f64).exp())).abs() < 1e-12);
+        assert!(
+            (Landscape::Ackley.eval(&[1.0, 1.0]) - 20.0 * (1.0 - (-0.2f64).exp())).abs() < 1e-12
+        );
     }
 
     #[test]

@@ -4,7 +4,7 @@ use tautline_hho::de::{De, DeParams, DeStrategy};
 use tautline_hho::hho::{Hho, HhoParams, LevyScale, UpdateMode};
 use tautline_hho::pso::{Pso, PsoParams};
 use tautline_hho::random_search::{RandomSearch, RandomSearchParams};
-use tautline_hho::testfns::{Kind, TestFunction};
+use tautline_hho::testfns::{Landscape, TestFunction};
 use tautline_hho::{Executor, IterLog, Objective, Parallelism, Solver};
 
 /// Bit patterns of everything an IterLog records.
@@ -57,7 +57,7 @@ fn check_all<S: Solver + Send>(f: &(dyn Objective + Sync), make: impl Fn() -> S 
 }
 
 fn shifted_rastrigin() -> TestFunction {
-    TestFunction::shifted(Kind::Rastrigin, 6, 11).expect("fn")
+    TestFunction::shifted(Landscape::Rastrigin, 6, 11).expect("fn")
 }
 
 #[test]

@@ -8,7 +8,7 @@ use tautline_hho::de::{De, DeParams, DeStrategy};
 use tautline_hho::hho::{Hho, HhoParams};
 use tautline_hho::pso::{Pso, PsoParams};
 use tautline_hho::random_search::{RandomSearch, RandomSearchParams};
-use tautline_hho::testfns::{Kind, TestFunction};
+use tautline_hho::testfns::{Landscape, TestFunction};
 use tautline_hho::{Executor, IterLog, IterState, Objective, Parallelism, TerminationReason};
 
 fn hho(n: usize, t: usize, seed: u64) -> Hho {
@@ -17,7 +17,7 @@ fn hho(n: usize, t: usize, seed: u64) -> Hho {
 
 #[test]
 fn termination_criteria() {
-    let f = TestFunction::shifted(Kind::Sphere, 4, 1).unwrap();
+    let f = TestFunction::shifted(Landscape::Sphere, 4, 1).unwrap();
     // Solver schedule.
     let r = Executor::new(&f, hho(10, 7, 0)).run().unwrap().report;
     assert_eq!((r.iterations, r.reason), (7, TerminationReason::Iterations));
@@ -41,7 +41,7 @@ fn termination_criteria() {
     let before = h.records[h.records.len() - 2].evals;
     assert!(before < 95, "the previous iteration was still under budget");
     // Target cost (unshifted: HHO converges fast there).
-    let g = TestFunction::new(Kind::Sphere, 4).unwrap();
+    let g = TestFunction::new(Landscape::Sphere, 4).unwrap();
     let r = Executor::new(&g, hho(20, 500, 0))
         .target_cost(1e-3)
         .run()
@@ -72,7 +72,7 @@ fn termination_criteria() {
 
 #[test]
 fn stop_flag_from_an_observer() {
-    let f = TestFunction::new(Kind::Ackley, 3).unwrap();
+    let f = TestFunction::new(Landscape::Ackley, 3).unwrap();
     let flag = Arc::new(AtomicBool::new(false));
     let f2 = flag.clone();
     let mut obs = move |s: &IterState<'_>| {
@@ -90,7 +90,7 @@ fn stop_flag_from_an_observer() {
 
 #[test]
 fn history_records_what_the_figures_need() {
-    let f = TestFunction::shifted(Kind::Rosenbrock, 4, 5).unwrap();
+    let f = TestFunction::shifted(Landscape::Rosenbrock, 4, 5).unwrap();
     let mut h = IterLog::default();
     let out = Executor::new(&f, hho(25, 30, 1))
         .observer(&mut h)
@@ -113,7 +113,7 @@ fn history_records_what_the_figures_need() {
 
 #[test]
 fn other_solvers_solve_a_shifted_sphere() {
-    let f = TestFunction::shifted(Kind::Sphere, 10, 77).unwrap();
+    let f = TestFunction::shifted(Landscape::Sphere, 10, 77).unwrap();
     for seed in 0..3 {
         let de = De::new(DeParams::new(30, 400).seed(seed).check().unwrap());
         let r = Executor::new(&f, de)
@@ -182,7 +182,7 @@ proptest! {
     /// of the best position and never worsens, the evaluation formula holds.
     #[test]
     fn hho_invariants(seed in any::<u64>(), n in 2usize..20, t in 1usize..15, kind in 0usize..4, shifted in any::<bool>()) {
-        let kind = Kind::ALL[kind];
+        let kind = Landscape::ALL[kind];
         let f = if shifted { TestFunction::shifted(kind, 3, seed ^ 1).unwrap() } else { TestFunction::new(kind, 3).unwrap() };
         let b = f.bounds().clone();
         let mut prev = f64::INFINITY;

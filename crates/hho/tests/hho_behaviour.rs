@@ -3,7 +3,7 @@
 use tautline_hho::hho::{
     DiveOutcome, HawkCase, Hho, HhoOptions, HhoParams, LevyScale, Schedule, UpdateMode, rules,
 };
-use tautline_hho::testfns::{Counting, Kind, Sphere, TestFunction};
+use tautline_hho::testfns::{Counting, Landscape, Sphere, TestFunction};
 use tautline_hho::{Bounds, Error, Executor, FnObjective, Objective, Parallelism, Solver};
 
 fn is_dive(c: HawkCase) -> bool {
@@ -18,7 +18,7 @@ fn evaluation_counts_are_exact() {
         (UpdateMode::InPlace, true),
         (UpdateMode::InPlace, false),
     ] {
-        let f = Counting::new(TestFunction::shifted(Kind::Ackley, 5, 1).unwrap());
+        let f = Counting::new(TestFunction::shifted(Landscape::Ackley, 5, 1).unwrap());
         let (n, t) = (40u64, 60u64);
         let p = HhoParams::new(n as usize, t as usize)
             .seed(17)
@@ -56,7 +56,7 @@ fn evaluation_counts_are_exact() {
 
 #[test]
 fn reusing_dive_costs_changes_counts_not_results() {
-    let f = TestFunction::shifted(Kind::Rastrigin, 4, 2).unwrap();
+    let f = TestFunction::shifted(Landscape::Rastrigin, 4, 2).unwrap();
     let run = |reuse| {
         let p = HhoParams::new(30, 50)
             .seed(4)
@@ -74,7 +74,7 @@ fn reusing_dive_costs_changes_counts_not_results() {
 /// Runs iteration by iteration and checks every hawk's case against the rules of the paper.
 #[test]
 fn every_case_is_taken_and_obeys_its_rule() {
-    let f = TestFunction::shifted(Kind::Sphere, 3, 8).unwrap();
+    let f = TestFunction::shifted(Landscape::Sphere, 3, 8).unwrap();
     let b = f.bounds().clone();
     let (n, t) = (200usize, 40usize);
     // The authors' unit Levy scale makes Z succeed often enough to see every outcome.
@@ -194,12 +194,12 @@ fn converges_fast_at_the_origin_and_works_when_shifted() {
     // A flipped sign or a wrong case split in any operator breaks these bounds (measured
     // medians are far below them: see docs/math.md chapter 5).
     for seed in 0..4 {
-        let f = TestFunction::new(Kind::Sphere, 10).unwrap();
+        let f = TestFunction::new(Landscape::Sphere, 10).unwrap();
         let p = HhoParams::new(30, 200).seed(seed).check().unwrap();
         let r = Executor::new(&f, Hho::new(p)).run().unwrap().report;
         assert!(r.best_cost < 1e-30, "sphere seed {seed}: {}", r.best_cost);
 
-        let f = TestFunction::new(Kind::Rastrigin, 10).unwrap();
+        let f = TestFunction::new(Landscape::Rastrigin, 10).unwrap();
         let p = HhoParams::new(30, 200).seed(seed).check().unwrap();
         let r = Executor::new(&f, Hho::new(p)).run().unwrap().report;
         assert!(
@@ -210,7 +210,7 @@ fn converges_fast_at_the_origin_and_works_when_shifted() {
 
         // Shifted: only the Levy term of Z moves a hawk off the two orthant directions of
         // Eqs. (6), (7), (12) (see docs), so the authors' unit Levy scale is needed here.
-        let f = TestFunction::shifted(Kind::Sphere, 10, 77).unwrap();
+        let f = TestFunction::shifted(Landscape::Sphere, 10, 77).unwrap();
         let p = HhoParams::new(30, 200)
             .seed(seed)
             .levy_scale(LevyScale::AuthorsCode)
@@ -244,8 +244,8 @@ fn converges_fast_at_the_origin_and_works_when_shifted() {
 fn origin_bias_is_real() {
     let mut gap = 0.0;
     let (origin, shifted) = (
-        TestFunction::new(Kind::Sphere, 10).unwrap(),
-        TestFunction::shifted(Kind::Sphere, 10, 77).unwrap(),
+        TestFunction::new(Landscape::Sphere, 10).unwrap(),
+        TestFunction::shifted(Landscape::Sphere, 10, 77).unwrap(),
     );
     for seed in 0..3 {
         let p = HhoParams::new(30, 200).seed(seed).check().unwrap();
@@ -360,7 +360,7 @@ fn dimension_mismatch_is_an_error() {
 #[test]
 fn authors_schedule_counts_n_t_hawk_evaluations() {
     for update in [UpdateMode::Snapshot, UpdateMode::InPlace] {
-        let f = Counting::new(TestFunction::shifted(Kind::Ackley, 5, 1).unwrap());
+        let f = Counting::new(TestFunction::shifted(Landscape::Ackley, 5, 1).unwrap());
         let (n, t) = (40u64, 60u64);
         let p = HhoParams::new(n as usize, t as usize)
             .seed(17)

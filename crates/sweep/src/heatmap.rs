@@ -146,7 +146,7 @@ pub fn heatmaps(
                     (0..ny.saturating_sub(1)).into_segmented(),
                 )
                 .map_err(|e| out(e.to_string()))?;
-            let label = |labels: &[crate::record::Scalar], v: &SegmentValue<usize>| match v {
+            let label = |labels: &[crate::record::RecordValue], v: &SegmentValue<usize>| match v {
                 SegmentValue::CenterOf(i) => labels.get(*i).map_or(String::new(), |s| s.text()),
                 _ => String::new(),
             };

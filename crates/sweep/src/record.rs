@@ -64,7 +64,7 @@ fn sha256_hex(text: &str) -> String {
 
 /// One input or result value.
 #[derive(Debug, Clone, PartialEq)]
-pub enum Scalar {
+pub enum RecordValue {
     /// No value (a result that does not exist for this cell, or was infinite).
     Null,
     /// A flag.
@@ -77,21 +77,21 @@ pub enum Scalar {
     Str(String),
 }
 
-impl Scalar {
+impl RecordValue {
     /// A float, `Null` when not finite.
-    pub fn float(x: f64) -> Scalar {
+    pub fn float(x: f64) -> RecordValue {
         if x.is_finite() {
-            Scalar::Float(x)
+            RecordValue::Float(x)
         } else {
-            Scalar::Null
+            RecordValue::Null
         }
     }
 
     /// The value as a float (numbers only).
     pub fn as_f64(&self) -> Option<f64> {
         match self {
-            Scalar::Float(x) => Some(*x),
-            Scalar::UInt(n) => Some(*n as f64),
+            RecordValue::Float(x) => Some(*x),
+            RecordValue::UInt(n) => Some(*n as f64),
             _ => None,
         }
     }
@@ -99,53 +99,53 @@ impl Scalar {
     /// The JSON text of the value.
     pub fn json(&self) -> String {
         match self {
-            Scalar::Null => "null".to_owned(),
-            Scalar::Bool(b) => b.to_string(),
-            Scalar::UInt(n) => n.to_string(),
-            Scalar::Float(x) => serde_json::to_string(x).unwrap_or_else(|_| "null".to_owned()),
-            Scalar::Str(s) => serde_json::to_string(s).unwrap_or_default(),
+            RecordValue::Null => "null".to_owned(),
+            RecordValue::Bool(b) => b.to_string(),
+            RecordValue::UInt(n) => n.to_string(),
+            RecordValue::Float(x) => serde_json::to_string(x).unwrap_or_else(|_| "null".to_owned()),
+            RecordValue::Str(s) => serde_json::to_string(s).unwrap_or_default(),
         }
     }
 
     /// The value as text for messages and CSV (no quotes; `Null` is empty).
     pub fn text(&self) -> String {
         match self {
-            Scalar::Null => String::new(),
-            Scalar::Str(s) => s.clone(),
+            RecordValue::Null => String::new(),
+            RecordValue::Str(s) => s.clone(),
             other => other.json(),
         }
     }
 
     /// Bitwise equality (floats by their bits).
-    pub fn same(&self, other: &Scalar) -> bool {
+    pub fn same(&self, other: &RecordValue) -> bool {
         match (self, other) {
-            (Scalar::Float(a), Scalar::Float(b)) => a.to_bits() == b.to_bits(),
+            (RecordValue::Float(a), RecordValue::Float(b)) => a.to_bits() == b.to_bits(),
             (a, b) => a == b,
         }
     }
 
-    /// Reads a value from its JSON text (as written by [`Scalar::json`]).
-    pub fn from_json(text: &str) -> Result<Scalar, String> {
+    /// Reads a value from its JSON text (as written by [`RecordValue::json`]).
+    pub fn from_json(text: &str) -> Result<RecordValue, String> {
         let t = text.trim();
         match t {
-            "null" => return Ok(Scalar::Null),
-            "true" => return Ok(Scalar::Bool(true)),
-            "false" => return Ok(Scalar::Bool(false)),
+            "null" => return Ok(RecordValue::Null),
+            "true" => return Ok(RecordValue::Bool(true)),
+            "false" => return Ok(RecordValue::Bool(false)),
             _ => {}
         }
         if t.starts_with('"') {
             return serde_json::from_str::<String>(t)
-                .map(Scalar::Str)
+                .map(RecordValue::Str)
                 .map_err(|e| e.to_string());
         }
         if t.contains(['.', 'e', 'E']) {
             return t
                 .parse::<f64>()
-                .map(Scalar::Float)
+                .map(RecordValue::Float)
                 .map_err(|_| format!("{t} is not a number"));
         }
         t.parse::<u64>()
-            .map(Scalar::UInt)
+            .map(RecordValue::UInt)
             .map_err(|_| format!("{t} is not a value of a record"))
     }
 }
@@ -160,16 +160,16 @@ pub struct Record {
     /// The shard `[i, n]` that ran it.
     pub shard: [u64; 2],
     /// The cell's inputs, in the sweep's input order.
-    pub inputs: Vec<(String, Scalar)>,
+    pub inputs: Vec<(String, RecordValue)>,
     /// Its results, by name (sorted).
-    pub results: BTreeMap<String, Scalar>,
+    pub results: BTreeMap<String, RecordValue>,
     /// Wall time of the cell's run (s).
     pub wall_s: f64,
     /// The tool version that ran it.
     pub tool_version: String,
 }
 
-fn object(out: &mut String, pairs: &mut dyn Iterator<Item = (&String, &Scalar)>) {
+fn object(out: &mut String, pairs: &mut dyn Iterator<Item = (&String, &RecordValue)>) {
     out.push('{');
     for (i, (k, v)) in pairs.enumerate() {
         if i > 0 {
@@ -197,7 +197,7 @@ impl Record {
         let _ = write!(
             out,
             ",\"wall_s\":{},\"tool_version\":{}",
-            Scalar::float(self.wall_s).json(),
+            RecordValue::float(self.wall_s).json(),
             serde_json::to_string(&self.tool_version).unwrap_or_default()
         );
         let check = sha256_hex(&out);
@@ -269,7 +269,7 @@ impl Record {
             }
         }
         let value = |k: &String, v: &RawValue| {
-            Scalar::from_json(v.get()).map_err(|e| format!("field {k}: {e}"))
+            RecordValue::from_json(v.get()).map_err(|e| format!("field {k}: {e}"))
         };
         let mut inputs = Vec::with_capacity(raw.inputs.len());
         for name in input_order {
@@ -299,23 +299,23 @@ impl Record {
 
     /// The first input or result in which `self` and `other` differ (bitwise), if any.
     pub fn difference(&self, other: &Record) -> Option<String> {
-        let a: BTreeMap<&String, &Scalar> = self.inputs.iter().map(|(k, v)| (k, v)).collect();
-        let b: BTreeMap<&String, &Scalar> = other.inputs.iter().map(|(k, v)| (k, v)).collect();
+        let a: BTreeMap<&String, &RecordValue> = self.inputs.iter().map(|(k, v)| (k, v)).collect();
+        let b: BTreeMap<&String, &RecordValue> = other.inputs.iter().map(|(k, v)| (k, v)).collect();
         if let Some((name, x, y)) = diff(&a, &b) {
             return Some(format!("input {name}: {x} vs {y}"));
         }
-        let a: BTreeMap<&String, &Scalar> = self.results.iter().collect();
-        let b: BTreeMap<&String, &Scalar> = other.results.iter().collect();
+        let a: BTreeMap<&String, &RecordValue> = self.results.iter().collect();
+        let b: BTreeMap<&String, &RecordValue> = other.results.iter().collect();
         diff(&a, &b).map(|(name, x, y)| format!("result {name}: {x} vs {y}"))
     }
 }
 
 /// The first name whose values differ: `(name, a's, b's)`.
 fn diff(
-    a: &BTreeMap<&String, &Scalar>,
-    b: &BTreeMap<&String, &Scalar>,
+    a: &BTreeMap<&String, &RecordValue>,
+    b: &BTreeMap<&String, &RecordValue>,
 ) -> Option<(String, String, String)> {
-    let show = |v: Option<&&Scalar>| v.map_or("(absent)".to_owned(), |v| v.json());
+    let show = |v: Option<&&RecordValue>| v.map_or("(absent)".to_owned(), |v| v.json());
     for k in a.keys().chain(b.keys()) {
         let (x, y) = (a.get(k), b.get(k));
         let same = matches!((x, y), (Some(x), Some(y)) if x.same(y));
@@ -337,17 +337,17 @@ mod tests {
             cell: 7,
             shard: [1, 3],
             inputs: vec![
-                ("plant.delay_s".into(), Scalar::Float(0.1 + 0.2)),
-                ("controller".into(), Scalar::Str("rc \"x\"".into())),
-                ("seed".into(), Scalar::UInt(u64::MAX)),
+                ("plant.delay_s".into(), RecordValue::Float(0.1 + 0.2)),
+                ("controller".into(), RecordValue::Str("rc \"x\"".into())),
+                ("seed".into(), RecordValue::UInt(u64::MAX)),
             ],
             results: [
-                ("a".to_owned(), Scalar::Float(-0.0)),
-                ("b".to_owned(), Scalar::Float(1e300)),
-                ("c".to_owned(), Scalar::Float(5e-324)),
-                ("d".to_owned(), Scalar::Null),
-                ("e".to_owned(), Scalar::Bool(true)),
-                ("f".to_owned(), Scalar::Float(3.0)),
+                ("a".to_owned(), RecordValue::Float(-0.0)),
+                ("b".to_owned(), RecordValue::Float(1e300)),
+                ("c".to_owned(), RecordValue::Float(5e-324)),
+                ("d".to_owned(), RecordValue::Null),
+                ("e".to_owned(), RecordValue::Bool(true)),
+                ("f".to_owned(), RecordValue::Float(3.0)),
             ]
             .into_iter()
             .collect(),
@@ -367,7 +367,7 @@ mod tests {
         let mut other = r.clone();
         other.results.insert(
             "b".into(),
-            Scalar::Float(f64::from_bits(1e300f64.to_bits() + 1)),
+            RecordValue::Float(f64::from_bits(1e300f64.to_bits() + 1)),
         );
         assert!(r.difference(&other).unwrap().starts_with("result b:"));
         let cut = Record::parse(&line[..line.len() / 2], &order).unwrap_err();
@@ -382,8 +382,8 @@ mod tests {
             spec_hash: "ab".into(),
             cell: 3,
             shard: [0, 1],
-            inputs: vec![("plant.delay_s".into(), Scalar::Float(0.1))],
-            results: [("best_cost".to_owned(), Scalar::Float(12.5))]
+            inputs: vec![("plant.delay_s".into(), RecordValue::Float(0.1))],
+            results: [("best_cost".to_owned(), RecordValue::Float(12.5))]
                 .into_iter()
                 .collect(),
             wall_s: 0.5,

@@ -17,10 +17,10 @@ use tautline_stability::{RootOptions, analyse};
 use tautline_tune::objective::linear_loop;
 use tautline_tune::robust::{MaybeInfinite, Quantiles, monte_carlo, summarise};
 use tautline_tune::robust_tuning::draw_set;
-use tautline_tune::{StabilityConstraint, TuningConfig, tune, tune_robust};
+use tautline_tune::{StabilityCheck, TuningConfig, tune, tune_robust};
 
 use crate::error::SweepError;
-use crate::record::{Record, Scalar};
+use crate::record::{Record, RecordValue};
 use crate::spec::{CellJob, CellSetup, Sweep};
 use crate::{SPEC_FILE, TOOL_VERSION, part_file_name};
 
@@ -79,8 +79,8 @@ impl std::fmt::Display for ShardId {
     }
 }
 
-fn quantile_results(out: &mut BTreeMap<String, Scalar>, name: &str, q: &Option<Quantiles>) {
-    let v = |x: Option<MaybeInfinite>| x.map_or(Scalar::Null, |m| Scalar::float(m.0));
+fn quantile_results(out: &mut BTreeMap<String, RecordValue>, name: &str, q: &Option<Quantiles>) {
+    let v = |x: Option<MaybeInfinite>| x.map_or(RecordValue::Null, |m| RecordValue::float(m.0));
     let values = [
         q.map(|q| q.p50),
         q.map(|q| q.p90),
@@ -140,7 +140,7 @@ pub fn result_names(job: &CellJob) -> Vec<String> {
 ///
 /// # Errors
 /// [`SweepError::Cell`] when the tuning or Monte Carlo refuses its settings.
-pub fn run_cell(setup: &CellSetup) -> Result<BTreeMap<String, Scalar>, SweepError> {
+pub fn run_cell(setup: &CellSetup) -> Result<BTreeMap<String, RecordValue>, SweepError> {
     let cell = setup.index;
     let fail = |m: String| SweepError::Cell { cell, message: m };
     let sc = &setup.scenario;
@@ -164,7 +164,7 @@ pub fn run_cell(setup: &CellSetup) -> Result<BTreeMap<String, Scalar>, SweepErro
                 seed: *seed,
                 max_evals: None,
                 guub_weight: sc.tuning.guub_penalty_weight,
-                stability: StabilityConstraint::of_scenario(sc, CONSTRAINT_NODES),
+                stability: StabilityCheck::of_scenario(sc, CONSTRAINT_NODES),
                 parallelism: Parallelism::Rayon,
                 lanes: LaneWidth::Auto,
             };
@@ -184,17 +184,17 @@ pub fn run_cell(setup: &CellSetup) -> Result<BTreeMap<String, Scalar>, SweepErro
                 .and_then(|lp| analyse(&lp, &RootOptions::default(), None).ok())
             {
                 Some(rep) => (
-                    Scalar::Bool(rep.stable),
-                    Scalar::float(rep.spectral_abscissa),
+                    RecordValue::Bool(rep.stable),
+                    RecordValue::float(rep.spectral_abscissa),
                 ),
-                None => (Scalar::Null, Scalar::Null),
+                None => (RecordValue::Null, RecordValue::Null),
             };
             for (k, v) in &r.best_params {
-                out.insert(format!("best.{k}"), Scalar::float(*v));
+                out.insert(format!("best.{k}"), RecordValue::float(*v));
             }
-            out.insert("best_cost".into(), Scalar::float(r.best_cost));
-            out.insert("best_fitness".into(), Scalar::float(fitness));
-            out.insert("evaluations".into(), Scalar::UInt(r.evaluations));
+            out.insert("best_cost".into(), RecordValue::float(r.best_cost));
+            out.insert("best_fitness".into(), RecordValue::float(fitness));
+            out.insert("evaluations".into(), RecordValue::UInt(r.evaluations));
             out.insert("stable".into(), stable);
             out.insert("spectral_abscissa_1_s".into(), abscissa);
         }
@@ -208,16 +208,24 @@ pub fn run_cell(setup: &CellSetup) -> Result<BTreeMap<String, Scalar>, SweepErro
             let rep = summarise(&results, *seed, |_| String::new());
             out.insert(
                 "failure_probability".into(),
-                Scalar::float(rep.failure_probability),
+                RecordValue::float(rep.failure_probability),
             );
-            out.insert("failure_ci95_lo".into(), Scalar::float(rep.failure_ci95[0]));
-            out.insert("failure_ci95_hi".into(), Scalar::float(rep.failure_ci95[1]));
+            out.insert(
+                "failure_ci95_lo".into(),
+                RecordValue::float(rep.failure_ci95[0]),
+            );
+            out.insert(
+                "failure_ci95_hi".into(),
+                RecordValue::float(rep.failure_ci95[1]),
+            );
             quantile_results(&mut out, "fitness", &rep.fitness_quantiles);
             quantile_results(&mut out, "peak_tension_n", &rep.peak_tension_n_quantiles);
             quantile_results(&mut out, "settle_time_s", &rep.settle_time_s_quantiles);
-            let (wi, wf) = rep.worst_sample.map_or((Scalar::Null, Scalar::Null), |w| {
-                (Scalar::UInt(w.index), Scalar::float(w.fitness))
-            });
+            let (wi, wf) = rep
+                .worst_sample
+                .map_or((RecordValue::Null, RecordValue::Null), |w| {
+                    (RecordValue::UInt(w.index), RecordValue::float(w.fitness))
+                });
             out.insert("worst_sample".into(), wi);
             out.insert("worst_fitness".into(), wf);
         }

@@ -33,7 +33,7 @@ pub const MAX_OBJECTIVE_SAMPLES: u64 = 1024;
 
 use crate::error::SweepError;
 use crate::path::{check_number, set_number};
-use crate::record::Scalar;
+use crate::record::RecordValue;
 
 /// The largest number of cells a sweep may have.
 pub const MAX_CELLS: u64 = 10_000_000;
@@ -188,7 +188,7 @@ pub struct HeatmapSpec {
 
 /// What an axis sets.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Target {
+pub enum AxisTarget {
     /// A numeric scenario field.
     Field,
     /// `controller`.
@@ -207,17 +207,17 @@ pub enum Target {
     Samples,
 }
 
-impl Target {
-    fn of(path: &str) -> Target {
+impl AxisTarget {
+    fn of(path: &str) -> AxisTarget {
         match path {
-            "controller" => Target::Controller,
-            "optimizer" => Target::Optimizer,
-            "objective" => Target::Objective,
-            "seed" => Target::Seed,
-            "population" => Target::Population,
-            "iterations" => Target::Iterations,
-            "samples" => Target::Samples,
-            _ => Target::Field,
+            "controller" => AxisTarget::Controller,
+            "optimizer" => AxisTarget::Optimizer,
+            "objective" => AxisTarget::Objective,
+            "seed" => AxisTarget::Seed,
+            "population" => AxisTarget::Population,
+            "iterations" => AxisTarget::Iterations,
+            "samples" => AxisTarget::Samples,
+            _ => AxisTarget::Field,
         }
     }
 }
@@ -228,9 +228,9 @@ pub struct ResolvedAxis {
     /// The path as written.
     pub path: String,
     /// What it sets.
-    pub target: Target,
+    pub target: AxisTarget,
     /// Its values.
-    pub values: Vec<Scalar>,
+    pub values: Vec<RecordValue>,
 }
 
 /// Everything one cell runs.
@@ -409,7 +409,7 @@ impl Sweep {
         // Every axis value alone (names the value at fault), then each cell's settings and cost.
         // Steps per run depend only on the `time.*` fields: one typed check per distinct tuple.
         for ai in 0..sweep.axes.len() {
-            if !check_values || sweep.axes[ai].target != Target::Field {
+            if !check_values || sweep.axes[ai].target != AxisTarget::Field {
                 continue;
             }
             for v in &sweep.axes[ai].values {
@@ -515,7 +515,7 @@ impl Sweep {
         out
     }
 
-    fn axis_value(&self, k: u64, target: Target) -> Option<&Scalar> {
+    fn axis_value(&self, k: u64, target: AxisTarget) -> Option<&RecordValue> {
         let choice = self.choice(k);
         self.axes
             .iter()
@@ -525,48 +525,48 @@ impl Sweep {
     }
 
     /// The cell's inputs: each axis's value (in axis order), then the job settings no axis sets.
-    pub fn inputs(&self, k: u64) -> Vec<(String, Scalar)> {
+    pub fn inputs(&self, k: u64) -> Vec<(String, RecordValue)> {
         let choice = self.choice(k);
-        let mut out: Vec<(String, Scalar)> = self
+        let mut out: Vec<(String, RecordValue)> = self
             .axes
             .iter()
             .zip(&choice)
             .map(|(a, &c)| (a.path.clone(), a.values[c].clone()))
             .collect();
-        let has = |t: Target| self.axes.iter().any(|a| a.target == t);
+        let has = |t: AxisTarget| self.axes.iter().any(|a| a.target == t);
         let (pop, iters, seed) = self.base_defaults;
         match &self.spec.job {
             Job::Tune(j) => {
                 let fixed = [
                     (
-                        Target::Controller,
+                        AxisTarget::Controller,
                         "controller",
-                        j.controller.clone().map(Scalar::Str),
+                        j.controller.clone().map(RecordValue::Str),
                     ),
                     (
-                        Target::Optimizer,
+                        AxisTarget::Optimizer,
                         "optimizer",
-                        Some(Scalar::Str(j.optimizer.clone())),
+                        Some(RecordValue::Str(j.optimizer.clone())),
                     ),
                     (
-                        Target::Objective,
+                        AxisTarget::Objective,
                         "objective",
-                        Some(Scalar::Str(j.objective.clone())),
+                        Some(RecordValue::Str(j.objective.clone())),
                     ),
                     (
-                        Target::Population,
+                        AxisTarget::Population,
                         "population",
-                        Some(Scalar::UInt(j.population.unwrap_or(pop))),
+                        Some(RecordValue::UInt(j.population.unwrap_or(pop))),
                     ),
                     (
-                        Target::Iterations,
+                        AxisTarget::Iterations,
                         "iterations",
-                        Some(Scalar::UInt(j.iterations.unwrap_or(iters))),
+                        Some(RecordValue::UInt(j.iterations.unwrap_or(iters))),
                     ),
                     (
-                        Target::Seed,
+                        AxisTarget::Seed,
                         "seed",
-                        Some(Scalar::UInt(j.seed.unwrap_or(seed))),
+                        Some(RecordValue::UInt(j.seed.unwrap_or(seed))),
                     ),
                 ];
                 for (t, name, v) in fixed {
@@ -576,21 +576,25 @@ impl Sweep {
                 }
                 // Only when given: a spec without it records what it always did.
                 if let Some(d) = &j.draws {
-                    out.push(("draws".to_owned(), Scalar::Str(d.clone())));
+                    out.push(("draws".to_owned(), RecordValue::Str(d.clone())));
                 }
             }
             Job::Robustness(j) => {
                 let fixed = [
                     (
-                        Target::Controller,
+                        AxisTarget::Controller,
                         "controller",
-                        j.controller.clone().map(Scalar::Str),
+                        j.controller.clone().map(RecordValue::Str),
                     ),
-                    (Target::Samples, "samples", Some(Scalar::UInt(j.samples))),
                     (
-                        Target::Seed,
+                        AxisTarget::Samples,
+                        "samples",
+                        Some(RecordValue::UInt(j.samples)),
+                    ),
+                    (
+                        AxisTarget::Seed,
                         "seed",
-                        Some(Scalar::UInt(j.seed.unwrap_or(seed))),
+                        Some(RecordValue::UInt(j.seed.unwrap_or(seed))),
                     ),
                 ];
                 for (t, name, v) in fixed {
@@ -624,7 +628,7 @@ impl Sweep {
         }
         let choice = self.choice(k);
         for (a, &c) in self.axes.iter().zip(&choice) {
-            if a.target == Target::Field {
+            if a.target == AxisTarget::Field {
                 let x = a.values[c].as_f64().unwrap_or(f64::NAN);
                 set_number(&mut value, &a.path, x).map_err(|m| SweepError::spec(&ctx, m))?;
             }
@@ -638,23 +642,24 @@ impl Sweep {
     /// [`SweepError::Spec`] naming the setting and value.
     pub fn job_of(&self, k: u64) -> Result<CellJob, SweepError> {
         let ctx = format!("sweep spec {}: cell {k}", self.spec_path.display());
-        let text = |t: Target, fixed: Option<&String>, name: &str| -> Result<String, SweepError> {
-            match (self.axis_value(k, t), fixed) {
-                (Some(Scalar::Str(s)), _) => Ok(s.clone()),
-                (Some(other), _) => Err(SweepError::spec(
-                    &ctx,
-                    format!("{name} {} is not a name", other.text()),
-                )),
-                (None, Some(s)) => Ok(s.clone()),
-                (None, None) => Err(SweepError::spec(
-                    &ctx,
-                    format!("no {name}: set job.{name} or add a {name} axis"),
-                )),
-            }
-        };
-        let int = |t: Target, fixed: u64| -> u64 {
+        let text =
+            |t: AxisTarget, fixed: Option<&String>, name: &str| -> Result<String, SweepError> {
+                match (self.axis_value(k, t), fixed) {
+                    (Some(RecordValue::Str(s)), _) => Ok(s.clone()),
+                    (Some(other), _) => Err(SweepError::spec(
+                        &ctx,
+                        format!("{name} {} is not a name", other.text()),
+                    )),
+                    (None, Some(s)) => Ok(s.clone()),
+                    (None, None) => Err(SweepError::spec(
+                        &ctx,
+                        format!("no {name}: set job.{name} or add a {name} axis"),
+                    )),
+                }
+            };
+        let int = |t: AxisTarget, fixed: u64| -> u64 {
             match self.axis_value(k, t) {
-                Some(Scalar::UInt(v)) => *v,
+                Some(RecordValue::UInt(v)) => *v,
                 _ => fixed,
             }
         };
@@ -666,24 +671,24 @@ impl Sweep {
         match &self.spec.job {
             Job::Tune(j) => {
                 let controller = controller_of(text(
-                    Target::Controller,
+                    AxisTarget::Controller,
                     j.controller.as_ref(),
                     "controller",
                 )?)?;
-                let opt_name = text(Target::Optimizer, Some(&j.optimizer), "optimizer")?;
+                let opt_name = text(AxisTarget::Optimizer, Some(&j.optimizer), "optimizer")?;
                 let optimizer = Optimizer::parse(&opt_name).ok_or_else(|| {
                     SweepError::spec(
                         &ctx,
                         format!("optimizer {opt_name:?}: one of hho, hho-code, de, pso, random"),
                     )
                 })?;
-                let objective = text(Target::Objective, Some(&j.objective), "objective")?;
+                let objective = text(AxisTarget::Objective, Some(&j.objective), "objective")?;
                 let robust = match ObjectiveKind::parse(&objective.to_ascii_lowercase()) {
                     Ok(ObjectiveKind::Nominal) => None,
                     Ok(ObjectiveKind::Robust(a)) => {
-                        let m = match (self.axis_value(k, Target::Samples), j.samples) {
+                        let m = match (self.axis_value(k, AxisTarget::Samples), j.samples) {
                             (Some(_), _) | (None, Some(_)) => {
-                                int(Target::Samples, j.samples.unwrap_or(0))
+                                int(AxisTarget::Samples, j.samples.unwrap_or(0))
                             }
                             (None, None) => {
                                 return Err(SweepError::spec(
@@ -728,8 +733,8 @@ impl Sweep {
                         ),
                     ));
                 }
-                let population = int(Target::Population, j.population.unwrap_or(pop));
-                let iterations = int(Target::Iterations, j.iterations.unwrap_or(iters));
+                let population = int(AxisTarget::Population, j.population.unwrap_or(pop));
+                let iterations = int(AxisTarget::Iterations, j.iterations.unwrap_or(iters));
                 let min_pop = if optimizer == Optimizer::De { 4 } else { 2 };
                 if !(min_pop..=MAX_SCALE as u64).contains(&population) {
                     return Err(SweepError::spec(
@@ -751,14 +756,14 @@ impl Sweep {
                     optimizer,
                     population: population as usize,
                     iterations: iterations as usize,
-                    seed: int(Target::Seed, j.seed.unwrap_or(base_seed)),
+                    seed: int(AxisTarget::Seed, j.seed.unwrap_or(base_seed)),
                     robust,
                     draws,
                 })
             }
             Job::Robustness(j) => {
                 let controller = controller_of(text(
-                    Target::Controller,
+                    AxisTarget::Controller,
                     j.controller.as_ref(),
                     "controller",
                 )?)?;
@@ -780,7 +785,7 @@ impl Sweep {
                         ),
                     )
                 })?;
-                let samples = int(Target::Samples, j.samples);
+                let samples = int(AxisTarget::Samples, j.samples);
                 if samples == 0 || samples > MAX_SAMPLES {
                     return Err(SweepError::spec(
                         &ctx,
@@ -790,7 +795,7 @@ impl Sweep {
                 Ok(CellJob::Robustness {
                     spec,
                     samples,
-                    seed: int(Target::Seed, j.seed.unwrap_or(base_seed)),
+                    seed: int(AxisTarget::Seed, j.seed.unwrap_or(base_seed)),
                 })
             }
         }
@@ -944,10 +949,13 @@ fn resolve_axes(
             return Err(SweepError::spec(actx, "the path is also in `set`"));
         }
         seen.push(path);
-        let target = Target::of(&a.path);
+        let target = AxisTarget::of(&a.path);
         match (target, robust) {
             (
-                Target::Optimizer | Target::Objective | Target::Population | Target::Iterations,
+                AxisTarget::Optimizer
+                | AxisTarget::Objective
+                | AxisTarget::Population
+                | AxisTarget::Iterations,
                 true,
             ) => {
                 return Err(SweepError::spec(
@@ -957,7 +965,7 @@ fn resolve_axes(
             }
             // A tuning job draws samples only with a robust objective (fixed, or a value of
             // an objective axis); with the nominal one the axis would change nothing.
-            (Target::Samples, false) if !draws_samples => {
+            (AxisTarget::Samples, false) if !draws_samples => {
                 return Err(SweepError::spec(
                     actx,
                     "a tuning job with the nominal objective draws no samples: give job.tune.objective a robust value (mean, worst, cvar:A, failures) or add one to an objective axis",
@@ -965,7 +973,7 @@ fn resolve_axes(
             }
             _ => {}
         }
-        if target == Target::Field {
+        if target == AxisTarget::Field {
             check_number(base, &a.path).map_err(|m| SweepError::spec(&actx, m))?;
             if let Some(q) = draws_samples.then(|| drawn_by(scenario, &a.path)).flatten() {
                 return Err(SweepError::spec(
@@ -1058,20 +1066,23 @@ fn typed(value: &Value, context: &str) -> Result<Scenario, SweepError> {
     })
 }
 
-fn axis_values(a: &Axis, target: Target) -> Result<Vec<Scalar>, String> {
+fn axis_values(a: &Axis, target: AxisTarget) -> Result<Vec<RecordValue>, String> {
     let given = [a.values.is_some(), a.range.is_some(), a.random.is_some()];
     if given.iter().filter(|&&g| g).count() != 1 {
         return Err("give exactly one of values, range, random".to_owned());
     }
-    let numeric = |x: f64| -> Result<Scalar, String> {
+    let numeric = |x: f64| -> Result<RecordValue, String> {
         if !x.is_finite() {
             return Err(format!("value {x} is not finite"));
         }
         match target {
-            Target::Field => Ok(Scalar::Float(x)),
-            Target::Seed | Target::Population | Target::Iterations | Target::Samples => {
+            AxisTarget::Field => Ok(RecordValue::Float(x)),
+            AxisTarget::Seed
+            | AxisTarget::Population
+            | AxisTarget::Iterations
+            | AxisTarget::Samples => {
                 if x >= 0.0 && x.fract() == 0.0 && x < 1.8e19 {
-                    Ok(Scalar::UInt(x as u64))
+                    Ok(RecordValue::UInt(x as u64))
                 } else {
                     Err(format!("value {x} is not a whole number >= 0"))
                 }
@@ -1083,21 +1094,26 @@ fn axis_values(a: &Axis, target: Target) -> Result<Vec<Scalar>, String> {
         return values
             .iter()
             .map(|v| match (v, target) {
-                (Value::String(s), Target::Controller | Target::Optimizer | Target::Objective) => {
-                    Ok(Scalar::Str(s.clone()))
-                }
+                (
+                    Value::String(s),
+                    AxisTarget::Controller | AxisTarget::Optimizer | AxisTarget::Objective,
+                ) => Ok(RecordValue::Str(s.clone())),
                 (
                     Value::Number(n),
-                    Target::Seed | Target::Population | Target::Iterations | Target::Samples,
+                    AxisTarget::Seed
+                    | AxisTarget::Population
+                    | AxisTarget::Iterations
+                    | AxisTarget::Samples,
                 ) => n
                     .as_u64()
-                    .map(Scalar::UInt)
+                    .map(RecordValue::UInt)
                     .ok_or_else(|| format!("value {n} is not a whole number >= 0")),
                 (Value::Number(n), _) => numeric(n.as_f64().unwrap_or(f64::NAN)),
                 (other, _) => Err(format!(
                     "value {other} is not {}",
                     match target {
-                        Target::Controller | Target::Optimizer | Target::Objective => "a name",
+                        AxisTarget::Controller | AxisTarget::Optimizer | AxisTarget::Objective =>
+                            "a name",
                         _ => "a number",
                     }
                 )),
@@ -1129,7 +1145,7 @@ fn axis_values(a: &Axis, target: Target) -> Result<Vec<Scalar>, String> {
         if r.count == 0 || r.count > MAX_CELLS {
             return Err(format!("random.count {}: 1 to {MAX_CELLS}", r.count));
         }
-        if target != Target::Field {
+        if target != AxisTarget::Field {
             return Err("random draws are for scenario fields".to_owned());
         }
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(r.seed);

@@ -12,12 +12,12 @@ use parquet::file::properties::WriterProperties;
 use parquet::file::writer::SerializedFileWriter;
 use parquet::schema::types::Type;
 
-use crate::record::{Record, Scalar};
+use crate::record::{Record, RecordValue};
 use crate::spec::Sweep;
 
 /// The column types of the Parquet table.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Kind {
+pub enum ColumnKind {
     /// DOUBLE.
     Float,
     /// INT64, unsigned logical type.
@@ -36,10 +36,10 @@ pub struct Table {
     /// Number of input columns (after `cell`).
     pub inputs: usize,
     /// Rows: `cell` first.
-    pub rows: Vec<Vec<Scalar>>,
+    pub rows: Vec<Vec<RecordValue>>,
 }
 
-fn csv_field(s: &Scalar) -> String {
+fn csv_field(s: &RecordValue) -> String {
     let t = s.text();
     if t.contains([',', '"', '\n', '\r']) {
         format!("\"{}\"", t.replace('"', "\"\""))
@@ -60,10 +60,10 @@ impl Table {
             .iter()
             .map(|r| {
                 let mut row = Vec::with_capacity(columns.len());
-                row.push(Scalar::UInt(r.cell));
+                row.push(RecordValue::UInt(r.cell));
                 row.extend(r.inputs.iter().map(|(_, v)| v.clone()));
                 for name in &results {
-                    row.push(r.results.get(*name).cloned().unwrap_or(Scalar::Null));
+                    row.push(r.results.get(*name).cloned().unwrap_or(RecordValue::Null));
                 }
                 row
             })
@@ -87,7 +87,7 @@ impl Table {
         let header: Vec<String> = self
             .columns
             .iter()
-            .map(|c| csv_field(&Scalar::Str(c.clone())))
+            .map(|c| csv_field(&RecordValue::Str(c.clone())))
             .collect();
         out.push_str(&header.join(","));
         out.push('\n');
@@ -122,7 +122,7 @@ impl Table {
             let mut first = true;
             let results = self.columns.iter().zip(row).skip(1 + self.inputs);
             for (name, v) in results {
-                if *v == Scalar::Null {
+                if *v == RecordValue::Null {
                     continue;
                 }
                 if !first {
@@ -138,27 +138,29 @@ impl Table {
     }
 
     /// The Parquet kind of column `i`: the kind of its non-null values (strings when mixed).
-    pub fn kind(&self, i: usize) -> Kind {
+    pub fn kind(&self, i: usize) -> ColumnKind {
         let mut kind = None;
         for row in &self.rows {
             let k = match &row[i] {
-                Scalar::Null => continue,
-                Scalar::Float(_) => Kind::Float,
-                Scalar::UInt(_) => Kind::UInt,
-                Scalar::Bool(_) => Kind::Bool,
-                Scalar::Str(_) => Kind::Str,
+                RecordValue::Null => continue,
+                RecordValue::Float(_) => ColumnKind::Float,
+                RecordValue::UInt(_) => ColumnKind::UInt,
+                RecordValue::Bool(_) => ColumnKind::Bool,
+                RecordValue::Str(_) => ColumnKind::Str,
             };
             match kind {
                 None => kind = Some(k),
                 Some(prev) if prev == k => {}
                 // Whole numbers among floats (none are written so, but be safe): floats.
-                Some(Kind::Float) | Some(Kind::UInt) if matches!(k, Kind::Float | Kind::UInt) => {
-                    kind = Some(Kind::Float);
+                Some(ColumnKind::Float) | Some(ColumnKind::UInt)
+                    if matches!(k, ColumnKind::Float | ColumnKind::UInt) =>
+                {
+                    kind = Some(ColumnKind::Float);
                 }
-                Some(_) => return Kind::Str,
+                Some(_) => return ColumnKind::Str,
             }
         }
-        kind.unwrap_or(Kind::Float)
+        kind.unwrap_or(ColumnKind::Float)
     }
 
     /// `sweep.parquet`: one row group, uncompressed, every column optional (null where the
@@ -168,18 +170,18 @@ impl Table {
     /// The Parquet writer's message.
     pub fn parquet(&self) -> Result<Vec<u8>, String> {
         let err = |e: parquet::errors::ParquetError| e.to_string();
-        let kinds: Vec<Kind> = (0..self.columns.len()).map(|i| self.kind(i)).collect();
+        let kinds: Vec<ColumnKind> = (0..self.columns.len()).map(|i| self.kind(i)).collect();
         let mut fields = Vec::with_capacity(kinds.len());
         for (name, kind) in self.columns.iter().zip(&kinds) {
             let b = match kind {
-                Kind::Float => Type::primitive_type_builder(name, PhysicalType::DOUBLE),
-                Kind::UInt => Type::primitive_type_builder(name, PhysicalType::INT64)
+                ColumnKind::Float => Type::primitive_type_builder(name, PhysicalType::DOUBLE),
+                ColumnKind::UInt => Type::primitive_type_builder(name, PhysicalType::INT64)
                     .with_logical_type(Some(LogicalType::Integer(IntType {
                         bit_width: 64,
                         is_signed: false,
                     }))),
-                Kind::Bool => Type::primitive_type_builder(name, PhysicalType::BOOLEAN),
-                Kind::Str => Type::primitive_type_builder(name, PhysicalType::BYTE_ARRAY)
+                ColumnKind::Bool => Type::primitive_type_builder(name, PhysicalType::BOOLEAN),
+                ColumnKind::Str => Type::primitive_type_builder(name, PhysicalType::BYTE_ARRAY)
                     .with_logical_type(Some(LogicalType::String)),
             };
             fields.push(Arc::new(
@@ -207,19 +209,19 @@ impl Table {
             let cells = self.rows.iter().map(|r| &r[i]);
             let defs: Vec<i16> = cells
                 .clone()
-                .map(|v| i16::from(*v != Scalar::Null))
+                .map(|v| i16::from(*v != RecordValue::Null))
                 .collect();
             match kinds[i] {
-                Kind::Float => {
-                    let vals: Vec<f64> = cells.filter_map(Scalar::as_f64).collect();
+                ColumnKind::Float => {
+                    let vals: Vec<f64> = cells.filter_map(RecordValue::as_f64).collect();
                     col.typed::<DoubleType>()
                         .write_batch(&vals, Some(&defs), None)
                         .map_err(err)?;
                 }
-                Kind::UInt => {
+                ColumnKind::UInt => {
                     let vals: Vec<i64> = cells
                         .filter_map(|v| match v {
-                            Scalar::UInt(n) => Some(*n as i64),
+                            RecordValue::UInt(n) => Some(*n as i64),
                             _ => None,
                         })
                         .collect();
@@ -227,10 +229,10 @@ impl Table {
                         .write_batch(&vals, Some(&defs), None)
                         .map_err(err)?;
                 }
-                Kind::Bool => {
+                ColumnKind::Bool => {
                     let vals: Vec<bool> = cells
                         .filter_map(|v| match v {
-                            Scalar::Bool(b) => Some(*b),
+                            RecordValue::Bool(b) => Some(*b),
                             _ => None,
                         })
                         .collect();
@@ -238,9 +240,9 @@ impl Table {
                         .write_batch(&vals, Some(&defs), None)
                         .map_err(err)?;
                 }
-                Kind::Str => {
+                ColumnKind::Str => {
                     let vals: Vec<ByteArray> = cells
-                        .filter(|v| **v != Scalar::Null)
+                        .filter(|v| **v != RecordValue::Null)
                         .map(|v| ByteArray::from(v.text().as_str()))
                         .collect();
                     col.typed::<ByteArrayType>()

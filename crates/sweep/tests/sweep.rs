@@ -279,7 +279,7 @@ fn duplicates_must_agree_bit_for_bit_and_conflicts_name_both_places() {
     let mut other = tautline_sweep::record::Record::parse(&p0[1], &sweep.input_names()).unwrap();
     other.results.insert(
         "best_cost".to_owned(),
-        tautline_sweep::record::Scalar::Float(1.5),
+        tautline_sweep::record::RecordValue::Float(1.5),
     );
     std::fs::write(&extra, other.line()).unwrap();
     match merge(&out) {

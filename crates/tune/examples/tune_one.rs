@@ -16,7 +16,7 @@ use tautline_hho::hho::{Hho, HhoOptions, HhoParams};
 use tautline_hho::pso::{Pso, PsoParams};
 use tautline_hho::{ExactCosts, Executor, Objective, Parallelism, Solver};
 use tautline_model::fixtures::load_scenario;
-use tautline_tune::{StabilityConstraint, TuningObjective};
+use tautline_tune::{StabilityCheck, TuningObjective};
 
 type Result<T> = std::result::Result<T, Box<dyn std::error::Error>>;
 
@@ -86,7 +86,7 @@ fn tune() -> Result<()> {
     }
     let sc = load_scenario(scenario)?;
     let ev = Evaluator::new(&sc, EvalOptions::default())?;
-    let constraint = StabilityConstraint::of_scenario(&sc, 8);
+    let constraint = StabilityCheck::of_scenario(&sc, 8);
     let obj = TuningObjective::new(&ev, kind, sc.tuning.guub_penalty_weight, constraint)?;
     let wrapped = ExactCosts(&obj);
     let o: &dyn Objective = if exact { &wrapped } else { &obj };

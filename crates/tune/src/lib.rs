@@ -30,7 +30,7 @@ pub mod summary;
 pub mod unknown_delay;
 
 pub use error::TuneError;
-pub use objective::{CostParts, StabilityConstraint, TuningObjective, sum_cap};
+pub use objective::{CostParts, StabilityCheck, TuningObjective, sum_cap};
 pub use run::{
     IterationRow, Optimizer, TuningConfig, TuningResult, robust_cost, tune, tune_robust,
 };

@@ -18,17 +18,19 @@ pub const CONSTRAINT_TOL: f64 = 1e-6;
 
 use crate::TuneError;
 
-/// The exponential-stability constraint of the corrected runs: the candidate's nominal linearised
-/// loop must have spectral abscissa `<= -min_decay_rate_1_s`.
+/// The exponential-stability constraint as the objective checks it: the candidate's nominal
+/// linearised loop must have spectral abscissa `<= -min_decay_rate_1_s`. Built from the scenario's
+/// `tuning.stability_constraint` section (`tautline_model::scenario::StabilityConstraint`) with the
+/// collocation nodes of the check.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct StabilityConstraint {
+pub struct StabilityCheck {
     /// Required decay rate (1/s); 0 asks for plain asymptotic stability.
     pub min_decay_rate_1_s: f64,
     /// Chebyshev collocation nodes used by the tuner's check.
     pub nodes: usize,
 }
 
-impl StabilityConstraint {
+impl StabilityCheck {
     /// The scenario's constraint (`tuning.stability_constraint`), checked with `nodes`
     /// collocation nodes where the root count is inconclusive; `None` when it is off.
     pub fn of_scenario(scenario: &Scenario, nodes: usize) -> Option<Self> {
@@ -133,7 +135,7 @@ pub struct TuningObjective<'a> {
     bounds: Bounds,
     guub: ValidGuubSettings,
     guub_weight: f64,
-    stability: Option<StabilityConstraint>,
+    stability: Option<StabilityCheck>,
     /// Fitness at or above which a run failed (`J_max - K_error * T_end`).
     failed_from: f64,
     j_max: f64,
@@ -146,7 +148,7 @@ impl<'a> TuningObjective<'a> {
         evaluator: &'a Evaluator,
         kind: ControllerKind,
         guub_weight: f64,
-        stability: Option<StabilityConstraint>,
+        stability: Option<StabilityCheck>,
     ) -> Result<Self, TuneError> {
         let sc = evaluator.scenario();
         if !(guub_weight.is_finite() && guub_weight >= 0.0) {
@@ -265,7 +267,7 @@ impl<'a> TuningObjective<'a> {
     /// `>= 0`; infinite when nothing could be measured). Without `measure`, a violation the
     /// count sees is reported as excess 0 (a lower bound) instead of being measured by
     /// bisection: enough when the violation cost is worse than the limit whatever the excess.
-    fn constraint_excess(&self, c: &StabilityConstraint, x: &[f64], measure: bool) -> Excess {
+    fn constraint_excess(&self, c: &StabilityCheck, x: &[f64], measure: bool) -> Excess {
         let lp = self
             .kind
             .spec(x)
@@ -472,7 +474,7 @@ impl<'a> TuningObjective<'a> {
 
 /// What the constraint's count (and, when `measure`, its bisection) finds for the linear loop
 /// `lp` (`None`: the candidate has no valid linear loop, which violates by an infinite excess).
-pub(crate) fn excess_of(lp: Option<&LinearLoop>, c: &StabilityConstraint, measure: bool) -> Excess {
+pub(crate) fn excess_of(lp: Option<&LinearLoop>, c: &StabilityCheck, measure: bool) -> Excess {
     let abscissa = || lp.and_then(|lp| spectral_abscissa(lp, &root_options(c)).ok());
     // The argument-principle count decides the constraint in microseconds, and bisection on it
     // measures the violation (to CONSTRAINT_TOL); the collocation roots are the fallback where a
@@ -622,7 +624,7 @@ struct Precomputed {
 
 /// The collocation settings of the constraint's fallback: only the rightmost root matters, so
 /// one candidate set is refined, not twelve roots.
-fn root_options(c: &StabilityConstraint) -> RootOptions {
+fn root_options(c: &StabilityCheck) -> RootOptions {
     RootOptions {
         nodes: c.nodes,
         max_roots: 1,

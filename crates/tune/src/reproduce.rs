@@ -19,7 +19,7 @@ use tautline_model::statics::{self, StaticModel};
 use tautline_stability::{C64, LoopGains, RootOptions, analyse, frozen_g_scan, guub, plot_roots};
 
 use crate::objective::{
-    StabilityConstraint, TuningObjective, guub_settings, linear_loop, rtdc_gain_box,
+    StabilityCheck, TuningObjective, guub_settings, linear_loop, rtdc_gain_box,
 };
 use crate::run::{Optimizer, TuningConfig, TuningResult, tune};
 pub use crate::summary::{
@@ -73,7 +73,7 @@ struct ScenarioRun<'a> {
     sc: Scenario,
     ev: Evaluator,
     ev_rest: Evaluator,
-    constraint: Option<StabilityConstraint>,
+    constraint: Option<StabilityCheck>,
     guub: tautline_stability::ValidGuubSettings,
     population: usize,
     iterations: usize,
@@ -92,7 +92,7 @@ impl<'a> ScenarioRun<'a> {
                 ..EvalOptions::default()
             },
         )?;
-        let constraint = StabilityConstraint::of_scenario(&sc, cfg.constraint_nodes);
+        let constraint = StabilityCheck::of_scenario(&sc, cfg.constraint_nodes);
         let guub = guub_settings(&sc)?;
         Ok(Self {
             name,

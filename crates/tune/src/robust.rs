@@ -70,10 +70,12 @@ impl Serialize for MaybeInfinite {
     }
 }
 
-/// The 50 %, 90 % and 99 % quantiles and the largest value of a sample.
+/// The 50 %, 90 % and 99 % quantiles and the largest value of a sample, each by the nearest-rank
+/// rule ([`nearest_rank_quantiles`]): every quantile is one of the sample's values.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Quantiles {
-    /// Median.
+    /// Median by the nearest rank, `sorted[ceil(n / 2) - 1]` (the lower middle value for an even
+    /// count; `summary::Spread::median` is the midpoint median instead).
     pub p50: MaybeInfinite,
     /// 90 %.
     pub p90: MaybeInfinite,
@@ -86,7 +88,7 @@ pub struct Quantiles {
 /// The quantiles of `values` by the nearest-rank rule (the `p`-quantile is the smallest value with
 /// at least a fraction `p` of the values at or below it: `sorted[ceil(p n) - 1]`); `None` when
 /// `values` is empty or holds a NaN.
-pub fn quantiles(values: &[f64]) -> Option<Quantiles> {
+pub fn nearest_rank_quantiles(values: &[f64]) -> Option<Quantiles> {
     if values.is_empty() || values.iter().any(|v| v.is_nan()) {
         return None;
     }
@@ -530,7 +532,7 @@ pub fn monte_carlo_many_with(
 /// records (about 1 KB each) stay a few MB.
 pub const MONTE_CARLO_BLOCK: u64 = 4096;
 
-/// The most samples [`monte_carlo_blocks`] takes: its caller keeps an [`Outcome`] a sample for the
+/// The most samples [`monte_carlo_blocks`] takes: its caller keeps a [`SampleOutcome`] a sample for the
 /// exact quantiles (about 100 bytes), so a run of this many holds about 100 MB of them.
 pub const MAX_STREAMED_SAMPLES: u64 = 1_000_000;
 
@@ -736,7 +738,7 @@ pub fn summarise(
 /// instead of the full record with its drawn values, so a run of a million samples streams its
 /// records to `samples.csv` and keeps only these.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Outcome {
+pub struct SampleOutcome {
     /// The sample index `k`.
     pub index: u64,
     /// The fitness.
@@ -763,7 +765,7 @@ pub struct Outcome {
 /// The delay's path in the drawn values.
 pub const DELAY_PATH: &str = "plant.delay_s";
 
-impl From<&SampleResult> for Outcome {
+impl From<&SampleResult> for SampleOutcome {
     fn from(r: &SampleResult) -> Self {
         let m = &r.metrics;
         Self {
@@ -781,7 +783,7 @@ impl From<&SampleResult> for Outcome {
     }
 }
 
-impl Outcome {
+impl SampleOutcome {
     /// True when the run left the error bound (or diverged).
     pub fn failed(&self) -> bool {
         self.t_error_s.is_some()
@@ -789,12 +791,12 @@ impl Outcome {
 }
 
 /// A Monte Carlo summary built as the samples arrive: [`Tally::push`] each result (in index
-/// order) and [`Tally::report`] gives what [`summarise`] gives for them all. It keeps an
-/// [`Outcome`] a sample (the quantiles are exact, so every value is kept) and the drawn values of
+/// order) and [`Tally::report`] gives what [`summarise`] gives for them all. It keeps a
+/// [`SampleOutcome`] a sample (the quantiles are exact, so every value is kept) and the drawn values of
 /// the worst sample only.
 #[derive(Debug, Clone, Default)]
 pub struct Tally {
-    outcomes: Vec<Outcome>,
+    outcomes: Vec<SampleOutcome>,
     worst: Option<(u64, f64, BTreeMap<String, f64>)>,
 }
 
@@ -809,7 +811,7 @@ impl Tally {
 
     /// Adds one sample's result.
     pub fn push(&mut self, r: &SampleResult) {
-        self.outcomes.push(Outcome::from(r));
+        self.outcomes.push(SampleOutcome::from(r));
         // The sample of largest fitness, the first of equal ones.
         let replace = match &self.worst {
             // Not `f >= fitness`: a larger fitness, or one of them NaN (as the fold did).
@@ -825,7 +827,7 @@ impl Tally {
     }
 
     /// The outcomes pushed so far, in push order.
-    pub fn outcomes(&self) -> &[Outcome] {
+    pub fn outcomes(&self) -> &[SampleOutcome] {
         &self.outcomes
     }
 
@@ -835,8 +837,9 @@ impl Tally {
         let results = &self.outcomes;
         let n = results.len() as u64;
         let failures = results.iter().filter(|r| r.failed()).count() as u64;
-        let of =
-            |f: &dyn Fn(&Outcome) -> f64| quantiles(&results.iter().map(f).collect::<Vec<_>>());
+        let of = |f: &dyn Fn(&SampleOutcome) -> f64| {
+            nearest_rank_quantiles(&results.iter().map(f).collect::<Vec<_>>())
+        };
         let fail_times: Vec<f64> = results.iter().filter_map(|r| r.t_error_s).collect();
         let share = |count: usize| if n == 0 { 0.0 } else { count as f64 / n as f64 };
         MonteCarloReport {
@@ -844,7 +847,7 @@ impl Tally {
             seed,
             failure_probability: share(failures as usize),
             failure_ci95: wilson_ci95(failures, n),
-            failure_time_s_quantiles: quantiles(&fail_times),
+            failure_time_s_quantiles: nearest_rank_quantiles(&fail_times),
             fitness_quantiles: of(&|r| r.fitness),
             peak_tension_n_quantiles: of(&|r| r.peak_tension_n),
             time_slack_s_quantiles: of(&|r| r.time_slack_s),
@@ -868,7 +871,7 @@ impl Tally {
                     .filter(|r| r.settling_time_0p1_s.is_some())
                     .count(),
             ),
-            completed_second_half_max_abs_error_m_quantiles: quantiles(
+            completed_second_half_max_abs_error_m_quantiles: nearest_rank_quantiles(
                 &results
                     .iter()
                     .filter(|r| !r.failed())
@@ -941,8 +944,8 @@ mod tests {
         )
         .expect("blocks");
         assert_eq!(lens, [8, 8, 5]);
-        let streamed: Vec<Outcome> = tally.outcomes().to_vec();
-        let expected: Vec<Outcome> = whole.iter().map(Outcome::from).collect();
+        let streamed: Vec<SampleOutcome> = tally.outcomes().to_vec();
+        let expected: Vec<SampleOutcome> = whole.iter().map(SampleOutcome::from).collect();
         assert_eq!(streamed, expected);
         assert_eq!(text, samples_csv(&whole));
         let a = serde_json::to_string(&tally.report(617, |k| k.to_string())).unwrap();
@@ -1115,20 +1118,20 @@ mod tests {
     }
 
     #[test]
-    fn nearest_rank_quantiles() {
+    fn nearest_rank_rule() {
         let v: Vec<f64> = (1..=100).map(f64::from).collect();
-        let q = quantiles(&v).unwrap();
+        let q = nearest_rank_quantiles(&v).unwrap();
         assert_eq!(
             (q.p50.0, q.p90.0, q.p99.0, q.max.0),
             (50.0, 90.0, 99.0, 100.0)
         );
-        let q = quantiles(&[3.0, f64::INFINITY, 1.0]).unwrap();
+        let q = nearest_rank_quantiles(&[3.0, f64::INFINITY, 1.0]).unwrap();
         assert_eq!(q.p50.0, 3.0);
         assert_eq!(
             serde_json::to_value(q.max).unwrap(),
             serde_json::Value::Null
         );
-        assert!(quantiles(&[]).is_none());
-        assert!(quantiles(&[1.0, f64::NAN]).is_none());
+        assert!(nearest_rank_quantiles(&[]).is_none());
+        assert!(nearest_rank_quantiles(&[1.0, f64::NAN]).is_none());
     }
 }

@@ -9,7 +9,7 @@ use plotters::prelude::*;
 use tautline_model::figures::{CurveStyle, SubPixelCurves, tick_label};
 
 use crate::TuneError;
-use crate::robust::Outcome;
+use crate::robust::SampleOutcome;
 
 fn werr(path: &Path, e: impl std::fmt::Display) -> TuneError {
     TuneError::Write {
@@ -62,7 +62,7 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
 pub fn monte_carlo_figures(
     dir: &Path,
     title: &str,
-    results: &[Outcome],
+    results: &[SampleOutcome],
 ) -> Result<Vec<PathBuf>, TuneError> {
     let mut written = Vec::new();
     written.extend(fitness_cdf(dir, title, results)?);
@@ -74,7 +74,11 @@ pub fn monte_carlo_figures(
 }
 
 /// The empirical CDF of the fitness, log x axis: `F(f) = #{fitness <= f} / N`.
-fn fitness_cdf(dir: &Path, title: &str, results: &[Outcome]) -> Result<Vec<PathBuf>, TuneError> {
+fn fitness_cdf(
+    dir: &Path,
+    title: &str,
+    results: &[SampleOutcome],
+) -> Result<Vec<PathBuf>, TuneError> {
     let svg = dir.join("fitness_cdf.svg");
     let csv = dir.join("fitness_cdf.csv");
     let mut f: Vec<f64> = results.iter().map(|r| r.fitness).collect();
@@ -161,7 +165,7 @@ fn fitness_cdf(dir: &Path, title: &str, results: &[Outcome]) -> Result<Vec<PathB
 fn tension_histogram(
     dir: &Path,
     title: &str,
-    results: &[Outcome],
+    results: &[SampleOutcome],
 ) -> Result<Vec<PathBuf>, TuneError> {
     let svg = dir.join("peak_tension_hist.svg");
     let csv = dir.join("peak_tension_hist.csv");
@@ -215,7 +219,7 @@ fn tension_histogram(
 fn fitness_vs_delay(
     dir: &Path,
     title: &str,
-    results: &[Outcome],
+    results: &[SampleOutcome],
 ) -> Result<Vec<PathBuf>, TuneError> {
     let svg = dir.join("fitness_vs_delay.svg");
     let csv = dir.join("fitness_vs_delay.csv");

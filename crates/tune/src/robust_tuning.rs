@@ -32,7 +32,7 @@ use tautline_stability::{CertificateBox, LinearLoop, LoopDelays};
 
 use crate::TuneError;
 use crate::objective::{
-    Excess, StabilityConstraint, TuningObjective, excess_of, loop_gains, simulate, violation_cost,
+    Excess, StabilityCheck, TuningObjective, excess_of, loop_gains, simulate, violation_cost,
 };
 
 /// How the samples' fitness values make one cost.
@@ -288,7 +288,7 @@ pub fn uncertainty_box(scenario: &Scenario, margin: f64) -> CertificateBox {
 #[derive(Debug, Clone, PartialEq)]
 pub struct RobustConstraint {
     /// The margin and the collocation fallback's nodes.
-    pub constraint: StabilityConstraint,
+    pub constraint: StabilityCheck,
     /// The box.
     pub region: CertificateBox,
     /// The controller's delay bound (s).
@@ -304,7 +304,7 @@ impl RobustConstraint {
     /// evenly spaced over `[lo, hi]` (each reduced to one point on a degenerate side). The
     /// couplings are the denser side: the worst abscissa over a box sits at a delay end but often
     /// at an interior coupling.
-    pub fn new(constraint: StabilityConstraint, region: CertificateBox, tau_max_s: f64) -> Self {
+    pub fn new(constraint: StabilityCheck, region: CertificateBox, tau_max_s: f64) -> Self {
         let even = |[lo, hi]: [f64; 2], n: usize| -> Vec<f64> {
             if lo == hi {
                 return vec![lo];

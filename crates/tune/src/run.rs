@@ -14,7 +14,7 @@ use tautline_hho::{Executor, IterState, Objective, Parallelism, Solver};
 use tautline_model::scenario::Scenario;
 
 use crate::TuneError;
-use crate::objective::{StabilityConstraint, TuningObjective};
+use crate::objective::{StabilityCheck, TuningObjective};
 use crate::robust_tuning::{Aggregate, RobustConstraint, RobustObjective, uncertainty_box};
 
 /// The optimiser of a tuning run.
@@ -80,7 +80,7 @@ pub struct TuningConfig {
     /// Weight of the GUUB penalty (Remark 5).
     pub guub_weight: f64,
     /// The stability constraint, if on.
-    pub stability: Option<StabilityConstraint>,
+    pub stability: Option<StabilityCheck>,
     /// Sequential or rayon evaluation (results are identical).
     #[serde(skip)]
     pub parallelism: Parallelism,

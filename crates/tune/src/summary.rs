@@ -265,7 +265,8 @@ pub struct Summary {
 /// The median and range of a set of values.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Spread {
-    /// Median (the mean of the two middle values for an even count).
+    /// Midpoint median ([`midpoint_median`]: the mean of the two middle values for an even count;
+    /// `robust::Quantiles::p50` is the nearest-rank median instead).
     pub median: f64,
     /// Smallest.
     pub min: f64,
@@ -282,16 +283,22 @@ impl Spread {
         let mut v = values.to_vec();
         v.sort_by(f64::total_cmp);
         let n = v.len();
-        let median = if n % 2 == 1 {
-            v[n / 2]
-        } else {
-            0.5 * (v[n / 2 - 1] + v[n / 2])
-        };
         Some(Self {
-            median,
+            median: midpoint_median(&v),
             min: v[0],
             max: v[n - 1],
         })
+    }
+}
+
+/// The midpoint median of sorted, non-empty `sorted`: the middle value for an odd count, the mean
+/// of the two middle values for an even count.
+pub fn midpoint_median(sorted: &[f64]) -> f64 {
+    let n = sorted.len();
+    if n % 2 == 1 {
+        sorted[n / 2]
+    } else {
+        0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
     }
 }
 

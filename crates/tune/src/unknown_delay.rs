@@ -32,7 +32,7 @@ use tautline_stability::{CertificateBox, LinearLoop, LoopDelays, RootOptions, sp
 
 use crate::TuneError;
 use crate::baseline::SimcPid;
-use crate::objective::{StabilityConstraint, linear_loop, loop_gains};
+use crate::objective::{StabilityCheck, linear_loop, loop_gains};
 use crate::reproduce::Event;
 use crate::robust::{
     MonteCarloReport, OracleSummary, Paired, Quantiles, SampleResult, SignTest, WorstSample,
@@ -355,7 +355,7 @@ pub fn study(
             seed,
             max_evals: None,
             guub_weight: 0.0,
-            stability: StabilityConstraint::of_scenario(&sc, cfg.constraint_nodes).map(|mut s| {
+            stability: StabilityCheck::of_scenario(&sc, cfg.constraint_nodes).map(|mut s| {
                 s.min_decay_rate_1_s = margin;
                 s
             }),

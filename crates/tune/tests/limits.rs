@@ -11,15 +11,15 @@ use tautline_hho::{
     ExactCosts, Executor, IterState, Objective, Parallelism, Solver, better, better_or_equal,
 };
 use tautline_model::fixtures::load_scenario;
-use tautline_tune::{StabilityConstraint, TuningObjective, sum_cap};
+use tautline_tune::{StabilityCheck, TuningObjective, sum_cap};
 
 fn evaluator(name: &str) -> Evaluator {
     let sc = load_scenario(name).expect("scenario loads");
     Evaluator::new(&sc, EvalOptions::default()).expect("evaluator")
 }
 
-fn constraint() -> Option<StabilityConstraint> {
-    Some(StabilityConstraint {
+fn constraint() -> Option<StabilityCheck> {
+    Some(StabilityCheck {
         min_decay_rate_1_s: 0.1,
         nodes: 8,
     })

@@ -15,7 +15,9 @@ use tautline_stability::certificate::Certificate;
 use tautline_tune::CostParts;
 use tautline_tune::baseline::SimcPid;
 use tautline_tune::report::render;
-use tautline_tune::robust::{OracleSummary, Paired, SignTest, mcnemar_exact, quantiles};
+use tautline_tune::robust::{
+    OracleSummary, Paired, SignTest, mcnemar_exact, nearest_rank_quantiles,
+};
 use tautline_tune::summary::{
     PAPER, ReproduceConfig, RobustnessEntry, RunKey, RunTiming, SeedStudy, Spread, StudySetup,
     Summary, Timing, TunedEntry,
@@ -30,9 +32,9 @@ fn robust_entry(p: f64, certified: bool) -> RobustnessEntry {
         samples: 1000,
         failure_probability: p,
         failure_ci95: [0.5 * p, 1.5 * p],
-        fitness_quantiles: quantiles(&[0.5, 1.5, 2.5]),
-        peak_tension_n_quantiles: quantiles(&[90.0, 120.0]),
-        settle_time_s_quantiles: quantiles(&[1.0, f64::INFINITY]),
+        fitness_quantiles: nearest_rank_quantiles(&[0.5, 1.5, 2.5]),
+        peak_tension_n_quantiles: nearest_rank_quantiles(&[90.0, 120.0]),
+        settle_time_s_quantiles: nearest_rank_quantiles(&[1.0, f64::INFINITY]),
         worst_sample: None,
         certificate: Certificate {
             certified,
@@ -55,7 +57,7 @@ fn robust_entry(p: f64, certified: bool) -> RobustnessEntry {
             failures_undecided: 0,
         }),
         settled_share: 0.25,
-        completed_second_half_max_abs_error_m_quantiles: quantiles(&[0.2, 0.4]),
+        completed_second_half_max_abs_error_m_quantiles: nearest_rank_quantiles(&[0.2, 0.4]),
         margin_1_s: 0.1,
         delay_only: Some(DelayOnly {
             delays: 151,

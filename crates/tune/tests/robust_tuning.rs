@@ -10,7 +10,7 @@ use tautline_hho::{
 };
 use tautline_model::fixtures::load_scenario;
 use tautline_model::scenario::Scenario;
-use tautline_tune::StabilityConstraint;
+use tautline_tune::StabilityCheck;
 use tautline_tune::robust_tuning::{
     Aggregate, FitnessScale, RobustConstraint, RobustObjective, sample_evaluators, uncertainty_box,
 };
@@ -23,7 +23,7 @@ fn scenario() -> Scenario {
 }
 
 fn constraint(sc: &Scenario) -> RobustConstraint {
-    let c = StabilityConstraint {
+    let c = StabilityCheck {
         min_decay_rate_1_s: 0.1,
         nodes: 8,
     };
@@ -260,7 +260,7 @@ fn the_constraint_covers_the_box_not_the_nominal_point() {
         125.34957975484755,
     ];
     let with_box = |b: &Scenario| {
-        let c = StabilityConstraint {
+        let c = StabilityCheck {
             min_decay_rate_1_s: 0.1,
             nodes: 8,
         };

@@ -4,7 +4,7 @@
 use tautline_control::{ControllerKind, EvalOptions, Evaluator};
 use tautline_hho::Parallelism;
 use tautline_model::fixtures::load_scenario;
-use tautline_tune::{Optimizer, StabilityConstraint, TuningConfig, tune};
+use tautline_tune::{Optimizer, StabilityCheck, TuningConfig, tune};
 
 fn evaluator(name: &str) -> Evaluator {
     let sc = load_scenario(name).expect("scenario loads");
@@ -96,7 +96,7 @@ fn de_spends_exactly_population_times_iterations_plus_one() {
 fn the_stability_constraint_ranks_unstable_loops_after_every_feasible_one() {
     let ev = evaluator("cable-20m");
     let sigma = 0.1; // cable-20m's min_decay_rate_1_s
-    let c = Some(StabilityConstraint {
+    let c = Some(StabilityCheck {
         min_decay_rate_1_s: sigma,
         nodes: 8,
     });
@@ -130,7 +130,7 @@ fn the_stability_constraint_ranks_unstable_loops_after_every_feasible_one() {
     }
 }
 
-fn obj_rc(ev: &Evaluator, c: Option<StabilityConstraint>) -> tautline_tune::TuningObjective<'_> {
+fn obj_rc(ev: &Evaluator, c: Option<StabilityCheck>) -> tautline_tune::TuningObjective<'_> {
     tautline_tune::TuningObjective::new(ev, ControllerKind::Rc, 0.0, c).unwrap()
 }
 
@@ -205,7 +205,7 @@ fn bulk_costs_equal_single_costs_at_every_lane_width() {
     };
     for (name, constrained) in [("cable-20m", true), ("table2", false)] {
         let ev = evaluator(name);
-        let c = constrained.then_some(StabilityConstraint {
+        let c = constrained.then_some(StabilityCheck {
             min_decay_rate_1_s: 0.1,
             nodes: 8,
         });

@@ -26,7 +26,7 @@ use tautline_tune::objective::linear_loop;
 use tautline_tune::robust::{MAX_SAMPLES, monte_carlo, summarise};
 use tautline_tune::robust_tuning::{Aggregate, Draws, ObjectiveKind, draw_set, uncertainty_box};
 use tautline_tune::{
-    Optimizer, StabilityConstraint, TuneError, TuningConfig, TuningResult, tune, tune_robust,
+    Optimizer, StabilityCheck, TuneError, TuningConfig, TuningResult, tune, tune_robust,
 };
 
 use super::{CmdError, CmdResult, output};
@@ -225,7 +225,7 @@ pub fn run(args: Args) -> CmdResult {
         seed: args.seed.unwrap_or(sc.tuning.seed),
         max_evals: None,
         guub_weight: sc.tuning.guub_penalty_weight,
-        stability: StabilityConstraint::of_scenario(&sc, CONSTRAINT_NODES),
+        stability: StabilityCheck::of_scenario(&sc, CONSTRAINT_NODES),
         parallelism: Parallelism::Rayon,
         lanes: LaneWidth::Auto,
     };
