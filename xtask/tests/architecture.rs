@@ -632,3 +632,44 @@ fn only_control_and_planar_implement_plant() {
     }
     fail_on(errors);
 }
+
+/// "Only `loops` knows the RTDC/RC structure ... `count` and `certificate` read only the
+/// quasi-polynomial and match on no controller".
+#[test]
+fn only_loops_knows_the_controllers_of_the_linear_loop() {
+    let doc = read(DOC);
+    assert!(
+        says(
+            &doc,
+            "`count` and `certificate` read only the quasi-polynomial and match on no controller",
+        ),
+        "{DOC}: the sentence on the stability crate's controllers this test checks is gone"
+    );
+    let errors: Vec<String> = rust_files("crates/stability/src")
+        .into_iter()
+        // `guub` is Theorem 1, whose subject is RTDC's gains; `lib.rs` re-exports the gains.
+        .filter(|f| {
+            !["/loops.rs", "/guub.rs", "/lib.rs"]
+                .iter()
+                .any(|e| f.ends_with(e))
+        })
+        .flat_map(|f| {
+            let all = read(&f);
+            // A file's unit tests may build any loop.
+            let text = all
+                .split("#[cfg(test)]\nmod tests")
+                .next()
+                .unwrap_or_default();
+            ["LoopGains::", "RtdcGains", "RcGains"]
+                .into_iter()
+                .filter(|name| text.contains(name))
+                .map(|name| {
+                    format!(
+                        "{f}: names `{name}`, but {DOC} says only `loops` knows the controllers"
+                    )
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    fail_on(errors);
+}

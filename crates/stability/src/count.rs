@@ -12,8 +12,8 @@
 //! The sum is exact once the sampling resolves `arg f`: steps are halved until each changes the
 //! argument by at most `pi/4`, and never exceed `pi / (4 tau_max)` (the delay terms turn by at most
 //! `pi/4` per step). Beyond `omega_T`, where the bound `|q| / |P| <= 1/2` holds for every larger
-//! `omega` (from `|s| >= omega` for the roots of `P` at 0, `|s - p|` exact for the others,
-//! `|e^{-s tau}| = e^{-sigma tau}`),
+//! `omega` (from `|s - p| >= omega` for the real roots `p` of `P`, or `>= max(omega, sigma - p)`
+//! where the quasi-polynomial says so, and `|e^{-s tau}| = e^{-sigma tau}`),
 //! `f` stays in the disk `|f - 1| <= 1/2`, so the tail changes the argument by exactly
 //! `-Arg f(sigma + i omega_T)`. Below `omega_T` the count rests on sampling, so it is a careful
 //! heuristic, not a certificate: a change of the argument by a whole turn between two samples
@@ -72,14 +72,14 @@ impl Split {
 
     /// An upper bound of `|q / P|` at `sigma + i omega`, non-increasing in `omega > 0`: `|q|` by
     /// the moduli of its coefficients with `|s| <= |sigma| + omega`, `|P|` by
-    /// [`QuasiPolynomial::p0_lower_bound`].
+    /// [`QuasiPolynomial::p0_count_bound`].
     fn tail_bound(&self, sigma: f64, omega: f64) -> f64 {
         let qp = &self.qp;
         let r = sigma.abs() + omega;
         let d_tau = (-sigma * self.lp.delays.tau_s).exp();
         let d_max = (-sigma * qp.tau_max_s).exp();
         let q = d_max * qp.window.bound(r) + self.lp.g0 * d_tau * qp.n.bound(r);
-        q / qp.p0_lower_bound(sigma, omega)
+        q / qp.p0_count_bound(sigma, omega)
     }
 }
 

@@ -87,6 +87,41 @@ impl LoopGains {
             LoopGains::Rc(_) => "rc",
         }
     }
+
+    /// The same controller with its loop gain (RTDC `K`, RC `K1`) times `factor`: the stability
+    /// map's vertical axis.
+    #[must_use]
+    pub fn with_loop_gain_scaled(self, factor: f64) -> Self {
+        match self {
+            LoopGains::Rtdc(mut g) => {
+                g.k *= factor;
+                LoopGains::Rtdc(g)
+            }
+            LoopGains::Rc(mut g) => {
+                g.k1 *= factor;
+                LoopGains::Rc(g)
+            }
+        }
+    }
+
+    /// The name of [`LoopGains::with_loop_gain_scaled`]'s factor: `"K / K_nominal"` or
+    /// `"K1 / K1_nominal"`.
+    #[must_use]
+    pub fn loop_gain_ratio_name(&self) -> &'static str {
+        match self {
+            LoopGains::Rtdc(_) => "K / K_nominal",
+            LoopGains::Rc(_) => "K1 / K1_nominal",
+        }
+    }
+
+    /// RTDC's gains, the subject of Theorem 1's GUUB conditions (`None` for RC).
+    #[must_use]
+    pub fn rtdc(&self) -> Option<&RtdcGains> {
+        match self {
+            LoopGains::Rtdc(g) => Some(g),
+            LoopGains::Rc(_) => None,
+        }
+    }
 }
 
 fn nonneg(field: &'static str, v: f64) -> Result<f64, StabilityError> {
@@ -333,6 +368,11 @@ pub struct QuasiPolynomial {
     /// `P0`'s leading coefficient.
     pub lead: f64,
     roots: [f64; MAX_DEGREE],
+    /// Per root: whether the root count's tail bound takes `|s - p| >= max(omega, sigma - p)`
+    /// (true) or `|s - p| >= omega` (false). Both hold; the count's sampling stops where the
+    /// bound allows, so the grid, and the tuner's results with it, depend on the choice: RTDC's
+    /// factors take `omega`, RC's filter factor `K2 s + 1` the line's offset too.
+    offset_in_count: [bool; MAX_DEGREE],
     n_roots: usize,
 }
 
@@ -353,6 +393,24 @@ impl QuasiPolynomial {
     #[must_use]
     pub fn zero_roots(&self) -> usize {
         self.p0_roots().iter().filter(|&&p| p == 0.0).count()
+    }
+
+    /// `|P0(s)|` bounded below on the line `Re s = sigma` at frequency `omega > 0`, as the root
+    /// count's tail takes it: `|lead| prod b_i`, `b_i = max(omega, sigma - p_i)` or `omega` per
+    /// root (see the field `offset_in_count`). Its logarithmic rate in `omega` is at least
+    /// `z / omega` (`z` roots at 0).
+    #[must_use]
+    pub fn p0_count_bound(&self, sigma: f64, omega: f64) -> f64 {
+        let mut v = self.lead.abs();
+        let mut offset = 1.0;
+        for (&p, &with_offset) in self.p0_roots().iter().zip(&self.offset_in_count) {
+            if with_offset {
+                offset *= omega.max(sigma - p);
+            } else {
+                v *= omega;
+            }
+        }
+        v * offset
     }
 
     /// `P0(s) = lead prod (s - p_i)` and its logarithmic derivative `sum 1 / (s - p_i)`.
@@ -574,6 +632,7 @@ impl LinearLoop {
     #[must_use]
     pub fn quasi_polynomial(&self) -> QuasiPolynomial {
         let mut roots = [0.0; MAX_DEGREE];
+        let mut offset_in_count = [false; MAX_DEGREE];
         let (p0, window, n, lead, n_roots) = match self.controller {
             LoopGains::Rtdc(RtdcGains {
                 alpha,
@@ -596,6 +655,7 @@ impl LinearLoop {
                 // s^3 (K2 s + 1): a quartic with the root -1/K2, a cubic for K2 = 0
                 let n_roots = if k2 > 0.0 {
                     roots[3] = -1.0 / k2;
+                    offset_in_count[3] = true;
                     4
                 } else {
                     3
@@ -616,6 +676,7 @@ impl LinearLoop {
             tau_max_s: self.delays.tau_max_s,
             lead,
             roots,
+            offset_in_count,
             n_roots,
         }
     }

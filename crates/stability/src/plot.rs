@@ -3,7 +3,7 @@
 use crate::complex::C64;
 use crate::dde::RootOptions;
 use crate::error::StabilityError;
-use crate::loops::{LinearLoop, LoopGains};
+use crate::loops::LinearLoop;
 use crate::report::spectral_abscissa;
 use plotters::prelude::*;
 use rayon::prelude::*;
@@ -154,16 +154,7 @@ pub fn stability_map(
         .map(|j| 0.05 + (gain_hi - 0.05) * j as f64 / (ny - 1) as f64)
         .collect();
     let cell = |tau: f64, f: f64| -> Option<f64> {
-        let c = match lp.controller {
-            LoopGains::Rtdc(mut g) => {
-                g.k *= f;
-                LoopGains::Rtdc(g)
-            }
-            LoopGains::Rc(mut g) => {
-                g.k1 *= f;
-                LoopGains::Rc(g)
-            }
-        };
+        let c = lp.controller.with_loop_gain_scaled(f);
         let mut d = lp.delays;
         d.tau_s = tau;
         let l = LinearLoop::new(c, d, lp.g0).ok()?;
@@ -173,10 +164,7 @@ pub fn stability_map(
         .par_iter()
         .map(|&f| xs.iter().map(|&t| cell(t, f)).collect())
         .collect();
-    let gain = match lp.controller {
-        LoopGains::Rtdc(_) => "K / K_nominal",
-        LoopGains::Rc(_) => "K1 / K1_nominal",
-    };
+    let gain = lp.controller.loop_gain_ratio_name();
     Ok(StabilityMap {
         x_name: "tau (s)".into(),
         y_name: gain.into(),

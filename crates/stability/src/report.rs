@@ -6,7 +6,7 @@ use crate::complex::C64;
 use crate::dde::{RootOptions, Spectrum};
 use crate::error::StabilityError;
 use crate::guub::{self, GuubReport, ValidGuubSettings};
-use crate::loops::{LinearLoop, LoopGains};
+use crate::loops::LinearLoop;
 use serde::Serialize;
 
 /// A loop is reported stable when its spectral abscissa is below `-STABILITY_TOL` (1/s).
@@ -190,8 +190,8 @@ pub fn analyse(
     let margin = dde.delay_margin(0, lp.omega_max())?;
     let (crossing_below_s, crossing_above_s) =
         dde.crossings_around(0, lp.omega_max(), lp.delays.tau_s)?;
-    let guub = match (&lp.controller, guub_settings) {
-        (LoopGains::Rtdc(g), Some(s)) => Some(guub::evaluate(g, s)?),
+    let guub = match (lp.controller.rtdc(), guub_settings) {
+        (Some(g), Some(s)) => Some(guub::evaluate(g, s)?),
         _ => None,
     };
     Ok(StabilityReport {
