@@ -1,5 +1,6 @@
 //! Time to the rightmost roots of one parameter set (one collocation pass, the default N = 24, Newton refined),
-//! so a tuner can afford it as a constraint.
+//! so a tuner can afford it as a constraint; and the root count the tuner's constraint calls
+//! first (`count/*`).
 #![allow(
     missing_docs,
     reason = "criterion's macros generate undocumented items"
@@ -8,7 +9,8 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use tautline_stability::{
-    LinearLoop, LoopDelays, LoopGains, RcGains, RootOptions, RtdcGains, spectral_abscissa,
+    LinearLoop, LoopDelays, LoopGains, RcGains, RootOptions, RtdcGains, abscissa_by_count,
+    roots_right_of, spectral_abscissa,
 };
 
 fn bench(c: &mut Criterion) {
@@ -46,6 +48,20 @@ fn bench(c: &mut Criterion) {
     });
     g.bench_function("rc", |b| {
         b.iter(|| spectral_abscissa(black_box(&rc), &opts).unwrap())
+    });
+    g.finish();
+    // The tuner's constraint: the count right of the line -0.1 (its decay margin) and, for a
+    // violated one, the abscissa measured by bisection on counts.
+    let mut g = c.benchmark_group("count");
+    g.bench_function("rtdc", |b| {
+        b.iter(|| roots_right_of(black_box(&rtdc), -0.1))
+    });
+    g.bench_function("rc", |b| b.iter(|| roots_right_of(black_box(&rc), -0.1)));
+    g.bench_function("abscissa_rtdc", |b| {
+        b.iter(|| abscissa_by_count(black_box(&rtdc), -1.1, 1e-4))
+    });
+    g.bench_function("abscissa_rc", |b| {
+        b.iter(|| abscissa_by_count(black_box(&rc), -1.1, 1e-4))
     });
     g.finish();
 }

@@ -758,59 +758,7 @@ pub fn certify(
         ));
     }
 
-    // Sampled worst abscissa: (abscissa, tau, g, rightmost root).
-    let mut samples: Vec<Sample> = Vec::new();
-    let (taus, ratio) = tau_grid(t_lo, t_hi, opts.grid_tau);
-    let gs = grid(g_lo, g_hi, opts.grid_g);
-    let points: Vec<(f64, f64)> = taus
-        .iter()
-        .flat_map(|&t| gs.iter().map(move |&g| (t, g)))
-        .collect();
-    sample_all(lp, &points, m, &opts.roots, &mut samples, &mut undecided);
-    // Pattern search from the worst grid point: the four neighbours at a time, the best taken.
-    if let Some((mut a, mut t, mut g)) = best(&samples) {
-        let mut dt = if ratio > 0.0 {
-            // Half the local spacing of the geometric grid.
-            0.5 * t * (ratio - 1.0)
-        } else if taus.len() > 1 {
-            0.5 * (t_hi - t_lo) / (taus.len() - 1) as f64
-        } else {
-            0.0
-        };
-        let mut dg = if gs.len() > 1 {
-            0.5 * (g_hi - g_lo) / (gs.len() - 1) as f64
-        } else {
-            0.0
-        };
-        let mut moves = 0;
-        while moves < opts.refine_steps && (dt > 0.0 || dg > 0.0) {
-            let mut cand: Vec<(f64, f64)> = Vec::new();
-            for (ct, cg) in [(t + dt, g), (t - dt, g), (t, g + dg), (t, g - dg)] {
-                let c = (ct.clamp(t_lo, t_hi), cg.clamp(g_lo, g_hi));
-                if c != (t, g) && !cand.contains(&c) && moves + cand.len() < opts.refine_steps {
-                    cand.push(c);
-                }
-            }
-            moves += cand.len();
-            let found = sample_all(lp, &cand, m, &opts.roots, &mut samples, &mut undecided);
-            let mut improved = false;
-            for (&(ct, cg), ca) in cand.iter().zip(found) {
-                if let Some(ca) = ca
-                    && ca > a
-                {
-                    (a, t, g) = (ca, ct, cg);
-                    improved = true;
-                }
-            }
-            if cand.is_empty() {
-                break;
-            }
-            if !improved {
-                dt *= 0.5;
-                dg *= 0.5;
-            }
-        }
-    }
+    let samples = sample_box(lp, region, opts, &mut undecided);
     evidence.samples = samples.len();
     // The worst point's abscissa as reported: its Newton-confirmed rightmost root.
     let mut worst_root = None;
@@ -858,39 +806,7 @@ pub fn certify(
     }
 
     // Part 1: the anchor, the sample with the most room.
-    let anchor = samples
-        .iter()
-        .copied()
-        .min_by(|a, b| a.0.total_cmp(&b.0))
-        .map(|s| (s.1, s.2));
-    if let Some((t, g)) = anchor {
-        let count = loop_at(lp, t, g)
-            .ok()
-            .and_then(|at| proven_roots_right_of(&at, -m));
-        evidence.anchor = Some(Anchor {
-            tau_s: t,
-            g,
-            roots_right: count,
-        });
-        match count {
-            Some(0) => {}
-            Some(k) => undecided.push(Undecided {
-                reason: format!(
-                    "the proven count finds {k} root(s) with Re s > -{m} at the anchor, where the collocation found none: the two methods disagree"
-                ),
-                tau_s: Some([t, t]),
-                g: Some([g, g]),
-                omega_rad_s: None,
-            }),
-            None => undecided.push(Undecided {
-                reason: "the proven count of roots right of the line did not close at the anchor"
-                    .to_owned(),
-                tau_s: Some([t, t]),
-                g: Some([g, g]),
-                omega_rad_s: None,
-            }),
-        }
-    }
+    evidence.anchor = prove_anchor(lp, m, &samples, &mut undecided);
 
     // Part 2: no crossing of the line anywhere in the box.
     let g_e = g_hi * (m * t_hi).exp();
@@ -924,9 +840,129 @@ pub fn certify(
         return Ok(finish(m, worst, Vec::new(), evidence, false));
     }
     evidence.no_crossing_proven = ex.undecided.is_empty();
+    list_undecided_cells(&ex.undecided, region, &mut undecided);
+    let certified = undecided.is_empty();
+    Ok(finish(m, worst, undecided, evidence, certified))
+}
+
+/// The sampled part of [`certify`]: the abscissa on the box's grid, then a pattern search from
+/// the worst grid point (the four neighbours at a time, the best taken); failures go to
+/// `undecided`.
+fn sample_box(
+    lp: &LinearLoop,
+    region: &CertificateBox,
+    opts: &CertificateOptions,
+    undecided: &mut Vec<Undecided>,
+) -> Vec<Sample> {
+    let m = region.margin;
+    let [t_lo, t_hi] = region.tau_s;
+    let [g_lo, g_hi] = region.g;
+    let mut samples: Vec<Sample> = Vec::new();
+    let (taus, ratio) = tau_grid(t_lo, t_hi, opts.grid_tau);
+    let gs = grid(g_lo, g_hi, opts.grid_g);
+    let points: Vec<(f64, f64)> = taus
+        .iter()
+        .flat_map(|&t| gs.iter().map(move |&g| (t, g)))
+        .collect();
+    sample_all(lp, &points, m, &opts.roots, &mut samples, undecided);
+    // Pattern search from the worst grid point: the four neighbours at a time, the best taken.
+    if let Some((mut a, mut t, mut g)) = best(&samples) {
+        let mut dt = if ratio > 0.0 {
+            // Half the local spacing of the geometric grid.
+            0.5 * t * (ratio - 1.0)
+        } else if taus.len() > 1 {
+            0.5 * (t_hi - t_lo) / (taus.len() - 1) as f64
+        } else {
+            0.0
+        };
+        let mut dg = if gs.len() > 1 {
+            0.5 * (g_hi - g_lo) / (gs.len() - 1) as f64
+        } else {
+            0.0
+        };
+        let mut moves = 0;
+        while moves < opts.refine_steps && (dt > 0.0 || dg > 0.0) {
+            let mut cand: Vec<(f64, f64)> = Vec::new();
+            for (ct, cg) in [(t + dt, g), (t - dt, g), (t, g + dg), (t, g - dg)] {
+                let c = (ct.clamp(t_lo, t_hi), cg.clamp(g_lo, g_hi));
+                if c != (t, g) && !cand.contains(&c) && moves + cand.len() < opts.refine_steps {
+                    cand.push(c);
+                }
+            }
+            moves += cand.len();
+            let found = sample_all(lp, &cand, m, &opts.roots, &mut samples, undecided);
+            let mut improved = false;
+            for (&(ct, cg), ca) in cand.iter().zip(found) {
+                if let Some(ca) = ca
+                    && ca > a
+                {
+                    (a, t, g) = (ca, ct, cg);
+                    improved = true;
+                }
+            }
+            if cand.is_empty() {
+                break;
+            }
+            if !improved {
+                dt *= 0.5;
+                dg *= 0.5;
+            }
+        }
+    }
+    samples
+}
+
+/// Part 1 of [`certify`]: the proven count right of `Re s = -m` at the sample with the most
+/// room; a count that is not 0 goes to `undecided`.
+fn prove_anchor(
+    lp: &LinearLoop,
+    m: f64,
+    samples: &[Sample],
+    undecided: &mut Vec<Undecided>,
+) -> Option<Anchor> {
+    let anchor = samples
+        .iter()
+        .copied()
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|s| (s.1, s.2));
+    if let Some((t, g)) = anchor {
+        let count = loop_at(lp, t, g)
+            .ok()
+            .and_then(|at| proven_roots_right_of(&at, -m));
+        let found = Anchor {
+            tau_s: t,
+            g,
+            roots_right: count,
+        };
+        match count {
+            Some(0) => {}
+            Some(k) => undecided.push(Undecided {
+                reason: format!(
+                    "the proven count finds {k} root(s) with Re s > -{m} at the anchor, where the collocation found none: the two methods disagree"
+                ),
+                tau_s: Some([t, t]),
+                g: Some([g, g]),
+                omega_rad_s: None,
+            }),
+            None => undecided.push(Undecided {
+                reason: "the proven count of roots right of the line did not close at the anchor"
+                    .to_owned(),
+                tau_s: Some([t, t]),
+                g: Some([g, g]),
+                omega_rad_s: None,
+            }),
+        }
+        return Some(found);
+    }
+    None
+}
+
+/// The crossing exclusion's undecided cells in [`certify`]'s list: the first few as they are,
+/// the rest as one entry over their ranges.
+fn list_undecided_cells(cells: &[Cell], region: &CertificateBox, undecided: &mut Vec<Undecided>) {
     const LISTED: usize = 16;
-    let n_left = ex.undecided.len();
-    for c in ex.undecided.iter().take(LISTED) {
+    let n_left = cells.len();
+    for c in cells.iter().take(LISTED) {
         undecided.push(Undecided {
             reason: "no root-free bound on this cell at the smallest cell size or within the cell budget: a root may touch the line here".to_owned(),
             tau_s: Some([c.t0, c.t1]),
@@ -935,18 +971,10 @@ pub fn certify(
         });
     }
     if n_left > LISTED {
-        let w0 = ex
-            .undecided
-            .iter()
-            .map(|c| c.w0)
-            .fold(f64::INFINITY, f64::min);
-        let w1 = ex.undecided.iter().map(|c| c.w1).fold(0.0, f64::max);
-        let t0 = ex
-            .undecided
-            .iter()
-            .map(|c| c.t0)
-            .fold(f64::INFINITY, f64::min);
-        let t1 = ex.undecided.iter().map(|c| c.t1).fold(0.0, f64::max);
+        let w0 = cells.iter().map(|c| c.w0).fold(f64::INFINITY, f64::min);
+        let w1 = cells.iter().map(|c| c.w1).fold(0.0, f64::max);
+        let t0 = cells.iter().map(|c| c.t0).fold(f64::INFINITY, f64::min);
+        let t1 = cells.iter().map(|c| c.t1).fold(0.0, f64::max);
         undecided.push(Undecided {
             reason: format!(
                 "{} more undecided cells, within the ranges given",
@@ -957,6 +985,4 @@ pub fn certify(
             omega_rad_s: Some([w0, w1]),
         });
     }
-    let certified = undecided.is_empty();
-    Ok(finish(m, worst, undecided, evidence, certified))
 }
