@@ -11,21 +11,12 @@ use std::io::{Read as _, Seek as _, Write as _};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use tautline_control::{EvalOptions, Evaluator, LaneWidth};
-use tautline_hho::Parallelism;
-use tautline_stability::{RootOptions, analyse};
-use tautline_tune::objective::linear_loop;
 use tautline_tune::robust::{MaybeInfinite, Quantiles, monte_carlo, summarise};
-use tautline_tune::robust_tuning::draw_set;
-use tautline_tune::{StabilityCheck, TuningConfig, tune, tune_robust};
 
 use crate::error::SweepError;
 use crate::record::{Record, RecordValue};
 use crate::spec::{CellJob, CellSetup, Sweep};
 use crate::{SPEC_FILE, TOOL_VERSION, part_file_name};
-
-/// Collocation nodes of the stability constraint (as `tautline tune`).
-const CONSTRAINT_NODES: usize = 8;
 
 /// Shard `index` of `count`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -100,8 +91,14 @@ const QUANTILE_SUFFIXES: [&str; 4] = ["p50", "p90", "p99", "max"];
 pub fn result_names(job: &CellJob) -> Vec<String> {
     let mut names: Vec<String> = Vec::new();
     match job {
-        CellJob::Tune { controller, .. } => {
-            names.extend(controller.param_names().iter().map(|k| format!("best.{k}")));
+        CellJob::Tune(t) => {
+            names.extend(
+                t.params()
+                    .controller
+                    .param_names()
+                    .iter()
+                    .map(|k| format!("best.{k}")),
+            );
             names.extend(
                 [
                     "best_cost",
@@ -146,48 +143,17 @@ pub fn run_cell(setup: &CellSetup) -> Result<BTreeMap<String, RecordValue>, Swee
     let sc = &setup.scenario;
     let mut out = BTreeMap::new();
     match &setup.job {
-        CellJob::Tune {
-            controller,
-            optimizer,
-            population,
-            iterations,
-            seed,
-            robust,
-            draws,
-        } => {
-            let ev = Evaluator::new(sc, EvalOptions::default()).map_err(|e| fail(e.to_string()))?;
-            let cfg = TuningConfig {
-                controller: *controller,
-                optimizer: *optimizer,
-                population: *population,
-                iterations: *iterations,
-                seed: *seed,
-                max_evals: None,
-                guub_weight: sc.tuning.guub_penalty_weight,
-                stability: StabilityCheck::of_scenario(sc, CONSTRAINT_NODES),
-                parallelism: Parallelism::Rayon,
-                lanes: LaneWidth::Auto,
-            };
-            let r = match robust {
-                None => tune(&ev, &cfg, &mut |_| {}),
-                Some((agg, m)) => draw_set(sc, *m, *seed, *draws)
-                    .and_then(|set| tune_robust(sc, &ev, &set.evaluators, *agg, &cfg, &mut |_| {})),
-            }
-            .map_err(|e| fail(format!("tuning: {e}")))?;
-            let spec = controller
-                .spec(&r.best_position)
-                .map_err(|e| fail(e.to_string()))?;
-            let mut ws = ev.workspace();
-            let fitness = ev.fitness_of(&mut ws, &spec);
-            let (stable, abscissa) = match linear_loop(sc, &spec)
-                .ok()
-                .and_then(|lp| analyse(&lp, &RootOptions::default(), None).ok())
-            {
-                Some(rep) => (
+        CellJob::Tune(job) => {
+            let rec = job
+                .run(sc, &mut |_| {})
+                .map_err(|e| fail(format!("tuning: {e}")))?;
+            let (r, fitness) = (&rec.result, rec.fitness);
+            let (stable, abscissa) = match &rec.stability {
+                Ok(rep) => (
                     RecordValue::Bool(rep.stable),
                     RecordValue::float(rep.spectral_abscissa),
                 ),
-                None => (RecordValue::Null, RecordValue::Null),
+                Err(_) => (RecordValue::Null, RecordValue::Null),
             };
             for (k, v) in &r.best_params {
                 out.insert(format!("best.{k}"), RecordValue::float(*v));

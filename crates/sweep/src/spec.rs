@@ -25,11 +25,9 @@ use tautline_model::field_path::FieldPath;
 use tautline_model::fixtures;
 use tautline_model::scenario::{Scenario, ScenarioParams};
 use tautline_tune::Optimizer;
+use tautline_tune::jobs::{Setting, TuningJob, TuningParams};
 use tautline_tune::robust::MAX_SAMPLES;
-use tautline_tune::robust_tuning::{Aggregate, Draws, ObjectiveKind};
-
-/// The most samples a robust objective takes (as `tautline tune`).
-pub const MAX_OBJECTIVE_SAMPLES: u64 = 1024;
+use tautline_tune::robust_tuning::{Draws, ObjectiveKind};
 
 use crate::error::SweepError;
 use crate::path::{check_number, set_number};
@@ -37,9 +35,6 @@ use crate::record::RecordValue;
 
 /// The largest number of cells a sweep may have.
 pub const MAX_CELLS: u64 = 10_000_000;
-
-/// The largest population or iteration count of a tuning cell (as `tautline tune`).
-pub const MAX_SCALE: usize = 1_000_000;
 
 /// A sweep spec file as written.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -247,23 +242,8 @@ pub struct CellSetup {
 /// A cell's job with every setting resolved.
 #[derive(Debug, Clone)]
 pub enum CellJob {
-    /// A tuning.
-    Tune {
-        /// Controller.
-        controller: ControllerKind,
-        /// Optimiser.
-        optimizer: Optimizer,
-        /// Population.
-        population: usize,
-        /// Iterations.
-        iterations: usize,
-        /// Seed (of the optimiser and of a robust objective's samples).
-        seed: u64,
-        /// `None`: nominal; else the aggregate and the samples `M`.
-        robust: Option<(Aggregate, usize)>,
-        /// Which realisations a robust objective ranks.
-        draws: Draws,
-    },
+    /// A tuning: the job `tautline tune` runs, checked.
+    Tune(TuningJob),
     /// A Monte Carlo run.
     Robustness {
         /// Controller and gains.
@@ -445,21 +425,17 @@ impl Sweep {
             };
             let job = sweep.job_of(k)?;
             let kind = match &job {
-                CellJob::Tune { controller, .. } => (true, controller.name()),
+                CellJob::Tune(t) => (true, t.params().controller.name()),
                 CellJob::Robustness { spec, .. } => (false, spec.kind().name()),
             };
             if kinds_seen.insert(kind) {
                 result_names.extend(crate::run::result_names(&job));
             }
             let runs = match job {
-                CellJob::Tune {
-                    population,
-                    iterations,
-                    robust,
-                    ..
-                } => {
-                    let m = robust.map_or(1, |(_, m)| m as u64);
-                    population as u64 * (iterations as u64 + 1) * m
+                CellJob::Tune(t) => {
+                    let p = t.params();
+                    let m = p.robust.map_or(1, |(_, m)| m as u64);
+                    p.population as u64 * (p.iterations as u64 + 1) * m
                 }
                 CellJob::Robustness { samples, .. } => samples,
             };
@@ -699,15 +675,7 @@ impl Sweep {
                                 ));
                             }
                         };
-                        if !(1..=MAX_OBJECTIVE_SAMPLES).contains(&m) {
-                            return Err(SweepError::spec(
-                                &ctx,
-                                format!(
-                                    "samples {m}: a robust objective takes 1 to {MAX_OBJECTIVE_SAMPLES}"
-                                ),
-                            ));
-                        }
-                        Some((a, m as usize))
+                        Some((a, usize::try_from(m).unwrap_or(usize::MAX)))
                     }
                     Err(_) => {
                         return Err(SweepError::spec(
@@ -724,42 +692,24 @@ impl Sweep {
                         SweepError::spec(&ctx, format!("job.tune.draws {d:?}: {e}"))
                     })?,
                 };
-                if robust.is_none() && draws != Draws::All {
-                    return Err(SweepError::spec(
-                        &ctx,
-                        format!(
-                            "job.tune.draws {:?}: only a robust objective draws samples (the objective is nominal)",
-                            draws.name()
-                        ),
-                    ));
-                }
-                let population = int(AxisTarget::Population, j.population.unwrap_or(pop));
-                let iterations = int(AxisTarget::Iterations, j.iterations.unwrap_or(iters));
-                let min_pop = if optimizer == Optimizer::De { 4 } else { 2 };
-                if !(min_pop..=MAX_SCALE as u64).contains(&population) {
-                    return Err(SweepError::spec(
-                        &ctx,
-                        format!(
-                            "population {population}: {} needs {min_pop} to {MAX_SCALE}",
-                            optimizer.name()
-                        ),
-                    ));
-                }
-                if !(1..=MAX_SCALE as u64).contains(&iterations) {
-                    return Err(SweepError::spec(
-                        &ctx,
-                        format!("iterations {iterations}: 1 to {MAX_SCALE}"),
-                    ));
-                }
-                Ok(CellJob::Tune {
+                let job = TuningParams {
                     controller,
                     optimizer,
-                    population: population as usize,
-                    iterations: iterations as usize,
+                    population: int(AxisTarget::Population, j.population.unwrap_or(pop)) as usize,
+                    iterations: int(AxisTarget::Iterations, j.iterations.unwrap_or(iters)) as usize,
                     seed: int(AxisTarget::Seed, j.seed.unwrap_or(base_seed)),
                     robust,
                     draws,
-                })
+                }
+                .check()
+                .map_err(|e| {
+                    let name = match e.setting {
+                        Setting::Draws => "job.tune.draws",
+                        other => other.name(),
+                    };
+                    SweepError::spec(&ctx, format!("{name} {e}"))
+                })?;
+                Ok(CellJob::Tune(job))
             }
             Job::Robustness(j) => {
                 let controller = controller_of(text(
@@ -808,14 +758,8 @@ impl Sweep {
     pub fn setup(&self, k: u64) -> Result<CellSetup, SweepError> {
         let scenario = self.scenario_of(k)?;
         let job = self.job_of(k)?;
-        if matches!(
-            job,
-            CellJob::Tune {
-                robust: Some(_),
-                ..
-            }
-        ) && scenario.uncertainty().is_none()
-        {
+        let robust = matches!(&job, CellJob::Tune(t) if t.params().robust.is_some());
+        if robust && scenario.uncertainty().is_none() {
             return Err(SweepError::spec(
                 format!("sweep spec {}: cell {k}", self.spec_path.display()),
                 format!(
@@ -824,14 +768,7 @@ impl Sweep {
                 ),
             ));
         }
-        if matches!(
-            job,
-            CellJob::Tune {
-                robust: Some(_),
-                ..
-            }
-        ) && scenario.tuning.guub_penalty_weight != 0.0
-        {
+        if robust && scenario.tuning.guub_penalty_weight != 0.0 {
             return Err(SweepError::spec(
                 format!("sweep spec {}: cell {k}", self.spec_path.display()),
                 format!(

@@ -431,13 +431,17 @@ fn the_unknown_delay_front_spec_plans_and_its_job_runs_small() {
     assert_eq!(sweep.cells(), 6);
     for k in 0..6 {
         match sweep.job_of(k).unwrap() {
-            CellJob::Tune {
-                robust: Some((Aggregate::Failures, 128)),
-                draws: Draws::Feasible,
-                population: 1000,
-                iterations: 100,
-                ..
-            } => {}
+            CellJob::Tune(job)
+                if matches!(
+                    job.params(),
+                    tautline_tune::jobs::TuningParams {
+                        robust: Some((Aggregate::Failures, 128)),
+                        draws: Draws::Feasible,
+                        population: 1000,
+                        iterations: 100,
+                        ..
+                    }
+                ) => {}
             other => panic!("cell {k}: {other:?}"),
         }
     }
@@ -547,10 +551,9 @@ fn a_samples_axis_on_a_robust_tuning_job_sets_each_cells_m() {
     sweep.check_cells().unwrap();
     for (k, m) in [(0, 2), (1, 3)] {
         match sweep.job_of(k).unwrap() {
-            CellJob::Tune {
-                robust: Some((_, got)),
-                ..
-            } => assert_eq!(got, m, "cell {k}"),
+            CellJob::Tune(job) => {
+                assert_eq!(job.params().robust.map(|(_, got)| got), Some(m), "cell {k}")
+            }
             other => panic!("cell {k}: {other:?}"),
         }
     }

@@ -7,6 +7,8 @@
 //!   and an optional exponential-stability constraint from the stability crate.
 //! * [`run`]: one tuning run with HHO (1000 hawks x 100 iterations in the paper), DE, PSO or random
 //!   search, recording Table 2's iterations and the per-iteration history of Figures 5-6.
+//! * [`jobs`]: the tuning job every front end runs, its settings checked once
+//!   (`TuningParams -> check() -> TuningJob`, `run` -> `TuningRecord`).
 //! * [`pool`]: the worker pool's size for a `--threads` request (capped where more only contend).
 //! * [`planar_study`]: the reproduction's "Beyond the reduced model": the winners on the planar
 //!   models of `tautline-planar` and the cable's tension transmission.
@@ -17,6 +19,7 @@
 pub mod baseline;
 mod error;
 pub mod figures;
+pub mod jobs;
 pub mod objective;
 pub mod planar_study;
 pub mod pool;

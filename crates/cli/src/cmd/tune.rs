@@ -14,28 +14,19 @@ use std::path::PathBuf;
 use anyhow::{Context as _, anyhow};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
-use tautline_control::{ControllerKind, ControllerSpec, EvalOptions, Evaluator, LaneWidth};
-use tautline_hho::Parallelism;
+use tautline_control::{ControllerKind, ControllerSpec};
 use tautline_model::fixtures;
 use tautline_model::format::{shell_word, significant};
 use tautline_model::scenario::Scenario;
 use tautline_stability::certificate::{CertificateOptions, certify};
-use tautline_stability::{RootOptions, analyse};
 use tautline_tune::figures::convergence_figure;
+use tautline_tune::jobs::{TuningParams, TuningRecord};
 use tautline_tune::objective::linear_loop;
 use tautline_tune::robust::{MAX_SAMPLES, monte_carlo, summarise};
-use tautline_tune::robust_tuning::{Aggregate, Draws, ObjectiveKind, draw_set, uncertainty_box};
-use tautline_tune::{
-    Optimizer, StabilityCheck, TuneError, TuningConfig, TuningResult, tune, tune_robust,
-};
+use tautline_tune::robust_tuning::{Aggregate, Draws, ObjectiveKind, uncertainty_box};
+use tautline_tune::{Optimizer, TuneError, TuningResult};
 
 use super::{CmdError, CmdResult, output};
-
-/// Collocation nodes of the stability constraint (as in `cargo xtask reproduce`).
-const CONSTRAINT_NODES: usize = 8;
-
-/// The largest `--population` and `--iterations` (the run's records grow with both).
-const MAX_SCALE: usize = 1_000_000;
 
 /// Options of `tautline tune`.
 #[derive(Debug, clap::Args)]
@@ -107,19 +98,10 @@ fn parse_optimizer(text: &str) -> Result<Optimizer, CmdError> {
     })
 }
 
-/// `--draws`: `all` or `feasible`, and only with a robust objective.
-fn check_draws(text: &str, robust: bool) -> Result<Draws, CmdError> {
-    let draws = Draws::parse(text).map_err(|e| bad(anyhow!("--draws {text:?}: {e}")))?;
-    if !robust && draws != Draws::All {
-        return Err(bad(anyhow!(
-            "--draws {text}: only a robust objective draws samples (the objective is nominal)"
-        )));
-    }
-    Ok(draws)
+/// `--draws`: `all` or `feasible` (only a robust objective takes `feasible`: the job checks).
+fn parse_draws(text: &str) -> Result<Draws, CmdError> {
+    Draws::parse(text).map_err(|e| bad(anyhow!("--draws {text:?}: {e}")))
 }
-
-/// The most samples a robust objective takes (each holds an evaluator with its tables).
-const MAX_OBJECTIVE_SAMPLES: usize = 1024;
 
 /// `--objective` and `--samples` against the scenario: the aggregate and `M` of a robust
 /// objective, `None` for `nominal`.
@@ -160,11 +142,6 @@ fn check_objective(
             )));
         }
     };
-    if !(1..=MAX_OBJECTIVE_SAMPLES).contains(&m) {
-        return Err(bad(anyhow!(
-            "--samples {m}: a robust objective takes 1 to {MAX_OBJECTIVE_SAMPLES} samples"
-        )));
-    }
     Ok(Some((agg, m)))
 }
 
@@ -174,7 +151,7 @@ pub fn run(args: Args) -> CmdResult {
     let optimizer = parse_optimizer(&args.optimizer)?;
     let sc = fixtures::load_scenario(&args.scenario).map_err(bad)?;
     let robust = check_objective(&args.objective, args.samples, &sc)?;
-    let draws = check_draws(&args.draws, robust.is_some())?;
+    let draws = parse_draws(&args.draws)?;
     let mc_samples = match (robust, args.mc_samples) {
         (None, Some(n)) => {
             return Err(bad(anyhow!(
@@ -197,38 +174,26 @@ pub fn run(args: Args) -> CmdResult {
             sc.tuning.guub_penalty_weight
         )));
     }
-    let population = args.population.unwrap_or(sc.tuning.population);
-    let iterations = args.iterations.unwrap_or(sc.tuning.iterations);
-    // The optimisers' own minimum populations (DE/rand/1 draws three others than the target).
-    let min_population = match optimizer {
-        Optimizer::De => 4,
-        _ => 2,
-    };
-    if !(min_population..=MAX_SCALE).contains(&population) {
-        return Err(bad(anyhow!(
-            "--population {population}: {} needs {min_population} to {MAX_SCALE}",
-            optimizer.name()
-        )));
+    let job = TuningParams {
+        controller: kind,
+        optimizer,
+        population: args.population.unwrap_or(sc.tuning.population),
+        iterations: args.iterations.unwrap_or(sc.tuning.iterations),
+        seed: args.seed.unwrap_or(sc.tuning.seed),
+        robust,
+        draws,
     }
-    if !(1..=MAX_SCALE).contains(&iterations) {
-        return Err(bad(anyhow!("--iterations {iterations}: 1 to {MAX_SCALE}")));
-    }
+    .check()
+    .map_err(|e| bad(anyhow!("--{} {e}", e.setting)))?;
+    let TuningParams {
+        population,
+        iterations,
+        seed,
+        ..
+    } = *job.params();
     if let Some(dir) = &args.out {
         output::check_out_dir(dir)?;
     }
-    let ev = Evaluator::new(&sc, EvalOptions::default()).map_err(bad)?;
-    let cfg = TuningConfig {
-        controller: kind,
-        optimizer,
-        population,
-        iterations,
-        seed: args.seed.unwrap_or(sc.tuning.seed),
-        max_evals: None,
-        guub_weight: sc.tuning.guub_penalty_weight,
-        stability: StabilityCheck::of_scenario(&sc, CONSTRAINT_NODES),
-        parallelism: Parallelism::Rayon,
-        lanes: LaneWidth::Auto,
-    };
     let pool = super::worker_pool(args.threads)?;
     let bar = if args.json || !std::io::stderr().is_terminal() {
         ProgressBar::hidden()
@@ -246,21 +211,19 @@ pub fn run(args: Args) -> CmdResult {
         ));
         b
     };
-    let result = pool.install(|| {
-        let mut on_iter = |st: &tautline_hho::IterState<'_>| {
+    let record = pool.install(|| {
+        job.run(&sc, &mut |st: &tautline_hho::IterState<'_>| {
             bar.set_position(st.iter as u64 + 1);
-        };
-        match robust {
-            None => tune(&ev, &cfg, &mut on_iter),
-            Some((agg, m)) => {
-                let set = draw_set(&sc, m, cfg.seed, draws)?;
-                tune_robust(&sc, &ev, &set.evaluators, agg, &cfg, &mut on_iter)
-            }
-        }
+        })
     });
     bar.finish_and_clear();
     // Settings the optimiser refuses are the user's input, named with the flags that set them.
-    let r = result.map_err(|e| match e {
+    let TuningRecord {
+        result: r,
+        spec,
+        fitness,
+        stability,
+    } = record.map_err(|e| match e {
         TuneError::Optimizer(_) | TuneError::BadSetting { .. } => bad(anyhow!(e).context(format!(
             "--optimizer {} --population {population} --iterations {iterations}",
             optimizer.name()
@@ -268,13 +231,6 @@ pub fn run(args: Args) -> CmdResult {
         e @ TuneError::MemoryBudget { .. } => bad(anyhow!(e)),
         other => failed(anyhow!(other).context("tuning")),
     })?;
-
-    // The winner: its fitness and its nominal linear stability.
-    let spec = kind.spec(&r.best_position).map_err(failed)?;
-    let mut ws = ev.workspace();
-    let fitness = ev.fitness_of(&mut ws, &spec);
-    let lp = linear_loop(&sc, &spec).map_err(failed)?;
-    let stability = analyse(&lp, &RootOptions::default(), None);
     let (stable, abscissa) = match &stability {
         Ok(rep) => (Some(rep.stable), Some(rep.spectral_abscissa)),
         Err(_) => (None, None),
@@ -284,7 +240,7 @@ pub fn run(args: Args) -> CmdResult {
     let robustness = match robust {
         None => None,
         Some((_, m)) => Some(
-            pool.install(|| robustness_of(&args, &sc, kind, &spec, &r, (m, mc_samples), cfg.seed))
+            pool.install(|| robustness_of(&args, &sc, kind, &spec, &r, (m, mc_samples), seed))
                 .map_err(failed)?,
         ),
     };
@@ -299,7 +255,7 @@ pub fn run(args: Args) -> CmdResult {
         "objective": objective,
         "population": population,
         "iterations": iterations,
-        "seed": cfg.seed,
+        "seed": seed,
         "best_params": r.best_params,
         "best_fitness": fitness,
         "best_cost": r.best_cost,
@@ -351,7 +307,7 @@ pub fn run(args: Args) -> CmdResult {
         optimizer.name(),
         population,
         iterations,
-        cfg.seed,
+        seed,
         r.evaluations,
         r.wall_s
     )
