@@ -1016,6 +1016,288 @@ where
     }
 }
 
+/// The fixed quantities of one run, its delay line (fitted and cleared) and the breakpoints
+/// still ahead of it.
+struct RunFrame<'a> {
+    h: f64,
+    n_steps: usize,
+    bound: f64,
+    tau: f64,
+    tau_max: f64,
+    buffer: &'a mut DelayLine,
+    pieces: Pieces<'a>,
+}
+
+impl Setup {
+    /// The start of a run of either controller model: the grid's step and length, the bound and
+    /// the delays, with the delay line of `ws` fitted to this simulation and cleared.
+    #[inline]
+    fn begin<'a>(&'a self, ws: &'a mut Workspace) -> RunFrame<'a> {
+        let buffer = ws.fit(self);
+        buffer.reset();
+        RunFrame {
+            h: self.grid.h(),
+            n_steps: self.grid.n_steps(),
+            bound: self.bound,
+            tau: self.delays.tau(),
+            tau_max: self.delays.tau_max(),
+            buffer,
+            pieces: Pieces {
+                bps: &self.breakpoints,
+                next: 0,
+                at: [0.0; MAX_PIECES_PER_STEP],
+            },
+        }
+    }
+}
+
+/// The off-grid breakpoints of a run, taken step by step.
+struct Pieces<'a> {
+    bps: &'a [f64],
+    /// The first breakpoint not taken yet.
+    next: usize,
+    /// The breakpoints inside the current step.
+    at: [f64; MAX_PIECES_PER_STEP],
+}
+
+impl Pieces<'_> {
+    /// Takes the breakpoints before `t1` into `at` (the first [`MAX_PIECES_PER_STEP`] of them;
+    /// any further ones are passed over): how many it kept.
+    #[inline(always)]
+    fn take_before(&mut self, t1: f64) -> usize {
+        let mut n_pieces = 0usize;
+        while self.next < self.bps.len() && self.bps[self.next] < t1 {
+            if n_pieces < self.at.len() {
+                self.at[n_pieces] = self.bps[self.next];
+                n_pieces += 1;
+            }
+            self.next += 1;
+        }
+        n_pieces
+    }
+}
+
+/// The summary of a run that diverged at `t_s` after `steps` steps.
+#[inline(always)]
+fn diverged<const NP: usize, const NC: usize>(
+    t_s: f64,
+    non_finite: bool,
+    steps: usize,
+    y: [f64; NP],
+    xc: [f64; NC],
+    w: f64,
+) -> RunSummary<NP, NC> {
+    RunSummary {
+        outcome: Outcome::Diverged { t_s, non_finite },
+        steps,
+        y,
+        xc,
+        w,
+    }
+}
+
+/// Shows `view` to the observer: the summary of the run when it stops there (`view.n` steps
+/// taken), `None` when the run goes on.
+#[inline(always)]
+fn observe<const NP: usize, const NC: usize, O: Observer<NP, NC>>(
+    observer: &mut O,
+    view: StepView<'_, NP, NC>,
+) -> Option<RunSummary<NP, NC>> {
+    if observer.observe(&view) == Flow::Stop {
+        return Some(RunSummary {
+            outcome: Outcome::Stopped { t_s: view.t },
+            steps: view.n,
+            y: *view.y,
+            xc: *view.xc,
+            w: view.w,
+        });
+    }
+    None
+}
+
+/// The state `(y, xc, W)` of a continuous run: plant, controller, window.
+type RunState<const NP: usize, const NC: usize> = ([f64; NP], [f64; NC], f64);
+
+/// What every step of a continuous run reads: the plant, the controller, the history, the
+/// controller's decay rates, the ETD coefficients of a whole step and the delayed-read plan.
+struct ContinuousLoop<'a, const NC: usize, P, C, H> {
+    plant: &'a P,
+    ctrl: &'a C,
+    history: &'a H,
+    rates: [f64; NC],
+    etd: Etd<NC>,
+    rd: Reads,
+    /// A regular step's end reads may serve as the next step's start reads.
+    reuse_end: bool,
+}
+
+impl<const NC: usize, P, C, H: History> ContinuousLoop<'_, NC, P, C, H> {
+    /// A regular step `n` of method `M` from `at` (its start node, with the reads `reads0`
+    /// there), on the precomputed grid reads: the state at its end, and the end's reads when they
+    /// are the next step's start reads.
+    #[inline(always)]
+    fn regular_step<M: StepMethod, const FAST: bool, const NP: usize>(
+        &self,
+        buffer: &mut DelayLine,
+        n: usize,
+        at: StagePoint<'_, NP, NC>,
+        reads0: (f64, f64),
+    ) -> (RunState<NP, NC>, Option<(f64, f64)>)
+    where
+        P: Plant<NP>,
+        C: Controller<NP, NC>,
+    {
+        let (plant, ctrl, history, rd) = (self.plant, self.ctrl, self.history, &self.rd);
+        let (e1, du1) = first_stage(plant, ctrl, &self.etd.rate, at, reads0);
+        buffer.set_newest_derivative(du1);
+        let mid = rd.at::<FAST, H>(buffer, history, n, 1);
+        let end = rd.at::<FAST, H>(buffer, history, n, 2);
+        let next_start = (FAST && self.reuse_end && n >= rd.n_hist_end).then_some(end);
+        let start = StepStart {
+            dt: rd.h,
+            t0: at.stage.t,
+            grid_step: Some(n),
+            y: at.y,
+            xc: at.xc,
+            w: at.w,
+            e1: &e1,
+        };
+        let x =
+            finish_step::<M, NP, NC, P, C>(plant, ctrl, &self.etd, &start, StepReads { mid, end });
+        (x, next_start)
+    }
+
+    /// The start of a run from `y0`: the state at `t = 0` and the reads at step 0's start, with
+    /// the input there pushed on the delay line and shown to the observer; the run's summary
+    /// instead when it diverges at `t = 0` (past `bound`) or the observer stops it there.
+    #[inline]
+    #[allow(
+        clippy::type_complexity,
+        reason = "the state (y, xc, W) and a read pair"
+    )]
+    fn start<const FAST: bool, const NP: usize, O>(
+        &self,
+        buffer: &mut DelayLine,
+        y0: [f64; NP],
+        bound: f64,
+        observer: &mut O,
+    ) -> Result<(RunState<NP, NC>, (f64, f64)), RunSummary<NP, NC>>
+    where
+        P: Plant<NP>,
+        C: Controller<NP, NC>,
+        O: Observer<NP, NC>,
+    {
+        let ctrl = self.ctrl;
+        let y = y0;
+        let xc = ctrl.initial_state(&y0);
+        let w = 0.0;
+        let u = ctrl.output(0.0, &y, &xc, w);
+        if let Some(nf) = all_ok(&y, bound)
+            .or(all_ok(&xc, bound))
+            .or(all_ok(&[u], bound))
+        {
+            return Err(diverged(0.0, nf, 0, y, xc, w));
+        }
+        buffer.push(u);
+        let reads0 = self.rd.at::<FAST, H>(buffer, self.history, 0, 0);
+        let view = StepView {
+            n: 0,
+            t: 0.0,
+            y: &y,
+            xc: &xc,
+            w,
+            u_cmd: u,
+            u_applied: reads0.0,
+        };
+        match observe(observer, view) {
+            Some(stopped) => Err(stopped),
+            None => Ok(((y, xc, w), reads0)),
+        }
+    }
+
+    /// Completes the last node's Hermite data (its input derivative at `at`, with the reads
+    /// `reads0` there) so the delay line describes the whole run.
+    #[inline]
+    fn complete_last_node<const NP: usize>(
+        &self,
+        buffer: &mut DelayLine,
+        at: StagePoint<'_, NP, NC>,
+        reads0: (f64, f64),
+    ) where
+        P: Plant<NP>,
+        C: Controller<NP, NC>,
+    {
+        let (_, du) = first_stage(self.plant, self.ctrl, &self.etd.rate, at, reads0);
+        buffer.set_newest_derivative(du);
+    }
+
+    /// A step `[t0, t1]` of method `M` from `x = (y, xc, W)`, split at the breakpoints `pieces`
+    /// inside it: general reads, off-grid stages, the ETD coefficients of each piece's length.
+    /// The state at `t1`.
+    #[inline(always)]
+    fn split_step<M: StepMethod, const NP: usize>(
+        &self,
+        buffer: &mut DelayLine,
+        pieces: &[f64],
+        (t0, t1): (f64, f64),
+        x: RunState<NP, NC>,
+    ) -> RunState<NP, NC>
+    where
+        P: Plant<NP>,
+        C: Controller<NP, NC>,
+    {
+        let (plant, ctrl, history) = (self.plant, self.ctrl, self.history);
+        let (tau, tau_max, h) = (self.rd.tau, self.rd.tau_max, self.rd.h);
+        let (mut y, mut xc, mut w) = x;
+        let n_pieces = pieces.len();
+        let mut a = t0;
+        for p in 0..=n_pieces {
+            let b = if p < n_pieces { pieces[p] } else { t1 };
+            let dt = b - a;
+            if dt <= GRID_SNAP * h {
+                continue;
+            }
+            let etd_p = Etd::new(self.rates, C::DECAYING, dt);
+            let tm = a + 0.5 * dt;
+            let r0 = (
+                buffer.read(a - tau, tm - tau, history),
+                buffer.read(a - tau_max, tm - tau_max, history),
+            );
+            let at = StagePoint {
+                stage: Stage::at(a),
+                y: &y,
+                xc: &xc,
+                w,
+            };
+            let (e1, du1) = first_stage(plant, ctrl, &self.etd.rate, at, r0);
+            if p == 0 {
+                buffer.set_newest_derivative(du1);
+            }
+            let mid = (
+                buffer.read(tm - tau, tm - tau, history),
+                buffer.read(tm - tau_max, tm - tau_max, history),
+            );
+            let end = (
+                buffer.read(b - tau, tm - tau, history),
+                buffer.read(b - tau_max, tm - tau_max, history),
+            );
+            let start = StepStart {
+                dt,
+                t0: a,
+                grid_step: None,
+                y: &y,
+                xc: &xc,
+                w,
+                e1: &e1,
+            };
+            (y, xc, w) =
+                finish_step::<M, NP, NC, P, C>(plant, ctrl, &etd_p, &start, StepReads { mid, end });
+            a = b;
+        }
+        (y, xc, w)
+    }
+}
+
 impl ContinuousSim {
     fn run_continuous<
         M: StepMethod,
@@ -1042,83 +1324,45 @@ impl ContinuousSim {
         O: Observer<NP, NC>,
     {
         let s = &self.s;
-        let h = s.grid.h();
-        let n_steps = s.grid.n_steps();
+        let RunFrame {
+            h,
+            n_steps,
+            bound,
+            tau,
+            tau_max,
+            buffer,
+            mut pieces,
+        } = s.begin(ws);
         let rates = ctrl.decay_rates();
-        let etd = Etd::new(rates, C::DECAYING, h);
         // Everything the loop reads, copied into locals or borrowed field by field, so the delay
         // line's stores cannot make the compiler reload it every step.
-        let rd = Reads {
-            pt: s.plan_tau,
-            pm: s.plan_tau_max,
-            n_hist_end: s.n_hist_end,
-            tau: s.delays.tau(),
-            tau_max: s.delays.tau_max(),
-            h,
+        let lp = ContinuousLoop {
+            plant,
+            ctrl,
+            history,
+            rates,
+            etd: Etd::new(rates, C::DECAYING, h),
+            rd: Reads {
+                pt: s.plan_tau,
+                pm: s.plan_tau_max,
+                n_hist_end: s.n_hist_end,
+                tau,
+                tau_max,
+                h,
+            },
+            reuse_end: s.end_is_next_start,
         };
-        let reuse_end = s.end_is_next_start;
-        let bound = s.bound;
-        let bps: &[f64] = &s.breakpoints;
-        let buffer = ws.fit(s);
-        buffer.reset();
-        let mut y = y0;
-        let mut xc = ctrl.initial_state(&y0);
-        let mut w = 0.0;
-        let mut u = ctrl.output(0.0, &y, &xc, w);
-        if let Some(nf) = all_ok(&y, bound)
-            .or(all_ok(&xc, bound))
-            .or(all_ok(&[u], bound))
-        {
-            let outcome = Outcome::Diverged {
-                t_s: 0.0,
-                non_finite: nf,
+        let ((mut y, mut xc, mut w), mut reads0) =
+            match lp.start::<FAST, NP, O>(buffer, y0, bound, observer) {
+                Ok(started) => started,
+                Err(ended) => return ended,
             };
-            return RunSummary {
-                outcome,
-                steps: 0,
-                y,
-                xc,
-                w,
-            };
-        }
-        buffer.push(u);
-        let (tau, tau_max) = (rd.tau, rd.tau_max);
-        let fast = FAST;
-        let mut reads0 = rd.at::<FAST, H>(buffer, history, 0, 0);
-        let view = StepView {
-            n: 0,
-            t: 0.0,
-            y: &y,
-            xc: &xc,
-            w,
-            u_cmd: u,
-            u_applied: reads0.0,
-        };
-        if observer.observe(&view) == Flow::Stop {
-            let outcome = Outcome::Stopped { t_s: 0.0 };
-            return RunSummary {
-                outcome,
-                steps: 0,
-                y,
-                xc,
-                w,
-            };
-        }
         // The divergence test's quick bound: finite, so an infinite value never passes it.
         let quick_bound = bound.min(f64::MAX);
-        let mut bp_i = 0usize;
-        let mut pieces = [0.0f64; MAX_PIECES_PER_STEP];
         for n in 0..n_steps {
             let t0 = n as f64 * h;
             let t1 = (n + 1) as f64 * h;
-            let mut n_pieces = 0usize;
-            while bp_i < bps.len() && bps[bp_i] < t1 {
-                if n_pieces < pieces.len() {
-                    pieces[n_pieces] = bps[bp_i];
-                    n_pieces += 1;
-                }
-                bp_i += 1;
-            }
+            let n_pieces = pieces.take_before(t1);
             let mut next_start = None;
             if n_pieces == 0 {
                 let stage = Stage {
@@ -1131,103 +1375,23 @@ impl ContinuousSim {
                     xc: &xc,
                     w,
                 };
-                let (e1, du1) = first_stage(plant, ctrl, &etd.rate, at, reads0);
-                buffer.set_newest_derivative(du1);
-                let mid = rd.at::<FAST, H>(buffer, history, n, 1);
-                let end = rd.at::<FAST, H>(buffer, history, n, 2);
-                if fast && reuse_end && n >= rd.n_hist_end {
-                    next_start = Some(end);
-                }
-                let start = StepStart {
-                    dt: h,
-                    t0,
-                    grid_step: Some(n),
-                    y: &y,
-                    xc: &xc,
-                    w,
-                    e1: &e1,
-                };
-                (y, xc, w) = finish_step::<M, NP, NC, P, C>(
-                    plant,
-                    ctrl,
-                    &etd,
-                    &start,
-                    StepReads { mid, end },
-                );
+                ((y, xc, w), next_start) = lp.regular_step::<M, FAST, NP>(buffer, n, at, reads0);
             } else {
-                // Split the step at each breakpoint inside it: general reads, off-grid stages.
-                let mut a = t0;
-                for p in 0..=n_pieces {
-                    let b = if p < n_pieces { pieces[p] } else { t1 };
-                    let dt = b - a;
-                    if dt <= GRID_SNAP * h {
-                        continue;
-                    }
-                    let etd_p = Etd::new(rates, C::DECAYING, dt);
-                    let tm = a + 0.5 * dt;
-                    let r0 = (
-                        buffer.read(a - tau, tm - tau, history),
-                        buffer.read(a - tau_max, tm - tau_max, history),
-                    );
-                    let at = StagePoint {
-                        stage: Stage::at(a),
-                        y: &y,
-                        xc: &xc,
-                        w,
-                    };
-                    let (e1, du1) = first_stage(plant, ctrl, &etd.rate, at, r0);
-                    if p == 0 {
-                        buffer.set_newest_derivative(du1);
-                    }
-                    let mid = (
-                        buffer.read(tm - tau, tm - tau, history),
-                        buffer.read(tm - tau_max, tm - tau_max, history),
-                    );
-                    let end = (
-                        buffer.read(b - tau, tm - tau, history),
-                        buffer.read(b - tau_max, tm - tau_max, history),
-                    );
-                    let start = StepStart {
-                        dt,
-                        t0: a,
-                        grid_step: None,
-                        y: &y,
-                        xc: &xc,
-                        w,
-                        e1: &e1,
-                    };
-                    (y, xc, w) = finish_step::<M, NP, NC, P, C>(
-                        plant,
-                        ctrl,
-                        &etd_p,
-                        &start,
-                        StepReads { mid, end },
-                    );
-                    a = b;
-                }
+                let at = &pieces.at[..n_pieces];
+                (y, xc, w) = lp.split_step::<M, NP>(buffer, at, (t0, t1), (y, xc, w));
             }
             ctrl.project(&mut xc);
-            u = ctrl.output(t1, &y, &xc, w);
+            let u = ctrl.output(t1, &y, &xc, w);
             let b = bound;
             // NaN fails the comparison, so `quick_ok` is false for any non-finite value.
             let quick_ok = abs_sum(&y) + abs_sum(&xc) + (w.abs() + u.abs()) <= quick_bound;
             if !quick_ok && let Some(nf) = all_ok(&y, b).or(all_ok(&xc, b)).or(all_ok(&[w, u], b)) {
-                let outcome = Outcome::Diverged {
-                    t_s: t1,
-                    non_finite: nf,
-                };
-                return RunSummary {
-                    outcome,
-                    steps: n + 1,
-                    y,
-                    xc,
-                    w,
-                };
+                return diverged(t1, nf, n + 1, y, xc, w);
             }
             buffer.push(u);
             reads0 = match next_start {
                 Some(r) => r,
-                None => rd.at::<FAST, H>(buffer, history, n + 1, 0),
+                None => lp.rd.at::<FAST, H>(buffer, history, n + 1, 0),
             };
             let view = StepView {
                 n: n + 1,
@@ -1238,30 +1402,20 @@ impl ContinuousSim {
                 u_cmd: u,
                 u_applied: reads0.0,
             };
-            if observer.observe(&view) == Flow::Stop {
-                let outcome = Outcome::Stopped { t_s: t1 };
-                return RunSummary {
-                    outcome,
-                    steps: n + 1,
-                    y,
-                    xc,
-                    w,
-                };
+            if let Some(stopped) = observe(observer, view) {
+                return stopped;
             }
         }
-        // Complete the last node's Hermite data so the delay line describes the whole run.
-        let stage = Stage {
-            t: n_steps as f64 * h,
-            grid: None,
-        };
         let at = StagePoint {
-            stage,
+            stage: Stage {
+                t: n_steps as f64 * h,
+                grid: None,
+            },
             y: &y,
             xc: &xc,
             w,
         };
-        let (_, du) = first_stage(plant, ctrl, &etd.rate, at, reads0);
-        buffer.set_newest_derivative(du);
+        lp.complete_last_node(buffer, at, reads0);
         RunSummary {
             outcome: Outcome::Completed,
             steps: n_steps,
@@ -1269,6 +1423,113 @@ impl ContinuousSim {
             xc,
             w,
         }
+    }
+}
+
+/// The sampled-data run's stage controller: plant and window only, the input held at `self.0`.
+struct Held(f64);
+
+impl<const NP: usize> Controller<NP, 0> for Held {
+    fn initial_state(&self, _y0: &[f64; NP]) -> [f64; 0] {
+        []
+    }
+    fn rhs(&self, _s: Stage, _y: &[f64; NP], _xc: &[f64; 0], _w: f64) -> [f64; 0] {
+        []
+    }
+    fn output(&self, _t: f64, _y: &[f64; NP], _xc: &[f64; 0], _w: f64) -> f64 {
+        self.0
+    }
+    fn output_rate(&self, _at: &StageValues<'_, NP, 0>) -> f64 {
+        0.0
+    }
+}
+
+/// What every step of a sampled-data run reads: the plant, the history, the ETD coefficients
+/// of a whole step (none: no controller state is integrated), the delays and the step.
+struct HeldLoop<'a, P, H> {
+    plant: &'a P,
+    history: &'a H,
+    etd: Etd<0>,
+    tau: f64,
+    tau_max: f64,
+    h: f64,
+}
+
+impl<P, H: History> HeldLoop<'_, P, H> {
+    /// Grid step `n` of method `M` for the plant and the window from `(y, W)` under the held
+    /// input `held`, split at the breakpoints `pieces` inside it: `(y, W)` at its end.
+    /// `u_applied` is set to the delayed input of each piece integrated.
+    #[inline(always)]
+    fn step<M: StepMethod, const NP: usize>(
+        &self,
+        buffer: &DelayLine,
+        held: &Held,
+        n: usize,
+        pieces: &[f64],
+        (y, w): ([f64; NP], f64),
+        u_applied: &mut f64,
+    ) -> ([f64; NP], f64)
+    where
+        P: Plant<NP>,
+    {
+        let (plant, history, etd) = (self.plant, self.history, &self.etd);
+        let (tau, tau_max, h) = (self.tau, self.tau_max, self.h);
+        let t0 = n as f64 * h;
+        let t1 = (n + 1) as f64 * h;
+        let n_pieces = pieces.len();
+        let mut a = t0;
+        let (mut ys, mut wsum) = (y, w);
+        for p in 0..=n_pieces {
+            let b = if p < n_pieces { pieces[p] } else { t1 };
+            let dt = b - a;
+            if dt <= GRID_SNAP * h {
+                continue;
+            }
+            let tm = a + 0.5 * dt;
+            // The delayed held inputs are constant on this piece: read them at its midpoint.
+            let r = (
+                buffer.read(tm - tau, tm - tau, history),
+                buffer.read(tm - tau_max, tm - tau_max, history),
+            );
+            *u_applied = r.0;
+            let grid = if n_pieces == 0 { Some(n) } else { None };
+            let stage = Stage {
+                t: a,
+                grid: grid.map(|n| (n, StageNode::Start)),
+            };
+            let at = StagePoint {
+                stage,
+                y: &ys,
+                xc: &[],
+                w: wsum,
+            };
+            let (e1, _) = first_stage(plant, held, &etd.rate, at, r);
+            let etd_p = if n_pieces == 0 {
+                *etd
+            } else {
+                Etd::<0>::new([], [], dt)
+            };
+            let start = StepStart {
+                dt,
+                t0: a,
+                grid_step: grid,
+                y: &ys,
+                xc: &[],
+                w: wsum,
+                e1: &e1,
+            };
+            let (yn, _, wn) = finish_step::<M, NP, 0, _, _>(
+                plant,
+                held,
+                &etd_p,
+                &start,
+                StepReads { mid: r, end: r },
+            );
+            ys = yn;
+            wsum = wn;
+            a = b;
+        }
+        (ys, wsum)
     }
 }
 
@@ -1318,56 +1579,37 @@ impl SampledSim {
         H: History,
         O: Observer<NP, NC>,
     {
-        let s = &self.s;
-        let h = s.grid.h();
-        let n_steps = s.grid.n_steps();
+        let RunFrame {
+            h,
+            n_steps,
+            bound,
+            tau,
+            tau_max,
+            buffer,
+            mut pieces,
+        } = self.s.begin(ws);
         let period_steps = self.period_steps;
         let period = period_steps as f64 * h;
-        let bound = s.bound;
-        let buffer = ws.fit(s);
-        buffer.reset();
         let mut y = y0;
         let mut xc = ctrl.initial_state(&y0);
         let mut w = 0.0;
-        let (tau, tau_max) = (s.delays.tau(), s.delays.tau_max());
         let mut u_hold = 0.0;
         let mut u_applied = history.value(-tau);
-        let mut bp_i = 0usize;
-        let mut pieces = [0.0f64; MAX_PIECES_PER_STEP];
-        let etd = Etd::<0>::new([], [], h);
-        // Plant and window only: a controller-free stage evaluation.
-        struct Held(f64);
-        impl<const NP: usize> Controller<NP, 0> for Held {
-            fn initial_state(&self, _y0: &[f64; NP]) -> [f64; 0] {
-                []
-            }
-            fn rhs(&self, _s: Stage, _y: &[f64; NP], _xc: &[f64; 0], _w: f64) -> [f64; 0] {
-                []
-            }
-            fn output(&self, _t: f64, _y: &[f64; NP], _xc: &[f64; 0], _w: f64) -> f64 {
-                self.0
-            }
-            fn output_rate(&self, _at: &StageValues<'_, NP, 0>) -> f64 {
-                0.0
-            }
-        }
+        let lp = HeldLoop {
+            plant,
+            history,
+            etd: Etd::<0>::new([], [], h),
+            tau,
+            tau_max,
+            h,
+        };
         for n in 0..n_steps {
             let t0 = n as f64 * h;
             let t1 = (n + 1) as f64 * h;
             if n % period_steps == 0 {
                 u_hold = ctrl.sample(t0, &y, &mut xc, w, period);
                 if let Some(nf) = all_ok(&xc, bound).or(all_ok(&[u_hold], bound)) {
-                    let outcome = Outcome::Diverged {
-                        t_s: t0,
-                        non_finite: nf,
-                    };
-                    return RunSummary {
-                        outcome,
-                        steps: n,
-                        y,
-                        xc,
-                        w,
-                    };
+                    return diverged(t0, nf, n, y, xc, w);
                 }
             }
             if n == 0 {
@@ -1381,94 +1623,18 @@ impl SampledSim {
                     u_cmd: u_hold,
                     u_applied: ud,
                 };
-                if observer.observe(&view) == Flow::Stop {
-                    let outcome = Outcome::Stopped { t_s: 0.0 };
-                    return RunSummary {
-                        outcome,
-                        steps: 0,
-                        y,
-                        xc,
-                        w,
-                    };
+                if let Some(stopped) = observe(observer, view) {
+                    return stopped;
                 }
             }
             buffer.push(u_hold);
             buffer.set_newest_derivative(0.0);
             let held = Held(u_hold);
-            let mut n_pieces = 0usize;
-            while bp_i < s.breakpoints.len() && s.breakpoints[bp_i] < t1 {
-                if n_pieces < pieces.len() {
-                    pieces[n_pieces] = s.breakpoints[bp_i];
-                    n_pieces += 1;
-                }
-                bp_i += 1;
-            }
-            let mut a = t0;
-            let (mut ys, mut wsum) = (y, w);
-            for p in 0..=n_pieces {
-                let b = if p < n_pieces { pieces[p] } else { t1 };
-                let dt = b - a;
-                if dt <= GRID_SNAP * h {
-                    continue;
-                }
-                let tm = a + 0.5 * dt;
-                // The delayed held inputs are constant on this piece: read them at its midpoint.
-                let r = (
-                    buffer.read(tm - tau, tm - tau, history),
-                    buffer.read(tm - tau_max, tm - tau_max, history),
-                );
-                u_applied = r.0;
-                let grid = if n_pieces == 0 { Some(n) } else { None };
-                let stage = Stage {
-                    t: a,
-                    grid: grid.map(|n| (n, StageNode::Start)),
-                };
-                let at = StagePoint {
-                    stage,
-                    y: &ys,
-                    xc: &[],
-                    w: wsum,
-                };
-                let (e1, _) = first_stage(plant, &held, &etd.rate, at, r);
-                let etd_p = if n_pieces == 0 {
-                    etd
-                } else {
-                    Etd::<0>::new([], [], dt)
-                };
-                let start = StepStart {
-                    dt,
-                    t0: a,
-                    grid_step: grid,
-                    y: &ys,
-                    xc: &[],
-                    w: wsum,
-                    e1: &e1,
-                };
-                let (yn, _, wn) = finish_step::<M, NP, 0, _, _>(
-                    plant,
-                    &held,
-                    &etd_p,
-                    &start,
-                    StepReads { mid: r, end: r },
-                );
-                ys = yn;
-                wsum = wn;
-                a = b;
-            }
-            y = ys;
-            w = wsum;
+            let n_pieces = pieces.take_before(t1);
+            let at = &pieces.at[..n_pieces];
+            (y, w) = lp.step::<M, NP>(buffer, &held, n, at, (y, w), &mut u_applied);
             if let Some(nf) = all_ok(&y, bound).or(all_ok(&[w], bound)) {
-                let outcome = Outcome::Diverged {
-                    t_s: t1,
-                    non_finite: nf,
-                };
-                return RunSummary {
-                    outcome,
-                    steps: n + 1,
-                    y,
-                    xc,
-                    w,
-                };
+                return diverged(t1, nf, n + 1, y, xc, w);
             }
             let view = StepView {
                 n: n + 1,
@@ -1479,15 +1645,8 @@ impl SampledSim {
                 u_cmd: u_hold,
                 u_applied,
             };
-            if observer.observe(&view) == Flow::Stop {
-                let outcome = Outcome::Stopped { t_s: t1 };
-                return RunSummary {
-                    outcome,
-                    steps: n + 1,
-                    y,
-                    xc,
-                    w,
-                };
+            if let Some(stopped) = observe(observer, view) {
+                return stopped;
             }
         }
         RunSummary {
