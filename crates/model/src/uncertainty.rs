@@ -1140,6 +1140,285 @@ fn check_gust(
     })
 }
 
+/// The nominal scenario the section is checked against: `p` itself already checked, `step` its
+/// `time.step_s`, `tau_max` its `controller_knowledge.tau_max_s`.
+#[derive(Clone, Copy)]
+struct Nominal<'a> {
+    p: &'a ScenarioParams,
+    step: f64,
+    tau_max: f64,
+}
+
+/// `uncertainty.samples`, when given, is in `[1, MAX_SAMPLES]`.
+fn check_samples(c: &Checker, samples: Option<u64>) -> Result<(), ValidationError> {
+    if let Some(m) = samples
+        && !(1..=MAX_SAMPLES).contains(&m)
+    {
+        return Err(c.fail(
+            "uncertainty.samples",
+            m,
+            format!("must be in [1, {MAX_SAMPLES}]"),
+        ));
+    }
+    Ok(())
+}
+
+/// The targets the key `key` (field `field`) names on the scenario `p`, a `[*]` selector
+/// expanded in sine order; an error for a component or a sine the scenario does not have.
+fn targets_of(
+    c: &Checker,
+    p: &ScenarioParams,
+    field: &str,
+    key: &str,
+    pattern: Pattern,
+) -> Result<Vec<Target>, ValidationError> {
+    let n_comp = p.disturbance.components.len();
+    let component = |i: usize| {
+        if i < n_comp {
+            Ok(&p.disturbance.components[i])
+        } else {
+            Err(c.fail(
+                field,
+                format!("{key:?}"),
+                format!("names component {i}; the scenario has {n_comp}"),
+            ))
+        }
+    };
+    let sines = |n: usize, sel: Sel| -> Result<Vec<usize>, ValidationError> {
+        match sel {
+            Sel::All if n == 0 => Err(c.fail(
+                field,
+                format!("{key:?}"),
+                "names every sine of a signal that has none",
+            )),
+            Sel::All => Ok((0..n).collect()),
+            Sel::One(j) if j < n => Ok(vec![j]),
+            Sel::One(j) => Err(c.fail(
+                field,
+                format!("{key:?}"),
+                format!("names sine {j}; the signal has {n}"),
+            )),
+        }
+    };
+    Ok(match pattern {
+        Pattern::Fixed(t @ Target::DisturbanceOffset { component: i }) => {
+            component(i)?;
+            vec![t]
+        }
+        Pattern::Fixed(t) => vec![t],
+        Pattern::CouplingAmplitude(sel) => sines(p.coupling.sines.len(), sel)?
+            .into_iter()
+            .map(|sine| Target::CouplingAmplitude { sine })
+            .collect(),
+        Pattern::DisturbanceAmplitude(i, sel) => sines(component(i)?.sines.len(), sel)?
+            .into_iter()
+            .map(|sine| Target::DisturbanceAmplitude { component: i, sine })
+            .collect(),
+        Pattern::DisturbancePhase(i, sel) => sines(component(i)?.sines.len(), sel)?
+            .into_iter()
+            .map(|sine| Target::DisturbancePhase { component: i, sine })
+            .collect(),
+    })
+}
+
+/// The range of a drawn delay `plant.delay_s` (field `field`): at least one step, holding a
+/// multiple of the step (a list is drawn as is), within the bound the controller knows and
+/// within `guub.tau_hat_s` when set.
+fn check_delay_range(
+    c: &Checker,
+    field: &str,
+    dist: &Distribution,
+    nominal: Nominal<'_>,
+) -> Result<(), ValidationError> {
+    let Nominal { p, step, tau_max } = nominal;
+    let (lo, hi) = dist.support();
+    if lo < step * (1.0 - 1e-9) {
+        return Err(c.fail(
+            field,
+            format!("lo = {}", shown(lo)),
+            format!(
+                "must be at least one step, time.step_s = {step} s (a longer step cannot resolve the delay)"
+            ),
+        ));
+    }
+    let on_grid = |t: f64| {
+        let r = t / step;
+        (r - r.round()).abs() <= 1e-9 * r.round().abs().max(1.0)
+    };
+    let first = (lo / step).ceil() * step;
+    if !matches!(dist, Distribution::List(_))
+        && lo < hi
+        && !(on_grid(lo) || on_grid(hi) || first <= hi)
+    {
+        return Err(c.fail(
+            field,
+            format!("[{}, {}]", shown(lo), shown(hi)),
+            format!(
+                "must contain a multiple of time.step_s = {step} s (drawn delays are moved to the step grid)"
+            ),
+        ));
+    }
+    if hi > tau_max {
+        return Err(c.fail(
+            field,
+            format!("hi = {}", shown(hi)),
+            format!(
+                "must be <= controller_knowledge.tau_max_s = {} (Assumption 4: the bound the controller knows)",
+                shown(tau_max)
+            ),
+        ));
+    }
+    if let Some(th) = p.guub.tau_hat_s
+        && hi > th
+    {
+        return Err(c.fail(
+            field,
+            format!("hi = {}", shown(hi)),
+            format!("must be <= guub.tau_hat_s = {}", shown(th)),
+        ));
+    }
+    Ok(())
+}
+
+/// The range of `dist` for `target` (field `field`): it contains the nominal value, and a
+/// delay, a mass, a drag coefficient or an initial position stays where the model holds.
+fn check_target_range(
+    c: &Checker,
+    field: &str,
+    dist: &Distribution,
+    target: Target,
+    nominal: Nominal<'_>,
+) -> Result<(), ValidationError> {
+    let (lo, hi) = dist.support();
+    let path = target.path();
+    let value = target.value(nominal.p);
+    if value < lo || value > hi {
+        return Err(c.fail(
+            field,
+            format!("[{}, {}]", shown(lo), shown(hi)),
+            format!(
+                "must contain the nominal value {path} = {} (the nominal scenario is one of its realisations)",
+                shown(value)
+            ),
+        ));
+    }
+    match target {
+        Target::DelayS => check_delay_range(c, field, dist, nominal)?,
+        Target::MassKg | Target::DragCoefficient if lo <= 0.0 => {
+            return Err(c.fail(field, format!("lo = {}", shown(lo)), "must be > 0"));
+        }
+        Target::X0M if lo < -INITIAL_STATE_BOUND || hi > INITIAL_STATE_BOUND => {
+            return Err(c.fail(
+                field,
+                format!("[{}, {}]", shown(lo), shown(hi)),
+                format!(
+                    "must be within +-{} (the simulation's divergence bound: a draw past it has diverged at t = 0)",
+                    shown(INITIAL_STATE_BOUND)
+                ),
+            ));
+        }
+        _ => {}
+    }
+    Ok(())
+}
+
+/// One entry `key = dist` of `uncertainty.quantities`: the key names uncertain quantities, the
+/// distribution is valid, and each target is set once with a valid range; appends one
+/// [`Quantity`] per target to `quantities`.
+fn check_quantity(
+    c: &Checker,
+    key: &str,
+    dist: &Distribution,
+    nominal: Nominal<'_>,
+    quantities: &mut Vec<Quantity>,
+) -> Result<(), ValidationError> {
+    let field = format!("uncertainty.quantities.{key}");
+    let pattern = parse_key(key).ok_or_else(|| {
+        c.fail(
+            &field,
+            format!("{key:?}"),
+            format!("is not an uncertain quantity; the paths supported are {SUPPORTED}"),
+        )
+    })?;
+    dist.check(c, &field)?;
+    for target in targets_of(c, nominal.p, &field, key, pattern)? {
+        let path = target.path();
+        if let Some(other) = quantities.iter().find(|q| q.target == target) {
+            return Err(c.fail(
+                &field,
+                format!("{key:?}"),
+                format!("sets {path}, which {:?} sets already", other.key),
+            ));
+        }
+        check_target_range(c, &field, dist, target, nominal)?;
+        quantities.push(Quantity {
+            target,
+            key: key.to_owned(),
+            distribution: dist.clone(),
+            stream: stream_id(&path),
+        });
+    }
+    Ok(())
+}
+
+/// Assumption 5 over the whole range: the least offset less the largest |amplitudes|.
+fn check_coupling_bound(
+    c: &Checker,
+    p: &ScenarioParams,
+    quantities: &[Quantity],
+) -> Result<(), ValidationError> {
+    let range_of = |t: Target, nominal: f64| {
+        quantities
+            .iter()
+            .find(|q| q.target == t)
+            .map_or((nominal, nominal), |q| q.distribution.support())
+    };
+    let g_offset_lo = range_of(Target::CouplingOffset, p.coupling.offset).0;
+    let g_amp: f64 = p
+        .coupling
+        .sines
+        .iter()
+        .enumerate()
+        .map(|(sine, s)| {
+            let (lo, hi) = range_of(Target::CouplingAmplitude { sine }, s.amplitude);
+            lo.abs().max(hi.abs())
+        })
+        .sum();
+    let g_lo = g_offset_lo - g_amp;
+    if g_lo.is_nan() || g_lo <= 0.0 {
+        let key = quantities
+            .iter()
+            .find(|q| {
+                matches!(
+                    q.target,
+                    Target::CouplingOffset | Target::CouplingAmplitude { .. }
+                )
+            })
+            .map_or("coupling", |q| q.key.as_str());
+        return Err(c.fail(
+            &format!("uncertainty.quantities.{key}"),
+            format!("least g_lo = {}", shown(g_lo)),
+            "makes the coupling's lower bound offset - sum|amplitude| <= 0 over the ranges; it must be > 0 (Assumption 5)",
+        ));
+    }
+    Ok(())
+}
+
+/// Distinct streams (a 64-bit hash collision between two paths would correlate them).
+fn check_streams(c: &Checker, quantities: &[Quantity]) -> Result<(), ValidationError> {
+    let mut ids: Vec<u64> = quantities.iter().map(|q| q.stream).collect();
+    ids.push(stream_id(GUST_STREAM));
+    ids.sort_unstable();
+    if ids.windows(2).any(|w| w[0] == w[1]) {
+        return Err(c.fail(
+            "uncertainty.quantities",
+            "two paths",
+            "hash to the same random stream; rename one",
+        ));
+    }
+    Ok(())
+}
+
 impl UncertaintyParams {
     /// Validates the section against the nominal scenario `p` (itself already checked: `step` is
     /// `time.step_s`, `tau_max` is `controller_knowledge.tau_max_s`). Fields are named
@@ -1153,217 +1432,15 @@ impl UncertaintyParams {
         n_steps: usize,
         tau_max: f64,
     ) -> Result<Uncertainty, ValidationError> {
-        if let Some(m) = self.samples
-            && !(1..=MAX_SAMPLES).contains(&m)
-        {
-            return Err(c.fail(
-                "uncertainty.samples",
-                m,
-                format!("must be in [1, {MAX_SAMPLES}]"),
-            ));
-        }
-
+        check_samples(c, self.samples)?;
+        let nominal = Nominal { p, step, tau_max };
         let mut quantities: Vec<Quantity> = Vec::new();
         for (key, dist) in &self.quantities.0 {
-            let field = format!("uncertainty.quantities.{key}");
-            let pattern = parse_key(key).ok_or_else(|| {
-                c.fail(
-                    &field,
-                    format!("{key:?}"),
-                    format!("is not an uncertain quantity; the paths supported are {SUPPORTED}"),
-                )
-            })?;
-            dist.check(c, &field)?;
-            let n_comp = p.disturbance.components.len();
-            let component = |i: usize| {
-                if i < n_comp {
-                    Ok(&p.disturbance.components[i])
-                } else {
-                    Err(c.fail(
-                        &field,
-                        format!("{key:?}"),
-                        format!("names component {i}; the scenario has {n_comp}"),
-                    ))
-                }
-            };
-            let sines = |n: usize, sel: Sel| -> Result<Vec<usize>, ValidationError> {
-                match sel {
-                    Sel::All if n == 0 => Err(c.fail(
-                        &field,
-                        format!("{key:?}"),
-                        "names every sine of a signal that has none",
-                    )),
-                    Sel::All => Ok((0..n).collect()),
-                    Sel::One(j) if j < n => Ok(vec![j]),
-                    Sel::One(j) => Err(c.fail(
-                        &field,
-                        format!("{key:?}"),
-                        format!("names sine {j}; the signal has {n}"),
-                    )),
-                }
-            };
-            let targets: Vec<Target> = match pattern {
-                Pattern::Fixed(t @ Target::DisturbanceOffset { component: i }) => {
-                    component(i)?;
-                    vec![t]
-                }
-                Pattern::Fixed(t) => vec![t],
-                Pattern::CouplingAmplitude(sel) => sines(p.coupling.sines.len(), sel)?
-                    .into_iter()
-                    .map(|sine| Target::CouplingAmplitude { sine })
-                    .collect(),
-                Pattern::DisturbanceAmplitude(i, sel) => sines(component(i)?.sines.len(), sel)?
-                    .into_iter()
-                    .map(|sine| Target::DisturbanceAmplitude { component: i, sine })
-                    .collect(),
-                Pattern::DisturbancePhase(i, sel) => sines(component(i)?.sines.len(), sel)?
-                    .into_iter()
-                    .map(|sine| Target::DisturbancePhase { component: i, sine })
-                    .collect(),
-            };
-            let (lo, hi) = dist.support();
-            for target in targets {
-                let path = target.path();
-                if let Some(other) = quantities.iter().find(|q| q.target == target) {
-                    return Err(c.fail(
-                        &field,
-                        format!("{key:?}"),
-                        format!("sets {path}, which {:?} sets already", other.key),
-                    ));
-                }
-                let nominal = target.value(p);
-                if nominal < lo || nominal > hi {
-                    return Err(c.fail(
-                        &field,
-                        format!("[{}, {}]", shown(lo), shown(hi)),
-                        format!(
-                            "must contain the nominal value {path} = {} (the nominal scenario is one of its realisations)",
-                            shown(nominal)
-                        ),
-                    ));
-                }
-                match target {
-                    Target::DelayS => {
-                        if lo < step * (1.0 - 1e-9) {
-                            return Err(c.fail(
-                                &field,
-                                format!("lo = {}", shown(lo)),
-                                format!(
-                                    "must be at least one step, time.step_s = {step} s (a longer step cannot resolve the delay)"
-                                ),
-                            ));
-                        }
-                        let on_grid = |t: f64| {
-                            let r = t / step;
-                            (r - r.round()).abs() <= 1e-9 * r.round().abs().max(1.0)
-                        };
-                        let first = (lo / step).ceil() * step;
-                        if !matches!(dist, Distribution::List(_))
-                            && lo < hi
-                            && !(on_grid(lo) || on_grid(hi) || first <= hi)
-                        {
-                            return Err(c.fail(
-                                &field,
-                                format!("[{}, {}]", shown(lo), shown(hi)),
-                                format!(
-                                    "must contain a multiple of time.step_s = {step} s (drawn delays are moved to the step grid)"
-                                ),
-                            ));
-                        }
-                        if hi > tau_max {
-                            return Err(c.fail(
-                                &field,
-                                format!("hi = {}", shown(hi)),
-                                format!(
-                                    "must be <= controller_knowledge.tau_max_s = {} (Assumption 4: the bound the controller knows)",
-                                    shown(tau_max)
-                                ),
-                            ));
-                        }
-                        if let Some(th) = p.guub.tau_hat_s
-                            && hi > th
-                        {
-                            return Err(c.fail(
-                                &field,
-                                format!("hi = {}", shown(hi)),
-                                format!("must be <= guub.tau_hat_s = {}", shown(th)),
-                            ));
-                        }
-                    }
-                    Target::MassKg | Target::DragCoefficient if lo <= 0.0 => {
-                        return Err(c.fail(&field, format!("lo = {}", shown(lo)), "must be > 0"));
-                    }
-                    Target::X0M if lo < -INITIAL_STATE_BOUND || hi > INITIAL_STATE_BOUND => {
-                        return Err(c.fail(
-                            &field,
-                            format!("[{}, {}]", shown(lo), shown(hi)),
-                            format!(
-                                "must be within +-{} (the simulation's divergence bound: a draw past it has diverged at t = 0)",
-                                shown(INITIAL_STATE_BOUND)
-                            ),
-                        ));
-                    }
-                    _ => {}
-                }
-                quantities.push(Quantity {
-                    target,
-                    key: key.to_owned(),
-                    distribution: dist.clone(),
-                    stream: stream_id(&path),
-                });
-            }
+            check_quantity(c, key, dist, nominal, &mut quantities)?;
         }
-
-        // Assumption 5 over the whole range: the least offset less the largest |amplitudes|.
-        let range_of = |t: Target, nominal: f64| {
-            quantities
-                .iter()
-                .find(|q| q.target == t)
-                .map_or((nominal, nominal), |q| q.distribution.support())
-        };
-        let g_offset_lo = range_of(Target::CouplingOffset, p.coupling.offset).0;
-        let g_amp: f64 = p
-            .coupling
-            .sines
-            .iter()
-            .enumerate()
-            .map(|(sine, s)| {
-                let (lo, hi) = range_of(Target::CouplingAmplitude { sine }, s.amplitude);
-                lo.abs().max(hi.abs())
-            })
-            .sum();
-        let g_lo = g_offset_lo - g_amp;
-        if g_lo.is_nan() || g_lo <= 0.0 {
-            let key = quantities
-                .iter()
-                .find(|q| {
-                    matches!(
-                        q.target,
-                        Target::CouplingOffset | Target::CouplingAmplitude { .. }
-                    )
-                })
-                .map_or("coupling", |q| q.key.as_str());
-            return Err(c.fail(
-                &format!("uncertainty.quantities.{key}"),
-                format!("least g_lo = {}", shown(g_lo)),
-                "makes the coupling's lower bound offset - sum|amplitude| <= 0 over the ranges; it must be > 0 (Assumption 5)",
-            ));
-        }
-
+        check_coupling_bound(c, p, &quantities)?;
         let gust = check_gust(c, self.gust, p, n_steps)?;
-
-        // Distinct streams (a 64-bit hash collision between two paths would correlate them).
-        let mut ids: Vec<u64> = quantities.iter().map(|q| q.stream).collect();
-        ids.push(stream_id(GUST_STREAM));
-        ids.sort_unstable();
-        if ids.windows(2).any(|w| w[0] == w[1]) {
-            return Err(c.fail(
-                "uncertainty.quantities",
-                "two paths",
-                "hash to the same random stream; rename one",
-            ));
-        }
-
+        check_streams(c, &quantities)?;
         Ok(Uncertainty {
             samples: self.samples,
             quantities,
