@@ -482,8 +482,40 @@ impl ScenarioParams {
     pub fn check(self) -> Result<Scenario, ValidationError> {
         let c = Checker::new(format!("scenario {}", self.name));
         c.non_empty("name", &self.name)?;
+        let (step, n_steps) = self.check_time(&c)?;
+        let tau = self.check_plant(&c, step)?;
+        self.check_signals(&c, step, n_steps)?;
+        self.check_initial(&c)?;
+        let tau_max = self.check_controller_knowledge(&c, tau)?;
+        self.check_cable(&c)?;
+        self.check_fitness(&c)?;
+        self.check_search(&c)?;
+        self.check_tuning(&c)?;
+        self.check_guub(&c, tau, tau_max)?;
 
-        // time
+        // tether (the planar models' cable parameters), ranges only
+        if let Some(t) = &self.tether {
+            t.check(&c)?;
+        }
+
+        // uncertainty, against the nominal values just checked
+        let uncertainty = match &self.uncertainty {
+            Some(u) => Some(u.check(&c, &self, step, n_steps, tau_max)?),
+            None => None,
+        };
+
+        let basis = SharedBasis(uncertainty.is_some().then(Default::default));
+        Ok(Scenario {
+            params: self,
+            n_steps,
+            uncertainty,
+            basis,
+        })
+    }
+
+    /// The `time` section: the step and a horizon of a whole number of steps (at most 1e9).
+    /// Returns the step and the number of steps.
+    fn check_time(&self, c: &Checker) -> Result<(f64, usize), ValidationError> {
         let step = c.positive("time.step_s", self.time.step_s)?;
         let horizon = c.positive("time.horizon_s", self.time.horizon_s)?;
         let steps = (horizon / step).round();
@@ -497,9 +529,11 @@ impl ScenarioParams {
         if steps > 1e9 {
             return Err(c.fail("time.horizon_s", horizon, "needs more than 1e9 steps"));
         }
-        let n_steps = steps as usize;
+        Ok((step, steps as usize))
+    }
 
-        // plant
+    /// The `plant` section, with a delay of at least one step `step`. Returns the delay.
+    fn check_plant(&self, c: &Checker, step: f64) -> Result<f64, ValidationError> {
         let p = &self.plant;
         c.positive("plant.mass_kg", p.mass_kg)?;
         c.positive("plant.drag_coefficient", p.drag_coefficient)?;
@@ -517,8 +551,12 @@ impl ScenarioParams {
                 ),
             ));
         }
+        Ok(tau)
+    }
 
-        // signals
+    /// The signals: the coupling (Assumption 5's positive lower bound) and the disturbance's
+    /// components, named uniquely, each table holding the stage points of the grid.
+    fn check_signals(&self, c: &Checker, step: f64, n_steps: usize) -> Result<(), ValidationError> {
         if self.disturbance.components.len() > MAX_DISTURBANCE_COMPONENTS {
             return Err(c.fail(
                 "disturbance.components",
@@ -526,7 +564,7 @@ impl ScenarioParams {
                 format!("must have at most {MAX_DISTURBANCE_COMPONENTS}"),
             ));
         }
-        self.coupling.check(&c, "coupling")?;
+        self.coupling.check(c, "coupling")?;
         if self.coupling.lower_bound() <= 0.0 {
             return Err(c.fail(
                 "coupling",
@@ -550,7 +588,7 @@ impl ScenarioParams {
             {
                 return Err(c.fail(&format!("{field}.name"), &comp.name, "must be unique"));
             }
-            comp.signal().check(&c, &field)?;
+            comp.signal().check(c, &field)?;
             if let Some(tab) = &comp.table
                 && (tab.step_s() != step || tab.as_slice().len() != 2 * n_steps + 1)
             {
@@ -568,9 +606,12 @@ impl ScenarioParams {
                 ));
             }
         }
+        Ok(())
+    }
 
-        // initial state, inside the simulation's divergence bound (a state past it has diverged
-        // before the first step)
+    /// The initial state, inside the simulation's divergence bound (a state past it has diverged
+    /// before the first step), and a finite setpoint.
+    fn check_initial(&self, c: &Checker) -> Result<(), ValidationError> {
         for (field, v) in [
             ("initial.x0_m", self.initial.x0_m),
             ("initial.v0_m_s", self.initial.v0_m_s),
@@ -588,8 +629,11 @@ impl ScenarioParams {
             }
         }
         c.finite("initial.setpoint_m", self.initial.setpoint_m)?;
+        Ok(())
+    }
 
-        // controller knowledge
+    /// The controller's knowledge: a delay bound `tau_max` in `[tau, MAX_TAU_MAX_S]`. Returns it.
+    fn check_controller_knowledge(&self, c: &Checker, tau: f64) -> Result<f64, ValidationError> {
         let tau_max = c.at_least(
             "controller_knowledge.tau_max_s",
             self.controller_knowledge.tau_max_s,
@@ -603,8 +647,11 @@ impl ScenarioParams {
                 format!("must be <= {MAX_TAU_MAX_S} s"),
             ));
         }
+        Ok(tau_max)
+    }
 
-        // cable
+    /// The cable: `0 <= tension_min < tension_max <= break_load`.
+    fn check_cable(&self, c: &Checker) -> Result<(), ValidationError> {
         let cb = &self.cable;
         let tmin = c.non_negative("cable.tension_min_n", cb.tension_min_n)?;
         let tmax = c.greater_than(
@@ -619,14 +666,20 @@ impl ScenarioParams {
             tmax,
             "cable.tension_max_n",
         )?;
+        Ok(())
+    }
 
-        // fitness
+    /// The fitness weights and bounds.
+    fn check_fitness(&self, c: &Checker) -> Result<(), ValidationError> {
         c.positive("fitness.k_e", self.fitness.k_e)?;
         c.positive("fitness.j_max", self.fitness.j_max)?;
         c.non_negative("fitness.k_error", self.fitness.k_error)?;
         c.positive("fitness.e_bound_m", self.fitness.e_bound_m)?;
+        Ok(())
+    }
 
-        // search boxes
+    /// The search boxes of both controllers.
+    fn check_search(&self, c: &Checker) -> Result<(), ValidationError> {
         let r = &self.search.rtdc;
         c.interval("search.rtdc.alpha", r.alpha)?;
         c.interval("search.rtdc.beta", r.beta)?;
@@ -638,8 +691,11 @@ impl ScenarioParams {
         c.interval("search.rc.kd", r.kd)?;
         c.interval("search.rc.k1", r.k1)?;
         c.interval("search.rc.k2", r.k2)?;
+        Ok(())
+    }
 
-        // tuning
+    /// The tuning run: population, iterations and the constraint weights.
+    fn check_tuning(&self, c: &Checker) -> Result<(), ValidationError> {
         let t = &self.tuning;
         if t.population < 2 {
             return Err(c.fail("tuning.population", t.population, "must be >= 2"));
@@ -652,8 +708,11 @@ impl ScenarioParams {
             t.stability_constraint.min_decay_rate_1_s,
         )?;
         c.non_negative("tuning.guub_penalty_weight", t.guub_penalty_weight)?;
+        Ok(())
+    }
 
-        // guub
+    /// The GUUB bound's parameters, with `guub.tau_hat_s` in `[tau, tau_max]` when set.
+    fn check_guub(&self, c: &Checker, tau: f64, tau_max: f64) -> Result<(), ValidationError> {
         let g = &self.guub;
         c.finite("guub.mu1", g.mu1)?;
         c.finite("guub.mu2", g.mu2)?;
@@ -669,25 +728,7 @@ impl ScenarioParams {
                 ));
             }
         }
-
-        // tether (the planar models' cable parameters), ranges only
-        if let Some(t) = &self.tether {
-            t.check(&c)?;
-        }
-
-        // uncertainty, against the nominal values just checked
-        let uncertainty = match &self.uncertainty {
-            Some(u) => Some(u.check(&c, &self, step, n_steps, tau_max)?),
-            None => None,
-        };
-
-        let basis = SharedBasis(uncertainty.is_some().then(Default::default));
-        Ok(Scenario {
-            params: self,
-            n_steps,
-            uncertainty,
-            basis,
-        })
+        Ok(())
     }
 }
 
