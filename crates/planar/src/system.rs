@@ -261,6 +261,16 @@ struct Tridiagonal<const D: usize> {
     rhs: Vec<[f64; D]>,
 }
 
+/// The drum's scalar row of the semi-implicit step: the drum's mass (`None` for a locked
+/// winch), the row's diagonal `a_s` and right-hand side `r_s`, and its coupling to node 1.
+#[derive(Debug, Clone, Copy)]
+struct DrumRow<const D: usize> {
+    winch_m: Option<f64>,
+    a_s: f64,
+    r_s: f64,
+    coupling: [f64; D],
+}
+
 impl<const D: usize> Tridiagonal<D> {
     fn with_capacity(n: usize, cap: usize) -> Self {
         let blocks = || {
@@ -886,13 +896,20 @@ impl<const D: usize> CableSystem<D> {
         cmd_n: f64,
         sys: &mut Tridiagonal<D>,
     ) {
+        let mut drum = self.imex_masses(h, a, sys);
+        self.imex_segments((theta, h), z, tension, unit, sys, &mut drum);
+        self.imex_constraints(sys, &mut drum);
+        let sigma = self.imex_solve(sys, &drum);
+        self.imex_advance((theta, h), z, a, cmd_n, sys, sigma);
+    }
+
+    /// The masses of [`Self::imex_update`]'s system: the diagonal blocks `M`, no off-diagonal
+    /// blocks, and the explicit force impulse `h f = h M a'` on the right; the drum's row
+    /// (mass and impulse, no coupling yet) when the winch moves.
+    fn imex_masses(&self, h: f64, a: &State<D>, sys: &mut Tridiagonal<D>) -> DrumRow<D> {
         let c = &self.consts;
         let n = c.segments;
         let last = n - 1;
-        let (far_fixed, held) = match &self.far {
-            FarEnd::Fixed(_) => (true, false),
-            FarEnd::Uav(u) => (false, u.altitude.held),
-        };
         let mass = |i: usize| -> f64 {
             if i == last {
                 match &self.far {
@@ -918,11 +935,33 @@ impl<const D: usize> CableSystem<D> {
                 sys.rhs[i][k] = h * m * a.vel[i][k];
             }
         }
-        let (mut a_s, mut r_s) = match winch_m {
+        let (a_s, r_s) = match winch_m {
             Some(mw) => (mw, h * mw * a.payout_rate_m_s),
             None => (1.0, 0.0),
         };
-        let mut coupling = [0.0; D];
+        DrumRow {
+            winch_m,
+            a_s,
+            r_s,
+            coupling: [0.0; D],
+        }
+    }
+
+    /// Adds each stretched segment's linearised forces to [`Self::imex_update`]'s system: the
+    /// block `W = theta h B + theta^2 h^2 K` on the diagonal of both its nodes and off it, and
+    /// `-theta h^2 K v` on the right; segment 0's payout term enters the drum's row.
+    fn imex_segments(
+        &self,
+        (theta, h): (f64, f64),
+        z: &State<D>,
+        tension: &[f64],
+        unit: &[[f64; D]],
+        sys: &mut Tridiagonal<D>,
+        drum: &mut DrumRow<D>,
+    ) {
+        let c = &self.consts;
+        let n = c.segments;
+        let winch_m = drum.winch_m;
         let origin = [0.0; D];
         let th2 = theta * theta * h * h;
         for j in 0..n {
@@ -990,14 +1029,23 @@ impl<const D: usize> CableSystem<D> {
                 }
             } else if winch_m.is_some() {
                 // g = (-1, u0): the drum's row and its coupling to node 1 (axial only).
-                a_s += wa;
-                r_s += f * ka * e;
+                drum.a_s += wa;
+                drum.r_s += f * ka * e;
                 for k in 0..D {
-                    coupling[k] = -wa * u[k];
+                    drum.coupling[k] = -wa * u[k];
                 }
             }
         }
-        // Constraints: a fixed far end does not move; a held altitude holds the UAV's vertical.
+    }
+
+    /// Constraints of [`Self::imex_update`]'s system: a fixed far end does not move; a held
+    /// altitude holds the UAV's vertical.
+    fn imex_constraints(&self, sys: &mut Tridiagonal<D>, drum: &mut DrumRow<D>) {
+        let last = self.consts.segments - 1;
+        let (far_fixed, held) = match &self.far {
+            FarEnd::Fixed(_) => (true, false),
+            FarEnd::Uav(u) => (false, u.altitude.held),
+        };
         let pin = |sys: &mut Tridiagonal<D>, coupling: &mut [f64; D], comp: usize| {
             for k in 0..D {
                 sys.diag[last][comp][k] = 0.0;
@@ -1015,12 +1063,25 @@ impl<const D: usize> CableSystem<D> {
         };
         if far_fixed {
             for comp in 0..D {
-                pin(sys, &mut coupling, comp);
+                pin(sys, &mut drum.coupling, comp);
             }
         } else if held {
-            pin(sys, &mut coupling, D - 1);
+            pin(sys, &mut drum.coupling, D - 1);
         }
-        // Eliminate the drum's row into node 1's, then the Thomas sweep.
+    }
+
+    /// Solves [`Self::imex_update`]'s system: eliminates the drum's row into node 1's, then the
+    /// Thomas sweep (forward elimination with the diagonal blocks inverted, back substitution),
+    /// leaving the velocity increments `dv` in `sys.rhs`. Returns the payout rate's increment.
+    fn imex_solve(&self, sys: &mut Tridiagonal<D>, drum: &DrumRow<D>) -> f64 {
+        let n = self.consts.segments;
+        let last = n - 1;
+        let DrumRow {
+            winch_m,
+            a_s,
+            r_s,
+            coupling,
+        } = *drum;
         for p in 0..D {
             for q in 0..D {
                 sys.diag[0][p][q] -= coupling[p] * coupling[q] / a_s;
@@ -1049,13 +1110,27 @@ impl<const D: usize> CableSystem<D> {
             }
             sys.rhs[i] = mat_vec(&sys.diag[i], &r);
         }
-        let sigma = if winch_m.is_some() {
+        if winch_m.is_some() {
             let cd: f64 = (0..D).map(|k| coupling[k] * sys.rhs[0][k]).sum();
             (r_s - cd) / a_s
         } else {
             0.0
-        };
-        // The update.
+        }
+    }
+
+    /// The update of [`Self::imex_update`] from the increments `dv` in `sys.rhs` and `sigma` of
+    /// the payout rate: `x += h (v + theta dv)`, `v += dv`; the winch force advanced exactly
+    /// towards its held target, the altitude integral by Euler.
+    fn imex_advance(
+        &self,
+        (theta, h): (f64, f64),
+        z: &mut State<D>,
+        a: &State<D>,
+        cmd_n: f64,
+        sys: &Tridiagonal<D>,
+        sigma: f64,
+    ) {
+        let n = self.consts.segments;
         for i in 0..n {
             for k in 0..D {
                 let dv = sys.rhs[i][k];
