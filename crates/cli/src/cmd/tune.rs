@@ -18,6 +18,7 @@ use tautline_control::{ControllerKind, ControllerSpec};
 use tautline_model::fixtures;
 use tautline_model::format::{shell_word, significant};
 use tautline_model::scenario::Scenario;
+use tautline_stability::StabilityReport;
 use tautline_stability::certificate::{CertificateOptions, certify};
 use tautline_tune::figures::convergence_figure;
 use tautline_tune::jobs::{TuningParams, TuningRecord};
@@ -269,30 +270,96 @@ pub fn run(args: Args) -> CmdResult {
         value["robustness"] = rob.clone();
     }
 
-    let mut written = Vec::new();
-    if let Some(dir) = &args.out {
-        let staging = output::Staging::new(dir)?;
-        let path = staging.path().join("tuning.json");
-        let text = serde_json::to_string_pretty(&value).map_err(failed)?;
-        std::fs::write(&path, text)
-            .with_context(|| format!("writing {}", path.display()))
-            .map_err(failed)?;
-        let mut files = vec![path];
-        let label = format!("{} {}", optimizer.name(), kind.name());
-        files.extend(
-            convergence_figure(
-                staging.path(),
-                staging.path(),
-                "convergence",
-                &format!("{} on {}: best cost per iteration", label, sc.name),
-                &[(label.as_str(), &r)],
-                None,
-            )
-            .map_err(failed)?,
-        );
-        written = staging.commit(&files)?;
-    }
+    let written = match &args.out {
+        Some(dir) => write_files(dir, &value, &r, optimizer, kind, &sc)?,
+        None => Vec::new(),
+    };
+    let text = TextSummary {
+        kind,
+        sc: &sc,
+        optimizer,
+        population,
+        iterations,
+        seed,
+        r: &r,
+        fitness,
+    };
+    print(
+        &args,
+        &value,
+        &text,
+        &stability,
+        robustness.as_ref(),
+        &written,
+    )
+}
 
+/// Writes `tuning.json` and the convergence figure into `dir` as one commit; the paths written.
+fn write_files(
+    dir: &std::path::Path,
+    value: &serde_json::Value,
+    r: &TuningResult,
+    optimizer: Optimizer,
+    kind: ControllerKind,
+    sc: &Scenario,
+) -> Result<Vec<PathBuf>, CmdError> {
+    let staging = output::Staging::new(dir)?;
+    let path = staging.path().join("tuning.json");
+    let text = serde_json::to_string_pretty(value).map_err(failed)?;
+    std::fs::write(&path, text)
+        .with_context(|| format!("writing {}", path.display()))
+        .map_err(failed)?;
+    let mut files = vec![path];
+    let label = format!("{} {}", optimizer.name(), kind.name());
+    files.extend(
+        convergence_figure(
+            staging.path(),
+            staging.path(),
+            "convergence",
+            &format!("{} on {}: best cost per iteration", label, sc.name),
+            &[(label.as_str(), r)],
+            None,
+        )
+        .map_err(failed)?,
+    );
+    staging.commit(&files)
+}
+
+/// What the text output says of the run.
+struct TextSummary<'a> {
+    kind: ControllerKind,
+    sc: &'a Scenario,
+    optimizer: Optimizer,
+    population: usize,
+    iterations: usize,
+    seed: u64,
+    r: &'a TuningResult,
+    fitness: f64,
+}
+
+/// Prints the JSON value (`--json`) or the text summary, then the files written.
+fn print(
+    args: &Args,
+    value: &serde_json::Value,
+    t: &TextSummary<'_>,
+    stability: &Result<StabilityReport, TuneError>,
+    robustness: Option<&(serde_json::Value, String)>,
+    written: &[PathBuf],
+) -> CmdResult {
+    let TextSummary {
+        kind,
+        sc,
+        optimizer,
+        population,
+        iterations,
+        seed,
+        r,
+        fitness,
+    } = *t;
+    let (stable, abscissa) = match stability {
+        Ok(rep) => (Some(rep.stable), Some(rep.spectral_abscissa)),
+        Err(_) => (None, None),
+    };
     let mut out = std::io::stdout().lock();
     let write = |e: std::io::Error| CmdError::Failed(anyhow!(e).context("writing to stdout"));
     if args.json {
@@ -325,7 +392,7 @@ pub fn run(args: Args) -> CmdResult {
         significant(r.best_cost, 6)
     )
     .map_err(write)?;
-    match (&stability, stable, abscissa) {
+    match (stability, stable, abscissa) {
         (Ok(_), Some(s), Some(a)) => writeln!(
             out,
             "nominal linear loop: {} (spectral abscissa {} 1/s)",
@@ -336,10 +403,10 @@ pub fn run(args: Args) -> CmdResult {
         _ => Ok(()),
     }
     .map_err(write)?;
-    if let Some((_, text)) = &robustness {
+    if let Some((_, text)) = robustness {
         write!(out, "{text}").map_err(write)?;
     }
-    for p in &written {
+    for p in written {
         writeln!(out, "wrote {}", p.display()).map_err(write)?;
     }
     Ok(())
