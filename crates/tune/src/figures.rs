@@ -106,29 +106,11 @@ pub fn convergence_figure(
 ) -> Result<Vec<PathBuf>, TuneError> {
     let svg = figures.join(format!("{stem}.svg"));
     let csv = data.join(format!("{stem}.csv"));
-    // CSV: one row per (run, iteration).
-    let mut text = String::from("run,iteration,evaluations,best_fitness");
     let names = runs
         .first()
         .map(|r| r.1.param_names.clone())
         .unwrap_or_default();
-    for n in &names {
-        let _ = write!(text, ",{n}");
-    }
-    text.push('\n');
-    for (label, r) in runs {
-        for row in &r.history {
-            let _ = write!(
-                text,
-                "{label},{},{},{:e}",
-                row.iter, row.evals, row.best_cost
-            );
-            for v in &row.best_params {
-                let _ = write!(text, ",{v:e}");
-            }
-            text.push('\n');
-        }
-    }
+    let text = convergence_csv(runs, &names);
     std::fs::write(&csv, text).map_err(|e| werr(&csv, e))?;
 
     let last_iter = runs
@@ -245,71 +227,108 @@ pub fn convergence_figure(
         // One panel per parameter, every run in its fitness colour, each on its own axis.
         let panels = bottom.split_evenly((rows, cols));
         for (j, (name, area)) in names.iter().zip(panels.iter()).enumerate() {
-            let values = runs
-                .iter()
-                .flat_map(|r| r.1.history.iter().filter_map(move |h| h.best_params.get(j)))
-                .copied()
-                .filter(|v| v.is_finite());
-            let (vlo, vhi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |a, v| {
-                (a.0.min(v), a.1.max(v))
-            });
-            let (vlo, vhi) = if vlo.is_finite() {
-                // Gains are >= 0: the axis starts at 0 unless the values sit far above it.
-                let base = if vlo >= 0.0 && vlo < 0.5 * vhi {
-                    0.0
-                } else {
-                    vlo
-                };
-                let pad = 0.08 * (vhi - base).max(1e-12 * vhi.abs().max(1.0));
-                (base - if base == 0.0 { 0.0 } else { pad }, vhi + pad)
-            } else {
-                (0.0, 1.0)
-            };
-            let fin = runs
-                .first()
-                .and_then(|r| r.1.history.last())
-                .and_then(|h| h.best_params.get(j))
-                .copied();
-            let unit = unit_of(name);
-            let caption = match (unit.is_empty(), fin) {
-                (false, Some(f)) => format!("{name} ({unit}): final {}", significant(f, 4)),
-                (true, Some(f)) => format!("{name}: final {}", significant(f, 4)),
-                (false, None) => format!("{name} ({unit})"),
-                (true, None) => name.to_string(),
-            };
-            let mut chart = ChartBuilder::on(area)
-                .caption(caption, ("sans-serif", 15))
-                .margin(8)
-                .x_label_area_size(30)
-                .y_label_area_size(60)
-                .build_cartesian_2d(0.0..iters, vlo..vhi)
+            parameter_panel(area, &mut curves, runs, (j, name), iters)
                 .map_err(|e| werr(&svg, e))?;
-            chart
-                .configure_mesh()
-                .x_desc("iteration")
-                .x_label_formatter(&|v| format!("{v:.0}"))
-                .y_label_formatter(&tick_label)
-                .x_labels(6)
-                .y_labels(6)
-                .draw()
-                .map_err(|e| werr(&svg, e))?;
-            for (i, (_, r)) in runs.iter().enumerate() {
-                let style = CurveStyle::solid(&Palette99::pick(i).to_rgba(), 2.0);
-                curves
-                    .draw(
-                        &mut chart,
-                        r.history
-                            .iter()
-                            .filter_map(|h| h.best_params.get(j).map(|&v| (h.iter as f64, v))),
-                        &style,
-                    )
-                    .map_err(|e| werr(&svg, e))?;
-            }
         }
         root.present().map_err(|e| werr(&svg, e))?;
     }
     curves.write(&svg, &out).map_err(|e| werr(&svg, e))?;
     Ok(vec![svg.clone(), csv])
+}
+
+/// The convergence figure's CSV: one row per (run, iteration), the parameters `names` last.
+fn convergence_csv(runs: &[(&str, &TuningResult)], names: &[&str]) -> String {
+    let mut text = String::from("run,iteration,evaluations,best_fitness");
+    for n in names {
+        let _ = write!(text, ",{n}");
+    }
+    text.push('\n');
+    for (label, r) in runs {
+        for row in &r.history {
+            let _ = write!(
+                text,
+                "{label},{},{},{:e}",
+                row.iter, row.evals, row.best_cost
+            );
+            for v in &row.best_params {
+                let _ = write!(text, ",{v:e}");
+            }
+            text.push('\n');
+        }
+    }
+    text
+}
+
+/// One parameter's panel of the convergence figure: parameter `j` (`name`) of every run against
+/// the iteration, in the run's fitness colour, on its own axis.
+fn parameter_panel(
+    area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    curves: &mut SubPixelCurves,
+    runs: &[(&str, &TuningResult)],
+    (j, name): (usize, &str),
+    iters: f64,
+) -> Result<(), String> {
+    let values = runs
+        .iter()
+        .flat_map(|r| r.1.history.iter().filter_map(move |h| h.best_params.get(j)))
+        .copied()
+        .filter(|v| v.is_finite());
+    let (vlo, vhi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |a, v| {
+        (a.0.min(v), a.1.max(v))
+    });
+    let (vlo, vhi) = if vlo.is_finite() {
+        // Gains are >= 0: the axis starts at 0 unless the values sit far above it.
+        let base = if vlo >= 0.0 && vlo < 0.5 * vhi {
+            0.0
+        } else {
+            vlo
+        };
+        let pad = 0.08 * (vhi - base).max(1e-12 * vhi.abs().max(1.0));
+        (base - if base == 0.0 { 0.0 } else { pad }, vhi + pad)
+    } else {
+        (0.0, 1.0)
+    };
+    let fin = runs
+        .first()
+        .and_then(|r| r.1.history.last())
+        .and_then(|h| h.best_params.get(j))
+        .copied();
+    let unit = unit_of(name);
+    let caption = match (unit.is_empty(), fin) {
+        (false, Some(f)) => format!("{name} ({unit}): final {}", significant(f, 4)),
+        (true, Some(f)) => format!("{name}: final {}", significant(f, 4)),
+        (false, None) => format!("{name} ({unit})"),
+        (true, None) => name.to_string(),
+    };
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", 15))
+        .margin(8)
+        .x_label_area_size(30)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..iters, vlo..vhi)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc("iteration")
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&tick_label)
+        .x_labels(6)
+        .y_labels(6)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for (i, (_, r)) in runs.iter().enumerate() {
+        let style = CurveStyle::solid(&Palette99::pick(i).to_rgba(), 2.0);
+        curves
+            .draw(
+                &mut chart,
+                r.history
+                    .iter()
+                    .filter_map(|h| h.best_params.get(j).map(|&v| (h.iter as f64, v))),
+                &style,
+            )
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]
