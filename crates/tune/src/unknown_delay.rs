@@ -318,19 +318,7 @@ pub fn study(
     let region = uncertainty_box(&sc, margin);
     let baseline = SimcPid::of(&sc);
 
-    let mut winners: Vec<Winner> = Vec::new();
-    for name in ["table2", NOMINAL_SCENARIO] {
-        for kind in ControllerKind::ALL {
-            if let Some(e) = tuned.get(&RunKey::new(name, kind)) {
-                let x: Vec<f64> = kind
-                    .param_names()
-                    .iter()
-                    .map(|p| e.best_params.get(*p).copied().unwrap_or(f64::NAN))
-                    .collect();
-                winners.push((name.to_owned(), kind, "nominal".to_owned(), x, None, margin));
-            }
-        }
-    }
+    let mut winners = nominal_winners(tuned, margin);
     on_event(Event::Stage(
         "unknown delay: drawing the objective's samples",
     ));
@@ -346,118 +334,22 @@ pub fn study(
         population: f_pop,
         iterations: f_iter,
     };
-    let tuning_config =
-        |kind: ControllerKind, (pop, iters, margin): (usize, usize, f64)| TuningConfig {
-            controller: kind,
-            optimizer: Optimizer::Hho,
-            population: pop,
-            iterations: iters,
-            seed,
-            max_evals: None,
-            guub_weight: 0.0,
-            stability: StabilityCheck::of_scenario(&sc, cfg.constraint_nodes).map(|mut s| {
-                s.min_decay_rate_1_s = margin;
-                s
-            }),
-            parallelism: Parallelism::Rayon,
-            lanes: cfg.lanes,
-        };
-    let mut robust_run = |kind: ControllerKind,
-                          agg: Aggregate,
-                          objective: &str,
-                          evaluators: &[Evaluator],
-                          scale: (usize, usize, f64)|
-     -> Result<(Vec<f64>, RobustRun), TuneError> {
-        let c = tuning_config(kind, scale);
-        let iters = c.iterations;
-        let label = format!("{SCENARIO}.{}.hho.{objective}", kind.name());
-        on_event(Event::RunStarted(&label, iters));
-        let r: TuningResult = tune_robust(
-            &sc,
-            &nominal_ev,
-            evaluators,
-            agg,
-            &c,
-            &mut |st: &IterState<'_>| on_event(Event::Iteration(st.iter, st.best_cost)),
-        )?;
-        on_event(Event::RunFinished(&label, r.best_cost));
-        timings.push(RunTiming {
-            label,
-            wall_s: r.wall_s,
-            evaluations: r.evaluations,
-            evals_per_s: r.evals_per_s,
-        });
-        Ok((
-            r.best_position.clone(),
-            RobustRun {
-                best_cost: r.best_cost,
-                evaluations: r.evaluations,
-                wall_s: r.wall_s,
-                found_at_margin_1_s: None,
-                found_by_objective: None,
-            },
-        ))
+    let mut tunings = RobustTunings {
+        cfg,
+        sc: &sc,
+        nominal_ev: &nominal_ev,
+        seed,
+        on_event: &mut *on_event,
+        timings,
     };
     for kind in ControllerKind::ALL {
-        for agg in [Aggregate::Mean, Aggregate::Worst] {
-            let (x, run) = robust_run(
-                kind,
-                agg,
-                &agg.name(),
-                &samples,
-                (population, iterations, margin),
-            )?;
-            winners.push((SCENARIO.to_owned(), kind, agg.name(), x, Some(run), margin));
-        }
-        // From the largest margin down: a winner certified at a larger margin is admissible at
-        // every smaller one, so each margin keeps the better of its own winner and the last. The
-        // largest starts from the mean and worst winners (tuned at the scenario's own margin),
-        // ranked by the same failures-first cost on the same feasible draws.
-        let top = FRONT_MARGINS[FRONT_MARGINS.len() - 1];
-        let mut last: Option<(Vec<f64>, f64, f64, Option<String>)> = None;
-        if top <= margin {
-            for (_, _, objective, x, _, _) in &winners[winners.len() - 2..] {
-                let cost = robust_cost(
-                    &sc,
-                    &nominal_ev,
-                    &feasible.evaluators,
-                    Aggregate::Failures,
-                    &tuning_config(kind, (f_pop, f_iter, top)),
-                    x,
-                )?;
-                if last
-                    .as_ref()
-                    .is_none_or(|l| tautline_hho::better(cost, l.1))
-                {
-                    last = Some((x.clone(), cost, margin, Some(objective.clone())));
-                }
-            }
-        }
-        for &fm in FRONT_MARGINS.iter().rev() {
-            let objective = front_objective(fm, margin);
-            let (mut x, mut run) = robust_run(
-                kind,
-                Aggregate::Failures,
-                &objective,
-                &feasible.evaluators,
-                (f_pop, f_iter, fm),
-            )?;
-            if let Some((lx, lcost, lm, lby)) = &last
-                && tautline_hho::better(*lcost, run.best_cost)
-            {
-                x = lx.clone();
-                run.best_cost = *lcost;
-                run.found_at_margin_1_s = Some(*lm);
-                run.found_by_objective.clone_from(lby);
-            }
-            last = Some((
-                x.clone(),
-                run.best_cost,
-                run.found_at_margin_1_s.unwrap_or(fm),
-                run.found_by_objective.clone(),
-            ));
-            winners.push((SCENARIO.to_owned(), kind, objective, x, Some(run), fm));
-        }
+        tunings.winners_of(
+            kind,
+            (&samples, &feasible.evaluators),
+            (population, iterations, margin),
+            (f_pop, f_iter),
+            &mut winners,
+        )?;
     }
     drop(feasible);
     winners.push((
@@ -486,61 +378,19 @@ pub fn study(
 
     let mut entries: BTreeMap<String, BTreeMap<String, BTreeMap<String, RobustnessEntry>>> =
         BTreeMap::new();
-    for (i, ((tuned_on, kind, objective, x, run, own_margin), spec)) in
-        winners.iter().zip(&specs).enumerate()
-    {
+    for (i, ((tuned_on, kind, objective, ..), spec)) in winners.iter().zip(&specs).enumerate() {
         on_event(Event::Stage(
             "unknown delay: certificate and sweeps of a winner",
         ));
-        let results = &all_results[i];
-        let params: Vec<String> = x.iter().map(|v| v.to_string()).collect();
-        let params = params.join(",");
-        let replay = |k: u64| {
-            format!(
-                "tautline simulate --scenario {SCENARIO} --controller {} --params {} --sample {k} --seed {seed}",
-                kind.name(),
-                shell_word(&params)
-            )
-        };
-        let rep: MonteCarloReport = summarise(results, seed, replay);
-        let lp = linear_loop(&sc, spec)?;
-        let own_region = CertificateBox {
-            margin: *own_margin,
-            ..region
-        };
-        let cert = certify(&lp, &own_region, &CertificateOptions::default())?;
-        let mut paired_with = BTreeMap::new();
-        for other in comparison_keys(tuned_on, *kind, objective) {
-            if let Some(j) = keys.iter().position(|k| *k == other) {
-                paired_with.insert(other, paired_entry(results, &all_results[j]));
-            }
-        }
-        let entry = RobustnessEntry {
-            best_params: kind
-                .param_names()
-                .iter()
-                .zip(x)
-                .map(|(n, v)| (n.to_string(), *v))
-                .collect(),
-            tuning: run.clone(),
-            samples: rep.samples,
-            failure_probability: rep.failure_probability,
-            failure_ci95: rep.failure_ci95,
-            fitness_quantiles: rep.fitness_quantiles,
-            peak_tension_n_quantiles: rep.peak_tension_n_quantiles,
-            settle_time_s_quantiles: rep.settle_time_s_quantiles,
-            worst_sample: rep.worst_sample,
-            certificate: cert.certificate,
-            fitness_vs_tau: fitness_sweep(&sc, spec)?,
-            abscissa_vs_tau: abscissa_sweep(&sc, spec),
-            oracle: rep.oracle,
-            settled_share: rep.settled_share,
-            completed_second_half_max_abs_error_m_quantiles: rep
-                .completed_second_half_max_abs_error_m_quantiles,
-            margin_1_s: *own_margin,
-            delay_only: delay_only.as_ref().map(|d| d[i]),
-            paired: paired_with,
-        };
+        let entry = winner_entry(
+            &sc,
+            &region,
+            &winners[i],
+            spec,
+            (&all_results, &keys, i),
+            delay_only.as_ref().map(|d| d[i]),
+            seed,
+        )?;
         entries
             .entry(tuned_on.clone())
             .or_default()
@@ -564,6 +414,242 @@ pub fn study(
     on_event(Event::Stage("unknown delay: figures"));
     sweep_figures(figs, data, &study, &sc)?;
     Ok((study, sc))
+}
+
+/// The unknown-delay study's robust tunings: each controller's mean and worst winners on the
+/// objective's samples, and its failures-first front on the feasible draws.
+struct RobustTunings<'a> {
+    cfg: &'a ReproduceConfig,
+    sc: &'a Scenario,
+    nominal_ev: &'a Evaluator,
+    seed: u64,
+    on_event: &'a mut dyn FnMut(Event<'_>),
+    timings: &'a mut Vec<RunTiming>,
+}
+
+impl RobustTunings<'_> {
+    /// HHO on the study's scenario at `(population, iterations, margin)`, with the scenario's
+    /// stability constraint at that margin.
+    fn config(
+        &self,
+        kind: ControllerKind,
+        (pop, iters, margin): (usize, usize, f64),
+    ) -> TuningConfig {
+        TuningConfig {
+            controller: kind,
+            optimizer: Optimizer::Hho,
+            population: pop,
+            iterations: iters,
+            seed: self.seed,
+            max_evals: None,
+            guub_weight: 0.0,
+            stability: StabilityCheck::of_scenario(self.sc, self.cfg.constraint_nodes).map(
+                |mut s| {
+                    s.min_decay_rate_1_s = margin;
+                    s
+                },
+            ),
+            parallelism: Parallelism::Rayon,
+            lanes: self.cfg.lanes,
+        }
+    }
+
+    /// One robust tuning, its events and its timing: the winner's gains and its run.
+    fn run(
+        &mut self,
+        kind: ControllerKind,
+        agg: Aggregate,
+        objective: &str,
+        evaluators: &[Evaluator],
+        scale: (usize, usize, f64),
+    ) -> Result<(Vec<f64>, RobustRun), TuneError> {
+        let c = self.config(kind, scale);
+        let iters = c.iterations;
+        let label = format!("{SCENARIO}.{}.hho.{objective}", kind.name());
+        (self.on_event)(Event::RunStarted(&label, iters));
+        let on_event = &mut *self.on_event;
+        let r: TuningResult = tune_robust(
+            self.sc,
+            self.nominal_ev,
+            evaluators,
+            agg,
+            &c,
+            &mut |st: &IterState<'_>| on_event(Event::Iteration(st.iter, st.best_cost)),
+        )?;
+        (self.on_event)(Event::RunFinished(&label, r.best_cost));
+        self.timings.push(RunTiming {
+            label,
+            wall_s: r.wall_s,
+            evaluations: r.evaluations,
+            evals_per_s: r.evals_per_s,
+        });
+        Ok((
+            r.best_position.clone(),
+            RobustRun {
+                best_cost: r.best_cost,
+                evaluations: r.evaluations,
+                wall_s: r.wall_s,
+                found_at_margin_1_s: None,
+                found_by_objective: None,
+            },
+        ))
+    }
+
+    /// `kind`'s robust winners, appended to `winners`: mean and worst on `samples` at the
+    /// scenario's `(population, iterations, margin)`, then the failures-first front on
+    /// `feasible` at `(f_pop, f_iter)` and every margin of [`FRONT_MARGINS`].
+    fn winners_of(
+        &mut self,
+        kind: ControllerKind,
+        (samples, feasible): (&[Evaluator], &[Evaluator]),
+        (population, iterations, margin): (usize, usize, f64),
+        (f_pop, f_iter): (usize, usize),
+        winners: &mut Vec<Winner>,
+    ) -> Result<(), TuneError> {
+        for agg in [Aggregate::Mean, Aggregate::Worst] {
+            let (x, run) = self.run(
+                kind,
+                agg,
+                &agg.name(),
+                samples,
+                (population, iterations, margin),
+            )?;
+            winners.push((SCENARIO.to_owned(), kind, agg.name(), x, Some(run), margin));
+        }
+        // From the largest margin down: a winner certified at a larger margin is admissible at
+        // every smaller one, so each margin keeps the better of its own winner and the last. The
+        // largest starts from the mean and worst winners (tuned at the scenario's own margin),
+        // ranked by the same failures-first cost on the same feasible draws.
+        let top = FRONT_MARGINS[FRONT_MARGINS.len() - 1];
+        let mut last: Option<(Vec<f64>, f64, f64, Option<String>)> = None;
+        if top <= margin {
+            for (_, _, objective, x, _, _) in &winners[winners.len() - 2..] {
+                let cost = robust_cost(
+                    self.sc,
+                    self.nominal_ev,
+                    feasible,
+                    Aggregate::Failures,
+                    &self.config(kind, (f_pop, f_iter, top)),
+                    x,
+                )?;
+                if last
+                    .as_ref()
+                    .is_none_or(|l| tautline_hho::better(cost, l.1))
+                {
+                    last = Some((x.clone(), cost, margin, Some(objective.clone())));
+                }
+            }
+        }
+        for &fm in FRONT_MARGINS.iter().rev() {
+            let objective = front_objective(fm, margin);
+            let (mut x, mut run) = self.run(
+                kind,
+                Aggregate::Failures,
+                &objective,
+                feasible,
+                (f_pop, f_iter, fm),
+            )?;
+            if let Some((lx, lcost, lm, lby)) = &last
+                && tautline_hho::better(*lcost, run.best_cost)
+            {
+                x = lx.clone();
+                run.best_cost = *lcost;
+                run.found_at_margin_1_s = Some(*lm);
+                run.found_by_objective.clone_from(lby);
+            }
+            last = Some((
+                x.clone(),
+                run.best_cost,
+                run.found_at_margin_1_s.unwrap_or(fm),
+                run.found_by_objective.clone(),
+            ));
+            winners.push((SCENARIO.to_owned(), kind, objective, x, Some(run), fm));
+        }
+        Ok(())
+    }
+}
+
+/// The nominal winners of `tuned` (`table2.*`, `cable-20m.*`), certified at `margin`.
+fn nominal_winners(tuned: &BTreeMap<RunKey, TunedEntry>, margin: f64) -> Vec<Winner> {
+    let mut winners: Vec<Winner> = Vec::new();
+    for name in ["table2", NOMINAL_SCENARIO] {
+        for kind in ControllerKind::ALL {
+            if let Some(e) = tuned.get(&RunKey::new(name, kind)) {
+                let x: Vec<f64> = kind
+                    .param_names()
+                    .iter()
+                    .map(|p| e.best_params.get(*p).copied().unwrap_or(f64::NAN))
+                    .collect();
+                winners.push((name.to_owned(), kind, "nominal".to_owned(), x, None, margin));
+            }
+        }
+    }
+    winners
+}
+
+/// One winner's entry: its Monte Carlo summary (`all_results[i]`, paired with the winners it is
+/// compared with, found among `keys`), its certificate at its own margin over `region`, its
+/// sweeps over the delay and its delay-only share.
+fn winner_entry(
+    sc: &Scenario,
+    region: &CertificateBox,
+    winner: &Winner,
+    spec: &ControllerSpec,
+    (all_results, keys, i): (&[Vec<SampleResult>], &[String], usize),
+    delay_only: Option<DelayOnly>,
+    seed: u64,
+) -> Result<RobustnessEntry, TuneError> {
+    let (tuned_on, kind, objective, x, run, own_margin) = winner;
+    let results = &all_results[i];
+    let params: Vec<String> = x.iter().map(|v| v.to_string()).collect();
+    let params = params.join(",");
+    let replay = |k: u64| {
+        format!(
+            "tautline simulate --scenario {SCENARIO} --controller {} --params {} --sample {k} --seed {seed}",
+            kind.name(),
+            shell_word(&params)
+        )
+    };
+    let rep: MonteCarloReport = summarise(results, seed, replay);
+    let lp = linear_loop(sc, spec)?;
+    let own_region = CertificateBox {
+        margin: *own_margin,
+        ..*region
+    };
+    let cert = certify(&lp, &own_region, &CertificateOptions::default())?;
+    let mut paired_with = BTreeMap::new();
+    for other in comparison_keys(tuned_on, *kind, objective) {
+        if let Some(j) = keys.iter().position(|k| *k == other) {
+            paired_with.insert(other, paired_entry(results, &all_results[j]));
+        }
+    }
+    let entry = RobustnessEntry {
+        best_params: kind
+            .param_names()
+            .iter()
+            .zip(x)
+            .map(|(n, v)| (n.to_string(), *v))
+            .collect(),
+        tuning: run.clone(),
+        samples: rep.samples,
+        failure_probability: rep.failure_probability,
+        failure_ci95: rep.failure_ci95,
+        fitness_quantiles: rep.fitness_quantiles,
+        peak_tension_n_quantiles: rep.peak_tension_n_quantiles,
+        settle_time_s_quantiles: rep.settle_time_s_quantiles,
+        worst_sample: rep.worst_sample,
+        certificate: cert.certificate,
+        fitness_vs_tau: fitness_sweep(sc, spec)?,
+        abscissa_vs_tau: abscissa_sweep(sc, spec),
+        oracle: rep.oracle,
+        settled_share: rep.settled_share,
+        completed_second_half_max_abs_error_m_quantiles: rep
+            .completed_second_half_max_abs_error_m_quantiles,
+        margin_1_s: *own_margin,
+        delay_only,
+        paired: paired_with,
+    };
+    Ok(entry)
 }
 
 /// The key `"<tuned on>.<controller>.<objective>"` of a winner.

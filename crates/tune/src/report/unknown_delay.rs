@@ -14,8 +14,8 @@ use super::figures::embed;
 use super::{Ctx, fit};
 use crate::robust::Quantiles;
 use crate::unknown_delay::{
-    BASELINE_OBJECTIVE, BASELINE_TUNED_ON, FRONT_MARGINS, NOMINAL_SCENARIO, PairedEntry,
-    RobustnessEntry, entry_key, front_objective, label,
+    BASELINE_OBJECTIVE, BASELINE_TUNED_ON, FRONT_MARGINS, LinearGustLine, NOMINAL_SCENARIO,
+    PairedEntry, RobustnessEntry, entry_key, front_objective, label,
 };
 
 /// A paired difference counts at this level.
@@ -230,11 +230,44 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
         significant(st.baseline.rc_params[1], 4),
         significant(st.baseline.rc_params[2], 4),
     )?;
+    winners_table(o, c, &rows)?;
+    writeln!(o)?;
+    for line in verdicts(c) {
+        writeln!(o, "* {line}")?;
+    }
+    writeln!(o, "\nAgainst the rule-tuned baseline:\n")?;
+    for line in baseline_verdicts(c) {
+        writeln!(o, "* {line}")?;
+    }
+    writeln!(o)?;
+    front(o, c)?;
+    if let Some(l) = &st.linear_gust {
+        linear_gust(o, l)?;
+    }
+    embed(
+        o,
+        &[
+            "unknown-delay-fitness-vs-tau-rtdc",
+            "unknown-delay-fitness-vs-tau-rc",
+            "unknown-delay-abscissa-vs-tau-rtdc",
+            "unknown-delay-abscissa-vs-tau-rc",
+        ],
+        None,
+    )
+}
+
+/// The winners' table: failures on the feasible and on all draws, the delay-only share,
+/// settling, errors, fitness and tension quantiles, the certificate.
+fn winners_table(
+    o: &mut String,
+    c: &Ctx<'_>,
+    rows: &[(String, ControllerKind, String)],
+) -> fmt::Result {
     writeln!(
         o,
         "| winner | failures on feasible draws (95 % interval) | failures, all draws | delay only | settled to 0.1 m | second-half max \\|e\\| of completed runs, p50 / p90 (m) | fitness p50 / p90 | peak tension p99 (N) | certificate |\n|---|---|---|---|---|---|---|---|---|"
     )?;
-    for (t, k, ob) in &rows {
+    for (t, k, ob) in rows {
         let Some(e) = get(c, t, *k, ob) else { continue };
         let feas = e.oracle.map_or("-".to_owned(), |o| {
             format!(
@@ -265,54 +298,38 @@ pub(super) fn write(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
             cert(e),
         )?;
     }
-    writeln!(o)?;
-    for line in verdicts(c) {
-        writeln!(o, "* {line}")?;
-    }
-    writeln!(o, "\nAgainst the rule-tuned baseline:\n")?;
-    for line in baseline_verdicts(c) {
-        writeln!(o, "* {line}")?;
-    }
-    writeln!(o)?;
-    front(o, c)?;
-    if let Some(l) = &st.linear_gust {
-        let mut parts = Vec::new();
-        for kind in ControllerKind::ALL {
-            if let Some(e) = l
-                .entries
-                .get(&entry_key(NOMINAL_SCENARIO, kind.name(), "nominal"))
-            {
-                let infeasible = e.oracle.map_or(0, |o| o.infeasible);
-                parts.push(format!(
-                    "{} `cable-20m nominal` fails {} ({} on the feasible ones; {} of the draws infeasible)",
-                    kind.name().to_uppercase(),
-                    pct(e.failure_probability),
-                    e.oracle
-                        .map_or("-".to_owned(), |o| pct(o.p_fail_feasible)),
-                    pct(infeasible as f64 / l.samples.max(1) as f64),
-                ));
-            }
+    Ok(())
+}
+
+/// The paragraph on the linearised gust's study (scenario `unknown-delay-linear`).
+fn linear_gust(o: &mut String, l: &LinearGustLine) -> fmt::Result {
+    let mut parts = Vec::new();
+    for kind in ControllerKind::ALL {
+        if let Some(e) = l
+            .entries
+            .get(&entry_key(NOMINAL_SCENARIO, kind.name(), "nominal"))
+        {
+            let infeasible = e.oracle.map_or(0, |o| o.infeasible);
+            parts.push(format!(
+                "{} `cable-20m nominal` fails {} ({} on the feasible ones; {} of the draws infeasible)",
+                kind.name().to_uppercase(),
+                pct(e.failure_probability),
+                e.oracle
+                    .map_or("-".to_owned(), |o| pct(o.p_fail_feasible)),
+                pct(infeasible as f64 / l.samples.max(1) as f64),
+            ));
         }
-        writeln!(
-            o,
-            "**With the gust linearised** (scenario `{}`: the drag linearised about the mean \
-             wind, moderate intensity, {} samples): {}. There most failures are the \
-             disturbance's, not the controllers'.\n",
-            l.scenario,
-            l.samples,
-            parts.join("; ")
-        )?;
     }
-    embed(
+    writeln!(
         o,
-        &[
-            "unknown-delay-fitness-vs-tau-rtdc",
-            "unknown-delay-fitness-vs-tau-rc",
-            "unknown-delay-abscissa-vs-tau-rtdc",
-            "unknown-delay-abscissa-vs-tau-rc",
-        ],
-        None,
-    )
+        "**With the gust linearised** (scenario `{}`: the drag linearised about the mean \
+         wind, moderate intensity, {} samples): {}. There most failures are the \
+         disturbance's, not the controllers'.\n",
+        l.scenario,
+        l.samples,
+        parts.join("; ")
+    )?;
+    Ok(())
 }
 
 /// The paired verdicts: each controller's failures-first winners against its nominal winner, and
