@@ -2,17 +2,19 @@
 //! the loop about hover (rightmost characteristic roots, spectral abscissa, delay margin).
 
 use std::io::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context as _, anyhow};
 use tautline_control::ControllerKind;
 use tautline_model::fixtures;
 use tautline_model::format::significant;
+use tautline_model::scenario::Scenario;
 use tautline_stability::guub;
 use tautline_stability::report::describe_delay_margin;
 use tautline_stability::{
-    C64, CertificateBox, CertificateOptions, CertificateReport, LinearLoop, LoopGains, RootOptions,
-    StabilityError, analyse, certify, plot_roots, plot_stability_map, stability_map,
+    C64, CertificateBox, CertificateOptions, CertificateReport, FeasibilityReport, GuubReport,
+    LinearLoop, LoopGains, RootOptions, StabilityError, StabilityReport, ValidGuubSettings,
+    analyse, certify, plot_roots, plot_stability_map, stability_map,
 };
 use tautline_tune::objective::{guub_settings, linear_loop, rtdc_gain_box};
 
@@ -195,8 +197,18 @@ fn degenerate(lp: &LinearLoop, params: &str, e: StabilityError) -> CmdError {
     }
 }
 
-/// Runs the analysis. All inputs are read and validated before anything is written.
-pub fn run(args: Args) -> CmdResult {
+/// The validated inputs of one analysis.
+struct Inputs {
+    scenario: Scenario,
+    lp: LinearLoop,
+    opts: RootOptions,
+    gs: ValidGuubSettings,
+    cert_box: Option<CertificateBox>,
+}
+
+/// Reads and validates every input, in the order the errors are reported, and checks the output
+/// folder.
+fn parse_inputs(args: &Args) -> Result<Inputs, CmdError> {
     // One parser and one scenario mapping for every subcommand and the tuner.
     let kind = ControllerKind::parse(&args.controller).map_err(bad)?;
     let spec = kind.parse_params(&args.params).map_err(bad)?;
@@ -216,98 +228,115 @@ pub fn run(args: Args) -> CmdResult {
     } else {
         0.0
     };
-    let cert_box = certificate_box(&args, &lp, default_margin)?;
+    let cert_box = certificate_box(args, &lp, default_margin)?;
     if let Some(dir) = &args.out {
         output::check_out_dir(dir)?;
     }
+    Ok(Inputs {
+        scenario,
+        lp,
+        opts,
+        gs,
+        cert_box,
+    })
+}
+
+/// The certificate over `cert_box`, when --delay-range is given.
+fn certificate(
+    lp: &LinearLoop,
+    cert_box: Option<&CertificateBox>,
+    opts: RootOptions,
+) -> Result<Option<CertificateReport>, CmdError> {
+    let Some(b) = cert_box else {
+        return Ok(None);
+    };
+    let report = certify(
+        lp,
+        b,
+        &CertificateOptions {
+            roots: opts,
+            ..CertificateOptions::default()
+        },
+    )
+    .map_err(bad)?;
+    Ok(Some(report))
+}
+
+/// Writes roots.svg and stability_map.svg into `dir` through a staging folder; returns the
+/// files written.
+fn write_plots(
+    dir: &Path,
+    lp: &LinearLoop,
+    report: &StabilityReport,
+) -> Result<Vec<PathBuf>, CmdError> {
+    let delays = lp.delays;
+    let failed = |e: StabilityError| CmdError::Failed(e.into());
+    let staging = output::Staging::new(dir)?;
+    let mut files = Vec::new();
+    let roots: Vec<C64> = report
+        .rightmost_roots
+        .iter()
+        .map(|z| C64::new(z[0], z[1]))
+        .collect();
+    let p = staging.path().join("roots.svg");
+    plot_roots(
+        &p,
+        &roots,
+        &format!("{} rightmost roots", report.controller),
+    )
+    .map_err(failed)?;
+    files.push(p);
+    let mut tau_hi = 2.0 * delays.tau_max_s.max(delays.tau_s);
+    if let Some(m) = report.delay_margin_s {
+        tau_hi = tau_hi.max((1.5 * m).min(10.0 * delays.tau_max_s));
+    }
+    let map_opts = RootOptions {
+        nodes: 16,
+        ..RootOptions::default()
+    };
+    let map = stability_map(lp, &map_opts, tau_hi, 3.0, 25, 20).map_err(failed)?;
+    let p = staging.path().join("stability_map.svg");
+    plot_stability_map(
+        &p,
+        &map,
+        Some((delays.tau_s, 1.0)),
+        "spectral abscissa sign (blue stable, red unstable)",
+    )
+    .map_err(failed)?;
+    files.push(p);
+    staging.commit(&files)
+}
+
+/// The `--json` object: the report, with the feasibility and the certificate when computed.
+fn json_value(
+    report: &StabilityReport,
+    feas: Option<&FeasibilityReport>,
+    cert: Option<&CertificateReport>,
+) -> Result<serde_json::Value, CmdError> {
+    let mut v = serde_json::to_value(report)
+        .context("serialising the report")
+        .map_err(CmdError::Failed)?;
+    if let Some(f) = feas {
+        v["feasibility"] = serde_json::to_value(f)
+            .context("serialising the feasibility report")
+            .map_err(CmdError::Failed)?;
+    }
+    if let Some(c) = cert {
+        v["certificate"] = serde_json::to_value(&c.certificate)
+            .context("serialising the certificate")
+            .map_err(CmdError::Failed)?;
+        v["certificate_evidence"] = serde_json::to_value(&c.evidence)
+            .context("serialising the certificate")
+            .map_err(CmdError::Failed)?;
+    }
+    Ok(v)
+}
+
+/// The text summary's head: the loop, the spectral abscissa, the delay margin and the rightmost
+/// roots.
+fn summary_lines(scenario: &Scenario, lp: &LinearLoop, r: &StabilityReport) -> Vec<String> {
     let delays = lp.delays;
     let g0 = lp.g0;
-    let report = analyse(&lp, &opts, Some(&gs)).map_err(|e| degenerate(&lp, &args.params, e))?;
-    let cert: Option<CertificateReport> = match &cert_box {
-        Some(b) => Some(
-            certify(
-                &lp,
-                b,
-                &CertificateOptions {
-                    roots: opts,
-                    ..CertificateOptions::default()
-                },
-            )
-            .map_err(bad)?,
-        ),
-        None => None,
-    };
-    let feas = if args.feasibility {
-        Some(guub::feasibility(&rtdc_gain_box(&scenario), &gs).map_err(bad)?)
-    } else {
-        None
-    };
-
-    let mut written = Vec::new();
-    if let Some(dir) = &args.out {
-        let failed = |e: tautline_stability::StabilityError| CmdError::Failed(e.into());
-        let staging = output::Staging::new(dir)?;
-        let mut files = Vec::new();
-        let roots: Vec<C64> = report
-            .rightmost_roots
-            .iter()
-            .map(|z| C64::new(z[0], z[1]))
-            .collect();
-        let p = staging.path().join("roots.svg");
-        plot_roots(
-            &p,
-            &roots,
-            &format!("{} rightmost roots", report.controller),
-        )
-        .map_err(failed)?;
-        files.push(p);
-        let mut tau_hi = 2.0 * delays.tau_max_s.max(delays.tau_s);
-        if let Some(m) = report.delay_margin_s {
-            tau_hi = tau_hi.max((1.5 * m).min(10.0 * delays.tau_max_s));
-        }
-        let map_opts = RootOptions {
-            nodes: 16,
-            ..RootOptions::default()
-        };
-        let map = stability_map(&lp, &map_opts, tau_hi, 3.0, 25, 20).map_err(failed)?;
-        let p = staging.path().join("stability_map.svg");
-        plot_stability_map(
-            &p,
-            &map,
-            Some((delays.tau_s, 1.0)),
-            "spectral abscissa sign (blue stable, red unstable)",
-        )
-        .map_err(failed)?;
-        files.push(p);
-        written = staging.commit(&files)?;
-    }
-
-    let mut stdout = std::io::stdout().lock();
-    let io = |e: std::io::Error| CmdError::Failed(anyhow!(e).context("writing to stdout"));
-    if args.json {
-        let mut v = serde_json::to_value(&report)
-            .context("serialising the report")
-            .map_err(CmdError::Failed)?;
-        if let Some(f) = &feas {
-            v["feasibility"] = serde_json::to_value(f)
-                .context("serialising the feasibility report")
-                .map_err(CmdError::Failed)?;
-        }
-        if let Some(c) = &cert {
-            v["certificate"] = serde_json::to_value(&c.certificate)
-                .context("serialising the certificate")
-                .map_err(CmdError::Failed)?;
-            v["certificate_evidence"] = serde_json::to_value(&c.evidence)
-                .context("serialising the certificate")
-                .map_err(CmdError::Failed)?;
-        }
-        let text = serde_json::to_string_pretty(&v)
-            .context("serialising the report")
-            .map_err(CmdError::Failed)?;
-        writeln!(stdout, "{text}").map_err(io)?;
-        return Ok(());
-    }
-    let r = &report;
     let mut lines = vec![
         format!(
             "{} on scenario {}: tau = {} s{}, g0 = {g0}",
@@ -352,77 +381,131 @@ pub fn run(args: Args) -> CmdResult {
             d.re, d.im, d.char_residual
         ));
     }
-    if let Some(g) = &r.guub {
+    lines
+}
+
+/// The conditions (14)-(17) in words: the verdict, each margin, theta1, theta2 and the penalty.
+fn guub_lines(g: &GuubReport, gs: &ValidGuubSettings) -> Vec<String> {
+    let mut lines = vec![format!(
+        "GUUB (14)-(17), g in [{:.3}, {:.3}]: {}",
+        gs.get().g_lo,
+        gs.get().g_hi,
+        if g.all_hold {
+            "all hold"
+        } else {
+            "NOT all hold"
+        }
+    )];
+    for m in &g.margins {
         lines.push(format!(
-            "GUUB (14)-(17), g in [{:.3}, {:.3}]: {}",
-            gs.get().g_lo,
-            gs.get().g_hi,
-            if g.all_hold {
-                "all hold"
+            "  {}: lhs {} rhs {} margin {} {}{}",
+            m.name,
+            significant(m.lhs, 5),
+            significant(m.rhs, 5),
+            significant(m.margin, 5),
+            if m.holds { "holds" } else { "fails" },
+            if m.rhs_infinite {
+                " (rhs infinite at this point: cannot hold)"
             } else {
-                "NOT all hold"
+                ""
             }
         ));
-        for m in &g.margins {
-            lines.push(format!(
-                "  {}: lhs {} rhs {} margin {} {}{}",
-                m.name,
-                significant(m.lhs, 5),
-                significant(m.rhs, 5),
-                significant(m.margin, 5),
-                if m.holds { "holds" } else { "fails" },
-                if m.rhs_infinite {
-                    " (rhs infinite at this point: cannot hold)"
-                } else {
-                    ""
-                }
-            ));
-        }
-        // A capped term is the cap that keeps the penalty finite, not a distance: say so.
-        let capped: Vec<&str> = g
-            .margins
-            .iter()
-            .zip(&g.penalty_terms)
-            .filter(|(_, t)| t.is_capped())
-            .map(|(m, _)| m.name)
-            .collect();
-        let penalty = if capped.is_empty() {
-            significant(g.penalty, 5)
+    }
+    // A capped term is the cap that keeps the penalty finite, not a distance: say so.
+    let capped: Vec<&str> = g
+        .margins
+        .iter()
+        .zip(&g.penalty_terms)
+        .filter(|(_, t)| t.is_capped())
+        .map(|(m, _)| m.name)
+        .collect();
+    let penalty = if capped.is_empty() {
+        significant(g.penalty, 5)
+    } else {
+        format!(
+            "{} (capped: {} infinite, each adds the cap {}; from the finite violations {})",
+            significant(g.penalty, 5),
+            capped.join(", "),
+            significant(guub::PENALTY_FLOOR + f64::MAX.ln_1p(), 5),
+            significant(g.penalty_finite_part, 5)
+        )
+    };
+    lines.push(format!(
+        "  theta1 {}, theta2 {}, penalty {}",
+        significant(g.theta1, 5),
+        significant(g.theta2, 5),
+        penalty
+    ));
+    lines
+}
+
+/// The feasibility search of (14)-(17) in one line; `controller` is the analysed loop's.
+fn feasibility_line(f: &FeasibilityReport, controller: &str) -> String {
+    format!(
+        "feasibility of (14)-(17) over the scenario's RTDC search box{}: {}; largest smallest margin found {:.4} at (alpha, beta, gamma, k) = ({}, {}, {}, {}); smallest total violation found {:.4}; analytic: sup(gamma - (gamma-g)^2/2) = {} <= {} -> {}",
+        if controller == "rtdc" {
+            ""
         } else {
-            format!(
-                "{} (capped: {} infinite, each adds the cap {}; from the finite violations {})",
-                significant(g.penalty, 5),
-                capped.join(", "),
-                significant(guub::PENALTY_FLOOR + f64::MAX.ln_1p(), 5),
-                significant(g.penalty_finite_part, 5)
-            )
-        };
-        lines.push(format!(
-            "  theta1 {}, theta2 {}, penalty {}",
-            significant(g.theta1, 5),
-            significant(g.theta2, 5),
-            penalty
-        ));
+            " (these are RTDC's conditions, whatever --controller says)"
+        },
+        if f.satisfiable {
+            "SATISFIABLE"
+        } else {
+            "never all hold"
+        },
+        f.best_min_margin,
+        f.best_min_margin_at.alpha,
+        f.best_min_margin_at.beta,
+        f.best_min_margin_at.gamma,
+        f.best_min_margin_at.k,
+        f.min_total_violation,
+        f.analytic.sup_gamma_term,
+        f.analytic.required,
+        if f.analytic.impossible {
+            "impossible"
+        } else {
+            "not excluded"
+        }
+    )
+}
+
+/// Runs the analysis. All inputs are read and validated before anything is written.
+pub fn run(args: Args) -> CmdResult {
+    let Inputs {
+        scenario,
+        lp,
+        opts,
+        gs,
+        cert_box,
+    } = parse_inputs(&args)?;
+    let report = analyse(&lp, &opts, Some(&gs)).map_err(|e| degenerate(&lp, &args.params, e))?;
+    let cert = certificate(&lp, cert_box.as_ref(), opts)?;
+    let feas = if args.feasibility {
+        Some(guub::feasibility(&rtdc_gain_box(&scenario), &gs).map_err(bad)?)
+    } else {
+        None
+    };
+    let written = match &args.out {
+        Some(dir) => write_plots(dir, &lp, &report)?,
+        None => Vec::new(),
+    };
+
+    let mut stdout = std::io::stdout().lock();
+    let io = |e: std::io::Error| CmdError::Failed(anyhow!(e).context("writing to stdout"));
+    if args.json {
+        let v = json_value(&report, feas.as_ref(), cert.as_ref())?;
+        let text = serde_json::to_string_pretty(&v)
+            .context("serialising the report")
+            .map_err(CmdError::Failed)?;
+        writeln!(stdout, "{text}").map_err(io)?;
+        return Ok(());
+    }
+    let mut lines = summary_lines(&scenario, &lp, &report);
+    if let Some(g) = &report.guub {
+        lines.extend(guub_lines(g, &gs));
     }
     if let Some(f) = &feas {
-        lines.push(format!(
-            "feasibility of (14)-(17) over the scenario's RTDC search box{}: {}; largest smallest margin found {:.4} at (alpha, beta, gamma, k) = ({}, {}, {}, {}); smallest total violation found {:.4}; analytic: sup(gamma - (gamma-g)^2/2) = {} <= {} -> {}",
-            if r.controller == "rtdc" {
-                ""
-            } else {
-                " (these are RTDC's conditions, whatever --controller says)"
-            },
-            if f.satisfiable { "SATISFIABLE" } else { "never all hold" },
-            f.best_min_margin,
-            f.best_min_margin_at.alpha,
-            f.best_min_margin_at.beta,
-            f.best_min_margin_at.gamma,
-            f.best_min_margin_at.k,
-            f.min_total_violation,
-            f.analytic.sup_gamma_term,
-            f.analytic.required,
-            if f.analytic.impossible { "impossible" } else { "not excluded" }
-        ));
+        lines.push(feasibility_line(f, report.controller));
     }
     if let Some(c) = &cert {
         lines.extend(describe_certificate(c));
