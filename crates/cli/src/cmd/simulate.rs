@@ -13,6 +13,7 @@ use tautline_control::{
 use tautline_model::error::shown;
 use tautline_model::fixtures;
 use tautline_model::format::significant;
+use tautline_model::scenario::Scenario;
 use tautline_planar::{Model, PlanarMetrics, PlanarSetup};
 
 use super::{CmdError, CmdResult, output};
@@ -98,9 +99,8 @@ fn bad(e: impl Into<anyhow::Error>) -> CmdError {
     CmdError::BadInput(e.into())
 }
 
-/// Runs the subcommand. Every input is read and validated before anything is simulated or written.
-pub fn run(args: Args) -> CmdResult {
-    let model = Model::parse(&args.model).map_err(bad)?;
+/// Refuses the cable flags that do not apply to `model` (exit 2 naming the flag).
+fn check_model_flags(args: &Args, model: Model) -> Result<(), CmdError> {
     if model == Model::Reduced {
         for (flag, given) in [
             ("--segments", args.segments.is_some()),
@@ -119,6 +119,11 @@ pub fn run(args: Args) -> CmdResult {
             "--segments applies to --model planar-cable (the planar cable is straight and massless)"
         )));
     }
+    Ok(())
+}
+
+/// One controller per `--controller`/`--params` pair, in the order given.
+fn parse_specs(args: &Args) -> Result<Vec<ControllerSpec>, CmdError> {
     if args.controller.len() != args.params.len() {
         return Err(bad(anyhow!(
             "got {} --controller and {} --params: give one --params list per --controller",
@@ -131,29 +136,36 @@ pub fn run(args: Args) -> CmdResult {
         let kind = ControllerKind::parse(c).map_err(bad)?;
         specs.push(kind.parse_params(p).map_err(bad)?);
     }
+    Ok(specs)
+}
+
+/// The scenario of `--scenario`, or its sample `--sample` drawn with `--seed`.
+fn load_scenario(args: &Args) -> Result<Scenario, CmdError> {
     // Display only: the fixture error already names the file, field and value.
     let scenario = fixtures::load_scenario(&args.scenario).map_err(|e| bad(anyhow!("{e}")))?;
-    let scenario = match args.sample {
-        None => scenario,
-        Some(k) => {
-            let seed = args.seed.unwrap_or(scenario.tuning.seed);
-            if scenario.uncertainty().is_none() {
-                return Err(bad(anyhow!(
-                    "--sample {k}: scenario {} has no uncertainty section to draw from",
-                    scenario.name
-                )));
-            }
-            scenario
-                .sample(k, seed)
-                .with_context(|| format!("--sample {k} --seed {seed}"))
-                .map_err(CmdError::BadInput)?
-        }
+    let Some(k) = args.sample else {
+        return Ok(scenario);
     };
-    let options = EvalOptions {
-        sampling_period_s: args.sampled,
-        x0_m: args.x0,
-    };
-    // The set-up can fail on the scenario or on the flags that change it: name both.
+    let seed = args.seed.unwrap_or(scenario.tuning.seed);
+    if scenario.uncertainty().is_none() {
+        return Err(bad(anyhow!(
+            "--sample {k}: scenario {} has no uncertainty section to draw from",
+            scenario.name
+        )));
+    }
+    scenario
+        .sample(k, seed)
+        .with_context(|| format!("--sample {k} --seed {seed}"))
+        .map_err(CmdError::BadInput)
+}
+
+/// The evaluator of `scenario` under `options`; a failed set-up names the scenario and the flags
+/// that change it.
+fn evaluator(
+    args: &Args,
+    scenario: &Scenario,
+    options: EvalOptions,
+) -> Result<Evaluator, CmdError> {
     let flags: String = [
         args.sampled.map(|p| format!("--sampled {}", shown(p))),
         args.x0.map(|x| format!("--x0 {}", shown(x))),
@@ -162,14 +174,7 @@ pub fn run(args: Args) -> CmdResult {
     .flatten()
     .collect::<Vec<_>>()
     .join(" ");
-    if args.out.is_some() {
-        // The trajectories (and their CSV) are recorded only for the files: check, before the
-        // evaluator tabulates anything, that they fit the memory budget with the tables.
-        check_memory_budget(scenario.n_steps(), specs.len())
-            .with_context(|| format!("scenario {} with --out", scenario.name))
-            .map_err(CmdError::BadInput)?;
-    }
-    let ev = Evaluator::new(&scenario, options)
+    Evaluator::new(scenario, options)
         .with_context(|| {
             if flags.is_empty() {
                 format!("scenario {}", scenario.name)
@@ -177,84 +182,137 @@ pub fn run(args: Args) -> CmdResult {
                 format!("scenario {} with {flags}", scenario.name)
             }
         })
-        .map_err(CmdError::BadInput)?;
-    if let Some(dir) = &args.out {
-        output::check_out_dir(dir)?;
-    }
-    let planar = match model {
-        Model::Reduced => None,
-        _ => Some(super::transmission::planar_setup(
-            model,
-            &scenario,
-            options,
-            args.tether.as_deref(),
-            args.cable_length,
-            args.segments,
-        )?),
-    };
-    if let Some(setup) = &planar {
-        return run_planar(&args, &scenario, setup, &specs, ev.is_sampled());
-    }
+        .map_err(CmdError::BadInput)
+}
 
+/// Each run's controller and metrics, in the order given.
+type Runs = Vec<(ControllerSpec, Metrics)>;
+
+/// The runs on the reduced model and the files written: with `--out` the trajectories and the
+/// figures, else the metrics alone (no per-step table).
+fn reduced_runs(
+    args: &Args,
+    ev: &Evaluator,
+    specs: &[ControllerSpec],
+) -> Result<(Runs, Vec<PathBuf>), CmdError> {
     let mut ws = ev.workspace();
-    let mut written = Vec::new();
-    let runs: Vec<(ControllerSpec, Metrics)> = if let Some(dir) = &args.out {
-        let traces: Vec<_> = specs.iter().map(|s| ev.trajectory(&mut ws, s)).collect();
-        let staging = output::Staging::new(dir)?;
-        let files = figures::write_all(staging.path(), &ev, &traces)
-            .map_err(|e| CmdError::Failed(e.into()))?;
-        written = staging.commit(&files)?;
-        traces.iter().map(|t| (t.spec, t.metrics)).collect()
-    } else {
-        // Metrics only: no per-step table.
-        specs.iter().map(|s| (*s, ev.metrics(&mut ws, s))).collect()
+    let Some(dir) = &args.out else {
+        let runs = specs.iter().map(|s| (*s, ev.metrics(&mut ws, s))).collect();
+        return Ok((runs, Vec::new()));
     };
+    let traces: Vec<_> = specs.iter().map(|s| ev.trajectory(&mut ws, s)).collect();
+    let staging = output::Staging::new(dir)?;
+    let files =
+        figures::write_all(staging.path(), ev, &traces).map_err(|e| CmdError::Failed(e.into()))?;
+    let written = staging.commit(&files)?;
+    Ok((
+        traces.iter().map(|t| (t.spec, t.metrics)).collect(),
+        written,
+    ))
+}
 
-    let reports: Vec<RunReport<'_>> = runs
-        .iter()
-        .map(|(spec, metrics)| RunReport {
-            scenario: &scenario.name,
-            controller: spec.kind().name(),
-            params: spec.values(),
-            param_names: spec.kind().param_names(),
-            model: if ev.is_sampled() {
-                "sampled"
-            } else {
-                "continuous"
-            },
-            sampling_period_s: args.sampled,
-            tau_s: scenario.plant.delay_s,
-            tau_max_s: scenario.controller_knowledge.tau_max_s,
-            cable_limit: if scenario.input_bounds_m_s2().is_some() {
-                "limited"
-            } else {
-                "unlimited"
-            },
-            metrics: *metrics,
-            planar: None,
-        })
-        .collect();
-
-    let mut stdout = std::io::stdout().lock();
-    let io = |e: std::io::Error| CmdError::Failed(anyhow!(e).context("writing to stdout"));
-    if args.json {
-        let text = if reports.len() == 1 {
-            serde_json::to_string_pretty(&reports[0])
+/// The report of one run on the reduced model.
+fn reduced_report<'a>(
+    args: &Args,
+    scenario: &'a Scenario,
+    sampled: bool,
+    spec: &ControllerSpec,
+    metrics: &Metrics,
+) -> RunReport<'a> {
+    RunReport {
+        scenario: &scenario.name,
+        controller: spec.kind().name(),
+        params: spec.values(),
+        param_names: spec.kind().param_names(),
+        model: if sampled { "sampled" } else { "continuous" },
+        sampling_period_s: args.sampled,
+        tau_s: scenario.plant.delay_s,
+        tau_max_s: scenario.controller_knowledge.tau_max_s,
+        cable_limit: if scenario.input_bounds_m_s2().is_some() {
+            "limited"
         } else {
-            serde_json::to_string_pretty(&serde_json::json!({ "runs": reports }))
-        }
-        .context("serialising the metrics")
-        .map_err(CmdError::Failed)?;
-        writeln!(stdout, "{text}").map_err(io)?;
-        return Ok(());
+            "unlimited"
+        },
+        metrics: *metrics,
+        planar: None,
     }
+}
+
+/// Prints the `--json` output: one object for one run, `{"runs": [...]}` for several.
+fn print_json(stdout: &mut impl std::io::Write, reports: &[RunReport<'_>]) -> CmdResult {
+    let text = if reports.len() == 1 {
+        serde_json::to_string_pretty(&reports[0])
+    } else {
+        serde_json::to_string_pretty(&serde_json::json!({ "runs": reports }))
+    }
+    .context("serialising the metrics")
+    .map_err(CmdError::Failed)?;
+    writeln!(stdout, "{text}").map_err(stdout_error)?;
+    Ok(())
+}
+
+/// A failed write to stdout.
+fn stdout_error(e: std::io::Error) -> CmdError {
+    CmdError::Failed(anyhow!(e).context("writing to stdout"))
+}
+
+/// The text summary of one run on the reduced model.
+fn run_lines(r: &RunReport<'_>) -> [String; 6] {
     let opt = |x: Option<f64>| x.map_or("-".to_owned(), |v| format!("{v:.3}"));
     // "at 1.234 s (max |e| after 0.050 m)", or "not settled".
     let settling = |t: Option<f64>, after: Option<f64>| match t {
         Some(t) => format!("at {t:.3} s (max |e| after {} m)", opt(after)),
         None => "not settled".to_owned(),
     };
-    let outcome = |m: &Metrics| match m.outcome {
+    let m = &r.metrics;
+    let label = format!(
+        "{}({})",
+        r.controller,
+        r.params
+            .iter()
+            .map(|v| v.to_string())
+            .collect::<Vec<_>>()
+            .join(",")
+    );
+    [
+        format!(
+            "{label} on {} ({} model, tau = {} s, tau_max = {} s, cable {}):",
+            r.scenario, r.model, r.tau_s, r.tau_max_s, r.cable_limit
+        ),
+        format!(
+            "  outcome: {}; fitness {} (sum part {})",
+            outcome(m),
+            significant(m.fitness, 6),
+            significant(m.fitness_sum, 6)
+        ),
+        format!("  ITSE {:.6} m^2 s^2, IAE {:.6} m s", m.itse, m.iae),
+        format!(
+            "  settling to 0.1 m: {}; to 0.01 m: {}",
+            settling(m.settling_time_0p1_s, m.max_abs_error_after_settling_0p1_m),
+            settling(
+                m.settling_time_0p01_s,
+                m.max_abs_error_after_settling_0p01_m
+            ),
+        ),
+        format!(
+            "  max |e| second half {}, overall {:.4} m, final {} m",
+            m.steady_state_max_abs_error_m
+                .map_or("- (the run did not complete)".to_owned(), |v| format!(
+                    "{v:.3} m"
+                )),
+            m.max_abs_error_m,
+            significant(m.final_abs_error_m, 4)
+        ),
+        format!(
+            "  tension peak {:.2} N, min {:.2} N, mean {:.2} N; slack {:.3} s, at limit {:.3} s",
+            m.peak_tension_n, m.min_tension_n, m.mean_tension_n, m.time_slack_s, m.time_at_limit_s
+        ),
+    ]
+}
+
+/// How the run ended, in words.
+fn outcome(m: &Metrics) -> String {
+    match m.outcome {
         RunEnd::Completed => "completed the horizon".to_owned(),
         RunEnd::ErrorBound => format!(
             "failed: |e| left the error bound{}",
@@ -266,62 +324,59 @@ pub fn run(args: Args) -> CmdResult {
             m.diverged_at_s
                 .map_or(String::new(), |t| format!(" at t = {t:.3} s"))
         ),
+    }
+}
+
+/// Runs the subcommand. Every input is read and validated before anything is simulated or written.
+pub fn run(args: Args) -> CmdResult {
+    let model = Model::parse(&args.model).map_err(bad)?;
+    check_model_flags(&args, model)?;
+    let specs = parse_specs(&args)?;
+    let scenario = load_scenario(&args)?;
+    let options = EvalOptions {
+        sampling_period_s: args.sampled,
+        x0_m: args.x0,
     };
+    if args.out.is_some() {
+        // The trajectories (and their CSV) are recorded only for the files: check, before the
+        // evaluator tabulates anything, that they fit the memory budget with the tables.
+        check_memory_budget(scenario.n_steps(), specs.len())
+            .with_context(|| format!("scenario {} with --out", scenario.name))
+            .map_err(CmdError::BadInput)?;
+    }
+    let ev = evaluator(&args, &scenario, options)?;
+    if let Some(dir) = &args.out {
+        output::check_out_dir(dir)?;
+    }
+    if model != Model::Reduced {
+        let setup = super::transmission::planar_setup(
+            model,
+            &scenario,
+            options,
+            args.tether.as_deref(),
+            args.cable_length,
+            args.segments,
+        )?;
+        return run_planar(&args, &scenario, &setup, &specs, ev.is_sampled());
+    }
+
+    let (runs, written) = reduced_runs(&args, &ev, &specs)?;
+    let reports: Vec<RunReport<'_>> = runs
+        .iter()
+        .map(|(spec, metrics)| reduced_report(&args, &scenario, ev.is_sampled(), spec, metrics))
+        .collect();
+
+    let mut stdout = std::io::stdout().lock();
+    if args.json {
+        return print_json(&mut stdout, &reports);
+    }
     for r in &reports {
-        let m = &r.metrics;
-        let label = format!(
-            "{}({})",
-            r.controller,
-            r.params
-                .iter()
-                .map(|v| v.to_string())
-                .collect::<Vec<_>>()
-                .join(",")
-        );
-        let lines = [
-            format!(
-                "{label} on {} ({} model, tau = {} s, tau_max = {} s, cable {}):",
-                r.scenario, r.model, r.tau_s, r.tau_max_s, r.cable_limit
-            ),
-            format!(
-                "  outcome: {}; fitness {} (sum part {})",
-                outcome(m),
-                significant(m.fitness, 6),
-                significant(m.fitness_sum, 6)
-            ),
-            format!("  ITSE {:.6} m^2 s^2, IAE {:.6} m s", m.itse, m.iae),
-            format!(
-                "  settling to 0.1 m: {}; to 0.01 m: {}",
-                settling(m.settling_time_0p1_s, m.max_abs_error_after_settling_0p1_m),
-                settling(
-                    m.settling_time_0p01_s,
-                    m.max_abs_error_after_settling_0p01_m
-                ),
-            ),
-            format!(
-                "  max |e| second half {}, overall {:.4} m, final {} m",
-                m.steady_state_max_abs_error_m
-                    .map_or("- (the run did not complete)".to_owned(), |v| format!(
-                        "{v:.3} m"
-                    )),
-                m.max_abs_error_m,
-                significant(m.final_abs_error_m, 4)
-            ),
-            format!(
-                "  tension peak {:.2} N, min {:.2} N, mean {:.2} N; slack {:.3} s, at limit {:.3} s",
-                m.peak_tension_n,
-                m.min_tension_n,
-                m.mean_tension_n,
-                m.time_slack_s,
-                m.time_at_limit_s
-            ),
-        ];
-        for line in lines {
-            writeln!(stdout, "{line}").map_err(io)?;
+        for line in run_lines(r) {
+            writeln!(stdout, "{line}").map_err(stdout_error)?;
         }
     }
     for p in &written {
-        writeln!(stdout, "wrote {}", p.display()).map_err(io)?;
+        writeln!(stdout, "wrote {}", p.display()).map_err(stdout_error)?;
     }
     Ok(())
 }
@@ -330,7 +385,7 @@ pub fn run(args: Args) -> CmdResult {
 /// planar keys, and the planar files.
 fn run_planar(
     args: &Args,
-    scenario: &tautline_model::scenario::Scenario,
+    scenario: &Scenario,
     setup: &PlanarSetup,
     specs: &[ControllerSpec],
     sampled: bool,
