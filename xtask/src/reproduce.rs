@@ -2,14 +2,14 @@
 //! place (an interrupted run leaves no half-written report), with a progress bar on a terminal and
 //! optional comparison against (or blessing of) the golden summary in `fixtures/golden/`.
 
-use std::io::{IsTerminal, Write as _};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use tautline_control::LaneWidth;
 use tautline_tune::report::REPORT_TITLE;
-use tautline_tune::reproduce::{Event, PAPER, ReproduceConfig, reproduce};
+use tautline_tune::reproduce::{Event, PAPER, ReproduceConfig, Summary, reproduce};
 
 use crate::golden;
 
@@ -299,8 +299,8 @@ fn sweep_staging(parent: &Path, prefix: &str) {
     }
 }
 
-/// Runs the reproduction.
-pub fn run(args: Args) -> anyhow::Result<()> {
+/// The worker pool and the reproduction's configuration from the flags; also the pool's size.
+fn pool_and_config(args: &Args) -> anyhow::Result<(rayon::ThreadPool, ReproduceConfig, usize)> {
     // clap has checked the flags (bad values exit with code 2 before this runs).
     let requested = match args.threads {
         Some(n) => usize::try_from(n).context("--threads does not fit the platform's usize")?,
@@ -319,7 +319,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     cfg.threads_requested = requested;
     cfg.seed = args.seed;
     cfg.lanes = args.lanes;
+    Ok((pool, cfg, threads))
+}
 
+/// Where the output goes: `out`, the `backup` of the two-rename move beside it, and the
+/// `staging` folder the run writes into.
+struct Target {
+    out: PathBuf,
+    backup: PathBuf,
+    staging: PathBuf,
+}
+
+/// Prepares the output folder before any work: repairs an interrupted move, refuses an `out`
+/// that is not ours to replace, removes stale staging folders and creates this run's, marked.
+fn prepare_output(args: &Args) -> anyhow::Result<Target> {
     let out = normalise(
         &args
             .out
@@ -360,7 +373,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         )
     })?;
     write_marker(&staging)?;
+    Ok(Target {
+        out,
+        backup,
+        staging,
+    })
+}
 
+/// Runs the reproduction into `staging` on `pool`, with a progress bar on a terminal (else one
+/// line per finished tuning run on stderr).
+fn reproduce_with_progress(
+    pool: &rayon::ThreadPool,
+    staging: &Path,
+    cfg: &ReproduceConfig,
+) -> Result<Summary, tautline_tune::TuneError> {
     let bar = ProgressBar::new(0);
     if std::io::stderr().is_terminal() {
         bar.set_style(
@@ -387,39 +413,29 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         Event::Stage(s) => bar.set_message(s.to_string()),
     };
-    let result = pool.install(|| reproduce(&staging, &cfg, &mut on_event));
+    let result = pool.install(|| reproduce(staging, cfg, &mut on_event));
     bar.finish_and_clear();
-    let summary = match result {
-        Ok(s) => s,
-        Err(e) => {
-            let _ = std::fs::remove_dir_all(&staging);
-            return Err(e).context("reproduction failed");
-        }
-    };
-    let golden_path = golden::path(args.quick);
-    if args.bless {
-        golden::bless(&summary, &golden_path)?;
-        eprintln!("reproduce: blessed {}", golden_path.display());
-        for path in golden::bless_trajectories()? {
-            eprintln!("reproduce: blessed {}", path.display());
-        }
-    }
-    let check = if args.check {
-        Some(golden::check(&summary, &golden_path))
-    } else {
-        None
-    };
+    result
+}
+
+/// Marks the staging folder again, checks `out` again and moves the results into place.
+fn place_results(target: &Target) -> anyhow::Result<()> {
+    let Target {
+        out,
+        backup,
+        staging,
+    } = target;
     // The folder is marked as ours (the pipeline may have rewritten it); check `out` again:
     // something may have appeared there while the run went on.
-    write_marker(&staging)?;
-    if let Err(e) = check_out(&out) {
+    write_marker(staging)?;
+    if let Err(e) = check_out(out) {
         bail!(
             "{e}; the results of this run are kept in {} (until the next run with this --out)",
             staging.display()
         );
     }
-    let swap = move_into_place(&staging, &out, &backup, true).with_context(|| {
-        if marker_pid(&staging) == Some(std::process::id()) {
+    let swap = move_into_place(staging, out, backup, true).with_context(|| {
+        if marker_pid(staging) == Some(std::process::id()) {
             format!(
                 "moving the results into {}: the results of this run are kept in {} (until the next run with this --out)",
                 out.display(),
@@ -438,7 +454,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             out.display()
         );
     }
-    let mut stdout = std::io::stdout().lock();
+    Ok(())
+}
+
+/// Prints where the results went and each tuning run's time.
+fn print_summary(
+    stdout: &mut impl std::io::Write,
+    out: &Path,
+    summary: &Summary,
+    threads: usize,
+) -> anyhow::Result<()> {
     writeln!(
         stdout,
         "reproduce: wrote {} (report.md, summary.json, figures/, data/, inputs/) in {:.1} s on {} thread{}",
@@ -456,25 +481,64 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         )
         .context("writing to stdout")?;
     }
-    if let Some(c) = check {
-        let mismatches = c?;
-        if mismatches.is_empty() {
-            // `crates/model/../../fixtures/...` reads better resolved.
-            let shown = golden_path
-                .canonicalize()
-                .unwrap_or_else(|_| golden_path.clone());
-            writeln!(stdout, "reproduce --check: matches {}", shown.display())
-                .context("writing to stdout")?;
-        } else {
-            for m in &mismatches {
-                eprintln!("mismatch: {m}");
-            }
-            bail!(
-                "{} values differ from {}",
-                mismatches.len(),
-                golden_path.display()
-            );
+    Ok(())
+}
+
+/// The outcome of `--check`: a match is printed, mismatches are listed on stderr and fail.
+fn report_check(
+    stdout: &mut impl std::io::Write,
+    check: anyhow::Result<Vec<String>>,
+    golden_path: &Path,
+) -> anyhow::Result<()> {
+    let mismatches = check?;
+    if mismatches.is_empty() {
+        // `crates/model/../../fixtures/...` reads better resolved.
+        let shown = golden_path
+            .canonicalize()
+            .unwrap_or_else(|_| golden_path.to_owned());
+        writeln!(stdout, "reproduce --check: matches {}", shown.display())
+            .context("writing to stdout")?;
+        return Ok(());
+    }
+    for m in &mismatches {
+        eprintln!("mismatch: {m}");
+    }
+    bail!(
+        "{} values differ from {}",
+        mismatches.len(),
+        golden_path.display()
+    );
+}
+
+/// Runs the reproduction.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let (pool, cfg, threads) = pool_and_config(&args)?;
+    let target = prepare_output(&args)?;
+    let summary = match reproduce_with_progress(&pool, &target.staging, &cfg) {
+        Ok(s) => s,
+        Err(e) => {
+            let _ = std::fs::remove_dir_all(&target.staging);
+            return Err(e).context("reproduction failed");
         }
+    };
+    let golden_path = golden::path(args.quick);
+    if args.bless {
+        golden::bless(&summary, &golden_path)?;
+        eprintln!("reproduce: blessed {}", golden_path.display());
+        for path in golden::bless_trajectories()? {
+            eprintln!("reproduce: blessed {}", path.display());
+        }
+    }
+    let check = if args.check {
+        Some(golden::check(&summary, &golden_path))
+    } else {
+        None
+    };
+    place_results(&target)?;
+    let mut stdout = std::io::stdout().lock();
+    print_summary(&mut stdout, &target.out, &summary, threads)?;
+    if let Some(c) = check {
+        report_check(&mut stdout, c, &golden_path)?;
     }
     Ok(())
 }
