@@ -268,151 +268,222 @@ fn records(part: &Path) -> Vec<u64> {
         .collect()
 }
 
-/// Runs the test.
-pub fn run() -> anyhow::Result<()> {
-    let t_all = Instant::now();
-    install()?;
-    let root = root();
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    // The test profile: optimised (opt-level 2), the artifacts `cargo test` already built.
-    checked(Command::new(&cargo).current_dir(&root).args([
-        "build",
-        "--profile",
-        "test",
-        "-p",
-        "tautline-cli",
-        "--bin",
-        "tautline",
-    ]))?;
-    let exe = root.join("target/debug/tautline");
-    let spec = root.join(SPEC);
-    let tmp = tempfile::Builder::new()
-        .prefix("tautline-slurm-")
-        .tempdir()?;
-    let tmp_path = tmp.path().to_owned();
-    let mut daemons = Daemons::default();
-    let conf = start(&tmp_path.join("slurm"), &mut daemons)?;
-    let slurm = Slurm { conf };
-    eprintln!(
-        "xtask slurm-test: slurm is up ({:.1} s)",
-        t_all.elapsed().as_secs_f64()
-    );
-    let tautline = |args: &[&str]| {
-        let mut c = Command::new(&exe);
-        c.args(args).env("SLURM_CONF", &slurm.conf);
+/// The running test: the tautline binary, the sweep, the scratch folder and the cluster.
+struct Test {
+    exe: PathBuf,
+    spec: PathBuf,
+    tmp: PathBuf,
+    slurm: Slurm,
+}
+
+impl Test {
+    /// `tautline ARGS` against the test's cluster.
+    fn tautline(&self, args: &[&str]) -> Command {
+        let mut c = Command::new(&self.exe);
+        c.args(args).env("SLURM_CONF", &self.slurm.conf);
         c
-    };
-    let spec_s = spec.to_string_lossy().into_owned();
-
-    // The local 1-shard reference.
-    let t = Instant::now();
-    let reference = tmp_path.join("local");
-    let r = reference.to_string_lossy().into_owned();
-    checked(&mut tautline(&[
-        "sweep", "run", &spec_s, "--shard", "0/1", "--out", &r,
-    ]))?;
-    checked(&mut tautline(&["sweep", "merge", &r]))?;
-    let expected = tables(&reference)?;
-    eprintln!(
-        "xtask slurm-test: local 1-shard run and merge in {:.1} s",
-        t.elapsed().as_secs_f64()
-    );
-
-    // 1. The array and its dependent merge job.
-    let t = Instant::now();
-    let out1 = tmp_path.join("array");
-    let o1 = out1.to_string_lossy().into_owned();
-    let n = SHARDS.to_string();
-    let printed = checked(&mut tautline(&[
-        "sweep",
-        "slurm",
-        &spec_s,
-        "--shards",
-        &n,
-        "--out",
-        &o1,
-        "--cpus-per-task",
-        "1",
-    ]))?;
-    if !printed.contains("sbatch --dependency=afterok:") {
-        bail!("`tautline sweep slurm` printed no dependent merge command:\n{printed}");
     }
-    let array = out1
-        .join("sweep-array.sbatch")
-        .to_string_lossy()
-        .into_owned();
-    let merge_script = out1
-        .join("sweep-merge.sbatch")
-        .to_string_lossy()
-        .into_owned();
-    let job = slurm.sbatch(&[&array])?;
-    let merge_job = slurm.sbatch(&[&format!("--dependency=afterok:{job}"), &merge_script])?;
-    slurm.wait_gone(&job)?;
-    slurm.wait_gone(&merge_job)?;
-    let got = tables(&out1).context("the merge job wrote no tables (see its log in logs/)")?;
-    if got != expected {
-        bail!("the 4-task array's merge differs from the local 1-shard run");
-    }
-    eprintln!(
-        "xtask slurm-test: {SHARDS}-task array + merge job = local run, byte for byte ({:.1} s)",
-        t.elapsed().as_secs_f64()
-    );
 
-    // 2. A task cancelled while it runs, then resubmitted alone.
-    let t = Instant::now();
-    let out2 = tmp_path.join("cancel");
-    let o2 = out2.to_string_lossy().into_owned();
-    checked(&mut tautline(&[
-        "sweep",
-        "slurm",
-        &spec_s,
-        "--shards",
-        &n,
-        "--out",
-        &o2,
-        "--cpus-per-task",
-        "1",
-    ]))?;
-    let array2 = out2
-        .join("sweep-array.sbatch")
-        .to_string_lossy()
-        .into_owned();
-    let job = slurm.sbatch(&[&array2])?;
-    let victim = 0u64;
-    let task = format!("{job}_{victim}");
-    let part = out2.join(format!("part-{victim}-of-{SHARDS}.jsonl"));
-    let plan: serde_json::Value = serde_json::from_str(&checked(&mut tautline(&[
-        "sweep", "plan", &spec_s, "--json", "--shards", &n,
-    ]))?)?;
-    let shard_cells = plan["partition"]["cells"][victim as usize]
-        .as_u64()
-        .unwrap_or(0) as usize;
-    let t0 = Instant::now();
-    loop {
-        let done = records(&part).len();
-        if slurm.state(&task) == "R" && done >= 1 && done + 2 <= shard_cells {
-            break;
-        }
-        if done >= shard_cells || slurm.state(&task).is_empty() && done > 0 {
-            bail!("task {task} finished ({done} records) before it could be cancelled mid-run");
-        }
-        if t0.elapsed() > WAIT {
-            bail!("task {task} never ran");
-        }
-        std::thread::sleep(Duration::from_millis(100));
+    fn spec_s(&self) -> String {
+        self.spec.to_string_lossy().into_owned()
     }
-    checked(slurm.cmd("scancel").arg(&task))?;
-    slurm.wait_gone(&job)?;
-    let recorded = records(&part);
-    let merge = output(&mut tautline(&["sweep", "merge", &o2]))?;
-    let err = String::from_utf8_lossy(&merge.stderr).into_owned();
-    if merge.status.code() != Some(1) {
-        bail!(
-            "merge after the cancel: exit {:?}, expected 1:\n{err}",
-            merge.status.code()
+
+    /// `tautline sweep slurm` into `out` with SHARDS tasks; what it printed.
+    fn sweep_slurm(&self, out: &str) -> anyhow::Result<String> {
+        let n = SHARDS.to_string();
+        checked(&mut self.tautline(&[
+            "sweep",
+            "slurm",
+            &self.spec_s(),
+            "--shards",
+            &n,
+            "--out",
+            out,
+            "--cpus-per-task",
+            "1",
+        ]))
+    }
+
+    /// The local 1-shard run and merge: the tables every Slurm run must reproduce.
+    fn local_reference(&self) -> anyhow::Result<Vec<Vec<u8>>> {
+        let t = Instant::now();
+        let reference = self.tmp.join("local");
+        let r = reference.to_string_lossy().into_owned();
+        checked(&mut self.tautline(&[
+            "sweep",
+            "run",
+            &self.spec_s(),
+            "--shard",
+            "0/1",
+            "--out",
+            &r,
+        ]))?;
+        checked(&mut self.tautline(&["sweep", "merge", &r]))?;
+        let expected = tables(&reference)?;
+        eprintln!(
+            "xtask slurm-test: local 1-shard run and merge in {:.1} s",
+            t.elapsed().as_secs_f64()
         );
+        Ok(expected)
     }
-    // The cells of shard `victim` without a record, as the merge names them.
+
+    /// Part 1 of the test: the array and its dependent merge job give the `expected` tables.
+    fn array_and_merge(&self, expected: &[Vec<u8>]) -> anyhow::Result<()> {
+        let t = Instant::now();
+        let out1 = self.tmp.join("array");
+        let o1 = out1.to_string_lossy().into_owned();
+        let printed = self.sweep_slurm(&o1)?;
+        if !printed.contains("sbatch --dependency=afterok:") {
+            bail!("`tautline sweep slurm` printed no dependent merge command:\n{printed}");
+        }
+        let array = out1
+            .join("sweep-array.sbatch")
+            .to_string_lossy()
+            .into_owned();
+        let merge_script = out1
+            .join("sweep-merge.sbatch")
+            .to_string_lossy()
+            .into_owned();
+        let job = self.slurm.sbatch(&[&array])?;
+        let merge_job = self
+            .slurm
+            .sbatch(&[&format!("--dependency=afterok:{job}"), &merge_script])?;
+        self.slurm.wait_gone(&job)?;
+        self.slurm.wait_gone(&merge_job)?;
+        let got = tables(&out1).context("the merge job wrote no tables (see its log in logs/)")?;
+        if got != expected {
+            bail!("the 4-task array's merge differs from the local 1-shard run");
+        }
+        eprintln!(
+            "xtask slurm-test: {SHARDS}-task array + merge job = local run, byte for byte ({:.1} s)",
+            t.elapsed().as_secs_f64()
+        );
+        Ok(())
+    }
+
+    /// The number of cells of shard `victim` in the sweep's plan.
+    fn shard_cells(&self, victim: u64) -> anyhow::Result<usize> {
+        let n = SHARDS.to_string();
+        let plan: serde_json::Value = serde_json::from_str(&checked(&mut self.tautline(&[
+            "sweep",
+            "plan",
+            &self.spec_s(),
+            "--json",
+            "--shards",
+            &n,
+        ]))?)?;
+        Ok(plan["partition"]["cells"][victim as usize]
+            .as_u64()
+            .unwrap_or(0) as usize)
+    }
+
+    /// Waits until array task `task` runs with at least one record in `part` and at least two
+    /// of its `shard_cells` cells still to do.
+    fn wait_mid_run(&self, task: &str, part: &Path, shard_cells: usize) -> anyhow::Result<()> {
+        let t0 = Instant::now();
+        loop {
+            let done = records(part).len();
+            if self.slurm.state(task) == "R" && done >= 1 && done + 2 <= shard_cells {
+                return Ok(());
+            }
+            if done >= shard_cells || self.slurm.state(task).is_empty() && done > 0 {
+                bail!("task {task} finished ({done} records) before it could be cancelled mid-run");
+            }
+            if t0.elapsed() > WAIT {
+                bail!("task {task} never ran");
+            }
+            std::thread::sleep(Duration::from_millis(100));
+        }
+    }
+
+    /// `tautline sweep merge OUT`, which must fail with exit 1; its stderr.
+    fn failed_merge(&self, out: &str) -> anyhow::Result<String> {
+        let merge = output(&mut self.tautline(&["sweep", "merge", out]))?;
+        let err = String::from_utf8_lossy(&merge.stderr).into_owned();
+        if merge.status.code() != Some(1) {
+            bail!(
+                "merge after the cancel: exit {:?}, expected 1:\n{err}",
+                merge.status.code()
+            );
+        }
+        Ok(err)
+    }
+
+    /// Part 2 of the test: a task cancelled while it runs, then resubmitted alone. The merge names
+    /// the cells without a record, and after the resubmission gives the `expected` tables.
+    fn cancel_and_resubmit(&self, expected: &[Vec<u8>]) -> anyhow::Result<()> {
+        let t = Instant::now();
+        let out2 = self.tmp.join("cancel");
+        let o2 = out2.to_string_lossy().into_owned();
+        self.sweep_slurm(&o2)?;
+        let array2 = out2
+            .join("sweep-array.sbatch")
+            .to_string_lossy()
+            .into_owned();
+        let job = self.slurm.sbatch(&[&array2])?;
+        let victim = 0u64;
+        let task = format!("{job}_{victim}");
+        let part = out2.join(format!("part-{victim}-of-{SHARDS}.jsonl"));
+        let shard_cells = self.shard_cells(victim)?;
+        self.wait_mid_run(&task, &part, shard_cells)?;
+        checked(self.slurm.cmd("scancel").arg(&task))?;
+        self.slurm.wait_gone(&job)?;
+        let recorded = records(&part);
+        let err = self.failed_merge(&o2)?;
+        let missing = missing_cells(&err)?;
+        let sweep = tautline_sweep::Sweep::load(&self.spec)?;
+        let shard = &tautline_sweep::partition(&sweep.costs, SHARDS).shards[victim as usize];
+        let expected_missing: Vec<u64> = shard
+            .iter()
+            .copied()
+            .filter(|c| !recorded.contains(c))
+            .collect();
+        if missing != expected_missing || missing.is_empty() || shard.len() != shard_cells {
+            bail!(
+                "the merge named {missing:?} missing; shard {victim} is {shard:?} with {recorded:?} \
+                 recorded by the cancelled task:\n{err}"
+            );
+        }
+        let rerun = format!("--shard {victim}/{SHARDS} --out {o2}");
+        if !err.contains(&rerun) {
+            bail!("the merge did not print the rerun command ({rerun}):\n{err}");
+        }
+        eprintln!(
+            "xtask slurm-test: task {task} cancelled after {} of {shard_cells} cells; merge names the other {}: {}",
+            recorded.len(),
+            missing.len(),
+            missing
+                .iter()
+                .map(u64::to_string)
+                .collect::<Vec<_>>()
+                .join(",")
+        );
+        let again = self
+            .slurm
+            .sbatch(&["--array", &victim.to_string(), &array2])?;
+        self.slurm.wait_gone(&again)?;
+        let after = records(&part);
+        if after.len() != shard_cells || after[..recorded.len()] != recorded[..] {
+            bail!(
+                "after the resubmission part {} holds cells {after:?}: not the {} recorded ones then the rest, each once",
+                part.display(),
+                recorded.len()
+            );
+        }
+        checked(&mut self.tautline(&["sweep", "merge", &o2]))?;
+        if tables(&out2)? != expected {
+            bail!("after resubmitting task {victim}, the merge differs from the local 1-shard run");
+        }
+        eprintln!(
+            "xtask slurm-test: resubmitted task {victim} resumed; merge = local run, byte for byte ({:.1} s)",
+            t.elapsed().as_secs_f64()
+        );
+        Ok(())
+    }
+}
+
+/// The cells a failed merge names in `err` as without a record (`3, 5-7; ...`).
+fn missing_cells(err: &str) -> anyhow::Result<Vec<u64>> {
     let mut missing: Vec<u64> = Vec::new();
     let list_start = err
         .find("have no record: ")
@@ -426,51 +497,50 @@ pub fn run() -> anyhow::Result<()> {
             }
         }
     }
-    let sweep = tautline_sweep::Sweep::load(&spec)?;
-    let shard = &tautline_sweep::partition(&sweep.costs, SHARDS).shards[victim as usize];
-    let expected_missing: Vec<u64> = shard
-        .iter()
-        .copied()
-        .filter(|c| !recorded.contains(c))
-        .collect();
-    if missing != expected_missing || missing.is_empty() || shard.len() != shard_cells {
-        bail!(
-            "the merge named {missing:?} missing; shard {victim} is {shard:?} with {recorded:?} \
-             recorded by the cancelled task:\n{err}"
-        );
-    }
-    let rerun = format!("--shard {victim}/{SHARDS} --out {o2}");
-    if !err.contains(&rerun) {
-        bail!("the merge did not print the rerun command ({rerun}):\n{err}");
-    }
+    Ok(missing)
+}
+
+/// Builds the tautline binary in the test profile (optimised, opt-level 2: the artifacts
+/// `cargo test` already built).
+fn build_tautline(root: &Path) -> anyhow::Result<()> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    checked(Command::new(&cargo).current_dir(root).args([
+        "build",
+        "--profile",
+        "test",
+        "-p",
+        "tautline-cli",
+        "--bin",
+        "tautline",
+    ]))?;
+    Ok(())
+}
+
+/// Runs the test.
+pub fn run() -> anyhow::Result<()> {
+    let t_all = Instant::now();
+    install()?;
+    let root = root();
+    build_tautline(&root)?;
+    let tmp = tempfile::Builder::new()
+        .prefix("tautline-slurm-")
+        .tempdir()?;
+    let tmp_path = tmp.path().to_owned();
+    let mut daemons = Daemons::default();
+    let conf = start(&tmp_path.join("slurm"), &mut daemons)?;
+    let test = Test {
+        exe: root.join("target/debug/tautline"),
+        spec: root.join(SPEC),
+        tmp: tmp_path,
+        slurm: Slurm { conf },
+    };
     eprintln!(
-        "xtask slurm-test: task {task} cancelled after {} of {shard_cells} cells; merge names the other {}: {}",
-        recorded.len(),
-        missing.len(),
-        missing
-            .iter()
-            .map(u64::to_string)
-            .collect::<Vec<_>>()
-            .join(",")
+        "xtask slurm-test: slurm is up ({:.1} s)",
+        t_all.elapsed().as_secs_f64()
     );
-    let again = slurm.sbatch(&["--array", &victim.to_string(), &array2])?;
-    slurm.wait_gone(&again)?;
-    let after = records(&part);
-    if after.len() != shard_cells || after[..recorded.len()] != recorded[..] {
-        bail!(
-            "after the resubmission part {} holds cells {after:?}: not the {} recorded ones then the rest, each once",
-            part.display(),
-            recorded.len()
-        );
-    }
-    checked(&mut tautline(&["sweep", "merge", &o2]))?;
-    if tables(&out2)? != expected {
-        bail!("after resubmitting task {victim}, the merge differs from the local 1-shard run");
-    }
-    eprintln!(
-        "xtask slurm-test: resubmitted task {victim} resumed; merge = local run, byte for byte ({:.1} s)",
-        t.elapsed().as_secs_f64()
-    );
+    let expected = test.local_reference()?;
+    test.array_and_merge(&expected)?;
+    test.cancel_and_resubmit(&expected)?;
     drop(daemons);
     eprintln!(
         "xtask slurm-test: passed in {:.1} s",
