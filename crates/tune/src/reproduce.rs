@@ -213,15 +213,7 @@ pub fn reproduce(
 
     // Section 2.
     on_event(Event::Stage("statics"));
-    let table1 = fixtures::load_default_table1()?;
-    let setup = fixtures::load_statics_setup(&fixtures::default_statics_setup_path())?;
-    let statics_report = statics::analyse(&table1, &setup, paper.untethered_max_drag.value)
-        .map_err(|e| werr(Path::new("statics"), e))?;
-    let model = StaticModel::from_table1(&table1);
-    let written =
-        tautline_model::figures::write_all(&figs, &model, &setup, &statics_report, &paper)
-            .map_err(|e| werr(&figs, e))?;
-    move_csvs(&written, &data)?;
+    let statics_report = statics_section(&figs, &data, &paper)?;
 
     let mut tuning = BTreeMap::new();
     let mut optimizers = BTreeMap::new();
@@ -234,12 +226,7 @@ pub fn reproduce(
     for name in SCENARIOS {
         let run = ScenarioRun::new(name, cfg)?;
         // The exact scenario used, with the seed actually used written into it.
-        let mut used = run.sc.params().clone();
-        used.tuning.seed = run.seed;
-        let dst = inputs.join(format!("{name}.json"));
-        let text = serde_json::to_string_pretty(&used).map_err(|e| werr(&dst, e))?;
-        std::fs::write(&dst, text).map_err(|e| werr(&dst, e))?;
-        used_scenarios.push(used);
+        used_scenarios.push(write_used(&inputs, name, &run.sc, run.seed)?);
         on_event(Event::Stage("guub feasibility"));
         feasibility.insert(
             name.to_string(),
@@ -251,35 +238,8 @@ pub fn reproduce(
         for kind in ControllerKind::ALL {
             let key = RunKey::new(name, kind);
             let base = run.config(kind, run.seed, run.sc.tuning.guub_penalty_weight, cfg);
-            let label = format!("{key}.hho");
-            let hho = run_one(&run.ev, &base, &label, on_event)?;
-            timings.push(timing_of(&label, &hho));
-            let mut compare = vec![CompareEntry {
-                optimizer: Optimizer::Hho.name(),
-                best_cost: hho.best_cost,
-                best_params: hho.best_params.clone(),
-                evaluations: hho.evaluations,
-                wall_s: hho.wall_s,
-            }];
-            for &opt in &cfg.compare {
-                let c = TuningConfig {
-                    optimizer: opt,
-                    // Enough iterations that the budget, not the count, ends the run.
-                    iterations: (hho.evaluations as usize / run.population.max(1)) + 1,
-                    max_evals: Some(hho.evaluations),
-                    ..base.clone()
-                };
-                let label = format!("{key}.{}", opt.name());
-                let r = run_one(&run.ev, &c, &label, on_event)?;
-                timings.push(timing_of(&label, &r));
-                compare.push(CompareEntry {
-                    optimizer: opt.name(),
-                    best_cost: r.best_cost,
-                    best_params: r.best_params.clone(),
-                    evaluations: r.evaluations,
-                    wall_s: r.wall_s,
-                });
-            }
+            let (hho, compare) =
+                compare_optimizers(&run, &base, &key, cfg, &mut timings, on_event)?;
             optimizers.insert(key.clone(), compare);
 
             // The winner.
@@ -292,38 +252,14 @@ pub fn reproduce(
         }
         // Figures 5-6 (convergence), 7-9 (the tuned loops).
         on_event(Event::Stage("figures"));
-        for (kind, r) in &runs_for_fig {
-            let fig = if *kind == ControllerKind::Rtdc {
-                "figure5"
-            } else {
-                "figure6"
-            };
-            let stem = format!("{fig}-{name}");
-            let title = format!("{} tuning, scenario {name}", kind.name().to_uppercase());
-            figures::convergence_figure(
-                &figs,
-                &data,
-                &stem,
-                &title,
-                &[("hho", r)],
-                (name == "table2")
-                    .then(|| figures::ReferencePoints::table2(&paper, kind.name()))
-                    .flatten()
-                    .as_ref(),
-            )?;
-        }
-        let tmp = out.join(format!(".figs-{name}"));
-        let files = tautline_control::figures::write_all(&tmp, &run.ev, &trajectories)
-            .map_err(|e| werr(&tmp, e))?;
-        for f in files {
-            let fname = f.file_name().and_then(|s| s.to_str()).unwrap_or("file");
-            let stem = fname.rsplit_once('.').map_or(fname, |p| p.0);
-            let ext = fname.rsplit_once('.').map_or("", |p| p.1);
-            let dest_dir = if ext == "csv" { &data } else { &figs };
-            let dest = dest_dir.join(format!("{stem}-{name}.{ext}"));
-            std::fs::rename(&f, &dest).map_err(|e| werr(&dest, e))?;
-        }
-        let _ = std::fs::remove_dir_all(&tmp);
+        scenario_figures(
+            out,
+            (&figs, &data),
+            &run,
+            &runs_for_fig,
+            &trajectories,
+            &paper,
+        )?;
 
         if name == TABLE2_SCENARIO {
             seed_study = Some(seed_study_of(
@@ -333,18 +269,10 @@ pub fn reproduce(
                 &mut timings,
                 on_event,
             )?);
-            for &weight in &cfg.penalty_weights {
-                let kind = ControllerKind::Rtdc;
-                let key = RunKey::new(name, kind);
-                let c = run.config(kind, run.seed, weight, cfg);
-                let label = format!("{key}.hho.penalty-{weight}");
-                let r = run_one(&run.ev, &c, &label, on_event)?;
-                timings.push(timing_of(&label, &r));
-                let (entry, _) = run.analyse(kind, &r, weight)?;
-                penalty
-                    .entry(key)
-                    .or_insert_with(Vec::new)
-                    .push(PenaltyRun { weight, entry });
+            let key = RunKey::new(name, ControllerKind::Rtdc);
+            let runs = penalty_runs(&run, cfg, &key, &mut timings, on_event)?;
+            if !runs.is_empty() {
+                penalty.insert(key, runs);
             }
         }
     }
@@ -362,11 +290,12 @@ pub fn reproduce(
     // Under the unknown delay: the nominal winners and the robust ones.
     let (study, unknown) =
         crate::unknown_delay::study(cfg, &tuning, &figs, &data, &mut timings, on_event)?;
-    let mut used = unknown.params().clone();
-    used.tuning.seed = study.setup.seed;
-    let dst = inputs.join(format!("{}.json", crate::unknown_delay::SCENARIO));
-    let text = serde_json::to_string_pretty(&used).map_err(|e| werr(&dst, e))?;
-    std::fs::write(&dst, text).map_err(|e| werr(&dst, e))?;
+    write_used(
+        &inputs,
+        crate::unknown_delay::SCENARIO,
+        &unknown,
+        study.setup.seed,
+    )?;
 
     // Beyond the reduced model: the same winners on the planar models.
     let planar = crate::planar_study::study(
@@ -414,6 +343,148 @@ pub fn reproduce(
     let path = out.join("report.md");
     std::fs::write(&path, md).map_err(|e| werr(&path, e))?;
     Ok(summary)
+}
+
+/// Writes `inputs/<name>.json`: the scenario file as used, with the seed actually used; returns
+/// its parameters.
+fn write_used(
+    inputs: &Path,
+    name: &str,
+    sc: &Scenario,
+    seed: u64,
+) -> Result<ScenarioParams, TuneError> {
+    let mut used = sc.params().clone();
+    used.tuning.seed = seed;
+    let dst = inputs.join(format!("{name}.json"));
+    let text = serde_json::to_string_pretty(&used).map_err(|e| werr(&dst, e))?;
+    std::fs::write(&dst, text).map_err(|e| werr(&dst, e))?;
+    Ok(used)
+}
+
+/// Section 2: the static wind-resistance analysis and Figures 2-4 (their CSVs moved to `data`).
+fn statics_section(
+    figs: &Path,
+    data: &Path,
+    paper: &PaperValues,
+) -> Result<statics::StaticsReport, TuneError> {
+    let table1 = fixtures::load_default_table1()?;
+    let setup = fixtures::load_statics_setup(&fixtures::default_statics_setup_path())?;
+    let statics_report = statics::analyse(&table1, &setup, paper.untethered_max_drag.value)
+        .map_err(|e| werr(Path::new("statics"), e))?;
+    let model = StaticModel::from_table1(&table1);
+    let written = tautline_model::figures::write_all(figs, &model, &setup, &statics_report, paper)
+        .map_err(|e| werr(figs, e))?;
+    move_csvs(&written, data)?;
+    Ok(statics_report)
+}
+
+/// The HHO tuning of `key` at `base`, and the comparison optimisers at its evaluation budget:
+/// the HHO run and every optimiser's entry (HHO first).
+fn compare_optimizers(
+    run: &ScenarioRun<'_>,
+    base: &TuningConfig,
+    key: &RunKey,
+    cfg: &ReproduceConfig,
+    timings: &mut Vec<RunTiming>,
+    on_event: &mut dyn FnMut(Event<'_>),
+) -> Result<(TuningResult, Vec<CompareEntry>), TuneError> {
+    let label = format!("{key}.hho");
+    let hho = run_one(&run.ev, base, &label, on_event)?;
+    timings.push(timing_of(&label, &hho));
+    let mut compare = vec![CompareEntry {
+        optimizer: Optimizer::Hho.name(),
+        best_cost: hho.best_cost,
+        best_params: hho.best_params.clone(),
+        evaluations: hho.evaluations,
+        wall_s: hho.wall_s,
+    }];
+    for &opt in &cfg.compare {
+        let c = TuningConfig {
+            optimizer: opt,
+            // Enough iterations that the budget, not the count, ends the run.
+            iterations: (hho.evaluations as usize / run.population.max(1)) + 1,
+            max_evals: Some(hho.evaluations),
+            ..base.clone()
+        };
+        let label = format!("{key}.{}", opt.name());
+        let r = run_one(&run.ev, &c, &label, on_event)?;
+        timings.push(timing_of(&label, &r));
+        compare.push(CompareEntry {
+            optimizer: opt.name(),
+            best_cost: r.best_cost,
+            best_params: r.best_params.clone(),
+            evaluations: r.evaluations,
+            wall_s: r.wall_s,
+        });
+    }
+    Ok((hho, compare))
+}
+
+/// Figures 5-6 (convergence) and 7-9 (the tuned loops) of one scenario.
+fn scenario_figures(
+    out: &Path,
+    (figs, data): (&Path, &Path),
+    run: &ScenarioRun<'_>,
+    runs_for_fig: &[(ControllerKind, TuningResult)],
+    trajectories: &[tautline_control::Trajectory],
+    paper: &PaperValues,
+) -> Result<(), TuneError> {
+    let name = run.name;
+    for (kind, r) in runs_for_fig {
+        let fig = if *kind == ControllerKind::Rtdc {
+            "figure5"
+        } else {
+            "figure6"
+        };
+        let stem = format!("{fig}-{name}");
+        let title = format!("{} tuning, scenario {name}", kind.name().to_uppercase());
+        figures::convergence_figure(
+            figs,
+            data,
+            &stem,
+            &title,
+            &[("hho", r)],
+            (name == "table2")
+                .then(|| figures::ReferencePoints::table2(paper, kind.name()))
+                .flatten()
+                .as_ref(),
+        )?;
+    }
+    let tmp = out.join(format!(".figs-{name}"));
+    let files = tautline_control::figures::write_all(&tmp, &run.ev, trajectories)
+        .map_err(|e| werr(&tmp, e))?;
+    for f in files {
+        let fname = f.file_name().and_then(|s| s.to_str()).unwrap_or("file");
+        let stem = fname.rsplit_once('.').map_or(fname, |p| p.0);
+        let ext = fname.rsplit_once('.').map_or("", |p| p.1);
+        let dest_dir = if ext == "csv" { data } else { figs };
+        let dest = dest_dir.join(format!("{stem}-{name}.{ext}"));
+        std::fs::rename(&f, &dest).map_err(|e| werr(&dest, e))?;
+    }
+    let _ = std::fs::remove_dir_all(&tmp);
+    Ok(())
+}
+
+/// Remark 5's penalty study: RTDC on `key`'s scenario at every weight of
+/// `cfg.penalty_weights`.
+fn penalty_runs(
+    run: &ScenarioRun<'_>,
+    cfg: &ReproduceConfig,
+    key: &RunKey,
+    timings: &mut Vec<RunTiming>,
+    on_event: &mut dyn FnMut(Event<'_>),
+) -> Result<Vec<PenaltyRun>, TuneError> {
+    let kind = ControllerKind::Rtdc;
+    let mut out = Vec::new();
+    for &weight in &cfg.penalty_weights {
+        let c = run.config(kind, run.seed, weight, cfg);
+        let label = format!("{key}.hho.penalty-{weight}");
+        let r = run_one(&run.ev, &c, &label, on_event)?;
+        timings.push(timing_of(&label, &r));
+        let (entry, _) = run.analyse(kind, &r, weight)?;
+        out.push(PenaltyRun { weight, entry });
+    }
+    Ok(out)
 }
 
 /// Table 2 at `cfg.table2_seeds` seeds: the main runs' seed first (their results reused), then the
