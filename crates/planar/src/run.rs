@@ -71,6 +71,24 @@ pub struct PlanarMetrics {
     pub peak_tension_uav_n: f64,
 }
 
+impl PlanarMetrics {
+    /// Before the first step: no excursion, no tension seen.
+    const START: PlanarMetrics = PlanarMetrics {
+        max_altitude_excursion_m: 0.0,
+        peak_tension_winch_n: f64::NEG_INFINITY,
+        peak_tension_uav_n: f64::NEG_INFINITY,
+    };
+
+    /// One node: the altitude excursion `|y - y_h|` (m) and the tensions at the winch and at the
+    /// UAV (N).
+    #[inline]
+    fn observe(&mut self, altitude_excursion_m: f64, tension_winch_n: f64, tension_uav_n: f64) {
+        self.max_altitude_excursion_m = self.max_altitude_excursion_m.max(altitude_excursion_m);
+        self.peak_tension_winch_n = self.peak_tension_winch_n.max(tension_winch_n);
+        self.peak_tension_uav_n = self.peak_tension_uav_n.max(tension_uav_n);
+    }
+}
+
 /// One recorded node of a planar run.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct PlanarPoint {
@@ -544,11 +562,7 @@ impl PlanarSetup {
             setpoint_m: s.initial.setpoint_m,
             record,
             step_s: s.time.step_s,
-            extra: PlanarMetrics {
-                max_altitude_excursion_m: 0.0,
-                peak_tension_winch_n: f64::NEG_INFINITY,
-                peak_tension_uav_n: f64::NEG_INFINITY,
-            },
+            extra: PlanarMetrics::START,
             trace: Vec::with_capacity(if record { s.n_steps() + 1 } else { 0 }),
             shapes: Vec::new(),
         };
@@ -687,11 +701,7 @@ impl PlanarSetup {
         let mut w = 0.0;
         let mut xc = ctrl.initial_state(&[self.ev.initial_state()[0], self.ev.initial_state()[1]]);
         let mut metrics = MetricsObserver::new(*self.ev.metrics_setup());
-        let mut extra = PlanarMetrics {
-            max_altitude_excursion_m: 0.0,
-            peak_tension_winch_n: f64::NEG_INFINITY,
-            peak_tension_uav_n: f64::NEG_INFINITY,
-        };
+        let mut extra = PlanarMetrics::START;
         let mut trace = Vec::with_capacity(if record { n_steps + 1 } else { 0 });
         let mut shapes = Vec::new();
         let mut next_shape = 0;
@@ -716,9 +726,7 @@ impl PlanarSetup {
             let t_w = sc.tension_n[0];
             let t_u = sc.tension_n[n - 1];
             let alt = uav[1] - self.hover.y_m;
-            extra.max_altitude_excursion_m = extra.max_altitude_excursion_m.max(alt.abs());
-            extra.peak_tension_winch_n = extra.peak_tension_winch_n.max(t_w);
-            extra.peak_tension_uav_n = extra.peak_tension_uav_n.max(t_u);
+            extra.observe(alt.abs(), t_w, t_u);
             if k == 0 {
                 lift = initial_lift(&sys, &z);
             }
@@ -747,15 +755,7 @@ impl PlanarSetup {
                     lift_n: lift,
                     g: dx / dx.hypot(dy),
                 });
-                while next_shape < SHAPE_TIMES_S.len() && SHAPE_TIMES_S[next_shape] <= t + 0.5 * h {
-                    if (SHAPE_TIMES_S[next_shape] - t).abs() <= 0.5 * h {
-                        let mut nodes = Vec::with_capacity(n + 1);
-                        nodes.push([0.0, 0.0]);
-                        nodes.extend_from_slice(&z.pos);
-                        shapes.push(CableShape { t_s: t, nodes });
-                    }
-                    next_shape += 1;
-                }
+                record_shapes(&mut shapes, &mut next_shape, (t, h), &z.pos);
             }
             if flow == Flow::Stop {
                 outcome = Outcome::Stopped { t_s: t };
@@ -792,30 +792,15 @@ impl PlanarSetup {
             }
             // The winch segment's window: wind a node on or pay one out (at most one per step:
             // a step moves the drum by millimetres, a segment is a metre).
-            if !self.remesh {
-                if z.payout_m < -(1.0 - CableSystem::<2>::MIN_REST_FRACTION) * sys.consts.segment_m
-                {
-                    outcome = Outcome::Diverged {
-                        t_s: (k + 1) as f64 * h,
-                        non_finite: false,
-                    };
-                    break;
-                }
-                continue;
-            }
-            let limit = match sys.remesh(&mut z, &mut sc, max_segments, &mut books) {
-                MeshChange::ReeledIn => Some(MeshLimit::ReeledIn),
-                MeshChange::PaidOut => Some(MeshLimit::PaidOut),
-                MeshChange::None | MeshChange::Removed | MeshChange::Inserted => None,
+            let window = WinchWindow {
+                max_segments,
+                books: &mut books,
+                mesh: &mut mesh,
             };
-            let n = sys.segments();
-            mesh.segments_min = mesh.segments_min.min(n);
-            mesh.segments_max = mesh.segments_max.max(n);
-            if limit.is_some() {
-                mesh.limit = limit;
-                outcome = Outcome::Stopped {
-                    t_s: (k + 1) as f64 * h,
-                };
+            if let Some(end) =
+                self.winch_window(&mut sys, &mut z, &mut sc, window, (k + 1) as f64 * h)
+            {
+                outcome = end;
                 break;
             }
         }
@@ -830,6 +815,68 @@ impl PlanarSetup {
             shapes,
             mesh,
         })
+    }
+}
+
+/// The winch segment's books a planar-cable run keeps over its steps.
+struct WinchWindow<'a> {
+    max_segments: usize,
+    books: &'a mut MeshBooks<2>,
+    mesh: &'a mut MeshReport,
+}
+
+impl PlanarSetup {
+    /// After a step ending at `t_next_s`: on a re-meshed cable, a node wound onto the drum or
+    /// paid out when the winch segment leaves its window, and the run's end when the cable is
+    /// wound in to its last segment or paid out to its most; on a fixed mesh, the run's end
+    /// (diverged) when the winch segment's rest length falls below its minimum.
+    fn winch_window(
+        &self,
+        sys: &mut CableSystem<2>,
+        z: &mut State<2>,
+        sc: &mut Scratch<2>,
+        w: WinchWindow<'_>,
+        t_next_s: f64,
+    ) -> Option<Outcome> {
+        if !self.remesh {
+            return (z.payout_m
+                < -(1.0 - CableSystem::<2>::MIN_REST_FRACTION) * sys.consts.segment_m)
+                .then_some(Outcome::Diverged {
+                    t_s: t_next_s,
+                    non_finite: false,
+                });
+        }
+        let limit = match sys.remesh(z, sc, w.max_segments, w.books) {
+            MeshChange::ReeledIn => Some(MeshLimit::ReeledIn),
+            MeshChange::PaidOut => Some(MeshLimit::PaidOut),
+            MeshChange::None | MeshChange::Removed | MeshChange::Inserted => None,
+        };
+        let n = sys.segments();
+        w.mesh.segments_min = w.mesh.segments_min.min(n);
+        w.mesh.segments_max = w.mesh.segments_max.max(n);
+        limit.map(|l| {
+            w.mesh.limit = Some(l);
+            Outcome::Stopped { t_s: t_next_s }
+        })
+    }
+}
+
+/// The cable's shape at `t` (step `h`) when `t` is the nearest step to the next of
+/// [`SHAPE_TIMES_S`]: the winch at the origin, then the nodes `pos`.
+fn record_shapes(
+    shapes: &mut Vec<CableShape>,
+    next_shape: &mut usize,
+    (t, h): (f64, f64),
+    pos: &[[f64; 2]],
+) {
+    while *next_shape < SHAPE_TIMES_S.len() && SHAPE_TIMES_S[*next_shape] <= t + 0.5 * h {
+        if (SHAPE_TIMES_S[*next_shape] - t).abs() <= 0.5 * h {
+            let mut nodes = Vec::with_capacity(pos.len() + 1);
+            nodes.push([0.0, 0.0]);
+            nodes.extend_from_slice(pos);
+            shapes.push(CableShape { t_s: t, nodes });
+        }
+        *next_shape += 1;
     }
 }
 
@@ -883,9 +930,7 @@ impl<const NC: usize> Observer<5, NC> for PlanarObserver<'_> {
         let t_w = -self.mass_kg * v.u_cmd;
         let t_u = -self.mass_kg * v.u_applied;
         let e = &mut self.extra;
-        e.max_altitude_excursion_m = e.max_altitude_excursion_m.max(v.y[2].abs());
-        e.peak_tension_winch_n = e.peak_tension_winch_n.max(t_w);
-        e.peak_tension_uav_n = e.peak_tension_uav_n.max(t_u);
+        e.observe(v.y[2].abs(), t_w, t_u);
         if self.record {
             let hv = self.plant.hover();
             let (g, _) = self.plant.direction(v.y);
