@@ -438,17 +438,9 @@ fn run_planar(
         })
         .collect();
     let mut stdout = std::io::stdout().lock();
-    let io = |e: std::io::Error| CmdError::Failed(anyhow!(e).context("writing to stdout"));
+    let io = stdout_error;
     if args.json {
-        let text = if reports.len() == 1 {
-            serde_json::to_string_pretty(&reports[0])
-        } else {
-            serde_json::to_string_pretty(&serde_json::json!({ "runs": reports }))
-        }
-        .context("serialising the metrics")
-        .map_err(CmdError::Failed)?;
-        writeln!(stdout, "{text}").map_err(io)?;
-        return Ok(());
+        return print_json(&mut stdout, &reports);
     }
     let hv = setup.hover();
     let t = setup.tether();

@@ -27,6 +27,15 @@ fn n(v: f64) -> String {
     significant(v + 0.0, 3)
 }
 
+/// A run's peak tensions at the winch and at the UAV (N).
+fn peaks(e: &PlanarEntry) -> String {
+    format!(
+        "{} / {}",
+        n(e.peak_tension_winch_n),
+        n(e.peak_tension_uav_n)
+    )
+}
+
 /// A fitness with how the run ended.
 fn outcome(e: &PlanarEntry) -> String {
     let t = e.t_end_s.map_or(String::new(), |t| {
@@ -219,18 +228,10 @@ fn length_table(o: &mut String, r: &PlanarResults, l: f64) -> fmt::Result {
                 kind.name().to_uppercase(),
                 fit(any.reduced_fitness),
                 cell(p, &outcome),
-                cell(p, &|e| format!(
-                    "{} / {}",
-                    n(e.peak_tension_winch_n),
-                    n(e.peak_tension_uav_n)
-                )),
+                cell(p, &peaks),
                 cell(p, &excursion),
                 cell(pc, &outcome),
-                cell(pc, &|e| format!(
-                    "{} / {}",
-                    n(e.peak_tension_winch_n),
-                    n(e.peak_tension_uav_n)
-                )),
+                cell(pc, &peaks),
                 cell(pc, &excursion),
                 cell(pc, &|e| format!(
                     "{} / {} (t = {} s)",
