@@ -23,7 +23,7 @@
 //! (`tests/count.rs`).
 
 use crate::complex::C64;
-use crate::loops::{LinearLoop, QuasiPolynomial, powers};
+use crate::loops::{LinearLoop, QuasiPolynomial};
 
 /// The largest number of samples of one count.
 const MAX_SAMPLES: usize = 200_000;
@@ -52,15 +52,14 @@ impl Split {
     fn f(&self, s: C64) -> (C64, C64) {
         let qp = &self.qp;
         let (g0, tau, tm) = (self.lp.g0, self.lp.delays.tau_s, qp.tau_max_s);
-        let pw = powers(s);
         let e_tau = (-s * tau).exp() * g0;
         // q, q' and P'/P; f = 1 + q/P, f' = (q' - q P'/P) / P.
-        let (n, dn) = (qp.n.value(&pw), qp.n.derivative(&pw));
+        let (n, dn) = qp.n.value_and_derivative(s);
         let mut q = e_tau * n;
         let mut dq = e_tau * (dn - n * tau);
         if qp.window.degree().is_some() {
             let e_max = (-s * tm).exp();
-            let (w, dw) = (qp.window.value(&pw), qp.window.derivative(&pw));
+            let (w, dw) = qp.window.value_and_derivative(s);
             q += e_max * w;
             dq += e_max * (dw - w * tm);
         }

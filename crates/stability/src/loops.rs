@@ -332,6 +332,22 @@ impl Poly {
             .fold(C64::ZERO, |v, i| v + pw[i - 1] * (i as f64 * self.0[i]))
     }
 
+    /// The value and the derivative's value at `s`, by Horner's rule from the degree down.
+    #[must_use]
+    #[inline]
+    pub fn value_and_derivative(&self, s: C64) -> (C64, C64) {
+        let Some(d) = self.degree() else {
+            return (C64::ZERO, C64::ZERO);
+        };
+        let mut v = C64::real(self.0[d]);
+        let mut dv = C64::ZERO;
+        for i in (0..d).rev() {
+            dv = dv * s + v;
+            v = v * s + C64::real(self.0[i]);
+        }
+        (v, dv)
+    }
+
     /// `sum_i |c_i| r^i`: a bound of `|p(s)|` where `|s| <= r`.
     #[must_use]
     pub fn bound(&self, r: f64) -> f64 {
@@ -413,15 +429,28 @@ impl QuasiPolynomial {
         v * offset
     }
 
-    /// `P0(s) = lead prod (s - p_i)` and its logarithmic derivative `sum 1 / (s - p_i)`.
+    /// `P0(s) = lead prod (s - p_i)` and its logarithmic derivative `sum 1 / (s - p_i)` (the
+    /// roots at 0 as `z / s`).
     #[must_use]
+    #[inline]
     pub fn p0_factored(&self, s: C64) -> (C64, C64) {
-        self.p0_roots()
-            .iter()
-            .fold((C64::real(self.lead), C64::ZERO), |(v, dl), &p| {
+        let mut v = C64::real(self.lead);
+        let mut dl = C64::ZERO;
+        let mut zeros = 0u32;
+        for &p in self.p0_roots() {
+            if p == 0.0 {
+                zeros += 1;
+                v = v * s;
+            } else {
                 let d = s - C64::real(p);
-                (v * d, dl + d.recip())
-            })
+                v = v * d;
+                dl += d.recip();
+            }
+        }
+        if zeros > 0 {
+            dl += s.recip() * f64::from(zeros);
+        }
+        (v, dl)
     }
 
     /// `P(s) = P0(s) + e^{-s tau_max} Pw(s)` and `N(s)` at `s` (its [`powers`] `pw`), with the
@@ -858,6 +887,17 @@ mod tests {
         }
         // p'(s) = -2 + s - 12 s^3 at s = 1: -13.
         assert_eq!(p.derivative(&powers(C64::ONE)), C64::real(-13.0));
+        // Horner's value and derivative agree with the term sums.
+        for &(re, im) in &[(0.3, 0.4), (-1.0, 2.0), (5.0, -1.0)] {
+            let s = C64::new(re, im);
+            let (v, dv) = p.value_and_derivative(s);
+            assert!((v - p.value(&powers(s))).abs() <= 1e-13 * p.bound(s.abs()));
+            assert!((dv - p.derivative(&powers(s))).abs() <= 1e-13 * p.derivative_bound(s.abs()));
+        }
+        assert_eq!(
+            Poly::ZERO.value_and_derivative(C64::ONE),
+            (C64::ZERO, C64::ZERO)
+        );
         assert_eq!(p.bound(1.0), 6.5);
         assert_eq!(p.derivative_bound(1.0), 15.0);
         assert_eq!(p.degree(), Some(4));
