@@ -109,6 +109,26 @@ fn a_time_grid_over_the_memory_budget_is_refused_with_steps_and_bytes() {
             ],
             horizon,
         );
+        // The tuning job's evaluator is refused the same way, before any thread starts.
+        let o = tautline()
+            .args(["tune", "--scenario"])
+            .arg(&p)
+            .args([
+                "--controller",
+                "rc",
+                "--population",
+                "4",
+                "--iterations",
+                "1",
+            ])
+            .output()
+            .unwrap();
+        assert_fails(
+            &o,
+            2,
+            &[&format!("has {steps} steps"), "budget of 1073741824 bytes"],
+            "tune",
+        );
     }
     // 1e7 steps fit the tables (480 MB) but not the trajectories --out would record.
     let p = scenario_with(dir.path(), "ten-million", |t| {

@@ -261,10 +261,13 @@ impl Split {
         lower > upper * up * up
     }
 
-    /// Whether [`Split::tail_holds`] is monotone in `omega` (see there).
+    /// Whether [`Split::tail_holds`] is monotone in `omega` (see there), for a retarded
+    /// quasi-polynomial: `N` and `Pw` of degree at most the roots of `P0` at 0 and below `P0`'s.
     fn tail_is_monotone(&self) -> bool {
-        let z = self.qp.zero_roots();
-        self.qp.n.degree().unwrap_or(0) <= z && self.qp.window.degree().unwrap_or(0) <= z
+        let (z, d) = (self.qp.zero_roots(), self.qp.degree());
+        [self.qp.n.degree(), self.qp.window.degree()]
+            .into_iter()
+            .all(|deg| deg.is_none_or(|k| k <= z && k < d))
     }
 
     /// The smallest frequency (to 1e-6 relative, by bisection of a monotone test) above which

@@ -681,7 +681,9 @@ impl LinearLoop {
                 )
             }
             LoopGains::Rc(RcGains { kp, ki, kd, k1, k2 }) => {
-                // s^3 (K2 s + 1): a quartic with the root -1/K2, a cubic for K2 = 0
+                // s^3 (K2 s + 1): a quartic with the root -1/K2, a cubic for K2 = 0 (and for a
+                // K2 so small that -1/K2 overflows: its factor is 1 in double precision)
+                let k2 = if (1.0 / k2).is_finite() { k2 } else { 0.0 };
                 let n_roots = if k2 > 0.0 {
                     roots[3] = -1.0 / k2;
                     offset_in_count[3] = true;

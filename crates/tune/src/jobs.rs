@@ -185,8 +185,20 @@ impl TuningJob {
         }
     }
 
+    /// The nominal evaluator the job tunes on: built (and its time grid checked against the
+    /// memory budget) before anything runs, so a caller can report its refusal as bad input.
+    ///
+    /// # Errors
+    /// The evaluator's [`tautline_control::ControlError`].
+    pub fn evaluator(
+        &self,
+        scenario: &Scenario,
+    ) -> Result<Evaluator, tautline_control::ControlError> {
+        Evaluator::new(scenario, EvalOptions::default())
+    }
+
     /// Tunes on `scenario` (in the current rayon pool; `on_iter` after every iteration) and
-    /// analyses the winner.
+    /// analyses the winner: [`TuningJob::evaluator`], then [`TuningJob::run_on`].
     ///
     /// # Errors
     /// [`TuneError`] of the evaluator, the draws, the optimiser or the winner's gains.
@@ -195,14 +207,27 @@ impl TuningJob {
         scenario: &Scenario,
         on_iter: &mut dyn FnMut(&IterState<'_>),
     ) -> Result<TuningRecord, TuneError> {
+        let ev = self.evaluator(scenario)?;
+        self.run_on(scenario, &ev, on_iter)
+    }
+
+    /// [`TuningJob::run`] on the nominal evaluator `ev` of `scenario`.
+    ///
+    /// # Errors
+    /// [`TuneError`] of the draws, the optimiser or the winner's gains.
+    pub fn run_on(
+        &self,
+        scenario: &Scenario,
+        ev: &Evaluator,
+        on_iter: &mut dyn FnMut(&IterState<'_>),
+    ) -> Result<TuningRecord, TuneError> {
         let p = &self.0;
-        let ev = Evaluator::new(scenario, EvalOptions::default())?;
         let cfg = self.config(scenario);
         let result = match p.robust {
-            None => tune(&ev, &cfg, on_iter)?,
+            None => tune(ev, &cfg, on_iter)?,
             Some((agg, m)) => {
                 let set = draw_set(scenario, m, p.seed, p.draws)?;
-                tune_robust(scenario, &ev, &set.evaluators, agg, &cfg, on_iter)?
+                tune_robust(scenario, ev, &set.evaluators, agg, &cfg, on_iter)?
             }
         };
         let spec = p.controller.spec(&result.best_position)?;

@@ -195,6 +195,7 @@ pub fn run(args: Args) -> CmdResult {
     if let Some(dir) = &args.out {
         output::check_out_dir(dir)?;
     }
+    let ev = job.evaluator(&sc).map_err(bad)?;
     let pool = super::worker_pool(args.threads)?;
     let bar = if args.json || !std::io::stderr().is_terminal() {
         ProgressBar::hidden()
@@ -213,7 +214,7 @@ pub fn run(args: Args) -> CmdResult {
         b
     };
     let record = pool.install(|| {
-        job.run(&sc, &mut |st: &tautline_hho::IterState<'_>| {
+        job.run_on(&sc, &ev, &mut |st: &tautline_hho::IterState<'_>| {
             bar.set_position(st.iter as u64 + 1);
         })
     });
