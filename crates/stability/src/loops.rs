@@ -317,21 +317,6 @@ impl Poly {
         (v, scale)
     }
 
-    /// The value at `s` (its [`powers`] `pw`).
-    #[must_use]
-    pub fn value(&self, pw: &[C64; MAX_DEGREE + 1]) -> C64 {
-        self.terms(pw).0
-    }
-
-    /// The derivative's value at `s` (its [`powers`] `pw`).
-    #[must_use]
-    pub fn derivative(&self, pw: &[C64; MAX_DEGREE + 1]) -> C64 {
-        (1..=MAX_DEGREE)
-            .rev()
-            .filter(|&i| self.0[i] != 0.0)
-            .fold(C64::ZERO, |v, i| v + pw[i - 1] * (i as f64 * self.0[i]))
-    }
-
     /// The value and the derivative's value at `s`, by Horner's rule from the degree down.
     #[must_use]
     #[inline]
@@ -784,6 +769,11 @@ impl LinearLoop {
 mod tests {
     use super::*;
 
+    /// The derivative as the sum of its terms `i c_i s^(i-1)` (Horner's is the code's).
+    fn derivative_by_terms(p: &Poly, pw: &[C64; MAX_DEGREE + 1]) -> C64 {
+        (1..=MAX_DEGREE).fold(C64::ZERO, |v, i| v + pw[i - 1] * (i as f64 * p.0[i]))
+    }
+
     fn loops() -> Vec<LinearLoop> {
         let delays = LoopDelays {
             tau_s: 0.13,
@@ -852,18 +842,18 @@ mod tests {
                 assert!((chi - want).abs() <= 1e-13 * scale, "{lp:?} at {s:?}");
                 let pw = powers(s);
                 let (factored, dlog) = qp.p0_factored(s);
-                let p0 = qp.p0.value(&pw);
+                let p0 = qp.p0.terms(&pw).0;
                 assert!(
                     (factored - p0).abs() <= 1e-13 * qp.p0.bound(s.abs()),
                     "{s:?}"
                 );
-                let dp0 = qp.p0.derivative(&pw);
+                let dp0 = derivative_by_terms(&qp.p0, &pw);
                 assert!((dlog * p0 - dp0).abs() <= 1e-12 * qp.p0.derivative_bound(s.abs()));
                 // The lower bound on the line through s holds.
                 assert!(qp.p0_lower_bound(re, im.abs()) <= p0.abs() * (1.0 + 1e-14));
             }
             for &p in qp.p0_roots() {
-                assert!(qp.p0.value(&powers(C64::real(p))).abs() <= 1e-12 * qp.p0.bound(p.abs()));
+                assert!(qp.p0.terms(&powers(C64::real(p))).0.abs() <= 1e-12 * qp.p0.bound(p.abs()));
             }
         }
     }
@@ -884,17 +874,20 @@ mod tests {
         for &(re, im) in &[(0.3, 0.4), (-1.0, 2.0), (5.0, -1.0)] {
             let s = C64::new(re, im);
             let pw = powers(s);
-            assert!(p.value(&pw).abs() <= p.bound(s.abs()));
-            assert!(p.derivative(&pw).abs() <= p.derivative_bound(s.abs()));
+            assert!(p.terms(&pw).0.abs() <= p.bound(s.abs()));
+            assert!(derivative_by_terms(&p, &pw).abs() <= p.derivative_bound(s.abs()));
         }
         // p'(s) = -2 + s - 12 s^3 at s = 1: -13.
-        assert_eq!(p.derivative(&powers(C64::ONE)), C64::real(-13.0));
+        assert_eq!(derivative_by_terms(&p, &powers(C64::ONE)), C64::real(-13.0));
         // Horner's value and derivative agree with the term sums.
         for &(re, im) in &[(0.3, 0.4), (-1.0, 2.0), (5.0, -1.0)] {
             let s = C64::new(re, im);
             let (v, dv) = p.value_and_derivative(s);
-            assert!((v - p.value(&powers(s))).abs() <= 1e-13 * p.bound(s.abs()));
-            assert!((dv - p.derivative(&powers(s))).abs() <= 1e-13 * p.derivative_bound(s.abs()));
+            assert!((v - p.terms(&powers(s)).0).abs() <= 1e-13 * p.bound(s.abs()));
+            assert!(
+                (dv - derivative_by_terms(&p, &powers(s))).abs()
+                    <= 1e-13 * p.derivative_bound(s.abs())
+            );
         }
         assert_eq!(
             Poly::ZERO.value_and_derivative(C64::ONE),
