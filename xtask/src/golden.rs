@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use serde_json::{Map, Value, json};
-use tautline_tune::reproduce::Summary;
+use tautline_reproduce::reproduce::Summary;
 
 /// Relative tolerance of float comparisons.
 pub const REL_TOL: f64 = 1e-9;

@@ -1,4 +1,4 @@
-//! `cargo xtask reproduce`: runs `tautline_tune::reproduce` into a staging folder, then moves it into
+//! `cargo xtask reproduce`: runs `tautline_reproduce::reproduce` into a staging folder, then moves it into
 //! place (an interrupted run leaves no half-written report), with a progress bar on a terminal and
 //! optional comparison against (or blessing of) the golden summary in `fixtures/golden/`.
 
@@ -8,8 +8,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use tautline_control::LaneWidth;
-use tautline_tune::report::REPORT_TITLE;
-use tautline_tune::reproduce::{Event, PAPER, ReproduceConfig, Summary, reproduce};
+use tautline_reproduce::report::REPORT_TITLE;
+use tautline_reproduce::reproduce::{Event, PAPER, ReproduceConfig, Summary, reproduce};
 
 use crate::golden;
 

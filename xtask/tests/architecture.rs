@@ -673,3 +673,180 @@ fn only_loops_knows_the_controllers_of_the_linear_loop() {
         .collect();
     fail_on(errors);
 }
+
+/// The modules a file of `src/` names through `crate::<module>` (in `use` lines and paths, its
+/// unit tests and comments aside), as top-level module names.
+fn crate_references(text: &str) -> BTreeSet<String> {
+    let code = text
+        .split("#[cfg(test)]")
+        .next()
+        .unwrap_or_default()
+        .lines()
+        .map(|l| l.split("//").next().unwrap_or_default())
+        .collect::<Vec<_>>()
+        .join("\n");
+    let mut out = BTreeSet::new();
+    let ident = |s: &str| -> String {
+        s.chars()
+            .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+            .collect()
+    };
+    for (i, _) in code.match_indices("crate::") {
+        let rest = &code[i + "crate::".len()..];
+        if let Some(group) = rest.strip_prefix('{') {
+            // `use crate::{a::X, b, c::{..}}`: every first segment of the group.
+            let mut depth = 0usize;
+            let mut start = true;
+            for (j, c) in group.char_indices() {
+                match c {
+                    '{' => depth += 1,
+                    '}' if depth == 0 => break,
+                    '}' => depth -= 1,
+                    ',' if depth == 0 => start = true,
+                    c if start && !c.is_whitespace() => {
+                        start = false;
+                        let name = ident(&group[j..]);
+                        if name.chars().next().is_some_and(|c| c.is_ascii_lowercase()) {
+                            out.insert(name);
+                        }
+                    }
+                    _ => {}
+                }
+            }
+        } else {
+            let name = ident(rest);
+            // `crate::Type` names an item of the crate root, not a module.
+            if name.chars().next().is_some_and(|c| c.is_ascii_lowercase()) {
+                out.insert(name);
+            }
+        }
+    }
+    out
+}
+
+/// The strongly connected components of more than one node (Tarjan's algorithm).
+fn circles(graph: &BTreeMap<String, BTreeSet<String>>) -> Vec<Vec<String>> {
+    struct State<'a> {
+        graph: &'a BTreeMap<String, BTreeSet<String>>,
+        index: BTreeMap<&'a str, usize>,
+        low: BTreeMap<&'a str, usize>,
+        stack: Vec<&'a str>,
+        out: Vec<Vec<String>>,
+    }
+    fn visit<'a>(s: &mut State<'a>, v: &'a str) {
+        let n = s.index.len();
+        s.index.insert(v, n);
+        s.low.insert(v, n);
+        s.stack.push(v);
+        for w in s.graph.get(v).into_iter().flatten() {
+            let w = w.as_str();
+            if !s.graph.contains_key(w) {
+                continue;
+            }
+            if !s.index.contains_key(w) {
+                visit(s, w);
+                let lw = s.low[w];
+                let lv = s.low.get_mut(v).expect("visited");
+                *lv = (*lv).min(lw);
+            } else if s.stack.contains(&w) {
+                let iw = s.index[w];
+                let lv = s.low.get_mut(v).expect("visited");
+                *lv = (*lv).min(iw);
+            }
+        }
+        if s.low[v] == s.index[v] {
+            let mut comp = Vec::new();
+            while let Some(w) = s.stack.pop() {
+                comp.push(w.to_owned());
+                if w == v {
+                    break;
+                }
+            }
+            if comp.len() > 1 {
+                comp.sort();
+                s.out.push(comp);
+            }
+        }
+    }
+    let mut s = State {
+        graph,
+        index: BTreeMap::new(),
+        low: BTreeMap::new(),
+        stack: Vec::new(),
+        out: Vec::new(),
+    };
+    for v in graph.keys() {
+        if !s.index.contains_key(v.as_str()) {
+            visit(&mut s, v);
+        }
+    }
+    s.out
+}
+
+/// The import graph of a crate's top-level modules: a file of `src/a/b.rs` belongs to module
+/// `a`; an edge `a -> m` for each `crate::m` it names.
+fn module_graph(dir: &str) -> BTreeMap<String, BTreeSet<String>> {
+    let src = format!("{dir}/src");
+    let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    for f in rust_files(&src) {
+        let rel = &f[src.len() + 1..];
+        let top = rel.split('/').next().unwrap_or(rel).trim_end_matches(".rs");
+        if top == "lib" || top == "main" {
+            continue;
+        }
+        let refs = crate_references(&read(&f));
+        graph
+            .entry(top.to_owned())
+            .or_default()
+            .extend(refs.into_iter().filter(|m| m != top));
+    }
+    graph
+}
+
+#[test]
+fn the_module_graph_finds_a_circle() {
+    let mut g: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    let refs = crate_references(
+        "use crate::{b::X, c};\nuse crate::d::{E, F};\nfn f() { crate::Root; } // crate::z\n",
+    );
+    assert_eq!(
+        refs,
+        ["b", "c", "d"].map(String::from).into_iter().collect(),
+        "references"
+    );
+    g.insert("a".into(), refs);
+    g.insert("b".into(), ["c".to_owned()].into_iter().collect());
+    g.insert("c".into(), ["a".to_owned()].into_iter().collect());
+    g.insert("d".into(), BTreeSet::new());
+    assert_eq!(
+        circles(&g),
+        vec![vec!["a".to_owned(), "b".to_owned(), "c".to_owned()]]
+    );
+    g.insert("c".into(), BTreeSet::new());
+    assert!(circles(&g).is_empty());
+}
+
+#[test]
+fn no_crate_has_an_import_circle_between_its_modules() {
+    let doc = read(DOC);
+    assert!(
+        says(&doc, "No crate has an import circle between its modules"),
+        "{DOC}: the sentence on import circles this test checks is gone"
+    );
+    let errors: Vec<String> = members()
+        .iter()
+        .flat_map(|m| {
+            circles(&module_graph(&m.dir))
+                .into_iter()
+                .map(|c| {
+                    format!(
+                        "{}: the modules {} import each other in a circle",
+                        m.name,
+                        c.join(", ")
+                    )
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    fail_on(errors);
+}

@@ -9,7 +9,7 @@ use tautline_control::TuavPlant;
 use tautline_dynamics::{Plant, Stage};
 use tautline_model::SignalTable;
 use tautline_model::fixtures::load_scenario;
-use tautline_model::uncertainty::GUST_COMPONENT;
+use tautline_model::scenario::uncertainty::GUST_COMPONENT;
 
 #[test]
 fn the_plant_reads_the_realised_gust_on_and_off_the_grid() {

@@ -1,7 +1,7 @@
 //! The one grammar of a path to a field of a scenario file: object keys joined by dots, list
 //! indices either as `[I]` or as a dot segment of digits, `*` (or `[*]`) for every entry of a
 //! list. `disturbance.components[0].offset` and `disturbance.components.0.offset` are the same
-//! path. The uncertainty section's keys ([`crate::uncertainty`]) and the sweep axes' paths
+//! path. The uncertainty section's keys ([`crate::scenario::uncertainty`]) and the sweep axes' paths
 //! (`tautline-sweep`) are both read with [`FieldPath::parse`]; [`FieldPath`]'s `Display` is the
 //! bracket form, and [`FieldPath::prefix_text`] gives a walked prefix in the spelling the user
 //! wrote.

@@ -9,8 +9,9 @@
 //! * [`signal`]: `offset + sum of sines` signals and their one-off tabulation on the RK4 grid.
 //! * [`scenario`]: the simulation scenario schema (below); [`scenario::Scenario::sample`] draws
 //!   a realisation of a scenario with an `uncertainty` section.
-//! * [`uncertainty`]: that section: distributions over scenario numbers, the Dryden gust
-//!   (MIL-F-8785C), the keyed random streams (common random numbers).
+//! * [`scenario::uncertainty`]: that section, a part of the scenario (a field of it, whose draws
+//!   set its fields): distributions over scenario numbers, the Dryden gust (MIL-F-8785C), the
+//!   keyed random streams (common random numbers).
 //! * [`statics`]: Section 2 (eqs. (1)-(2), Figures 2-4); [`figures`] draws them.
 //! * [`fixtures`]: the one loader for everything under `fixtures/`.
 //! * [`field_path`]: the one grammar of a path to a scenario field (uncertainty keys, sweep axes).
@@ -73,17 +74,16 @@ pub mod scenario;
 pub mod signal;
 pub mod statics;
 pub mod table1;
-pub mod uncertainty;
 
 pub use constants::GRAVITY_M_S2;
 pub use drag::{CableDragForm, DragForm};
 pub use error::{FixtureError, ValidationError};
 pub use paper::PaperValues;
+pub use scenario::uncertainty::{
+    Distribution, DrydenParams, DrydenSpec, Gust, GustIntensity, GustMapping, Uncertainty,
+    UncertaintyParams,
+};
 pub use scenario::{Scenario, ScenarioParams};
 pub use signal::{Signal, SignalTable, Sine, StageSeries};
 pub use statics::{StaticModel, StaticsReport};
 pub use table1::Table1;
-pub use uncertainty::{
-    Distribution, DrydenParams, DrydenSpec, Gust, GustIntensity, GustMapping, Uncertainty,
-    UncertaintyParams,
-};

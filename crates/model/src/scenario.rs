@@ -15,7 +15,9 @@ use serde::{Deserialize, Serialize};
 use crate::drag::{DragForm, drag_c_per_m};
 use crate::error::{Checker, ValidationError, shown};
 use crate::signal::{Signal, SignalTable, Sine, SineBasis, StageSeries};
-use crate::uncertainty::{GUST_COMPONENT, GustMapping, Uncertainty, UncertaintyParams};
+pub mod uncertainty;
+
+use uncertainty::{GUST_COMPONENT, GustMapping, Uncertainty, UncertaintyParams};
 
 /// The largest initial position or velocity (m, m/s) a scenario may start from: the divergence
 /// bound of the simulation (`tautline_dynamics::SimSpec`'s default, 1e9; `control` tests that
@@ -415,7 +417,7 @@ pub struct ScenarioParams {
     pub tuning: Tuning,
     /// GUUB constants.
     pub guub: Guub,
-    /// Optional: what is uncertain and how it is drawn ([`crate::uncertainty`]). Absent, the
+    /// Optional: what is uncertain and how it is drawn ([`crate::scenario::uncertainty`]). Absent, the
     /// scenario is nominal; present, the fields above are the nominal values and
     /// [`Scenario::sample`] draws realisations.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -758,7 +760,7 @@ impl Scenario {
     }
 
     /// Realisation `index` of seed `seed`: every uncertain quantity drawn from its own stream
-    /// keyed by `(seed, index, its path)` ([`crate::uncertainty::stream`]), the Dryden gust (if
+    /// keyed by `(seed, index, its path)` ([`crate::scenario::uncertainty::stream`]), the Dryden gust (if
     /// any) added as the disturbance component `"gust"` tabulated on the stage grid, and the
     /// result validated like a file. The realisation has no uncertainty left, so every code path
     /// of a nominal scenario takes it unchanged. The same `(index, seed)` gives the same

@@ -2,7 +2,7 @@
 //! `d(t) = d1 + d2` with `d1 = 7 + sin 2t`, and their tabulation on the RK4 stage grid.
 //!
 //! A signal may also carry a [`StageSeries`]: values given on the stage grid itself (a realised
-//! random gust, [`crate::uncertainty`]), added to its offset and sines. Files never hold one.
+//! random gust, [`crate::scenario::uncertainty`]), added to its offset and sines. Files never hold one.
 
 use std::sync::Arc;
 
@@ -437,7 +437,7 @@ impl SineBasis {
 }
 
 /// Values given on the RK4 stage grid of step `h`: point `i` at `t = i h / 2` (step `n`, stage `k`
-/// is point `2 n + k`, as in [`SignalTable`]). A realised Dryden gust ([`crate::uncertainty`]) is
+/// is point `2 n + k`, as in [`SignalTable`]). A realised Dryden gust ([`crate::scenario::uncertainty`]) is
 /// one.
 ///
 /// Off the grid (a step split at a delay breakpoint) the value is the linear interpolation between

@@ -5,8 +5,8 @@
 use std::path::Path;
 
 use tautline_model::fixtures::{self, load_scenario, parse_json};
+use tautline_model::scenario::uncertainty::{GUST_COMPONENT, Target};
 use tautline_model::scenario::{Scenario, ScenarioParams};
-use tautline_model::uncertainty::{GUST_COMPONENT, Target};
 use tautline_model::{FixtureError, SignalTable};
 
 fn params(name: &str) -> serde_json::Value {
@@ -296,7 +296,7 @@ fn the_quadratic_gust_has_its_closed_form_moments_across_samples() {
 fn the_push_follows_the_relative_wind() {
     use tautline_model::DrydenParams;
     use tautline_model::drag::DragForm;
-    use tautline_model::uncertainty::{Gust, GustMapping};
+    use tautline_model::scenario::uncertainty::{Gust, GustMapping};
     let (c, w) = (0.174929, 6.3258);
     let g = |mapping| Gust {
         dryden: DrydenParams {
@@ -339,7 +339,7 @@ fn the_push_follows_the_relative_wind() {
 /// bad values named.
 #[test]
 fn the_gust_intensity_follows_the_mean_wind_or_its_name() {
-    use tautline_model::uncertainty::{GustIntensity, low_altitude_dryden};
+    use tautline_model::scenario::uncertainty::{GustIntensity, low_altitude_dryden};
     let s = load_scenario("unknown-delay").unwrap();
     let g = s.uncertainty().unwrap().gust_model().unwrap();
     let (i, w20) = g.intensity.unwrap();

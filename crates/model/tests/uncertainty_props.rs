@@ -5,7 +5,7 @@
 use proptest::prelude::*;
 use tautline_model::fixtures::load_scenario;
 use tautline_model::scenario::ScenarioParams;
-use tautline_model::uncertainty::{
+use tautline_model::scenario::uncertainty::{
     Distribution, DrydenSpec, GustParams, Quantities, TruncatedNormal, UncertaintyParams,
 };
 

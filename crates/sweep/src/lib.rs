@@ -26,8 +26,9 @@ pub mod table;
 pub use error::SweepError;
 pub use merge::{MergeReport, merge, merge_into};
 pub use partition::{Partition, partition};
-pub use run::{ShardId, ShardReport, result_names, run_cell, run_shard};
+pub use run::{ShardId, ShardReport, run_cell, run_shard};
 pub use spec::Sweep;
+pub use spec::result_names;
 
 /// The file in the out folder that holds the resolved spec (spec and scenario) and its hash.
 pub const SPEC_FILE: &str = "sweep-spec.json";

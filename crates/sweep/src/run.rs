@@ -15,7 +15,7 @@ use tautline_tune::robust::{MaybeInfinite, Quantiles, monte_carlo, summarise};
 
 use crate::error::SweepError;
 use crate::record::{Record, RecordValue};
-use crate::spec::{CellJob, CellSetup, Sweep};
+use crate::spec::{CellJob, CellSetup, QUANTILE_SUFFIXES, Sweep};
 use crate::{SPEC_FILE, TOOL_VERSION, part_file_name};
 
 /// Shard `index` of `count`.
@@ -81,53 +81,6 @@ fn quantile_results(out: &mut BTreeMap<String, RecordValue>, name: &str, q: &Opt
     for (suffix, x) in QUANTILE_SUFFIXES.iter().zip(values) {
         out.insert(format!("{name}_{suffix}"), v(x));
     }
-}
-
-/// The quantile suffixes [`quantile_results`] writes.
-const QUANTILE_SUFFIXES: [&str; 4] = ["p50", "p90", "p99", "max"];
-
-/// The result names a cell of `job` records: exactly the keys [`run_cell`] returns for it
-/// (checked by a test), so a heatmap's `value` can be checked when the sweep is planned.
-pub fn result_names(job: &CellJob) -> Vec<String> {
-    let mut names: Vec<String> = Vec::new();
-    match job {
-        CellJob::Tune(t) => {
-            names.extend(
-                t.params()
-                    .controller
-                    .param_names()
-                    .iter()
-                    .map(|k| format!("best.{k}")),
-            );
-            names.extend(
-                [
-                    "best_cost",
-                    "best_fitness",
-                    "evaluations",
-                    "stable",
-                    "spectral_abscissa_1_s",
-                ]
-                .map(String::from),
-            );
-        }
-        CellJob::Robustness { .. } => {
-            names.extend(
-                [
-                    "failure_probability",
-                    "failure_ci95_lo",
-                    "failure_ci95_hi",
-                    "worst_sample",
-                    "worst_fitness",
-                ]
-                .map(String::from),
-            );
-            for q in ["fitness", "peak_tension_n", "settle_time_s"] {
-                names.extend(QUANTILE_SUFFIXES.iter().map(|s| format!("{q}_{s}")));
-            }
-        }
-    }
-    names.sort();
-    names
 }
 
 /// Runs one cell in the current rayon pool and returns its results (tuning: the best gains

@@ -177,7 +177,7 @@ pub struct HeatmapSpec {
     /// The axis along y.
     pub y: String,
     /// The result coloured (a column of `sweep.csv`, e.g. `best_fitness`): a result some cell
-    /// records ([`crate::run::result_names`]) or an input column, checked when the spec loads.
+    /// records ([`result_names`]) or an input column, checked when the spec loads.
     pub value: String,
 }
 
@@ -410,7 +410,7 @@ impl Sweep {
         let mut costs = Vec::with_capacity(cells as usize);
         // The results some cell records (a heatmap's `value` must be one): by job kind and
         // controller, which is all the names depend on.
-        let mut result_names: BTreeSet<String> = BTreeSet::new();
+        let mut names: BTreeSet<String> = BTreeSet::new();
         let mut kinds_seen: BTreeSet<(bool, &'static str)> = BTreeSet::new();
         for k in 0..cells {
             let choice = sweep.choice(k);
@@ -429,7 +429,7 @@ impl Sweep {
                 CellJob::Robustness { spec, .. } => (false, spec.kind().name()),
             };
             if kinds_seen.insert(kind) {
-                result_names.extend(crate::run::result_names(&job));
+                names.extend(result_names(&job));
             }
             let runs = match job {
                 CellJob::Tune(t) => {
@@ -444,13 +444,13 @@ impl Sweep {
         sweep.costs = costs;
         let inputs = sweep.input_names();
         for (i, h) in sweep.spec.heatmaps.iter().enumerate() {
-            if !result_names.contains(&h.value) && h.value != "cell" && !inputs.contains(&h.value) {
+            if !names.contains(&h.value) && h.value != "cell" && !inputs.contains(&h.value) {
                 return Err(SweepError::spec(
                     format!("{ctx}: heatmaps.{i}.value"),
                     format!(
                         "{:?} is not a result of this sweep's cells (results: {})",
                         h.value,
-                        result_names.iter().cloned().collect::<Vec<_>>().join(", ")
+                        names.iter().cloned().collect::<Vec<_>>().join(", ")
                     ),
                 ));
             }
@@ -1094,4 +1094,51 @@ fn axis_values(a: &Axis, target: AxisTarget) -> Result<Vec<RecordValue>, String>
             .collect();
     }
     Ok(Vec::new())
+}
+
+/// The quantile suffixes of a Monte Carlo cell's quantile results (`<metric>_<suffix>`).
+pub(crate) const QUANTILE_SUFFIXES: [&str; 4] = ["p50", "p90", "p99", "max"];
+
+/// The result names a cell of `job` records: exactly the keys [`run_cell`] returns for it
+/// (checked by a test), so a heatmap's `value` can be checked when the sweep is planned.
+pub fn result_names(job: &CellJob) -> Vec<String> {
+    let mut names: Vec<String> = Vec::new();
+    match job {
+        CellJob::Tune(t) => {
+            names.extend(
+                t.params()
+                    .controller
+                    .param_names()
+                    .iter()
+                    .map(|k| format!("best.{k}")),
+            );
+            names.extend(
+                [
+                    "best_cost",
+                    "best_fitness",
+                    "evaluations",
+                    "stable",
+                    "spectral_abscissa_1_s",
+                ]
+                .map(String::from),
+            );
+        }
+        CellJob::Robustness { .. } => {
+            names.extend(
+                [
+                    "failure_probability",
+                    "failure_ci95_lo",
+                    "failure_ci95_hi",
+                    "worst_sample",
+                    "worst_fitness",
+                ]
+                .map(String::from),
+            );
+            for q in ["fitness", "peak_tension_n", "settle_time_s"] {
+                names.extend(QUANTILE_SUFFIXES.iter().map(|s| format!("{q}_{s}")));
+            }
+        }
+    }
+    names.sort();
+    names
 }

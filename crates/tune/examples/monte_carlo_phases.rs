@@ -10,7 +10,7 @@
 use std::time::Instant;
 
 use tautline_control::{ControllerKind, EvalOptions, Evaluator};
-use tautline_model::uncertainty::{stream, stream_id};
+use tautline_model::scenario::uncertainty::{stream, stream_id};
 
 /// The `cable-20m` RC winner of `fixtures/golden/reproduce-paper.json` (as the bench).
 const RC: [f64; 5] = [

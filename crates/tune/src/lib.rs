@@ -1,6 +1,7 @@
 //! # tautline-tune
 //!
-//! The controller tuning of the paper's Section 4 and the reproduction pipeline:
+//! The controller tuning of the paper's Section 4 and the jobs every front end runs (the CLI, the
+//! sweep's cells, the reproduction of `tautline-reproduce`):
 //!
 //! * [`objective`]: the fitness (reading.md s.6) of one closed-loop simulation per candidate as an
 //!   [`tautline_hho::Objective`], with the GUUB penalty of Remark 5 (weight a setting, default 0)
@@ -10,27 +11,19 @@
 //! * [`jobs`]: the tuning job every front end runs, its settings checked once
 //!   (`TuningParams -> check() -> TuningJob`, `run` -> `TuningRecord`).
 //! * [`pool`]: the worker pool's size for a `--threads` request (capped where more only contend).
-//! * [`planar_study`]: the reproduction's "Beyond the reduced model": the winners on the planar
-//!   models of `tautline-planar` and the cable's tension transmission.
 //!
 //! Invariants: this crate wires the others together and owns no physics, no integrator, no
 //! optimiser and no stability method of its own.
 
-pub mod baseline;
 mod error;
 pub mod figures;
 pub mod jobs;
 pub mod objective;
-pub mod planar_study;
 pub mod pool;
-pub mod report;
-pub mod reproduce;
 pub mod robust;
 pub mod robust_figures;
 pub mod robust_tuning;
 pub mod run;
-pub mod summary;
-pub mod unknown_delay;
 
 pub use error::TuneError;
 pub use objective::{CostParts, StabilityCheck, TuningObjective, sum_cap};

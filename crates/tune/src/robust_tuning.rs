@@ -27,7 +27,7 @@ use rayon::prelude::*;
 use tautline_control::{ControllerKind, ControllerSpec, EvalOptions, Evaluator, LaneWidth};
 use tautline_hho::{Bounds, Objective, Parallelism, better};
 use tautline_model::scenario::Scenario;
-use tautline_model::uncertainty::Target;
+use tautline_model::scenario::uncertainty::Target;
 use tautline_stability::{CertificateBox, LinearLoop, LoopDelays};
 
 use crate::TuneError;

@@ -10,7 +10,7 @@ use tautline_planar::{MeshLimit, Model};
 
 use super::figures::embed;
 use super::{Ctx, fit};
-use crate::planar_study::{
+use crate::entries::{
     DELAY_FIGURE, MODELS, PlanarEntry, PlanarResults, PlanarStudySetup, length_key,
 };
 
@@ -104,7 +104,7 @@ fn word(o: RunEnd) -> &'static str {
 }
 
 /// How far the threshold moves the emerging g at the planar hover points, as a fraction of g.
-fn g_shift(st: &crate::planar_study::PlanarStudySetup) -> String {
+fn g_shift(st: &crate::entries::PlanarStudySetup) -> String {
     let rows: Vec<(String, f64)> = st
         .hover
         .get(Model::Planar.name())
@@ -400,7 +400,7 @@ struct LengthSummary {
     broken: Vec<String>,
 }
 
-fn length_summary(r: &crate::planar_study::PlanarResults, l: f64) -> LengthSummary {
+fn length_summary(r: &crate::entries::PlanarResults, l: f64) -> LengthSummary {
     let mut out = LengthSummary {
         winners: 0,
         pc_vs_p: Vec::new(),

@@ -12,11 +12,11 @@ use tautline_model::format::significant;
 
 use super::figures::embed;
 use super::{Ctx, fit};
-use crate::robust::Quantiles;
-use crate::unknown_delay::{
+use crate::entries::{
     BASELINE_OBJECTIVE, BASELINE_TUNED_ON, FRONT_MARGINS, LinearGustLine, NOMINAL_SCENARIO,
     PairedEntry, RobustnessEntry, entry_key, front_objective, label,
 };
+use tautline_tune::robust::Quantiles;
 
 /// A paired difference counts at this level.
 const ALPHA: f64 = 0.05;

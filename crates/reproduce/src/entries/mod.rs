@@ -7,15 +7,39 @@ use std::fmt;
 
 use serde::{Serialize, Serializer};
 
-pub use crate::planar_study::{PlanarResults, PlanarStudySetup};
-pub use crate::unknown_delay::{RobustnessEntry, StudySetup};
 use tautline_control::{ControllerKind, LaneWidth, Metrics};
 use tautline_model::choices::{Calibration, InputRow};
 use tautline_model::statics::StaticsReport;
 use tautline_stability::{EquivalentPid, FeasibilityReport, FrozenGScan, GuubReport};
 
-use crate::objective::CostParts;
-use crate::run::Optimizer;
+use tautline_tune::objective::CostParts;
+use tautline_tune::run::Optimizer;
+
+mod planar;
+mod unknown_delay;
+
+pub use planar::*;
+pub use unknown_delay::*;
+
+/// The scenarios of the reproduction, in order.
+pub const SCENARIOS: [&str; 2] = ["table2", "cable-20m"];
+
+/// Progress events for a progress bar.
+#[derive(Debug, Clone)]
+pub enum Event<'a> {
+    /// A tuning run starts: its label and iteration count.
+    RunStarted(&'a str, usize),
+    /// An iteration of the current run ended: iteration, best cost.
+    Iteration(usize, f64),
+    /// The current run ended.
+    RunFinished(&'a str, f64),
+    /// A stage of the pipeline (statics, figures, ...).
+    Stage(&'a str),
+}
+
+/// The scenario whose Table 2 the paper prints: its cells are compared, tuned at several seeds and
+/// with Remark 5's penalty.
+pub const TABLE2_SCENARIO: &str = "table2";
 
 /// A tuning run's key: scenario and controller, written `"<scenario>.<controller>"` in
 /// `summary.json` and ordered as that text (so the JSON keys keep their order).
@@ -71,7 +95,7 @@ pub struct ReproduceConfig {
     /// Rayon threads in use (recorded; the caller builds the pool).
     pub threads: usize,
     /// The threads `--threads` asked for: more than [`Self::threads`] when the pool runs at
-    /// [`crate::pool::oversubscription_cap`].
+    /// [`tautline_tune::pool::oversubscription_cap`].
     pub threads_requested: usize,
     /// The comparison optimisers, run at the HHO run's evaluation budget.
     pub compare: Vec<Optimizer>,

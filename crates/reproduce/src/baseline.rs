@@ -22,7 +22,7 @@ use serde::Serialize;
 use tautline_control::{ControllerKind, ControllerSpec};
 use tautline_model::scenario::Scenario;
 
-use crate::TuneError;
+use tautline_tune::TuneError;
 
 /// The SIMC PID of a scenario, with every number of the rule.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

@@ -9,7 +9,7 @@ use tautline_model::format::significant;
 use tautline_model::scenario::ScenarioParams;
 
 use super::{CostKind, Ctx, cost_kind, entry_kind, fit, in_run_order, ordered_params, spread_text};
-use crate::reproduce::TABLE2_SCENARIO;
+use crate::entries::TABLE2_SCENARIO;
 
 /// What a value printed in Table 2 can be under a scenario's fitness constants.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -142,7 +142,7 @@ fn table(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
     for (key, e) in in_run_order(s, &s.tuning) {
         let sc = c.scenario(&key.scenario);
         let in_study = key.scenario == study.scenario;
-        for it in crate::run::TABLE2_ITERATIONS {
+        for it in tautline_tune::run::TABLE2_ITERATIONS {
             let ours = e.fitness_at_iteration.get(&it.to_string()).copied();
             let paper = (key.scenario == TABLE2_SCENARIO)
                 .then(|| c.p.table2_fitness(key.controller.name(), it))
@@ -338,7 +338,7 @@ fn penalty(o: &mut String, c: &Ctx<'_>) -> fmt::Result {
             o,
             "| weight | gains | fitness | penalty | cost | spectral abscissa | stable | fitness from x(0)=0 | conditions failing |\n|---|---|---|---|---|---|---|---|---|"
         )?;
-        let row = |o: &mut String, w: f64, e: &crate::summary::TunedEntry| -> fmt::Result {
+        let row = |o: &mut String, w: f64, e: &crate::entries::TunedEntry| -> fmt::Result {
             let gains: Vec<String> = ordered_params(key.controller, &e.best_params)
                 .iter()
                 .map(|(k, v)| format!("{k} = {}", significant(*v, 4)))

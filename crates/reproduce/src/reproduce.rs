@@ -18,31 +18,15 @@ use tautline_model::scenario::{Scenario, ScenarioParams};
 use tautline_model::statics::{self, StaticModel};
 use tautline_stability::{C64, LoopGains, RootOptions, analyse, frozen_g_scan, guub, plot_roots};
 
-use crate::objective::{
+pub use crate::entries::{
+    CompareEntry, Event, PAPER, PenaltyRun, ReproduceConfig, RunKey, RunTiming, SCENARIOS,
+    SeedStudy, Spread, Summary, TABLE2_SCENARIO, Timing, TunedEntry,
+};
+use tautline_tune::objective::{
     StabilityCheck, TuningObjective, guub_settings, linear_loop, rtdc_gain_box,
 };
-use crate::run::{Optimizer, TuningConfig, TuningResult, tune};
-pub use crate::summary::{
-    CompareEntry, PAPER, PenaltyRun, ReproduceConfig, RunKey, RunTiming, SeedStudy, Spread,
-    Summary, Timing, TunedEntry,
-};
-use crate::{TuneError, figures};
-
-/// The scenarios of the reproduction, in order.
-pub const SCENARIOS: [&str; 2] = ["table2", "cable-20m"];
-
-/// Progress events for a progress bar.
-#[derive(Debug, Clone)]
-pub enum Event<'a> {
-    /// A tuning run starts: its label and iteration count.
-    RunStarted(&'a str, usize),
-    /// An iteration of the current run ended: iteration, best cost.
-    Iteration(usize, f64),
-    /// The current run ended.
-    RunFinished(&'a str, f64),
-    /// A stage of the pipeline (statics, figures, ...).
-    Stage(&'a str),
-}
+use tautline_tune::run::{Optimizer, TuningConfig, TuningResult, tune};
+use tautline_tune::{TuneError, figures};
 
 fn werr(path: &Path, e: impl std::fmt::Display) -> TuneError {
     TuneError::Write {
@@ -59,10 +43,6 @@ fn scale(sc: &Scenario, cfg: &ReproduceConfig) -> (usize, usize, u64) {
         (sc.tuning.population, sc.tuning.iterations, seed)
     }
 }
-
-/// The scenario whose Table 2 the paper prints: its cells are compared, tuned at several seeds and
-/// with Remark 5's penalty.
-pub const TABLE2_SCENARIO: &str = "table2";
 
 /// Frozen-g grid points of each winner's scan over Assumption 5's range.
 const FROZEN_G_POINTS: usize = 41;
@@ -292,7 +272,7 @@ pub fn reproduce(
         crate::unknown_delay::study(cfg, &tuning, &figs, &data, &mut timings, on_event)?;
     write_used(
         &inputs,
-        crate::unknown_delay::SCENARIO,
+        crate::entries::SCENARIO,
         &unknown,
         study.setup.seed,
     )?;

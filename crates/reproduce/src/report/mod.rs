@@ -11,7 +11,7 @@ use tautline_model::format::significant;
 use tautline_model::paper::PaperValues;
 use tautline_model::scenario::ScenarioParams;
 
-use crate::summary::{RunKey, Spread, Summary, TunedEntry};
+use crate::entries::{RunKey, Spread, Summary, TunedEntry};
 
 mod figures;
 mod findings;

@@ -9,20 +9,20 @@ use tautline_control::{ControllerKind, EvalOptions, Evaluator, LaneWidth, Metric
 use tautline_model::fixtures;
 use tautline_model::scenario::ScenarioParams;
 use tautline_model::statics;
+use tautline_reproduce::baseline::SimcPid;
+use tautline_reproduce::entries::{DelayOnly, FrontSetup, PairedEntry};
+use tautline_reproduce::entries::{
+    PAPER, ReproduceConfig, RobustnessEntry, RunKey, RunTiming, SeedStudy, Spread, StudySetup,
+    Summary, Timing, TunedEntry,
+};
+use tautline_reproduce::report::render;
 use tautline_stability::CertificateBox;
 use tautline_stability::FrozenGScan;
 use tautline_stability::certificate::Certificate;
 use tautline_tune::CostParts;
-use tautline_tune::baseline::SimcPid;
-use tautline_tune::report::render;
 use tautline_tune::robust::{
     OracleSummary, Paired, SignTest, mcnemar_exact, nearest_rank_quantiles,
 };
-use tautline_tune::summary::{
-    PAPER, ReproduceConfig, RobustnessEntry, RunKey, RunTiming, SeedStudy, Spread, StudySetup,
-    Summary, Timing, TunedEntry,
-};
-use tautline_tune::unknown_delay::{DelayOnly, FrontSetup, PairedEntry};
 
 /// A hand-built unknown-delay entry with failure probability `p` (certified when `certified`).
 fn robust_entry(p: f64, certified: bool) -> RobustnessEntry {
@@ -322,7 +322,7 @@ fn every_section_is_rendered_in_order() {
         at += i + h.len();
     }
     assert!(
-        md.starts_with(tautline_tune::report::REPORT_TITLE),
+        md.starts_with(tautline_reproduce::report::REPORT_TITLE),
         "title first"
     );
 }
@@ -385,7 +385,8 @@ fn the_report_follows_the_summary() {
 #[test]
 fn the_planar_section_prints_its_numbers() {
     use tautline_planar::Model;
-    use tautline_tune::planar_study::{PlanarConfig, PlanarWinner, run};
+    use tautline_reproduce::entries::{PlanarConfig, PlanarWinner};
+    use tautline_reproduce::planar_study::run;
     let (mut s, scenarios) = summary(0.0123, 0.0456);
     let refs: Vec<&ScenarioParams> = scenarios.iter().collect();
     let paper = fixtures::load_paper_values().unwrap();

@@ -15,9 +15,10 @@ use std::path::PathBuf;
 use tautline_control::ControllerKind;
 use tautline_model::fixtures;
 use tautline_model::format::significant;
-use tautline_tune::planar_study::{
-    MODELS, PlanarConfig, PlanarWinner, length_key, run, scenario_segment,
+use tautline_reproduce::entries::{
+    MODELS, PlanarConfig, PlanarWinner, length_key, scenario_segment,
 };
+use tautline_reproduce::planar_study::run;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -37,7 +38,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .collect()
     };
     let mut winners = Vec::new();
-    for name in tautline_tune::reproduce::SCENARIOS {
+    for name in tautline_reproduce::entries::SCENARIOS {
         let sc = fixtures::load_scenario(name)?;
         for kind in ControllerKind::ALL {
             let p = &v["tuning"][format!("{name}.{}", kind.name())]["best_params"];

@@ -5,7 +5,8 @@
 use tautline_control::{ControllerKind, EvalOptions, Evaluator};
 use tautline_model::fixtures;
 use tautline_planar::{CableTable, Model, PlanarSetup, default_tether_path, load_tether};
-use tautline_tune::planar_study::{PlanarConfig, PlanarWinner, run, scenario_segment};
+use tautline_reproduce::entries::{PlanarConfig, PlanarWinner, scenario_segment};
+use tautline_reproduce::planar_study::run;
 
 const RTDC: [f64; 4] = [5.0, 1.0, 1.0, 200.0];
 const RC: [f64; 5] = [1.0, 0.3, 1.0, 2.0, 0.01];

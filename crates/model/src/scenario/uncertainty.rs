@@ -5,11 +5,11 @@
 //!   from the path of a scenario number to its [`Distribution`]) and `gust` (an optional
 //!   [`GustParams`], the Dryden longitudinal turbulence of MIL-F-8785C / MIL-HDBK-1797).
 //! * [`Uncertainty`] is the section validated once, against the nominal scenario, by
-//!   [`crate::scenario::ScenarioParams::check`]: every range finite and ordered, the delay range
+//!   [`super::ScenarioParams::check`]: every range finite and ordered, the delay range
 //!   inside `[time.step_s, controller_knowledge.tau_max_s]`, the coupling positive over every
 //!   combination of its ranges, masses and drag coefficients positive, every nominal value inside
 //!   its range.
-//! * [`crate::scenario::Scenario::sample`] draws sample `k` of seed `s`: each quantity from its
+//! * [`super::Scenario::sample`] draws sample `k` of seed `s`: each quantity from its
 //!   own keyed random stream ([`stream`]), so sample `k` is the same numbers whatever else is
 //!   drawn, in whatever order, by whatever controller or thread (common random numbers).
 //!
@@ -25,9 +25,9 @@ use serde::de::{MapAccess, Visitor};
 use serde::ser::SerializeMap;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
+use super::{INITIAL_STATE_BOUND, MAX_DISTURBANCE_COMPONENTS, ScenarioParams};
 use crate::drag::DragForm;
 use crate::error::{Checker, ValidationError, shown};
-use crate::scenario::{INITIAL_STATE_BOUND, MAX_DISTURBANCE_COMPONENTS, ScenarioParams};
 
 /// The most values a `list` distribution may hold.
 pub const MAX_LIST_VALUES: usize = 1024;
@@ -47,7 +47,7 @@ pub const MAX_AIRSPEED_M_S: f64 = 343.0;
 
 /// The most steps a scenario with a gust may have: the realised gust is a table of `2 N + 1`
 /// values (16 bytes a step; 256 MiB at this limit, which is above what the evaluator's memory
-/// budget lets a plant tabulate anyway), allocated by [`crate::scenario::Scenario::sample`].
+/// budget lets a plant tabulate anyway), allocated by [`super::Scenario::sample`].
 pub const MAX_GUST_STEPS: usize = 1 << 24;
 
 /// Name of the disturbance component a realised Dryden gust is added as.

@@ -8,7 +8,7 @@ use tautline_model::format::significant;
 use tautline_stability::report::describe_delay_margin;
 
 use super::{Ctx, fit, in_run_order, opt, ordered_params};
-use crate::reproduce::TABLE2_SCENARIO;
+use crate::entries::TABLE2_SCENARIO;
 
 /// A claimed amplitude counts as the same order as ours within this factor either way: the paper
 /// reads it off a figure.

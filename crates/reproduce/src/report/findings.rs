@@ -7,8 +7,8 @@ use tautline_control::ControllerKind;
 use tautline_model::format::significant;
 
 use super::{CostKind, Ctx, entry_kind, fit, in_run_order};
-use crate::reproduce::TABLE2_SCENARIO;
-use crate::summary::TunedEntry;
+use crate::entries::TABLE2_SCENARIO;
+use crate::entries::TunedEntry;
 
 /// A gain at most this share of its box's width above the box's lower bound counts as switched
 /// off.
