@@ -306,6 +306,31 @@ impl DelayLine {
         nodes[j & mask][0]
     }
 
+    /// The value `lag` whole steps before the newest node, `u_{n - lag}` (`n` the newest node,
+    /// `lag` below the capacity), or the history's value at that node's time when it is before
+    /// `t = 0`: the delayed input of an input held from node to node (a zero-order hold at
+    /// every step), read at a delay of whole steps without interpolation.
+    #[inline(always)]
+    pub fn lagged<H: History>(&self, lag: usize, history: &H) -> f64 {
+        debug_assert!(
+            lag < self.capacity(),
+            "a lag beyond the delay line's capacity"
+        );
+        match self.len.checked_sub(lag + 1) {
+            Some(j) => self.node(j),
+            None => history.value((self.len as f64 - 1.0 - lag as f64) * self.h),
+        }
+    }
+
+    /// The sliding window `W(t) = int_{t - tau_max}^t u` one step on, for an input held from
+    /// node to node and a window of `lag` whole steps: `W' = u(t) - u(t - tau_max)` integrated
+    /// exactly over the step from the newest node `t_n`, `W(t_{n+1}) = w + h (u_n - u_{n - lag})`
+    /// (the history's value for a node before `t = 0`).
+    #[inline(always)]
+    pub fn held_window_step<H: History>(&self, w: f64, lag: usize, history: &H) -> f64 {
+        w + self.h * (self.lagged(0, history) - self.lagged(lag, history))
+    }
+
     /// The input at past time `s`: the history's value for `s < 0`, the delay line's
     /// reconstruction for `s > 0` (times within [`GRID_SNAP`] steps of 0 count as 0, which absorbs
     /// the rounding of `t - delay` on the grid). At `s = 0` itself, `side` (a time in the same piece
@@ -534,6 +559,39 @@ mod tests {
         let got = d.window_integral(3.5, &ConstantHistory(2.0));
         let want = prim(3.0) - prim(0.0) + 2.0 * 0.5;
         assert!((got - want).abs() < 1e-11, "{got} vs {want}");
+    }
+
+    #[test]
+    fn lagged_reads_and_the_held_window_are_the_node_values() {
+        let h = 0.25;
+        let mut d = DelayLine::new(3.0 * h, h, None, Interpolation::ZeroOrderHold).unwrap();
+        let history = ConstantHistory(-1.0);
+        let (mut w, mut sum) = (0.0, 0.0);
+        for k in 0..20 {
+            let u = (k as f64 * 0.7).sin();
+            d.push(u);
+            let old = |lag: usize| {
+                if k >= lag {
+                    ((k - lag) as f64 * 0.7).sin()
+                } else {
+                    -1.0
+                }
+            };
+            assert_eq!(d.lagged(0, &history), u);
+            assert_eq!(d.lagged(2, &history), old(2));
+            assert_eq!(d.lagged(3, &history), old(3));
+            // W over the 3 steps before t_{k+1}: u_k enters, u_{k-3} leaves.
+            w = d.held_window_step(w, 3, &history);
+            sum += u;
+            if k >= 3 {
+                sum -= old(3);
+            } else {
+                sum += 1.0;
+            }
+            assert!((w - h * sum).abs() < 1e-12, "k = {k}: {w} vs {}", h * sum);
+        }
+        let empty = DelayLine::new(h, h, None, Interpolation::ZeroOrderHold).unwrap();
+        assert_eq!(empty.lagged(1, &history), -1.0);
     }
 
     #[test]

@@ -66,8 +66,8 @@ pub use error::DynamicsError;
 pub use etd::EtdCoefficients;
 pub use grid::{Delays, GRID_SNAP, TimeGrid, on_grid};
 pub use sim::{
-    ContinuousSim, LanePlan, MAX_PIECES_PER_STEP, Outcome, RunSummary, SampledSim, Scheme, SimSpec,
-    Simulation, Workspace,
+    ContinuousSim, DIVERGENCE_BOUND, LanePlan, MAX_PIECES_PER_STEP, Outcome, RunSummary,
+    SampledSim, Scheme, SimSpec, Simulation, Workspace,
 };
 pub use system::{
     Both, Controller, Flow, NoObserver, Observer, Plant, Recorder, Sample, SampledController,

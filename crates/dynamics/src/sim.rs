@@ -68,6 +68,10 @@ pub struct RunSummary<const NP: usize, const NC: usize> {
     pub w: f64,
 }
 
+/// The divergence bound of a run: a run whose state or input exceeds it in absolute value (or
+/// becomes non-finite) has diverged ([`Outcome::Diverged`]). [`SimSpec::new`]'s default.
+pub const DIVERGENCE_BOUND: f64 = 1e9;
+
 /// The settings of a simulation, validated once by [`SimSpec::check`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SimSpec {
@@ -99,7 +103,8 @@ pub struct SimSpec {
 }
 
 impl SimSpec {
-    /// Defaults: RK4, Hermite, landing on two generations of breakpoints, divergence bound 1e9.
+    /// Defaults: RK4, Hermite, landing on two generations of breakpoints, divergence bound
+    /// [`DIVERGENCE_BOUND`].
     pub fn new(h_s: f64, horizon_s: f64, tau_s: f64, tau_max_s: f64) -> Self {
         Self {
             h_s,
@@ -111,7 +116,7 @@ impl SimSpec {
             switching_times_s: Vec::new(),
             breakpoint_generations: 2,
             land_breakpoints: true,
-            divergence_bound: 1e9,
+            divergence_bound: DIVERGENCE_BOUND,
             capacity: None,
             sampling_period_s: None,
         }

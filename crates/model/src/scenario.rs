@@ -18,8 +18,8 @@ use crate::signal::{Signal, SignalTable, Sine, SineBasis, StageSeries};
 use crate::uncertainty::{GUST_COMPONENT, GustMapping, Uncertainty, UncertaintyParams};
 
 /// The largest initial position or velocity (m, m/s) a scenario may start from: the divergence
-/// bound of the simulation (`tautline_dynamics::SimSpec`'s default, 1e9; `control` tests that
-/// they agree). A drawn `initial.x0_m` range is held to it too.
+/// bound of the simulation (`tautline_dynamics::DIVERGENCE_BOUND`, `SimSpec`'s default; `control`
+/// tests that they agree). A drawn `initial.x0_m` range is held to it too.
 pub const INITIAL_STATE_BOUND: f64 = 1e9;
 
 /// The largest delay bound `controller_knowledge.tau_max_s` (s) a scenario may declare (the same
@@ -847,6 +847,11 @@ impl Scenario {
     /// The plant delay in whole steps, rounded to the nearest step.
     pub fn delay_steps(&self) -> usize {
         (self.plant.delay_s / self.time.step_s).round() as usize
+    }
+
+    /// The delay bound `tau_max` (the window's length) in whole steps, rounded to the nearest step.
+    pub fn tau_max_steps(&self) -> usize {
+        (self.controller_knowledge.tau_max_s / self.time.step_s).round() as usize
     }
 
     /// Lower bound `g_lo` of the coupling (Assumption 5): offset - sum |amplitudes|.
