@@ -32,8 +32,8 @@ pub mod tether;
 pub use error::PlanarError;
 pub use planar::{AltitudeLoop, Channel, Hover, PlanarPlant};
 pub use run::{
-    CableShape, CableTable, Fopdt, MeshLimit, MeshReport, Model, PlanarMetrics, PlanarPoint,
-    PlanarRun, PlanarSetup, TransmissionRun, transmission,
+    CABLE_DIVERGENCE_BOUND_M, CableShape, CableTable, Fopdt, MeshLimit, MeshReport, Model,
+    PlanarMetrics, PlanarPoint, PlanarRun, PlanarSetup, TransmissionRun, transmission,
 };
 pub use system::{CableSystem, Integrator, MeshBooks, MeshChange, State};
 pub use tether::{Tether, TetherParams, default_tether_path, load_tether};

@@ -7,7 +7,8 @@ use tautline_control::{
     ControllerSpec, EvalOptions, Evaluator, InputLimit, Metrics, MetricsObserver, Rc, Rtdc,
 };
 use tautline_dynamics::{
-    Controller, Flow, Observer, Outcome, SampledController, Simulation, StepView, ZeroHistory,
+    Controller, DelayLine, Flow, Interpolation, Observer, Outcome, SampledController, Simulation,
+    StepView, ZeroHistory,
 };
 use tautline_model::constants::GRAVITY_M_S2;
 use tautline_model::format::significant;
@@ -233,7 +234,18 @@ pub struct PlanarSetup {
     integrator: Integrator,
     substep_factor: usize,
     remesh: bool,
+    /// The planar-cable run's divergence bound on the UAV's position (m).
+    divergence_bound_m: f64,
 }
+
+/// The planar-cable run's default divergence bound (m): the run has diverged when the UAV's
+/// position leaves it or the cable's state becomes non-finite. The driver's bound, on every
+/// state, is [`tautline_dynamics::DIVERGENCE_BOUND`] (1e9). A run that blows up numerically
+/// passes the two at different steps (a fixed mesh, a semi-implicit integrator and a gust
+/// amplitude of 1e8 m/s^2 with a wide error bound: diverged after 84 steps at 1e6 m, 85 at
+/// 1e9), so the cable run keeps its own bound, and its outcomes; set another with
+/// [`PlanarSetup::with_divergence_bound`].
+pub const CABLE_DIVERGENCE_BOUND_M: f64 = 1e6;
 
 /// The horizontal force (N) of the mean disturbance on the UAV, `m d_mean`.
 pub fn mean_wind_force_n(scenario: &Scenario) -> f64 {
@@ -381,7 +393,23 @@ impl PlanarSetup {
             integrator: Integrator::Rk4,
             substep_factor: 1,
             remesh: true,
+            divergence_bound_m: CABLE_DIVERGENCE_BOUND_M,
         })
+    }
+
+    /// The same set-up with the planar-cable run's divergence bound on the UAV's position at
+    /// `bound_m` (m, > 0; default [`CABLE_DIVERGENCE_BOUND_M`]; the driver's is
+    /// [`tautline_dynamics::DIVERGENCE_BOUND`]).
+    pub fn with_divergence_bound(mut self, bound_m: f64) -> Result<Self, PlanarError> {
+        if bound_m.is_nan() || bound_m <= 0.0 {
+            return Err(PlanarError::invalid(
+                "divergence_bound_m",
+                bound_m,
+                "must be > 0 m",
+            ));
+        }
+        self.divergence_bound_m = bound_m;
+        Ok(self)
     }
 
     /// The same set-up with another integrator for planar-cable.
@@ -693,11 +721,17 @@ impl PlanarSetup {
         let mut mesh = MeshReport::fixed(n0);
         let m_sub = self.substeps(&sys);
         let dt = h / m_sub as f64;
-        let n_tau = (s.plant.delay_s / h).round() as usize;
-        let n_max = (s.controller_knowledge.tau_max_s / h).round() as usize;
-        // The held inputs u_k (m/s^2), newest last; W = h * sum of the last n_max.
-        let mut ring = vec![0.0; n_max.max(n_tau) + 1];
-        let cap = ring.len();
+        // The held inputs u_k (m/s^2), one a step: the applied input is u_{k - n_tau} (the plant
+        // delay, eq. (4)'s `u(t - tau)`), and W = int_{t - tau_max}^t u the held window of the
+        // last n_max (both whole steps, checked by `PlanarSetup::new`).
+        let (n_tau, n_max) = (s.delay_steps(), s.tau_max_steps());
+        let mut held = DelayLine::new(
+            s.controller_knowledge.tau_max_s,
+            h,
+            None,
+            Interpolation::ZeroOrderHold,
+        )
+        .map_err(|e| PlanarError::Setup(format!("scenario {}: {e}", s.name)))?;
         let mut w = 0.0;
         let mut xc = ctrl.initial_state(&[self.ev.initial_state()[0], self.ev.initial_state()[1]]);
         let mut metrics = MetricsObserver::new(*self.ev.metrics_setup());
@@ -707,7 +741,7 @@ impl PlanarSetup {
         let mut next_shape = 0;
         let mut outcome = Outcome::Completed;
         let mut lift = 0.0;
-        let bound = 1e6;
+        let bound = self.divergence_bound_m;
         for k in 0..=n_steps {
             let t = k as f64 * h;
             let n = sys.segments();
@@ -715,13 +749,8 @@ impl PlanarSetup {
             let vel = z.vel[n - 1];
             let y = [uav[0] - self.hover.x_m, vel[0]];
             let u_k = ctrl.sample(t, &y, &mut xc, w, h);
-            // Ring slot of step j is j % cap.
-            ring[k % cap] = u_k;
-            let u_delayed = if k >= n_tau {
-                ring[(k - n_tau) % cap]
-            } else {
-                0.0
-            };
+            held.push(u_k);
+            let u_delayed = held.lagged(n_tau, &ZeroHistory);
             sys.tensions(t, &z, &mut sc);
             let t_w = sc.tension_n[0];
             let t_u = sc.tension_n[n - 1];
@@ -764,12 +793,6 @@ impl PlanarSetup {
             if k == n_steps {
                 break;
             }
-            // W over [t_{k+1} - tau_max, t_{k+1}]: u_k enters, u_{k - n_max} leaves.
-            let leaving = if k >= n_max {
-                ring[(k - n_max) % cap]
-            } else {
-                0.0
-            };
             let cmd_n = -m * u_delayed;
             for j in 0..m_sub {
                 lift = sys.step(
@@ -781,7 +804,8 @@ impl PlanarSetup {
                     &mut sc,
                 );
             }
-            w += h * (u_k - if n_max == 0 { u_k } else { leaving });
+            // W over [t_{k+1} - tau_max, t_{k+1}]: u_k enters, u_{k - n_max} leaves.
+            w = held.held_window_step(w, n_max, &ZeroHistory);
             let finite = z.is_finite();
             if !finite || z.pos[n - 1][0].abs() > bound || z.pos[n - 1][1].abs() > bound {
                 outcome = Outcome::Diverged {
