@@ -156,8 +156,9 @@ pub fn min_capacity(tau_max: f64, h: f64) -> usize {
 
 /// A ring buffer holding the input `u` and its derivative at the nodes `t_j = j h`, allocated once.
 ///
-/// Invariant: every stored value is finite (the driver stops a run before it would store a
-/// non-finite input), so zero-weight reads of stale slots never produce NaN.
+/// Invariant for the interpolating reads: every stored value is finite (the driver stops a run
+/// before it would store a non-finite input), so zero-weight reads of stale slots never produce
+/// NaN. [`DelayLine::lagged`] reads one node alone and returns exactly what was stored.
 #[derive(Debug, Clone)]
 pub struct DelayLine {
     h: f64,
@@ -255,7 +256,8 @@ impl DelayLine {
     }
 
     /// Appends the value at the next node `t_len = len h`. Its derivative is unknown until
-    /// [`DelayLine::set_newest_derivative`]. The caller guarantees `u` is finite.
+    /// [`DelayLine::set_newest_derivative`]. The caller guarantees `u` is finite where the line
+    /// is read by interpolation ([`DelayLine::read`], the driver's weighted reads).
     #[inline(always)]
     pub fn push(&mut self, u: f64) {
         let i = self.len & self.mask;
