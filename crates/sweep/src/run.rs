@@ -11,11 +11,12 @@ use std::io::{Read as _, Seek as _, Write as _};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use tautline_tune::robust::{MaybeInfinite, Quantiles, monte_carlo, summarise};
+use tautline_tune::TuneError;
+use tautline_tune::robust::{MaybeInfinite, Quantiles};
 
 use crate::error::SweepError;
 use crate::record::{Record, RecordValue};
-use crate::spec::{CellJob, CellSetup, QUANTILE_SUFFIXES, Sweep};
+use crate::spec::{CellJob, CellSetup, QUANTILE_SUFFIXES, Sweep, monte_carlo_job};
 use crate::{SPEC_FILE, TOOL_VERSION, part_file_name};
 
 /// Shard `index` of `count`.
@@ -122,9 +123,12 @@ pub fn run_cell(setup: &CellSetup) -> Result<BTreeMap<String, RecordValue>, Swee
             samples,
             seed,
         } => {
-            let results = monte_carlo(sc, spec, *samples, *seed)
+            let job = monte_carlo_job(sc, spec, *samples, *seed)
+                .map_err(|e| fail(format!("Monte Carlo: {} {e}", e.setting)))?;
+            let tally = job
+                .run(|_| Ok::<(), TuneError>(()))
                 .map_err(|e| fail(format!("Monte Carlo: {e}")))?;
-            let rep = summarise(&results, *seed, |_| String::new());
+            let rep = job.report(&tally, |_| String::new());
             out.insert(
                 "failure_probability".into(),
                 RecordValue::float(rep.failure_probability),

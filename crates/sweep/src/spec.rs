@@ -20,13 +20,14 @@ use rand::{Rng as _, SeedableRng as _};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use sha2::Digest as _;
-use tautline_control::{ControllerKind, ControllerSpec};
+use tautline_control::{ControllerKind, ControllerSpec, LaneWidth};
 use tautline_model::field_path::FieldPath;
 use tautline_model::fixtures;
 use tautline_model::scenario::{Scenario, ScenarioParams};
 use tautline_tune::Optimizer;
-use tautline_tune::jobs::{Setting, TuningJob, TuningParams};
-use tautline_tune::robust::MAX_SAMPLES;
+use tautline_tune::jobs::{
+    MonteCarloJob, MonteCarloParams, Setting, SettingError, TuningJob, TuningParams,
+};
 use tautline_tune::robust_tuning::{Draws, ObjectiveKind};
 
 use crate::error::SweepError;
@@ -100,6 +101,23 @@ pub struct TuneJob {
     /// Seed (default: the scenario's `tuning.seed`).
     #[serde(default)]
     pub seed: Option<u64>,
+}
+
+/// The Monte Carlo job of a cell: `tautline robustness`'s, checked on the cell's scenario.
+pub(crate) fn monte_carlo_job(
+    scenario: &Scenario,
+    spec: &ControllerSpec,
+    samples: u64,
+    seed: u64,
+) -> Result<MonteCarloJob, SettingError> {
+    MonteCarloParams {
+        scenario: scenario.clone(),
+        spec: spec.clone(),
+        samples,
+        seed: Some(seed),
+        lanes: LaneWidth::Auto,
+    }
+    .check()
 }
 
 /// The settings of a Monte Carlo cell.
@@ -736,12 +754,6 @@ impl Sweep {
                     )
                 })?;
                 let samples = int(AxisTarget::Samples, j.samples);
-                if samples == 0 || samples > MAX_SAMPLES {
-                    return Err(SweepError::spec(
-                        &ctx,
-                        format!("samples {samples}: between 1 and {MAX_SAMPLES}"),
-                    ));
-                }
                 Ok(CellJob::Robustness {
                     spec,
                     samples,
@@ -777,14 +789,22 @@ impl Sweep {
                 ),
             ));
         }
-        if matches!(job, CellJob::Robustness { .. }) && scenario.uncertainty().is_none() {
-            return Err(SweepError::spec(
-                format!("sweep spec {}: cell {k}", self.spec_path.display()),
-                format!(
-                    "scenario {}: no uncertainty section for the Monte Carlo job to sample",
-                    scenario.name
-                ),
-            ));
+        if let CellJob::Robustness {
+            spec,
+            samples,
+            seed,
+        } = &job
+        {
+            monte_carlo_job(&scenario, spec, *samples, *seed).map_err(|e| {
+                let name = match e.setting {
+                    Setting::Samples => "samples",
+                    other => other.name(),
+                };
+                SweepError::spec(
+                    format!("sweep spec {}: cell {k}", self.spec_path.display()),
+                    format!("{name} {e}"),
+                )
+            })?;
         }
         Ok(CellSetup {
             index: k,

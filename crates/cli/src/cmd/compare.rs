@@ -7,12 +7,11 @@ use std::io::Write as _;
 
 use anyhow::{Context as _, anyhow};
 use serde_json::json;
-use tautline_control::ControllerKind;
+use tautline_control::{ControllerKind, ControllerSpec};
 use tautline_model::fixtures;
 use tautline_model::format::significant;
-use tautline_tune::robust::{
-    MAX_SAMPLES, Paired, SignTest, monte_carlo_many, oracle_summary, paired, sign_test,
-};
+use tautline_tune::jobs::{ComparisonParams, ComparisonRecord};
+use tautline_tune::robust::{Paired, SignTest};
 
 use super::{CmdError, CmdResult};
 
@@ -84,38 +83,35 @@ pub fn run(args: Args) -> CmdResult {
             args.params.len()
         )));
     }
-    if !(args.alpha > 0.0 && args.alpha < 1.0) {
-        return Err(bad(anyhow!("--alpha {}: must be in (0, 1)", args.alpha)));
-    }
     let mut specs = Vec::new();
     for (c, p) in args.controller.iter().zip(&args.params) {
         let kind = ControllerKind::parse(c).map_err(bad)?;
         specs.push(kind.parse_params(p).map_err(bad)?);
     }
-    let sc = fixtures::load_scenario(&args.scenario).map_err(bad)?;
-    if sc.uncertainty().is_none() {
-        return Err(bad(anyhow!(
-            "scenario {}: no uncertainty section (every draw would be the nominal run)",
-            sc.name
-        )));
+    let scenario = fixtures::load_scenario(&args.scenario).map_err(bad)?;
+    let specs: [ControllerSpec; 2] = specs
+        .try_into()
+        .map_err(|_| bad(anyhow!("give exactly two --controller/--params pairs")))?;
+    let job = ComparisonParams {
+        scenario,
+        specs,
+        samples: args.samples,
+        seed: args.seed,
+        alpha: args.alpha,
     }
-    if args.samples == 0 || args.samples > MAX_SAMPLES {
-        return Err(bad(anyhow!(
-            "--samples {}: between 1 and {MAX_SAMPLES}",
-            args.samples
-        )));
-    }
-    let seed = args.seed.unwrap_or(sc.tuning.seed);
+    .check()
+    .map_err(|e| bad(anyhow!("--{} {e}", e.setting)))?;
+    let (sc, specs, seed) = (&job.params().scenario, &job.params().specs, job.seed());
     let pool = super::worker_pool(args.threads)?;
-    let results = pool
-        .install(|| monte_carlo_many(&sc, &specs, args.samples, seed))
+    let ComparisonRecord {
+        oracle,
+        all,
+        feasible,
+        fitness_feasible: fitness,
+    } = pool
+        .install(|| job.run())
         .context("Monte Carlo")
         .map_err(CmdError::Failed)?;
-    let (a, b) = (&results[0], &results[1]);
-    let all = paired(a, b, false);
-    let feasible = paired(a, b, true);
-    let fitness = sign_test(a, b, true);
-    let oracle = oracle_summary(a);
     let labels = [specs[0].short_label(), specs[1].short_label()];
     let mut out = std::io::stdout().lock();
     let io = |e: std::io::Error| CmdError::Failed(anyhow!(e).context("writing to stdout"));

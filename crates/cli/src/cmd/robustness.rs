@@ -10,10 +10,8 @@ use anyhow::{Context as _, anyhow};
 use tautline_control::{ControllerKind, LaneWidth};
 use tautline_model::fixtures;
 use tautline_model::format::{shell_word, significant};
-use tautline_tune::robust::{
-    MAX_STREAMED_SAMPLES, MaybeInfinite, Quantiles, SampleResult, SamplesCsv, Tally,
-    monte_carlo_blocks,
-};
+use tautline_tune::jobs::{MonteCarloJob, MonteCarloParams};
+use tautline_tune::robust::{MaybeInfinite, Quantiles, SampleResult, SamplesCsv, Tally};
 use tautline_tune::robust_figures::monte_carlo_figures;
 
 use super::{CmdError, CmdResult, output};
@@ -83,41 +81,28 @@ fn quantile_text(q: &Option<Quantiles>, digits: usize) -> String {
 pub fn run(args: Args) -> CmdResult {
     let kind = ControllerKind::parse(&args.controller).map_err(bad)?;
     let spec = kind.parse_params(&args.params).map_err(bad)?;
-    let sc = fixtures::load_scenario(&args.scenario).map_err(bad)?;
-    if sc.uncertainty().is_none() {
-        return Err(bad(anyhow!(
-            "scenario {}: no uncertainty section (every sample would be the nominal run; \
-             `tautline simulate` gives it)",
-            sc.name
-        )));
+    let scenario = fixtures::load_scenario(&args.scenario).map_err(bad)?;
+    let job = MonteCarloParams {
+        scenario,
+        spec,
+        samples: args.samples,
+        seed: args.seed,
+        lanes: args.lanes,
     }
-    if args.samples == 0 || args.samples > MAX_STREAMED_SAMPLES {
-        return Err(bad(anyhow!(
-            "--samples {}: between 1 and {MAX_STREAMED_SAMPLES}",
-            args.samples
-        )));
-    }
+    .check()
+    .map_err(|e| bad(anyhow!("--{} {e}", e.setting)))?;
     if let Some(dir) = &args.out {
         output::check_out_dir(dir)?;
     }
-    let seed = args.seed.unwrap_or(sc.tuning.seed);
+    let (sc, spec, seed) = (&job.params().scenario, &job.params().spec, job.seed());
     let pool = super::worker_pool(args.threads)?;
-    pool.install(|| tautline_tune::robust::check_monte_carlo_memory(&sc, args.samples))?;
+    pool.install(|| job.check_memory())?;
     let staging = match &args.out {
         Some(dir) => Some(output::Staging::new(dir)?),
         None => None,
     };
     let csv_path = staging.as_ref().map(|s| s.path().join("samples.csv"));
-    let tally = pool.install(|| {
-        stream(
-            &sc,
-            &spec,
-            args.samples,
-            seed,
-            args.lanes,
-            csv_path.as_deref(),
-        )
-    })?;
+    let tally = pool.install(|| stream(&job, csv_path.as_deref()))?;
     let replay = |k: u64| {
         format!(
             "tautline simulate --scenario {} --controller {} --params {} --sample {k} --seed {seed}",
@@ -126,7 +111,7 @@ pub fn run(args: Args) -> CmdResult {
             shell_word(&args.params)
         )
     };
-    let report = tally.report(seed, replay);
+    let report = job.report(&tally, replay);
 
     let mut written = Vec::new();
     if let (Some(staging), Some(path)) = (staging, csv_path) {
@@ -216,16 +201,9 @@ pub fn run(args: Args) -> CmdResult {
     Ok(())
 }
 
-/// Runs the Monte Carlo in blocks: each block's records go to `csv` (when given) and into the
+/// Runs the job's samples in blocks: each block's records go to `csv` (when given) and into the
 /// tally, then are dropped; on a terminal, stderr shows the progress.
-fn stream(
-    sc: &tautline_model::scenario::Scenario,
-    spec: &tautline_control::ControllerSpec,
-    samples: u64,
-    seed: u64,
-    lanes: LaneWidth,
-    csv: Option<&Path>,
-) -> Result<Tally, CmdError> {
+fn stream(job: &MonteCarloJob, csv: Option<&Path>) -> Result<Tally, CmdError> {
     let mut file = match csv {
         Some(p) => Some((
             std::io::BufWriter::new(
@@ -239,17 +217,9 @@ fn stream(
     };
     let mut rows = SamplesCsv::default();
     let mut text = String::new();
-    let mut tally = Tally::with_capacity(usize::try_from(samples).unwrap_or(0));
-    let mut progress = Progress::new(samples);
-    monte_carlo_blocks(
-        sc,
-        std::slice::from_ref(spec),
-        samples,
-        seed,
-        lanes,
-        |block: &[Vec<SampleResult>]| -> Result<(), CmdError> {
-            let results = block.first().map_or(&[][..], Vec::as_slice);
-            results.iter().for_each(|r| tally.push(r));
+    let mut progress = Progress::new(job.params().samples);
+    let tally = job
+        .run(|results: &[SampleResult]| -> Result<(), CmdError> {
             if let Some((w, path)) = &mut file {
                 text.clear();
                 rows.push(results, &mut text);
@@ -259,12 +229,11 @@ fn stream(
             }
             progress.advance(results.len() as u64);
             Ok(())
-        },
-    )
-    .map_err(|e| match e {
-        CmdError::Failed(e) => CmdError::Failed(e.context("Monte Carlo")),
-        e => e,
-    })?;
+        })
+        .map_err(|e| match e {
+            CmdError::Failed(e) => CmdError::Failed(e.context("Monte Carlo")),
+            e => e,
+        })?;
     progress.finish();
     if let Some((mut w, path)) = file {
         w.flush()

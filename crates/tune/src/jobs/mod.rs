@@ -1,6 +1,11 @@
-//! The tuning job every front end runs (`tautline tune`, a sweep's tuning cells): its settings
-//! checked once ([`TuningParams::check`] -> [`TuningJob`]) and its one [`TuningJob::run`],
-//! which tunes and analyses the winner ([`TuningRecord`]).
+//! The jobs every front end runs (the CLI's commands, a sweep's cells, the reproduction), each
+//! with its settings checked once (`XParams::check` -> `XJob`) and one `run` returning a typed
+//! record:
+//!
+//! * the tuning job ([`TuningParams`] -> [`TuningJob`] -> [`TuningRecord`]): `tautline tune`, a
+//!   sweep's tuning cells;
+//! * the Monte Carlo jobs ([`monte_carlo`]): one controller streamed ([`MonteCarloJob`]) and two
+//!   paired on the same draws ([`ComparisonJob`]).
 //!
 //! A caller names the settings its own way (`--population` on the command line, `population` in
 //! a sweep spec): a [`SettingError`] carries the [`Setting`], the value and the reason, and the
@@ -17,6 +22,12 @@ use crate::objective::linear_loop;
 use crate::robust_tuning::{Aggregate, Draws, draw_set};
 use crate::{Optimizer, StabilityCheck, TuneError, TuningConfig, TuningResult, tune, tune_robust};
 
+pub mod monte_carlo;
+
+pub use monte_carlo::{
+    ComparisonJob, ComparisonParams, ComparisonRecord, MonteCarloJob, MonteCarloParams,
+};
+
 /// The largest population and iteration count a tuning job takes.
 pub const MAX_SCALE: usize = 1_000_000;
 
@@ -26,22 +37,26 @@ pub const MAX_OBJECTIVE_SAMPLES: usize = 1024;
 /// Collocation nodes of a tuning job's stability constraint (the reproduction's default).
 pub const CONSTRAINT_NODES: usize = 8;
 
-/// A setting of a tuning job.
+/// A setting of a job.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Setting {
     /// The population (HHO: hawks).
     Population,
     /// The iterations.
     Iterations,
-    /// A robust objective's samples `M`.
+    /// A robust objective's samples `M`, or a Monte Carlo's samples.
     Samples,
     /// Which realisations a robust objective ranks.
     Draws,
+    /// The scenario (a Monte Carlo needs its `uncertainty` section).
+    Scenario,
+    /// A comparison's test level.
+    Alpha,
 }
 
 impl Setting {
     /// The setting's name without a caller's prefix: `population`, `iterations`, `samples`,
-    /// `draws`.
+    /// `draws`, `scenario`, `alpha`.
     #[must_use]
     pub fn name(self) -> &'static str {
         match self {
@@ -49,11 +64,13 @@ impl Setting {
             Setting::Iterations => "iterations",
             Setting::Samples => "samples",
             Setting::Draws => "draws",
+            Setting::Scenario => "scenario",
+            Setting::Alpha => "alpha",
         }
     }
 }
 
-/// A setting a tuning job refuses: `value` and why; [`fmt::Display`] gives `"{value}: {reason}"`
+/// A setting a job refuses: `value` and why; [`fmt::Display`] gives `"{value}: {reason}"`
 /// for the caller to put the setting's name in front of.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error("{value}: {reason}")]
