@@ -2,42 +2,32 @@
 //! `certificate` JSON contract, the verdicts on the `cable-20m` winners, the text, and exit code 2
 //! naming the flag and the value on bad input.
 
-use std::process::Command;
+mod common;
+
+use common::{assert_fails, assert_ok, json_of, loop_args};
 
 const RC_WINNER: &str =
     "18.530155413587387,13.892182343699655,10.353577929973191,1.350455085859656,0";
 const RTDC_WINNER: &str = "6.002221064213644,1.127680525167323,0,413.70846574351214";
 
-fn tautline() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_tautline"))
-}
-
 fn run(controller: &str, params: &str, extra: &[&str]) -> std::process::Output {
-    tautline()
-        .args([
-            "stability",
-            "--scenario",
-            "cable-20m",
-            "--controller",
-            controller,
-            "--params",
-            params,
-        ])
-        .args(extra)
-        .output()
-        .unwrap()
+    common::run(&loop_args(
+        "stability",
+        "cable-20m",
+        controller,
+        params,
+        extra,
+    ))
 }
 
 fn json(controller: &str, params: &str, extra: &[&str]) -> serde_json::Value {
-    let mut a = extra.to_vec();
-    a.push("--json");
-    let out = run(controller, params, &a);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("one JSON object")
+    json_of(&loop_args(
+        "stability",
+        "cable-20m",
+        controller,
+        params,
+        &[extra, &["--json"]].concat(),
+    ))
 }
 
 #[test]
@@ -101,34 +91,20 @@ fn the_winners_are_not_certified_over_the_unknown_delay_box_and_the_margin_defau
 
 #[test]
 fn a_g_range_is_searched_and_the_text_says_what_is_sampled() {
-    let v = json(
-        "rtdc",
-        "1,0.2,1,2",
-        &[
-            "--delay-range",
-            "0.05,0.15",
-            "--g-range",
-            "0.8,1.2",
-            "--margin",
-            "0.02",
-        ],
-    );
+    let search = [
+        "--delay-range",
+        "0.05,0.15",
+        "--g-range",
+        "0.8,1.2",
+        "--margin",
+        "0.02",
+    ];
+    let v = json("rtdc", "1,0.2,1,2", &search);
     let c = &v["certificate"];
     assert_eq!(c["certified"].as_bool(), Some(true), "{c}");
     let g = c["at_g"].as_f64().unwrap();
     assert!((0.8..=1.2).contains(&g), "{g}");
-    let out = run(
-        "rtdc",
-        "1,0.2,1,2",
-        &[
-            "--delay-range",
-            "0.05,0.15",
-            "--g-range",
-            "0.8,1.2",
-            "--margin",
-            "0.02",
-        ],
-    );
+    let out = run("rtdc", "1,0.2,1,2", &search);
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("certificate: tau in [0.05, 0.15] s, frozen g in [0.8, 1.2], decay rate >= 0.02 1/s: CERTIFIED"), "{text}");
@@ -193,12 +169,10 @@ fn bad_ranges_exit_2_naming_the_flag_and_the_value() {
     ];
     for (controller, params, extra, needle) in cases {
         let o = run(controller, params, extra);
-        assert_eq!(o.status.code(), Some(2), "{extra:?}");
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert!(err.contains(needle), "{extra:?}: {err}");
+        assert_fails(&o, 2, &[needle], &format!("{extra:?}"));
         assert!(o.stdout.is_empty(), "{extra:?} printed a report");
     }
     // RC has no window: a delay beyond tau_max is fine.
     let o = run("rc", RC_WINNER, &["--delay-range", "0.05,0.3", "--json"]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_ok(&o, "rc beyond tau_max");
 }

@@ -1,16 +1,9 @@
 //! `tautline compare` (two controllers paired on the same draws) and the oracle's keys in
 //! `tautline robustness --json` and `samples.csv`.
 
-use std::process::{Command, Output};
+mod common;
 
-fn tautline() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_tautline"))
-}
-
-fn json(o: &Output) -> serde_json::Value {
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    serde_json::from_slice(&o.stdout).expect("json")
-}
+use common::{assert_fails, json, run, tautline};
 
 const RC: &str = "18.530155413587387,13.892182343699655,10.353577929973191,1.350455085859656,0";
 const PID: &str = "3.125,0.9765625,2.5,1,0";
@@ -85,40 +78,16 @@ fn compare_gives_the_paired_counts_and_exact_p_values() {
 
 #[test]
 fn compare_refuses_bad_input_naming_it() {
-    let cases: [(&[&str], &str); 4] = [
-        (&["--controller", "rc", "--params", RC], "exactly two"),
+    let two_rc = |extra: &[&'static str]| {
+        let both = ["--controller", "rc", "--params", RC];
+        [&both[..], &both, extra].concat()
+    };
+    let cases = [
+        (vec!["--controller", "rc", "--params", RC], "exactly two"),
+        (two_rc(&["--alpha", "1.5"]), "--alpha 1.5"),
+        (two_rc(&["--samples", "0"]), "--samples 0"),
         (
-            &[
-                "--controller",
-                "rc",
-                "--params",
-                RC,
-                "--controller",
-                "rc",
-                "--params",
-                RC,
-                "--alpha",
-                "1.5",
-            ],
-            "--alpha 1.5",
-        ),
-        (
-            &[
-                "--controller",
-                "rc",
-                "--params",
-                RC,
-                "--controller",
-                "rc",
-                "--params",
-                RC,
-                "--samples",
-                "0",
-            ],
-            "--samples 0",
-        ),
-        (
-            &[
+            vec![
                 "--controller",
                 "rc",
                 "--params",
@@ -134,12 +103,10 @@ fn compare_refuses_bad_input_naming_it() {
     for (extra, want) in cases {
         let o = tautline()
             .args(["compare", "--scenario", "unknown-delay"])
-            .args(extra)
+            .args(&extra)
             .output()
             .unwrap();
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{extra:?}: {err}");
-        assert!(err.contains(want), "{extra:?}: {want:?} not in {err}");
+        assert_fails(&o, 2, &[want], &format!("{extra:?}"));
     }
     let o = tautline()
         .args([
@@ -154,8 +121,7 @@ fn compare_refuses_bad_input_naming_it() {
         .args(["--controller", "rc", "--params", RC])
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("no uncertainty section"));
+    assert_fails(&o, 2, &["no uncertainty section"], "compare on cable-20m");
 }
 
 #[test]
@@ -205,9 +171,13 @@ fn robustness_reports_the_oracle_and_writes_its_columns() {
 
 #[test]
 fn tune_draws_are_checked() {
-    let o = tautline()
-        .args(["tune", "--scenario", "unknown-delay", "--controller", "rc"])
-        .args([
+    let tune = |scenario: &'static str, extra: &[&'static str]| {
+        let a = ["tune", "--scenario", scenario, "--controller", "rc"];
+        run(&[&a[..], extra].concat())
+    };
+    let o = tune(
+        "unknown-delay",
+        &[
             "--objective",
             "failures",
             "--draws",
@@ -216,37 +186,21 @@ fn tune_draws_are_checked() {
             "4",
             "--iterations",
             "1",
-        ])
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("--draws \"some\""));
-    let o = tautline()
-        .args([
-            "tune",
-            "--scenario",
-            "cable-20m",
-            "--controller",
-            "rc",
-            "--draws",
-            "feasible",
-        ])
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("only a robust objective"));
+        ],
+    );
+    assert_fails(&o, 2, &["--draws \"some\""], "--draws some");
+    let o = tune("cable-20m", &["--draws", "feasible"]);
+    assert_fails(&o, 2, &["only a robust objective"], "--draws alone");
     // A failures-first tuning on feasible draws runs and reports the winner's oracle summary.
-    let o = tautline()
-        .args(["tune", "--scenario", "unknown-delay", "--controller", "rc"])
-        .args([
+    let o = tune(
+        "unknown-delay",
+        &[
             "--objective",
             "failures",
             "--draws",
             "feasible",
             "--samples",
             "4",
-        ])
-        .args([
             "--population",
             "6",
             "--iterations",
@@ -254,9 +208,8 @@ fn tune_draws_are_checked() {
             "--mc-samples",
             "8",
             "--json",
-        ])
-        .output()
-        .unwrap();
+        ],
+    );
     let v = json(&o);
     assert_eq!(v["objective"], "failures");
     assert!(v["robustness"]["oracle"]["feasible"].as_u64().is_some());

@@ -2,39 +2,14 @@
 //! reduced default unchanged, the JSON contracts, the files, bad input as exit code 2.
 
 use std::collections::BTreeSet;
-use std::process::Command;
 
-fn tautline() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_tautline"))
-}
+mod common;
 
-const RTDC: [&str; 6] = [
-    "simulate",
-    "--scenario",
-    "cable-20m",
-    "--controller",
-    "rtdc",
-    "--params",
-];
-
-fn run(args: &[&str]) -> std::process::Output {
-    tautline().args(args).output().unwrap()
-}
-
-fn json_of(args: &[&str]) -> serde_json::Value {
-    let out = run(args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
-}
+use common::{fixture, json_of, loop_args, run};
 
 /// The fixture file `fixtures/<rel>` as JSON.
 fn fixture_json(rel: &str) -> serde_json::Value {
-    let path = format!("{}/../../fixtures/{rel}", env!("CARGO_MANIFEST_DIR"));
-    serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap()
+    serde_json::from_str(&std::fs::read_to_string(fixture(rel)).unwrap()).unwrap()
 }
 
 fn keys(v: &serde_json::Value) -> BTreeSet<String> {
@@ -42,10 +17,7 @@ fn keys(v: &serde_json::Value) -> BTreeSet<String> {
 }
 
 fn with<'a>(extra: &[&'a str]) -> Vec<&'a str> {
-    let mut a = RTDC.to_vec();
-    a.push("5,1,1,200");
-    a.extend_from_slice(extra);
-    a
+    loop_args("simulate", "cable-20m", "rtdc", "5,1,1,200", extra)
 }
 
 #[test]

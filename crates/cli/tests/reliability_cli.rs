@@ -5,37 +5,15 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
-fn tautline() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_tautline"))
-}
+mod common;
 
-fn fixture(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../fixtures")
-        .join(rel)
-}
+use common::{
+    assert_fails, edited_fixture, fixture, json, json_of, loop_args, run, stderr, tautline,
+};
 
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// Asserts exit code `code` and that stderr contains every one of `expect`.
-fn assert_fails(o: &Output, code: i32, expect: &[&str], what: &str) {
-    let err = stderr(o);
-    assert_eq!(o.status.code(), Some(code), "{what}: {err}");
-    for e in expect {
-        assert!(err.contains(e), "{what}: {e:?} not in {err}");
-    }
-}
-
-/// `table2.json` with `edit` applied to its text, written into `dir`.
+/// `table2.json` with `edit` applied, written to `dir/name.json`.
 fn scenario_with(dir: &Path, name: &str, edit: impl Fn(String) -> String) -> PathBuf {
-    let good = std::fs::read_to_string(fixture("scenarios/table2.json")).unwrap();
-    let text = edit(good.clone());
-    assert_ne!(text, good, "{name}: the edit changed nothing");
-    let p = dir.join(format!("{name}.json"));
-    std::fs::write(&p, text).unwrap();
-    p
+    edited_fixture("scenarios/table2.json", dir, &format!("{name}.json"), edit)
 }
 
 fn simulate(scenario: &Path, extra: &[&str]) -> Output {
@@ -148,12 +126,12 @@ fn a_time_grid_over_the_memory_budget_is_refused_with_steps_and_bytes() {
 
 /// `unknown-delay.json` with the horizon `horizon` (s), written into `dir`.
 fn uncertain_with_horizon(dir: &Path, horizon: &str) -> PathBuf {
-    let good = std::fs::read_to_string(fixture("scenarios/unknown-delay.json")).unwrap();
-    let text = good.replace("\"horizon_s\": 10.0", &format!("\"horizon_s\": {horizon}"));
-    assert_ne!(text, good);
-    let p = dir.join(format!("unknown-delay-{horizon}.json"));
-    std::fs::write(&p, text).unwrap();
-    p
+    edited_fixture(
+        "scenarios/unknown-delay.json",
+        dir,
+        &format!("unknown-delay-{horizon}.json"),
+        |t| t.replace("\"horizon_s\": 10.0", &format!("\"horizon_s\": {horizon}")),
+    )
 }
 
 /// The memory budget is the command's: realisations held at once by parallel threads or by a
@@ -233,9 +211,7 @@ fn json_without_out_records_no_trajectory_and_matches_the_recorded_run() {
         if let Some(d) = out {
             c.arg("--out").arg(d);
         }
-        let o = c.output().unwrap();
-        assert!(o.status.success(), "{}", stderr(&o));
-        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
+        common::json(&c.output().unwrap())
     };
     let dir = tempfile::tempdir().unwrap();
     assert_eq!(json(None), json(Some(dir.path())));
@@ -257,37 +233,28 @@ fn unbounded_work_in_signals_and_grids_is_refused() {
         "sines",
     );
     // The statics grid: 1e6 points per axis at most, and 1e6 in all (here 1571 x 1471).
-    let setup = std::fs::read_to_string(fixture("paper/statics.json"))
-        .unwrap()
-        .replace("\"step_rad\": 0.01", "\"step_rad\": 0.001");
-    let s = dir.path().join("statics.json");
-    std::fs::write(&s, setup).unwrap();
-    let o = tautline()
-        .args(["statics", "--json", "--setup"])
-        .arg(&s)
-        .output()
-        .unwrap();
-    assert_fails(
-        &o,
-        2,
-        &["1571 x 1471 points", "at most 1000000 points"],
-        "grid",
-    );
-    let setup = std::fs::read_to_string(fixture("paper/statics.json"))
-        .unwrap()
-        .replace("\"step_rad\": 0.01", "\"step_rad\": 1e-7");
-    std::fs::write(&s, setup).unwrap();
-    let o = tautline()
-        .args(["statics", "--json", "--setup"])
-        .arg(&s)
-        .output()
-        .unwrap();
-    assert_fails(
-        &o,
-        2,
-        &["alpha.step_rad = 1e-7", "more than 1e6 points"],
-        "axis",
-    );
+    for (step, expect, what) in [
+        (
+            "0.001",
+            ["1571 x 1471 points", "at most 1000000 points"],
+            "grid",
+        ),
+        (
+            "1e-7",
+            ["alpha.step_rad = 1e-7", "more than 1e6 points"],
+            "axis",
+        ),
+    ] {
+        let s = edited_fixture("paper/statics.json", dir.path(), "statics.json", |t| {
+            t.replace("\"step_rad\": 0.01", &format!("\"step_rad\": {step}"))
+        });
+        let o = tautline()
+            .args(["statics", "--json", "--setup"])
+            .arg(&s)
+            .output()
+            .unwrap();
+        assert_fails(&o, 2, &expect, what);
+    }
 }
 
 #[test]
@@ -323,25 +290,17 @@ fn an_initial_state_beyond_the_divergence_bound_is_refused_and_one_beyond_the_er
     // Outside the error bound (5 m) but inside the divergence bound: an outcome at t = 0 with
     // its real error, not zeros.
     let o = simulate(&table2, &["--x0", "7", "--json"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let v = json(&o);
     assert_eq!(v["outcome"], "error-bound", "{v}");
     assert_eq!(v["diverged_at_s"], 0.0, "{v}");
     assert_eq!(v["max_abs_error_m"], 7.0, "{v}");
 }
 
 /// Table 1 with the UAV's maximum lift (40 N in the paper) replaced by `lift`, written into `dir`.
-fn table1_with_lift(dir: &std::path::Path, lift: &str) -> std::path::PathBuf {
-    let t1 = std::fs::read_to_string(fixture("paper/table1.json"))
-        .unwrap()
-        .replace("\"value\": 40.0,", &format!("\"value\": {lift},"));
-    assert!(
-        t1.contains(&format!("\"value\": {lift},")),
-        "the lift was not replaced"
-    );
-    let p = dir.join("t1.json");
-    std::fs::write(&p, t1).unwrap();
-    p
+fn table1_with_lift(dir: &Path, lift: &str) -> PathBuf {
+    edited_fixture("paper/table1.json", dir, "t1.json", |t| {
+        t.replace("\"value\": 40.0,", &format!("\"value\": {lift},"))
+    })
 }
 
 #[test]
@@ -374,8 +333,7 @@ fn a_stronger_uav_than_the_papers_gets_an_answer_without_the_paper_style_angle()
             .arg(&p)
             .output()
             .unwrap();
-        assert!(o.status.success(), "{lift}: {}", stderr(&o));
-        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let v = json(&o);
         assert!(v["untethered_max_drag_n"].as_f64().unwrap() > 37.6, "{v}");
         assert!(v["critical_cable_angle_paper_rad"].is_null(), "{v}");
         assert!(v["critical_cable_angle_rad"].as_f64().unwrap() > 0.0, "{v}");
@@ -408,27 +366,21 @@ fn enum_values_are_case_insensitive() {
 fn with_out(sub: &str) -> Command {
     let mut c = tautline();
     match sub {
-        "simulate" => c.args([
+        "simulate" => c.args(loop_args(
             "simulate",
-            "--scenario",
             "table2",
-            "--controller",
             "rtdc",
-            "--params",
             "5,1,1,200",
-            "--json",
-        ]),
+            &["--json"],
+        )),
         "statics" => c.args(["statics", "--json"]),
-        _ => c.args([
+        _ => c.args(loop_args(
             "stability",
-            "--scenario",
             "table2",
-            "--controller",
             "rtdc",
-            "--params",
             "1,0.2,1,2",
-            "--json",
-        ]),
+            &["--json"],
+        )),
     };
     c.arg("--out");
     c
@@ -531,22 +483,15 @@ fn concurrent_runs_into_one_folder_leave_one_run_s_files() {
     let out = dir.path().join("out");
     let children: Vec<_> = (0..4)
         .map(|k| {
+            let seed = (100 + k).to_string();
             tautline()
-                .args([
+                .args(loop_args(
                     "robustness",
-                    "--scenario",
                     "unknown-delay",
-                    "--controller",
                     "rc",
-                    "--params",
                     "18.53,13.89,10.35,1.35,0",
-                    "--samples",
-                    "64",
-                    "--seed",
-                    &(100 + k).to_string(),
-                    "--json",
-                    "--out",
-                ])
+                    &["--samples", "64", "--seed", &seed, "--json", "--out"],
+                ))
                 .arg(&out)
                 .stdout(std::process::Stdio::null())
                 .stderr(std::process::Stdio::piped())
@@ -745,16 +690,7 @@ fn a_closed_stdout_or_pipe_is_a_failure_not_a_silent_success() {
     for args in [
         vec!["statics", "--json"],
         vec!["statics"],
-        vec![
-            "simulate",
-            "--scenario",
-            "table2",
-            "--controller",
-            "rc",
-            "--params",
-            "1,0.3,1,2,0.01",
-            "--json",
-        ],
+        loop_args("simulate", "table2", "rc", "1,0.3,1,2,0.01", &["--json"]),
     ] {
         let o = tautline()
             .args(&args)
@@ -767,17 +703,13 @@ fn a_closed_stdout_or_pipe_is_a_failure_not_a_silent_success() {
 }
 
 fn stability(controller: &str, params: &str) -> Output {
-    tautline()
-        .args([
-            "stability",
-            "--scenario",
-            "table2",
-            "--controller",
-            controller,
-        ])
-        .args(["--params", params, "--json"])
-        .output()
-        .unwrap()
+    run(&loop_args(
+        "stability",
+        "table2",
+        controller,
+        params,
+        &["--json"],
+    ))
 }
 
 #[test]
@@ -830,8 +762,7 @@ fn an_open_or_nearly_open_loop_is_refused_with_its_known_roots() {
         ("rc", "0,0,0,0,0"),
     ] {
         let o = stability(c, p);
-        assert!(o.status.success(), "{p}: {}", stderr(&o));
-        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let v = json(&o);
         assert_eq!(v["stable"], false, "{p}");
         let a = v["spectral_abscissa"].as_f64().unwrap();
         assert!(a.abs() < 1e-3, "{p}: abscissa {a}");
@@ -842,49 +773,33 @@ fn an_open_or_nearly_open_loop_is_refused_with_its_known_roots() {
 /// and `--optimizer` too, as `--controller` and `--lanes` do.
 #[test]
 fn model_and_optimizer_flags_are_case_insensitive() {
-    let o = tautline()
-        .args(["simulate", "--scenario", "cable-20m", "--controller", "rc"])
-        .args([
-            "--params",
-            "18.5,13.9,10.4,1.35,0",
-            "--model",
-            " PLANAR ",
-            "--json",
-        ])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let v = json_of(&loop_args(
+        "simulate",
+        "cable-20m",
+        "rc",
+        "18.5,13.9,10.4,1.35,0",
+        &["--model", " PLANAR ", "--json"],
+    ));
     // The planar model's own key: the run was eq. (3), not the reduced loop.
     assert!(v["max_altitude_excursion_m"].is_number(), "{v}");
-    let o = tautline()
-        .args(["tune", "--scenario", "cable-20m", "--controller", "rc"])
-        .args([
-            "--optimizer",
-            " PSO ",
-            "--population",
-            "4",
-            "--iterations",
-            "1",
-            "--json",
-        ])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let tune = ["tune", "--scenario", "cable-20m", "--controller", "rc"];
+    let v = json_of(
+        &[
+            &tune[..],
+            &[
+                "--optimizer",
+                " PSO ",
+                "--population",
+                "4",
+                "--iterations",
+                "1",
+                "--json",
+            ],
+        ]
+        .concat(),
+    );
     assert_eq!(v["optimizer"], "pso");
     // Anything else is still refused, naming the value.
-    let o = tautline()
-        .args([
-            "tune",
-            "--scenario",
-            "cable-20m",
-            "--controller",
-            "rc",
-            "--optimizer",
-            "ga",
-        ])
-        .output()
-        .unwrap();
+    let o = run(&[&tune[..], &["--optimizer", "ga"]].concat());
     assert_fails(&o, 2, &["--optimizer \"ga\""], "unknown optimizer");
 }

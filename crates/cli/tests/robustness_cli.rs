@@ -3,33 +3,12 @@
 //! refusals.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use serde_json::Value;
 
-fn tautline() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_tautline"))
-}
+mod common;
 
-fn run(args: &[&str]) -> Output {
-    tautline().args(args).output().expect("tautline runs")
-}
-
-fn json(args: &[&str]) -> Value {
-    let o = run(args);
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    serde_json::from_slice(&o.stdout).expect("one JSON object")
-}
-
-fn fixture(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../fixtures")
-        .join(rel)
-}
+use common::{assert_fails, assert_ok, fixture, json_of as json, loop_args, run};
 
 const RC: &str = "1,0.3,1,2,0.01";
 
@@ -54,28 +33,14 @@ fn a_degenerate_uncertainty_gives_exactly_the_nominal_run() {
     let dir = tempfile::tempdir().unwrap();
     let sc = degenerate(dir.path());
     let sc = sc.to_str().unwrap();
-    let nominal = json(&[
-        "simulate",
-        "--scenario",
-        "table2",
-        "--controller",
-        "rc",
-        "--params",
-        RC,
-        "--json",
-    ]);
-    let mc = json(&[
+    let nominal = json(&loop_args("simulate", "table2", "rc", RC, &["--json"]));
+    let mc = json(&loop_args(
         "robustness",
-        "--scenario",
         sc,
-        "--controller",
         "rc",
-        "--params",
         RC,
-        "--samples",
-        "5",
-        "--json",
-    ]);
+        &["--samples", "5", "--json"],
+    ));
     let fit = nominal["fitness"].as_f64().unwrap();
     for q in ["p50", "p90", "p99", "max"] {
         assert_eq!(mc["fitness_quantiles"][q].as_f64(), Some(fit), "{q}");
@@ -95,28 +60,20 @@ fn a_degenerate_uncertainty_gives_exactly_the_nominal_run() {
 #[test]
 fn contract_keys_threads_and_the_replay_of_the_worst_sample() {
     let args = |threads: &'static str| {
-        vec![
+        loop_args(
             "robustness",
-            "--scenario",
             "unknown-delay",
-            "--controller",
             "rc",
-            "--params",
             RC,
-            "--samples",
-            "24",
-            "--threads",
-            threads,
-            "--json",
-        ]
+            &["--samples", "24", "--threads", threads, "--json"],
+        )
     };
     let one = json(&args("1"));
     let two = json(&args("2"));
     assert_eq!(one, two, "the thread count changes nothing");
     // A pool beyond the cap runs at the cap (64 threads on fewer than 8 cores), and says so.
     let o = run(&args("1024"));
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let many: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let many = common::json(&o);
     assert_eq!(many, one, "1024 threads change nothing");
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let err = String::from_utf8_lossy(&o.stderr);
@@ -192,20 +149,14 @@ fn contract_keys_threads_and_the_replay_of_the_worst_sample() {
 fn out_writes_one_row_per_sample() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("mc");
-    let o = run(&[
+    let o = run(&loop_args(
         "robustness",
-        "--scenario",
         "unknown-delay",
-        "--controller",
         "rc",
-        "--params",
         RC,
-        "--samples",
-        "6",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        &["--samples", "6", "--out", out.to_str().unwrap()],
+    ));
+    assert_ok(&o, "robustness --out");
     let csv = std::fs::read_to_string(out.join("samples.csv")).unwrap();
     let mut lines = csv.lines();
     let head = lines.next().unwrap();
@@ -268,35 +219,15 @@ fn bad_input_is_exit_2_naming_it() {
     for (extra, expect) in cases {
         let mut args = base.to_vec();
         args.extend_from_slice(extra);
-        let o = run(&args);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{extra:?}: {err}");
-        assert!(err.contains(expect), "{extra:?}: {expect:?} not in {err}");
+        assert_fails(&run(&args), 2, &[expect], &format!("{extra:?}"));
     }
     // simulate --sample on a nominal scenario, and --seed without --sample.
-    let o = run(&[
-        "simulate",
-        "--scenario",
-        "table2",
-        "--controller",
-        "rc",
-        "--params",
-        RC,
+    let simulate = |extra| run(&loop_args("simulate", "table2", "rc", RC, extra));
+    assert_fails(
+        &simulate(&["--sample", "3"]),
+        2,
+        &["--sample 3"],
         "--sample",
-        "3",
-    ]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("--sample 3"));
-    let o = run(&[
-        "simulate",
-        "--scenario",
-        "table2",
-        "--controller",
-        "rc",
-        "--params",
-        RC,
-        "--seed",
-        "3",
-    ]);
-    assert_eq!(o.status.code(), Some(2));
+    );
+    assert_fails(&simulate(&["--seed", "3"]), 2, &[], "--seed");
 }

@@ -1,10 +1,8 @@
 //! Runs `tautline simulate` end to end: the JSON contract, the figures, and the bad-input errors.
 
-use std::process::Command;
+mod common;
 
-fn tautline() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_tautline"))
-}
+use common::{assert_fails, assert_ok, fixture, json_of, loop_args, tautline, text_of};
 
 /// The keys of `--json` that other tools rely on.
 const CONTRACT_KEYS: [&str; 12] = [
@@ -22,43 +20,15 @@ const CONTRACT_KEYS: [&str; 12] = [
     "diverged_at_s",
 ];
 
-fn json_of(args: &[&str]) -> serde_json::Value {
-    let out = tautline().args(args).output().unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8(out.stdout).unwrap();
-    let mut stream = serde_json::Deserializer::from_str(&text).into_iter::<serde_json::Value>();
-    let v = stream.next().unwrap().unwrap();
-    assert!(stream.next().is_none(), "exactly one JSON value");
-    v
-}
-
-/// The text output of a successful run.
-fn text_of(args: &[&str]) -> String {
-    let out = tautline().args(args).output().unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
-
 #[test]
 fn json_has_the_contract_keys() {
-    let v = json_of(&[
+    let v = json_of(&loop_args(
         "simulate",
-        "--scenario",
         "table2",
-        "--controller",
         "rtdc",
-        "--params",
         "5,1,1,200",
-        "--json",
-    ]);
+        &["--json"],
+    ));
     for key in CONTRACT_KEYS {
         assert!(v.get(key).is_some(), "missing {key}");
     }
@@ -67,49 +37,32 @@ fn json_has_the_contract_keys() {
     assert_eq!(v["controller"], "rtdc");
     assert_eq!(v["outcome"], "completed");
     // A failed run: diverged_at_s is its stop time and the fitness J_max - K_error t.
-    let v = json_of(&[
+    let v = json_of(&loop_args(
         "simulate",
-        "--scenario",
         "table2",
-        "--controller",
         "rc",
-        "--params",
         "0,0,0,0,0",
-        "--json",
-    ]);
+        &["--json"],
+    ));
     let t = v["diverged_at_s"].as_f64().unwrap();
     assert!((v["fitness"].as_f64().unwrap() - (1200.0 - 10.0 * t)).abs() < 1e-9);
     // Sampled model and --x0.
-    let v = json_of(&[
+    let v = json_of(&loop_args(
         "simulate",
-        "--scenario",
         "cable-20m",
-        "--controller",
         "rc",
-        "--params",
         "1,0.3,1,2,0.01",
-        "--sampled",
-        "0.002",
-        "--x0",
-        "0.5",
-        "--json",
-    ]);
+        &["--sampled", "0.002", "--x0", "0.5", "--json"],
+    ));
     assert_eq!(v["model"], "sampled");
     // Several runs: {"runs": [...]}.
-    let v = json_of(&[
+    let v = json_of(&loop_args(
         "simulate",
-        "--scenario",
         "table2",
-        "--controller",
         "rtdc",
-        "--params",
         "5,1,1,200",
-        "--controller",
-        "rc",
-        "--params",
-        "1,0.3,1,2,0.01",
-        "--json",
-    ]);
+        &["--controller", "rc", "--params", "1,0.3,1,2,0.01", "--json"],
+    ));
     assert_eq!(v["runs"].as_array().unwrap().len(), 2);
     assert_eq!(v["runs"][1]["controller"], "rc");
 }
@@ -118,24 +71,17 @@ fn json_has_the_contract_keys() {
 fn out_writes_csv_and_three_figures() {
     let dir = tempfile::tempdir().unwrap();
     let out = tautline()
-        .args([
+        .args(loop_args(
             "simulate",
-            "--scenario",
             "table2",
-            "--controller",
             "rtdc",
-            "--params",
             "5,1,1,200",
-        ])
-        .args(["--controller", "rc", "--params", "1,0.3,1,2,0.01", "--out"])
+            &["--controller", "rc", "--params", "1,0.3,1,2,0.01", "--out"],
+        ))
         .arg(dir.path())
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ok(&out, "simulate --out");
     let csv = std::fs::read_to_string(dir.path().join("trajectory.csv")).unwrap();
     let mut lines = csv.lines();
     assert!(lines.next().unwrap().starts_with("run,controller,t_s,x_m"));
@@ -164,30 +110,13 @@ fn bad(args: &[&str], expect: &str) {
         .arg(&target)
         .output()
         .unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(2),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains(expect), "{args:?}: {err}");
+    assert_fails(&out, 2, &[expect], &format!("{args:?}"));
     assert!(!target.exists(), "{args:?} wrote output");
 }
 
 #[test]
 fn bad_input_exits_2_naming_the_value_and_writes_nothing() {
-    let sim = |c: &'static str, p: &'static str| {
-        [
-            "simulate",
-            "--scenario",
-            "table2",
-            "--controller",
-            c,
-            "--params",
-            p,
-        ]
-    };
+    let sim = |c: &'static str, p: &'static str| loop_args("simulate", "table2", c, p, &[]);
     bad(&sim("pid", "1,2,3"), "unknown controller \"pid\"");
     bad(&sim("rtdc", "1,2,3"), "takes 4 parameters");
     bad(&sim("rc", "1,2,3,4,5,6"), "got 6");
@@ -195,107 +124,45 @@ fn bad_input_exits_2_naming_the_value_and_writes_nothing() {
     bad(&sim("rtdc", "1,2,NaN,4"), "gamma = NaN");
     bad(&sim("rtdc", "1,2,inf,4"), "gamma = inf");
     bad(&sim("rc", "1,2,x,4,5"), "\"x\"");
+    fn rc_in<'a>(scenario: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+        loop_args("simulate", scenario, "rc", "1,2,3,4,5", extra)
+    }
+    bad(&rc_in("nosuch", &[]), "nosuch");
     bad(
-        &[
-            "simulate",
-            "--scenario",
-            "nosuch",
-            "--controller",
-            "rc",
-            "--params",
-            "1,2,3,4,5",
-        ],
-        "nosuch",
-    );
-    bad(
-        &[
-            "simulate",
-            "--scenario",
-            "table2",
-            "--controller",
-            "rc",
-            "--params",
-            "1,2,3,4,5",
-            "--sampled",
-            "0.0015",
-        ],
+        &rc_in("table2", &["--sampled", "0.0015"]),
         "scenario table2 with --sampled 0.0015: simulation set-up: sampling period",
     );
     // A period longer than the 10 s horizon would never update the hold.
     for period in ["11", "1e9"] {
         bad(
-            &[
-                "simulate",
-                "--scenario",
-                "table2",
-                "--controller",
-                "rc",
-                "--params",
-                "1,2,3,4,5",
-                "--sampled",
-                period,
-            ],
+            &rc_in("table2", &["--sampled", period]),
             "is longer than the horizon of 10 s",
         );
     }
-    // tau > tau_max in a scenario file.
+    // tau > tau_max, and a delay shorter than one step (h = 1 ms), in a scenario file: refused,
+    // not simulated.
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(tautline_fixture("scenarios/table2.json"))
-        .unwrap()
-        .replace("\"delay_s\": 0.5", "\"delay_s\": 1.5");
-    let path = dir.path().join("late.json");
-    std::fs::write(&path, text).unwrap();
-    let p = path.to_str().unwrap();
-    bad(
-        &[
-            "simulate",
-            "--scenario",
-            p,
-            "--controller",
-            "rc",
-            "--params",
-            "1,2,3,4,5",
-        ],
-        "1.5",
-    );
-    // A delay shorter than one step (h = 1 ms) in a scenario file: refused, not simulated.
-    let text = std::fs::read_to_string(tautline_fixture("scenarios/table2.json"))
-        .unwrap()
-        .replace("\"delay_s\": 0.5", "\"delay_s\": 0.0004");
-    let path = dir.path().join("short.json");
-    std::fs::write(&path, text).unwrap();
-    bad(
-        &[
-            "simulate",
-            "--scenario",
-            path.to_str().unwrap(),
-            "--controller",
-            "rc",
-            "--params",
-            "1,2,3,4,5",
-        ],
-        "plant.delay_s = 0.0004 must be at least one step, time.step_s = 0.001 s",
-    );
-}
-
-fn tautline_fixture(rel: &str) -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../fixtures")
-        .join(rel)
+    for (delay, name, expect) in [
+        ("1.5", "late", "1.5"),
+        (
+            "0.0004",
+            "short",
+            "plant.delay_s = 0.0004 must be at least one step, time.step_s = 0.001 s",
+        ),
+    ] {
+        let text = std::fs::read_to_string(fixture("scenarios/table2.json"))
+            .unwrap()
+            .replace("\"delay_s\": 0.5", &format!("\"delay_s\": {delay}"));
+        let path = dir.path().join(format!("{name}.json"));
+        std::fs::write(&path, text).unwrap();
+        bad(&rc_in(path.to_str().unwrap(), &[]), expect);
+    }
 }
 
 #[test]
 fn the_text_summary_reads_in_words() {
     let text = |params: &str, controller: &str| {
-        text_of(&[
-            "simulate",
-            "--scenario",
-            "table2",
-            "--controller",
-            controller,
-            "--params",
-            params,
-        ])
+        text_of(&loop_args("simulate", "table2", controller, params, &[]))
     };
     let done = text("5,1,1,200", "rtdc");
     assert!(done.contains("outcome: completed the horizon;"), "{done}");

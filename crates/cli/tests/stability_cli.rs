@@ -1,35 +1,19 @@
 //! Runs the `tautline stability` binary end to end: the JSON contract, the GUUB block, the
 //! feasibility verdict, the figures, and exit code 2 on bad input with nothing written.
 
-use std::process::Command;
+mod common;
 
-fn tautline() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_tautline"))
-}
-
-fn json(args: &[&str]) -> serde_json::Value {
-    let out = tautline().args(args).output().unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("one JSON object")
-}
+use common::{assert_fails, assert_ok, json_of, loop_args, run, tautline, text_of};
 
 #[test]
 fn rtdc_json_has_the_contract_keys_and_the_guub_block() {
-    let v = json(&[
+    let v = json_of(&loop_args(
         "stability",
-        "--scenario",
         "cable-20m",
-        "--controller",
         "rtdc",
-        "--params",
         "1,0.2,1,2",
-        "--json",
-        "--feasibility",
-    ]);
+        &["--json", "--feasibility"],
+    ));
     let roots = v["rightmost_roots"].as_array().expect("rightmost_roots");
     assert!(!roots.is_empty());
     let re: Vec<f64> = roots.iter().map(|r| r[0].as_f64().unwrap()).collect();
@@ -62,18 +46,8 @@ fn rtdc_json_has_the_contract_keys_and_the_guub_block() {
 /// penalty term, and the text says the penalty is capped rather than printing it as a distance.
 #[test]
 fn a_capped_penalty_is_reported_as_capped() {
-    let args = [
-        "stability",
-        "--scenario",
-        "cable-20m",
-        "--controller",
-        "rtdc",
-        "--params",
-        "1,0.2,0,2",
-    ];
-    let mut with_json = args.to_vec();
-    with_json.push("--json");
-    let v = json(&with_json);
+    let args = loop_args("stability", "cable-20m", "rtdc", "1,0.2,0,2", &[]);
+    let v = json_of(&[args.as_slice(), &["--json"]].concat());
     let g = &v["guub"];
     assert_eq!(g["margins"][0]["rhs_infinite"].as_bool(), Some(true));
     assert!(g["margins"][0]["margin"].is_null());
@@ -83,7 +57,7 @@ fn a_capped_penalty_is_reported_as_capped() {
     assert_eq!(g["penalty_terms"][3]["kind"], "holds");
     let finite = g["penalty_finite_part"].as_f64().unwrap();
     assert!(finite >= 0.0 && finite < g["penalty"].as_f64().unwrap() - 700.0);
-    let out = tautline().args(args).output().unwrap();
+    let out = run(&args);
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
@@ -94,16 +68,13 @@ fn a_capped_penalty_is_reported_as_capped() {
 
 #[test]
 fn rc_json_has_no_guub_block_and_case_is_ignored() {
-    let v = json(&[
+    let v = json_of(&loop_args(
         "stability",
-        "--scenario",
         "table2",
-        "--controller",
         "RC",
-        "--params",
         "1,0.2,1.5,1,0.05",
-        "--json",
-    ]);
+        &["--json"],
+    ));
     assert!(v["guub"].is_null());
     assert!(v["spectral_abscissa"].is_number());
 }
@@ -113,24 +84,17 @@ fn out_writes_the_root_plot_and_the_map() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("st");
     let status = tautline()
-        .args([
+        .args(loop_args(
             "stability",
-            "--scenario",
             "cable-20m",
-            "--controller",
             "rc",
-            "--params",
             "1,0.2,1.5,1,0.05",
-            "--out",
-        ])
+            &["--out"],
+        ))
         .arg(&out)
         .output()
         .unwrap();
-    assert!(
-        status.status.success(),
-        "{}",
-        String::from_utf8_lossy(&status.stderr)
-    );
+    assert_ok(&status, "stability --out");
     for f in ["roots.svg", "stability_map.svg"] {
         let text = std::fs::read_to_string(out.join(f)).unwrap();
         assert!(text.contains("<svg"), "{f}");
@@ -153,49 +117,23 @@ fn bad_input_exits_2_naming_the_value_and_writes_nothing() {
             .arg("--out")
             .arg(&out);
         let o = cmd.output().unwrap();
-        assert_eq!(o.status.code(), Some(2), "{args:?}");
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert!(err.contains(needle), "{args:?}: {err}");
+        assert_fails(&o, 2, &[needle], &format!("{args:?}"));
         assert!(!out.exists(), "{args:?} wrote output");
     }
-    let o = tautline()
-        .args([
-            "stability",
-            "--scenario",
-            "no-such-scenario",
-            "--controller",
-            "rc",
-            "--params",
-            "1,1,1,1,1",
-        ])
-        .output()
-        .unwrap();
+    let o = run(&loop_args(
+        "stability",
+        "no-such-scenario",
+        "rc",
+        "1,1,1,1,1",
+        &[],
+    ));
     assert_eq!(o.status.code(), Some(2));
-}
-
-/// The text output of a successful run.
-fn text_of(args: &[&str]) -> String {
-    let out = tautline().args(args).output().unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
 }
 
 #[test]
 fn the_text_summary_calls_a_delay_margin_one_only_for_a_stable_loop() {
     let text = |scenario: &str, params: &str| {
-        text_of(&[
-            "stability",
-            "--scenario",
-            scenario,
-            "--controller",
-            "rtdc",
-            "--params",
-            params,
-        ])
+        text_of(&loop_args("stability", scenario, "rtdc", params, &[]))
     };
     // Stable at tau = 0.1 s with its first crossing at 0.356 s (docs/math.md chapter 4).
     let stable = text("cable-20m", "1,0.2,1,2");
@@ -214,16 +152,13 @@ fn the_text_summary_calls_a_delay_margin_one_only_for_a_stable_loop() {
 
 #[test]
 fn rc_text_has_no_window_and_marks_the_feasibility_search_as_rtdc_s() {
-    let text = text_of(&[
+    let text = text_of(&loop_args(
         "stability",
-        "--scenario",
         "table2",
-        "--controller",
         "rc",
-        "--params",
         "2,1,2,1,0",
-        "--feasibility",
-    ]);
+        &["--feasibility"],
+    ));
     let first = text.lines().next().unwrap();
     assert!(
         first.starts_with("rc on scenario table2: tau = 0.5 s, g0"),

@@ -1,10 +1,8 @@
 //! Runs the `tautline statics` binary end to end.
 
-use std::process::Command;
+mod common;
 
-fn tautline() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_tautline"))
-}
+use common::{assert_ok, fixture, json, json_of, tautline};
 
 /// The keys of `--json` that other tools rely on.
 const CONTRACT_KEYS: [&str; 9] = [
@@ -21,17 +19,8 @@ const CONTRACT_KEYS: [&str; 9] = [
 
 #[test]
 fn json_prints_one_object_with_the_contract_keys() {
-    let out = tautline().args(["statics", "--json"]).output().unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8(out.stdout).unwrap();
     // Exactly one JSON value on stdout.
-    let mut stream = serde_json::Deserializer::from_str(&text).into_iter::<serde_json::Value>();
-    let v = stream.next().unwrap().unwrap();
-    assert!(stream.next().is_none());
+    let v = json_of(&["statics", "--json"]);
     for key in CONTRACT_KEYS {
         assert!(v[key].is_f64(), "missing or non-number {key}");
     }
@@ -50,11 +39,7 @@ fn out_writes_figures_and_csv() {
         .arg(dir.path())
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ok(&out, "statics --out");
     for n in [2, 3, 4] {
         let svg = std::fs::read_to_string(dir.path().join(format!("figure{n}.svg"))).unwrap();
         assert!(
@@ -90,11 +75,7 @@ fn out_writes_figures_and_csv() {
 #[test]
 fn bad_table1_exits_2_names_the_field_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
-    let good = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../fixtures/paper/table1.json"
-    ))
-    .unwrap();
+    let good = std::fs::read_to_string(fixture("paper/table1.json")).unwrap();
     let bad = good.replacen("\"value\": 1.4,", "\"value\": -1.4,", 1);
     assert_ne!(good, bad);
     let t1 = dir.path().join("bad.json");
@@ -131,12 +112,12 @@ fn missing_table1_file_exits_2() {
 fn fixtures_dir_can_be_overridden_by_env() {
     // A copy of fixtures/paper where the paper's rounded free maximum reads 38.0 N: the
     // paper-style critical angle must move to where D* = 38 N, i.e. below the shipped 1.18 rad.
-    let src = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/paper");
+    let src = fixture("paper");
     let dir = tempfile::tempdir().unwrap();
     let paper = dir.path().join("paper");
     std::fs::create_dir(&paper).unwrap();
     for f in ["table1.json", "statics.json", "reported.json"] {
-        std::fs::copy(format!("{src}/{f}"), paper.join(f)).unwrap();
+        std::fs::copy(src.join(f), paper.join(f)).unwrap();
     }
     let reported = std::fs::read_to_string(paper.join("reported.json")).unwrap();
     let edited = reported.replacen("\"value\": 37.6,", "\"value\": 38.0,", 1);
@@ -149,14 +130,9 @@ fn fixtures_dir_can_be_overridden_by_env() {
         if let Some(d) = fixtures {
             cmd.env("TAUTLINE_FIXTURES", d);
         }
-        let out = cmd.output().unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-        v["critical_cable_angle_paper_rad"].as_f64().unwrap()
+        json(&cmd.output().unwrap())["critical_cable_angle_paper_rad"]
+            .as_f64()
+            .unwrap()
     };
     let shipped = run(None);
     let moved = run(Some(dir.path()));

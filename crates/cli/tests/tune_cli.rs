@@ -1,27 +1,11 @@
 //! `tautline tune`: the JSON contract, determinism across thread counts, the output folder and
 //! the refusals. Small runs (8 hawks, 2 iterations) keep the debug-build test fast.
 
-use std::process::{Command, Output};
-
 use serde_json::Value;
 
-fn tautline() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_tautline"))
-}
+mod common;
 
-fn run(args: &[&str]) -> Output {
-    tautline().args(args).output().expect("tautline runs")
-}
-
-fn json(args: &[&str]) -> Value {
-    let o = run(args);
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    serde_json::from_slice(&o.stdout).expect("one JSON object")
-}
+use common::{assert_fails, assert_ok, json_of as json, loop_args, run};
 
 const SMALL: [&str; 8] = [
     "tune",
@@ -99,7 +83,7 @@ fn out_writes_the_result_and_the_convergence_figure() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_ok(&o, "tune --out");
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(text.contains("rtdc tuned on table2 by de"), "{text}");
     for f in ["tuning.json", "convergence.svg", "convergence.csv"] {
@@ -141,12 +125,7 @@ fn bad_input_is_exit_2_naming_the_flag_and_value() {
             args.extend(["--controller", "rtdc"]);
         }
         args.extend_from_slice(extra);
-        let o = run(&args);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{extra:?}: {err}");
-        for e in expect {
-            assert!(err.contains(e), "{extra:?}: {e:?} not in {err}");
-        }
+        assert_fails(&run(&args), 2, expect, &format!("{extra:?}"));
     }
     let o = run(&[
         "tune",
@@ -155,7 +134,7 @@ fn bad_input_is_exit_2_naming_the_flag_and_value() {
         "--controller",
         "rc",
     ]);
-    assert_eq!(o.status.code(), Some(2));
+    assert_fails(&o, 2, &[], "no-such-scenario");
 }
 
 /// A robust objective on the unknown-delay scenario: tiny (4 samples, 8 hawks x 2 iterations,
@@ -218,18 +197,13 @@ fn a_robust_objective_reports_the_winner_s_robustness_whatever_the_threads() {
     let params = ["alpha", "beta", "gamma", "k"]
         .map(|k| p[k].as_f64().unwrap().to_string())
         .join(",");
-    let mc = json(&[
+    let mc = json(&loop_args(
         "robustness",
-        "--scenario",
         "unknown-delay",
-        "--controller",
         "rtdc",
-        "--params",
         &params,
-        "--samples",
-        "20",
-        "--json",
-    ]);
+        &["--samples", "20", "--json"],
+    ));
     assert_eq!(mc["failure_probability"], r["failure_probability"]);
     assert_eq!(mc["fitness_quantiles"], r["fitness_quantiles"]);
     // Two threads: the same result, bit for bit (JSON numbers print every bit).
@@ -245,16 +219,11 @@ fn robust_objectives_refuse_bad_sample_counts() {
     for (m, needle) in [("0", "--samples 0"), ("5000", "--samples 5000")] {
         let mut a = ROBUST.to_vec();
         a[8] = m;
-        let o = run(&a);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{err}");
-        assert!(err.contains(needle), "{err}");
+        assert_fails(&run(&a), 2, &[needle], m);
     }
     let mut a = ROBUST.to_vec();
     a[14] = "0";
-    let o = run(&a);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("--mc-samples 0"));
+    assert_fails(&run(&a), 2, &["--mc-samples 0"], "--mc-samples 0");
     // With the nominal objective there is no Monte Carlo to size.
     let o = run(&[
         "tune",
@@ -265,6 +234,5 @@ fn robust_objectives_refuse_bad_sample_counts() {
         "--mc-samples",
         "10",
     ]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("--mc-samples 10"));
+    assert_fails(&o, 2, &["--mc-samples 10"], "nominal --mc-samples");
 }
