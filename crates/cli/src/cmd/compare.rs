@@ -14,7 +14,7 @@ use tautline_tune::robust::{
     MAX_SAMPLES, Paired, SignTest, monte_carlo_many, oracle_summary, paired, sign_test,
 };
 
-use super::{CmdError, CmdResult};
+use super::{CmdError, CmdResult, bad};
 
 /// A difference counts when the p-value is below this.
 const ALPHA: f64 = 0.05;
@@ -47,10 +47,6 @@ pub struct Args {
     /// Print one JSON object to stdout instead of a text summary.
     #[arg(long)]
     pub json: bool,
-}
-
-fn bad(e: impl Into<anyhow::Error>) -> CmdError {
-    CmdError::BadInput(e.into())
 }
 
 /// The verdict of a paired failure count.

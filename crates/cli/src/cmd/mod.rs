@@ -33,6 +33,45 @@ impl From<tautline_tune::TuneError> for CmdError {
     }
 }
 
+/// The one loop a subcommand studies: `--controller` with its `--params`.
+#[derive(Debug, clap::Args)]
+pub struct ControllerArgs {
+    /// Controller: rtdc or rc.
+    #[arg(long, value_name = "rtdc|rc")]
+    pub controller: String,
+    /// Gains, comma separated: rtdc alpha,beta,gamma,k; rc kp,ki,kd,k1,k2.
+    #[arg(long, value_name = "A,B,C,...", allow_hyphen_values = true)]
+    pub params: String,
+}
+
+impl ControllerArgs {
+    /// The controller and its gains (one parser for every subcommand and the tuner); bad input
+    /// names the value.
+    pub fn parse(
+        &self,
+    ) -> Result<
+        (
+            tautline_control::ControllerKind,
+            tautline_control::ControllerSpec,
+        ),
+        CmdError,
+    > {
+        let kind = tautline_control::ControllerKind::parse(&self.controller).map_err(bad)?;
+        let spec = kind.parse_params(&self.params).map_err(bad)?;
+        Ok((kind, spec))
+    }
+}
+
+/// The user's input is invalid: exit code 2.
+pub(crate) fn bad(e: impl Into<anyhow::Error>) -> CmdError {
+    CmdError::BadInput(e.into())
+}
+
+/// Something other than the input went wrong: exit code 1.
+pub(crate) fn failed(e: impl Into<anyhow::Error>) -> CmdError {
+    CmdError::Failed(e.into())
+}
+
 /// Result of a subcommand.
 pub type CmdResult = Result<(), CmdError>;
 

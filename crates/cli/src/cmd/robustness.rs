@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context as _, anyhow};
-use tautline_control::{ControllerKind, LaneWidth};
+use tautline_control::LaneWidth;
 use tautline_model::fixtures;
 use tautline_model::format::{shell_word, significant};
 use tautline_tune::robust::{
@@ -16,7 +16,7 @@ use tautline_tune::robust::{
 };
 use tautline_tune::robust_figures::monte_carlo_figures;
 
-use super::{CmdError, CmdResult, output};
+use super::{CmdError, CmdResult, ControllerArgs, bad, failed, output};
 
 /// Options of `tautline robustness`.
 #[derive(Debug, clap::Args)]
@@ -25,12 +25,8 @@ pub struct Args {
     /// `uncertainty` section is what is sampled.
     #[arg(long, value_name = "NAME|FILE")]
     pub scenario: String,
-    /// Controller: rtdc or rc.
-    #[arg(long, value_name = "rtdc|rc")]
-    pub controller: String,
-    /// Gains, comma separated: rtdc alpha,beta,gamma,k; rc kp,ki,kd,k1,k2.
-    #[arg(long, value_name = "A,B,C,...", allow_hyphen_values = true)]
-    pub params: String,
+    #[command(flatten)]
+    pub gains: ControllerArgs,
     /// Samples (at most 1,000,000; they run in blocks, so memory holds about 100 bytes a
     /// sample besides what `--out` writes; on a terminal, long runs show their progress on
     /// stderr).
@@ -56,14 +52,6 @@ pub struct Args {
     pub out: Option<PathBuf>,
 }
 
-fn bad(e: impl Into<anyhow::Error>) -> CmdError {
-    CmdError::BadInput(e.into())
-}
-
-fn failed(e: impl Into<anyhow::Error>) -> CmdError {
-    CmdError::Failed(e.into())
-}
-
 /// `p50 / p90 / p99 / max` of a quantile set, `-` when there is none, `never` for an infinite one.
 fn quantile_text(q: &Option<Quantiles>, digits: usize) -> String {
     let v = |x: MaybeInfinite| {
@@ -81,8 +69,7 @@ fn quantile_text(q: &Option<Quantiles>, digits: usize) -> String {
 
 /// Runs the Monte Carlo. All inputs are read and validated before anything runs or is written.
 pub fn run(args: Args) -> CmdResult {
-    let kind = ControllerKind::parse(&args.controller).map_err(bad)?;
-    let spec = kind.parse_params(&args.params).map_err(bad)?;
+    let (kind, spec) = args.gains.parse()?;
     let sc = fixtures::load_scenario(&args.scenario).map_err(bad)?;
     if sc.uncertainty().is_none() {
         return Err(bad(anyhow!(
@@ -123,7 +110,7 @@ pub fn run(args: Args) -> CmdResult {
             "tautline simulate --scenario {} --controller {} --params {} --sample {k} --seed {seed}",
             shell_word(&args.scenario),
             kind.name(),
-            shell_word(&args.params)
+            shell_word(&args.gains.params)
         )
     };
     let report = tally.report(seed, replay);
@@ -180,24 +167,15 @@ pub fn run(args: Args) -> CmdResult {
             "  settled to 0.1 m: {} of the samples",
             significant(report.settled_share, 4)
         ),
-        format!(
-            "    fitness          {}",
-            quantile_text(&report.fitness_quantiles, 4)
-        ),
-        format!(
-            "    peak tension N   {}",
-            quantile_text(&report.peak_tension_n_quantiles, 4)
-        ),
-        format!(
-            "    settling 0.1 m s {}",
-            quantile_text(&report.settle_time_s_quantiles, 4)
-        ),
-        format!(
-            "    failure time s   {}",
-            quantile_text(&report.failure_time_s_quantiles, 4)
-        ),
     ];
-    for l in lines {
+    let quantiles = [
+        ("fitness         ", &report.fitness_quantiles),
+        ("peak tension N  ", &report.peak_tension_n_quantiles),
+        ("settling 0.1 m s", &report.settle_time_s_quantiles),
+        ("failure time s  ", &report.failure_time_s_quantiles),
+    ]
+    .map(|(name, q)| format!("    {name} {}", quantile_text(q, 4)));
+    for l in lines.iter().chain(&quantiles) {
         writeln!(out, "{l}").map_err(io)?;
     }
     if let Some(w) = &report.worst_sample {

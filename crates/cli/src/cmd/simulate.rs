@@ -16,7 +16,7 @@ use tautline_model::format::significant;
 use tautline_model::scenario::Scenario;
 use tautline_planar::{Model, PlanarMetrics, PlanarSetup};
 
-use super::{CmdError, CmdResult, output};
+use super::{CmdError, CmdResult, bad, output};
 
 /// Options of `tautline simulate`.
 #[derive(Debug, clap::Args)]
@@ -93,10 +93,6 @@ struct RunReport<'a> {
     /// `peak_tension_uav_n`.
     #[serde(flatten)]
     planar: Option<PlanarMetrics>,
-}
-
-fn bad(e: impl Into<anyhow::Error>) -> CmdError {
-    CmdError::BadInput(e.into())
 }
 
 /// Refuses the cable flags that do not apply to `model` (exit 2 naming the flag).
@@ -211,7 +207,7 @@ fn reduced_runs(
     ))
 }
 
-/// The report of one run on the reduced model.
+/// The report of one run on the reduced model (the planar models change what they add).
 fn reduced_report<'a>(
     args: &Args,
     scenario: &'a Scenario,
@@ -412,10 +408,6 @@ fn run_planar(
     let reports: Vec<RunReport<'_>> = runs
         .iter()
         .map(|r| RunReport {
-            scenario: &scenario.name,
-            controller: r.spec.kind().name(),
-            params: r.spec.values(),
-            param_names: r.spec.kind().param_names(),
             model: if sampled || setup.model() == Model::PlanarCable {
                 "sampled"
             } else {
@@ -426,15 +418,8 @@ fn run_planar(
             } else {
                 args.sampled
             },
-            tau_s: scenario.plant.delay_s,
-            tau_max_s: scenario.controller_knowledge.tau_max_s,
-            cable_limit: if scenario.input_bounds_m_s2().is_some() {
-                "limited"
-            } else {
-                "unlimited"
-            },
-            metrics: r.metrics,
             planar: Some(r.planar),
+            ..reduced_report(args, scenario, sampled, &r.spec, &r.metrics)
         })
         .collect();
     let mut stdout = std::io::stdout().lock();

@@ -5,7 +5,6 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context as _, anyhow};
-use tautline_control::ControllerKind;
 use tautline_model::fixtures;
 use tautline_model::format::significant;
 use tautline_model::scenario::Scenario;
@@ -18,7 +17,7 @@ use tautline_stability::{
 };
 use tautline_tune::objective::{guub_settings, linear_loop, rtdc_gain_box};
 
-use super::{CmdError, CmdResult, output};
+use super::{CmdError, CmdResult, ControllerArgs, bad, output};
 
 /// Options of `tautline stability`.
 #[derive(Debug, clap::Args)]
@@ -26,12 +25,8 @@ pub struct Args {
     /// Scenario name in fixtures/scenarios (e.g. table2, cable-20m) or a path to a JSON file.
     #[arg(long, value_name = "NAME|FILE")]
     pub scenario: String,
-    /// Controller: rtdc or rc.
-    #[arg(long, value_name = "rtdc|rc")]
-    pub controller: String,
-    /// Gains, comma separated: rtdc alpha,beta,gamma,k; rc kp,ki,kd,k1,k2.
-    #[arg(long, value_name = "A,B,C,...", allow_hyphen_values = true)]
-    pub params: String,
+    #[command(flatten)]
+    pub gains: ControllerArgs,
     /// Chebyshev collocation nodes N (the report also checks 2N).
     #[arg(long, value_name = "N", default_value_t = 24)]
     pub nodes: usize,
@@ -138,10 +133,6 @@ fn certificate_box(
     }))
 }
 
-fn bad(e: impl Into<anyhow::Error>) -> CmdError {
-    CmdError::BadInput(e.into())
-}
-
 /// Below this bound (1/s) on the roots near `s = 0` ([`LinearLoop::small_root_radius`]) the
 /// rightmost roots cannot be told apart in double precision.
 const ROOT_RESOLUTION_1_S: f64 = 1e-6;
@@ -210,8 +201,7 @@ struct Inputs {
 /// folder.
 fn parse_inputs(args: &Args) -> Result<Inputs, CmdError> {
     // One parser and one scenario mapping for every subcommand and the tuner.
-    let kind = ControllerKind::parse(&args.controller).map_err(bad)?;
-    let spec = kind.parse_params(&args.params).map_err(bad)?;
+    let (_, spec) = args.gains.parse()?;
     let scenario = fixtures::load_scenario(&args.scenario).map_err(bad)?;
     let lp = linear_loop(&scenario, &spec).map_err(bad)?;
     if !(2..=400).contains(&args.nodes) {
@@ -478,7 +468,8 @@ pub fn run(args: Args) -> CmdResult {
         gs,
         cert_box,
     } = parse_inputs(&args)?;
-    let report = analyse(&lp, &opts, Some(&gs)).map_err(|e| degenerate(&lp, &args.params, e))?;
+    let report =
+        analyse(&lp, &opts, Some(&gs)).map_err(|e| degenerate(&lp, &args.gains.params, e))?;
     let cert = certificate(&lp, cert_box.as_ref(), opts)?;
     let feas = if args.feasibility {
         Some(guub::feasibility(&rtdc_gain_box(&scenario), &gs).map_err(bad)?)

@@ -10,7 +10,7 @@ use serde_json::json;
 use tautline_sweep::slurm::{self, SlurmOptions};
 use tautline_sweep::{ShardId, Sweep, SweepError, partition};
 
-use super::{CmdError, CmdResult};
+use super::{CmdError, CmdResult, bad};
 
 /// Options of `tautline sweep`.
 #[derive(Debug, clap::Args)]
@@ -77,10 +77,6 @@ enum Command {
         #[arg(long, value_name = "M")]
         mem: Option<String>,
     },
-}
-
-fn bad(e: impl Into<anyhow::Error>) -> CmdError {
-    CmdError::BadInput(e.into())
 }
 
 fn of(e: SweepError) -> CmdError {

@@ -10,7 +10,7 @@ use tautline_control::EvalOptions;
 use tautline_model::fixtures;
 use tautline_model::format::significant;
 use tautline_model::scenario::Scenario;
-use tautline_planar::{CableTable, Model, PlanarSetup, default_tether_path, load_tether};
+use tautline_planar::{CableTable, Model, PlanarSetup, Tether, default_tether_path, load_tether};
 
 use super::{CmdError, CmdResult};
 
@@ -42,6 +42,14 @@ pub struct Args {
 
 fn bad(e: impl std::fmt::Display) -> CmdError {
     CmdError::BadInput(anyhow!("{e}"))
+}
+
+/// Bad input at one `--cable-length`, naming the length.
+fn at_length(tether: &Tether, e: impl std::fmt::Display) -> CmdError {
+    bad(format!(
+        "--cable-length {}: {e}",
+        significant(tether.cable_length_m, 6)
+    ))
 }
 
 /// Table 1's cable constants and the validated tether of one length (shared with `simulate`).
@@ -134,12 +142,7 @@ pub fn run(args: Args) -> CmdResult {
             tether,
             EvalOptions::default(),
         )
-        .map_err(|e| {
-            bad(format!(
-                "--cable-length {}: {e}",
-                significant(tether.cable_length_m, 6)
-            ))
-        })?;
+        .map_err(|e| at_length(&tether, e))?;
         parts.push((table, tether));
     }
     let mut runs = Vec::with_capacity(parts.len());
@@ -148,10 +151,7 @@ pub fn run(args: Args) -> CmdResult {
         // input: exit 2 naming it; anything else is a failure.
         runs.push(
             tautline_planar::transmission(&scenario, table, tether).map_err(|e| match e {
-                tautline_planar::PlanarError::Invalid { .. } => bad(format!(
-                    "--cable-length {}: {e}",
-                    significant(tether.cable_length_m, 6)
-                )),
+                tautline_planar::PlanarError::Invalid { .. } => at_length(&tether, e),
                 e => CmdError::Failed(anyhow!("{e}")),
             })?,
         );
@@ -176,16 +176,19 @@ pub fn run(args: Args) -> CmdResult {
     )
     .map_err(io)?;
     for r in &runs {
+        let cells = [
+            (r.cable_length_m, 5),
+            (r.uav_force_n, 5),
+            (r.mean_tension_n, 5),
+            (r.dead_time_s, 4),
+            (r.fopdt.gain, 4),
+            (r.fopdt.time_constant_s, 4),
+            (r.fopdt.dead_time_s, 4),
+        ];
         writeln!(
             stdout,
-            "  {:>8}  {:>11}  {:>14}  {:>11}  {:>11}  {:>15}  {:>11}",
-            significant(r.cable_length_m, 5),
-            significant(r.uav_force_n, 5),
-            significant(r.mean_tension_n, 5),
-            significant(r.dead_time_s, 4),
-            significant(r.fopdt.gain, 4),
-            significant(r.fopdt.time_constant_s, 4),
-            significant(r.fopdt.dead_time_s, 4)
+            "{}",
+            table_row(&cells, &[8, 11, 14, 11, 11, 15, 11])
         )
         .map_err(io)?;
     }
@@ -196,19 +199,28 @@ pub fn run(args: Args) -> CmdResult {
     )
     .map_err(io)?;
     for r in &runs {
-        writeln!(
-            stdout,
-            "  {:>8}  {:>10}  {:>13}  {:>9}  {:>16}  {:>21}  {:>13}  {:>15}",
-            significant(r.cable_length_m, 5),
-            significant(r.delay_50_s, 4),
-            significant(r.xcorr_delay_s, 4),
-            significant(r.ringing.peak_over_step, 3),
-            significant(r.ringing.period_s, 4),
-            significant(r.winch_loaded_period_s, 4),
-            significant(r.ringing.damping_ratio, 3),
-            significant(r.fopdt.rms_error, 3)
-        )
-        .map_err(io)?;
+        let cells = [
+            (r.cable_length_m, 5),
+            (r.delay_50_s, 4),
+            (r.xcorr_delay_s, 4),
+            (r.ringing.peak_over_step, 3),
+            (r.ringing.period_s, 4),
+            (r.winch_loaded_period_s, 4),
+            (r.ringing.damping_ratio, 3),
+            (r.fopdt.rms_error, 3),
+        ];
+        let widths = [8, 10, 13, 9, 16, 21, 13, 15];
+        writeln!(stdout, "{}", table_row(&cells, &widths)).map_err(io)?;
     }
     Ok(())
+}
+
+/// A row of the text tables: each value to its significant digits, right-aligned to its width,
+/// two blanks before each.
+fn table_row(cells: &[(f64, usize)], widths: &[usize]) -> String {
+    cells
+        .iter()
+        .zip(widths)
+        .map(|(&(x, digits), &w)| format!("  {:>w$}", significant(x, digits)))
+        .collect()
 }

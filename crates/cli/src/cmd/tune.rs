@@ -27,7 +27,7 @@ use tautline_tune::robust::{MAX_SAMPLES, monte_carlo, summarise};
 use tautline_tune::robust_tuning::{Aggregate, Draws, ObjectiveKind, uncertainty_box};
 use tautline_tune::{Optimizer, TuneError, TuningResult};
 
-use super::{CmdError, CmdResult, output};
+use super::{CmdError, CmdResult, bad, failed, output};
 
 /// Options of `tautline tune`.
 #[derive(Debug, clap::Args)]
@@ -80,14 +80,6 @@ pub struct Args {
     /// Write tuning.json, convergence.svg and convergence.csv into this directory.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-}
-
-fn bad(e: impl Into<anyhow::Error>) -> CmdError {
-    CmdError::BadInput(e.into())
-}
-
-fn failed(e: impl Into<anyhow::Error>) -> CmdError {
-    CmdError::Failed(e.into())
 }
 
 /// `--optimizer`, in any case, blanks around ignored.
