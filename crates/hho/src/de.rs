@@ -15,7 +15,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use crate::solver::{Population, check_iterations, check_population, check_seed};
-use crate::{Error, IterState, Objective, Parallelism, Solver, better_or_equal, check_objective};
+use crate::{Error, IterState, Objective, Parallelism, Solver, better_or_equal};
 
 /// Mutation base vector.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -162,14 +162,13 @@ impl Solver for De {
     }
 
     fn init<O: Objective + ?Sized>(&mut self, obj: &O, par: Parallelism) -> Result<(), Error> {
-        check_objective(obj)?;
-        self.rng = ChaCha8Rng::seed_from_u64(self.seed);
-        self.pop = Some(Population::init_uniform(
+        self.pop = Some(Population::start(
             obj,
             self.p.population,
+            self.seed,
             &mut self.rng,
             par,
-        ));
+        )?);
         Ok(())
     }
 

@@ -72,7 +72,7 @@ use rand_distr::StandardNormal;
 use serde::Serialize;
 
 use crate::solver::{Population, check_iterations, check_population, check_seed};
-use crate::{Error, IterState, Objective, Parallelism, Solver, better, check_objective};
+use crate::{Error, IterState, Objective, Parallelism, Solver, better};
 
 /// Levy exponent beta of Eq. (9), fixed at 1.5 as in the paper and the authors' code.
 pub const LEVY_BETA: f64 = 1.5;
@@ -252,6 +252,17 @@ impl ValidHhoParams {
     }
 }
 
+/// The builder setters of single [`HhoOptions`] fields.
+macro_rules! option_setters {
+    ($($field:ident: $ty:ty),* $(,)?) => {$(
+        #[doc = concat!("Sets [`HhoOptions::", stringify!($field), "`].")]
+        pub fn $field(mut self, value: $ty) -> Self {
+            self.options.$field = value;
+            self
+        }
+    )*};
+}
+
 impl HhoParams {
     /// `population` hawks, `iterations` iterations, default options, no seed yet.
     pub fn new(population: usize, iterations: usize) -> Self {
@@ -272,31 +283,13 @@ impl HhoParams {
         self.options = options;
         self
     }
-    /// Sets [`HhoOptions::levy_scale`].
-    pub fn levy_scale(mut self, s: LevyScale) -> Self {
-        self.options.levy_scale = s;
-        self
-    }
-    /// Sets [`HhoOptions::update`].
-    pub fn update(mut self, u: UpdateMode) -> Self {
-        self.options.update = u;
-        self
-    }
-    /// Sets [`HhoOptions::clip_dives`].
-    pub fn clip_dives(mut self, c: bool) -> Self {
-        self.options.clip_dives = c;
-        self
-    }
-    /// Sets [`HhoOptions::reuse_dive_costs`].
-    pub fn reuse_dive_costs(mut self, r: bool) -> Self {
-        self.options.reuse_dive_costs = r;
-        self
-    }
-    /// Sets [`HhoOptions::schedule`].
-    pub fn schedule(mut self, s: Schedule) -> Self {
-        self.options.schedule = s;
-        self
-    }
+    option_setters!(
+        levy_scale: LevyScale,
+        update: UpdateMode,
+        clip_dives: bool,
+        reuse_dive_costs: bool,
+        schedule: Schedule,
+    );
     /// Validates: population >= 2, iterations >= 1, seed given, Levy factor positive finite.
     ///
     /// ```
@@ -1035,15 +1028,14 @@ impl Solver for Hho {
     }
 
     fn init<O: Objective + ?Sized>(&mut self, obj: &O, par: Parallelism) -> Result<(), Error> {
-        check_objective(obj)?;
-        self.rng = ChaCha8Rng::seed_from_u64(self.params.seed);
         self.stats = HhoStats::default();
-        self.pop = Some(Population::init_uniform(
+        self.pop = Some(Population::start(
             obj,
             self.params.population,
+            self.params.seed,
             &mut self.rng,
             par,
-        ));
+        )?);
         Ok(())
     }
 

@@ -13,7 +13,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use crate::solver::{Population, check_iterations, check_population, check_seed};
-use crate::{Error, IterState, Objective, Parallelism, Solver, better, check_objective};
+use crate::{Error, IterState, Objective, Parallelism, Solver, better};
 
 /// Unvalidated PSO parameters.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -126,9 +126,7 @@ impl Solver for Pso {
         self.p.iterations
     }
     fn init<O: Objective + ?Sized>(&mut self, obj: &O, par: Parallelism) -> Result<(), Error> {
-        check_objective(obj)?;
-        self.rng = ChaCha8Rng::seed_from_u64(self.seed);
-        let pop = Population::init_uniform(obj, self.p.population, &mut self.rng, par);
+        let pop = Population::start(obj, self.p.population, self.seed, &mut self.rng, par)?;
         let b = obj.bounds();
         let d = pop.dim;
         self.vel = (0..pop.n * d)

@@ -6,7 +6,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use crate::solver::{Population, check_iterations, check_population, check_seed, sample_uniform};
-use crate::{Error, IterState, Objective, Parallelism, Solver, check_objective};
+use crate::{Error, IterState, Objective, Parallelism, Solver};
 
 /// Unvalidated random-search parameters.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -76,14 +76,13 @@ impl Solver for RandomSearch {
         self.p.iterations
     }
     fn init<O: Objective + ?Sized>(&mut self, obj: &O, par: Parallelism) -> Result<(), Error> {
-        check_objective(obj)?;
-        self.rng = ChaCha8Rng::seed_from_u64(self.seed);
-        self.pop = Some(Population::init_uniform(
+        self.pop = Some(Population::start(
             obj,
             self.p.population,
+            self.seed,
             &mut self.rng,
             par,
-        ));
+        )?);
         Ok(())
     }
     fn next_iter<O: Objective + ?Sized>(&mut self, obj: &O, par: Parallelism) -> Result<(), Error> {

@@ -1,6 +1,6 @@
 //! The solver state machine: `init` once, then `next_iter` until the executor stops it.
 
-use rand::Rng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::{Bounds, Error, Objective, Parallelism, argmin, better};
@@ -68,6 +68,20 @@ pub(crate) struct Population {
 }
 
 impl Population {
+    /// A run's first population: the objective checked, `rng` restarted from `seed`, then
+    /// [`Population::init_uniform`].
+    pub(crate) fn start<O: Objective + ?Sized>(
+        obj: &O,
+        n: usize,
+        seed: u64,
+        rng: &mut ChaCha8Rng,
+        par: Parallelism,
+    ) -> Result<Self, Error> {
+        crate::check_objective(obj)?;
+        *rng = ChaCha8Rng::seed_from_u64(seed);
+        Ok(Self::init_uniform(obj, n, rng, par))
+    }
+
     /// Uniform initialisation `X = LB + U(0,1) (UB - LB)`, drawn row by row, dimension by
     /// dimension (Heidari et al. 2019, Algorithm 1 line 2), then one bulk evaluation.
     pub fn init_uniform<O: Objective + ?Sized>(
