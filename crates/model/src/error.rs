@@ -134,24 +134,30 @@ impl Checker {
         }
     }
 
-    /// `value` must be finite and > 0.
-    pub(crate) fn positive(&self, field: &str, value: f64) -> Result<f64, ValidationError> {
+    /// `value` must be finite and meet `holds`; otherwise the error states `requirement`.
+    fn finite_and<R: Into<String>>(
+        &self,
+        field: &str,
+        value: f64,
+        holds: impl FnOnce(f64) -> bool,
+        requirement: impl FnOnce() -> R,
+    ) -> Result<f64, ValidationError> {
         self.finite(field, value)?;
-        if value > 0.0 {
+        if holds(value) {
             Ok(value)
         } else {
-            Err(self.fail(field, shown(value), "must be > 0"))
+            Err(self.fail(field, shown(value), requirement()))
         }
+    }
+
+    /// `value` must be finite and > 0.
+    pub(crate) fn positive(&self, field: &str, value: f64) -> Result<f64, ValidationError> {
+        self.finite_and(field, value, |v| v > 0.0, || "must be > 0")
     }
 
     /// `value` must be finite and >= 0.
     pub(crate) fn non_negative(&self, field: &str, value: f64) -> Result<f64, ValidationError> {
-        self.finite(field, value)?;
-        if value >= 0.0 {
-            Ok(value)
-        } else {
-            Err(self.fail(field, shown(value), "must be >= 0"))
-        }
+        self.finite_and(field, value, |v| v >= 0.0, || "must be >= 0")
     }
 
     /// `value` must be finite and at least `min` (`what` names the bound in the message).
@@ -162,16 +168,12 @@ impl Checker {
         min: f64,
         what: &str,
     ) -> Result<f64, ValidationError> {
-        self.finite(field, value)?;
-        if value >= min {
-            Ok(value)
-        } else {
-            Err(self.fail(
-                field,
-                shown(value),
-                format!("must be >= {what} = {}", shown(min)),
-            ))
-        }
+        self.finite_and(
+            field,
+            value,
+            |v| v >= min,
+            || format!("must be >= {what} = {}", shown(min)),
+        )
     }
 
     /// `value` must be finite and strictly greater than `min`.
@@ -182,16 +184,12 @@ impl Checker {
         min: f64,
         what: &str,
     ) -> Result<f64, ValidationError> {
-        self.finite(field, value)?;
-        if value > min {
-            Ok(value)
-        } else {
-            Err(self.fail(
-                field,
-                shown(value),
-                format!("must be > {what} = {}", shown(min)),
-            ))
-        }
+        self.finite_and(
+            field,
+            value,
+            |v| v > min,
+            || format!("must be > {what} = {}", shown(min)),
+        )
     }
 
     /// `[lo, hi]` must be finite with `lo < hi`.

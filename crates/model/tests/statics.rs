@@ -26,32 +26,34 @@ fn model() -> StaticModel {
 fn headline_numbers_match_the_paper() {
     let r = report();
     let p = fixtures::load_paper_values().unwrap();
-    assert!(
-        rel(r.untethered_max_drag_n, p.untethered_max_drag.value) < PAPER_REL_TOL,
-        "{}",
-        r.untethered_max_drag_n
-    );
-    assert!(
-        rel(r.tethered_max_drag_n, p.tethered_max_drag.value) < PAPER_REL_TOL,
-        "{}",
-        r.tethered_max_drag_n
-    );
-    assert!(
-        rel(
-            r.critical_cable_angle_paper_rad.unwrap(),
-            p.critical_cable_angle.value
-        ) < PAPER_REL_TOL,
-        "{:?}",
-        r.critical_cable_angle_paper_rad
-    );
-    assert!(
-        rel(
-            r.critical_cable_angle_paper_deg.unwrap(),
-            p.critical_cable_angle_deg.value
-        ) < PAPER_REL_TOL,
-        "{:?}",
-        r.critical_cable_angle_paper_deg
-    );
+    for (name, got, paper) in [
+        (
+            "untethered_max_drag_n",
+            Some(r.untethered_max_drag_n),
+            p.untethered_max_drag.value,
+        ),
+        (
+            "tethered_max_drag_n",
+            Some(r.tethered_max_drag_n),
+            p.tethered_max_drag.value,
+        ),
+        (
+            "critical_cable_angle_paper_rad",
+            r.critical_cable_angle_paper_rad,
+            p.critical_cable_angle.value,
+        ),
+        (
+            "critical_cable_angle_paper_deg",
+            r.critical_cable_angle_paper_deg,
+            p.critical_cable_angle_deg.value,
+        ),
+    ] {
+        let got = got.unwrap_or_else(|| panic!("{name} missing"));
+        assert!(
+            rel(got, paper) < PAPER_REL_TOL,
+            "{name} = {got}, the paper's {paper}"
+        );
+    }
     // The exact critical angle is NOT the paper's 1.18 rad: it is 3 % larger.
     assert!(rel(r.critical_cable_angle_rad, p.critical_cable_angle.value) > 0.02);
 }
