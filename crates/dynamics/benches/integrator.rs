@@ -9,12 +9,11 @@
 //!   `gamma + K` integrated exactly (ETDRK4), as the paper's controllers run.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use std::hint::black_box;
-use tautline_dynamics::{NoObserver, SimSpec, ZeroHistory};
+use tautline_dynamics::SimSpec;
 
 #[path = "support/paper_loop.rs"]
 mod paper_loop;
-use paper_loop::{Loop, Rtdc};
+use paper_loop::{Loop, Rtdc, run_once};
 
 fn run<const EXACT_DECAY: bool>(
     group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
@@ -23,25 +22,8 @@ fn run<const EXACT_DECAY: bool>(
     sim: &tautline_dynamics::ContinuousSim,
     ws: &mut tautline_dynamics::Workspace,
 ) {
-    let ctrl = Rtdc::<EXACT_DECAY> {
-        a: 2.0,
-        b: 0.5,
-        gamma: 0.3,
-        k: 8.0,
-    };
-    group.bench_function(name, |b| {
-        b.iter(|| {
-            let r = sim.run(
-                ws,
-                plant,
-                &ctrl,
-                black_box([1.0, 0.0]),
-                &ZeroHistory,
-                &mut NoObserver,
-            );
-            black_box(r.y)
-        })
-    });
+    let ctrl = Rtdc::<EXACT_DECAY>::TIMED;
+    group.bench_function(name, |b| b.iter(|| run_once(sim, ws, plant, &ctrl)));
 }
 
 fn bench(c: &mut Criterion) {

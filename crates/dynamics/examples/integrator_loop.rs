@@ -2,13 +2,12 @@
 //! (`valgrind --tool=callgrind target/release/examples/integrator_loop 10`) and quick timing: runs
 //! each 10,000-step loop N times (default 100) and prints the best ns per step.
 
-use std::hint::black_box;
 use std::time::Instant;
-use tautline_dynamics::{NoObserver, SimSpec, ZeroHistory};
+use tautline_dynamics::SimSpec;
 
 #[path = "../benches/support/paper_loop.rs"]
 mod paper_loop;
-use paper_loop::{Loop, Rtdc};
+use paper_loop::{Loop, Rtdc, run_once};
 
 /// (best, median) ns per step over `reps` runs.
 fn time<const EXACT_DECAY: bool>(
@@ -17,24 +16,11 @@ fn time<const EXACT_DECAY: bool>(
     sim: &tautline_dynamics::ContinuousSim,
     ws: &mut tautline_dynamics::Workspace,
 ) -> (f64, f64) {
-    let ctrl = Rtdc::<EXACT_DECAY> {
-        a: 2.0,
-        b: 0.5,
-        gamma: 0.3,
-        k: 8.0,
-    };
+    let ctrl = Rtdc::<EXACT_DECAY>::TIMED;
     let mut times: Vec<f64> = (0..reps.max(1))
         .map(|_| {
             let t = Instant::now();
-            let r = sim.run(
-                ws,
-                plant,
-                &ctrl,
-                black_box([1.0, 0.0]),
-                &ZeroHistory,
-                &mut NoObserver,
-            );
-            black_box(r.y);
+            run_once(sim, ws, plant, &ctrl);
             t.elapsed().as_secs_f64() * 1e9 / 10_000.0
         })
         .collect();
@@ -61,21 +47,8 @@ fn main() {
         .check_continuous()
         .expect("valid spec");
     let mut ws = sim.workspace();
-    let ctrl = Rtdc::<false> {
-        a: 2.0,
-        b: 0.5,
-        gamma: 0.3,
-        k: 8.0,
-    };
-    let r = sim.run(
-        &mut ws,
-        &plant,
-        &ctrl,
-        [1.0, 0.0],
-        &ZeroHistory,
-        &mut NoObserver,
-    );
-    println!("x(10 s) = {:.15} m (RK4)", r.y[0]);
+    let y = run_once(&sim, &mut ws, &plant, &Rtdc::<false>::TIMED);
+    println!("x(10 s) = {:.15} m (RK4)", y[0]);
     let (b, m) = time::<false>(reps, &plant, &sim, &mut ws);
     println!("rk4_delayed_loop_10k:    best {b:.2}, median {m:.2} ns per step");
     let (b, m) = time::<true>(reps, &plant, &sim, &mut ws);

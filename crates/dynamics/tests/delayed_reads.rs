@@ -42,24 +42,31 @@ const H: f64 = 5e-4;
 /// Delays with `delay / h` = 707.4, 707.5, 707.6 and 707 (on the grid), in seconds.
 const DELAYS_S: [f64; 4] = [0.3537, 0.35375, 0.3538, 0.3535];
 
+/// The record of the unit step through the delay `tau` (s) into an integrator over 0.5 s, the
+/// driver landing on the breakpoint or not; the run completes.
+fn step_response(tau: f64, land: bool) -> Recorder<1, 0> {
+    let mut spec = SimSpec::new(H, 0.5, tau, 0.4);
+    spec.land_breakpoints = land;
+    let sim = spec.check_continuous().unwrap();
+    let mut ws = sim.workspace();
+    let mut rec = Recorder::<1, 0>::with_capacity(sim.grid().n_steps() + 1);
+    let r = sim.run(
+        &mut ws,
+        &Integrate,
+        &Signal::Step,
+        [0.0],
+        &ZeroHistory,
+        &mut rec,
+    );
+    assert_eq!(r.outcome, Outcome::Completed);
+    rec
+}
+
 #[test]
 fn applied_input_before_the_delay_is_the_history() {
     for tau in DELAYS_S {
         for land in [true, false] {
-            let mut spec = SimSpec::new(H, 0.5, tau, 0.4);
-            spec.land_breakpoints = land;
-            let sim = spec.check_continuous().unwrap();
-            let mut ws = sim.workspace();
-            let mut rec = Recorder::<1, 0>::with_capacity(sim.grid().n_steps() + 1);
-            let r = sim.run(
-                &mut ws,
-                &Integrate,
-                &Signal::Step,
-                [0.0],
-                &ZeroHistory,
-                &mut rec,
-            );
-            assert_eq!(r.outcome, Outcome::Completed);
+            let rec = step_response(tau, land);
             for s in &rec.samples {
                 // The unit step is applied from t = tau on (right-continuous); before, the
                 // history's 0.
@@ -74,20 +81,7 @@ fn applied_input_before_the_delay_is_the_history() {
     }
     // The case where clamping the node index would read u at s + h: tau = 0.3537 s, node
     // t = 0.3535 s (n = 707), docs/math.md ch. 1.
-    let sim = SimSpec::new(H, 0.5, 0.3537, 0.4)
-        .check_continuous()
-        .unwrap();
-    let mut ws = sim.workspace();
-    let mut rec = Recorder::<1, 0>::with_capacity(sim.grid().n_steps() + 1);
-    sim.run(
-        &mut ws,
-        &Integrate,
-        &Signal::Step,
-        [0.0],
-        &ZeroHistory,
-        &mut rec,
-    );
-    let s = rec.samples[707];
+    let s = step_response(0.3537, true).samples[707];
     assert!((s.t - 0.3535).abs() < 1e-15);
     assert_eq!(s.u_applied, 0.0);
 }

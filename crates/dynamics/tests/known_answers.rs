@@ -162,61 +162,63 @@ fn delayed_sine_response_closed_form() {
     assert!(e < 1e-11, "sine response error {e}");
 }
 
+/// Asserts that the observed order of the closed-form run (breakpoints landed or not, the sine
+/// or the step input) over the steps `hs` lies in `range`; `what` names it in the message.
+fn assert_order(
+    (land, sine): (bool, bool),
+    scheme: Scheme,
+    interp: Interpolation,
+    hs: &[f64],
+    range: impl std::ops::RangeBounds<f64>,
+    what: &str,
+) {
+    let p = observed_order(|h| max_err_at_end(h, TAU, land, sine, scheme, interp), hs);
+    assert!(range.contains(&p), "{what} {p}");
+}
+
 #[test]
 fn rk4_with_breakpoint_landing_has_order_four() {
-    let p = observed_order(
-        |h| max_err_at_end(h, TAU, true, true, Scheme::Rk4, Interpolation::Hermite),
-        &HS,
-    );
-    assert!(p >= 3.8, "observed order {p}");
+    let (rk4, hermite) = (Scheme::Rk4, Interpolation::Hermite);
+    assert_order((true, true), rk4, hermite, &HS, 3.8.., "observed order");
 }
 
 #[test]
 fn without_landing_the_order_drops_to_two() {
-    let p = observed_order(
-        |h| max_err_at_end(h, TAU, false, true, Scheme::Rk4, Interpolation::Hermite),
-        &HS,
-    );
-    assert!(
-        (1.5..2.6).contains(&p),
-        "observed order without landing {p}"
-    );
+    let (rk4, hermite) = (Scheme::Rk4, Interpolation::Hermite);
+    let what = "observed order without landing";
+    assert_order((false, true), rk4, hermite, &HS, 1.5..2.6, what);
     // And a delayed jump (the step) drops it to one.
-    let p = observed_order(
-        |h| max_err_at_end(h, TAU, false, false, Scheme::Rk4, Interpolation::Hermite),
-        &HS,
-    );
-    assert!(
-        (0.7..1.4).contains(&p),
-        "observed order for a delayed jump without landing {p}"
-    );
+    let what = "observed order for a delayed jump without landing";
+    assert_order((false, false), rk4, hermite, &HS, 0.7..1.4, what);
 }
 
 #[test]
 fn linear_interpolation_limits_the_order_to_two() {
-    let p = observed_order(
-        |h| max_err_at_end(h, TAU, true, true, Scheme::Rk4, Interpolation::Linear),
-        &HS,
-    );
-    assert!(
-        (1.7..2.5).contains(&p),
-        "observed order with linear interpolation {p}"
-    );
+    let what = "observed order with linear interpolation";
+    let (rk4, linear) = (Scheme::Rk4, Interpolation::Linear);
+    assert_order((true, true), rk4, linear, &HS, 1.7..2.5, what);
 }
 
 #[test]
 fn euler_and_heun_have_their_orders() {
-    let p = observed_order(
-        |h| max_err_at_end(h, TAU, true, true, Scheme::Euler, Interpolation::Hermite),
+    let hermite = Interpolation::Hermite;
+    assert_order(
+        (true, true),
+        Scheme::Euler,
+        hermite,
         &HS,
+        0.85..1.2,
+        "Euler order",
     );
-    assert!((0.85..1.2).contains(&p), "Euler order {p}");
     let fine = [0.005, 0.0025, 0.00125, 0.000625];
-    let p = observed_order(
-        |h| max_err_at_end(h, TAU, true, true, Scheme::Heun, Interpolation::Hermite),
+    assert_order(
+        (true, true),
+        Scheme::Heun,
+        hermite,
         &fine,
+        1.8..2.3,
+        "Heun order",
     );
-    assert!((1.8..2.3).contains(&p), "Heun order {p}");
 }
 
 /// The paper-shaped closed loop (no closed form): the order from successive differences
@@ -279,54 +281,49 @@ fn paper_loop_converges_at_order_four_with_landing() {
     assert!(landed > 3.8, "landed order against the reference {landed}");
 }
 
-#[test]
-fn sampled_zero_order_hold_of_a_step_is_the_step() {
-    // A held step is the step itself: the sampled model must reproduce the closed form, with the
-    // delayed switching instant off the grid.
-    let osc = Oscillator {
-        zeta: 0.3,
-        omega: 4.0,
-    };
-    let mut spec = SimSpec::new(1e-3, 4.0, TAU, 0.9);
-    spec.sampling_period_s = Some(0.01);
+/// The oscillator of the sampled-model tests.
+const SAMPLED_OSC: Oscillator = Oscillator {
+    zeta: 0.3,
+    omega: 4.0,
+};
+
+/// x(4 s) of [`SAMPLED_OSC`] driven through the delay [`TAU`] by `input`, held every `period`
+/// seconds, integrated at step `h` by `scheme`; the run completes.
+fn sampled_final(h: f64, period: f64, scheme: Scheme, input: &Signal) -> f64 {
+    let mut spec = SimSpec::new(h, 4.0, TAU, 0.9);
+    spec.sampling_period_s = Some(period);
+    spec.scheme = scheme;
     let sim = spec.check_sampled().unwrap();
+    assert_eq!(sim.scheme(), scheme);
     let mut ws = sim.workspace();
     let r = sim.run(
         &mut ws,
-        &osc,
-        &Signal::Step,
+        &SAMPLED_OSC,
+        input,
         [0.0, 0.0],
         &ZeroHistory,
         &mut NoObserver,
     );
     assert_eq!(r.outcome, Outcome::Completed);
-    let e = (r.y[0] - osc.step_response(4.0, TAU)).abs();
+    r.y[0]
+}
+
+#[test]
+fn sampled_zero_order_hold_of_a_step_is_the_step() {
+    // A held step is the step itself: the sampled model must reproduce the closed form, with the
+    // delayed switching instant off the grid.
+    let x = sampled_final(1e-3, 0.01, Scheme::Rk4, &Signal::Step);
+    let e = (x - SAMPLED_OSC.step_response(4.0, TAU)).abs();
     assert!(e < 1e-11, "sampled step error {e}");
 }
 
 #[test]
 fn sampled_model_converges_to_continuous_as_period_shrinks() {
-    let osc = Oscillator {
-        zeta: 0.3,
-        omega: 4.0,
-    };
-    let exact = osc.sine_response(4.0, TAU, 3.0);
-    let mut errs = Vec::new();
-    for period in [0.04, 0.02, 0.01] {
-        let mut spec = SimSpec::new(1e-3, 4.0, TAU, 0.9);
-        spec.sampling_period_s = Some(period);
-        let sim = spec.check_sampled().unwrap();
-        let mut ws = sim.workspace();
-        let r = sim.run(
-            &mut ws,
-            &osc,
-            &Signal::Sine(3.0),
-            [0.0, 0.0],
-            &ZeroHistory,
-            &mut NoObserver,
-        );
-        errs.push((r.y[0] - exact).abs());
-    }
+    let exact = SAMPLED_OSC.sine_response(4.0, TAU, 3.0);
+    let errs: Vec<f64> = [0.04, 0.02, 0.01]
+        .iter()
+        .map(|&period| (sampled_final(1e-3, period, Scheme::Rk4, &Signal::Sine(3.0)) - exact).abs())
+        .collect();
     // Zero-order hold lags by half a period: first order in the period.
     let p = (errs[0] / errs[2]).log2() / 2.0;
     assert!((0.8..1.3).contains(&p), "errors {errs:?}, order {p}");
@@ -336,29 +333,9 @@ fn sampled_model_converges_to_continuous_as_period_shrinks() {
 /// closed form the RK4 run meets to 1e-11), Euler's error is first order in h and Heun's second.
 #[test]
 fn sampled_model_uses_the_specs_scheme() {
-    let osc = Oscillator {
-        zeta: 0.3,
-        omega: 4.0,
-    };
-    let exact = osc.step_response(4.0, TAU);
-    let err = |scheme: Scheme, h: f64| {
-        let mut spec = SimSpec::new(h, 4.0, TAU, 0.9);
-        spec.sampling_period_s = Some(0.01);
-        spec.scheme = scheme;
-        let sim = spec.check_sampled().unwrap();
-        assert_eq!(sim.scheme(), scheme);
-        let mut ws = sim.workspace();
-        let r = sim.run(
-            &mut ws,
-            &osc,
-            &Signal::Step,
-            [0.0, 0.0],
-            &ZeroHistory,
-            &mut NoObserver,
-        );
-        assert_eq!(r.outcome, Outcome::Completed);
-        (r.y[0] - exact).abs()
-    };
+    let exact = SAMPLED_OSC.step_response(4.0, TAU);
+    let err =
+        |scheme: Scheme, h: f64| (sampled_final(h, 0.01, scheme, &Signal::Step) - exact).abs();
     let order = |scheme: Scheme| (err(scheme, 1e-3) / err(scheme, 5e-4)).log2();
     let (pe, ph) = (order(Scheme::Euler), order(Scheme::Heun));
     assert!((0.8..1.3).contains(&pe), "Euler order {pe}");

@@ -3,9 +3,22 @@
 mod common;
 
 use tautline_dynamics::{
-    Controller, DynamicsError, Flow, NoObserver, Observer, Outcome, Plant, Recorder, Scheme,
-    SimSpec, Stage, StageValues, StepView, ZeroHistory,
+    Controller, DynamicsError, Flow, History, NoObserver, Observer, Outcome, Plant, Recorder,
+    RunSummary, Scheme, SimSpec, Stage, StageValues, StepView, ZeroHistory,
 };
+
+/// `spec` checked and run from x = 1 in a fresh workspace.
+fn run_from_one<const NC: usize>(
+    spec: SimSpec,
+    plant: &impl Plant<1>,
+    ctrl: &impl Controller<1, NC>,
+    history: &impl History,
+    observer: &mut impl Observer<1, NC>,
+) -> RunSummary<1, NC> {
+    let sim = spec.check_continuous().unwrap();
+    let mut ws = sim.workspace();
+    sim.run(&mut ws, plant, ctrl, [1.0], history, observer)
+}
 
 struct Unstable;
 impl Plant<1> for Unstable {
@@ -34,13 +47,10 @@ impl Controller<1, 0> for NanController {
 fn divergence_past_the_bound_is_reported_with_its_time() {
     let mut spec = SimSpec::new(1e-3, 10.0, 0.1, 0.2);
     spec.divergence_bound = 1e3;
-    let sim = spec.check_continuous().unwrap();
-    let mut ws = sim.workspace();
-    let r = sim.run(
-        &mut ws,
+    let r = run_from_one(
+        spec,
         &Unstable,
         &common::Feedthrough,
-        [1.0],
         &ZeroHistory,
         &mut NoObserver,
     );
@@ -56,15 +66,10 @@ fn divergence_past_the_bound_is_reported_with_its_time() {
 
 #[test]
 fn a_non_finite_input_is_a_divergence_not_a_panic() {
-    let sim = SimSpec::new(1e-3, 1.0, 0.1, 0.2)
-        .check_continuous()
-        .unwrap();
-    let mut ws = sim.workspace();
-    let r = sim.run(
-        &mut ws,
+    let r = run_from_one(
+        SimSpec::new(1e-3, 1.0, 0.1, 0.2),
         &common::NegDelayed,
         &NanController,
-        [1.0],
         &ZeroHistory,
         &mut NoObserver,
     );
@@ -91,16 +96,11 @@ impl<const NP: usize, const NC: usize> Observer<NP, NC> for StopAt {
 
 #[test]
 fn an_observer_can_stop_a_run_early() {
-    let sim = SimSpec::new(1e-3, 10.0, 0.1, 0.2)
-        .check_continuous()
-        .unwrap();
-    let mut ws = sim.workspace();
     let mut obs = StopAt(0.5, 0);
-    let r = sim.run(
-        &mut ws,
+    let r = run_from_one(
+        SimSpec::new(1e-3, 10.0, 0.1, 0.2),
         &common::NegDelayed,
         &common::Feedthrough,
-        [1.0],
         &ZeroHistory,
         &mut obs,
     );
@@ -184,15 +184,10 @@ fn stiff_filter_states_stay_stable_at_any_rate() {
             dxc[0]
         }
     }
-    let sim = SimSpec::new(1e-3, 5.0, 1.0, 1.0)
-        .check_continuous()
-        .unwrap();
-    let mut ws = sim.workspace();
-    let r = sim.run(
-        &mut ws,
+    let r = run_from_one(
+        SimSpec::new(1e-3, 5.0, 1.0, 1.0),
         &common::NegDelayed,
         &Lag(1e7),
-        [1.0],
         &tautline_dynamics::ConstantHistory(1.0),
         &mut NoObserver,
     );

@@ -1,7 +1,10 @@
 //! The paper-shaped loop shared by `benches/integrator.rs` and `examples/integrator_loop.rs`
 //! (included by `#[path]`, so both time exactly the same code).
 
-use tautline_dynamics::{Controller, Plant, Stage, StageValues};
+use std::hint::black_box;
+use tautline_dynamics::{
+    ContinuousSim, Controller, NoObserver, Plant, Stage, StageValues, Workspace, ZeroHistory,
+};
 
 /// x'' = -c v|v| + g(t) u(t - tau) + d(t), with g and d tabulated on the stage grid.
 pub struct Loop {
@@ -46,6 +49,34 @@ pub struct Rtdc<const EXACT_DECAY: bool> {
     pub b: f64,
     pub gamma: f64,
     pub k: f64,
+}
+
+impl<const EXACT_DECAY: bool> Rtdc<EXACT_DECAY> {
+    /// The gains every timed loop runs.
+    pub const TIMED: Self = Self {
+        a: 2.0,
+        b: 0.5,
+        gamma: 0.3,
+        k: 8.0,
+    };
+}
+
+/// One run of `plant` under `ctrl` from x = 1 m at rest with no history: the final state.
+pub fn run_once<const EXACT_DECAY: bool>(
+    sim: &ContinuousSim,
+    ws: &mut Workspace,
+    plant: &Loop,
+    ctrl: &Rtdc<EXACT_DECAY>,
+) -> [f64; 2] {
+    let r = sim.run(
+        ws,
+        plant,
+        ctrl,
+        black_box([1.0, 0.0]),
+        &ZeroHistory,
+        &mut NoObserver,
+    );
+    black_box(r.y)
 }
 
 impl<const EXACT_DECAY: bool> Controller<2, 2> for Rtdc<EXACT_DECAY> {
