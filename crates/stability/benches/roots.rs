@@ -8,40 +8,15 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
-use tautline_stability::{
-    LinearLoop, LoopDelays, LoopGains, RcGains, RootOptions, RtdcGains, abscissa_by_count,
-    roots_right_of, spectral_abscissa,
-};
+use tautline_stability::{RootOptions, abscissa_by_count, roots_right_of, spectral_abscissa};
+
+#[path = "../tests/common/worked.rs"]
+mod worked;
+use worked::{RC, RTDC, worked};
 
 fn bench(c: &mut Criterion) {
-    let d = LoopDelays {
-        tau_s: 0.1,
-        tau_max_s: 0.2,
-    };
     let opts = RootOptions::default();
-    let rtdc = LinearLoop::new(
-        LoopGains::Rtdc(RtdcGains {
-            alpha: 1.0,
-            beta: 0.2,
-            gamma: 1.0,
-            k: 2.0,
-        }),
-        d,
-        1.0,
-    )
-    .unwrap();
-    let rc = LinearLoop::new(
-        LoopGains::Rc(RcGains {
-            kp: 1.0,
-            ki: 0.2,
-            kd: 1.5,
-            k1: 1.0,
-            k2: 0.05,
-        }),
-        d,
-        1.0,
-    )
-    .unwrap();
+    let (rtdc, rc) = (worked(RTDC), worked(RC));
     let mut g = c.benchmark_group("rightmost_roots");
     g.bench_function("rtdc", |b| {
         b.iter(|| spectral_abscissa(black_box(&rtdc), &opts).unwrap())

@@ -4,24 +4,16 @@
 //! `cargo run -p tautline-stability --example feasibility`
 #![allow(missing_docs, reason = "an example binary")]
 
-use tautline_stability::guub::{GainBox, GuubSettings, feasibility};
-use tautline_stability::{
-    LinearLoop, LoopDelays, LoopGains, RcGains, RootOptions, RtdcGains, analyse,
-};
+use tautline_stability::guub::{GainBox, feasibility};
+use tautline_stability::{LinearLoop, RootOptions, analyse};
+
+#[path = "../tests/common/worked.rs"]
+mod worked;
+use worked::{DELAYS, RC, RTDC, paper_settings};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     for tau_max_s in [0.05, 0.2, 1.0, 2.0] {
-        let s = GuubSettings {
-            mu1: 1.0,
-            mu2: 1.0,
-            eta: 10.0,
-            tau_hat_s: tau_max_s,
-            t_max_s: 10.0,
-            g_lo: 0.8,
-            g_hi: 1.2,
-            tau_max_s,
-        }
-        .check()?;
+        let s = paper_settings(tau_max_s).check()?;
         let t = std::time::Instant::now();
         let f = feasibility(&GainBox::paper_rtdc(), &s)?;
         println!(
@@ -37,26 +29,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             t.elapsed()
         );
     }
-    let d = LoopDelays {
-        tau_s: 0.1,
-        tau_max_s: 0.2,
-    };
-    for c in [
-        LoopGains::Rtdc(RtdcGains {
-            alpha: 1.0,
-            beta: 0.2,
-            gamma: 1.0,
-            k: 2.0,
-        }),
-        LoopGains::Rc(RcGains {
-            kp: 1.0,
-            ki: 0.2,
-            kd: 1.5,
-            k1: 1.0,
-            k2: 0.05,
-        }),
-    ] {
-        let lp = LinearLoop::new(c, d, 1.0)?;
+    for c in [RTDC, RC] {
+        let lp = LinearLoop::new(c, DELAYS, 1.0)?;
         let r = analyse(&lp, &RootOptions::default(), None)?;
         println!(
             "{}: abscissa {:.6} stable {} delay margin {:?} s at {:?} rad/s; rightmost {:?}",

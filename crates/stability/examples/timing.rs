@@ -3,21 +3,13 @@
 //! `cargo run -p tautline-stability --release --example timing`
 #![allow(missing_docs, reason = "an example binary")]
 use tautline_stability::*;
+
+#[path = "../tests/common/worked.rs"]
+mod worked;
+use worked::{RTDC, worked};
+
 fn main() {
-    let lp = LinearLoop::new(
-        LoopGains::Rtdc(RtdcGains {
-            alpha: 1.0,
-            beta: 0.2,
-            gamma: 1.0,
-            k: 2.0,
-        }),
-        LoopDelays {
-            tau_s: 0.1,
-            tau_max_s: 0.2,
-        },
-        1.0,
-    )
-    .unwrap();
+    let lp = worked(RTDC);
     let t = std::time::Instant::now();
     for _ in 0..200 {
         let _ = std::hint::black_box(lp.dde().unwrap());

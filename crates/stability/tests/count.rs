@@ -2,6 +2,9 @@
 //! both controllers at both scenario delay pairs, the number of roots right of each test line equals
 //! the number of refined roots there (lines within 1e-6 of a root are skipped).
 
+mod common;
+
+use common::worked::DELAYS;
 use tautline_stability::{
     LinearLoop, LoopDelays, LoopGains, RcGains, RootOptions, RtdcGains, abscissa_by_count,
     roots_right_of,
@@ -137,10 +140,7 @@ fn a_pole_of_the_delay_free_part_on_the_line_is_inconclusive() {
             gamma: 0.1,
             k: 2.0,
         }),
-        LoopDelays {
-            tau_s: 0.1,
-            tau_max_s: 0.2,
-        },
+        DELAYS,
         1.0,
     )
     .unwrap();

@@ -1,5 +1,8 @@
 //! Properties of the GUUB conditions (14)-(17), the penalty, and the feasibility verdict.
 
+mod common;
+
+use common::worked::paper_settings;
 use proptest::prelude::*;
 use tautline_stability::RtdcGains;
 use tautline_stability::guub::{
@@ -165,19 +168,6 @@ proptest! {
         prop_assert!(r.penalty == 0.0 && r.theta1 > 0.0);
         prop_assert!(r.ultimate_bound.is_some());
         prop_assert!(!analytic_certificate(&s).impossible);
-    }
-}
-
-fn paper_settings(tau_max_s: f64) -> GuubSettings {
-    GuubSettings {
-        mu1: 1.0,
-        mu2: 1.0,
-        eta: 10.0,
-        tau_hat_s: tau_max_s,
-        t_max_s: 10.0,
-        g_lo: 0.8,
-        g_hi: 1.2,
-        tau_max_s,
     }
 }
 

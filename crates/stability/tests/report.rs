@@ -1,42 +1,19 @@
 //! The JSON contract of `StabilityReport` and the SVG outputs.
 
-use tautline_stability::guub::GuubSettings;
+mod common;
+
+use common::worked::{RC, RTDC, paper_settings, worked};
 use tautline_stability::{
-    C64, LinearLoop, LoopDelays, LoopGains, RcGains, RootOptions, RtdcGains, analyse, plot_roots,
-    plot_stability_map, stability_map,
+    C64, LinearLoop, RootOptions, analyse, plot_roots, plot_stability_map, stability_map,
 };
 
 fn rtdc() -> LinearLoop {
-    LinearLoop::new(
-        LoopGains::Rtdc(RtdcGains {
-            alpha: 1.0,
-            beta: 0.2,
-            gamma: 1.0,
-            k: 2.0,
-        }),
-        LoopDelays {
-            tau_s: 0.1,
-            tau_max_s: 0.2,
-        },
-        1.0,
-    )
-    .unwrap()
+    worked(RTDC)
 }
 
 #[test]
 fn json_keys_are_the_contract() {
-    let s = GuubSettings {
-        mu1: 1.0,
-        mu2: 1.0,
-        eta: 10.0,
-        tau_hat_s: 0.2,
-        t_max_s: 10.0,
-        g_lo: 0.8,
-        g_hi: 1.2,
-        tau_max_s: 0.2,
-    }
-    .check()
-    .unwrap();
+    let s = paper_settings(0.2).check().unwrap();
     let r = analyse(&rtdc(), &RootOptions::default(), Some(&s)).unwrap();
     let v = serde_json::to_value(&r).unwrap();
     for key in [
@@ -66,21 +43,7 @@ fn json_keys_are_the_contract() {
         assert!(c["margin"].is_number() && c["holds"].is_boolean());
     }
     // RC: guub is null
-    let rc = LinearLoop::new(
-        LoopGains::Rc(RcGains {
-            kp: 1.0,
-            ki: 0.2,
-            kd: 1.5,
-            k1: 1.0,
-            k2: 0.05,
-        }),
-        LoopDelays {
-            tau_s: 0.1,
-            tau_max_s: 0.2,
-        },
-        1.0,
-    )
-    .unwrap();
+    let rc = worked(RC);
     let v = serde_json::to_value(analyse(&rc, &RootOptions::default(), Some(&s)).unwrap()).unwrap();
     assert!(v["guub"].is_null());
 }

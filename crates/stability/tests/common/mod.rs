@@ -5,6 +5,8 @@
     reason = "shared test helpers: each test binary uses a part; matrices read clearer with indices"
 )]
 
+pub mod worked;
+
 use tautline_stability::{C64, LinearDde};
 
 /// Branch `k` of the Lambert W function by Halley's iteration (Corless et al. 1996 starting guesses).
