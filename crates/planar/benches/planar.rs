@@ -6,19 +6,14 @@
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
-use tautline_control::{ControllerKind, EvalOptions};
-use tautline_model::fixtures;
-use tautline_planar::{
-    CableTable, Integrator, Model, PlanarSetup, default_tether_path, load_tether,
-};
+use tautline_control::ControllerKind;
+use tautline_planar::{Integrator, Model, PlanarSetup};
+
+#[path = "../tests/common/mod.rs"]
+mod common;
 
 fn setup(model: Model, segments: usize) -> PlanarSetup {
-    let scenario = fixtures::load_scenario("cable-20m").expect("cable-20m");
-    let table = CableTable::from_table1(&fixtures::load_default_table1().expect("table 1"));
-    let mut params = load_tether(&default_tether_path()).expect("tether file");
-    params.segments = segments;
-    let tether = params.check(20.0).expect("tether");
-    PlanarSetup::new(model, &scenario, table, tether, EvalOptions::default()).expect("set-up")
+    common::cable_20m_on(model, common::tether_with(20.0, |p| p.segments = segments))
 }
 
 fn bench(c: &mut Criterion) {

@@ -9,27 +9,14 @@
 
 use std::time::Instant;
 
-use tautline_control::{ControllerKind, EvalOptions};
-use tautline_model::fixtures;
-use tautline_planar::{
-    CableTable, Integrator, Model, PlanarRun, PlanarSetup, default_tether_path, load_tether,
-};
+use tautline_control::ControllerKind;
+use tautline_planar::{Integrator, Model, PlanarRun};
+
+#[path = "../tests/common/mod.rs"]
+mod common;
 
 fn main() {
-    let scenario = fixtures::load_scenario("cable-20m").expect("cable-20m");
-    let table = CableTable::from_table1(&fixtures::load_default_table1().expect("table 1"));
-    let tether = load_tether(&default_tether_path())
-        .expect("tether")
-        .check(20.0)
-        .expect("tether");
-    let base = PlanarSetup::new(
-        Model::PlanarCable,
-        &scenario,
-        table,
-        tether,
-        EvalOptions::default(),
-    )
-    .expect("set-up");
+    let base = common::cable_20m_on(Model::PlanarCable, common::tether_at(20.0));
     let spec = ControllerKind::Rtdc
         .spec(&[5.0, 1.0, 1.0, 200.0])
         .expect("gains");

@@ -2,6 +2,8 @@
 //! integrators' limit, and convergent at their orders (1 for the Euler weight, 2 for the
 //! trapezoidal weight when the linearisation is exact: no damping, no drag, gravity constant).
 
+mod common;
+
 use tautline_planar::cable::CableConsts;
 use tautline_planar::catenary::ChainStatics;
 use tautline_planar::system::{CableSystem, FarEnd, Integrator, Scratch, State, WinchEnd, Wind};
@@ -147,23 +149,9 @@ fn the_semi_implicit_steps_converge_at_their_orders() {
 
 #[test]
 fn the_closed_loop_runs_on_one_semi_implicit_step_per_grid_step() {
-    use tautline_control::{ControllerKind, EvalOptions};
-    use tautline_model::fixtures;
-    use tautline_planar::{CableTable, Model, PlanarSetup, default_tether_path, load_tether};
-    let scenario = fixtures::load_scenario("cable-20m").unwrap();
-    let table = CableTable::from_table1(&fixtures::load_default_table1().unwrap());
-    let tether = load_tether(&default_tether_path())
-        .unwrap()
-        .check(20.0)
-        .unwrap();
-    let base = PlanarSetup::new(
-        Model::PlanarCable,
-        &scenario,
-        table,
-        tether,
-        EvalOptions::default(),
-    )
-    .unwrap();
+    use tautline_control::ControllerKind;
+    use tautline_planar::Model;
+    let base = common::cable_20m_on(Model::PlanarCable, common::tether_at(20.0));
     let spec = ControllerKind::Rtdc.spec(&[5.0, 1.0, 1.0, 200.0]).unwrap();
     let rk4 = base.run(&spec, false).unwrap();
     let imex = base.clone().with_integrator(Integrator::ImexEuler);

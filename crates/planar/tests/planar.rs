@@ -1,20 +1,15 @@
 //! The planar model against the reduced model (4): with the altitude held and the cable massless
 //! and stiff (the straight cable), eq. (3)'s x channel is (4) with g = x / sqrt(x^2 + y^2).
 
+mod common;
+
 use tautline_control::{ControllerKind, EvalOptions, Evaluator, InputLimit, Rtdc};
 use tautline_dynamics::{Recorder, Simulation, ZeroHistory};
-use tautline_model::fixtures;
 use tautline_model::signal::{Signal, StageSeries};
-use tautline_planar::{CableTable, Channel, Model, PlanarSetup, default_tether_path, load_tether};
+use tautline_planar::{Channel, Model, PlanarSetup};
 
 fn setup(model: Model, length_m: f64) -> PlanarSetup {
-    let scenario = fixtures::load_scenario("cable-20m").unwrap();
-    let table = CableTable::from_table1(&fixtures::load_default_table1().unwrap());
-    let tether = load_tether(&default_tether_path())
-        .unwrap()
-        .check(length_m)
-        .unwrap();
-    PlanarSetup::new(model, &scenario, table, tether, EvalOptions::default()).unwrap()
+    common::cable_20m_on(model, common::tether_at(length_m))
 }
 
 #[test]
@@ -136,17 +131,10 @@ fn planar_cable_runs_the_same_controller_and_its_tensions_only_pull() {
 
 #[test]
 fn transmission_dead_time_grows_with_the_cable_length() {
-    let scenario = fixtures::load_scenario("cable-20m").unwrap();
-    let table = CableTable::from_table1(&fixtures::load_default_table1().unwrap());
+    let (scenario, table) = (common::cable_20m(), common::table1_cable());
     let runs: Vec<_> = [20.0, 50.0]
         .iter()
-        .map(|&l| {
-            let tether = load_tether(&default_tether_path())
-                .unwrap()
-                .check(l)
-                .unwrap();
-            tautline_planar::transmission(&scenario, table, tether).unwrap()
-        })
+        .map(|&l| tautline_planar::transmission(&scenario, table, common::tether_at(l)).unwrap())
         .collect();
     eprintln!("{runs:?}");
     for r in &runs {

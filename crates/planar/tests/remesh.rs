@@ -2,15 +2,16 @@
 //! and momentum through the drum and the mount), keep the unstretched airborne length and the
 //! untouched segments' tensions continuous, and let a closed-loop run reel in past a segment.
 
-use tautline_control::{ControllerKind, EvalOptions};
-use tautline_model::fixtures;
+mod common;
+
+use tautline_control::ControllerKind;
 use tautline_planar::cable::CableConsts;
 use tautline_planar::catenary::ChainStatics;
 use tautline_planar::run::MeshLimit;
 use tautline_planar::system::{
     CableSystem, FarEnd, Integrator, MeshBooks, MeshChange, Scratch, State, WinchEnd, Wind,
 };
-use tautline_planar::{CableTable, Model, PlanarSetup, default_tether_path, load_tether};
+use tautline_planar::{Model, PlanarSetup};
 
 const MU: f64 = 0.0125;
 
@@ -45,20 +46,7 @@ fn reel_system() -> (CableSystem<2>, State<2>) {
 
 /// `cable-20m` on the planar-cable model with a cable of `length_m`.
 fn cable_20m_at(length_m: f64) -> PlanarSetup {
-    let scenario = fixtures::load_scenario("cable-20m").unwrap();
-    let table = CableTable::from_table1(&fixtures::load_default_table1().unwrap());
-    let tether = load_tether(&default_tether_path())
-        .unwrap()
-        .check(length_m)
-        .unwrap();
-    PlanarSetup::new(
-        Model::PlanarCable,
-        &scenario,
-        table,
-        tether,
-        EvalOptions::default(),
-    )
-    .unwrap()
+    common::cable_20m_on(Model::PlanarCable, common::tether_at(length_m))
 }
 
 /// Tension of every segment at `z`.
