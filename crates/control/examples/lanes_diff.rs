@@ -4,20 +4,14 @@
 
 use tautline_control::{ControllerKind, EvalOptions, Evaluator, LaneWidth};
 
+#[path = "support/usage.rs"]
+mod usage;
+
 const USAGE: &str = "usage: lanes_diff [SCENARIO] [rtdc|rc] [CANDIDATES] [auto|scalar|avx2|avx512]";
 
 fn main() {
-    if std::env::args().skip(1).any(|a| a == "--help" || a == "-h") {
-        println!("{USAGE}");
-        return;
-    }
-    match run() {
-        Ok(0) => {}
-        Ok(_) => std::process::exit(1),
-        Err(e) => {
-            eprintln!("error: {e}\n{USAGE}");
-            std::process::exit(2);
-        }
+    if usage::run_or_usage(USAGE, run).is_some_and(|differ| differ > 0) {
+        std::process::exit(1);
     }
 }
 

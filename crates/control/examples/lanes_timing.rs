@@ -10,18 +10,14 @@
 use std::time::Instant;
 use tautline_control::{ControllerKind, EvalOptions, Evaluator, LaneWidth};
 
+#[path = "support/usage.rs"]
+mod usage;
+
 const USAGE: &str =
     "usage: lanes_timing [CANDIDATES] [auto|scalar|avx2|avx512|all] [box SCENARIO rtdc|rc]";
 
 fn main() {
-    if std::env::args().skip(1).any(|a| a == "--help" || a == "-h") {
-        println!("{USAGE}");
-        return;
-    }
-    if let Err(e) = run() {
-        eprintln!("error: {e}\n{USAGE}");
-        std::process::exit(2);
-    }
+    usage::run_or_usage(USAGE, run);
 }
 
 fn run() -> Result<(), Box<dyn std::error::Error>> {

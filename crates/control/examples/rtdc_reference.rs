@@ -18,17 +18,13 @@ use tautline_control::{ControllerKind, EvalOptions, Evaluator, exact_rate_weight
 use tautline_dynamics::EtdCoefficients;
 use tautline_model::drag::DragForm;
 
+#[path = "support/usage.rs"]
+mod usage;
+
 const USAGE: &str = "usage: rtdc_reference [SETUP_FILE] [RUNS]";
 
 fn main() {
-    if std::env::args().skip(1).any(|a| a == "--help" || a == "-h") {
-        println!("{USAGE}");
-        return;
-    }
-    if let Err(e) = run() {
-        eprintln!("error: {e}\n{USAGE}");
-        std::process::exit(2);
-    }
+    usage::run_or_usage(USAGE, run);
 }
 
 fn run() -> Result<(), Box<dyn std::error::Error>> {
