@@ -8,6 +8,20 @@ use common::{assert_fails, json, run, tautline};
 const RC: &str = "18.530155413587387,13.892182343699655,10.353577929973191,1.350455085859656,0";
 const PID: &str = "3.125,0.9765625,2.5,1,0";
 
+/// `--controller` and `--params` of controller A, then of B.
+fn pair<'a>((ca, pa): (&'a str, &'a str), (cb, pb): (&'a str, &'a str)) -> [&'a str; 8] {
+    [
+        "--controller",
+        ca,
+        "--params",
+        pa,
+        "--controller",
+        cb,
+        "--params",
+        pb,
+    ]
+}
+
 #[test]
 fn compare_gives_the_paired_counts_and_exact_p_values() {
     let o = tautline()
@@ -18,16 +32,7 @@ fn compare_gives_the_paired_counts_and_exact_p_values() {
             "--samples",
             "60",
         ])
-        .args([
-            "--controller",
-            "rc",
-            "--params",
-            RC,
-            "--controller",
-            "rc",
-            "--params",
-            PID,
-        ])
+        .args(pair(("rc", RC), ("rc", PID)))
         .args(["--json", "--threads", "2"])
         .output()
         .unwrap();
@@ -57,16 +62,7 @@ fn compare_gives_the_paired_counts_and_exact_p_values() {
     // A controller against itself: no discordant draw, p = 1, every fitness tied.
     let o = tautline()
         .args(["compare", "--scenario", "unknown-delay", "--samples", "8"])
-        .args([
-            "--controller",
-            "rc",
-            "--params",
-            RC,
-            "--controller",
-            "RC",
-            "--params",
-            RC,
-        ])
+        .args(pair(("rc", RC), ("RC", RC)))
         .arg("--json")
         .output()
         .unwrap();
@@ -78,27 +74,12 @@ fn compare_gives_the_paired_counts_and_exact_p_values() {
 
 #[test]
 fn compare_refuses_bad_input_naming_it() {
-    let two_rc = |extra: &[&'static str]| {
-        let both = ["--controller", "rc", "--params", RC];
-        [&both[..], &both, extra].concat()
-    };
+    let two_rc = |extra: &[&'static str]| [&pair(("rc", RC), ("rc", RC))[..], extra].concat();
     let cases = [
         (vec!["--controller", "rc", "--params", RC], "exactly two"),
         (two_rc(&["--alpha", "1.5"]), "--alpha 1.5"),
         (two_rc(&["--samples", "0"]), "--samples 0"),
-        (
-            vec![
-                "--controller",
-                "rc",
-                "--params",
-                RC,
-                "--controller",
-                "pid",
-                "--params",
-                RC,
-            ],
-            "pid",
-        ),
+        (pair(("rc", RC), ("pid", RC)).to_vec(), "pid"),
     ];
     for (extra, want) in cases {
         let o = tautline()

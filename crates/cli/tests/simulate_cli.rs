@@ -20,15 +20,25 @@ const CONTRACT_KEYS: [&str; 12] = [
     "diverged_at_s",
 ];
 
+/// `simulate ... --json` of the loop, with `extra` flags.
+fn simulate_json(
+    scenario: &str,
+    controller: &str,
+    params: &str,
+    extra: &[&str],
+) -> serde_json::Value {
+    json_of(&loop_args(
+        "simulate",
+        scenario,
+        controller,
+        params,
+        &[extra, &["--json"]].concat(),
+    ))
+}
+
 #[test]
 fn json_has_the_contract_keys() {
-    let v = json_of(&loop_args(
-        "simulate",
-        "table2",
-        "rtdc",
-        "5,1,1,200",
-        &["--json"],
-    ));
+    let v = simulate_json("table2", "rtdc", "5,1,1,200", &[]);
     for key in CONTRACT_KEYS {
         assert!(v.get(key).is_some(), "missing {key}");
     }
@@ -37,32 +47,24 @@ fn json_has_the_contract_keys() {
     assert_eq!(v["controller"], "rtdc");
     assert_eq!(v["outcome"], "completed");
     // A failed run: diverged_at_s is its stop time and the fitness J_max - K_error t.
-    let v = json_of(&loop_args(
-        "simulate",
-        "table2",
-        "rc",
-        "0,0,0,0,0",
-        &["--json"],
-    ));
+    let v = simulate_json("table2", "rc", "0,0,0,0,0", &[]);
     let t = v["diverged_at_s"].as_f64().unwrap();
     assert!((v["fitness"].as_f64().unwrap() - (1200.0 - 10.0 * t)).abs() < 1e-9);
     // Sampled model and --x0.
-    let v = json_of(&loop_args(
-        "simulate",
+    let v = simulate_json(
         "cable-20m",
         "rc",
         "1,0.3,1,2,0.01",
-        &["--sampled", "0.002", "--x0", "0.5", "--json"],
-    ));
+        &["--sampled", "0.002", "--x0", "0.5"],
+    );
     assert_eq!(v["model"], "sampled");
     // Several runs: {"runs": [...]}.
-    let v = json_of(&loop_args(
-        "simulate",
+    let v = simulate_json(
         "table2",
         "rtdc",
         "5,1,1,200",
-        &["--controller", "rc", "--params", "1,0.3,1,2,0.01", "--json"],
-    ));
+        &["--controller", "rc", "--params", "1,0.3,1,2,0.01"],
+    );
     assert_eq!(v["runs"].as_array().unwrap().len(), 2);
     assert_eq!(v["runs"][1]["controller"], "rc");
 }
