@@ -65,21 +65,30 @@ fn a_file_is_not_replaced() {
     no_staging_left(dir.path());
 }
 
-#[test]
-fn a_folder_of_other_files_is_not_replaced() {
+/// A folder of the user's holding `files` (name, text) as `--out`: refused with exit code 1
+/// naming each of `expect`, every file left as it was and nothing staged left behind.
+fn assert_folder_kept(files: &[(&str, &str)], expect: &[&str]) {
     let dir = tempfile::tempdir().unwrap();
     let mine = dir.path().join("mine");
     std::fs::create_dir(&mine).unwrap();
-    std::fs::write(mine.join("data.csv"), "1,2").unwrap();
+    for (name, text) in files {
+        std::fs::write(mine.join(name), text).unwrap();
+    }
     let o = reproduce_quick(&mine, &[]);
     assert_eq!(o.status.code(), Some(1), "{o:?}");
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("not an earlier output"), "{err}");
-    assert_eq!(
-        std::fs::read_to_string(mine.join("data.csv")).unwrap(),
-        "1,2"
-    );
+    for e in expect {
+        assert!(err.contains(e), "{err}");
+    }
+    for (name, text) in files {
+        assert_eq!(std::fs::read_to_string(mine.join(name)).unwrap(), *text);
+    }
     no_staging_left(dir.path());
+}
+
+#[test]
+fn a_folder_of_other_files_is_not_replaced() {
+    assert_folder_kept(&[("data.csv", "1,2")], &["not an earlier output"]);
 }
 
 #[test]
@@ -101,18 +110,13 @@ fn an_earlier_output_is_replaced() {
 
 #[test]
 fn a_folder_with_files_of_the_same_names_is_not_replaced() {
-    let dir = tempfile::tempdir().unwrap();
-    let mine = dir.path().join("project");
-    std::fs::create_dir(&mine).unwrap();
-    std::fs::write(mine.join("summary.json"), "{\"mine\": 1}").unwrap();
-    std::fs::write(mine.join("report.md"), "# my report").unwrap();
-    let o = reproduce_quick(&mine, &[]);
-    assert_eq!(o.status.code(), Some(1), "{o:?}");
-    assert_eq!(
-        std::fs::read_to_string(mine.join("report.md")).unwrap(),
-        "# my report"
+    assert_folder_kept(
+        &[
+            ("summary.json", "{\"mine\": 1}"),
+            ("report.md", "# my report"),
+        ],
+        &[],
     );
-    no_staging_left(dir.path());
 }
 
 #[test]
@@ -274,21 +278,20 @@ fn enum_flag_values_are_case_insensitive() {
     assert_eq!(o.status.code(), Some(2), "{o:?}");
 }
 
+/// `xtask hho-benchmarks` at its smallest: one seed, one iteration, two dimensions.
+fn tiny_hho_benchmarks() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_xtask"));
+    c.args(["hho-benchmarks", "--seeds", "1", "--iterations", "1"])
+        .args(["--dim", "2"]);
+    c
+}
+
 #[test]
 fn hho_benchmarks_out_onto_a_file_is_refused_before_the_run() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("notes.md");
     std::fs::write(&file, "keep me").unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args([
-            "hho-benchmarks",
-            "--seeds",
-            "1",
-            "--iterations",
-            "1",
-            "--dim",
-            "2",
-        ])
+    let o = tiny_hho_benchmarks()
         .arg("--out")
         .arg(&file)
         .output()
@@ -308,16 +311,7 @@ fn a_pipe_whose_reader_is_gone_is_an_error_not_a_panic() {
     let dir = tempfile::tempdir().unwrap();
     let (reader, writer) = std::io::pipe().unwrap();
     drop(reader);
-    let o = Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args([
-            "hho-benchmarks",
-            "--seeds",
-            "1",
-            "--iterations",
-            "1",
-            "--dim",
-            "2",
-        ])
+    let o = tiny_hho_benchmarks()
         .arg("--out")
         .arg(dir.path().join("bench"))
         .stdout(std::process::Stdio::from(writer))

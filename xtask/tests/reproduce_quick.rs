@@ -384,7 +384,7 @@ fn an_unknown_lane_width_is_a_clear_error() {
 #[test]
 fn bad_flag_values_exit_2_naming_flag_and_value() {
     let dir = tempfile::tempdir().unwrap();
-    for (args, flag, value) in [
+    let mut cases = vec![
         (vec!["reproduce", "--threads", "0"], "--threads", "'0'"),
         (
             vec!["reproduce", "--seed", "-1"],
@@ -397,29 +397,26 @@ fn bad_flag_values_exit_2_naming_flag_and_value() {
             "--iterations",
             "'x'",
         ),
-        (
-            vec!["hho-benchmarks", "--dim", "-1"],
-            "from 1 to 10000",
-            "'-1'",
-        ),
-        // A dimension whose population cannot be allocated: refused before the run.
-        (
-            vec!["hho-benchmarks", "--dim", "1e10"],
-            "from 1 to 10000",
-            "'1e10'",
-        ),
-        (
-            vec!["hho-benchmarks", "--dim", "10000000000"],
-            "from 1 to 10000",
-            "'10000000000'",
-        ),
         // The golden summary is made with the scenarios' own seeds.
         (
             vec!["reproduce", "--seed", "5", "--check"],
             "--seed",
             "'--check'",
         ),
+    ];
+    // And dimensions whose population cannot be allocated: refused before the run.
+    for (dim, value) in [
+        ("-1", "'-1'"),
+        ("1e10", "'1e10'"),
+        ("10000000000", "'10000000000'"),
     ] {
+        cases.push((
+            vec!["hho-benchmarks", "--dim", dim],
+            "from 1 to 10000",
+            value,
+        ));
+    }
+    for (args, flag, value) in cases {
         let output = Command::new(env!("CARGO_BIN_EXE_xtask"))
             .args(&args)
             .arg("--out")
