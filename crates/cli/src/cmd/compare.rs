@@ -13,7 +13,7 @@ use tautline_model::format::significant;
 use tautline_tune::jobs::{ComparisonParams, ComparisonRecord};
 use tautline_tune::robust::{Paired, SignTest};
 
-use super::{CmdError, CmdResult};
+use super::{CmdError, CmdResult, bad};
 
 /// A difference counts when the p-value is below this.
 const ALPHA: f64 = 0.05;
@@ -46,10 +46,6 @@ pub struct Args {
     /// Print one JSON object to stdout instead of a text summary.
     #[arg(long)]
     pub json: bool,
-}
-
-fn bad(e: impl Into<anyhow::Error>) -> CmdError {
-    CmdError::BadInput(e.into())
 }
 
 /// The verdict of a paired failure count.
