@@ -112,7 +112,7 @@ pub(crate) fn monte_carlo_job(
 ) -> Result<MonteCarloJob, SettingError> {
     MonteCarloParams {
         scenario: scenario.clone(),
-        spec: spec.clone(),
+        spec: *spec,
         samples,
         seed: Some(seed),
         lanes: LaneWidth::Auto,
