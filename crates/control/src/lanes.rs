@@ -584,8 +584,8 @@ fn hermite_mid<S: Lanes>(
 #[inline(never)]
 fn history_before_start<S: Lanes>(
     mid: &mut S::V,
-    cand: &[usize; MAX_LANES],
-    start: &[usize; MAX_LANES],
+    cand: [usize; MAX_LANES],
+    start: [usize; MAX_LANES],
     g: usize,
 ) {
     for l in 0..S::LANES {
@@ -686,6 +686,290 @@ impl<'a, L: LaneLaw, F: Feed<'a, L>> WithSimd for Quad<Kernel<'a, L, F>> {
     }
 }
 
+/// The constants of one kernel run: the shared scenario, and the step's constants as lane vectors.
+#[derive(Clone, Copy)]
+struct RunConsts<'a, S: Lanes> {
+    shared: Shared<'a>,
+    z: S::V,
+    /// The ETD coefficients of rate 0 (state `I`: classic RK4 weights), and as vectors.
+    plain: EtdCoefficients,
+    q0: S::V,
+    f1_0: S::V,
+    f2x2_0: S::V,
+    f3_0: S::V,
+    /// `h`, `h/2` and `h/6`.
+    hv: S::V,
+    hhv: S::V,
+    s6: S::V,
+    /// The Hermite weights at a step's midpoint.
+    mw: [S::V; 4],
+    /// `tau_max / h`.
+    nh_m: S::V,
+    /// The steps of a whole run.
+    n_end: S::V,
+    /// The divergence bound.
+    qb: S::V,
+    /// The fitness's error bound and weight.
+    eb: S::V,
+    ke: S::V,
+    /// The shared scenario's initial state is finite and inside the divergence bound.
+    y0_ok: bool,
+    /// The shared scenario's initial error is NaN or past the error bound.
+    fails0: bool,
+    acc_c: samples::AccConsts<S>,
+}
+
+impl<'a, S: Lanes> RunConsts<'a, S> {
+    #[inline(always)]
+    fn new(s: S, shared: Shared<'a>) -> Self {
+        let p = shared.plan;
+        let h = p.h_s;
+        let plain = EtdCoefficients::plain(h);
+        let fit = shared.fit;
+        let y0 = shared.y0;
+        let e0 = shared.setpoint_m - y0[0];
+        Self {
+            shared,
+            z: s.splat_f64s(0.0),
+            plain,
+            q0: s.splat_f64s(plain.q),
+            f1_0: s.splat_f64s(plain.f1),
+            f2x2_0: s.splat_f64s(plain.f2x2),
+            f3_0: s.splat_f64s(plain.f3),
+            hv: s.splat_f64s(h),
+            hhv: s.splat_f64s(0.5 * h),
+            s6: s.splat_f64s(h / 6.0),
+            mw: p.mid_weights.map(|x| s.splat_f64s(x)),
+            nh_m: s.splat_f64s(p.tau_max_steps as f64),
+            n_end: s.splat_f64s(p.n_steps as f64),
+            qb: s.splat_f64s(p.divergence_bound),
+            eb: s.splat_f64s(fit.e_bound_m),
+            ke: s.splat_f64s(fit.k_e),
+            y0_ok: y0
+                .iter()
+                .all(|v| v.is_finite() && v.abs() <= p.divergence_bound),
+            fails0: e0.is_nan() || e0.abs() > fit.e_bound_m,
+            acc_c: samples::AccConsts::new(s, h, shared.horizon_s),
+        }
+    }
+}
+
+/// The lanes' candidates: each one's law constants and state, one vector per quantity (lane `l`
+/// of each belongs to candidate `cand[l]`; `usize::MAX` marks an idle lane). The step reads and
+/// writes these vectors in memory (a refill writes them lane by lane), so they are laid out in
+/// declaration order from a cache-line boundary: no vector straddles two lines.
+#[repr(C, align(64))]
+struct LaneState<S: Lanes> {
+    /// The law's constants ([`LaneLaw::constants`]).
+    k: [S::V; 8],
+    etd: EtdV<S>,
+    /// The state `(x, v, I, u, W)` at the lane's current node.
+    x: S::V,
+    v: S::V,
+    i: S::V,
+    u: S::V,
+    w: S::V,
+    /// The delayed inputs `u(t - tau)` and `u(t - tau_max)` at the node.
+    ud0: S::V,
+    um0: S::V,
+    /// The fitness sum so far.
+    sum: S::V,
+    /// The nodes the lane's run has done.
+    nf: S::V,
+    /// 1 for a lane with a candidate, 0 for an idle one.
+    active: S::V,
+    /// `[g, d]` at the node.
+    g0: S::V,
+    d0: S::V,
+    /// The fitness cap (`inf` for none).
+    capv: S::V,
+    /// The global step at which each lane's candidate started.
+    start: [usize; MAX_LANES],
+    cand: [usize; MAX_LANES],
+    /// Set by a refill: the interval ending at a new lane's `t = 0` must read as history.
+    fresh: bool,
+    /// Some active lane's filter is slow enough that its rate blend weight is exactly 1 (its
+    /// Hermite derivative is then `du1` itself). Rare in a tuning; without such a lane the
+    /// select in `stage1` would always take the blend.
+    any_plain: bool,
+    stats: BatchStats,
+}
+
+impl<S: Lanes> LaneState<S> {
+    /// Every lane idle.
+    #[inline(always)]
+    fn new(z: S::V) -> Self {
+        let lanes = S::LANES;
+        Self {
+            k: [z; 8],
+            etd: EtdV::<S> {
+                e: z,
+                e2: z,
+                q: z,
+                f1: z,
+                f2x2: z,
+                f3: z,
+                rate: z,
+                wt: z,
+                one_minus_wt: z,
+            },
+            x: z,
+            v: z,
+            i: z,
+            u: z,
+            w: z,
+            ud0: z,
+            um0: z,
+            sum: z,
+            nf: z,
+            active: z,
+            g0: z,
+            d0: z,
+            capv: z,
+            start: [0usize; MAX_LANES],
+            cand: [usize::MAX; MAX_LANES],
+            fresh: false,
+            any_plain: false,
+            stats: BatchStats {
+                lanes,
+                ..BatchStats::default()
+            },
+        }
+    }
+
+    /// Lane `l` takes a candidate of law `law` and fitness cap `cap` on scenario `sh`, at its
+    /// `t = 0`: its constants, its ETD coefficients (step `h`; `plain` for rate 0), its initial
+    /// state.
+    #[inline(always)]
+    fn place<L: LaneLaw>(
+        &mut self,
+        l: usize,
+        law: &L,
+        sh: &Shared<'_>,
+        cap: f64,
+        plain: EtdCoefficients,
+    ) {
+        let kc = law.constants();
+        for (m, kv) in self.k.iter_mut().enumerate().take(L::N) {
+            S::set(kv, l, kc[m]);
+        }
+        let a = law.rate();
+        let ec = if a != 0.0 {
+            EtdCoefficients::new(a, sh.plan.h_s)
+        } else {
+            plain
+        };
+        let etd = &mut self.etd;
+        S::set(&mut etd.e, l, ec.e);
+        S::set(&mut etd.e2, l, ec.e2);
+        S::set(&mut etd.q, l, ec.q);
+        S::set(&mut etd.f1, l, ec.f1);
+        S::set(&mut etd.f2x2, l, ec.f2x2);
+        S::set(&mut etd.f3, l, ec.f3);
+        S::set(&mut etd.rate, l, a);
+        let wt = law.rate_weight();
+        S::set(&mut etd.wt, l, wt);
+        S::set(&mut etd.one_minus_wt, l, 1.0 - wt);
+        let y0 = sh.y0;
+        S::set(&mut self.x, l, y0[0]);
+        S::set(&mut self.v, l, y0[1]);
+        S::set(&mut self.i, l, 0.0);
+        S::set(&mut self.u, l, 0.0);
+        S::set(&mut self.w, l, 0.0);
+        S::set(&mut self.ud0, l, 0.0);
+        S::set(&mut self.um0, l, 0.0);
+        S::set(&mut self.sum, l, 0.0);
+        S::set(&mut self.nf, l, 0.0);
+        S::set(&mut self.g0, l, sh.gd[0][0]);
+        S::set(&mut self.d0, l, sh.gd[0][1]);
+        S::set(&mut self.active, l, 1.0);
+        S::set(
+            &mut self.capv,
+            l,
+            if cap.is_nan() { f64::INFINITY } else { cap },
+        );
+    }
+
+    /// The first global step at which some active lane would run past its horizon (`n_steps`
+    /// steps a run): every lane is handed in at its last step at the latest, so reaching it is a
+    /// bug in the kernel (a lost attention flag), which must not turn into an endless loop.
+    #[inline(always)]
+    fn horizon(&self, n_steps: usize) -> usize {
+        (0..S::LANES)
+            .filter(|&l| self.cand[l] != usize::MAX)
+            .map(|l| self.start[l] + n_steps)
+            .min()
+            .unwrap_or(usize::MAX)
+    }
+
+    /// True when some active lane's rate blend weight is exactly 1 (see `any_plain`).
+    #[inline(always)]
+    fn plain_rate(&self) -> bool {
+        (0..S::LANES).any(|l| self.cand[l] != usize::MAX && S::get(&self.etd.wt, l) == 1.0)
+    }
+}
+
+/// The lanes' scenario: the shared one for a feed of candidates; for a feed of realisations
+/// each lane's own, with its table, plant delay, metrics setup and accumulators (unused, and
+/// compiled out, for a feed of candidates). Kept apart from [`LaneState`], whose lanes a refill
+/// writes one by one: for a feed of candidates nothing here is written per lane, so the
+/// compiler keeps these constants in registers.
+struct SampleLanes<'a, S: Lanes> {
+    /// The set-point and the cable bounds.
+    c: LawConsts<S>,
+    /// The drag's `-c`.
+    neg_c: S::V,
+    /// `tau / h`.
+    nh_t: S::V,
+    tabs: [&'a [[f64; 2]]; MAX_LANES],
+    rt_l: [usize; MAX_LANES],
+    setups: [Option<MetricsSetup>; MAX_LANES],
+    acc: samples::Acc<S>,
+}
+
+/// The delay line: rings of lane vectors indexed by the batch's global step (`& mask`).
+struct DelayLine<S: Lanes> {
+    /// The commanded input at each node.
+    ub: Vec<S::V>,
+    /// Its Hermite derivative at each node.
+    dub: Vec<S::V>,
+    /// The Hermite value at the middle of each interval `[j, j + 1]` of the delay line, computed
+    /// once when node `j + 1` gets its derivative: both delays read the same intervals.
+    umid: Vec<S::V>,
+    mask: usize,
+}
+
+/// What a step leaves for the hand-in of the lanes that need attention. (Passed to the hand-in by
+/// value: its lanes are read one by one there, and the copy keeps the step's own values in
+/// registers.)
+#[derive(Clone, Copy)]
+struct StepEnd<S: Lanes> {
+    /// `t` at the step's end node.
+    t1: S::V,
+    /// The filter update before the clamp.
+    un: S::V,
+    /// The commanded input at the end node.
+    u_out: S::V,
+    /// The divergence test's sum of magnitudes.
+    quick: S::V,
+    /// `|e|` at the end node.
+    ae: S::V,
+    /// Active lanes whose run failed, completed or passed its cap, or tripped the quick test.
+    attention: S::M,
+}
+
+/// A step's delayed inputs `u(t - tau)` and `u(t - tau_max)` at its middle (Hermite) and its end
+/// (node), zero before the lane's own `t = 0`; and the end reads as the delay line holds them.
+#[derive(Clone, Copy)]
+struct Delayed<S: Lanes> {
+    udm: S::V,
+    umm: S::V,
+    ude: S::V,
+    ume: S::V,
+    node_t: S::V,
+    node_m: S::V,
+}
+
 impl<'a, L: LaneLaw, F: Feed<'a, L>> Kernel<'a, L, F> {
     #[inline(always)]
     fn body<S: Lanes>(self, s: S) -> BatchStats {
@@ -693,452 +977,485 @@ impl<'a, L: LaneLaw, F: Feed<'a, L>> Kernel<'a, L, F> {
         let Kernel { shared, feed, .. } = self;
         let lanes = S::LANES;
         let p = shared.plan;
-        let h = p.h_s;
+        let rc = RunConsts::new(s, shared);
+        let z = rc.z;
         let cap = p.capacity;
-        let mask = cap - 1;
-        let (rt, rm) = (p.tau_steps, p.tau_max_steps);
-        let last = p.n_steps - 1;
-        let z = s.splat_f64s(0.0);
-        let mut c = LawConsts::new(s, shared.lo, shared.hi, shared.setpoint_m);
-        let plain = EtdCoefficients::plain(h);
-        let (q0, f1_0, f2x2_0, f3_0) = (
-            s.splat_f64s(plain.q),
-            s.splat_f64s(plain.f1),
-            s.splat_f64s(plain.f2x2),
-            s.splat_f64s(plain.f3),
-        );
-        let hh = 0.5 * h;
-        let (hv, hhv, s6) = (s.splat_f64s(h), s.splat_f64s(hh), s.splat_f64s(h / 6.0));
-        let mut neg_c = s.splat_f64s(shared.neg_c);
-        let mw = p.mid_weights.map(|x| s.splat_f64s(x));
-        let (mut nh_t, nh_m) = (s.splat_f64s(rt as f64), s.splat_f64s(rm as f64));
-        let n_end = s.splat_f64s(p.n_steps as f64);
-        let qb = s.splat_f64s(p.divergence_bound);
-        let eb = s.splat_f64s(shared.fit.e_bound_m);
-        let ke = s.splat_f64s(shared.fit.k_e);
-
-        let mut ub = vec![z; cap];
-        let mut dub = vec![z; cap];
-        // The Hermite value at the middle of each interval `[j, j + 1]` of the delay line, computed
-        // once when node `j + 1` gets its derivative: both delays read the same intervals.
-        let mut umid = vec![z; cap];
-        // Set by a refill: the interval ending at a new lane's `t = 0` must read as history.
-        let mut fresh = false;
-        let mut k = [z; 8];
-        let mut etd = EtdV::<S> {
-            e: z,
-            e2: z,
-            q: z,
-            f1: z,
-            f2x2: z,
-            f3: z,
-            rate: z,
-            wt: z,
-            one_minus_wt: z,
+        let mut dl = DelayLine::<S> {
+            ub: vec![z; cap],
+            dub: vec![z; cap],
+            umid: vec![z; cap],
+            mask: cap - 1,
         };
-        let (mut x, mut v, mut i, mut u, mut w) = (z, z, z, z, z);
-        let (mut ud0, mut um0, mut sum, mut nf, mut active) = (z, z, z, z, z);
-        let (mut g0, mut d0) = (z, z);
-        let mut capv = z;
-        let mut start = [0usize; MAX_LANES];
-        let mut cand = [usize::MAX; MAX_LANES];
-        let mut stats = BatchStats {
-            lanes,
-            ..BatchStats::default()
+        let mut st = LaneState::new(z);
+        let mut sl = SampleLanes::<S> {
+            c: LawConsts::new(s, shared.lo, shared.hi, shared.setpoint_m),
+            neg_c: s.splat_f64s(shared.neg_c),
+            nh_t: s.splat_f64s(p.tau_steps as f64),
+            tabs: [shared.gd; MAX_LANES],
+            rt_l: [p.tau_steps; MAX_LANES],
+            setups: [None; MAX_LANES],
+            acc: samples::Acc::<S>::new(z),
         };
-        let fit = shared.fit;
-        let y0 = shared.y0;
-        let y0_ok = y0
-            .iter()
-            .all(|v| v.is_finite() && v.abs() <= p.divergence_bound);
-        let e0 = shared.setpoint_m - y0[0];
-        let fails0 = e0.is_nan() || e0.abs() > fit.e_bound_m;
-        // A feed of realisations: each lane's own table, plant delay, metrics setup and
-        // accumulators (unused, and compiled out, for a feed of candidates).
-        let mut tabs: [&[[f64; 2]]; MAX_LANES] = [shared.gd; MAX_LANES];
-        let mut rt_l = [rt; MAX_LANES];
-        let mut setups: [Option<MetricsSetup>; MAX_LANES] = [None; MAX_LANES];
-        let mut acc = samples::Acc::<S>::new(z);
-        let acc_c = samples::AccConsts::new(s, h, shared.horizon_s);
-
-        // Puts the next candidate that needs a simulation into `lane` at global step `g`; marks the
-        // lane idle when none is left. Candidates failing at t = 0 are scored on the spot.
-        macro_rules! refill {
-            ($lane:expr, $g:expr) => {{
-                let l = $lane;
-                let g = $g;
-                let mut placed = false;
-                while let Some((j, law, cap)) = feed.next() {
-                    let scene = if F::SAMPLES { feed.scene(j) } else { None };
-                    let (sh, y0_ok, fails0) = match &scene {
-                        Some(sc) => {
-                            let e0 = shared.setpoint_m - sc.y0[0];
-                            (
-                                Shared {
-                                    gd: sc.gd,
-                                    neg_c: sc.neg_c,
-                                    lo: sc.lo,
-                                    hi: sc.hi,
-                                    y0: sc.y0,
-                                    ..shared
-                                },
-                                sc.y0
-                                    .iter()
-                                    .all(|v| v.is_finite() && v.abs() <= p.divergence_bound),
-                                e0.is_nan() || e0.abs() > fit.e_bound_m,
-                            )
-                        }
-                        None => (shared, y0_ok, fails0 || F::SAMPLES),
-                    };
-                    let y0 = sh.y0;
-                    let u0 = law.output0(&sh);
-                    let init_ok = y0_ok && u0.is_finite() && u0.abs() <= p.divergence_bound;
-                    if !init_ok || fails0 {
-                        feed.put_failed_at_start(j, fit.failed(0.0));
-                        stats.failed_at_start += 1;
-                        continue;
-                    }
-                    if let Some(sc) = &scene {
-                        S::set(&mut c.lo, l, sc.lo);
-                        S::set(&mut c.hi, l, sc.hi);
-                        S::set(&mut neg_c, l, sc.neg_c);
-                        S::set(&mut nh_t, l, sc.tau_steps as f64);
-                        tabs[l] = sc.gd;
-                        rt_l[l] = sc.tau_steps;
-                        setups[l] = Some(sc.setup);
-                        let o = samples::observer_at_start(sc.setup, y0, u0);
-                        acc.set(l, &o.parts(), &sc.setup);
-                    }
-                    let kc = law.constants();
-                    for (m, kv) in k.iter_mut().enumerate().take(L::N) {
-                        S::set(kv, l, kc[m]);
-                    }
-                    let a = law.rate();
-                    let ec = if a != 0.0 {
-                        EtdCoefficients::new(a, h)
-                    } else {
-                        plain
-                    };
-                    S::set(&mut etd.e, l, ec.e);
-                    S::set(&mut etd.e2, l, ec.e2);
-                    S::set(&mut etd.q, l, ec.q);
-                    S::set(&mut etd.f1, l, ec.f1);
-                    S::set(&mut etd.f2x2, l, ec.f2x2);
-                    S::set(&mut etd.f3, l, ec.f3);
-                    S::set(&mut etd.rate, l, a);
-                    let wt = law.rate_weight();
-                    S::set(&mut etd.wt, l, wt);
-                    S::set(&mut etd.one_minus_wt, l, 1.0 - wt);
-                    S::set(&mut x, l, y0[0]);
-                    S::set(&mut v, l, y0[1]);
-                    S::set(&mut i, l, 0.0);
-                    S::set(&mut u, l, 0.0);
-                    S::set(&mut w, l, 0.0);
-                    S::set(&mut ud0, l, 0.0);
-                    S::set(&mut um0, l, 0.0);
-                    S::set(&mut sum, l, 0.0);
-                    S::set(&mut nf, l, 0.0);
-                    S::set(&mut g0, l, sh.gd[0][0]);
-                    S::set(&mut d0, l, sh.gd[0][1]);
-                    S::set(&mut active, l, 1.0);
-                    S::set(&mut capv, l, if cap.is_nan() { f64::INFINITY } else { cap });
-                    if L::FILTER {
-                        // A filter law's input is 0 before t = 0 and at it (u0 = +0), so a lane
-                        // whose delay line reads +0 everywhere needs no history masks: its reads
-                        // before its own t = 0 give the history value bit for bit. Nodes are
-                        // never read further back than tau_max_steps + 1 < capacity, so no value
-                        // the lane uses comes from an earlier candidate (but see `fresh`).
-                        for slot in ub.iter_mut().chain(umid.iter_mut()) {
-                            S::set(slot, l, 0.0);
-                        }
-                    }
-                    S::set(&mut ub[g & mask], l, u0);
-                    S::set(&mut dub[g & mask], l, 0.0);
-                    fresh = true;
-                    start[l] = g;
-                    cand[l] = j;
-                    stats.lane_candidates += 1;
-                    placed = true;
-                    break;
-                }
-                if !placed {
-                    S::set(&mut active, l, 0.0);
-                    cand[l] = usize::MAX;
-                }
-            }};
-        }
 
         for l in 0..lanes {
-            refill!(l, 0usize);
+            Self::refill(feed, &rc, &mut st, &mut sl, &mut dl, l, 0usize);
         }
         let mut g = 0usize;
-        let mut n_active = cand[..lanes].iter().filter(|c| **c != usize::MAX).count();
-        // The first global step at which some active lane would run past its horizon: every lane
-        // is handed in at its last step at the latest, so reaching it is a bug in the kernel (a
-        // lost attention flag), which must not turn into an endless loop.
-        let horizon = |cand: &[usize; MAX_LANES], start: &[usize; MAX_LANES]| {
-            (0..lanes)
-                .filter(|&l| cand[l] != usize::MAX)
-                .map(|l| start[l] + p.n_steps)
-                .min()
-                .unwrap_or(usize::MAX)
-        };
-        let mut past = horizon(&cand, &start);
-        // Some active lane's filter is slow enough that its rate blend weight is exactly 1 (its
-        // Hermite derivative is then `du1` itself). Rare in a tuning; without such a lane the
-        // select below would always take the blend.
-        let plain_rate = |cand: &[usize; MAX_LANES], wt: &S::V| {
-            (0..lanes).any(|l| cand[l] != usize::MAX && S::get(wt, l) == 1.0)
-        };
-        let mut any_plain = plain_rate(&cand, &etd.wt);
-        let mut stage = [[0.0f64; MAX_LANES]; 4];
+        let mut n_active = st.cand[..lanes]
+            .iter()
+            .filter(|c| **c != usize::MAX)
+            .count();
+        let mut past = st.horizon(p.n_steps);
+        st.any_plain = st.plain_rate();
         while n_active > 0 {
-            // Signals at the middle and end of each lane's own step (the start is the previous
-            // end), gathered per lane.
-            for l in 0..lanes {
-                let n = g.wrapping_sub(start[l]).min(last);
-                let tab = if F::SAMPLES { tabs[l] } else { shared.gd };
-                let row = &tab[2 * n + 1..2 * n + 3];
-                stage[0][l] = row[0][0];
-                stage[1][l] = row[0][1];
-                stage[2][l] = row[1][0];
-                stage[3][l] = row[1][1];
-            }
-            let [gm, dm, g1, d1] = stage.map(|a| S::load(&a[..lanes]));
-
-            // Stage 1 (t_n): Plant::rhs, Controller::rhs, output, N = u' + a u, W' = u - u(t - tau_max).
-            let dv1 = law::accel(s, neg_c, v, g0, ud0, d0);
-            let (e1, du1) = L::rhs(s, &k, &c, x, v, i, u, w);
-            // A filter state is clamped after every step (and starts at 0, inside the bounds), so
-            // its output at the start of a step is the state itself.
-            let uo1 = if L::FILTER {
-                u
-            } else {
-                output::<S, L>(s, &k, &c, x, v, i, u)
-            };
-            let n1 = s.add_f64s(du1, s.mul_f64s(etd.rate, u));
-            let dw1 = s.sub_f64s(uo1, um0);
-            // Controller::output_rate: the Hermite derivative stored at node n.
-            dub[g & mask] = if L::FILTER {
-                let slow = L::slow_rate(s, &k, &c, x, v, dv1, dw1);
-                let blend = law::blended_rate(s, &c, u, du1, etd.wt, etd.one_minus_wt, slow);
-                // Controller::output_rate's "outside the bounds" case cannot occur (see uo1).
-                if any_plain {
-                    s.select_f64s(s.equal_f64s(etd.wt, c.one), du1, blend)
-                } else {
-                    blend
-                }
-            } else {
-                let ud = L::drive(s, &k, &c, x, v, i);
-                let outside = s.or_m64s(s.greater_than_f64s(ud, c.hi), s.less_than_f64s(ud, c.lo));
-                s.select_f64s(outside, z, L::slow_rate(s, &k, &c, x, v, dv1, dw1))
-            };
-
-            // The interval ending at node g now has both derivatives: its midpoint value, read
-            // by both delays (rt, rm >= 1). For a lane that starts at g it lies before t = 0.
-            let prev = g.wrapping_sub(1) & mask;
-            umid[prev] = hermite_mid(s, &mw, &ub, &dub, prev, mask);
-            if fresh {
-                fresh = false;
-                history_before_start::<S>(&mut umid[prev], &cand, &start, g);
-            }
-
-            // Delayed reads at the middle (Hermite) and the end (node) of the step; zero before
-            // the lane's own t = 0 (for a filter law the delay line holds those zeros).
-            let (mid_t, node_t) = if F::SAMPLES {
-                // Each realisation its own plant delay: the reads gathered lane by lane.
-                let (mut a, mut b) = ([0.0; MAX_LANES], [0.0; MAX_LANES]);
-                for l in 0..lanes {
-                    a[l] = S::get(&umid[g.wrapping_sub(rt_l[l]) & mask], l);
-                    b[l] = S::get(&ub[(g + 1).wrapping_sub(rt_l[l]) & mask], l);
-                }
-                (S::load(&a[..lanes]), S::load(&b[..lanes]))
-            } else {
-                (
-                    umid[g.wrapping_sub(rt) & mask],
-                    ub[(g + 1).wrapping_sub(rt) & mask],
-                )
-            };
-            let mid_m = umid[g.wrapping_sub(rm) & mask];
-            let node_m = ub[(g + 1).wrapping_sub(rm) & mask];
-            let (udm, umm, ude, ume) = if L::FILTER {
-                (mid_t, mid_m, node_t, node_m)
-            } else {
-                let hist_t = s.less_than_f64s(nf, nh_t);
-                let hist_m = s.less_than_f64s(nf, nh_m);
-                (
-                    s.select_f64s(hist_t, z, mid_t),
-                    s.select_f64s(hist_m, z, mid_m),
-                    s.select_f64s(hist_t, z, node_t),
-                    s.select_f64s(hist_m, z, node_m),
-                )
-            };
-
-            // Stages 2 and 3 (t_n + h/2).
-            let sa = half_step(s, hhv, q0, &etd, [x, v, i, u, w], [v, dv1, e1, n1, dw1]);
-            let [_, va, ia, ua, _] = sa;
-            let dv2 = law::accel(s, neg_c, va, gm, udm, dm);
-            let (e2, n2, dw2) = later_stage::<S, L>(s, &k, &c, etd.rate, sa, umm);
-            let sb = half_step(s, hhv, q0, &etd, [x, v, i, u, w], [va, dv2, e2, n2, dw2]);
-            let [_, vb, _, _, _] = sb;
-            let dv3 = law::accel(s, neg_c, vb, gm, udm, dm);
-            let (e3, n3, dw3) = later_stage::<S, L>(s, &k, &c, etd.rate, sb, umm);
-
-            // Stage 4 (t_n + h).
-            let xc = lane::axpy(s, x, hv, vb);
-            let vc = lane::axpy(s, v, hv, dv3);
-            let ic = lane::etd_end(s, ia, q0, c.two, e3, e1);
-            let uc = lane::etd_end(s, s.mul_f64s(etd.e2, ua), etd.q, c.two, n3, n1);
-            let wc = lane::axpy(s, w, hv, dw3);
-            let dv4 = law::accel(s, neg_c, vc, g1, ude, d1);
-            let (e4, n4, dw4) = later_stage::<S, L>(s, &k, &c, etd.rate, [xc, vc, ic, uc, wc], ume);
-
-            // Combination: RK4 for x, v, W; ETDRK4 for I (rate 0) and u.
-            x = lane::rk4_update(s, x, s6, c.two, [v, va, vb, vc]);
-            v = lane::rk4_update(s, v, s6, c.two, [dv1, dv2, dv3, dv4]);
-            w = lane::rk4_update(s, w, s6, c.two, [dw1, dw2, dw3, dw4]);
-            i = lane::etd_update(s, i, [f1_0, f2x2_0, f3_0], [e1, e2, e3, e4]);
-            let un = lane::etd_update(
-                s,
-                s.mul_f64s(etd.e, u),
-                [etd.f1, etd.f2x2, etd.f3],
-                [n1, n2, n3, n4],
-            );
-            // Controller::project (anti-windup clamp); the commanded input is the clamped state.
-            u = if L::FILTER { law::clamp(s, &c, un) } else { un };
-            let u_out = if L::FILTER {
-                u
-            } else {
-                output::<S, L>(s, &k, &c, x, v, i, u)
-            };
-
-            // The driver's divergence test, the push, the next step's start reads, the observer.
-            let quick = s.add_f64s(
-                s.add_f64s(
-                    s.add_f64s(s.abs_f64s(x), s.abs_f64s(v)),
-                    s.add_f64s(s.abs_f64s(i), s.abs_f64s(u)),
-                ),
-                // A filter law's u_out is u: its term would only repeat |u|.
-                if L::FILTER {
-                    s.abs_f64s(w)
-                } else {
-                    s.add_f64s(s.abs_f64s(w), s.abs_f64s(u_out))
-                },
-            );
-            // A non-finite filter update must end the run as in the scalar path, where the clamp
-            // keeps a NaN (the kernel's min/max clamp would not): `un - un` is NaN exactly then.
-            let quick = s.add_f64s(quick, s.sub_f64s(un, un));
-            let quick_bad = s.not_m64s(s.less_than_or_equal_f64s(quick, qb));
-            ub[(g + 1) & mask] = u_out;
-            dub[(g + 1) & mask] = z;
-            let nf1 = s.add_f64s(nf, c.one);
-            (ud0, um0) = if L::FILTER {
-                (node_t, node_m)
-            } else {
-                (
-                    s.select_f64s(s.less_than_f64s(nf1, nh_t), z, node_t),
-                    s.select_f64s(s.less_than_f64s(nf1, nh_m), z, node_m),
-                )
-            };
-            let e = law::error(s, &c, x);
-            let ae = s.abs_f64s(e);
-            // NaN or |e| > e_bound.
-            let e_bad = s.not_m64s(s.less_than_or_equal_f64s(ae, eb));
-            let t1 = s.mul_f64s(nf1, hv);
-            sum = law::fitness_add(s, sum, ke, t1, e);
-            if F::SAMPLES {
-                let clean = s.not_m64s(s.or_m64s(quick_bad, e_bad));
-                acc.step(s, &acc_c, clean, nf1, t1, e, ae, u_out, sum);
-            }
-            nf = nf1;
-            (g0, d0) = (g1, d1);
-            let done = s.equal_f64s(nf1, n_end);
-            // The fitness cap: the sum passed it (FitnessOnly::with_cap).
-            let over = s.greater_than_f64s(sum, capv);
-            let attention = s.and_m64s(
-                s.greater_than_f64s(active, z),
-                s.or_m64s(s.or_m64s(quick_bad, e_bad), s.or_m64s(done, over)),
-            );
+            let end = Self::step(s, &rc, &mut st, &mut sl, &mut dl, g);
             g += 1;
-            stats.lane_steps += lanes as u64;
-            if s.any(attention) {
+            st.stats.lane_steps += lanes as u64;
+            if s.any(end.attention) {
                 for l in 0..lanes {
-                    if cand[l] == usize::MAX {
+                    if st.cand[l] == usize::MAX || !Self::hand_in(feed, &rc, &st, &mut sl, end, l) {
                         continue;
                     }
-                    let t1l = S::get(&t1, l);
-                    let vals = [
-                        S::get(&x, l),
-                        S::get(&v, l),
-                        S::get(&i, l),
-                        S::get(&u, l),
-                        S::get(&w, l),
-                        S::get(&u_out, l),
-                    ];
-                    let diverged = !S::get(&un, l).is_finite()
-                        || vals
-                            .iter()
-                            .any(|a| !a.is_finite() || a.abs() > p.divergence_bound);
-                    let el = shared.setpoint_m - vals[0];
-                    let failed = diverged || el.is_nan() || el.abs() > fit.e_bound_m;
-                    let completed = S::get(&nf1, l) == p.n_steps as f64;
-                    if let Some(setup) = setups[l].filter(|_| F::SAMPLES) {
-                        // The kernel's `quick_bad` and `e_bad`, for this lane.
-                        let clean = S::get(&quick, l) <= p.divergence_bound
-                            && S::get(&ae, l) <= fit.e_bound_m;
-                        if clean && !completed {
-                            continue;
-                        }
-                        let mut o = MetricsObserver::from_parts(setup, acc.get(l));
-                        let outcome = if diverged {
-                            Outcome::Diverged {
-                                t_s: t1l,
-                                non_finite: true,
-                            }
-                        } else if !clean
-                            && samples::observe(
-                                &mut o,
-                                S::get(&nf1, l) as usize,
-                                t1l,
-                                [vals[0], vals[1]],
-                                vals[5],
-                            )
-                        {
-                            Outcome::Stopped { t_s: t1l }
-                        } else if completed {
-                            Outcome::Completed
-                        } else {
-                            // Only the quick test tripped: the node is observed, the run goes on.
-                            acc.set(l, &o.parts(), &setup);
-                            continue;
-                        };
-                        feed.put_metrics(cand[l], o.finish(outcome));
-                    } else {
-                        let capped = S::get(&sum, l) > S::get(&capv, l);
-                        if !(failed || completed || capped) {
-                            continue;
-                        }
-                        feed.put(
-                            cand[l],
-                            if failed {
-                                fit.failed(t1l)
-                            } else {
-                                S::get(&sum, l)
-                            },
-                        );
-                    }
-                    stats.candidate_steps += (g - start[l]) as u64;
-                    refill!(l, g);
-                    if cand[l] == usize::MAX {
+                    st.stats.candidate_steps += (g - st.start[l]) as u64;
+                    Self::refill(feed, &rc, &mut st, &mut sl, &mut dl, l, g);
+                    if st.cand[l] == usize::MAX {
                         n_active -= 1;
                     }
                 }
-                past = horizon(&cand, &start);
-                any_plain = plain_rate(&cand, &etd.wt);
+                past = st.horizon(p.n_steps);
+                st.any_plain = st.plain_rate();
             }
             assert!(g < past, "lane kernel: a lane ran past its last step");
         }
-        stats
+        st.stats
+    }
+
+    /// Puts the next candidate that needs a simulation into lane `l` at global step `g`; marks the
+    /// lane idle when none is left. Candidates failing at t = 0 are scored on the spot.
+    #[inline(always)]
+    fn refill<S: Lanes>(
+        feed: &mut F,
+        rc: &RunConsts<'a, S>,
+        st: &mut LaneState<S>,
+        sl: &mut SampleLanes<'a, S>,
+        dl: &mut DelayLine<S>,
+        l: usize,
+        g: usize,
+    ) {
+        let shared = rc.shared;
+        let p = shared.plan;
+        let fit = shared.fit;
+        while let Some((j, law, cap)) = feed.next() {
+            let scene = if F::SAMPLES { feed.scene(j) } else { None };
+            let (sh, y0_ok, fails0) = match &scene {
+                Some(sc) => {
+                    let e0 = shared.setpoint_m - sc.y0[0];
+                    (
+                        Shared {
+                            gd: sc.gd,
+                            neg_c: sc.neg_c,
+                            lo: sc.lo,
+                            hi: sc.hi,
+                            y0: sc.y0,
+                            ..shared
+                        },
+                        sc.y0
+                            .iter()
+                            .all(|v| v.is_finite() && v.abs() <= p.divergence_bound),
+                        e0.is_nan() || e0.abs() > fit.e_bound_m,
+                    )
+                }
+                None => (shared, rc.y0_ok, rc.fails0 || F::SAMPLES),
+            };
+            let y0 = sh.y0;
+            let u0 = law.output0(&sh);
+            let init_ok = y0_ok && u0.is_finite() && u0.abs() <= p.divergence_bound;
+            if !init_ok || fails0 {
+                feed.put_failed_at_start(j, fit.failed(0.0));
+                st.stats.failed_at_start += 1;
+                continue;
+            }
+            if let Some(sc) = &scene {
+                S::set(&mut sl.c.lo, l, sc.lo);
+                S::set(&mut sl.c.hi, l, sc.hi);
+                S::set(&mut sl.neg_c, l, sc.neg_c);
+                S::set(&mut sl.nh_t, l, sc.tau_steps as f64);
+                sl.tabs[l] = sc.gd;
+                sl.rt_l[l] = sc.tau_steps;
+                sl.setups[l] = Some(sc.setup);
+                let o = samples::observer_at_start(sc.setup, y0, u0);
+                sl.acc.set(l, &o.parts(), &sc.setup);
+            }
+            st.place(l, &law, &sh, cap, rc.plain);
+            if L::FILTER {
+                // A filter law's input is 0 before t = 0 and at it (u0 = +0), so a lane whose
+                // delay line reads +0 everywhere needs no history masks: its reads before its
+                // own t = 0 give the history value bit for bit. Nodes are never read further back
+                // than tau_max_steps + 1 < capacity, so no value the lane uses comes from an
+                // earlier candidate (but see `fresh`).
+                for slot in dl.ub.iter_mut().chain(dl.umid.iter_mut()) {
+                    S::set(slot, l, 0.0);
+                }
+            }
+            S::set(&mut dl.ub[g & dl.mask], l, u0);
+            S::set(&mut dl.dub[g & dl.mask], l, 0.0);
+            st.fresh = true;
+            st.start[l] = g;
+            st.cand[l] = j;
+            st.stats.lane_candidates += 1;
+            return;
+        }
+        S::set(&mut st.active, l, 0.0);
+        st.cand[l] = usize::MAX;
+    }
+
+    /// One batch step of every lane, global step `g` (each lane at its own step `g - start`).
+    #[inline(always)]
+    fn step<S: Lanes>(
+        s: S,
+        rc: &RunConsts<'a, S>,
+        st: &mut LaneState<S>,
+        sl: &mut SampleLanes<'a, S>,
+        dl: &mut DelayLine<S>,
+        g: usize,
+    ) -> StepEnd<S> {
+        let p = rc.shared.plan;
+        let mask = dl.mask;
+        let z = rc.z;
+        let [gm, dm, g1, d1] = Self::signals(st, sl, rc.shared.gd, g, p.n_steps - 1);
+        let (d1v, du) = Self::stage1(s, rc, st, sl);
+        dl.dub[g & mask] = du;
+        let rd = Self::delayed_reads(s, rc, st, sl, dl, g);
+        let un = Self::advance(s, rc, st, sl, d1v, [gm, dm, g1, d1], rd);
+        let c = &sl.c;
+        let (x, v, i, u, w) = (st.x, st.v, st.i, st.u, st.w);
+        let u_out = if L::FILTER {
+            u
+        } else {
+            output::<S, L>(s, &st.k, c, x, v, i, u)
+        };
+
+        // The driver's divergence test, the push, the next step's start reads, the observer.
+        let quick = s.add_f64s(
+            s.add_f64s(
+                s.add_f64s(s.abs_f64s(x), s.abs_f64s(v)),
+                s.add_f64s(s.abs_f64s(i), s.abs_f64s(u)),
+            ),
+            // A filter law's u_out is u: its term would only repeat |u|.
+            if L::FILTER {
+                s.abs_f64s(w)
+            } else {
+                s.add_f64s(s.abs_f64s(w), s.abs_f64s(u_out))
+            },
+        );
+        // A non-finite filter update must end the run as in the scalar path, where the clamp
+        // keeps a NaN (the kernel's min/max clamp would not): `un - un` is NaN exactly then.
+        let quick = s.add_f64s(quick, s.sub_f64s(un, un));
+        let quick_bad = s.not_m64s(s.less_than_or_equal_f64s(quick, rc.qb));
+        dl.ub[(g + 1) & mask] = u_out;
+        dl.dub[(g + 1) & mask] = z;
+        let nf1 = s.add_f64s(st.nf, c.one);
+        (st.ud0, st.um0) = if L::FILTER {
+            (rd.node_t, rd.node_m)
+        } else {
+            (
+                s.select_f64s(s.less_than_f64s(nf1, sl.nh_t), z, rd.node_t),
+                s.select_f64s(s.less_than_f64s(nf1, rc.nh_m), z, rd.node_m),
+            )
+        };
+        let e = law::error(s, c, x);
+        let ae = s.abs_f64s(e);
+        // NaN or |e| > e_bound.
+        let e_bad = s.not_m64s(s.less_than_or_equal_f64s(ae, rc.eb));
+        let t1 = s.mul_f64s(nf1, rc.hv);
+        st.sum = law::fitness_add(s, st.sum, rc.ke, t1, e);
+        if F::SAMPLES {
+            let clean = s.not_m64s(s.or_m64s(quick_bad, e_bad));
+            sl.acc
+                .step(s, &rc.acc_c, clean, nf1, t1, e, ae, u_out, st.sum);
+        }
+        st.nf = nf1;
+        (st.g0, st.d0) = (g1, d1);
+        let done = s.equal_f64s(nf1, rc.n_end);
+        // The fitness cap: the sum passed it (FitnessOnly::with_cap).
+        let over = s.greater_than_f64s(st.sum, st.capv);
+        let attention = s.and_m64s(
+            s.greater_than_f64s(st.active, z),
+            s.or_m64s(s.or_m64s(quick_bad, e_bad), s.or_m64s(done, over)),
+        );
+        StepEnd {
+            t1,
+            un,
+            u_out,
+            quick,
+            ae,
+            attention,
+        }
+    }
+
+    /// Signals `[g_m, d_m, g_1, d_1]` at the middle and end of each lane's own step (the start is
+    /// the previous end), gathered per lane from `gd` (a feed of realisations: the lane's own
+    /// table); `last` is a run's last step.
+    #[inline(always)]
+    fn signals<S: Lanes>(
+        st: &LaneState<S>,
+        sl: &SampleLanes<'a, S>,
+        gd: &[[f64; 2]],
+        g: usize,
+        last: usize,
+    ) -> [S::V; 4] {
+        let mut stage = [[0.0f64; MAX_LANES]; 4];
+        #[allow(
+            clippy::needless_range_loop,
+            reason = "lane l indexes the lane's start, its table and four stage arrays"
+        )]
+        for l in 0..S::LANES {
+            let n = g.wrapping_sub(st.start[l]).min(last);
+            let tab = if F::SAMPLES { sl.tabs[l] } else { gd };
+            let row = &tab[2 * n + 1..2 * n + 3];
+            stage[0][l] = row[0][0];
+            stage[1][l] = row[0][1];
+            stage[2][l] = row[1][0];
+            stage[3][l] = row[1][1];
+        }
+        stage.map(|a| S::load(&a[..S::LANES]))
+    }
+
+    /// Stage 1 (t_n): `[dv1, e1, n1, dw1]`, and the Hermite derivative at the lane's node.
+    #[inline(always)]
+    fn stage1<S: Lanes>(
+        s: S,
+        rc: &RunConsts<'a, S>,
+        st: &LaneState<S>,
+        sl: &SampleLanes<'a, S>,
+    ) -> ([S::V; 4], S::V) {
+        let (k, c, etd) = (&st.k, &sl.c, &st.etd);
+        let (x, v, i, u, w) = (st.x, st.v, st.i, st.u, st.w);
+        // Stage 1 (t_n): Plant::rhs, Controller::rhs, output, N = u' + a u, W' = u - u(t - tau_max).
+        let dv1 = law::accel(s, sl.neg_c, v, st.g0, st.ud0, st.d0);
+        let (e1, du1) = L::rhs(s, k, c, x, v, i, u, w);
+        // A filter state is clamped after every step (and starts at 0, inside the bounds), so
+        // its output at the start of a step is the state itself.
+        let uo1 = if L::FILTER {
+            u
+        } else {
+            output::<S, L>(s, k, c, x, v, i, u)
+        };
+        let n1 = s.add_f64s(du1, s.mul_f64s(etd.rate, u));
+        let dw1 = s.sub_f64s(uo1, st.um0);
+        // Controller::output_rate: the Hermite derivative stored at node n.
+        let du = if L::FILTER {
+            let slow = L::slow_rate(s, k, c, x, v, dv1, dw1);
+            let blend = law::blended_rate(s, c, u, du1, etd.wt, etd.one_minus_wt, slow);
+            // Controller::output_rate's "outside the bounds" case cannot occur (see uo1).
+            if st.any_plain {
+                s.select_f64s(s.equal_f64s(etd.wt, c.one), du1, blend)
+            } else {
+                blend
+            }
+        } else {
+            let ud = L::drive(s, k, c, x, v, i);
+            let outside = s.or_m64s(s.greater_than_f64s(ud, c.hi), s.less_than_f64s(ud, c.lo));
+            s.select_f64s(outside, rc.z, L::slow_rate(s, k, c, x, v, dv1, dw1))
+        };
+        ([dv1, e1, n1, dw1], du)
+    }
+
+    /// The midpoint value of the interval ending at node `g` (whose derivatives are both known
+    /// now), and the step's delayed reads.
+    #[inline(always)]
+    fn delayed_reads<S: Lanes>(
+        s: S,
+        rc: &RunConsts<'a, S>,
+        st: &mut LaneState<S>,
+        sl: &SampleLanes<'a, S>,
+        dl: &mut DelayLine<S>,
+        g: usize,
+    ) -> Delayed<S> {
+        let p = rc.shared.plan;
+        let (rt, rm) = (p.tau_steps, p.tau_max_steps);
+        let mask = dl.mask;
+        let z = rc.z;
+        let (ub, umid) = (&dl.ub, &mut dl.umid);
+        // The interval ending at node g now has both derivatives: its midpoint value, read
+        // by both delays (rt, rm >= 1). For a lane that starts at g it lies before t = 0.
+        let prev = g.wrapping_sub(1) & mask;
+        umid[prev] = hermite_mid(s, &rc.mw, ub, &dl.dub, prev, mask);
+        if st.fresh {
+            st.fresh = false;
+            history_before_start::<S>(&mut umid[prev], st.cand, st.start, g);
+        }
+
+        // Delayed reads at the middle (Hermite) and the end (node) of the step; zero before
+        // the lane's own t = 0 (for a filter law the delay line holds those zeros).
+        let (mid_t, node_t) = if F::SAMPLES {
+            // Each realisation its own plant delay: the reads gathered lane by lane.
+            let (mut a, mut b) = ([0.0; MAX_LANES], [0.0; MAX_LANES]);
+            for l in 0..S::LANES {
+                a[l] = S::get(&umid[g.wrapping_sub(sl.rt_l[l]) & mask], l);
+                b[l] = S::get(&ub[(g + 1).wrapping_sub(sl.rt_l[l]) & mask], l);
+            }
+            (S::load(&a[..S::LANES]), S::load(&b[..S::LANES]))
+        } else {
+            (
+                umid[g.wrapping_sub(rt) & mask],
+                ub[(g + 1).wrapping_sub(rt) & mask],
+            )
+        };
+        let mid_m = umid[g.wrapping_sub(rm) & mask];
+        let node_m = ub[(g + 1).wrapping_sub(rm) & mask];
+        let (udm, umm, ude, ume) = if L::FILTER {
+            (mid_t, mid_m, node_t, node_m)
+        } else {
+            let hist_t = s.less_than_f64s(st.nf, sl.nh_t);
+            let hist_m = s.less_than_f64s(st.nf, rc.nh_m);
+            (
+                s.select_f64s(hist_t, z, mid_t),
+                s.select_f64s(hist_m, z, mid_m),
+                s.select_f64s(hist_t, z, node_t),
+                s.select_f64s(hist_m, z, node_m),
+            )
+        };
+        Delayed {
+            udm,
+            umm,
+            ude,
+            ume,
+            node_t,
+            node_m,
+        }
+    }
+
+    /// Stages 2 to 4 and the combination, from stage 1's `[dv1, e1, n1, dw1]`, the signals
+    /// `[g_m, d_m, g_1, d_1]` and the delayed reads: the state at the step's end node (`u`
+    /// clamped), and the filter update `un` before the clamp.
+    #[inline(always)]
+    fn advance<S: Lanes>(
+        s: S,
+        rc: &RunConsts<'a, S>,
+        st: &mut LaneState<S>,
+        sl: &SampleLanes<'a, S>,
+        d1v: [S::V; 4],
+        sig: [S::V; 4],
+        rd: Delayed<S>,
+    ) -> S::V {
+        let (k, c, etd, neg_c) = (&st.k, &sl.c, &st.etd, sl.neg_c);
+        let (hhv, hv, q0) = (rc.hhv, rc.hv, rc.q0);
+        let (x, v, i, u, w) = (st.x, st.v, st.i, st.u, st.w);
+        let [dv1, e1, n1, dw1] = d1v;
+        let [gm, dm, g1, d1] = sig;
+
+        // Stages 2 and 3 (t_n + h/2).
+        let sa = half_step(s, hhv, q0, etd, [x, v, i, u, w], [v, dv1, e1, n1, dw1]);
+        let [_, va, ia, ua, _] = sa;
+        let dv2 = law::accel(s, neg_c, va, gm, rd.udm, dm);
+        let (e2, n2, dw2) = later_stage::<S, L>(s, k, c, etd.rate, sa, rd.umm);
+        let sb = half_step(s, hhv, q0, etd, [x, v, i, u, w], [va, dv2, e2, n2, dw2]);
+        let [_, vb, _, _, _] = sb;
+        let dv3 = law::accel(s, neg_c, vb, gm, rd.udm, dm);
+        let (e3, n3, dw3) = later_stage::<S, L>(s, k, c, etd.rate, sb, rd.umm);
+
+        // Stage 4 (t_n + h).
+        let xc = lane::axpy(s, x, hv, vb);
+        let vc = lane::axpy(s, v, hv, dv3);
+        let ic = lane::etd_end(s, ia, q0, c.two, e3, e1);
+        let uc = lane::etd_end(s, s.mul_f64s(etd.e2, ua), etd.q, c.two, n3, n1);
+        let wc = lane::axpy(s, w, hv, dw3);
+        let dv4 = law::accel(s, neg_c, vc, g1, rd.ude, d1);
+        let (e4, n4, dw4) = later_stage::<S, L>(s, k, c, etd.rate, [xc, vc, ic, uc, wc], rd.ume);
+
+        // Combination: RK4 for x, v, W; ETDRK4 for I (rate 0) and u.
+        let s6 = rc.s6;
+        let xn = lane::rk4_update(s, x, s6, c.two, [v, va, vb, vc]);
+        let vn = lane::rk4_update(s, v, s6, c.two, [dv1, dv2, dv3, dv4]);
+        let wn = lane::rk4_update(s, w, s6, c.two, [dw1, dw2, dw3, dw4]);
+        let in_ = lane::etd_update(s, i, [rc.f1_0, rc.f2x2_0, rc.f3_0], [e1, e2, e3, e4]);
+        let un = lane::etd_update(
+            s,
+            s.mul_f64s(etd.e, u),
+            [etd.f1, etd.f2x2, etd.f3],
+            [n1, n2, n3, n4],
+        );
+        // Controller::project (anti-windup clamp); the commanded input is the clamped state.
+        let un_c = if L::FILTER { law::clamp(s, c, un) } else { un };
+        (st.x, st.v, st.w, st.i, st.u) = (xn, vn, wn, in_, un_c);
+        un
+    }
+
+    /// Lane `l` (with a candidate) after a step that needs attention: hands in its candidate's
+    /// fitness (a feed of realisations: its metrics) when its run failed, completed or passed
+    /// its cap; true when it did, and the lane then takes the next candidate.
+    #[inline(always)]
+    fn hand_in<S: Lanes>(
+        feed: &mut F,
+        rc: &RunConsts<'a, S>,
+        st: &LaneState<S>,
+        sl: &mut SampleLanes<'a, S>,
+        end: StepEnd<S>,
+        l: usize,
+    ) -> bool {
+        let p = rc.shared.plan;
+        let fit = rc.shared.fit;
+        let t1l = S::get(&end.t1, l);
+        let vals = [
+            S::get(&st.x, l),
+            S::get(&st.v, l),
+            S::get(&st.i, l),
+            S::get(&st.u, l),
+            S::get(&st.w, l),
+            S::get(&end.u_out, l),
+        ];
+        let diverged = !S::get(&end.un, l).is_finite()
+            || vals
+                .iter()
+                .any(|a| !a.is_finite() || a.abs() > p.divergence_bound);
+        let el = rc.shared.setpoint_m - vals[0];
+        let failed = diverged || el.is_nan() || el.abs() > fit.e_bound_m;
+        let nf1 = S::get(&st.nf, l);
+        let completed = nf1 == p.n_steps as f64;
+        // (For a feed of candidates `setups` is not read: a read at a lane index would keep the
+        // scenario's constants beside it out of registers.)
+        let setup = if F::SAMPLES { sl.setups[l] } else { None };
+        if let Some(setup) = setup {
+            // The kernel's `quick_bad` and `e_bad`, for this lane.
+            let clean =
+                S::get(&end.quick, l) <= p.divergence_bound && S::get(&end.ae, l) <= fit.e_bound_m;
+            if clean && !completed {
+                return false;
+            }
+            let mut o = MetricsObserver::from_parts(setup, sl.acc.get(l));
+            let outcome = if diverged {
+                Outcome::Diverged {
+                    t_s: t1l,
+                    non_finite: true,
+                }
+            } else if !clean
+                && samples::observe(&mut o, nf1 as usize, t1l, [vals[0], vals[1]], vals[5])
+            {
+                Outcome::Stopped { t_s: t1l }
+            } else if completed {
+                Outcome::Completed
+            } else {
+                // Only the quick test tripped: the node is observed, the run goes on.
+                sl.acc.set(l, &o.parts(), &setup);
+                return false;
+            };
+            feed.put_metrics(st.cand[l], o.finish(outcome));
+        } else {
+            let capped = S::get(&st.sum, l) > S::get(&st.capv, l);
+            if !(failed || completed || capped) {
+                return false;
+            }
+            feed.put(
+                st.cand[l],
+                if failed {
+                    fit.failed(t1l)
+                } else {
+                    S::get(&st.sum, l)
+                },
+            );
+        }
+        true
     }
 }
 
