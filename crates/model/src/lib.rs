@@ -48,7 +48,7 @@
 //! | `tuning.guub_penalty_weight` | - | >= 0 (0: off) |
 //! | `guub.mu1`, `guub.mu2`, `guub.eta`, `guub.t_max_s` | -, -, -, s | finite; `eta`, `t_max` > 0 |
 //! | `guub.tau_hat_s` (optional) | s | in `[tau, tau_max]`; absent means `tau_max` |
-//! | `uncertainty` (optional) | - | absent: nominal. Present: the fields above are nominal values; [`scenario::Scenario::sample`] draws realisations ([`uncertainty`]) |
+//! | `uncertainty` (optional) | - | absent: nominal. Present: the fields above are nominal values; [`scenario::Scenario::sample`] draws realisations ([`scenario::uncertainty`]) |
 //! | `uncertainty.samples` (optional) | - | realisations `M` for a robust evaluation, in `[1, 1e6]` |
 //! | `uncertainty.quantities` | - | map path -> distribution; paths `plant.delay_s`, `plant.mass_kg`, `plant.drag_coefficient`, `initial.x0_m`, `coupling.offset`, `coupling.sines[J].amplitude`, `disturbance.components[I].offset`, `disturbance.components[I].sines[J].{amplitude,phase_rad}` (`J` = `*`: each sine on its own); each path once |
 //! | distribution | unit of its field | `{"uniform": [lo, hi]}`, `{"normal": {mean, sd, lo, hi}}` (truncated), `{"list": [..]}` (<= 1024); finite, `lo <= hi`, `sd >= 0`, `lo <= mean <= hi`, contains the nominal value |

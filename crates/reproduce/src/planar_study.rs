@@ -4,8 +4,9 @@
 //!
 //! * The winners: the nominal winners of `table2` and `cable-20m` (RTDC, RC), each simulated on
 //!   its own tuning scenario, and the robust winners of `unknown-delay` (`mean`, `worst`),
-//!   simulated on that scenario's nominal realisation ([`Scenario::nominal`], the file's point
-//!   values without drawing samples; it equals `cable-20m` in every number).
+//!   simulated on that scenario's nominal realisation
+//!   ([`tautline_model::scenario::Scenario::nominal`], the file's point values without drawing
+//!   samples; it equals `cable-20m` in every number).
 //! * Each on **planar** and **planar-cable** at the cable lengths of [`PlanarConfig`] (20 m,
 //!   Table 1, and 50 m, Section 3.1's measured cable), with the tether file's segment count:
 //!   the `control` crate's fitness of the x channel, the cable tension at the winch and at the

@@ -1119,7 +1119,7 @@ fn axis_values(a: &Axis, target: AxisTarget) -> Result<Vec<RecordValue>, String>
 /// The quantile suffixes of a Monte Carlo cell's quantile results (`<metric>_<suffix>`).
 pub(crate) const QUANTILE_SUFFIXES: [&str; 4] = ["p50", "p90", "p99", "max"];
 
-/// The result names a cell of `job` records: exactly the keys [`run_cell`] returns for it
+/// The result names a cell of `job` records: exactly the keys [`crate::run_cell`] returns for it
 /// (checked by a test), so a heatmap's `value` can be checked when the sweep is planned.
 pub fn result_names(job: &CellJob) -> Vec<String> {
     let mut names: Vec<String> = Vec::new();

@@ -76,7 +76,8 @@ pub struct PlanarEntry {
     pub max_altitude_excursion_m: f64,
     /// Whether `max_altitude_excursion_m <= ASSUMPTION3_THRESHOLD_M`.
     pub assumption3_met: bool,
-    /// The sag ([`sag_m`]) of the cable's shape at the start (m); 0 for planar (straight).
+    /// The sag ([`crate::planar_study::sag_m`]) of the cable's shape at the start (m); 0 for
+    /// planar (straight).
     pub sag_m: f64,
     /// The sag of the last recorded shape (m).
     pub sag_end_m: f64,
